@@ -1,0 +1,1 @@
+"""Subcommands of the rip-opt command line (one module each)."""

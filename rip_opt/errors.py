@@ -1,0 +1,54 @@
+"""Exception types of rip_opt.
+
+Every error the library raises on bad input or an impossible request is one of these, with a
+message that says what to change.  They all derive from :class:`RipOptError`; the ones about bad
+values also derive from :class:`ValueError` so generic callers can catch them the usual way.
+"""
+
+from __future__ import annotations
+
+
+class RipOptError(Exception):
+    """Base class of every error raised by rip_opt."""
+
+
+class ScenarioError(RipOptError, ValueError):
+    """A scenario (TOML file or built-in) is malformed; the message names the offending entry."""
+
+
+class GeometryError(RipOptError, ValueError):
+    """A geometric input is invalid (degenerate polygon, non-finite coordinates, wrong shape)."""
+
+
+class BeliefError(RipOptError, ValueError):
+    """A belief or measurement is invalid (non-finite, not symmetric positive definite, wrong shape)."""
+
+
+class ParameterError(RipOptError, ValueError):
+    """A parameter table holds an unknown key or an out-of-range value."""
+
+
+class LTLSyntaxError(RipOptError, ValueError):
+    """An LTL formula does not parse; carries the column (1-based) where parsing failed."""
+
+    def __init__(self, message: str, formula: str, column: int) -> None:
+        self.formula = formula
+        self.column = column
+        pointer = " " * (column - 1) + "^"
+        super().__init__(f"{message} at column {column}\n  {formula}\n  {pointer}")
+
+
+class TaskError(RipOptError, ValueError):
+    """An LTL task is not admissible for the robot (uses X, unknown names, non-action atoms)."""
+
+
+class TaskInfeasible(RipOptError):
+    """No sequence of manipulation actions is left that satisfies the task; the message says why."""
+
+
+class PlanningError(RipOptError):
+    """A planner was called with inputs it cannot work with (e.g. a start outside free space)."""
+
+
+class SolverFailure(RipOptError):
+    """A numerical solver failed; callers fall back (tree plan, brake) and record it."""

@@ -1,0 +1,87 @@
+"""Building a parameter dataclass from a TOML table, with strict key and type checks."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from rip_opt.errors import ParameterError
+
+T = TypeVar("T")
+
+
+def table_keys(cls: type) -> tuple[str, ...]:
+    """Names of the fields a parameter dataclass accepts."""
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def _coerce(value: Any, annotation: Any, where: str) -> Any:
+    origin = typing.get_origin(annotation)
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{where}: expected a number, got {value!r}")
+        out = float(value)
+        if not math.isfinite(out):
+            raise ParameterError(f"{where}: must be finite, got {value!r}")
+        return out
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if annotation is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{where}: expected a string, got {value!r}")
+        return value
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(annotation)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(value, arg, where)
+            except ParameterError as exc:
+                errors.append(str(exc))
+        raise ParameterError(errors[0] if errors else f"{where}: invalid value {value!r}")
+    if origin is tuple:
+        args = typing.get_args(annotation)
+        if not isinstance(value, (list, tuple)):
+            raise ParameterError(f"{where}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], f"{where}[{k}]") for k, v in enumerate(value))
+        if len(args) != len(value):
+            raise ParameterError(f"{where}: expected {len(args)} entries, got {len(value)}")
+        return tuple(_coerce(v, a, f"{where}[{k}]") for k, (v, a) in enumerate(zip(value, args)))
+    return value
+
+
+def from_table(cls: type[T], table: Mapping[str, Any] | None, where: str) -> T:
+    """Build the frozen dataclass ``cls`` from ``table``.
+
+    Unknown keys and wrongly typed values raise :class:`ParameterError` naming ``where.key``; keys
+    that are absent take the dataclass default.  The dataclass's own ``__post_init__`` validates
+    ranges.
+    """
+    table = dict(table or {})
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ParameterError(
+            f"{where}: unknown key(s) {', '.join(unknown)}; allowed keys are {', '.join(sorted(known))}"
+        )
+    kwargs = {key: _coerce(value, hints[key], f"{where}.{key}") for key, value in table.items()}
+    try:
+        return cls(**kwargs)
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from exc

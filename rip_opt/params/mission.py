@@ -1,0 +1,36 @@
+"""Parameters of the mission runner and simulator (DESIGN §8)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rip_opt.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class MissionParams:
+    """Parameters of :func:`rip_opt.run_mission`.
+
+    ``dt`` is the integration / control step (s); ``time_limit`` the simulated-time limit (s);
+    ``n_cycles`` the number of suffix cycles that count as success for recurrence tasks;
+    ``max_replans`` bounds replanning per grasp; ``released_floor`` is the covariance floor (m²) a
+    released object's belief collapses to.
+    """
+
+    dt: float = 0.05
+    time_limit: float = 600.0
+    n_cycles: int = 1
+    max_replans: int = 10
+    released_floor: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise ParameterError("dt must be positive")
+        if not self.time_limit > 0:
+            raise ParameterError("time_limit must be positive")
+        if self.n_cycles < 0:
+            raise ParameterError("n_cycles must be non-negative")
+        if self.max_replans < 0:
+            raise ParameterError("max_replans must be non-negative")
+        if not self.released_floor > 0:
+            raise ParameterError("released_floor must be positive")
