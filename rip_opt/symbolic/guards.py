@@ -1,0 +1,181 @@
+"""Transition guards: disjunctions of cubes (conjunctions of literals) kept as antichains.
+
+A letter is the frozenset of atom strings that are true.  A cube ``c`` is satisfied by letter ``σ``
+iff every positive literal's atom is in ``σ`` and no negated literal's atom is.  A guard is a set of
+cubes read as their disjunction, stored as an *antichain*: no cube implies another (the weaker
+cube, with fewer literals, is kept).  The operations are
+
+    G1 ∪ G2 = min(G1 ∪ G2),      G1 ⊗ G2 = min{ c1 ∧ c2 | c1 ∈ G1, c2 ∈ G2, c1 ∧ c2 consistent },
+
+where ``min`` keeps the minimal cubes (a cube holding ``p`` and ``!p`` is dropped by ⊗).
+:meth:`Guard.simplified` also merges ``(c ∧ p) ∨ (c ∧ !p)`` into ``c`` until nothing changes.
+
+The translator works on the bit-mask form of a cube, ``(pos, neg)`` with bit ``i`` standing for
+atom ``i`` of a fixed atom list; :func:`guard_from_masks` converts back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+MaskCube = tuple[int, int]
+"""A cube as bit masks ``(positive atoms, negated atoms)`` over an atom list."""
+
+
+@dataclass(frozen=True, order=True)
+class Literal:
+    """An atom (``positive``) or its negation."""
+
+    atom: str
+    positive: bool = True
+
+    def satisfied_by(self, letter: frozenset[str]) -> bool:
+        """Whether the literal holds in ``letter``."""
+        return (self.atom in letter) == self.positive
+
+    def negated(self) -> Literal:
+        """The complementary literal."""
+        return Literal(self.atom, not self.positive)
+
+    def __str__(self) -> str:
+        return self.atom if self.positive else "!" + self.atom
+
+
+@dataclass(frozen=True)
+class Cube:
+    """A conjunction of literals; the empty cube is ``true``."""
+
+    literals: frozenset[Literal] = frozenset()
+
+    @property
+    def positive(self) -> frozenset[str]:
+        """Atoms that must be true."""
+        return frozenset(lit.atom for lit in self.literals if lit.positive)
+
+    @property
+    def negative(self) -> frozenset[str]:
+        """Atoms that must be false."""
+        return frozenset(lit.atom for lit in self.literals if not lit.positive)
+
+    def is_consistent(self) -> bool:
+        """False when the cube holds some ``p`` and ``!p``."""
+        return not (self.positive & self.negative)
+
+    def implies(self, other: Cube) -> bool:
+        """``self ⇒ other``: every literal of ``other`` is in ``self``."""
+        return other.literals <= self.literals
+
+    def conjoin(self, other: Cube) -> Cube:
+        """The cube ``self ∧ other`` (possibly inconsistent)."""
+        return Cube(self.literals | other.literals)
+
+    def satisfied_by(self, letter: frozenset[str]) -> bool:
+        """Whether every literal holds in ``letter``."""
+        return all(lit.satisfied_by(letter) for lit in self.literals)
+
+    def __str__(self) -> str:
+        if not self.literals:
+            return "true"
+        return " & ".join(str(lit) for lit in sorted(self.literals, key=lambda lit: (lit.atom, lit.positive)))
+
+
+def _minimal(cubes: Iterable[Cube]) -> frozenset[Cube]:
+    """The antichain of minimal cubes (drops every cube implied... i.e. stronger than another)."""
+    unique = sorted(set(cubes), key=lambda cube: len(cube.literals))
+    kept: list[Cube] = []
+    for cube in unique:
+        if not any(cube.implies(other) for other in kept):
+            kept.append(cube)
+    return frozenset(kept)
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A disjunction of cubes stored as an antichain (``cubes`` empty means ``false``)."""
+
+    cubes: frozenset[Cube] = frozenset()
+
+    def __post_init__(self) -> None:
+        consistent = [cube for cube in self.cubes if cube.is_consistent()]
+        object.__setattr__(self, "cubes", _minimal(consistent))
+
+    @staticmethod
+    def true() -> Guard:
+        """The guard satisfied by every letter."""
+        return Guard(frozenset({Cube()}))
+
+    @staticmethod
+    def false() -> Guard:
+        """The guard satisfied by no letter."""
+        return Guard(frozenset())
+
+    @staticmethod
+    def literal(atom: str, positive: bool = True) -> Guard:
+        """The guard of a single literal."""
+        return Guard(frozenset({Cube(frozenset({Literal(atom, positive)}))}))
+
+    def __or__(self, other: Guard) -> Guard:
+        return Guard(self.cubes | other.cubes)
+
+    def __and__(self, other: Guard) -> Guard:
+        return Guard(frozenset(a.conjoin(b) for a in self.cubes for b in other.cubes))
+
+    def is_true(self) -> bool:
+        """Whether the empty cube (``true``) is one of the cubes."""
+        return Cube() in self.cubes
+
+    def is_false(self) -> bool:
+        """Whether there is no cube."""
+        return not self.cubes
+
+    def satisfied_by(self, letter: frozenset[str]) -> bool:
+        """Whether some cube holds in ``letter`` (a frozenset of the atoms that are true)."""
+        return any(cube.satisfied_by(letter) for cube in self.cubes)
+
+    def simplified(self) -> Guard:
+        """An equivalent guard with ``(c ∧ p) ∨ (c ∧ !p)`` merged into ``c`` until no merge applies."""
+        cubes = set(self.cubes)
+        changed = True
+        while changed:
+            changed = False
+            for cube in list(cubes):
+                for lit in cube.literals:
+                    partner = Cube((cube.literals - {lit}) | {lit.negated()})
+                    if partner in cubes:
+                        cubes.add(Cube(cube.literals - {lit}))
+                        changed = True
+                        break
+                if changed:
+                    break
+            cubes = set(_minimal(cubes))
+        return Guard(frozenset(cubes))
+
+    def sorted_cubes(self) -> list[Cube]:
+        """The cubes in a deterministic order (fewest literals first, then text)."""
+        return sorted(self.cubes, key=lambda cube: (len(cube.literals), str(cube)))
+
+    def __str__(self) -> str:
+        if not self.cubes:
+            return "false"
+        parts = [str(cube) for cube in self.sorted_cubes()]
+        if len(parts) == 1:
+            return parts[0]
+        return " | ".join(f"({part})" if " & " in part else part for part in parts)
+
+
+def cube_from_masks(pos: int, neg: int, atoms: Sequence[str]) -> Cube:
+    """The cube whose bit ``i`` in ``pos`` / ``neg`` stands for ``atoms[i]`` / ``!atoms[i]``."""
+    literals = set()
+    for index, atom in enumerate(atoms):
+        bit = 1 << index
+        if pos & bit:
+            literals.add(Literal(atom, True))
+        if neg & bit:
+            literals.add(Literal(atom, False))
+    return Cube(frozenset(literals))
+
+
+def guard_from_masks(cubes: Iterable[MaskCube], atoms: Sequence[str]) -> Guard:
+    """The guard (simplified antichain) of mask cubes over ``atoms``."""
+    return Guard(frozenset(cube_from_masks(pos, neg, atoms) for pos, neg in cubes)).simplified()

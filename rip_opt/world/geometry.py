@@ -1,0 +1,141 @@
+"""Vectorised geometric queries shared by the planners, the controllers and the simulator.
+
+All functions take points as arrays of shape ``(n, 2)`` (a single point ``(2,)`` is accepted and
+promoted) and use shapely 2's vectorised predicates on prepared geometries.
+
+Signed distance of a point ``x`` to a closed set ``O`` (DESIGN §3, §7):
+``sd(x, O) = dist(x, ∂O)`` if ``x ∉ O`` and ``−dist(x, ∂O)`` if ``x ∈ O``; its gradient is the unit
+vector from the nearest boundary point to ``x`` (pointing away from ``O``), i.e. ``∇sd = (x − π(x)) / sd``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from rip_opt.errors import GeometryError
+
+
+def as_points(points: object, what: str = "points") -> np.ndarray:
+    """Validate and return an ``(n, 2)`` float array of finite points."""
+    arr = np.asarray(points, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise GeometryError(f"{what}: expected shape (n, 2), got {np.shape(points)}")
+    if not np.all(np.isfinite(arr)):
+        raise GeometryError(f"{what}: coordinates must be finite (no NaN or inf)")
+    return arr
+
+
+def union_of(geometries: Iterable[BaseGeometry]) -> BaseGeometry:
+    """Union of geometries (an empty geometry when there are none)."""
+    geoms = [g for g in geometries if g is not None and not g.is_empty]
+    if not geoms:
+        return shapely.GeometryCollection()
+    return shapely.union_all(geoms)
+
+
+def segments(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """An array of shapely LineStrings ``starts[k] → ends[k]`` (degenerate ones become points)."""
+    coords = np.stack([starts, ends], axis=1)
+    lines = shapely.linestrings(coords)
+    same = np.all(starts == ends, axis=1)
+    if np.any(same):
+        lines[same] = shapely.points(starts[same])
+    return lines
+
+
+def _nearest_boundary_points(points: np.ndarray, geometry: BaseGeometry) -> np.ndarray:
+    """The point of ``∂geometry`` nearest to each point, as an ``(n, 2)`` array."""
+    boundary = geometry.boundary
+    pts = shapely.points(points)
+    lines = shapely.shortest_line(pts, boundary)
+    coords = shapely.get_coordinates(lines).reshape(-1, 2, 2)
+    return coords[:, 1, :]
+
+
+def signed_distances(points: object, geometries: Sequence[BaseGeometry]) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance from each point to each geometry and its gradient.
+
+    Returns ``d`` of shape ``(n, m)`` (negative inside geometry ``j``) and ``grad`` of shape
+    ``(n, m, 2)`` with ``∇sd = sign · (x − π_j(x)) / ‖x − π_j(x)‖``, π_j the nearest boundary point.
+    On the boundary itself (distance 0) the gradient is the outward direction from the geometry's
+    centroid, so it is never NaN.
+    """
+    pts = as_points(points)
+    n, m = pts.shape[0], len(geometries)
+    dist = np.zeros((n, m))
+    grad = np.zeros((n, m, 2))
+    for j, geom in enumerate(geometries):
+        shapely.prepare(geom)
+        nearest = _nearest_boundary_points(pts, geom)
+        delta = pts - nearest
+        norm = np.linalg.norm(delta, axis=1)
+        inside = shapely.contains_xy(geom, pts[:, 0], pts[:, 1])
+        sign = np.where(inside, -1.0, 1.0)
+        dist[:, j] = sign * norm
+        safe = norm > 1e-12
+        direction = np.zeros_like(delta)
+        direction[safe] = delta[safe] / norm[safe, None]
+        if not np.all(safe):
+            c = geom.centroid
+            out = pts[~safe] - np.array([c.x, c.y])
+            out_norm = np.linalg.norm(out, axis=1, keepdims=True)
+            direction[~safe] = np.where(out_norm > 1e-12, out / np.maximum(out_norm, 1e-12), [1.0, 0.0])
+            sign[~safe] = 1.0
+        grad[:, j, :] = sign[:, None] * direction
+    return dist, grad
+
+
+def signed_distance(points: object, geometries: Sequence[BaseGeometry]) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance to the nearest of ``geometries`` and its gradient: ``(n,)`` and ``(n, 2)``.
+
+    With no geometries the distance is ``+inf`` and the gradient zero.
+    """
+    pts = as_points(points)
+    if not geometries:
+        return np.full(pts.shape[0], np.inf), np.zeros((pts.shape[0], 2))
+    dist, grad = signed_distances(pts, geometries)
+    j = np.argmin(dist, axis=1)
+    rows = np.arange(pts.shape[0])
+    return dist[rows, j], grad[rows, j, :]
+
+
+class SightChecker:
+    """Line-of-sight queries against a fixed set of obstacle geometries.
+
+    ``visible(a, b)[k]`` is true iff the closed segment ``a[k] → b[k]`` meets no obstacle
+    (DESIGN §3: the camera sees object ``i`` from ``x`` iff the segment ``x → p_i`` crosses no obstacle).
+    """
+
+    def __init__(self, geometries: Iterable[BaseGeometry]) -> None:
+        self._union = union_of(geometries)
+        if not self._union.is_empty:
+            shapely.prepare(self._union)
+
+    @property
+    def is_empty(self) -> bool:
+        return bool(self._union.is_empty)
+
+    def visible(self, starts: object, ends: object) -> np.ndarray:
+        """Boolean array: segment ``starts[k] → ends[k]`` is unobstructed."""
+        a = as_points(starts, "starts")
+        b = as_points(ends, "ends")
+        if a.shape[0] == 1 and b.shape[0] > 1:
+            a = np.repeat(a, b.shape[0], axis=0)
+        if b.shape[0] == 1 and a.shape[0] > 1:
+            b = np.repeat(b, a.shape[0], axis=0)
+        if a.shape != b.shape:
+            raise GeometryError(f"starts and ends must have the same shape, got {a.shape} and {b.shape}")
+        if self.is_empty:
+            return np.ones(a.shape[0], dtype=bool)
+        return ~shapely.intersects(self._union, segments(a, b))
+
+
+def line_of_sight(starts: object, ends: object, geometries: Iterable[BaseGeometry]) -> np.ndarray:
+    """Convenience wrapper: ``SightChecker(geometries).visible(starts, ends)``."""
+    return SightChecker(geometries).visible(starts, ends)
