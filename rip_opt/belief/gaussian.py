@@ -161,7 +161,7 @@ class Belief:
             if not (np.all(np.isfinite(value)) and np.all(np.isfinite(pose))):
                 raise BeliefError("measurement value and pose must be finite")
             z = m.world_position()
-            s2 = float(camera.noise_variance(np.linalg.norm(ref[i] - pose[:2])))
+            s2 = float(camera.noise_variance(float(np.linalg.norm(ref[i] - pose[:2]))))
             sl = slice(2 * i, 2 * i + 2)
             innovation_cov = sigma[sl, sl] + s2 * np.eye(2)
             gain = np.linalg.solve(innovation_cov, sigma[sl, :]).T  # K = Σ Hᵀ S⁻¹, shape (2N, 2)

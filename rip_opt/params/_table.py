@@ -61,7 +61,7 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
             return tuple(_coerce(v, args[0], f"{where}[{k}]") for k, v in enumerate(value))
         if len(args) != len(value):
             raise ParameterError(f"{where}: expected {len(args)} entries, got {len(value)}")
-        return tuple(_coerce(v, a, f"{where}[{k}]") for k, (v, a) in enumerate(zip(value, args)))
+        return tuple(_coerce(v, a, f"{where}[{k}]") for k, (v, a) in enumerate(zip(value, args, strict=True)))
     return value
 
 

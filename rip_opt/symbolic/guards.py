@@ -81,7 +81,7 @@ class Cube:
 
 
 def _minimal(cubes: Iterable[Cube]) -> frozenset[Cube]:
-    """The antichain of minimal cubes (drops every cube implied... i.e. stronger than another)."""
+    """The antichain of minimal cubes: a cube that implies another (is stronger) is dropped."""
     unique = sorted(set(cubes), key=lambda cube: len(cube.literals))
     kept: list[Cube] = []
     for cube in unique:

@@ -25,7 +25,7 @@ def as_points(points: object, what: str = "points") -> np.ndarray:
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 2:
-        raise GeometryError(f"{what}: expected shape (n, 2), got {np.shape(points)}")
+        raise GeometryError(f"{what}: expected shape (n, 2), got {np.asarray(points).shape}")
     if not np.all(np.isfinite(arr)):
         raise GeometryError(f"{what}: coordinates must be finite (no NaN or inf)")
     return arr

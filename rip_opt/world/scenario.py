@@ -215,7 +215,8 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
         entry = _table(entry, where)
         _keys(entry, where, {"name", "vertices"}, set())
         try:
-            regions.append(Region(_string(entry["name"], f"{where}.name"), _points(entry["vertices"], f"{where}.vertices")))
+            region_name = _string(entry["name"], f"{where}.name")
+            regions.append(Region(region_name, _points(entry["vertices"], f"{where}.vertices")))
         except GeometryError as exc:
             raise ScenarioError(f"{where}: {exc}") from exc
     try:
@@ -303,7 +304,8 @@ def validate_scenario(scenario: Scenario) -> None:
     for k, obj in enumerate(scenario.objects):
         disk = obj.geometry
         if not outline.contains(disk):
-            raise ScenarioError(f"objects[{k}] ({obj.name!r}): the object at {obj.true_position} is not inside the workspace")
+            raise ScenarioError(
+                f"objects[{k}] ({obj.name!r}): the object at {obj.true_position} is not inside the workspace")
         for obstacle in obstacles:
             if disk.intersects(obstacle.geometry):
                 raise ScenarioError(

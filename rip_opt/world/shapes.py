@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Union
 
 import numpy as np
 import shapely
@@ -133,7 +132,7 @@ class EllipseObstacle:
         return True
 
 
-Obstacle = Union[PolygonObstacle, CircleObstacle, EllipseObstacle]
+Obstacle = PolygonObstacle | CircleObstacle | EllipseObstacle
 
 
 @dataclass(frozen=True)
