@@ -1,0 +1,39 @@
+"""``rip-opt list`` and ``rip-opt show``: the built-in scenarios and a drawing of one."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    listing = subparsers.add_parser("list", help="list the built-in scenarios")
+    listing.set_defaults(func=run_list)
+    show = subparsers.add_parser("show", help="draw a scenario (built-in name or TOML path)")
+    show.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    show.add_argument("-o", "--output", default=None, help="PNG file to write (default: SCENARIO.png)")
+    show.set_defaults(func=run_show)
+
+
+def run_list(args: argparse.Namespace) -> int:
+    from rip_opt.world import builtin_scenarios
+
+    for name, description in builtin_scenarios().items():
+        sys.stdout.write(f"{name:26s} {description}\n")
+    return 0
+
+
+def run_show(args: argparse.Namespace) -> int:
+    from rip_opt.viz.scenario_plot import plot_scenario
+    from rip_opt.world import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    output = args.output or f"{scenario.name}.png"
+    plot_scenario(scenario, output)
+    sys.stdout.write(
+        f"{scenario.name}: {len(scenario.objects)} object(s), {len(scenario.workspace.regions)} region(s), "
+        f"{len(scenario.workspace.obstacles)} known and {len(scenario.unknown_obstacles)} unknown obstacle(s)\n"
+        f"task: {scenario.task}\nwrote {output}\n"
+    )
+    return 0
