@@ -378,6 +378,11 @@ class CbfQpFilter:
         """The problem's Parameters by name: ``A``, ``b`` and ``u_nom``."""
         return {"A": self._parts.A, "b": self._parts.b, "u_nom": self._parts.u_nom}
 
+    @property
+    def variables(self) -> dict[str, cp.Variable]:
+        """The problem's Variables by name: ``u`` (shape (2,)) and ``slack`` (scalar)."""
+        return {"u": self._parts.u, "slack": self._parts.slack}
+
     def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
         """Filter ``u_nom = (v_nom, ω_nom)`` at heading ``psi`` against barriers ``h``, ``grad_h``."""
         started = time.perf_counter()

@@ -1,0 +1,446 @@
+"""Tests of the CBF-QP safety filter (formulations/cbf_qp.py).
+
+References used here are independent of the code under test: an active-set enumeration of the
+3-variable QP (exact up to linear algebra), the analytic unicycle flow with analytic circle distances,
+and the semantics of the options.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import logging
+import math
+import warnings
+
+import cvxpy as cp
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rip_opt.formulations import cbf_qp
+from rip_opt.formulations.cbf_qp import (
+    CbfQpFastPath,
+    CbfQpFilter,
+    CbfQpInputError,
+    CbfQpSolverNameError,
+    CbfQpSpec,
+    CbfQpSpecError,
+    assemble_rows,
+    solve_single_barrier_closed_form,
+)
+
+SPEC = CbfQpSpec(n_slots=4, v_max=1.0, omega_max=2.0, lookahead=0.1, alpha=2.0, slack_penalty=1e4)
+
+
+@functools.cache
+def _filter(solver: str = "CLARABEL") -> CbfQpFilter:
+    return CbfQpFilter(SPEC, solver=solver)
+
+
+# --------------------------------------------------------------------------- independent reference
+
+
+def active_set_reference(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: np.ndarray) -> np.ndarray:
+    """Exact optimum ``(v, ω, s)`` by enumerating active sets of the QP in ``x = (v, ω, s)``.
+
+    ``min (u − u_nom)ᵀW(u − u_nom) + ρ s`` s.t. ``A u ≥ b − s``, ``s ≥ 0``, ``|u| ≤ bounds``.  For each set
+    of at most three constraints held with equality, solve the KKT system; keep the points that are
+    primal feasible with non-negative multipliers and return the one of least objective.
+    """
+    w = spec.weights
+    P = np.diag([2 * w[0], 2 * w[1], 0.0])
+    q = np.array([-2 * w[0] * u_nom[0], -2 * w[1] * u_nom[1], spec.slack_penalty])
+    G = [[-A[j, 0], -A[j, 1], -1.0] for j in range(A.shape[0])] + [[0.0, 0.0, -1.0]]
+    g = [*(-b), 0.0]
+    for i, bound in ((0, spec.v_max), (1, spec.omega_max)):
+        for sign in (1.0, -1.0):
+            row = [0.0, 0.0, 0.0]
+            row[i] = sign
+            G.append(row)
+            g.append(bound)
+    G_arr, g_arr = np.array(G), np.array(g)
+    scale = 1.0 + np.max(np.abs(g_arr))
+    best: tuple[float, np.ndarray] | None = None
+    for size in range(4):
+        for subset in itertools.combinations(range(len(g_arr)), size):
+            rows = list(subset)
+            K = np.zeros((3 + size, 3 + size))
+            K[:3, :3] = P
+            K[:3, 3:] = G_arr[rows].T
+            K[3:, :3] = G_arr[rows]
+            if np.linalg.matrix_rank(K) < 3 + size:
+                continue
+            sol = np.linalg.solve(K, np.concatenate([-q, g_arr[rows]]))
+            x, lam = sol[:3], sol[3:]
+            if np.all(G_arr @ x <= g_arr + 1e-10 * scale) and np.all(lam >= -1e-9 * spec.slack_penalty):
+                objective = 0.5 * x @ P @ x + q @ x
+                if best is None or objective < best[0] - 1e-12:
+                    best = (objective, x)
+    assert best is not None, "the QP is always feasible, so some active set must be optimal"
+    return best[1]
+
+
+def _reference_for(spec: CbfQpSpec, u_nom, psi, h, grad_h) -> np.ndarray:
+    """Reference built from the raw inputs (its own J(ψ)), not from the code's slot assembly."""
+    d = spec.lookahead
+    J = np.array([[math.cos(psi), -d * math.sin(psi)], [math.sin(psi), d * math.cos(psi)]])
+    order = np.argsort(h, kind="stable")[: spec.n_slots]
+    A = np.asarray(grad_h, float)[order] @ J
+    b = -spec.alpha * np.asarray(h, float)[order]
+    return active_set_reference(spec, A.reshape(-1, 2), b, np.asarray(u_nom, float))
+
+
+@st.composite
+def filter_instances(draw, max_barriers: int = 4):
+    k = draw(st.integers(0, max_barriers))
+    angle = st.floats(-math.pi, math.pi)
+    psi = draw(angle)
+    u_nom = np.array([draw(st.floats(-1.3, 1.3)), draw(st.floats(-2.5, 2.5))])
+    h = np.array([draw(st.floats(-0.5, 1.5)) for _ in range(k)])
+    directions = [draw(angle) for _ in range(k)]
+    scales = [draw(st.floats(0.2, 3.0)) for _ in range(k)]
+    grad = np.array([[s * math.cos(t), s * math.sin(t)] for s, t in zip(scales, directions, strict=True)])
+    return u_nom, psi, h, grad.reshape(k, 2)
+
+
+# --------------------------------------------------------------------------- structure
+
+
+def test_problem_is_dpp_and_resolves_without_warnings():
+    filt = _filter()
+    assert filt.problem.is_dpp()
+    assert set(filt.parameters) == {"A", "b", "u_nom"}
+    assert filt.parameters["A"].shape == (SPEC.n_slots, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # cvxpy warns when a parametrised problem is not DPP
+        for psi in (0.0, 1.0):
+            result = filt.solve([0.5, 0.1], psi, [0.2], [[-1.0, 0.0]])
+            assert result.status == "optimal"
+
+
+def test_unused_slots_are_inactive_rows():
+    rows = assemble_rows(SPEC, [0.3, 0.0], 0.4, [0.5], [[0.0, 1.0]])
+    assert rows.n_used == 1
+    np.testing.assert_array_equal(rows.A[1:], 0.0)
+    np.testing.assert_array_equal(rows.b[1:], -1.0)
+    J = np.array([[math.cos(0.4), -0.1 * math.sin(0.4)], [math.sin(0.4), 0.1 * math.cos(0.4)]])
+    np.testing.assert_allclose(rows.A[0], np.array([0.0, 1.0]) @ J)
+    assert rows.b[0] == pytest.approx(-SPEC.alpha * 0.5)
+
+
+# --------------------------------------------------------------------------- optimality
+
+
+@settings(max_examples=60, deadline=None)
+@given(filter_instances())
+def test_cvxpy_and_fast_path_match_active_set_reference(instance):
+    u_nom, psi, h, grad = instance
+    reference = _reference_for(SPEC, u_nom, psi, h, grad)
+    plain = _filter().solve(u_nom, psi, h, grad)
+    fast = _filter().solve_fast(u_nom, psi, h, grad)
+    for result in (plain, fast):
+        assert result.status == "optimal", result.reason
+        np.testing.assert_allclose(result.u, reference[:2], atol=1e-6)
+        assert result.slack == pytest.approx(reference[2], abs=1e-6)
+        assert np.all(np.abs(result.u) <= SPEC.input_bounds + 1e-9)
+        assert np.all(result.cbf_margins >= -result.slack - 1e-7)
+
+
+@settings(max_examples=60, deadline=None)
+@given(filter_instances(max_barriers=SPEC.n_slots + 2))
+def test_fast_path_agrees_with_plain_cvxpy_clarabel(instance):
+    u_nom, psi, h, grad = instance
+    filt = _filter()
+    fast = filt.solve_fast(u_nom, psi, h, grad)
+    rows = assemble_rows(SPEC, u_nom, psi, h, grad)
+    filt.parameters["A"].value = rows.A
+    filt.parameters["b"].value = rows.b
+    filt.parameters["u_nom"].value = rows.u_nom
+    filt.problem.solve(solver=cp.CLARABEL, **cbf_qp.CLARABEL_SETTINGS)
+    assert filt.problem.status == cp.OPTIMAL
+    np.testing.assert_allclose(fast.u, filt.variables["u"].value, atol=1e-6)
+    assert fast.slack == pytest.approx(float(filt.variables["slack"].value), abs=1e-6)
+
+
+@settings(max_examples=80, deadline=None)
+@given(filter_instances(max_barriers=1))
+def test_closed_form_matches_reference_when_applicable(instance):
+    u_nom, psi, h, grad = instance
+    closed = solve_single_barrier_closed_form(SPEC, u_nom, psi, h, grad)
+    reference = _reference_for(SPEC, u_nom, psi, h, grad)
+    ref_inside = bool(np.all(np.abs(reference[:2]) < SPEC.input_bounds - 1e-9))
+    if closed.status == "optimal":
+        np.testing.assert_allclose(closed.u, reference[:2], atol=1e-9)
+        assert closed.slack == pytest.approx(reference[2], abs=1e-9)
+    else:
+        assert closed.status == "not_applicable"
+        np.testing.assert_array_equal(closed.u, 0.0)
+        # not applicable means a bound binds: the true optimum lies on the box boundary
+        assert not ref_inside
+
+
+def test_closed_form_refuses_two_barriers():
+    result = solve_single_barrier_closed_form(SPEC, [0.5, 0.0], 0.0, [0.1, 0.2], [[-1, 0], [0, -1]])
+    assert result.status == "not_applicable"
+    assert "at most one" in result.reason
+
+
+def test_every_capable_installed_solver_finds_the_optimum():
+    """Each QP-capable cvxpy solver is right whenever it claims success; failures brake.
+
+    First-order solvers (OSQP's ADMM) may stall on this QP because the slack's multiplier is of the
+    order of the large penalty; they must then report a failure, never a wrong input.
+    """
+    rng = np.random.default_rng(11)
+    instances = []
+    for _ in range(12):
+        k = int(rng.integers(1, 5))
+        angles = rng.uniform(-math.pi, math.pi, size=k)
+        instances.append((rng.uniform(-1.2, 1.2, 2) * [1.0, 2.0], float(rng.uniform(-math.pi, math.pi)),
+                          rng.uniform(-0.3, 1.0, size=k), np.column_stack([np.cos(angles), np.sin(angles)])))
+    references = [_reference_for(SPEC, *instance) for instance in instances]
+    capable = cbf_qp.qp_capable_solvers(SPEC)
+    assert "CLARABEL" in capable
+    for name in cp.installed_solvers():
+        if name not in capable:
+            with pytest.raises(CbfQpSolverNameError, match="cannot solve"):
+                CbfQpFilter(SPEC, solver=name)
+            continue
+        successes = 0
+        for instance, reference in zip(instances, references, strict=True):
+            result = _filter(name).solve(*instance)
+            assert result.solver == name
+            if result.ok:
+                successes += 1
+                np.testing.assert_allclose(result.u, reference[:2], atol=2e-3, err_msg=name)
+            else:
+                assert result.status == "solver_failed"
+                np.testing.assert_array_equal(result.u, [0.0, 0.0])
+        assert successes >= 0.75 * len(instances), name
+
+
+# --------------------------------------------------------------------------- semantics
+
+
+def test_feasible_nominal_input_passes_unchanged_and_inactive():
+    result = _filter().solve([0.4, -0.3], 0.0, [1.0], [[-1.0, 0.0]])  # obstacle far ahead
+    assert not result.active
+    np.testing.assert_allclose(result.u, [0.4, -0.3], atol=1e-9)
+    assert result.slack == pytest.approx(0.0, abs=1e-9)
+
+
+def test_head_on_barrier_limits_speed_exactly():
+    # ∇h = −heading, so ∇hᵀ J u = −v and the constraint reads v ≤ α h.
+    for psi in (0.0, 2.0):
+        heading = np.array([math.cos(psi), math.sin(psi)])
+        result = _filter().solve_fast([0.9, 0.0], psi, [0.1], [-heading])
+        assert result.active
+        np.testing.assert_allclose(result.u, [SPEC.alpha * 0.1, 0.0], atol=1e-8)
+
+
+def test_conflicting_barriers_use_the_slack_and_stay_bounded():
+    # Two barriers both violated (h < 0) demanding motion ahead and behind: infeasible without slack.
+    h = np.array([-0.2, -0.2])
+    grad = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    result = _filter().solve([0.5, 0.0], 0.0, h, grad)
+    reference = _reference_for(SPEC, [0.5, 0.0], 0.0, h, grad)
+    assert result.status == "optimal"
+    assert result.slack == pytest.approx(0.4, abs=1e-6) == reference[2]
+    np.testing.assert_allclose(result.u, reference[:2], atol=1e-6)
+
+
+def test_input_outside_bounds_is_clipped_and_marked_active():
+    result = _filter().solve_fast([3.0, -5.0], 0.0, [], np.zeros((0, 2)))
+    np.testing.assert_allclose(result.u, [SPEC.v_max, -SPEC.omega_max], atol=1e-7)
+    assert result.active
+
+
+def test_more_barriers_than_slots_keeps_the_most_critical(caplog):
+    rng = np.random.default_rng(3)
+    h = rng.uniform(-0.2, 1.0, size=7)
+    angles = rng.uniform(-math.pi, math.pi, size=7)
+    grad = np.column_stack([np.cos(angles), np.sin(angles)])
+    with caplog.at_level(logging.WARNING, logger=cbf_qp.__name__):
+        result = _filter().solve_fast([0.8, 0.5], 0.2, h, grad)
+    assert "keeping the 4 most critical" in caplog.text
+    assert result.n_dropped == 3
+    np.testing.assert_allclose(np.sort(result.barrier_values), np.sort(h)[:4])
+    reference = _reference_for(SPEC, [0.8, 0.5], 0.2, h, grad)
+    np.testing.assert_allclose(result.u, reference[:2], atol=1e-6)
+
+
+# --------------------------------------------------------------------------- failure handling
+
+
+def test_solver_exception_brakes_and_records(monkeypatch):
+    filt = CbfQpFilter(SPEC)
+
+    def broken_solve(*args, **kwargs):
+        raise cp.SolverError("factorisation failed")
+
+    monkeypatch.setattr(filt.problem, "solve", broken_solve)
+    result = filt.solve([0.7, 0.3], 0.0, [0.1], [[-1.0, 0.0]])
+    assert result.status == "solver_failed"
+    assert "factorisation failed" in result.reason
+    np.testing.assert_array_equal(result.u, [0.0, 0.0])
+    assert np.all(np.isfinite(result.cbf_margins)) and math.isfinite(result.slack)
+
+
+def test_fast_path_exception_brakes(monkeypatch):
+    class Exploding:
+        def __init__(self, *args, **kwargs):
+            raise RuntimeError("KKT solve failed")
+
+    monkeypatch.setattr(cbf_qp.clarabel, "DefaultSolver", Exploding)
+    result = CbfQpFastPath(SPEC).solve([0.7, 0.3], 0.0, [0.1], [[-1.0, 0.0]])
+    assert result.status == "solver_failed" and "KKT solve failed" in result.reason
+    np.testing.assert_array_equal(result.u, [0.0, 0.0])
+
+
+@pytest.mark.parametrize("path", ["cvxpy", "fast"])
+def test_iteration_limit_is_a_recorded_failure(path, caplog):
+    args = ([0.9, 0.3], 0.0, [0.1], [[-1.0, 0.0]])
+    with caplog.at_level(logging.WARNING, logger=cbf_qp.__name__):
+        if path == "cvxpy":
+            result = CbfQpFilter(SPEC, solver_options={"max_iter": 1}).solve(*args)
+        else:
+            result = CbfQpFastPath(SPEC, settings={"max_iter": 1}).solve(*args)
+    assert result.status == "solver_failed"
+    assert result.reason
+    np.testing.assert_array_equal(result.u, [0.0, 0.0])
+    assert "solver_failed" in caplog.text
+
+
+# --------------------------------------------------------------------------- bad options and inputs
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("n_slots", 0), ("n_slots", 2.5), ("n_slots", True), ("v_max", 0.0), ("omega_max", -1.0),
+     ("lookahead", 0.0), ("alpha", math.nan), ("slack_penalty", math.inf), ("weight_v", 0.0),
+     ("weight_omega", -0.1), ("active_tolerance", 0.0), ("v_max", "fast")],
+)
+def test_bad_spec_raises(field, value):
+    base = dict(n_slots=4, v_max=1.0, omega_max=2.0, lookahead=0.1, alpha=2.0, slack_penalty=1e4)
+    base[field] = value
+    with pytest.raises(CbfQpSpecError, match=field):
+        CbfQpSpec(**base)
+
+
+def test_unknown_solver_lists_installed_ones():
+    with pytest.raises(CbfQpSolverNameError, match="CLARABEL") as info:
+        CbfQpFilter(SPEC, solver="NO_SUCH_SOLVER")
+    assert "not installed" in str(info.value)
+    assert isinstance(info.value, ValueError)
+
+
+def test_unknown_clarabel_setting_raises():
+    with pytest.raises(CbfQpSpecError, match="no_such_setting"):
+        CbfQpFastPath(SPEC, settings={"no_such_setting": 1})
+
+
+@pytest.mark.parametrize(
+    ("u_nom", "psi", "h", "grad", "what"),
+    [([0.1, 0.2, 0.3], 0.0, [0.1], [[1.0, 0.0]], "u_nom"),
+     ([0.1, math.nan], 0.0, [0.1], [[1.0, 0.0]], "u_nom"),
+     ([0.1, 0.2], [0.0, 1.0], [0.1], [[1.0, 0.0]], "psi"),
+     ([0.1, 0.2], math.inf, [0.1], [[1.0, 0.0]], "psi"),
+     ([0.1, 0.2], 0.0, [0.1, 0.2], [[1.0, 0.0]], "grad_h"),
+     ([0.1, 0.2], 0.0, [[0.1]], [[1.0, 0.0]], "h"),
+     ([0.1, 0.2], 0.0, [0.1], [[1.0, math.nan]], "grad_h"),
+     ([0.1, 0.2], 0.0, ["a"], [[1.0, 0.0]], "h")],
+)
+def test_bad_inputs_raise(u_nom, psi, h, grad, what):
+    for solve in (_filter().solve, _filter().solve_fast,
+                  lambda *a: solve_single_barrier_closed_form(SPEC, *a)):
+        with pytest.raises(CbfQpInputError, match=what):
+            solve(u_nom, psi, h, grad)
+
+
+# --------------------------------------------------------------------------- closed-loop safety
+
+
+def _unicycle_flow(state: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
+    """Exact unicycle motion for time t under constant (v, ω)."""
+    x, y, psi = state
+    v, w = u
+    if abs(w) < 1e-12:
+        return np.array([x + v * t * math.cos(psi), y + v * t * math.sin(psi), psi])
+    return np.array([x + v / w * (math.sin(psi + w * t) - math.sin(psi)),
+                     y - v / w * (math.cos(psi + w * t) - math.cos(psi)), psi + w * t])
+
+
+def _simulate(spec, centres, radii, robot_radius, margin, start, nominal, solve, steps, dt=0.02):
+    """Filter a nominal policy each step (``solve=None``: apply it unfiltered).
+
+    Returns (min robot-disk clearance over the continuous motion, min h(p) over the steps, last state).
+    """
+    state = np.array(start, float)
+    min_clearance, min_h = math.inf, math.inf
+    d = spec.lookahead
+    for k in range(steps):
+        p = state[:2] + d * np.array([math.cos(state[2]), math.sin(state[2])])
+        offsets = p - centres
+        dist = np.linalg.norm(offsets, axis=1)
+        h = dist - radii - (robot_radius + margin)  # analytic signed distance to each circle
+        min_h = min(min_h, float(h.min()))
+        u_nom = nominal(state, k)
+        if solve is None:
+            u = np.asarray(u_nom, float)
+        else:
+            result = solve(u_nom, state[2], h, offsets / dist[:, None])
+            assert result.ok and np.all(np.isfinite(result.u))
+            u = result.u
+        for fraction in np.linspace(0.2, 1.0, 5):  # check the continuous arc, not just samples
+            mid = _unicycle_flow(state, u, fraction * dt)
+            clearance = np.linalg.norm(mid[:2] - centres, axis=1) - radii - robot_radius
+            min_clearance = min(min_clearance, float(clearance.min()))
+        state = _unicycle_flow(state, u, dt)
+    return min_clearance, min_h, state
+
+
+@pytest.mark.parametrize(("offset", "path"), [(0.0, "fast"), (0.0, "cvxpy"), (0.05, "fast"), (-0.2, "fast")])
+def test_robot_driven_at_an_obstacle_never_touches_it(offset, path):
+    spec = CbfQpSpec(n_slots=2, v_max=0.5, omega_max=2.0, lookahead=0.1, alpha=2.0, slack_penalty=1e4)
+    robot_radius, margin = 0.2, 0.1 + 0.02  # margin covers the look-ahead offset d = 0.1
+    centres, radii = np.array([[2.0, offset]]), np.array([0.3])
+    goal = np.array([4.0, 0.0])
+
+    def go_to_goal(state, _k):
+        error = goal - state[:2]
+        turn = math.atan2(error[1], error[0]) - state[2]
+        turn = math.atan2(math.sin(turn), math.cos(turn))
+        return np.clip([np.linalg.norm(error), 2.0 * turn], [-0.5, -2.0], [0.5, 2.0])
+
+    filt = CbfQpFilter(spec)
+    unfiltered = _simulate(spec, centres, radii, robot_radius, margin, (0, 0, 0), go_to_goal, None, 400)
+    assert unfiltered[0] < -0.2  # the nominal policy alone would drive through the obstacle
+    solve = filt.solve_fast if path == "fast" else filt.solve
+    clearance, min_h, _ = _simulate(spec, centres, radii, robot_radius, margin, (0, 0, 0), go_to_goal,
+                                    solve, 400)
+    assert clearance >= 0.0
+    assert min_h >= -1e-3  # forward invariance of {h ≥ 0} up to the time discretisation
+    assert min_h <= 0.02  # the filter let the robot come right up to the barrier
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_random_obstacle_field_with_wandering_nominal_stays_clear(seed):
+    rng = np.random.default_rng(seed)
+    spec = CbfQpSpec(n_slots=6, v_max=0.6, omega_max=1.5, lookahead=0.08, alpha=3.0, slack_penalty=1e4)
+    robot_radius, margin = 0.15, 0.08 + 0.02
+    centres = rng.uniform(-2.0, 2.0, size=(6, 2))
+    radii = rng.uniform(0.15, 0.4, size=6)
+    start = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
+    start_p = start[:2] + spec.lookahead * np.array([math.cos(start[2]), math.sin(start[2])])
+    keep = np.linalg.norm(centres - start_p, axis=1) - radii - robot_radius - margin > 0.1
+    centres, radii = centres[keep], radii[keep]
+    turn_rates = rng.uniform(-1.0, 1.0, size=600)
+
+    def wander(_state, k):
+        return np.array([0.6, turn_rates[k]])
+
+    clearance, min_h, _ = _simulate(spec, centres, radii, robot_radius, margin, start, wander,
+                                    CbfQpFastPath(spec).solve, 600)
+    assert clearance >= 0.0
+    assert min_h >= -1e-3
