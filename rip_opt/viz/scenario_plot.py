@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -44,7 +45,7 @@ def plot_scenario(scenario: Scenario, path: str | Path | None = None) -> plt.Fig
         ax.plot(*obj.prior_mean, "+", color=OBJECT_COLOR, ms=10, mew=2, zorder=4)
         ax.text(obj.true_position[0], obj.true_position[1] + obj.radius + 0.1, obj.name, ha="center", fontsize=9)
     draw_robot(ax, scenario.robot.start_pose, scenario.robot.radius, scenario.robot.sensing_range)
-    ax.set_title(f"{scenario.name}: {scenario.task}", fontsize=10)
+    ax.set_title(textwrap.fill(f"{scenario.name}: {scenario.task}", 80), fontsize=9)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=120)
