@@ -22,9 +22,10 @@ terms; ``w(0) = x0`` is fixed, so the first measurement (and the first cost term
 
 Camera model (DESIGN §3), evaluated at the offline mean ``μ`` (the prior mean, Assumption 1):
 
-* distance ``d(w) = sqrt(‖w − μ‖² + η²) − η`` — the Euclidean distance smoothed at ``w = μ`` by
-  ``η = distance_smoothing`` (``|d − ‖w − μ‖| ≤ η``; it keeps the NLP twice differentiable where the
-  robot would stand on the mean, and it is monotone in ``‖w − μ‖`` so it moves no minimiser);
+* distance ``d(w) = sqrt(‖w − μ‖² + η²)`` — the Euclidean distance smoothed at ``w = μ`` by
+  ``η = distance_smoothing`` (``0 ≤ d − ‖w − μ‖ ≤ min(η, η²/(2‖w − μ‖))``, so the bias vanishes away
+  from the mean; it keeps the NLP twice differentiable where the robot would stand on the mean, and
+  it is monotone in ``‖w − μ‖`` so it moves no minimiser of the distance);
 * noise ``σ(w) = σ0 + κ d(w)``, ``R = σ² I₂``; since ``R`` is isotropic the information a
   measurement adds is ``R⁻¹ = σ⁻² I₂`` whatever the heading;
 * sensing range smoothed by ``s(w) = sigmoid((range − d(w))/τ) = ½ (1 + tanh((range − d)/(2τ)))``
@@ -198,7 +199,7 @@ class InfoRefineProblem:
     tau: float
     step_max: float
     epsilon: float
-    distance_smoothing: float = 1e-3
+    distance_smoothing: float = 1e-2
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -431,7 +432,7 @@ def information_gains(problem: InfoRefineProblem, waypoints: Any, *, smooth: boo
     r2 = np.sum((w - problem.mean) ** 2, axis=1)
     if smooth:
         eta = problem.distance_smoothing
-        d = np.sqrt(r2 + eta * eta) - eta
+        d = np.sqrt(r2 + eta * eta)
         s = 0.5 * (1.0 + np.tanh((problem.sensing_range - d) / (2.0 * problem.tau)))
     else:
         d = np.sqrt(r2)
@@ -568,7 +569,7 @@ def _symbolic_nlp(layout: _ParameterLayout) -> _SymbolicNLP:
     log_det: Any = 0
     for k in range(f_h + 1):
         diff = waypoint(k) - mean
-        d = ca.sqrt(ca.dot(diff, diff) + eta * eta) - eta
+        d = ca.sqrt(ca.dot(diff, diff) + eta * eta)
         s = 0.5 * (1 + ca.tanh((sensing_range - d) / (2 * tau)))
         sigma = sigma0 + kappa * d
         cumulative = cumulative + vis[k] * s / (sigma * sigma)
