@@ -1,1 +1,53 @@
-"""rip_opt.symbolic."""
+"""Symbolic layer: LTL parser, LTL → Büchi translation (LTL2BA pipeline), SymbolicController.
+
+Stands alone (imports nothing else of rip_opt but :mod:`rip_opt.errors`).  See DESIGN §4.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS: dict[str, str] = {
+    "parse_ltl": "rip_opt.symbolic.parser",
+    "tokenize": "rip_opt.symbolic.parser",
+    "Formula": "rip_opt.symbolic.ast",
+    "TrueConst": "rip_opt.symbolic.ast",
+    "FalseConst": "rip_opt.symbolic.ast",
+    "Atom": "rip_opt.symbolic.ast",
+    "Not": "rip_opt.symbolic.ast",
+    "And": "rip_opt.symbolic.ast",
+    "Or": "rip_opt.symbolic.ast",
+    "Implies": "rip_opt.symbolic.ast",
+    "Iff": "rip_opt.symbolic.ast",
+    "Next": "rip_opt.symbolic.ast",
+    "Finally": "rip_opt.symbolic.ast",
+    "Globally": "rip_opt.symbolic.ast",
+    "Until": "rip_opt.symbolic.ast",
+    "Release": "rip_opt.symbolic.ast",
+    "to_nnf": "rip_opt.symbolic.ast",
+    "atoms_of": "rip_opt.symbolic.ast",
+    "Literal": "rip_opt.symbolic.guards",
+    "Cube": "rip_opt.symbolic.guards",
+    "Guard": "rip_opt.symbolic.guards",
+    "translate": "rip_opt.symbolic.translate",
+    "BuchiAutomaton": "rip_opt.symbolic.buchi",
+    "SymbolicController": "rip_opt.symbolic.controller",
+    "Action": "rip_opt.symbolic.controller",
+    "Plan": "rip_opt.symbolic.controller",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module_name = _EXPORTS.get(name)
+    if module_name is None:
+        raise AttributeError(f"module 'rip_opt.symbolic' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module_name), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -12,7 +12,8 @@ Grammar (lowest precedence first; ``->`` and the binary temporal operators assoc
     primary  := "true" | "false" | atom | "(" iff ")"
     atom     := IDENT | "grasp" "(" IDENT ")" | "release" "(" IDENT "," IDENT ")"
 
-The atom string of an action is canonical: ``release(m1, l1)`` with one space after the comma,
+A word made only of the letters ``X``, ``F``, ``G`` (``GF``, ``FG``, ``XX``) is read as that sequence of
+unary operators.  The atom string of an action is canonical: ``release(m1, l1)`` with one space after the comma,
 whatever spacing the input had.  Errors raise :class:`rip_opt.errors.LTLSyntaxError` with the
 1-based column of the offending token and what was expected there.
 """
@@ -43,6 +44,7 @@ ACTION_ARITY: dict[str, int] = {"grasp": 1, "release": 2}
 """Action predicates and their number of arguments (object, then region for ``release``)."""
 
 _KEYWORDS = {"true", "false", "X", "F", "G", "U", "R", "V"}
+_UNARY_LETTERS = {"X", "F", "G"}
 _SYMBOLS = ("<->", "->", "&&", "||", "<>", "[]", "&", "|", "!", "(", ")", ",")
 
 
@@ -69,6 +71,9 @@ def tokenize(text: str) -> list[Token]:
             while i < len(text) and (text[i].isalnum() or text[i] == "_"):
                 i += 1
             word = text[start:i]
+            if len(word) > 1 and set(word) <= _UNARY_LETTERS:  # "GF a" is "G F a"
+                tokens.extend(Token(letter, letter, start + 1 + k) for k, letter in enumerate(word))
+                continue
             kind = word if word in _KEYWORDS else "ident"
             tokens.append(Token(kind, word, start + 1))
             continue
