@@ -2,9 +2,36 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from rip_opt.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class DiffeoParams:
+    """Parameters of the diffeomorphism h (semnav defaults, DESIGN §7).
+
+    ``p``: R-function exponent (``p >= 1``); ``epsilon``: width of the β-switch (m);
+    ``varepsilon``: collar dilation (m); ``mu_1``, ``mu_2``: switch sharpness (``mu_1 ≈ epsilon²``).
+    """
+
+    p: float = 20.0
+    epsilon: float = 0.4
+    varepsilon: float = 0.4
+    mu_1: float = 0.8
+    mu_2: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("p", "epsilon", "varepsilon", "mu_1", "mu_2"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(f"diffeomorphism parameter {name} must be a finite number, got {value!r}")
+        if self.p < 1:
+            raise ParameterError(f"p (R-function exponent) must be at least 1, got {self.p}")
+        for name in ("epsilon", "varepsilon", "mu_1", "mu_2"):
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"{name} must be positive, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True)
@@ -15,7 +42,9 @@ class ControllerParams:
     (switch widths, m), ``mu_1``, ``mu_2``.  Field: gains ``k_linear``, ``k_angular``; range sensor with
     ``n_rays`` rays.  CBF-QP: look-ahead ``lookahead`` (m), class-K gain ``alpha``, safety ``margin`` (m),
     ``n_slots`` constraint slots, slack penalty, ``qp_solver`` name.  Replanning thresholds
-    ``eps_sigma`` and ``eps_mu`` (m); waypoint ``arrive_tolerance`` (m).
+    ``eps_sigma`` and ``eps_mu`` (m); waypoint ``arrive_tolerance`` (m).  ``lf_disk_sides``: sides of
+    the inscribed polygon that stands for the sensing disk in the local free space;
+    ``barrier_inactive_value``: barrier value written into unused CBF slots.
     """
 
     p: float = 20.0
@@ -36,6 +65,13 @@ class ControllerParams:
     eps_sigma: float = 1e-3
     eps_mu: float = 0.3
     arrive_tolerance: float = 0.1
+    lf_disk_sides: int = 32
+    barrier_inactive_value: float = 1e3
+
+    @property
+    def diffeo(self) -> DiffeoParams:
+        """The diffeomorphism's share of the table."""
+        return DiffeoParams(self.p, self.epsilon, self.varepsilon, self.mu_1, self.mu_2)
 
     def __post_init__(self) -> None:
         if not self.p >= 1:
@@ -50,3 +86,8 @@ class ControllerParams:
             raise ParameterError("n_rays must be at least 8")
         if self.n_slots < 1:
             raise ParameterError("n_slots must be at least 1")
+        if self.lf_disk_sides < 8:
+            raise ParameterError("lf_disk_sides must be at least 8")
+        if not self.barrier_inactive_value > 0:
+            raise ParameterError("barrier_inactive_value must be positive")
+        self.diffeo  # noqa: B018 - validates the diffeomorphism parameters

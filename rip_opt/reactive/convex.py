@@ -1,0 +1,95 @@
+"""Small exact operations on convex polygons given as CCW vertex arrays ``(m, 2)``.
+
+Half-planes are ``{z : n·(z − a) ≥ 0}``.  Used by the diffeomorphism (collars) and by the local free
+space (cell clipping, projections, line intersections).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def inward_normals(vertices: np.ndarray) -> np.ndarray:
+    """Unit inward normals ``(m, 2)`` of the edges ``vᵢ → vᵢ₊₁`` of a CCW polygon (left normals)."""
+    t = np.roll(vertices, -1, axis=0) - vertices
+    n = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return n / np.where(length > 0, length, 1.0)
+
+
+def clip_halfplane(vertices: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Sutherland–Hodgman clip of a convex polygon by ``{z : normal·(z − point) ≥ 0}``."""
+    if len(vertices) == 0:
+        return vertices
+    s = (vertices - point) @ normal
+    if np.all(s >= 0):
+        return vertices
+    if np.all(s <= 0):
+        return np.empty((0, 2))
+    out = []
+    m = len(vertices)
+    for k in range(m):
+        j = (k + 1) % m
+        sk, sj = s[k], s[j]
+        if sk >= 0:
+            out.append(vertices[k])
+        if (sk >= 0) != (sj >= 0):
+            t = sk / (sk - sj)
+            out.append(vertices[k] + t * (vertices[j] - vertices[k]))
+    res = np.asarray(out)
+    if len(res) < 3:
+        return np.empty((0, 2))
+    return res
+
+
+def polygon_area(vertices: np.ndarray) -> float:
+    if len(vertices) < 3:
+        return 0.0
+    x, y = vertices[:, 0], vertices[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def project_point(vertices: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Euclidean projection of ``q`` onto the convex polygon (``q`` itself if inside)."""
+    n = inward_normals(vertices)
+    if np.all(np.einsum("ij,ij->i", q - vertices, n) >= 0):
+        return q.copy()
+    a = vertices
+    b = np.roll(vertices, -1, axis=0)
+    ab = b - a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", q - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    cand = a + t[:, None] * ab
+    k = int(np.argmin(np.einsum("ij,ij->i", cand - q, cand - q)))
+    return cand[k]
+
+
+def line_interval(vertices: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
+    """``[t−, t+]`` with ``origin + t·direction`` inside the convex polygon; requires origin inside."""
+    n = inward_normals(vertices)
+    s = np.einsum("ij,ij->i", origin - vertices, n)  # >= 0 inside
+    rate = n @ direction
+    lo, hi = -np.inf, np.inf
+    neg = rate < -1e-15
+    pos = rate > 1e-15
+    if neg.any():
+        hi = float(np.min(s[neg] / -rate[neg]))
+    if pos.any():
+        lo = float(np.max(-s[pos] / rate[pos]))
+    return min(lo, 0.0), max(hi, 0.0)
+
+
+def separating_halfplane(inner: np.ndarray, other: np.ndarray, tol: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Half-planes ``(point, normal)`` containing convex ``inner`` and excluding convex ``other``'s
+    interior (candidate separating lines taken from the edges of both polygons)."""
+    out = []
+    n_in = inward_normals(inner)
+    for k in range(len(inner)):
+        # other on the outer side of inner's edge k
+        if np.all((other - inner[k]) @ n_in[k] <= tol):
+            out.append((inner[k], n_in[k]))
+    n_ot = inward_normals(other)
+    for k in range(len(other)):
+        if np.all((inner - other[k]) @ n_ot[k] <= tol):
+            out.append((other[k], -n_ot[k]))
+    return out

@@ -1,0 +1,506 @@
+"""The change of coordinates h from the mapped free space to a model space of disks (DESIGN §7).
+
+Mapped obstacles (known walls and sensed familiar polygons) are dilated by the robot radius,
+overlapping ones are unioned and everything is clipped to the free workspace (the convex hull of
+the workspace eroded by the radius; the pockets of a non-convex workspace become obstacles that touch
+the boundary).  Each resulting polygon is split into convex pieces arranged in a tree
+(:mod:`rip_opt.reactive.polygon_decomposition`).  Leaves are purged into their parents first; the
+root is then mapped onto a disk (centre = mean of its vertices, radius = 0.8 × distance to its
+boundary) or, when the polygon touches the workspace boundary, purged onto the boundary edge it
+stands on.  Every purging map is
+
+    h(x) = σ(x) (c + ν(x)(x − c)) + (1 − σ(x)) x,
+    Dh   = (ν − 1)(x − c)∇σᵀ + σ (x − c)∇νᵀ + (1 + σ(ν − 1)) I,
+
+with ``ν = ρ/‖x − c‖`` (disk) or ``ν = n·(v₀ − c) / n·(x − c)`` (purge onto the shared edge with
+inward normal ``n``), ``σ`` the switch of :mod:`rip_opt.reactive.switches`, and the collar (the
+support of σ) = the piece with its centre, dilated by ``varepsilon``, cut to the cone from ``c``
+through the shared edge, to the free workspace and away from every piece still to be purged.  The
+maps compose by the chain rule, second derivatives included (the unicycle law needs ∂(Dh)/∂x).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from rip_opt.errors import GeometryError
+from rip_opt.params.controller import DiffeoParams
+from rip_opt.reactive.convex import (
+    clip_halfplane,
+    inward_normals,
+    polygon_area,
+    separating_halfplane,
+)
+from rip_opt.reactive.polygon_decomposition import (
+    ConvexPiece,
+    build_piece_tree,
+    ccw_vertices,
+    convex_decomposition,
+)
+from rip_opt.reactive.switches import Jet, blend, r_conjunction_polygon, sigma_beta, sigma_gamma
+
+logger = logging.getLogger(__name__)
+
+_DISK = 0
+_EDGE = 1
+
+
+@dataclass(frozen=True)
+class PurgingMap:
+    """One purging map: a piece (augmented by its centre for an edge purge) and its collar."""
+
+    kind: int
+    center: np.ndarray
+    radius: float
+    edge_normal: np.ndarray
+    edge_offset: float
+    inner: np.ndarray
+    inner_normals: np.ndarray
+    collar: np.ndarray
+    collar_normals: np.ndarray
+    collar_box: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class PolygonDiffeo:
+    """The purging maps of one mapped polygon, leaf-first; the disk it becomes (if interior)."""
+
+    polygon: Polygon
+    maps: tuple[PurgingMap, ...]
+    box: tuple[float, float, float, float]
+    touches_boundary: bool
+    disk_center: np.ndarray | None
+    disk_radius: float | None
+
+
+@dataclass(frozen=True)
+class DiffeoJet:
+    """``h(x)``, ``Dh(x)`` and ``D²h(x)[i, j, k] = ∂²hᵢ/∂xⱼ∂xₖ``."""
+
+    h: np.ndarray
+    jacobian: np.ndarray
+    hessian: np.ndarray
+
+
+@dataclass(frozen=True)
+class Diffeomorphism:
+    """The composed map h; ``free_workspace`` is the convex model workspace (CCW vertices)."""
+
+    polygons: tuple[PolygonDiffeo, ...]
+    free_workspace: np.ndarray
+    robot_radius: float
+    params: DiffeoParams
+
+    @property
+    def model_disks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres ``(k, 2)`` and radii ``(k,)`` of the model-space disks."""
+        disks = [(p.disk_center, p.disk_radius) for p in self.polygons if p.disk_center is not None]
+        if not disks:
+            return np.empty((0, 2)), np.empty(0)
+        return np.array([d[0] for d in disks]), np.array([d[1] for d in disks], dtype=float)
+
+    @property
+    def mapped_geometry(self) -> tuple[Polygon, ...]:
+        """The dilated, unioned mapped polygons the map was built for."""
+        return tuple(p.polygon for p in self.polygons)
+
+    def evaluate(self, point: object) -> DiffeoJet:
+        """``h``, ``Dh`` and ``D²h`` at one point."""
+        q = np.asarray(point, dtype=float).reshape(-1)
+        if q.shape != (2,) or not np.all(np.isfinite(q)):
+            raise GeometryError(f"the diffeomorphism needs one finite 2-D point, got {point!r}")
+        x, y = float(q[0]), float(q[1])
+        J = np.eye(2)
+        H = np.zeros((2, 2, 2))
+        prm = self.params
+        for poly in self.polygons:
+            b = poly.box
+            if x < b[0] or x > b[2] or y < b[1] or y > b[3]:
+                continue
+            for m in poly.maps:
+                res = _apply(m, x, y, prm)
+                if res is None:
+                    continue
+                hx, hy, Jg, Hg = res
+                H = np.einsum("iab,aj,bk->ijk", Hg, J, J) + np.einsum("ia,ajk->ijk", Jg, H)
+                J = Jg @ J
+                x, y = hx, hy
+        return DiffeoJet(np.array([x, y]), J, H)
+
+    def map_points(self, points: object) -> np.ndarray:
+        """``h`` at each row of ``points`` ``(n, 2)``."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        return np.array([self.evaluate(p).h for p in pts]).reshape(-1, 2)
+
+
+def _apply(m: PurgingMap, x: float, y: float, prm: DiffeoParams) -> tuple[float, float, np.ndarray, np.ndarray] | None:
+    b = m.collar_box
+    if x <= b[0] or x >= b[2] or y <= b[1] or y >= b[3]:
+        return None
+    gam = r_conjunction_polygon(x, y, m.collar, m.collar_normals, prm.p)
+    if gam.f <= 0.0:
+        return None
+    cx, cy = float(m.center[0]), float(m.center[1])
+    sg = sigma_gamma(gam, x, y, cx, cy, prm.mu_2)
+    if sg.f == 0.0:
+        return None
+    inside = r_conjunction_polygon(x, y, m.inner, m.inner_normals, prm.p)
+    beta = Jet(-inside.f, -inside.fx, -inside.fy, -inside.fxx, -inside.fxy, -inside.fyy)
+    sb = sigma_beta(beta, prm.epsilon, prm.mu_1)
+    if sb.f == 0.0:
+        return None
+    s = blend(sb, sg)
+    if s.f == 0.0 and s.fx == 0.0 and s.fy == 0.0:
+        return None
+    wx = x - cx
+    wy = y - cy
+    if m.kind == _DISK:
+        d2 = wx * wx + wy * wy
+        d = math.sqrt(d2)
+        R = m.radius
+        nu = R / d
+        d3 = d2 * d
+        d5 = d3 * d2
+        nux = -R * wx / d3
+        nuy = -R * wy / d3
+        nuxx = 3.0 * R * wx * wx / d5 - R / d3
+        nuxy = 3.0 * R * wx * wy / d5
+        nuyy = 3.0 * R * wy * wy / d5 - R / d3
+    else:
+        nx, ny = float(m.edge_normal[0]), float(m.edge_normal[1])
+        k = m.edge_offset
+        qn = nx * wx + ny * wy
+        if qn <= 0.0:
+            return None
+        nu = k / qn
+        c1 = -k / (qn * qn)
+        c2 = 2.0 * k / (qn * qn * qn)
+        nux = c1 * nx
+        nuy = c1 * ny
+        nuxx = c2 * nx * nx
+        nuxy = c2 * nx * ny
+        nuyy = c2 * ny * ny
+    n1 = nu - 1.0
+    S = s.f * n1
+    Sx = n1 * s.fx + s.f * nux
+    Sy = n1 * s.fy + s.f * nuy
+    Sxx = n1 * s.fxx + 2.0 * nux * s.fx + s.f * nuxx
+    Sxy = n1 * s.fxy + nux * s.fy + nuy * s.fx + s.f * nuxy
+    Syy = n1 * s.fyy + 2.0 * nuy * s.fy + s.f * nuyy
+    J = np.array([[1.0 + S + wx * Sx, wx * Sy], [wy * Sx, 1.0 + S + wy * Sy]])
+    # H[i, j, k] = δij S_k + δik S_j + w_i S_jk
+    H = np.array(
+        [
+            [[2.0 * Sx + wx * Sxx, Sy + wx * Sxy], [Sy + wx * Sxy, wx * Syy]],
+            [[wy * Sxx, Sx + wy * Sxy], [Sx + wy * Sxy, 2.0 * Sy + wy * Syy]],
+        ]
+    )
+    return x + S * wx, y + S * wy, J, H
+
+
+# ---------------------------------------------------------------------------------------- building
+
+
+def _as_polygon(g: object, what: str) -> BaseGeometry:
+    if isinstance(g, BaseGeometry):
+        geom = g
+    elif hasattr(g, "geometry"):
+        geom = g.geometry
+    else:
+        try:
+            geom = Polygon(np.asarray(g, dtype=float))
+        except Exception as exc:
+            raise GeometryError(f"{what}: expected a shapely Polygon or an (n, 2) vertex array") from exc
+    if geom.is_empty or not geom.is_valid:
+        raise GeometryError(f"{what}: polygon is empty or invalid (self-intersecting?); fix its vertices")
+    return geom
+
+
+def _box(v: np.ndarray) -> tuple[float, float, float, float]:
+    return (float(v[:, 0].min()), float(v[:, 1].min()), float(v[:, 0].max()), float(v[:, 1].max()))
+
+
+def _ray_limit(origin: np.ndarray, u: np.ndarray, points: np.ndarray, normals: np.ndarray) -> float:
+    """Largest t with ``n·(origin + t u − a) ≥ 0`` for every half-plane ``(a, n)``."""
+    s = np.einsum("ij,ij->i", origin - points, normals)
+    rate = normals @ u
+    neg = rate < -1e-14
+    if not neg.any():
+        return math.inf
+    return float(np.min(np.maximum(s[neg], 0.0) / -rate[neg]))
+
+
+def _adjacent_halfplanes(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Half-planes of the piece's edges next to the shared edge v0→v1 (skipping collinear ones)."""
+    n = inward_normals(v)
+    m = len(v)
+    n0 = n[0]
+    pts, nrm = [], []
+    for k in range(m - 1, 0, -1):  # edges ending at v0, going backwards
+        if abs(n[k, 0] * n0[1] - n[k, 1] * n0[0]) > 1e-9:
+            pts.append(v[k])
+            nrm.append(n[k])
+            break
+    for k in range(1, m):  # edges starting at v1
+        if abs(n[k, 0] * n0[1] - n[k, 1] * n0[0]) > 1e-9:
+            pts.append(v[k])
+            nrm.append(n[k])
+            break
+    return np.array(pts).reshape(-1, 2), np.array(nrm).reshape(-1, 2)
+
+
+def _buffer_vertices(v: np.ndarray, distance: float) -> np.ndarray:
+    poly = Polygon(v).buffer(distance, quad_segs=2, join_style="round")
+    return ccw_vertices(poly)
+
+
+def _finish_collar(
+    collar: np.ndarray,
+    inner: np.ndarray,
+    conflicts: Sequence[np.ndarray],
+    free_ws: np.ndarray,
+    scale: float,
+    what: str,
+) -> np.ndarray:
+    fn = inward_normals(free_ws)
+    for k in range(len(free_ws)):
+        collar = clip_halfplane(collar, free_ws[k], fn[k])
+    tol = 1e-9 * scale
+    for other in conflicts:
+        clipped = collar
+        on = inward_normals(other)
+        for k in range(len(other)):
+            clipped = clip_halfplane(clipped, other[k], on[k])
+            if len(clipped) == 0:
+                break
+        if polygon_area(clipped) <= 1e-10 * scale * scale:
+            continue
+        cuts = separating_halfplane(inner, other, tol)
+        if not cuts:
+            raise GeometryError(
+                f"{what}: a convex piece overlaps another mapped obstacle; the mapped polygons must be "
+                "disjoint after dilation by the robot radius"
+            )
+        best = max((clip_halfplane(collar, a, n) for a, n in cuts), key=polygon_area)
+        collar = best
+    if polygon_area(collar) <= 0:
+        raise GeometryError(f"{what}: empty collar; separate the mapped obstacles further")
+    return collar
+
+
+def _make_map(
+    kind: int,
+    center: np.ndarray,
+    radius: float,
+    edge_normal: np.ndarray,
+    edge_offset: float,
+    inner: np.ndarray,
+    collar: np.ndarray,
+) -> PurgingMap:
+    return PurgingMap(
+        kind=kind,
+        center=np.asarray(center, dtype=float),
+        radius=float(radius),
+        edge_normal=np.asarray(edge_normal, dtype=float),
+        edge_offset=float(edge_offset),
+        inner=np.ascontiguousarray(inner),
+        inner_normals=inward_normals(inner),
+        collar=np.ascontiguousarray(collar),
+        collar_normals=inward_normals(collar),
+        collar_box=_box(collar),
+    )
+
+
+def _edge_purge(
+    v: np.ndarray,
+    parent: np.ndarray | None,
+    conflicts: Sequence[np.ndarray],
+    free_ws: np.ndarray,
+    prm: DiffeoParams,
+    scale: float,
+    what: str,
+) -> PurgingMap:
+    """Purge the piece ``v`` (shared edge v0→v1) into its parent, or onto the boundary if None."""
+    v0, v1 = v[0], v[1]
+    n_e = inward_normals(v)[0]
+    mid = 0.5 * (v0 + v1)
+    edge_len = float(np.linalg.norm(v1 - v0))
+    adj_pts, adj_nrm = _adjacent_halfplanes(v)
+    if parent is not None:
+        far = v[int(np.argmax((v - v0) @ n_e))]
+        u = mid - far
+        u = u / np.linalg.norm(u)
+        pts = np.vstack([parent, adj_pts])
+        nrm = np.vstack([inward_normals(parent), adj_nrm])
+        t_max = _ray_limit(mid, u, pts, nrm)
+        t = 0.5 * t_max
+    else:
+        u = -n_e
+        t_max = _ray_limit(mid, u, adj_pts, adj_nrm)
+        t = min(0.5 * t_max, edge_len)
+    if not (t > 1e-9 * scale) or not math.isfinite(t):
+        raise GeometryError(f"{what}: no room for the purging centre; the convex piece is degenerate")
+    c = mid + t * u
+    inner = np.vstack([v0, c, v[1:]])
+    k = float(n_e @ (v0 - c))
+    cone = inward_normals(inner)
+    collar = _buffer_vertices(inner, prm.varepsilon)
+    collar = clip_halfplane(collar, c, cone[0])
+    collar = clip_halfplane(collar, c, cone[1])
+    collar = _finish_collar(collar, inner, conflicts, free_ws, scale, what)
+    return _make_map(_EDGE, c, 0.0, n_e, k, inner, collar)
+
+
+def _disk_map(
+    v: np.ndarray, conflicts: Sequence[np.ndarray], free_ws: np.ndarray, prm: DiffeoParams, scale: float, what: str
+) -> PurgingMap:
+    c = v.mean(axis=0)
+    dist = float(np.min(np.einsum("ij,ij->i", c - v, inward_normals(v))))
+    if not dist > 0:
+        raise GeometryError(f"{what}: the root piece is degenerate (its vertex mean is on its boundary)")
+    collar = _buffer_vertices(v, prm.varepsilon)
+    collar = _finish_collar(collar, v, conflicts, free_ws, scale, what)
+    return _make_map(_DISK, c, 0.8 * dist, np.zeros(2), 0.0, v, collar)
+
+
+def _boundary_edges(v: np.ndarray, boundary: BaseGeometry, tol: float) -> list[tuple[int, float]]:
+    out = []
+    for k in range(len(v)):
+        a, b = v[k], v[(k + 1) % len(v)]
+        pts = shapely.points(np.array([a, b, 0.5 * (a + b)]))
+        if np.all(shapely.distance(pts, boundary) < tol):
+            out.append((k, float(np.linalg.norm(b - a))))
+    return out
+
+
+def build_diffeomorphism(
+    workspace: object,
+    obstacles: Sequence[object],
+    robot_radius: float,
+    params: DiffeoParams | None = None,
+) -> Diffeomorphism:
+    """Build h for the mapped ``obstacles`` (polygons, undilated) in ``workspace`` (a polygon)."""
+    prm = params or DiffeoParams()
+    if not (isinstance(robot_radius, (int, float)) and math.isfinite(robot_radius) and robot_radius >= 0):
+        raise GeometryError(f"robot_radius must be a finite non-negative number, got {robot_radius!r}")
+    ws = _as_polygon(getattr(workspace, "boundary_geometry", workspace), "workspace")
+    hull = ws.convex_hull
+    free_poly = hull.buffer(-robot_radius, join_style="mitre") if robot_radius > 0 else hull
+    if free_poly.is_empty or free_poly.geom_type != "Polygon":
+        raise GeometryError("the workspace is too small for the robot radius")
+    free_ws = ccw_vertices(free_poly)
+    scale = float(max(free_poly.bounds[2] - free_poly.bounds[0], free_poly.bounds[3] - free_poly.bounds[1]))
+    geoms: list[BaseGeometry] = []
+    for k, o in enumerate(obstacles):
+        geoms.append(_as_polygon(o, f"mapped obstacle {k}"))
+    pockets = [g for g in shapely.get_parts(hull.difference(ws)) if g.area > 1e-12 * scale * scale]
+    dilated = [
+        g.buffer(robot_radius, join_style="mitre", mitre_limit=2.0) if robot_radius > 0 else g
+        for g in [*geoms, *pockets]
+    ]
+    if dilated:
+        union = shapely.unary_union(dilated).intersection(free_poly)
+        parts = [g for g in shapely.get_parts(union) if g.geom_type == "Polygon" and g.area > 1e-10 * scale**2]
+    else:
+        parts = []
+    tol = 1e-7 * scale
+    trees = []
+    for idx, part in enumerate(parts):
+        if len(part.interiors) > 0:
+            logger.warning("mapped obstacle %d encloses free space; its holes are filled", idx)
+            part = Polygon(part.exterior)
+        pieces = convex_decomposition(part)
+        touches = part.distance(free_poly.exterior) < tol
+        root = None
+        if touches:
+            best = (-1.0, -1, -1)
+            touching = 0
+            for pid, pv in enumerate(pieces):
+                edges = _boundary_edges(pv, free_poly.exterior, tol)
+                if edges:
+                    touching += 1
+                for k, length in edges:
+                    if length > best[0]:
+                        best = (length, pid, k)
+            if best[1] < 0:
+                touches = False  # touches at a vertex only: treat it as interior
+            else:
+                root = best[1]
+                pieces[root] = np.roll(pieces[root], -best[2], axis=0)
+                if touching > 1:
+                    logger.warning(
+                        "mapped obstacle %d touches the workspace boundary with %d convex pieces; only the "
+                        "root is purged onto the boundary, the model space may have a dent there",
+                        idx,
+                        touching,
+                    )
+        trees.append((part, build_piece_tree(pieces, root=root), touches))
+    out = []
+    for idx, (part, tree, touches) in enumerate(trees):
+        others = [p.vertices for j, (_, t, _) in enumerate(trees) if j != idx for p in t.pieces]
+        maps = []
+        order = tree.purge_order
+        disk_c: np.ndarray | None = None
+        disk_r: float | None = None
+        for pos, pid in enumerate(order):
+            piece: ConvexPiece = tree.pieces[pid]
+            later = [tree.pieces[q].vertices for q in order[pos + 1 :] if q != piece.parent]
+            what = f"mapped obstacle {idx}, piece {pid}"
+            if piece.parent >= 0:
+                m = _edge_purge(piece.vertices, tree.pieces[piece.parent].vertices, later + others,
+                                free_ws, prm, scale, what)
+            elif touches:
+                m = _edge_purge(piece.vertices, None, others, free_ws, prm, scale, what)
+            else:
+                m = _disk_map(piece.vertices, others, free_ws, prm, scale, what)
+                disk_c, disk_r = m.center, m.radius
+            maps.append(m)
+        boxes = np.array([m.collar_box for m in maps])
+        box = (float(boxes[:, 0].min()), float(boxes[:, 1].min()), float(boxes[:, 2].max()), float(boxes[:, 3].max()))
+        out.append(PolygonDiffeo(part, tuple(maps), box, touches, disk_c, disk_r))
+    return Diffeomorphism(tuple(out), free_ws, float(robot_radius), prm)
+
+
+class DiffeomorphismCache:
+    """Rebuilds h only when the map (workspace, mapped polygons, radius, parameters) changes.
+
+    Keeps the ``capacity`` most recently used maps (a robot alternates between its own radius and the
+    radius of the disk that holds it and an object).
+    """
+
+    def __init__(self, capacity: int = 4) -> None:
+        if capacity < 1:
+            raise GeometryError("cache capacity must be at least 1")
+        self._capacity = capacity
+        self._store: OrderedDict[tuple, Diffeomorphism] = OrderedDict()
+        self.builds = 0
+
+    @staticmethod
+    def _key(workspace: object, obstacles: Sequence[object], radius: float, params: DiffeoParams) -> tuple:
+        ws = _as_polygon(getattr(workspace, "boundary_geometry", workspace), "workspace")
+        geoms = tuple(sorted(shapely.to_wkb(_as_polygon(o, "mapped obstacle")) for o in obstacles))
+        return (shapely.to_wkb(ws), geoms, float(radius), params)
+
+    def get(
+        self, workspace: object, obstacles: Sequence[object], robot_radius: float, params: DiffeoParams
+    ) -> Diffeomorphism:
+        key = self._key(workspace, obstacles, robot_radius, params)
+        hit = self._store.get(key)
+        if hit is not None:
+            self._store.move_to_end(key)
+            return hit
+        diffeo = build_diffeomorphism(workspace, obstacles, robot_radius, params)
+        self.builds += 1
+        self._store[key] = diffeo
+        if len(self._store) > self._capacity:
+            self._store.popitem(last=False)
+        return diffeo
