@@ -4,8 +4,9 @@ Visibility of object ``i`` from waypoint ``w`` is judged at the mean ``μ_i`` ag
 set (known + sensed).  With ``V = diag(vis_i I₂)`` and ``S = diag(s_i² I₂)``, ``s_i = σ0 + κ‖μ_i − w‖``,
 the covariance after measuring from ``w`` is the Kalman update with ``H = V``:
 
-    ξ(w, Σ) = Σ − Σ V (V Σ V + S)⁻¹ V Σ.
+    ξ(w, Σ) = Σ − Σ V (V Σ V + S)⁻¹ V Σ,
 
+computed as one rank-2 update per visible object (readings of different objects are independent).
 Invisible objects contribute nothing (their rows of ``V`` vanish).  For a block-diagonal covariance each
 2×2 block updates on its own: ``ξ_i = s² Σ_i (Σ_i + s² I)⁻¹`` with a closed-form 2×2 inverse, which is
 what the tree planner calls in its inner loop (:func:`riccati_map_blocks`).  The mean does not change.
@@ -47,12 +48,21 @@ def riccati_map(
     if not np.all(np.isfinite(cov)):
         raise BeliefError("covariances must be finite")
     s2, vis = _noise_and_visibility(w, mu, camera, sight)
-    v = np.repeat(vis.astype(float), 2, axis=1)  # (n, 2N)
-    s = np.repeat(s2, 2, axis=1)
-    sigma_v = cov * v[:, None, :]  # Σ V
-    inner = v[:, :, None] * sigma_v + np.eye(2 * n_obj)[None] * s[:, :, None]  # V Σ V + S
-    correction = sigma_v @ np.linalg.solve(inner, np.swapaxes(sigma_v, 1, 2))
-    out = cov - correction
+    out = np.array(cov)
+    # Sequential rank-2 updates, one object at a time (equal to the batch formula because the readings
+    # of different objects are independent):  Σ ← Σ − Σ[:, i] (Σ_ii + s_i² I)⁻¹ Σ[i, :].
+    for i in range(n_obj):
+        if not np.any(vis[:, i]):
+            continue
+        sl = slice(2 * i, 2 * i + 2)
+        block = out[:, sl, sl]
+        a, b, c = block[:, 0, 0] + s2[:, i], 0.5 * (block[:, 0, 1] + block[:, 1, 0]), block[:, 1, 1] + s2[:, i]
+        det = a * c - b * b
+        inv = np.empty((n, 2, 2))
+        inv[:, 0, 0], inv[:, 0, 1], inv[:, 1, 0], inv[:, 1, 1] = c / det, -b / det, -b / det, a / det
+        inv *= vis[:, i, None, None]
+        cols = out[:, :, sl]  # Σ[:, i], shape (n, 2N, 2)
+        out -= cols @ inv @ np.swapaxes(cols, 1, 2)
     return 0.5 * (out + np.swapaxes(out, 1, 2))
 
 
