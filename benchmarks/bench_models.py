@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +17,10 @@ from shapely.geometry import MultiPoint
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _report import markdown_table, run_header, write_csv, write_markdown  # noqa: E402
+from _report import markdown_table, run_header, write_csv, write_markdown
 
-from rip_opt.belief import Belief, Camera, riccati_map, riccati_map_blocks  # noqa: E402
-from rip_opt.world import PolygonObstacle, SightChecker, Workspace  # noqa: E402
+from rip_opt.belief import Belief, Camera, riccati_map, riccati_map_blocks
+from rip_opt.world import PolygonObstacle, SightChecker, Workspace
 
 
 def random_polygons(rng: np.random.Generator, count: int) -> list[PolygonObstacle]:
@@ -61,9 +62,9 @@ def main(argv: list[str] | None = None) -> int:
         waypoints = rng.uniform(0, 20, (batch, 2))
         blocks = np.broadcast_to(belief.blocks(), (batch, n_obj, 2, 2)).copy()
         for label, fn, use_sight in (
-            ("riccati_blocks", lambda: riccati_map_blocks(waypoints, blocks, belief.mean, camera), False),
-            ("riccati_blocks_los20", lambda: riccati_map_blocks(waypoints, blocks, belief.mean, camera, sight), True),
-            ("riccati_joint", lambda: riccati_map(waypoints[: batch // 4], belief.covariance, belief.mean, camera),
+            ("riccati_blocks", partial(riccati_map_blocks, waypoints, blocks, belief.mean, camera), False),
+            ("riccati_blocks_los20", partial(riccati_map_blocks, waypoints, blocks, belief.mean, camera, sight), True),
+            ("riccati_joint", partial(riccati_map, waypoints[: batch // 4], belief.covariance, belief.mean, camera),
              False),
         ):
             count = batch // 4 if label == "riccati_joint" else batch

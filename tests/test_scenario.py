@@ -47,7 +47,7 @@ def test_load_from_path(tmp_path) -> None:
     assert load_scenario(path).workspace.bounds == (0.0, 0.0, 10.0, 8.0)
     with pytest.raises(ScenarioError, match="does not exist"):
         load_scenario(tmp_path / "missing.toml")
-    with pytest.raises(ScenarioError, match="unknown scenario 'nope'.*front"):
+    with pytest.raises(ScenarioError, match=r"unknown scenario 'nope'.*front"):
         load_scenario("nope")
 
 
