@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from rip_opt.errors import ParameterError
@@ -11,11 +12,24 @@ from rip_opt.errors import ParameterError
 class TreePlannerParams:
     """Parameters of :class:`rip_opt.InformativeTreePlanner`.
 
-    ``n_headings`` headings of length ``step`` plus an optional "stay" input form the input set U;
-    ``p_v``/``p_u`` are the biases of the sampling densities f_V and f_U (both < 1, which is what
-    probabilistic completeness rests on); the run stops after ``max_iterations`` or
-    ``time_budget`` seconds, whichever comes first; ``epsilon`` is the localisation threshold on
-    ``det Σ_i``; ``grid`` is the cell size that groups nodes into the sets V_k (default: step / 2).
+    Input set U: ``n_headings`` headings ``2πj / n_headings`` (j = 0…n−1) of length ``step``, plus the
+    zero move "stay" when ``include_stay`` (another measurement from the same spot).  ``inputs``, when
+    given, replaces the headings by an explicit list of moves ``[[dx, dy], ...]`` (``include_stay``
+    still adds the zero move if it is not in the list).
+
+    Sampling: ``p_v``/``p_u`` are the biases of the densities f_V and f_U (both < 1, which is what
+    probabilistic completeness rests on); ``grid`` is the cell size that groups nodes into the sets
+    V_k (default ``step / 2``).
+
+    Budget: the run stops after ``max_iterations`` set expansions or ``time_budget`` seconds,
+    whichever comes first, or at the first feasible node when ``stop_at_first``, or when the tree
+    holds ``max_nodes`` nodes.  ``max_depth`` caps the horizon F (number of moves; ``None`` = no cap).
+
+    ``epsilon`` is the localisation threshold on ``det Σ_i``; ``seed`` seeds the sampling.
+    ``objects_as_obstacles`` keeps the robot's waypoints and edges off the disks of the movable
+    objects placed at their means (DESIGN §3: objects are obstacles while not held).
+    ``grasp_samples`` is the number of points on the grasp circle searched when the nearest point of
+    the circle is blocked.
     """
 
     n_headings: int = 16
@@ -29,12 +43,17 @@ class TreePlannerParams:
     seed: int = 0
     grid: float | None = None
     stop_at_first: bool = False
+    max_depth: int | None = None
+    max_nodes: int = 200_000
+    inputs: tuple[tuple[float, float], ...] | None = None
+    objects_as_obstacles: bool = True
+    grasp_samples: int = 720
 
     def __post_init__(self) -> None:
         if self.n_headings < 1:
             raise ParameterError("n_headings must be at least 1")
-        if not self.step > 0:
-            raise ParameterError("step must be positive")
+        if not (math.isfinite(self.step) and self.step > 0):
+            raise ParameterError("step must be positive and finite")
         for name in ("p_v", "p_u"):
             value = getattr(self, name)
             if not 0.0 <= value < 1.0:
@@ -45,5 +64,24 @@ class TreePlannerParams:
             raise ParameterError("time_budget must be positive (seconds)")
         if not self.epsilon > 0:
             raise ParameterError("epsilon must be positive")
-        if self.grid is not None and not self.grid > 0:
+        if self.grid is not None and not (math.isfinite(self.grid) and self.grid > 0):
             raise ParameterError("grid must be positive")
+        if self.max_depth is not None and self.max_depth < 0:
+            raise ParameterError("max_depth must be non-negative (or omitted for no cap)")
+        if self.max_nodes < 1:
+            raise ParameterError("max_nodes must be at least 1")
+        if self.grasp_samples < 8:
+            raise ParameterError("grasp_samples must be at least 8")
+        if self.inputs is not None:
+            if len(self.inputs) == 0:
+                raise ParameterError("inputs must hold at least one move [dx, dy]")
+            for k, move in enumerate(self.inputs):
+                if len(move) != 2 or not all(math.isfinite(float(c)) for c in move):
+                    raise ParameterError(f"inputs[{k}] must be a finite move [dx, dy], got {move!r}")
+            if len({(float(a), float(b)) for a, b in self.inputs}) != len(self.inputs):
+                raise ParameterError("inputs must not repeat a move")
+
+    @property
+    def cell_size(self) -> float:
+        """The grid cell size that groups nodes into the sets V_k."""
+        return self.grid if self.grid is not None else self.step / 2.0

@@ -1,0 +1,183 @@
+"""The informative plan record and the tree it came from (DESIGN §5).
+
+Indexing (the paper's eq. Prob1): the waypoints are ``w(0..F)`` with ``w(0) = x0``; the robot measures
+at every waypoint, and the measurement at ``w(k)`` turns ``Σ(k)`` into ``Σ(k+1) = ξ(w(k), Σ(k))``.
+So every per-``k`` covariance array has ``F + 2`` entries, ``k = 0..F+1``: entry 0 is the prior, entry
+``k + 1`` the covariance after measuring at ``w(k)``.  The cost is ``J = Σ_{k=0}^{F} det Σ_i(k+1)``
+(:func:`rip_opt.informative.evaluation.path_cost`) and the plan is feasible iff
+``det Σ_i(F+1) ≤ ε``.  The grasp point ``x*`` is appended after ``w(F)``; no measurement is counted
+there.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class PlanStatus(str, enum.Enum):
+    """Outcome of a planning call."""
+
+    SUCCESS = "success"
+    """A path with ``det Σ_i(F+1) ≤ ε`` and a collision-free grasp point."""
+    NO_INFORMATIVE_PATH = "no_informative_path"
+    """No node of the tree reached ``det Σ_i ≤ ε`` within the budget."""
+    NO_GRASP_POINT = "no_grasp_point"
+    """An informative path exists, but no point of the grasp circle ``r + ρ_i`` around ``μ_i`` is free."""
+
+
+def _frozen_array(value: object, dtype: type = float) -> np.ndarray:
+    arr: np.ndarray = np.array(value, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class PlannerTree:
+    """The tree a planning run grew, as flat arrays (node 0 is the root, ``parents[0] = -1``).
+
+    ``dets[n]`` is ``det Σ_i`` after the measurement at node ``n``'s position and ``costs[n]`` the
+    cost of the path from the root to ``n`` (same definition as :attr:`InformativePlan.cost`).
+    """
+
+    positions: np.ndarray
+    parents: np.ndarray
+    depths: np.ndarray
+    costs: np.ndarray
+    dets: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "positions", _frozen_array(self.positions).reshape(-1, 2))
+        n = self.positions.shape[0]
+        for name, dtype in (("parents", np.int64), ("depths", np.int64), ("costs", float), ("dets", float)):
+            arr = _frozen_array(getattr(self, name), dtype)
+            if arr.shape != (n,):
+                raise ValueError(f"PlannerTree.{name} must have shape ({n},), got {arr.shape}")
+            object.__setattr__(self, name, arr)
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.positions.shape[0])
+
+    def edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end points ``(E, 2)`` of every edge parent → child."""
+        child = np.flatnonzero(self.parents >= 0)
+        return self.positions[self.parents[child]], self.positions[child]
+
+
+@dataclass(frozen=True, eq=False)
+class InformativePlan:
+    """Waypoints that localise ``object_id`` and the grasp point, with their offline statistics.
+
+    Arrays (read-only), ``F`` = horizon = number of moves:
+
+    * ``waypoints`` ``(F+1, 2)``, ``waypoints[0]`` = start;
+    * ``offline_means`` ``(F+2, N, 2)`` (the prior mean at every ``k``: the offline mean never moves);
+    * ``offline_covariances`` ``(F+2, 2N, 2N)`` joint covariances, ``target_covariances`` ``(F+2, 2, 2)``
+      the target's marginal, ``dets`` ``(F+2,)`` its determinants, indexed as in the module docstring;
+    * ``history`` ``(h, 3)``: rows ``(iteration, seconds, cost)`` each time the best cost improved
+      (the anytime curve).
+
+    ``cost = Σ_{k=0}^{F} det Σ_i(k+1)``, ``log_det_cost = Σ_{k=0}^{F} log det Σ_i(k+1)``.  When the
+    status is ``NO_INFORMATIVE_PATH`` the waypoints are the tree's most informative branch (the node
+    with the smallest ``det Σ_i``) for information only; ``succeeded`` is then false.
+    """
+
+    object_id: str
+    object_index: int
+    waypoints: np.ndarray
+    grasp_point: np.ndarray | None
+    offline_means: np.ndarray
+    offline_covariances: np.ndarray
+    target_covariances: np.ndarray
+    dets: np.ndarray
+    cost: float
+    log_det_cost: float
+    epsilon: float
+    status: PlanStatus
+    iterations: int = 0
+    nodes: int = 0
+    expansions: int = 0
+    time: float = 0.0
+    time_to_first: float | None = None
+    seed: int = 0
+    stop_reason: str = ""
+    history: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    tree: PlannerTree | None = None
+    source: str = "tree"
+    refinement_info: Mapping[str, object] | None = None
+
+    def __post_init__(self) -> None:
+        w = _frozen_array(self.waypoints).reshape(-1, 2)
+        horizon = w.shape[0] - 1
+        if horizon < 0:
+            raise ValueError("InformativePlan needs at least the start waypoint")
+        object.__setattr__(self, "waypoints", w)
+        if self.grasp_point is not None:
+            g = _frozen_array(self.grasp_point).reshape(2)
+            object.__setattr__(self, "grasp_point", g)
+        expected = {
+            "offline_means": (horizon + 2, None, 2),
+            "offline_covariances": (horizon + 2, None, None),
+            "target_covariances": (horizon + 2, 2, 2),
+            "dets": (horizon + 2,),
+        }
+        for name, shape in expected.items():
+            arr = _frozen_array(getattr(self, name))
+            if arr.ndim != len(shape) or any(s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)):
+                raise ValueError(f"InformativePlan.{name} must have shape {shape} (None = any), got {arr.shape}")
+            object.__setattr__(self, name, arr)
+        n_obj = self.offline_means.shape[1]
+        if self.offline_covariances.shape[1:] != (2 * n_obj, 2 * n_obj):
+            raise ValueError("InformativePlan.offline_covariances must be (F+2, 2N, 2N) for the N objects of the means")
+        object.__setattr__(self, "history", _frozen_array(self.history).reshape(-1, 3))
+        object.__setattr__(self, "status", PlanStatus(self.status))
+        if self.refinement_info is not None:
+            object.__setattr__(self, "refinement_info", dict(self.refinement_info))
+
+    @property
+    def succeeded(self) -> bool:
+        """True iff the status is success (localised and a grasp point exists)."""
+        return self.status is PlanStatus.SUCCESS
+
+    @property
+    def horizon(self) -> int:
+        """``F``: the number of moves (waypoints minus one)."""
+        return int(self.waypoints.shape[0] - 1)
+
+    @property
+    def final_det(self) -> float:
+        """``det Σ_i(F+1)``: the target's uncertainty after the last measurement."""
+        return float(self.dets[-1])
+
+    @property
+    def localised(self) -> bool:
+        """``det Σ_i(F+1) ≤ ε``."""
+        return self.final_det <= self.epsilon
+
+    @property
+    def path(self) -> np.ndarray:
+        """The waypoints followed by the grasp point (when there is one), ``(F+2, 2)`` or ``(F+1, 2)``."""
+        if self.grasp_point is None:
+            return self.waypoints
+        out = np.vstack([self.waypoints, self.grasp_point[None, :]])
+        out.setflags(write=False)
+        return out
+
+    @property
+    def path_length(self) -> float:
+        """Euclidean length of :attr:`path` (metres)."""
+        p = self.path
+        return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) if p.shape[0] > 1 else 0.0
+
+    def summary(self) -> str:
+        """One line: status, horizon, cost, final det, timing."""
+        first = "n/a" if self.time_to_first is None else f"{self.time_to_first:.3f} s"
+        cost = f"{self.cost:.6g}" if math.isfinite(self.cost) else "inf"
+        return (f"{self.status.value}: object {self.object_id}, F = {self.horizon}, cost J = {cost}, "
+                f"det Σ_i(F+1) = {self.final_det:.3e} (ε = {self.epsilon:.1e}), {self.iterations} iterations, "
+                f"{self.nodes} nodes, {self.time:.3f} s (first feasible {first}), seed {self.seed}")

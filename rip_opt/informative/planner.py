@@ -1,0 +1,191 @@
+"""The informative tree planner: sparse waypoints that localise one object, then the grasp point (DESIGN §5).
+
+Problem (the paper's eq. Prob1), for the object ``i`` to grasp:
+
+    min_{F, w(0..F)}  J = Σ_{k=0}^{F} det Σ_i(k+1)
+    s.t.  det Σ_i(F+1) ≤ ε,  w(k+1) = w(k) + δ(k), δ(k) ∈ U,  w(0) = x0,
+          w(k) and the segment w(k) → w(k+1) in free space (known + sensed obstacles),
+          Σ(k+1) = ξ(w(k), Σ(k))  (Riccati map, visibility judged at μ).
+
+Solved by the sampling-based tree of :mod:`rip_opt.informative.search` (anytime: the cheapest
+feasible node found within the budget), followed by the grasp point ``x*`` of
+:mod:`rip_opt.informative.grasp`.  The chosen path is re-scored on the exact model with
+:func:`rip_opt.informative.evaluation.evaluate_path`, which gives the joint offline covariances.
+
+Deterministic for a given seed whenever the iteration budget (not the clock) ends the run.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from rip_opt.belief import Belief, Camera
+from rip_opt.errors import PlanningError
+from rip_opt.informative.evaluation import evaluate_path, log_det_cost
+from rip_opt.informative.grasp import GraspCircle
+from rip_opt.informative.inputs import input_set
+from rip_opt.informative.model import build_world
+from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus
+from rip_opt.informative.search import TreeSearch
+from rip_opt.params.planner import TreePlannerParams
+from rip_opt.world.scenario import Scenario
+from rip_opt.world.shapes import Obstacle
+from rip_opt.world.workspace import Workspace
+
+logger = logging.getLogger(__name__)
+
+
+class InformativeTreePlanner:
+    """Plans informative waypoints toward an object to grasp (module docstring).
+
+    ``workspace`` gives the boundary and the known obstacles; ``sensed_obstacles`` are the obstacles
+    discovered so far (the planning map is known + sensed); ``robot_radius`` is ``r``;
+    ``object_radii`` maps each object name to ``ρ_j``.
+    """
+
+    def __init__(
+        self,
+        workspace: Workspace,
+        camera: Camera,
+        params: TreePlannerParams | None = None,
+        *,
+        robot_radius: float,
+        object_radii: Mapping[str, float],
+        sensed_obstacles: Sequence[Obstacle] = (),
+    ) -> None:
+        if not isinstance(workspace, Workspace):
+            raise PlanningError(f"workspace must be a rip_opt Workspace, got {type(workspace).__name__}")
+        if not isinstance(camera, Camera):
+            raise PlanningError(f"camera must be a rip_opt Camera, got {type(camera).__name__}")
+        if params is not None and not isinstance(params, TreePlannerParams):
+            raise PlanningError(f"params must be TreePlannerParams, got {type(params).__name__}")
+        radius = float(robot_radius)
+        if not (np.isfinite(radius) and radius >= 0):
+            raise PlanningError(f"robot_radius must be finite and non-negative, got {robot_radius}")
+        radii = {str(k): float(v) for k, v in object_radii.items()}
+        bad = {k: v for k, v in radii.items() if not (np.isfinite(v) and v > 0)}
+        if bad:
+            raise PlanningError(f"object radii must be positive and finite, got {bad}")
+        self.workspace = workspace
+        self.camera = camera
+        self.params = params if params is not None else TreePlannerParams()
+        self.robot_radius = radius
+        self.object_radii: Mapping[str, float] = radii
+        self.sensed_obstacles: tuple[Obstacle, ...] = tuple(sensed_obstacles)
+        self.inputs, self.stay_index = input_set(self.params)
+
+    @classmethod
+    def for_scenario(
+        cls,
+        scenario: Scenario,
+        params: TreePlannerParams | None = None,
+        sensed_obstacles: Sequence[Obstacle] = (),
+    ) -> InformativeTreePlanner:
+        """The planner of a scenario: its workspace, robot camera and radius, object radii, ``[planner]`` table."""
+        return cls(
+            scenario.workspace,
+            Camera.for_robot(scenario.robot),
+            params if params is not None else scenario.planner,
+            robot_radius=scenario.robot.radius,
+            object_radii={o.name: o.radius for o in scenario.objects},
+            sensed_obstacles=sensed_obstacles,
+        )
+
+    def with_obstacles(self, sensed_obstacles: Iterable[Obstacle]) -> InformativeTreePlanner:
+        """The same planner with the sensed-obstacle map replaced (for replanning)."""
+        return InformativeTreePlanner(self.workspace, self.camera, self.params, robot_radius=self.robot_radius,
+                                      object_radii=self.object_radii, sensed_obstacles=tuple(sensed_obstacles))
+
+    def plan(
+        self,
+        start: object,
+        belief: Belief,
+        object_id: str | int,
+        *,
+        seed: int | None = None,
+        return_tree: bool = False,
+    ) -> InformativePlan:
+        """Informative waypoints from ``start`` (``(x, y)`` or a pose ``(x, y, ψ)``) for ``object_id``.
+
+        ``seed`` overrides ``params.seed``; ``return_tree`` attaches the grown tree to the plan.
+        Never raises for an object that cannot be localised or grasped: the plan's status says so.
+        Raises :class:`PlanningError` for a start outside free space or malformed inputs.
+        """
+        t0 = time.perf_counter()
+        if not isinstance(belief, Belief):
+            raise PlanningError(f"belief must be a rip_opt Belief, got {type(belief).__name__}")
+        x0 = self._start(start)
+        target = belief.index(object_id)
+        name = belief.names[target]
+        params = self.params
+        run_seed = params.seed if seed is None else int(seed)
+        world = build_world(self.workspace, self.sensed_obstacles, self.robot_radius, belief, self.object_radii,
+                            target, params.objects_as_obstacles)
+        if not bool(world.tree_space.contains(x0[None, :])[0]):
+            raise PlanningError(
+                f"start {x0.tolist()} is not in free space (robot radius {self.robot_radius} must clear the "
+                "boundary, the known and sensed obstacles"
+                + (" and the object disks at their means; set objects_as_obstacles = false to ignore objects"
+                   if params.objects_as_obstacles else "") + ")")
+        contact = self.robot_radius + self.object_radii[name]
+        grasp = GraspCircle(belief.mean[target], contact, world.grasp_space, params.grasp_samples)
+        joint = not belief.is_block_diagonal
+        covariance = belief.covariance if joint else belief.marginal_cov(target)
+        search = TreeSearch(x0, covariance, np.asarray(belief.mean), target, joint, self.camera, world, params,
+                            np.asarray(self.inputs), self.stay_index, grasp, np.random.default_rng(run_seed), t0)
+        outcome = search.run()
+        if outcome.best >= 0:
+            node = outcome.best
+            status = PlanStatus.SUCCESS
+        else:
+            node = search.most_informative()
+            status = PlanStatus.NO_INFORMATIVE_PATH
+        branch = search.branch(node)
+        waypoints = search.pos[branch]
+        score = evaluate_path(waypoints, belief, target, self.camera, world.sight)
+        if not np.isclose(score.cost, search.cost[node], rtol=1e-9, atol=1e-15):
+            logger.warning("tree cost %.12g and exact re-score %.12g differ", search.cost[node], score.cost)
+        grasp_point = grasp.nearest(waypoints[-1])
+        if status is PlanStatus.SUCCESS and grasp_point is None:
+            status = PlanStatus.NO_GRASP_POINT
+        elapsed = time.perf_counter() - t0
+        tree = None
+        if return_tree:
+            n = search.n
+            tree = PlannerTree(search.pos[:n], search.parent[:n], search.depth[:n], search.cost[:n], search.det[:n])
+        n_obj = belief.n_objects
+        plan = InformativePlan(
+            object_id=name,
+            object_index=target,
+            waypoints=waypoints,
+            grasp_point=grasp_point,
+            offline_means=np.broadcast_to(belief.mean, (waypoints.shape[0] + 1, n_obj, 2)),
+            offline_covariances=score.covariances,
+            target_covariances=score.covariances[:, 2 * target:2 * target + 2, 2 * target:2 * target + 2],
+            dets=score.dets,
+            cost=score.cost,
+            log_det_cost=float(log_det_cost(score.dets)),
+            epsilon=params.epsilon,
+            status=status,
+            iterations=outcome.iterations,
+            nodes=search.n,
+            expansions=outcome.expansions,
+            time=elapsed,
+            time_to_first=outcome.time_to_first,
+            seed=run_seed,
+            stop_reason=outcome.stop_reason,
+            history=np.array(outcome.history, dtype=float).reshape(-1, 3),
+            tree=tree,
+        )
+        logger.info("%s", plan.summary())
+        return plan
+
+    def _start(self, start: object) -> np.ndarray:
+        arr = np.asarray(start, dtype=float).reshape(-1)
+        if arr.shape not in ((2,), (3,)) or not np.all(np.isfinite(arr)):
+            raise PlanningError(f"start must be a finite (x, y) or (x, y, psi), got {start!r}")
+        return np.array(arr[:2])
