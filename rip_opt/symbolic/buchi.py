@@ -1,0 +1,316 @@
+"""Büchi automaton: degeneralisation of the TGBA, simplification, and the public automaton type.
+
+Degeneralisation (LTL2BA's counter): with acceptance sets ``T_0 … T_{k-1}`` a Büchi state is a pair
+``(g, i)`` of a TGBA state and a level ``0 ≤ i ≤ k``; level ``k`` is accepting.  Taking a TGBA
+transition with acceptance sets ``A`` from level ``i`` goes to level ``next(A, i')`` with
+``i' = 0`` if ``i = k`` else ``i``, where ``next(A, j) = next(A, j + 1)`` while ``j < k`` and
+``T_j ∈ A``, else ``j`` — so one step may pass several sets.  An extra initial state has the
+transitions of every initial TGBA state from level 0.  ``k = 0`` makes every state accepting.
+
+Simplification (all language-preserving): a transition is dropped when another to the same target
+has a weaker cube; states that cannot reach an accepting cycle are removed; states with the same
+acceptance and the same transitions modulo the merge are merged (coarsest stable partition).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable, Sequence
+
+import networkx as nx
+
+from rip_opt.symbolic.generalized import TGBA
+from rip_opt.symbolic.guards import Guard, MaskCube, guard_from_masks
+from rip_opt.symbolic.sccs import nontrivial_components, strongly_connected_components
+
+BTransition = tuple[int, int, int]
+"""``(pos, neg, target)`` with cube masks over the atom list."""
+
+Letter = frozenset[str]
+
+
+def _prune_same_target(ts: Iterable[BTransition]) -> list[BTransition]:
+    """Drop ``(p, n, q)`` when another ``(p', n', q)`` has ``p' ⊆ p`` and ``n' ⊆ n``."""
+    ordered = sorted(set(ts), key=lambda t: (t[0].bit_count() + t[1].bit_count(), t))
+    kept: list[BTransition] = []
+    for pos, neg, to in ordered:
+        if not any(q == to and (p & ~pos) == 0 and (n & ~neg) == 0 for p, n, q in kept):
+            kept.append((pos, neg, to))
+    return kept
+
+
+def degeneralise(tgba: TGBA) -> tuple[list[list[BTransition]], list[bool]]:
+    """Counter degeneralisation; state 0 is the initial state.  Returns (transitions, accepting)."""
+    k = tgba.n_sets
+
+    def level_after(acc: int, level: int) -> int:
+        j = 0 if level == k else level
+        while j < k and (acc >> j) & 1:
+            j += 1
+        return j
+
+    index: dict[tuple[int, int], int] = {(-1, 0): 0}
+    keys: list[tuple[int, int]] = [(-1, 0)]
+    trans: list[list[BTransition]] = []
+    done = 0
+    while done < len(keys):
+        g, level = keys[done]
+        sources = tgba.initial if g == -1 else (g,)
+        row = []
+        for source in sources:
+            for pos, neg, to, acc in tgba.transitions[source]:
+                key = (to, level_after(acc, level))
+                if key not in index:
+                    index[key] = len(keys)
+                    keys.append(key)
+                row.append((pos, neg, index[key]))
+        trans.append(_prune_same_target(row))
+        done += 1
+    accepting = [level == k for _, level in keys]
+    accepting[0] = k == 0
+    return trans, accepting
+
+
+def _restrict(
+    trans: list[list[BTransition]], accepting: list[bool], keep: Sequence[int]
+) -> tuple[list[list[BTransition]], list[bool]]:
+    """The sub-automaton on ``keep`` (``keep[0]`` becomes state 0), transitions outside dropped."""
+    renumber = {old: new for new, old in enumerate(keep)}
+    new_trans = [[(p, n, renumber[q]) for p, n, q in trans[old] if q in renumber] for old in keep]
+    return new_trans, [accepting[old] for old in keep]
+
+
+def _useful_states(trans: list[list[BTransition]], accepting: list[bool]) -> list[int]:
+    """State 0 and every state reachable from it that can reach an accepting state on a cycle."""
+    succ = [[q for _, _, q in ts] for ts in trans]
+    component = strongly_connected_components(succ)
+    cyclic = nontrivial_components(succ, component)
+    good = {s for s in range(len(trans)) if accepting[s] and component[s] in cyclic}
+    pred: list[list[int]] = [[] for _ in trans]
+    for s, targets in enumerate(succ):
+        for q in targets:
+            pred[q].append(s)
+    co_reach = set(good)
+    queue = deque(good)
+    while queue:
+        s = queue.popleft()
+        for r in pred[s]:
+            if r not in co_reach:
+                co_reach.add(r)
+                queue.append(r)
+    order = [0]
+    seen = {0}
+    queue = deque([0])
+    while queue:
+        s = queue.popleft()
+        for q in succ[s]:
+            if q in co_reach and q not in seen:
+                seen.add(q)
+                order.append(q)
+                queue.append(q)
+    return order
+
+
+def _merge_bisimilar(
+    trans: list[list[BTransition]], accepting: list[bool]
+) -> tuple[list[list[BTransition]], list[bool], bool]:
+    """Quotient by the coarsest partition respecting acceptance and transitions (state 0 stays 0)."""
+    n = len(trans)
+    block = [1 if accepting[s] else 0 for s in range(n)]
+    n_blocks = len(set(block))
+    while True:
+        signatures: dict[tuple[bool, frozenset[BTransition]], int] = {}
+        new_block = []
+        for s in range(n):
+            moved = frozenset(_prune_same_target((p, ng, block[q]) for p, ng, q in trans[s]))
+            new_block.append(signatures.setdefault((accepting[s], moved), len(signatures)))
+        stable = len(signatures) == n_blocks
+        block, n_blocks = new_block, len(signatures)
+        if stable:
+            break
+    # renumber blocks with the initial state's block first, in BFS order of representatives
+    representative: dict[int, int] = {}
+    for s in range(n):
+        representative.setdefault(block[s], s)
+    n_blocks = len(representative)
+    if n_blocks == n:
+        return trans, accepting, False
+    order = sorted(representative, key=lambda b: (b != block[0], representative[b]))
+    renumber = {b: i for i, b in enumerate(order)}
+    merged: list[list[BTransition]] = []
+    merged_acc: list[bool] = []
+    for b in order:
+        rep = representative[b]
+        merged.append(_prune_same_target((p, ng, renumber[block[q]]) for p, ng, q in trans[rep]))
+        merged_acc.append(accepting[rep])
+    return merged, merged_acc, True
+
+
+def _merge_acyclic_twins(
+    trans: list[list[BTransition]], accepting: list[bool]
+) -> tuple[list[list[BTransition]], list[bool], bool]:
+    """Merge a state on no cycle into another state with exactly the same transitions.
+
+    A run visits a state ``s`` on no cycle at most once, so its acceptance never matters; if ``t``
+    has the transitions of ``s``, redirecting the edges into ``s`` to ``t`` keeps the language.
+    """
+    succ = [[q for _, _, q in ts] for ts in trans]
+    component = strongly_connected_components(succ)
+    cyclic = nontrivial_components(succ, component)
+    moves = [frozenset(ts) for ts in trans]
+    owner: dict[frozenset[BTransition], int] = {}
+    for s in range(len(trans)):
+        if component[s] in cyclic:
+            owner.setdefault(moves[s], s)
+    for s in range(len(trans)):
+        if component[s] not in cyclic:
+            twin = owner.get(moves[s])
+            if twin is not None:
+                new_trans, new_accepting = _redirect(trans, accepting, s, twin)
+                return new_trans, new_accepting, True
+            owner.setdefault(moves[s], s)
+    return trans, accepting, False
+
+
+def _redirect(
+    trans: list[list[BTransition]], accepting: list[bool], gone: int, into: int
+) -> tuple[list[list[BTransition]], list[bool]]:
+    """Remove state ``gone``, sending its incoming edges to ``into`` (``into`` is initial if ``gone`` was)."""
+    keep = [s for s in range(len(trans)) if s != gone]
+    if gone == 0:
+        keep.remove(into)
+        keep.insert(0, into)
+    renumber = {old: new for new, old in enumerate(keep)}
+    renumber[gone] = renumber[into]
+    new_trans = [_prune_same_target((p, n, renumber[q]) for p, n, q in trans[old]) for old in keep]
+    return new_trans, [accepting[old] for old in keep]
+
+
+def simplify_buchi(
+    trans: list[list[BTransition]], accepting: list[bool]
+) -> tuple[list[list[BTransition]], list[bool]]:
+    """Remove useless states and merge equivalent ones until nothing changes."""
+    while True:
+        trans, accepting = _restrict(trans, accepting, _useful_states(trans, accepting))
+        trans, accepting, merged = _merge_bisimilar(trans, accepting)
+        trans, accepting, twins = _merge_acyclic_twins(trans, accepting)
+        if not (merged or twins):
+            return trans, accepting
+
+
+class BuchiAutomaton:
+    """A Büchi automaton over letters = frozensets of atom strings.
+
+    ``graph`` is a :class:`networkx.DiGraph` on states ``0..n-1`` (node attribute ``accepting``),
+    one edge per (source, target) with attribute ``guard`` (:class:`~rip_opt.symbolic.guards.Guard`);
+    ``initial`` is the initial state, ``accepting`` the accepting states, ``atoms`` the atom strings
+    of the formula.  A word is accepted iff some run visits an accepting state infinitely often.
+    """
+
+    def __init__(
+        self,
+        graph: nx.DiGraph,
+        initial: int,
+        accepting: frozenset[int],
+        atoms: frozenset[str],
+        formula: str = "",
+    ) -> None:
+        self.graph = graph
+        self.initial = initial
+        self.accepting = accepting
+        self.atoms = atoms
+        self.formula = formula
+
+    @classmethod
+    def from_masks(
+        cls,
+        trans: Sequence[Sequence[BTransition]],
+        accepting: Sequence[bool],
+        atoms: Sequence[str],
+        formula: str = "",
+    ) -> BuchiAutomaton:
+        """Build from mask transitions (state 0 initial), one guard per (source, target)."""
+        graph = nx.DiGraph()
+        for s in range(len(trans)):
+            graph.add_node(s, accepting=bool(accepting[s]))
+        for s, ts in enumerate(trans):
+            cubes: dict[int, list[MaskCube]] = {}
+            for pos, neg, q in ts:
+                cubes.setdefault(q, []).append((pos, neg))
+            for q in sorted(cubes):
+                graph.add_edge(s, q, guard=guard_from_masks(cubes[q], atoms))
+        accepting_set = frozenset(s for s in range(len(trans)) if accepting[s])
+        return cls(graph, 0, accepting_set, frozenset(atoms), formula)
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return int(self.graph.number_of_nodes())
+
+    @property
+    def n_edges(self) -> int:
+        """Number of (source, target) edges."""
+        return int(self.graph.number_of_edges())
+
+    def guard(self, source: int, target: int) -> Guard:
+        """The guard of edge ``source → target`` (``false`` when there is no edge)."""
+        data = self.graph.get_edge_data(source, target)
+        return Guard.false() if data is None else data["guard"]
+
+    def successors(self, state: int, letter: Letter) -> list[int]:
+        """States reachable from ``state`` by reading ``letter``."""
+        return [
+            q for q in self.graph.successors(state) if self.graph.edges[state, q]["guard"].satisfied_by(letter)
+        ]
+
+    def accepts(self, prefix: Sequence[Letter], cycle: Sequence[Letter]) -> bool:
+        """Whether the lasso word ``prefix · cycle^ω`` is accepted.
+
+        Product of the automaton with the lasso positions ``0..|prefix|+|cycle|-1`` (the last
+        position steps back to ``|prefix|``); the word is accepted iff a strongly connected
+        component reachable from ``(initial, 0)`` holds a cycle through an accepting state.
+        """
+        from rip_opt.errors import RipOptError
+
+        if len(cycle) == 0:
+            raise RipOptError("the cycle of a lasso word must hold at least one letter")
+        letters = [frozenset(letter) for letter in (*prefix, *cycle)]
+        length = len(letters)
+
+        def next_position(i: int) -> int:
+            return i + 1 if i + 1 < length else len(prefix)
+
+        nodes: dict[tuple[int, int], int] = {(self.initial, 0): 0}
+        order = [(self.initial, 0)]
+        succ: list[list[int]] = []
+        done = 0
+        while done < len(order):
+            state, i = order[done]
+            row = []
+            for q in self.successors(state, letters[i]):
+                key = (q, next_position(i))
+                if key not in nodes:
+                    nodes[key] = len(order)
+                    order.append(key)
+                row.append(nodes[key])
+            succ.append(row)
+            done += 1
+        component = strongly_connected_components(succ)
+        cyclic = nontrivial_components(succ, component)
+        return any(component[k] in cyclic and order[k][0] in self.accepting for k in range(len(order)))
+
+    def to_dot(self) -> str:
+        """Graphviz text of the automaton (accepting states double circles, edges labelled by guards)."""
+        lines = ["digraph buchi {", "  rankdir=LR;", '  init [shape=point, label=""];']
+        for s in sorted(self.graph.nodes):
+            shape = "doublecircle" if s in self.accepting else "circle"
+            lines.append(f'  {s} [shape={shape}, label="{s}"];')
+        lines.append(f"  init -> {self.initial};")
+        for s, q in sorted(self.graph.edges):
+            label = str(self.graph.edges[s, q]["guard"]).replace('"', '\\"')
+            lines.append(f'  {s} -> {q} [label="{label}"];')
+        lines.append("}")
+        return "\n".join(lines) + "\n"
+
+    def __repr__(self) -> str:
+        return f"BuchiAutomaton({self.formula!r}, states={self.n_states}, edges={self.n_edges})"

@@ -1,0 +1,239 @@
+"""Transition-based generalised Büchi automaton (TGBA) of a VWAA, with the LTL2BA simplifications.
+
+A TGBA state is a set ``e`` of VWAA states (a conjunction).  Its transitions are the products
+
+    δ(e) = ⊗_{q ∈ e} δ(q)        (δ(∅) = {(⊤, ∅)}),
+
+and there is one acceptance set per eventuality ``ψ_j`` (a ``U``/``F`` state): a transition
+``(e, α, e')`` is in ``T_j`` iff ``ψ_j ∉ e'`` or some ``(β, e'') ∈ δ(ψ_j)`` has ``α ⇒ β`` and
+``e'' ⊆ e' \\ {ψ_j}`` (the eventuality was fulfilled on this step).  A run is accepting when it
+takes transitions of every ``T_j`` infinitely often.
+
+Simplifications (Gastin & Oddoux, CAV 2001), all language-preserving:
+
+* on the fly: a transition ``(α, e', A)`` is dropped when another ``(α', e'', A)`` from the same
+  state has ``α ⇒ α'`` and ``e'' ⊆ e'`` (same acceptance sets);
+* states without transitions and the transitions into them are removed;
+* inside a strongly connected component (SCC) whose internal transitions miss some ``T_j`` no run
+  can be accepting, so the marks there are cleared;
+* a transition is dropped when another one to the same target has a weaker cube and a superset of
+  its acceptance sets;
+* states with the same transitions (up to the states being merged) are merged, by partition
+  refinement to the coarsest such equivalence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rip_opt.symbolic.alternating import VWAA, ATransition
+from rip_opt.symbolic.sccs import strongly_connected_components
+
+GTransition = tuple[int, int, int, int]
+"""``(pos, neg, target, acceptance)``: cube masks, target state index, acceptance-set bit mask."""
+
+
+@dataclass(frozen=True)
+class TGBA:
+    """States ``0..n-1`` with transition lists, initial states and ``n_sets`` acceptance sets."""
+
+    atoms: tuple[str, ...]
+    transitions: tuple[tuple[GTransition, ...], ...]
+    initial: tuple[int, ...]
+    n_sets: int
+
+    @property
+    def n_states(self) -> int:
+        return len(self.transitions)
+
+
+def _acceptance(vwaa: VWAA, pos: int, neg: int, to: int) -> int:
+    """Bit mask of the acceptance sets ``T_j`` the transition ``(pos, neg) → to`` belongs to."""
+    mask = 0
+    for j, state in enumerate(vwaa.eventualities):
+        bit = 1 << state
+        if not (to & bit):
+            mask |= 1 << j
+            continue
+        rest = to & ~bit
+        for bpos, bneg, bto in vwaa.delta[state]:
+            if (bpos & ~pos) == 0 and (bneg & ~neg) == 0 and (bto & ~rest) == 0:
+                mask |= 1 << j
+                break
+    return mask
+
+
+def _product_transitions(vwaa: VWAA, conf: int) -> list[ATransition]:
+    """⊗ of δ(q) over the states ``q`` of configuration ``conf`` (duplicates removed at each step)."""
+    partial: set[ATransition] = {(0, 0, 0)}
+    state = 0
+    remaining = conf
+    while remaining:
+        if remaining & 1:
+            step: set[ATransition] = set()
+            for p1, n1, e1 in partial:
+                for p2, n2, e2 in vwaa.delta[state]:
+                    pos, neg = p1 | p2, n1 | n2
+                    if not (pos & neg):
+                        step.add((pos, neg, e1 | e2))
+            partial = step
+            if not partial:
+                return []
+        remaining >>= 1
+        state += 1
+    return list(partial)
+
+
+def _prune_dominated_on_the_fly(
+    transitions: list[tuple[int, int, int, int]],
+) -> list[tuple[int, int, int, int]]:
+    """Drop ``(p, n, e, A)`` when another ``(p', n', e', A)`` has ``p' ⊆ p``, ``n' ⊆ n``, ``e' ⊆ e``."""
+    ordered = sorted(
+        set(transitions), key=lambda t: (t[0].bit_count() + t[1].bit_count() + t[2].bit_count(), t)
+    )
+    kept: list[tuple[int, int, int, int]] = []
+    for pos, neg, to, acc in ordered:
+        if not any(
+            a == acc and (p & ~pos) == 0 and (n & ~neg) == 0 and (e & ~to) == 0 for p, n, e, a in kept
+        ):
+            kept.append((pos, neg, to, acc))
+    return kept
+
+
+def build_tgba(vwaa: VWAA) -> TGBA:
+    """The simplified TGBA of ``vwaa`` (states reachable from the initial configurations)."""
+    index: dict[int, int] = {}
+    confs: list[int] = []
+    raw: list[list[tuple[int, int, int, int]]] = []
+
+    def lookup(conf: int) -> int:
+        if conf not in index:
+            index[conf] = len(confs)
+            confs.append(conf)
+        return index[conf]
+
+    initial = [lookup(conf) for conf in vwaa.initial]
+    done = 0
+    while done < len(confs):
+        conf = confs[done]
+        labelled = [
+            (pos, neg, to, _acceptance(vwaa, pos, neg, to))
+            for pos, neg, to in _product_transitions(vwaa, conf)
+        ]
+        kept = _prune_dominated_on_the_fly(labelled)
+        raw.append([(pos, neg, lookup(to), acc) for pos, neg, to, acc in kept])
+        done += 1
+    n_sets = len(vwaa.eventualities)
+    transitions, initial = _simplify(raw, initial, n_sets)
+    return TGBA(vwaa.atoms, transitions, tuple(initial), n_sets)
+
+
+def _remove_dead(
+    trans: list[list[GTransition]], initial: list[int]
+) -> tuple[list[list[GTransition]], list[int]]:
+    """Remove states without transitions (iteratively) and states unreachable from ``initial``."""
+    alive = [True] * len(trans)
+    changed = True
+    while changed:
+        changed = False
+        for s, ts in enumerate(trans):
+            if alive[s]:
+                live = [t for t in ts if alive[t[2]]]
+                if len(live) != len(ts):
+                    trans[s] = live
+                if not live:
+                    alive[s] = False
+                    changed = True
+    seen: set[int] = set()
+    stack = [s for s in initial if alive[s]]
+    while stack:
+        s = stack.pop()
+        if s in seen:
+            continue
+        seen.add(s)
+        stack.extend(t[2] for t in trans[s] if t[2] not in seen)
+    order = sorted(seen)
+    renumber = {old: new for new, old in enumerate(order)}
+    new_trans = [[(p, n, renumber[to], a) for p, n, to, a in trans[old]] for old in order]
+    new_initial = list(dict.fromkeys(renumber[s] for s in initial if s in renumber))
+    return new_trans, new_initial
+
+
+def _normalise_acceptance(trans: list[list[GTransition]], n_sets: int) -> list[list[GTransition]]:
+    """Clear the marks inside SCCs whose internal transitions miss some ``T_j`` (never accepting).
+
+    Marks on transitions between SCCs are kept as computed: they steer the degeneralisation counter
+    (a step that fulfils eventualities moves it forward), which keeps the Büchi automaton small.
+    """
+    full = (1 << n_sets) - 1
+    succ = [[t[2] for t in ts] for ts in trans]
+    component = strongly_connected_components(succ)
+    covered: dict[int, int] = {}
+    for s, ts in enumerate(trans):
+        for _, _, to, acc in ts:
+            if component[to] == component[s]:
+                covered[component[s]] = covered.get(component[s], 0) | acc
+    out = []
+    for s, ts in enumerate(trans):
+        row = []
+        for p, n, to, acc in ts:
+            if component[to] == component[s] and covered.get(component[s], 0) != full:
+                acc = 0
+            row.append((p, n, to, acc))
+        out.append(row)
+    return out
+
+
+def _prune_same_target(ts: list[GTransition]) -> list[GTransition]:
+    """Drop a transition when another to the same target has a weaker cube and ⊇ acceptance sets."""
+    ordered = sorted(set(ts), key=lambda t: (t[0].bit_count() + t[1].bit_count(), -t[3].bit_count(), t))
+    kept: list[GTransition] = []
+    for pos, neg, to, acc in ordered:
+        if not any(
+            e == to and (p & ~pos) == 0 and (n & ~neg) == 0 and (acc & ~a) == 0 for p, n, e, a in kept
+        ):
+            kept.append((pos, neg, to, acc))
+    return kept
+
+
+def _merge_equivalent(
+    trans: list[list[GTransition]], initial: list[int]
+) -> tuple[list[list[GTransition]], list[int], bool]:
+    """Merge states with equal transition sets modulo the merge (coarsest stable partition)."""
+    n = len(trans)
+    block = [0] * n
+    n_blocks = 1
+    while True:
+        signatures: dict[frozenset[tuple[int, int, int, int]], int] = {}
+        new_block = [0] * n
+        for s in range(n):
+            sig = frozenset((p, ng, block[to], a) for p, ng, to, a in trans[s])
+            new_block[s] = signatures.setdefault(sig, len(signatures))
+        stable = len(signatures) == n_blocks
+        block, n_blocks = new_block, len(signatures)
+        if stable:
+            break
+    if n_blocks == n:
+        return trans, initial, False
+    representative: dict[int, int] = {}
+    for s in range(n):
+        representative.setdefault(block[s], s)
+    merged = [
+        _prune_same_target([(p, ng, block[to], a) for p, ng, to, a in trans[representative[b]]])
+        for b in range(n_blocks)
+    ]
+    return merged, list(dict.fromkeys(block[s] for s in initial)), True
+
+
+def _simplify(
+    raw: list[list[GTransition]], initial: list[int], n_sets: int
+) -> tuple[tuple[tuple[GTransition, ...], ...], list[int]]:
+    trans, initial = _remove_dead([list(ts) for ts in raw], initial)
+    while True:
+        trans = _normalise_acceptance(trans, n_sets)
+        trans = [_prune_same_target(ts) for ts in trans]
+        trans, initial, changed = _merge_equivalent(trans, initial)
+        if not changed:
+            break
+        trans, initial = _remove_dead(trans, initial)
+    return tuple(tuple(ts) for ts in trans), initial

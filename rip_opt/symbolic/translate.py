@@ -1,0 +1,50 @@
+"""LTL → Büchi translation by the LTL2BA pipeline (Gastin & Oddoux, CAV 2001), DESIGN §4.
+
+    formula ──NNF──► very weak alternating automaton ──► generalised Büchi (transition-based)
+            ──counter degeneralisation──► Büchi ──simplification──► BuchiAutomaton
+
+Each stage applies the simplifications of its module; every one preserves the language.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from rip_opt.errors import LTLSyntaxError
+from rip_opt.symbolic.alternating import build_vwaa
+from rip_opt.symbolic.ast import Formula, atoms_of, format_formula, to_nnf
+from rip_opt.symbolic.buchi import BuchiAutomaton, degeneralise, simplify_buchi
+from rip_opt.symbolic.generalized import build_tgba
+from rip_opt.symbolic.parser import parse_ltl
+
+logger = logging.getLogger(__name__)
+
+
+def translate(formula: str | Formula) -> BuchiAutomaton:
+    """The Büchi automaton of an LTL formula (text in DESIGN §4 syntax, or a parsed formula).
+
+    Full LTL is accepted, negation and ``X`` included.  The automaton's ``atoms`` are the atoms of
+    the formula; letters may hold other atoms, which no guard reads.
+    """
+    if isinstance(formula, str):
+        node = parse_ltl(formula)
+    elif isinstance(formula, Formula):
+        node = formula
+    else:
+        raise LTLSyntaxError(
+            f"translate expects an LTL formula (str or parsed Formula), got {type(formula).__name__}",
+            repr(formula),
+            1,
+        )
+    nnf = to_nnf(node)
+    vwaa = build_vwaa(nnf)
+    tgba = build_tgba(vwaa)
+    trans, accepting = degeneralise(tgba)
+    trans, accepting = simplify_buchi(trans, accepting)
+    automaton = BuchiAutomaton.from_masks(trans, accepting, vwaa.atoms, format_formula(node))
+    automaton.atoms = frozenset(atoms_of(node))
+    logger.debug(
+        "translated %s: VWAA %d states, TGBA %d states, Büchi %d states / %d edges",
+        format_formula(node), len(vwaa.states), tgba.n_states, automaton.n_states, automaton.n_edges,
+    )
+    return automaton
