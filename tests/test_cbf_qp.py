@@ -30,6 +30,10 @@ from rip_opt.formulations.cbf_qp import (
     solve_single_barrier_closed_form,
 )
 
+# Interior-point accuracy: ~1e-8 on u at strictly complementary optima, but ~sqrt(tolerance) ≈ 1e-6 when a
+# constraint binds with a zero multiplier (e.g. h = 0 with u_nom on the boundary), which hypothesis finds.
+DEGENERATE_ATOL = 5e-6
+
 SPEC = CbfQpSpec(n_slots=4, v_max=1.0, omega_max=2.0, lookahead=0.1, alpha=2.0, slack_penalty=1e4)
 
 
@@ -73,9 +77,9 @@ def active_set_reference(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: n
                 continue
             sol = np.linalg.solve(K, np.concatenate([-q, g_arr[rows]]))
             x, lam = sol[:3], sol[3:]
-            if np.all(G_arr @ x <= g_arr + 1e-10 * scale) and np.all(lam >= -1e-9 * spec.slack_penalty):
+            if np.all(G_arr @ x <= g_arr + 1e-10 * scale) and np.all(lam >= -1e-9):
                 objective = 0.5 * x @ P @ x + q @ x
-                if best is None or objective < best[0] - 1e-12:
+                if best is None or objective < best[0]:
                     best = (objective, x)
     assert best is not None, "the QP is always feasible, so some active set must be optimal"
     return best[1]
@@ -141,10 +145,38 @@ def test_cvxpy_and_fast_path_match_active_set_reference(instance):
     fast = _filter().solve_fast(u_nom, psi, h, grad)
     for result in (plain, fast):
         assert result.status == "optimal", result.reason
-        np.testing.assert_allclose(result.u, reference[:2], atol=1e-6)
-        assert result.slack == pytest.approx(reference[2], abs=1e-6)
+        np.testing.assert_allclose(result.u, reference[:2], atol=DEGENERATE_ATOL)
+        assert result.slack == pytest.approx(reference[2], abs=DEGENERATE_ATOL)
         assert np.all(np.abs(result.u) <= SPEC.input_bounds + 1e-9)
         assert np.all(result.cbf_margins >= -result.slack - 1e-7)
+
+
+def _plain_cvxpy_clarabel(filt: CbfQpFilter, u_nom, psi, h, grad) -> tuple[np.ndarray, float]:
+    rows = assemble_rows(SPEC, u_nom, psi, h, grad)
+    filt.parameters["A"].value = rows.A
+    filt.parameters["b"].value = rows.b
+    filt.parameters["u_nom"].value = rows.u_nom
+    filt.problem.solve(solver=cp.CLARABEL, **cbf_qp.CLARABEL_SETTINGS)
+    assert filt.problem.status == cp.OPTIMAL
+    return np.asarray(filt.variables["u"].value), float(filt.variables["slack"].value)
+
+
+def test_fast_path_agrees_with_plain_cvxpy_clarabel_on_random_instances():
+    rng = np.random.default_rng(2024)
+    filt = _filter()
+    worst = 0.0
+    for _ in range(200):
+        k = int(rng.integers(0, SPEC.n_slots + 3))
+        angles = rng.uniform(-math.pi, math.pi, size=k)
+        grad = rng.uniform(0.2, 3.0, size=(k, 1)) * np.column_stack([np.cos(angles), np.sin(angles)])
+        args = (rng.uniform(-1.3, 1.3, 2) * [1.0, 2.0], rng.uniform(-math.pi, math.pi),
+                rng.uniform(-0.5, 1.5, size=k), grad)
+        fast = filt.solve_fast(*args)
+        u_plain, slack_plain = _plain_cvxpy_clarabel(filt, *args)
+        assert fast.status == "optimal"
+        worst = max(worst, float(np.max(np.abs(fast.u - u_plain))))
+        assert fast.slack == pytest.approx(slack_plain, abs=1e-6)
+    assert worst <= 1e-6
 
 
 @settings(max_examples=60, deadline=None)
@@ -153,14 +185,9 @@ def test_fast_path_agrees_with_plain_cvxpy_clarabel(instance):
     u_nom, psi, h, grad = instance
     filt = _filter()
     fast = filt.solve_fast(u_nom, psi, h, grad)
-    rows = assemble_rows(SPEC, u_nom, psi, h, grad)
-    filt.parameters["A"].value = rows.A
-    filt.parameters["b"].value = rows.b
-    filt.parameters["u_nom"].value = rows.u_nom
-    filt.problem.solve(solver=cp.CLARABEL, **cbf_qp.CLARABEL_SETTINGS)
-    assert filt.problem.status == cp.OPTIMAL
-    np.testing.assert_allclose(fast.u, filt.variables["u"].value, atol=1e-6)
-    assert fast.slack == pytest.approx(float(filt.variables["slack"].value), abs=1e-6)
+    u_plain, slack_plain = _plain_cvxpy_clarabel(filt, u_nom, psi, h, grad)
+    np.testing.assert_allclose(fast.u, u_plain, atol=DEGENERATE_ATOL)
+    assert fast.slack == pytest.approx(slack_plain, abs=DEGENERATE_ATOL)
 
 
 @settings(max_examples=80, deadline=None)

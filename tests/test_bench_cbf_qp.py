@@ -1,0 +1,64 @@
+"""The CBF-QP benchmark runs in --quick mode and writes its CSV and markdown; the report helpers."""
+
+from __future__ import annotations
+
+import csv
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCHMARKS))
+
+from _report import markdown_table, shifted_geometric_mean  # noqa: E402
+
+EXPECTED_COLUMNS = [
+    "n_barriers", "instance", "method", "solver", "status", "success", "time_median_s", "time_min_s",
+    "repeats", "v", "omega", "slack", "objective", "deviation_vs_clarabel", "bound_violation",
+    "cbf_violation", "iterations",
+]
+
+
+def test_quick_benchmark_writes_csv_and_markdown(tmp_path):
+    completed = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "bench_cbf_qp.py"), "--quick", "--out-dir", str(tmp_path)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert completed.returncode == 0, completed.stderr
+    with open(tmp_path / "cbf_qp_quick.csv", newline="", encoding="utf-8") as handle:
+        reader = csv.DictReader(handle)
+        assert reader.fieldnames == EXPECTED_COLUMNS
+        rows = list(reader)
+    methods = {row["method"] for row in rows}
+    assert {"cvxpy-CLARABEL", "fast-CLARABEL", "closed-form"} <= methods
+    assert {int(row["n_barriers"]) for row in rows} == {1, 4, 12}
+    assert {row["method"] for row in rows if row["n_barriers"] != "1"}.isdisjoint({"closed-form"})
+    for row in rows:
+        if row["method"] in ("fast-CLARABEL", "closed-form") and row["success"] == "1":
+            # both solve the same QP as the cvxpy-Clarabel reference
+            assert float(row["deviation_vs_clarabel"]) < 1e-6
+        assert float(row["time_median_s"]) > 0
+    markdown = (tmp_path / "cbf_qp_quick.md").read_text(encoding="utf-8")
+    for needle in ("cvxpy", "clarabel", "date", "machine", "fast-CLARABEL", "sgm ratio"):
+        assert needle in markdown
+
+
+def test_shifted_geometric_mean_by_hand():
+    assert shifted_geometric_mean([0.3, 0.3, 0.3], shift=1e-4) == pytest.approx(0.3)
+    # (1 + 1)(4 + 1) = 10 → sqrt(10) − 1
+    assert shifted_geometric_mean([1.0, 4.0], shift=1.0) == pytest.approx(math.sqrt(10.0) - 1.0)
+    values = np.array([1e-5, 2e-3, 5e-4])
+    assert shifted_geometric_mean(values, 1e-4) <= float(np.mean(values))  # AM-GM on shifted values
+    with pytest.raises(ValueError):
+        shifted_geometric_mean([], 1e-4)
+    with pytest.raises(ValueError):
+        shifted_geometric_mean([-1.0], 1e-4)
+
+
+def test_markdown_table_layout():
+    text = markdown_table(["a", "b"], [[1, 0.123456], ["x", math.nan]])
+    assert text.splitlines() == ["| a | b |", "|---|---|", "| 1 | 0.123 |", "| x | – |"]
