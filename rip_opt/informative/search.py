@@ -9,11 +9,13 @@ see :mod:`rip_opt.informative.evaluation`).  The nodes whose positions fall in t
    of maximal depth, otherwise uniformly among all open sets;
 2. sample an input with ``f_U``: with probability ``p_U`` the input ``δ ∈ U`` that brings the set's
    representative position (its first node) closest to the target — the object's mean ``μ_i`` until
-   the object is visible from there, then the grasp point ``x*`` nearest to it — otherwise uniformly
-   over U;
-3. apply it to every node of the set at once: ``x_new = x + δ``; the disk swept along each segment
-   must stay in free space (one vectorised shapely call); ``Σ_new = ξ(x_new, Σ)`` with the
-   foundation's Riccati map on the whole batch.
+   the object is visible from there, then the grasp point ``x*`` nearest to it — otherwise uniformly;
+   both over the inputs that some node of the set has not applied yet (the uniform draw also when
+   the biased input has been used up);
+3. apply it to every node of the set at once (and, for speed, the draws of ``params.batch_size``
+   consecutive iterations together — the sets' state is refreshed between batches):
+   ``x_new = x + δ``; the disk swept along each segment must stay in free space (one vectorised
+   shapely call); ``Σ_new = ξ(x_new, Σ)`` with the foundation's Riccati map on the whole batch.
 
 Covariance carried per node: with a block-diagonal belief the target's 2×2 block only (a measurement
 of object ``j`` changes block ``j`` alone, so the other objects cannot influence ``Σ_i``); otherwise the
@@ -24,6 +26,11 @@ Bookkeeping that changes no result of the sampling scheme, only its waste:
 * a node applies each input at most once (a repeated ``(node, δ)`` would recreate an identical child);
 * nodes with ``det Σ_i ≤ ε`` are never extended (any extension only adds positive cost), nor nodes at
   the depth cap, nor nodes whose cost is already ≥ the best feasible cost (costs only grow);
+* dominance within a set (``params.prune_dominated``): a node is not extended while another node of
+  its set has no larger cost, no larger ``det Σ_i`` and (with a depth cap) no larger depth — the
+  Pareto front of each cell is kept.  At coincident positions this is exact (the Riccati map and the
+  determinant are monotone in the Loewner order); across a cell it trades the exponential growth of
+  the sets for resolution completeness at the scale of the cell;
 * a set is *open* while it holds a node with an input left to try; when no set is open the search space
   (under the depth cap) has been exhausted and the best node found is optimal.
 """
@@ -113,6 +120,7 @@ class TreeSearch:
         # sets V_k
         self._key_to_set: dict[int, int] = {}
         self._members: list[np.ndarray] = []
+        self._front: list[np.ndarray] = []
         self._open = np.zeros(64, dtype=bool)
         self._set_depth = np.zeros(64, dtype=np.int64)
         self._greedy = np.zeros(64, dtype=np.int64)
@@ -192,15 +200,54 @@ class TreeSearch:
     def _add_to_set(self, code: int, ids: np.ndarray) -> None:
         s = self._key_to_set.get(code)
         if s is None:
-            s = self._new_set(code, ids)
+            keep = ~self._dominated(ids) if self.params.prune_dominated else np.ones(ids.size, dtype=bool)
+            self._new_set(code, ids[keep])
             return
-        if self._open[s]:
-            self._members[s] = np.concatenate([self._members[s], ids])
-            self._set_depth[s] = max(int(self._set_depth[s]), int(self.depth[ids].max()))
-        else:
-            self._members[s] = ids
-            self._set_depth[s] = int(self.depth[ids].max())
-            self._open[s] = True
+        front = self._front[s]
+        pool = np.concatenate([front, ids])
+        keep = ~self._dominated(pool) if self.params.prune_dominated else np.ones(pool.size, dtype=bool)
+        if not np.any(keep[front.size:]):
+            return
+        fresh = ids[keep[front.size:]]
+        dropped = front[~keep[:front.size]]
+        self._front[s] = pool[keep]
+        members = self._members[s] if self._open[s] else ids[:0]
+        if dropped.size and members.size:
+            members = members[~np.isin(members, dropped)]
+        members = np.concatenate([members, fresh])
+        self._members[s] = members
+        self._open[s] = True
+        self._set_depth[s] = int(self.depth[members].max())
+
+    def _dominated(self, ids: np.ndarray) -> np.ndarray:
+        """Which of ``ids`` (one cell) another node of ``ids`` dominates.
+
+        ``a`` dominates ``b`` when ``J(a) ≤ J(b)``, ``Σ_i(a) ⪯ Σ_i(b)`` and (with a depth cap)
+        ``depth(a) ≤ depth(b)``, the positions being at most ``params.dominance_radius`` apart (the
+        whole cell when None); ties keep the earlier node.  With a block-diagonal belief
+        ``Σ_i = (Σ_i(0)⁻¹ + a I)⁻¹`` for a scalar information ``a`` (isotropic readings), so the
+        Loewner order is the order of the determinants; for a joint belief the determinant order is
+        used as the surrogate.
+        """
+        if ids.size < 2:
+            return np.zeros(ids.size, dtype=bool)
+        c = self.cost[ids]
+        d = self.det[ids]
+        le = (c[:, None] <= c[None, :]) & (d[:, None] <= d[None, :])
+        eq = (c[:, None] == c[None, :]) & (d[:, None] == d[None, :])
+        if self.params.max_depth is not None:
+            h = self.depth[ids]
+            le &= h[:, None] <= h[None, :]
+            eq &= h[:, None] == h[None, :]
+        radius = self.params.dominance_radius
+        if radius is not None:
+            x = self.pos[ids]
+            gap = x[:, None, :] - x[None, :, :]
+            le &= np.einsum("ijk,ijk->ij", gap, gap) <= radius * radius + 1e-18
+        order = np.arange(ids.size)
+        dom = le & (~eq | (order[:, None] < order[None, :]))
+        np.fill_diagonal(dom, False)
+        return np.any(dom, axis=0)
 
     def _new_set(self, code: int, ids: np.ndarray) -> int:
         s = self._n_sets
@@ -212,6 +259,7 @@ class TreeSearch:
         self._n_sets += 1
         self._key_to_set[code] = s
         self._members.append(ids)
+        self._front.append(ids)
         self._open[s] = True
         self._set_depth[s] = int(self.depth[ids].max())
         self._greedy[s] = self._greedy_input(self.pos[ids[0]])
@@ -232,7 +280,6 @@ class TreeSearch:
         """Grow the tree until the budget or the search space is exhausted (module docstring)."""
         params = self.params
         rng = self.rng
-        n_inputs = self.inputs.shape[0]
         out = self.outcome
         deadline = self._t0 + params.time_budget
         while True:
@@ -252,38 +299,77 @@ class TreeSearch:
             if open_ids.size == 0:
                 out.stop_reason = "exhausted"
                 break
-            out.iterations += 1
-            if rng.random() < params.p_v:
-                depths = self._set_depth[open_ids]
-                candidates = open_ids[depths == depths.max()]
-                s = int(candidates[rng.integers(candidates.size)])
-            else:
-                s = int(open_ids[rng.integers(open_ids.size)])
-            u = int(self._greedy[s]) if rng.random() < params.p_u else int(rng.integers(n_inputs))
-            self._expand(s, u)
+            rounds = min(params.batch_size, params.max_iterations - out.iterations)
+            chosen_parents: list[np.ndarray] = []
+            chosen_inputs: list[int] = []
+            for _ in range(rounds):
+                if open_ids.size == 0:
+                    break
+                out.iterations += 1
+                if rng.random() < params.p_v:
+                    depths = self._set_depth[open_ids]
+                    candidates = open_ids[depths == depths.max()]
+                    s = int(candidates[rng.integers(candidates.size)])
+                else:
+                    s = int(open_ids[rng.integers(open_ids.size)])
+                parents, u = self._choose(s)
+                if parents.size:
+                    chosen_parents.append(parents)
+                    chosen_inputs.append(u)
+                if not self._open[s]:
+                    open_ids = open_ids[open_ids != s]
+            if chosen_parents:
+                self._extend(chosen_parents, chosen_inputs)
         return out
 
-    def _expand(self, s: int, u: int) -> None:
+    def _choose(self, s: int) -> tuple[np.ndarray, int]:
+        """Draw an input for set ``s`` from ``f_U`` among the inputs its nodes have left; mark it applied.
+
+        Returns the nodes of ``s`` that take the input and the input's index.
+        """
         ids = self._members[s]
         alive = self.cost[ids] < self.best_cost
-        pick = alive & ~self.tried[ids, u]
+        if not np.all(alive):
+            ids = ids[alive]
+        avail = ~self.tried[ids]
+        usable = np.any(avail, axis=0)
+        greedy = int(self._greedy[s])
+        biased = self.rng.random() < self.params.p_u
+        if ids.size == 0 or not usable.any():
+            self._members[s] = ids[:0]
+            self._open[s] = False
+            return ids[:0], -1
+        if biased and usable[greedy]:
+            u = greedy
+        else:
+            choices = np.flatnonzero(usable)
+            u = int(choices[self.rng.integers(choices.size)])
+        pick = avail[:, u]
         parents = ids[pick]
         self.tried[parents, u] = True
-        remaining = alive & ~np.all(self.tried[ids], axis=1)
+        avail[pick, u] = False
+        remaining = np.any(avail, axis=1)
         if not np.all(remaining):
             ids = ids[remaining]
-            self._members[s] = ids
+        self._members[s] = ids
         if ids.size == 0:
             self._open[s] = False
         else:
             self._set_depth[s] = int(self.depth[ids].max())
-        if parents.size == 0:
-            return
+        return parents, u
+
+    def _extend(self, parent_groups: list[np.ndarray], inputs: list[int]) -> None:
+        """Apply the chosen inputs to their nodes in one vectorised batch (segments, Riccati map, sets)."""
+        parents = np.concatenate(parent_groups)
+        sizes = np.array([g.size for g in parent_groups])
+        u = np.repeat(np.array(inputs, dtype=np.int64), sizes)
         self.outcome.expansions += int(parents.size)
         start = self.pos[parents]
         end = start + self.inputs[u]
-        if u != self.stay:
-            free = self.world.tree_space.segments_free(start, end)
+        moving = u != self.stay if self.stay is not None else np.ones(u.size, dtype=bool)
+        if np.any(moving):
+            free = np.ones(u.size, dtype=bool)
+            free[moving] = self.world.tree_space.segments_free(start[moving], end[moving])
             if not np.all(free):
                 parents, end = parents[free], end[free]
                 if parents.size == 0:

@@ -30,6 +30,13 @@ class TreePlannerParams:
     objects placed at their means (DESIGN §3: objects are obstacles while not held).
     ``grasp_samples`` is the number of points on the grasp circle searched when the nearest point of
     the circle is blocked.
+
+    ``prune_dominated`` stops extending a node when another node of its set V_k has no larger cost,
+    no larger ``det Σ_i`` (and, with a depth cap, no larger depth) and lies within
+    ``dominance_radius`` of it (default: anywhere in the cell); without it the sets grow
+    exponentially with the depth.  ``dominance_radius = 0`` restricts it to coincident positions,
+    where it is exact.  ``batch_size`` iterations are drawn in a row and their expansions computed in
+    one vectorised batch (segments, Riccati map); the sets are updated after each batch.
     """
 
     n_headings: int = 16
@@ -48,6 +55,9 @@ class TreePlannerParams:
     inputs: tuple[tuple[float, float], ...] | None = None
     objects_as_obstacles: bool = True
     grasp_samples: int = 720
+    prune_dominated: bool = True
+    dominance_radius: float | None = None
+    batch_size: int = 16
 
     def __post_init__(self) -> None:
         if self.n_headings < 1:
@@ -70,8 +80,13 @@ class TreePlannerParams:
             raise ParameterError("max_depth must be non-negative (or omitted for no cap)")
         if self.max_nodes < 1:
             raise ParameterError("max_nodes must be at least 1")
+        if self.batch_size < 1:
+            raise ParameterError("batch_size must be at least 1")
         if self.grasp_samples < 8:
             raise ParameterError("grasp_samples must be at least 8")
+        if self.dominance_radius is not None and not (math.isfinite(self.dominance_radius)
+                                                       and self.dominance_radius >= 0):
+            raise ParameterError("dominance_radius must be non-negative (or omitted for the whole cell)")
         if self.inputs is not None:
             if len(self.inputs) == 0:
                 raise ParameterError("inputs must hold at least one move [dx, dy]")
