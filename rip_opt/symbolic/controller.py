@@ -1,0 +1,471 @@
+"""Symbolic controller: picks manipulation actions on the product of the Büchi automaton and gripper.
+
+Words.  The robot finishes one action at a time, so its word is a sequence of single-action
+letters ``{grasp(m1)}``, ``{release(m1, l1)}``, … over *every* action of the scenario (actions the
+task does not mention read as "all task atoms false").  An automaton edge is *feasible* iff some
+cube of its guard is satisfied by a single-action letter; edges that need two actions at once are
+pruned.  After its last action the robot *idles*: the rest of its word is the empty letter ``∅``
+forever.  So a plan is a prefix of actions followed either by a cycle of actions repeated forever,
+or by idling (an empty cycle), which is allowed exactly from automaton states that accept ``∅^ω``
+(e.g. the accepting ``true`` self-loop of a reach task such as ``F(grasp(m1) & F release(m1, l1))``).
+The empty letter is never used inside a plan: the robot does not wait between actions.
+
+Product.  Nodes ``(q, h)``: automaton state ``q`` and held object ``h`` (``None`` for an empty
+gripper); ``grasp(i)`` needs ``h = None`` and makes ``h = i``; ``release(i, ℓ)`` needs ``h = i`` and
+makes ``h = None``.  Goals: ``(q, h)`` with ``q`` accepting on a product cycle (goal cost = length
+of the shortest such cycle), or ``q`` accepting ``∅^ω`` (goal cost 0).  The plan minimises
+
+    cost = |prefix| + |cycle|
+
+by a Dijkstra search of cost-to-go backwards from the goals.
+
+Execution.  The controller tracks the *set* ``S`` of automaton states consistent with the actions
+done (``S ← {q' | q ∈ S, q →σ q'}``).  ``report_failure(a)`` removes action ``a`` at the product
+states ``(q, h), q ∈ S`` and replans: first another action reaching the automaton state the failed
+action aimed at, then any other plan; when nothing is left it raises
+:class:`~rip_opt.errors.TaskInfeasible` listing every failure.
+"""
+
+from __future__ import annotations
+
+import heapq
+import logging
+import re
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from rip_opt.errors import TaskError, TaskInfeasible
+from rip_opt.symbolic.ast import Formula, atoms_of, uses_next
+from rip_opt.symbolic.buchi import BuchiAutomaton
+from rip_opt.symbolic.parser import parse_ltl
+from rip_opt.symbolic.sccs import nontrivial_components, strongly_connected_components
+from rip_opt.symbolic.translate import translate
+
+logger = logging.getLogger(__name__)
+
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_GRASP = re.compile(r"^grasp\(([A-Za-z_][A-Za-z0-9_]*)\)$")
+_RELEASE = re.compile(r"^release\(([A-Za-z_][A-Za-z0-9_]*), ([A-Za-z_][A-Za-z0-9_]*)\)$")
+
+Node = tuple[int, str | None]
+"""A product state: (automaton state, held object or None)."""
+
+
+@dataclass(frozen=True, order=True)
+class Action:
+    """A manipulation action: ``grasp(obj)`` or ``release(obj, region)``."""
+
+    kind: Literal["grasp", "release"]
+    obj: str
+    region: str | None = None
+
+    @property
+    def atom(self) -> str:
+        """The atom string of the action (``grasp(m1)``, ``release(m1, l1)``)."""
+        return f"grasp({self.obj})" if self.kind == "grasp" else f"release({self.obj}, {self.region})"
+
+    @property
+    def letter(self) -> frozenset[str]:
+        """The single-action letter ``{atom}``."""
+        return frozenset({self.atom})
+
+    @staticmethod
+    def from_atom(atom: str) -> Action | None:
+        """The action of an atom string, or None when the atom is not an action."""
+        match = _GRASP.match(atom)
+        if match:
+            return Action("grasp", match.group(1))
+        match = _RELEASE.match(atom)
+        if match:
+            return Action("release", match.group(1), match.group(2))
+        return None
+
+    def __str__(self) -> str:
+        return self.atom
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Actions still to do: ``prefix`` once, then ``cycle`` forever (empty cycle = idle forever)."""
+
+    prefix: tuple[Action, ...]
+    cycle: tuple[Action, ...]
+
+    @property
+    def idles(self) -> bool:
+        """Whether the plan ends by idling (no action needed after the prefix)."""
+        return not self.cycle
+
+
+@dataclass(frozen=True)
+class Failure:
+    """An action that failed, the automaton states it was tried from, and what the gripper held."""
+
+    action: Action
+    states: frozenset[int]
+    holding: str | None
+
+    def describe(self) -> str:
+        held = "nothing" if self.holding is None else self.holding
+        states = ", ".join(str(s) for s in sorted(self.states))
+        return f"{self.action} failed at automaton state(s) {{{states}}} holding {held}"
+
+
+def _gripper_step(holding: str | None, action: Action) -> tuple[bool, str | None]:
+    """(allowed, held afterwards) for ``action`` when the gripper holds ``holding``."""
+    if action.kind == "grasp":
+        return holding is None, action.obj
+    return holding == action.obj, None
+
+
+class SymbolicController:
+    """Chooses the next manipulation action for an LTL task over grasp/release predicates.
+
+    ``task`` is an LTL formula over the atoms ``grasp(o)`` and ``release(o, r)`` with ``o`` in
+    ``objects`` and ``r`` in ``regions``; ``X`` is not allowed (DESIGN §4), negation is.  Raises
+    :class:`~rip_opt.errors.TaskError` for an inadmissible task and
+    :class:`~rip_opt.errors.TaskInfeasible` when no action sequence satisfies it.
+
+    Loop: ``a = next_action()``; execute; ``report_success(a)`` or ``report_failure(a)``; stop when
+    ``is_satisfied(n_cycles)`` or when :class:`TaskInfeasible` is raised.  ``next_action()`` returns
+    ``None`` once the task is satisfied by idling.
+    """
+
+    def __init__(self, task: str, objects: Sequence[str], regions: Sequence[str]) -> None:
+        self.objects = self._names(objects, "objects")
+        self.regions = self._names(regions, "regions")
+        self.task = task
+        self.formula = self._admissible(parse_ltl(task) if isinstance(task, str) else self._not_text(task))
+        self.automaton: BuchiAutomaton = translate(self.formula)
+        self.actions: tuple[Action, ...] = tuple(
+            [Action("grasp", o) for o in self.objects]
+            + [Action("release", o, r) for o in self.objects for r in self.regions]
+        )
+        self._moves, self.pruned_edges = self._feasible_moves()
+        self._idle_states = self._idle_accepting_states()
+        self._banned: set[tuple[int, str | None, Action]] = set()
+        self.failures: list[Failure] = []
+        self.states: frozenset[int] = frozenset({self.automaton.initial})
+        self.holding: str | None = None
+        self.history: list[Action] = []
+        self.completed_cycles = 0
+        self._cost: dict[Node, int] = {}
+        self._goal_cost: dict[Node, int] = {}
+        self._path: list[tuple[Node, Action]] = []  # planned steps (from node, action)
+        self._prefix_length = 0
+        self._step = 0
+        self._goal: Node | None = None
+        self._recompute_costs()
+        self._replan()
+
+    # ----------------------------------------------------------------- validation
+    @staticmethod
+    def _not_text(task: object) -> Formula:
+        raise TaskError(f"the task must be an LTL formula string, got {type(task).__name__}")
+
+    @staticmethod
+    def _names(names: Sequence[str], what: str) -> tuple[str, ...]:
+        if isinstance(names, str) or not all(isinstance(n, str) for n in names):
+            raise TaskError(f"{what} must be a sequence of name strings, got {names!r}")
+        bad = [n for n in names if not _IDENT.match(n)]
+        if bad:
+            raise TaskError(f"{what} names must be identifiers (letters, digits, _): {bad}")
+        if len(set(names)) != len(names):
+            raise TaskError(f"{what} names must be unique: {list(names)}")
+        return tuple(names)
+
+    def _admissible(self, formula: Formula) -> Formula:
+        if uses_next(formula):
+            raise TaskError(
+                f"task {self.task!r} uses the next operator X, which tasks exclude (DESIGN §4); "
+                "rewrite it with F, G, U or R"
+            )
+        problems = []
+        for atom in sorted(atoms_of(formula)):
+            action = Action.from_atom(atom)
+            if action is None:
+                problems.append(f"{atom!r} is not an action predicate (use grasp(object) or release(object, region))")
+                continue
+            if action.obj not in self.objects:
+                problems.append(f"{atom!r} names unknown object {action.obj!r} (objects: {', '.join(self.objects)})")
+            if action.region is not None and action.region not in self.regions:
+                problems.append(
+                    f"{atom!r} names unknown region {action.region!r} (regions: {', '.join(self.regions)})"
+                )
+        if problems:
+            raise TaskError(f"task {self.task!r} is not admissible: " + "; ".join(problems))
+        return formula
+
+    # ----------------------------------------------------------------- automaton preprocessing
+    def _feasible_moves(self) -> tuple[dict[int, list[tuple[Action, int]]], list[tuple[int, int]]]:
+        """Per state, the (action, next state) pairs of feasible edges; and the pruned edges."""
+        graph = self.automaton.graph
+        moves: dict[int, list[tuple[Action, int]]] = {q: [] for q in graph.nodes}
+        pruned = []
+        for source, target, data in graph.edges(data=True):
+            guard = data["guard"]
+            usable = [a for a in self.actions if guard.satisfied_by(a.letter)]
+            if not usable:
+                pruned.append((source, target))
+            moves[source].extend((a, target) for a in usable)
+        for q in moves:
+            moves[q].sort()
+        return moves, pruned
+
+    def _idle_accepting_states(self) -> frozenset[int]:
+        """States from which the idle word ``∅^ω`` is accepted."""
+        graph = self.automaton.graph
+        nodes = sorted(graph.nodes)
+        index = {q: i for i, q in enumerate(nodes)}
+        empty: frozenset[str] = frozenset()
+        succ = [
+            [index[t] for t in graph.successors(q) if graph.edges[q, t]["guard"].satisfied_by(empty)]
+            for q in nodes
+        ]
+        component = strongly_connected_components(succ)
+        cyclic = nontrivial_components(succ, component)
+        good = {i for i, q in enumerate(nodes) if q in self.automaton.accepting and component[i] in cyclic}
+        # close backwards under ∅-edges: states that reach an accepting ∅-cycle
+        reach = set(good)
+        changed = True
+        while changed:
+            changed = False
+            for i in range(len(nodes)):
+                if i not in reach and any(j in reach for j in succ[i]):
+                    reach.add(i)
+                    changed = True
+        return frozenset(nodes[i] for i in reach)
+
+    # ----------------------------------------------------------------- product search
+    def _edges(self, node: Node) -> list[tuple[Action, Node]]:
+        q, holding = node
+        out = []
+        for action, target in self._moves[q]:
+            allowed, held = _gripper_step(holding, action)
+            if allowed and (q, holding, action) not in self._banned:
+                out.append((action, (target, held)))
+        return out
+
+    def _all_nodes(self) -> list[Node]:
+        holds: list[str | None] = [None, *self.objects]
+        return [(q, h) for q in sorted(self.automaton.graph.nodes) for h in holds]
+
+    def _shortest_cycle(self, start: Node) -> list[tuple[Node, Action]] | None:
+        """Shortest nonempty product cycle through ``start`` as (node, action) steps, or None."""
+        parent: dict[Node, tuple[Node, Action]] = {}
+        queue: deque[Node] = deque()
+        for action, nxt in self._edges(start):
+            if nxt == start:
+                return [(start, action)]
+            if nxt not in parent:
+                parent[nxt] = (start, action)
+                queue.append(nxt)
+        while queue:
+            node = queue.popleft()
+            for action, nxt in self._edges(node):
+                if nxt == start:
+                    steps = [(node, action)]
+                    while node != start:
+                        prev, act = parent[node]
+                        steps.append((prev, act))
+                        node = prev
+                    return steps[::-1]
+                if nxt not in parent and nxt != start:
+                    parent[nxt] = (node, action)
+                    queue.append(nxt)
+        return None
+
+    def _recompute_costs(self) -> None:
+        """Goal costs and cost-to-go of every product node (Dijkstra backwards from the goals)."""
+        nodes = self._all_nodes()
+        preds: dict[Node, list[Node]] = {n: [] for n in nodes}
+        for node in nodes:
+            for _, nxt in self._edges(node):
+                preds[nxt].append(node)
+        goal_cost: dict[Node, int] = {}
+        for node in nodes:
+            q = node[0]
+            if q in self._idle_states:
+                goal_cost[node] = 0
+            elif q in self.automaton.accepting:
+                cycle = self._shortest_cycle(node)
+                if cycle is not None:
+                    goal_cost[node] = len(cycle)
+        order = {node: i for i, node in enumerate(nodes)}  # nodes hold None, so heap on their index
+        cost: dict[Node, int] = {}
+        heap = [(c, order[n]) for n, c in goal_cost.items()]
+        heapq.heapify(heap)
+        while heap:
+            c, i = heapq.heappop(heap)
+            node = nodes[i]
+            if node in cost:
+                continue
+            cost[node] = c
+            for prev in preds[node]:
+                if prev not in cost:
+                    heapq.heappush(heap, (c + 1, order[prev]))
+        self._goal_cost, self._cost = goal_cost, cost
+
+    def _path_from(self, node: Node) -> tuple[list[tuple[Node, Action]], Node]:
+        """Optimal prefix steps from ``node`` to the goal it leads to (cost must be finite)."""
+        steps: list[tuple[Node, Action]] = []
+        while self._goal_cost.get(node) != self._cost[node]:
+            target = self._cost[node] - 1
+            action, nxt = next((a, n) for a, n in self._edges(node) if self._cost.get(n) == target)
+            steps.append((node, action))
+            node = nxt
+        return steps, node
+
+    def _target_of(self, index: int) -> Node:
+        """The product node planned step ``index`` leads to (the cycle wraps to its start)."""
+        if index + 1 < len(self._path):
+            return self._path[index + 1][0]
+        if len(self._path) > self._prefix_length:
+            return self._path[self._prefix_length][0]
+        assert self._goal is not None
+        return self._goal
+
+    def _current_nodes(self) -> list[Node]:
+        return [(q, self.holding) for q in sorted(self.states)]
+
+    def _replan(self, aim: int | None = None) -> None:
+        """Choose the plan from the current state; prefer first steps into automaton state ``aim``."""
+        first: tuple[Node, Action, Node] | None = None
+        if aim is not None:
+            options = [
+                (node, action, nxt)
+                for node in self._current_nodes()
+                for action, nxt in self._edges(node)
+                if nxt[0] == aim and nxt in self._cost
+            ]
+            if options:
+                first = min(options, key=lambda o: (self._cost[o[2]], o[1], o[0][0]))
+        if first is not None:
+            rest, goal = self._path_from(first[2])
+            prefix = [(first[0], first[1]), *rest]
+        else:
+            reachable = [n for n in self._current_nodes() if n in self._cost]
+            if not reachable:
+                raise TaskInfeasible(self._why_infeasible())
+            start = min(reachable, key=lambda n: (self._cost[n], n[0]))
+            prefix, goal = self._path_from(start)
+        cycle = [] if goal[0] in self._idle_states else (self._shortest_cycle(goal) or [])
+        self._path = prefix + cycle
+        self._prefix_length = len(prefix)
+        self._step = 0
+        self._goal = goal
+        logger.debug("plan: prefix %s, cycle %s", [str(a) for _, a in prefix], [str(a) for _, a in cycle])
+
+    def _why_infeasible(self) -> str:
+        held = "nothing" if self.holding is None else self.holding
+        states = ", ".join(str(s) for s in sorted(self.states))
+        head = f"task {self.task!r} cannot be satisfied"
+        if self.failures:
+            reasons = "; ".join(f.describe() for f in self.failures)
+            return (
+                f"{head} any more: {reasons}; from automaton state(s) {{{states}}} holding {held} "
+                "no remaining action sequence reaches an accepting cycle or an idle-accepting state"
+            )
+        if not self.automaton.accepting:
+            return f"{head}: the formula is unsatisfiable (its Büchi automaton accepts no word)"
+        if self.pruned_edges:
+            guards = sorted({str(self.automaton.guard(s, t)) for s, t in self.pruned_edges})
+            return (
+                f"{head} by one action at a time: the automaton edges it needs require several "
+                f"actions at once (pruned guards: {', '.join(guards)})"
+            )
+        return (
+            f"{head}: no sequence of single actions the gripper allows (grasp only when empty, release "
+            "only the held object) is accepted"
+        )
+
+    # ----------------------------------------------------------------- public interface
+    def plan(self) -> Plan:
+        """The remaining plan: prefix actions still to do, then the cycle (empty = idle)."""
+        steps = [a for _, a in self._path]
+        if self._step < self._prefix_length:
+            return Plan(tuple(steps[self._step : self._prefix_length]), tuple(steps[self._prefix_length :]))
+        cycle = steps[self._prefix_length :]
+        offset = self._step - self._prefix_length
+        return Plan((), tuple(cycle[offset:] + cycle[:offset]))
+
+    def next_action(self) -> Action | None:
+        """The next action of the plan, or None when the task is satisfied by idling."""
+        if self._step >= len(self._path):
+            return None
+        return self._path[self._step][1]
+
+    def _check_action(self, action: Action) -> Action:
+        if not isinstance(action, Action) or action not in self.actions:
+            raise TaskError(
+                f"{action!r} is not an action of this controller (grasp(o) / release(o, r) with o in "
+                f"{list(self.objects)} and r in {list(self.regions)})"
+            )
+        return action
+
+    def report_success(self, action: Action) -> None:
+        """Record that ``action`` was executed: advance the tracked automaton states and gripper."""
+        action = self._check_action(action)
+        allowed, held = _gripper_step(self.holding, action)
+        if not allowed:
+            holding = "nothing" if self.holding is None else self.holding
+            raise TaskError(f"{action} cannot have succeeded while the gripper holds {holding}")
+        graph = self.automaton.graph
+        new_states = frozenset(
+            t
+            for q in self.states
+            for t in graph.successors(q)
+            if graph.edges[q, t]["guard"].satisfied_by(action.letter)
+        )
+        planned = self.next_action()
+        self.history.append(action)
+        self.holding = held
+        if not new_states:
+            self.states = new_states
+            raise TaskInfeasible(
+                f"task {self.task!r} is violated by the executed actions "
+                f"{', '.join(str(a) for a in self.history)}: no automaton run is left"
+            )
+        self.states = new_states
+        if planned == action and self._target_of(self._step) in self._current_nodes():
+            self._step += 1
+            if self._step == len(self._path) and len(self._path) > self._prefix_length:
+                self.completed_cycles += 1  # back at the goal: one more pass through the cycle
+                self._step = self._prefix_length
+        else:
+            self._replan()
+
+    def report_failure(self, action: Action) -> None:
+        """Record that ``action`` failed now: remove it at the current product states and replan.
+
+        Raises :class:`TaskInfeasible` (listing every failure) when no plan is left.
+        """
+        action = self._check_action(action)
+        aim: int | None = None
+        if self._step < len(self._path) and self._path[self._step][1] == action:
+            aim = self._target_of(self._step)[0]
+        self.failures.append(Failure(action, self.states, self.holding))
+        for q in self.states:
+            self._banned.add((q, self.holding, action))
+        self._recompute_costs()
+        try:
+            self._replan(aim)
+        except TaskInfeasible:
+            logger.info("task infeasible after failures: %s", [f.describe() for f in self.failures])
+            raise
+
+    def is_satisfied(self, n_cycles: int = 1) -> bool:
+        """Whether the actions done satisfy the task: prefix done and ``n_cycles`` cycles completed.
+
+        A plan that ends by idling is satisfied as soon as its prefix is done (whatever
+        ``n_cycles``): the robot's word is then the actions done followed by ``∅^ω``.
+        """
+        if n_cycles < 0:
+            raise TaskError(f"n_cycles must be >= 0, got {n_cycles}")
+        if self._step < self._prefix_length:
+            return False
+        if self._step >= len(self._path):  # idle plan with its prefix done
+            return True
+        return self.completed_cycles >= n_cycles
