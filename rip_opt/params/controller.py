@@ -44,7 +44,12 @@ class ControllerParams:
     ``n_slots`` constraint slots, slack penalty, ``qp_solver`` name.  Replanning thresholds
     ``eps_sigma`` and ``eps_mu`` (m); waypoint ``arrive_tolerance`` (m).  ``lf_disk_sides``: sides of
     the inscribed polygon that stands for the sensing disk in the local free space;
-    ``barrier_inactive_value``: barrier value written into unused CBF slots.
+    ``barrier_inactive_value``: barrier value written into unused CBF slots.  ``field_margin`` (m):
+    extra radius the navigation field gives the robot, so the field's safe set lies inside the
+    filter's (choose it at least ``lookahead + max(margin, lookahead)``) and the filter only acts where
+    the field's assumptions break; ``nominal_saturation``: the nominal input is saturated to this
+    fraction of ``v_max``/``omega_max`` (an interior-point QP needs many more iterations when its
+    optimum lies exactly on an input bound; the filter itself may still use the whole box).
     """
 
     p: float = 20.0
@@ -67,6 +72,8 @@ class ControllerParams:
     arrive_tolerance: float = 0.1
     lf_disk_sides: int = 32
     barrier_inactive_value: float = 1e3
+    field_margin: float = 0.1
+    nominal_saturation: float = 0.99
 
     @property
     def diffeo(self) -> DiffeoParams:
@@ -88,6 +95,10 @@ class ControllerParams:
             raise ParameterError("n_slots must be at least 1")
         if self.lf_disk_sides < 8:
             raise ParameterError("lf_disk_sides must be at least 8")
+        if self.field_margin < 0:
+            raise ParameterError("field_margin must be non-negative")
+        if not 0 < self.nominal_saturation <= 1:
+            raise ParameterError("nominal_saturation must lie in (0, 1]")
         if not self.barrier_inactive_value > 0:
             raise ParameterError("barrier_inactive_value must be positive")
         self.diffeo  # noqa: B018 - validates the diffeomorphism parameters

@@ -5,7 +5,8 @@ Used by the convergence tests and the benchmark.  A world is a square workspace 
 and unknown strongly convex obstacles (disks and ellipses of bounded aspect ratio).  Every pair of
 obstacles, dilated by the robot radius, is at least ``2 (varepsilon + r) + gap`` apart, so the
 collars of the diffeomorphism are disjoint and no unknown obstacle enters one; the start and the
-goal keep a clearance from everything.
+goal keep a clearance from everything; ``field_margin`` is the extra radius the controller's field
+uses (ControllerParams.field_margin).
 """
 
 from __future__ import annotations
@@ -62,17 +63,18 @@ def random_world(
     wall_probability: float = 0.5,
     varepsilon: float = 0.4,
     gap: float = 0.3,
+    field_margin: float = 0.1,
     max_tries: int = 2000,
 ) -> RandomWorld:
     """A world drawn with ``numpy.random.default_rng(seed)``; raises GeometryError if it cannot place
     everything within ``max_tries`` draws."""
     rng = np.random.default_rng(seed)
     ws = box(0.0, 0.0, size, size)
-    sep = 2.0 * (varepsilon + robot_radius) + gap
+    sep = 2.0 * (varepsilon + robot_radius + field_margin) + gap
     placed: list[BaseGeometry] = []
     familiar: list[Polygon] = []
     convex: list[BaseGeometry] = []
-    inner = ws.buffer(-(robot_radius + varepsilon + gap))
+    inner = ws.buffer(-(robot_radius + field_margin + varepsilon + gap))
 
     def fits(g: BaseGeometry, need_inside: bool = True) -> bool:
         if need_inside and not inner.contains(g):
@@ -121,7 +123,7 @@ def random_world(
             convex.append(g)
             placed.append(g)
     union = shapely.unary_union(placed)
-    free_box = ws.buffer(-(robot_radius + 0.3))
+    free_box = ws.buffer(-(robot_radius + field_margin + 0.3))
 
     def free_point(clearance: float) -> np.ndarray:
         nonlocal tries
@@ -131,7 +133,7 @@ def random_world(
                 raise GeometryError(f"could not place start/goal (seed {seed})")
             q = rng.uniform(0.0, size, 2)
             p = Point(q)
-            if free_box.contains(p) and union.distance(p) >= robot_radius + clearance:
+            if free_box.contains(p) and union.distance(p) >= robot_radius + field_margin + clearance:
                 return q
 
     goal = free_point(0.6)

@@ -1,0 +1,332 @@
+"""ReactiveController: diffeomorphic sensor-based field plus the CBF-QP safety filter (DESIGN §7).
+
+One :meth:`ReactiveController.step`:
+
+1. the controlled point is the robot centre, or, while holding an object of radius ρ, the centre of
+   the disk of radius ``ρ + r`` holding both (:mod:`rip_opt.reactive.gripping`);
+2. h is taken from the cache (rebuilt only when the mapped polygons or the body radius change) and
+   evaluated at the controlled point and at the target;
+3. the local free space LF is built in the model space from the model disks, the free workspace
+   edges, the sensed convex obstacles and the movable disks (all dilated by the body radius);
+4. nominal input: the unicycle law pulled back through h (free robot) or the fully actuated law for
+   the gripped disk mapped through ``T(ψ)⁻¹`` (holding);
+5. the CBF-QP filter keeps the look-ahead disk clear of every sensed obstacle, movable object and
+   the workspace boundary (signed distances, the ``n_slots`` most critical barriers); if the solver
+   fails the robot brakes (``v = ω = 0``) and the step says so.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from rip_opt.errors import GeometryError, ParameterError
+from rip_opt.formulations.cbf_qp import CbfQpFastPath, CbfQpFilter, CbfQpResult, CbfQpSpec
+from rip_opt.params.controller import ControllerParams
+from rip_opt.reactive.convex import inward_normals
+from rip_opt.reactive.diffeomorphism import Diffeomorphism, DiffeomorphismCache
+from rip_opt.reactive.distance import EdgeSet, exterior_vertices
+from rip_opt.reactive.gripping import gripped_disk, gripping_inputs
+from rip_opt.reactive.laws import (
+    fully_actuated_model_input,
+    pull_back_fully_actuated,
+    pull_back_unicycle,
+    unicycle_model_command,
+)
+from rip_opt.reactive.local_freespace import local_free_space
+from rip_opt.reactive.sensed import SensedWorld
+
+logger = logging.getLogger(__name__)
+
+
+class SafetyFilter(Protocol):
+    """Anything with the CBF-QP filter's ``solve``."""
+
+    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult: ...
+
+
+FilterFactory = Callable[[CbfQpSpec], SafetyFilter]
+
+
+@dataclass(frozen=True)
+class ControlStep:
+    """Outcome of one control step.
+
+    ``command`` = the ``(v, ω)`` to apply; ``nominal`` = the field's input; ``filtered`` = the
+    filter's output (equal to ``nominal`` when the filter is off); ``filter_active``,
+    ``filter_status`` (``"off"`` when disabled); ``barrier_values`` of the slots passed to the filter;
+    ``model_position`` ``h(x)``; ``target`` the point tracked now, ``waypoint_index`` its index,
+    ``arrived`` whether the last target is reached; ``local_free_space`` the LF polygon (model space);
+    ``field_time``/``filter_time`` in seconds.
+    """
+
+    command: np.ndarray
+    nominal: np.ndarray
+    filtered: np.ndarray
+    filter_active: bool
+    filter_status: str
+    barrier_values: np.ndarray
+    model_position: np.ndarray
+    target: np.ndarray
+    waypoint_index: int
+    arrived: bool
+    local_free_space: np.ndarray
+    field_time: float
+    filter_time: float
+
+    @property
+    def braked(self) -> bool:
+        """True when the filter failed and the robot was stopped."""
+        return self.filter_status == "solver_failed"
+
+
+def _default_factory(solver: str) -> FilterFactory:
+    if solver.upper() == "CLARABEL":
+        return lambda spec: CbfQpFastPath(spec)
+    return lambda spec: CbfQpFilter(spec, solver)
+
+
+def _held_radius(holding: object) -> float | None:
+    if holding is None or holding is False:
+        return None
+    value = getattr(holding, "radius", holding)
+    try:
+        rho = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise GeometryError(
+            f"holding must be None, an object radius or an object with .radius, got {holding!r}"
+        ) from exc
+    if not (math.isfinite(rho) and rho > 0):
+        raise GeometryError(f"held object radius must be positive, got {rho}")
+    return rho
+
+
+class ReactiveController:
+    """Tracks a target or a list of waypoints among mapped and unmapped obstacles (DESIGN §7)."""
+
+    def __init__(
+        self,
+        workspace: object,
+        robot_radius: float,
+        v_max: float,
+        omega_max: float,
+        sensing_range: float,
+        params: ControllerParams | None = None,
+        filter_factory: FilterFactory | None = None,
+    ) -> None:
+        for name, value in (("robot_radius", robot_radius), ("v_max", v_max), ("omega_max", omega_max),
+                            ("sensing_range", sensing_range)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
+        ws = getattr(workspace, "boundary_geometry", workspace)
+        if not isinstance(ws, BaseGeometry) or ws.geom_type != "Polygon" or not ws.is_valid:
+            raise GeometryError("workspace must be a valid shapely Polygon or have .boundary_geometry")
+        self.workspace: Polygon = ws
+        self.robot_radius = float(robot_radius)
+        self.v_max = float(v_max)
+        self.omega_max = float(omega_max)
+        self.sensing_range = float(sensing_range)
+        self.params = params or ControllerParams()
+        self._factory = filter_factory or _default_factory(self.params.qp_solver)
+        self._filters: dict[float, SafetyFilter] = {}
+        self.cache = DiffeomorphismCache()
+        self._ids: dict[tuple[int, ...], tuple[tuple[object, ...], object]] = {}
+        self._boundary_edges = EdgeSet.from_vertices([exterior_vertices(ws)])
+        self._route: bytes | None = None
+        self._index = 0
+
+    @classmethod
+    def from_robot(cls, workspace: object, robot: object, params: ControllerParams | None = None,
+                   filter_factory: FilterFactory | None = None) -> ReactiveController:
+        """Build from a scenario's ``RobotSpec`` (radius, v_max, omega_max, sensing_range)."""
+        return cls(workspace, robot.radius, robot.v_max, robot.omega_max,  # type: ignore[attr-defined]
+                   robot.sensing_range, params, filter_factory)  # type: ignore[attr-defined]
+
+    # ------------------------------------------------------------------------------------ caches
+    def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:
+        key = (hash(tag), *(id(o) for o in key_objs))
+        hit = self._ids.get(key)
+        if hit is not None and all(a is b for a, b in zip(hit[0], key_objs, strict=True)):
+            return hit[1]
+        value = build()
+        if len(self._ids) > 16:
+            self._ids.clear()
+        self._ids[key] = (key_objs, value)
+        return value
+
+    def diffeomorphism(self, sensed: SensedWorld, body_radius: float) -> Diffeomorphism:
+        """h for the mapped polygons of ``sensed`` and a body of ``body_radius``."""
+        return self._memo(
+            sensed.mapped_polygons, f"diffeo:{body_radius!r}",
+            lambda: self.cache.get(self.workspace, sensed.mapped_polygons, body_radius, self.params.diffeo),
+        )
+
+    def _edges(self, geoms: tuple[BaseGeometry, ...], tag: str) -> EdgeSet:
+        return self._memo(geoms, tag, lambda: EdgeSet.from_geometries(list(geoms)))
+
+    def safety_filter(self, lookahead: float) -> SafetyFilter:
+        """The filter for a look-ahead distance (built once per distance)."""
+        f = self._filters.get(lookahead)
+        if f is None:
+            spec = CbfQpSpec(
+                n_slots=self.params.n_slots, v_max=self.v_max, omega_max=self.omega_max,
+                lookahead=lookahead, alpha=self.params.alpha, slack_penalty=self.params.slack_penalty,
+            )
+            f = self._factory(spec)
+            self._filters[lookahead] = f
+        return f
+
+    # ---------------------------------------------------------------------------------- targets
+    def _current_target(self, controlled: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, int, bool]:
+        key = targets.tobytes()
+        if key != self._route:
+            self._route = key
+            self._index = 0
+        tol = self.params.arrive_tolerance
+        while self._index < len(targets) - 1 and np.linalg.norm(controlled - targets[self._index]) <= tol:
+            self._index += 1
+        target = targets[self._index]
+        done = self._index == len(targets) - 1 and bool(np.linalg.norm(controlled - target) <= tol)
+        return target, self._index, done
+
+    def arrived(self, pose: object, target: object, holding: object = None) -> bool:
+        """Whether the controlled point (robot centre or gripped-disk centre) is within
+        ``arrive_tolerance`` of ``target``."""
+        q = np.asarray(pose, dtype=float)
+        rho = _held_radius(holding)
+        point = q[:2] if rho is None else gripped_disk(q, self.robot_radius, rho)[0]
+        return bool(np.linalg.norm(point - np.asarray(target, dtype=float)) <= self.params.arrive_tolerance)
+
+    # ------------------------------------------------------------------------------------- step
+    def _model_obstacle_points(self, diffeo: Diffeomorphism, sensed: SensedWorld, y: np.ndarray,
+                               body: float) -> np.ndarray:
+        """Nearest points of every free-space obstacle to the model position ``y``."""
+        pts = []
+        centers, radii = diffeo.model_disks
+        if len(radii):
+            gap = y - centers
+            dist = np.linalg.norm(gap, axis=1)
+            pts.append(centers + radii[:, None] * gap / np.where(dist > 0, dist, 1.0)[:, None])
+        ws = diffeo.free_workspace
+        wn = inward_normals(ws)
+        s = np.einsum("ij,ij->i", y - ws, wn)
+        pts.append(y - s[:, None] * wn)
+        if sensed.convex_obstacles:
+            sd, grad, _ = self._edges(sensed.convex_obstacles, "convex").signed_distance(y)
+            near = y - sd[:, None] * grad + body * grad
+            pts.append(near)
+        if len(sensed.movable_radii):
+            gap = y - sensed.movable_centers
+            dist = np.linalg.norm(gap, axis=1)
+            unit = gap / np.where(dist > 0, dist, 1.0)[:, None]
+            pts.append(sensed.movable_centers + (sensed.movable_radii + body)[:, None] * unit)
+        return np.vstack(pts)
+
+    def barriers(self, point: np.ndarray, sensed: SensedWorld, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """``h_j = sd_j(point) − radius`` and ``∇h_j`` for every sensed obstacle, movable disk and the
+        workspace boundary."""
+        hs, gs = [], []
+        sd, grad, _ = self._boundary_edges.signed_distance(point)
+        hs.append(-sd - radius)
+        gs.append(-grad)
+        geoms = (*sensed.mapped_polygons, *sensed.convex_obstacles)
+        if geoms:
+            sd, grad, _ = self._edges(geoms, "all").signed_distance(point)
+            hs.append(sd - radius)
+            gs.append(grad)
+        if len(sensed.movable_radii):
+            gap = point - sensed.movable_centers
+            dist = np.linalg.norm(gap, axis=1)
+            hs.append(dist - sensed.movable_radii - radius)
+            gs.append(gap / np.where(dist > 0, dist, 1.0)[:, None])
+        return np.concatenate(hs), np.vstack(gs)
+
+    def step(self, pose: object, sensed: SensedWorld, target_or_waypoints: object,
+             holding: object = None) -> ControlStep:
+        """One control step from ``pose = (x, y, ψ)`` (see the module docstring)."""
+        t0 = time.perf_counter()
+        q = np.asarray(pose, dtype=float).reshape(-1)
+        if q.shape != (3,) or not np.all(np.isfinite(q)):
+            raise GeometryError(f"pose must be a finite (x, y, psi), got {pose!r}")
+        if not isinstance(sensed, SensedWorld):
+            raise GeometryError("sensed must be a SensedWorld")
+        targets = np.asarray(target_or_waypoints, dtype=float)
+        targets = targets.reshape(1, 2) if targets.shape == (2,) else targets
+        if targets.ndim != 2 or targets.shape[1] != 2 or len(targets) == 0 or not np.all(np.isfinite(targets)):
+            raise GeometryError("target_or_waypoints must be a finite point (2,) or waypoints (n, 2)")
+        psi = float(q[2])
+        rho = _held_radius(holding)
+        if rho is None:
+            controlled, body = q[:2].copy(), self.robot_radius
+        else:
+            controlled, body = gripped_disk(q, self.robot_radius, rho)
+        body += self.params.field_margin
+        v_lim = self.params.nominal_saturation * self.v_max
+        w_lim = self.params.nominal_saturation * self.omega_max
+        target, index, done = self._current_target(controlled, targets)
+        diffeo = self.diffeomorphism(sensed, body)
+        jet = diffeo.evaluate(controlled)
+        y = jet.h
+        y_goal = diffeo.evaluate(target).h
+        lf = local_free_space(y, self._model_obstacle_points(diffeo, sensed, y, body), self.sensing_range,
+                              self.params.lf_disk_sides)
+        if done:
+            nominal = np.zeros(2)
+        elif rho is None:
+            e = np.array([math.cos(psi), math.sin(psi)])
+            eh = jet.jacobian @ e
+            norm = float(np.linalg.norm(eh))
+            if norm > 0 and len(lf):
+                cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
+                nominal = np.array(pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim))
+            else:
+                nominal = np.zeros(2)
+        else:
+            u_model = fully_actuated_model_input(lf, y, y_goal, self.params.k_linear)
+            u_c = pull_back_fully_actuated(jet, u_model)
+            vw = gripping_inputs(u_c, psi, rho)
+            nominal = np.array([np.clip(vw[0], -v_lim, v_lim), np.clip(vw[1], -w_lim, w_lim)])
+        t1 = time.perf_counter()
+        if rho is None:
+            lookahead = self.params.lookahead
+            radius = self.robot_radius + max(self.params.margin, lookahead)
+        else:
+            lookahead = rho
+            radius = self.robot_radius + rho + self.params.margin
+        point = q[:2] + lookahead * np.array([math.cos(psi), math.sin(psi)])
+        h, grad = self.barriers(point, sensed, radius)
+        if len(h) > self.params.n_slots:
+            keep = np.argsort(h, kind="stable")[: self.params.n_slots]
+            h, grad = h[keep], grad[keep]
+        if self.params.use_filter:
+            result = self.safety_filter(lookahead).solve(nominal, psi, h, grad)
+            filtered = np.asarray(result.u, dtype=float) if result.ok else np.zeros(2)
+            status, active = result.status, bool(result.active)
+        else:
+            filtered, status, active = nominal.copy(), "off", False
+        if not np.all(np.isfinite(filtered)):
+            filtered, status, active = np.zeros(2), "solver_failed", True
+        t2 = time.perf_counter()
+        return ControlStep(
+            command=filtered.copy(), nominal=nominal, filtered=filtered, filter_active=active,
+            filter_status=status, barrier_values=h, model_position=y, target=target.copy(),
+            waypoint_index=index, arrived=done, local_free_space=lf, field_time=t1 - t0, filter_time=t2 - t1,
+        )
+
+
+def integrate_unicycle(pose: object, command: object, dt: float) -> np.ndarray:
+    """Exact unicycle motion over ``dt`` with constant ``(v, ω)`` (a circular arc)."""
+    x, y, psi = (float(c) for c in np.asarray(pose, dtype=float).reshape(3))
+    v, w = (float(c) for c in np.asarray(command, dtype=float).reshape(2))
+    if abs(w) < 1e-9:
+        return np.array([x + v * dt * math.cos(psi), y + v * dt * math.sin(psi), psi + w * dt])
+    psi1 = psi + w * dt
+    return np.array([x + v / w * (math.sin(psi1) - math.sin(psi)), y - v / w * (math.cos(psi1) - math.cos(psi)), psi1])

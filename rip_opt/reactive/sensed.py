@@ -1,0 +1,118 @@
+"""What the reactive controller sees at one control step (DESIGN §7).
+
+``mapped_polygons``: the known polygons and the familiar polygons sensed so far (undilated; they
+go into the diffeomorphism); ``convex_obstacles``: the unknown strongly convex obstacles the range
+sensor currently hits; movable objects that are not held, as disks.  :func:`sense` builds one from
+the true world with :func:`simulate_range_scan`, for simulators and tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import Point
+from shapely.geometry.base import BaseGeometry
+
+from rip_opt.errors import GeometryError
+from rip_opt.reactive.range_sensor import RangeScan, simulate_range_scan
+
+
+def _geometry(obj: object, what: str) -> BaseGeometry:
+    geom = obj if isinstance(obj, BaseGeometry) else getattr(obj, "geometry", None)
+    if not isinstance(geom, BaseGeometry) or geom.is_empty:
+        raise GeometryError(f"{what}: expected a shapely geometry or an obstacle with .geometry, got {obj!r}")
+    if geom.geom_type not in ("Polygon", "MultiPolygon"):
+        raise GeometryError(f"{what}: expected a polygonal geometry, got {geom.geom_type}")
+    return geom
+
+
+@dataclass(frozen=True)
+class SensedWorld:
+    """The sensed world of one control step; movable disks as ``centers (k, 2)``, ``radii (k,)``."""
+
+    mapped_polygons: tuple[BaseGeometry, ...] = ()
+    convex_obstacles: tuple[BaseGeometry, ...] = ()
+    movable_centers: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    movable_radii: np.ndarray = field(default_factory=lambda: np.empty(0))
+    scan: RangeScan | None = None
+
+    def __post_init__(self) -> None:
+        mapped = tuple(_geometry(g, f"mapped polygon {k}") for k, g in enumerate(self.mapped_polygons))
+        convex = tuple(_geometry(g, f"convex obstacle {k}") for k, g in enumerate(self.convex_obstacles))
+        centers = np.asarray(self.movable_centers, dtype=float).reshape(-1, 2)
+        radii = np.asarray(self.movable_radii, dtype=float).reshape(-1)
+        if centers.shape[0] != radii.shape[0]:
+            raise GeometryError(
+                f"movable_centers has {centers.shape[0]} rows but movable_radii has {radii.shape[0]} entries"
+            )
+        if not (np.all(np.isfinite(centers)) and np.all(np.isfinite(radii)) and np.all(radii > 0)):
+            raise GeometryError("movable disks need finite centres and positive radii")
+        object.__setattr__(self, "mapped_polygons", mapped)
+        object.__setattr__(self, "convex_obstacles", convex)
+        object.__setattr__(self, "movable_centers", centers)
+        object.__setattr__(self, "movable_radii", radii)
+
+
+@dataclass(frozen=True)
+class SensingResult:
+    """A :class:`SensedWorld` plus which unknown familiar polygons were identified by this scan."""
+
+    world: SensedWorld
+    identified: tuple[int, ...]
+
+
+def sense(
+    pose: object,
+    known_polygons: Sequence[object],
+    unknown_familiar: Sequence[object],
+    unknown_convex: Sequence[object],
+    movable_centers: object,
+    movable_radii: object,
+    n_rays: int,
+    max_range: float,
+    already_identified: Sequence[int] = (),
+) -> SensingResult:
+    """Scan the true world from ``pose`` and report what the controller may use.
+
+    Familiar polygons join the map once any ray hits them (or when listed in
+    ``already_identified``); convex obstacles and movable disks are reported while a ray hits them.
+    """
+    known = [_geometry(g, "known polygon") for g in known_polygons]
+    fam = [_geometry(g, "unknown familiar polygon") for g in unknown_familiar]
+    conv = [_geometry(g, "unknown convex obstacle") for g in unknown_convex]
+    centers = np.asarray(movable_centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(movable_radii, dtype=float).reshape(-1)
+    disks = [Point(c).buffer(r, quad_segs=16) for c, r in zip(centers, radii, strict=True)]
+    everything = [*known, *fam, *conv, *disks]
+    scan = simulate_range_scan(pose, everything, n_rays, max_range)
+    hit = set(scan.hit_geometries)
+    off_f = len(known)
+    off_c = off_f + len(fam)
+    off_m = off_c + len(conv)
+    identified = sorted({k for k in range(len(fam)) if (off_f + k) in hit} | set(already_identified))
+    convex_seen = [conv[k] for k in range(len(conv)) if (off_c + k) in hit]
+    movable_seen = [k for k in range(len(disks)) if (off_m + k) in hit]
+    world = SensedWorld(
+        mapped_polygons=(*known, *(fam[k] for k in identified)),
+        convex_obstacles=tuple(convex_seen),
+        movable_centers=centers[movable_seen],
+        movable_radii=radii[movable_seen],
+        scan=scan,
+    )
+    return SensingResult(world, tuple(identified))
+
+
+def clearance(position: object, radius: float, workspace: BaseGeometry, obstacles: Sequence[object]) -> float:
+    """Exact clearance of the disk ``B(position, radius)``: distance to the nearest obstacle or to
+    the workspace boundary, minus the radius (shapely; negative in collision)."""
+    p = Point(np.asarray(position, dtype=float))
+    ws = _geometry(workspace, "workspace")
+    d_ws = ws.exterior.distance(p) if ws.contains(p) else -ws.exterior.distance(p)
+    geoms = [_geometry(o, "obstacle") for o in obstacles]
+    d_obs = min((g.distance(p) if not g.contains(p) else -g.exterior.distance(p) for g in geoms), default=np.inf)
+    return float(min(d_ws, d_obs) - radius)
+
+
+__all__ = ["SensedWorld", "SensingResult", "clearance", "sense"]
