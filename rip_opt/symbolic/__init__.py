@@ -30,7 +30,7 @@ _EXPORTS: dict[str, str] = {
     "Literal": "rip_opt.symbolic.guards",
     "Cube": "rip_opt.symbolic.guards",
     "Guard": "rip_opt.symbolic.guards",
-    "translate": "rip_opt.symbolic.translate",
+    "translate": "rip_opt.symbolic.translation",
     "BuchiAutomaton": "rip_opt.symbolic.buchi",
     "SymbolicController": "rip_opt.symbolic.controller",
     "Action": "rip_opt.symbolic.controller",

@@ -41,7 +41,7 @@ from rip_opt.symbolic.ast import Formula, atoms_of, uses_next
 from rip_opt.symbolic.buchi import BuchiAutomaton
 from rip_opt.symbolic.parser import parse_ltl
 from rip_opt.symbolic.sccs import nontrivial_components, strongly_connected_components
-from rip_opt.symbolic.translate import translate
+from rip_opt.symbolic.translation import translate
 
 logger = logging.getLogger(__name__)
 
