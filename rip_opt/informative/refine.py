@@ -1,0 +1,402 @@
+"""Refinement of a tree plan by trajectory optimisation, accepted only when it is better (DESIGN §6).
+
+``refine(plan, workspace, camera, belief, ...)``:
+
+1. **Cells.**  Around every tree segment ``w(k) → w(k+1)`` a convex free-space cell ``C_k``
+   (:mod:`rip_opt.informative.cells`) against the planning free space of the tree (known + sensed
+   obstacles, the object disks, the boundary, all dilated by ``r``) and the target's disk.  Where an
+   end of the segment has line of sight to ``μ_i`` the cell is also cut away from the object's
+   shadows (:mod:`rip_opt.informative.visibility`), so a waypoint that saw the object keeps seeing it.
+2. **Visibility held fixed.**  ``vis(k) = 1`` in the NLP iff the tree's ``w(k)`` has line of sight to
+   ``μ_i`` *and* one of its cells ``C_{k−1}``, ``C_k`` was cut to the visible region (``w(0)`` is fixed,
+   its line of sight is exact).  The sensing range is the NLP's smooth factor.  A waypoint with line
+   of sight in neither cell counts no information in the NLP (conservative: the exact model can only
+   give it more).
+3. **NLP** (:mod:`rip_opt.formulations.info_refine`): ``min Σ_k log det Σ_i(k+1)`` over ``w(1..F)`` with
+   the tree's horizon, steps ``≤ δ_max``, the cells, and ``det Σ_i(F+1) ≤ ε (1 − margin)``, warm-started
+   from the tree path, optionally through a continuation in the sigmoid width ``τ``.
+4. **Exact re-scoring** with the tree's own functions (:func:`evaluate_path`, :func:`path_is_free`):
+   the refined path is cut after the first waypoint whose measurement reaches ``det Σ_i ≤ ε`` (the
+   rest is no longer needed), gets the grasp point of the new last waypoint, and is accepted iff
+   every waypoint and segment is collision-free, ``det Σ_i(F'+1) ≤ ε`` and the paper's cost
+   ``J = Σ det Σ_i(k+1)`` is not above the tree's.  Otherwise the tree plan is returned with the reason.
+
+Either way the returned plan carries a :class:`RefinementRecord` (as ``plan.refinement_info``, a
+mapping; read it back with :meth:`RefinementRecord.of`): both costs of both paths, IPOPT's status,
+iterations and time.  Solver failures never raise; bad inputs raise :class:`PlanningError` or
+:class:`ParameterError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import logging
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import box
+from shapely.geometry.base import BaseGeometry
+
+from rip_opt.belief import Belief, Camera
+from rip_opt.errors import ParameterError, PlanningError
+from rip_opt.formulations import info_refine as ir
+from rip_opt.informative.cells import Cell, CellFailure, grow_cell
+from rip_opt.informative.evaluation import PathScore, evaluate_path, log_det_cost, path_is_free
+from rip_opt.informative.grasp import grasp_point
+from rip_opt.informative.model import PlanningWorld, build_world
+from rip_opt.informative.plan import InformativePlan, PlanStatus
+from rip_opt.informative.visibility import shadow_region
+from rip_opt.params.refine import RefineParams
+from rip_opt.world.shapes import Obstacle
+from rip_opt.world.workspace import BUFFER_INFLATION, Workspace
+
+logger = logging.getLogger(__name__)
+
+
+class RefineOutcome(str, enum.Enum):
+    """What the refinement did with a tree plan."""
+
+    ACCEPTED = "accepted"
+    DISABLED = "disabled"
+    NOT_APPLICABLE = "not_applicable"
+    """The tree plan failed, or has no move to refine (F = 0)."""
+    NO_CELLS = "no_cells"
+    SOLVER_FAILED = "solver_failed"
+    COLLISION = "collision"
+    NOT_LOCALISED = "not_localised"
+    NOT_BETTER = "not_better"
+    NO_GRASP_POINT = "no_grasp_point"
+
+
+@dataclass(frozen=True, eq=False)
+class RefinementRecord:
+    """The record of one refinement (stored in ``InformativePlan.refinement_info``).
+
+    Costs of the tree path and of the refined candidate on the exact model: ``*_cost`` is the
+    paper's ``J = Σ_{k=0}^{F} det Σ_i(k+1)``, ``*_log_det_cost`` is ``Σ log det Σ_i(k+1)`` (the NLP's
+    objective); the candidate's are of the path after trailing waypoints were dropped, and
+    ``candidate_log_det_cost_full`` is that of the whole candidate at the tree's horizon (comparable
+    with ``tree_log_det_cost`` term for term).  ``nan`` where there is no candidate.
+    ``candidate_waypoints`` is the (cut) refined path ``(F'+1, 2)`` whether accepted or not.
+    """
+
+    outcome: RefineOutcome
+    reason: str
+    source: str
+    tree_cost: float
+    tree_log_det_cost: float
+    tree_horizon: int
+    candidate_cost: float = math.nan
+    candidate_log_det_cost: float = math.nan
+    candidate_log_det_cost_full: float = math.nan
+    candidate_horizon: int = -1
+    candidate_final_det: float = math.nan
+    candidate_waypoints: np.ndarray | None = None
+    ipopt_status: str = ""
+    ipopt_iterations: int = 0
+    ipopt_time: float = 0.0
+    build_time: float = 0.0
+    solver_reused: bool = False
+    stages: int = 0
+    nlp_objective: float = math.nan
+    cells_cut: int = 0
+    vis_dropped: int = 0
+    dropped_waypoints: int = 0
+    total_time: float = 0.0
+
+    @property
+    def accepted(self) -> bool:
+        return self.outcome is RefineOutcome.ACCEPTED
+
+    def as_mapping(self) -> dict[str, object]:
+        """The record as a plain mapping (``outcome`` as its string value)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["outcome"] = self.outcome.value
+        out["accepted"] = self.accepted
+        return out
+
+    @classmethod
+    def of(cls, plan: InformativePlan) -> RefinementRecord:
+        """The record a refined (or kept) plan carries; raises if the plan never went through refine."""
+        info = plan.refinement_info
+        if info is None:
+            raise PlanningError("this plan carries no refinement record; pass it through rip_opt.refine first")
+        names = {f.name for f in dataclasses.fields(cls)}
+        values = {k: v for k, v in info.items() if k in names}
+        values["outcome"] = RefineOutcome(values["outcome"])
+        return cls(**values)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True, eq=False)
+class RefineCells:
+    """The cells of a tree path and the NLP's visibility flags (module docstring, steps 1–2)."""
+
+    cells: tuple[Cell, ...]
+    vis: np.ndarray
+    sight: np.ndarray
+    cut: np.ndarray
+
+
+def _shift_rows(count: int, base: int) -> int:
+    return base * max(1, math.ceil(count / base))
+
+
+def build_cells(
+    waypoints: np.ndarray,
+    world: PlanningWorld,
+    mean: np.ndarray,
+    disk_radius: float,
+    params: RefineParams,
+    reach: float,
+) -> RefineCells | CellFailure:
+    """Cells ``C_0..C_{F−1}`` of a tree path and the NLP's ``vis`` (module docstring)."""
+    w = np.asarray(waypoints, dtype=float)
+    horizon = w.shape[0] - 1
+    free = world.tree_space.region
+    sight = world.sight.visible(w, np.broadcast_to(mean, w.shape))
+    shadows = shadow_region(mean, world.obstacle_geometries, reach)
+    if shadows is None:
+        sight = np.zeros_like(sight)
+    cells: list[Cell] = []
+    cut = np.zeros(horizon, dtype=bool)
+    frames = []
+    kwargs = {"margin": params.cell_margin, "clearance": params.cell_clearance, "disk_center": mean,
+              "disk_radius": disk_radius, "max_planes": params.max_cell_planes}
+    for k in range(horizon):
+        frame = _box(np.minimum(w[k], w[k + 1]) - params.cell_margin, np.maximum(w[k], w[k + 1]) + params.cell_margin)
+        blocked = frame.difference(free)
+        frames.append((frame, blocked))
+        cell: Cell | CellFailure | None = None
+        if shadows is not None and sight[k] and sight[k + 1]:
+            attempt = grow_cell(w[k], w[k + 1], _with_shadows(blocked, shadows, frame), visibility=True,
+                                **kwargs)  # type: ignore[arg-type]
+            if isinstance(attempt, Cell):
+                cell, cut[k] = attempt, True
+        if cell is None:
+            cell = grow_cell(w[k], w[k + 1], blocked, **kwargs)  # type: ignore[arg-type]
+        if isinstance(cell, CellFailure):
+            return CellFailure(f"cell {k}: {cell.reason}")
+        cells.append(cell)
+    # a waypoint with line of sight in no cut cell: cut one of its cells around it alone (the other end of
+    # that segment must then move into the visible cell; C_0 must keep x0, so it is never re-seeded)
+    if shadows is not None:
+        for j in range(1, horizon + 1):
+            if not sight[j] or cut[j - 1] or (j < horizon and cut[j]):
+                continue
+            for k in (j - 1, j):
+                if k == 0 or k >= horizon or cut[k]:
+                    continue
+                frame, blocked = frames[k]
+                attempt = grow_cell(w[j], w[j], _with_shadows(blocked, shadows, frame), visibility=True,
+                                    **kwargs)  # type: ignore[arg-type]
+                if isinstance(attempt, Cell):
+                    cells[k], cut[k] = attempt, True
+                    break
+    covered = np.zeros(horizon + 1, dtype=bool)
+    covered[0] = True  # w(0) = x0 is fixed: its line of sight is exact
+    covered[1:] |= cut
+    covered[:-1] |= cut
+    vis = (sight & covered).astype(float)
+    return RefineCells(tuple(cells), vis, sight, cut)
+
+
+def _with_shadows(blocked: BaseGeometry, shadows: BaseGeometry, frame: BaseGeometry) -> BaseGeometry:
+    return blocked.union(shadows.intersection(frame)) if not shadows.is_empty else blocked
+
+
+def _box(lo: np.ndarray, hi: np.ndarray) -> BaseGeometry:
+    return box(float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+
+def _options(params: RefineParams, rows: int) -> ir.InfoRefineOptions:
+    try:
+        return ir.InfoRefineOptions(max_iter=params.max_iter, max_cpu_time=params.max_cpu_time, tol=params.tol,
+                                    linear_solver=params.linear_solver, warm_start=params.warm_start,
+                                    cell_rows=rows)
+    except ir.InfoRefineOptionsError as exc:
+        raise ParameterError(f"refine parameters: {exc}") from exc
+
+
+def _kept(plan: InformativePlan, record: RefinementRecord) -> InformativePlan:
+    logger.info("refinement kept the tree plan: %s (%s)", record.outcome.value, record.reason)
+    return dataclasses.replace(plan, source="tree", refinement_info=record.as_mapping())
+
+
+def refine(
+    plan: InformativePlan,
+    workspace: Workspace,
+    camera: Camera,
+    belief: Belief,
+    *,
+    robot_radius: float,
+    object_radii: Mapping[str, float],
+    sensed_obstacles: Sequence[Obstacle] = (),
+    objects_as_obstacles: bool = True,
+    params: RefineParams | None = None,
+    cache: ir.InfoRefineSolverCache | None = None,
+) -> InformativePlan:
+    """The refined plan when it is feasible and not worse on the exact model, else ``plan`` (module docstring).
+
+    ``workspace``, ``sensed_obstacles``, ``robot_radius``, ``object_radii``, ``objects_as_obstacles``
+    and ``belief`` must be those the tree planned with (the belief's mean is the plan's offline mean);
+    ``cache`` keeps built IPOPT solvers across calls.  The returned plan's ``source`` is ``"refined"``
+    or ``"tree"`` and its ``refinement_info`` holds a :class:`RefinementRecord`.
+    """
+    t0 = time.perf_counter()
+    if not isinstance(plan, InformativePlan):
+        raise PlanningError(f"plan must be an InformativePlan, got {type(plan).__name__}")
+    if not isinstance(workspace, Workspace):
+        raise PlanningError(f"workspace must be a rip_opt Workspace, got {type(workspace).__name__}")
+    if not isinstance(camera, Camera):
+        raise PlanningError(f"camera must be a rip_opt Camera, got {type(camera).__name__}")
+    if not isinstance(belief, Belief):
+        raise PlanningError(f"belief must be a rip_opt Belief, got {type(belief).__name__}")
+    params = RefineParams() if params is None else params
+    if not isinstance(params, RefineParams):
+        raise ParameterError(f"params must be RefineParams, got {type(params).__name__}")
+    target = belief.index(plan.object_id)
+    if target != plan.object_index:
+        raise PlanningError(f"the plan's object {plan.object_id!r} has index {plan.object_index} but "
+                            f"{target} in the belief; pass the belief the tree planned with")
+    if not np.allclose(plan.offline_means[0], belief.mean, rtol=0.0, atol=1e-12):
+        raise PlanningError("the belief's mean differs from the plan's offline mean; pass the belief the tree "
+                            "planned with")
+    radius = float(robot_radius)
+    if not (math.isfinite(radius) and radius >= 0):
+        raise PlanningError(f"robot_radius must be finite and non-negative, got {robot_radius}")
+    radii = {str(k): float(v) for k, v in object_radii.items()}
+
+    base = RefinementRecord(outcome=RefineOutcome.DISABLED, reason="", source="tree", tree_cost=plan.cost,
+                            tree_log_det_cost=plan.log_det_cost, tree_horizon=plan.horizon)
+
+    def keep(outcome: RefineOutcome, reason: str, **fields: object) -> InformativePlan:
+        record = dataclasses.replace(base, outcome=outcome, reason=reason, total_time=time.perf_counter() - t0,
+                                     **fields)  # type: ignore[arg-type]
+        return _kept(plan, record)
+
+    if not params.enabled:
+        return keep(RefineOutcome.DISABLED, "refinement disabled (refine.enabled = false)")
+    if plan.status is not PlanStatus.SUCCESS:
+        return keep(RefineOutcome.NOT_APPLICABLE, f"the tree plan's status is {plan.status.value}")
+    if plan.horizon == 0:
+        return keep(RefineOutcome.NOT_APPLICABLE, "the tree plan has no move to refine (F = 0)")
+
+    world = build_world(workspace, sensed_obstacles, radius, belief, radii, target, objects_as_obstacles)
+    tree_w = np.asarray(plan.waypoints)
+    mean = np.asarray(belief.mean[target], dtype=float)
+    name = belief.names[target]
+    disk_radius = radii[name] + radius * BUFFER_INFLATION
+    x_min, y_min, x_max, y_max = workspace.bounds
+    reach = 2.0 * math.hypot(x_max - x_min, y_max - y_min)
+
+    built = build_cells(tree_w, world, mean, disk_radius, params, reach)
+    if isinstance(built, CellFailure):
+        return keep(RefineOutcome.NO_CELLS, built.reason)
+    moves = np.linalg.norm(np.diff(tree_w, axis=0), axis=1)
+    step_max = params.step_max if params.step_max is not None else float(np.max(moves))
+    if not step_max > 0:
+        return keep(RefineOutcome.NOT_APPLICABLE, "the tree path never moves; set refine.step_max to refine it")
+    rows = _shift_rows(max(c.rows for c in built.cells), params.cell_rows)
+    options = _options(params, rows)
+
+    try:
+        problem = ir.InfoRefineProblem(
+            x0=tree_w[0], waypoints_init=tree_w[1:], prior_cov=belief.marginal_cov(target), mean=mean,
+            cells=[(c.a, c.b) for c in built.cells], vis=built.vis, sensing_range=camera.sensing_range,
+            sigma0=camera.sigma0, kappa=camera.kappa, tau=params.tau_schedule[0], step_max=step_max,
+            epsilon=plan.epsilon * (1.0 - params.epsilon_margin), distance_smoothing=params.distance_smoothing)
+    except ir.InfoRefineProblemError as exc:
+        raise PlanningError(f"could not set up the refinement NLP: {exc}") from exc
+
+    cache = ir.InfoRefineSolverCache() if cache is None else cache
+    ipopt_time = build_time = 0.0
+    iterations = 0
+    reused = True
+    result: ir.InfoRefineResult | None = None
+    guess = tree_w[1:]
+    for stage, tau in enumerate(params.tau_schedule):
+        stage_problem = dataclasses.replace(problem, tau=tau, waypoints_init=guess)
+        result = ir.solve_info_refine(stage_problem, options, cache)
+        ipopt_time += result.solve_time
+        build_time += result.build_time
+        iterations += max(0, result.iterations)
+        reused = reused and result.solver_reused
+        logger.debug("refine stage %d tau=%.3g: %s (%d it, %.3f s)", stage, tau, result.status,
+                     result.iterations, result.solve_time)
+        if np.all(np.isfinite(result.waypoints)) and result.status in ir.SUCCESS_STATUSES:
+            guess = np.asarray(result.waypoints)
+    assert result is not None
+    solver_fields: dict[str, object] = {
+        "ipopt_status": result.status, "ipopt_iterations": iterations, "ipopt_time": ipopt_time,
+        "build_time": build_time, "solver_reused": reused, "stages": len(params.tau_schedule),
+        "nlp_objective": result.objective, "cells_cut": int(np.sum(built.cut)),
+        "vis_dropped": int(np.sum(built.sight) - np.sum(built.vis)),
+    }
+    if not result.success:
+        why = result.message or "no converged feasible point"
+        return keep(RefineOutcome.SOLVER_FAILED, f"IPOPT returned {result.status}: {why}", **solver_fields)
+
+    full = np.vstack([tree_w[:1], result.waypoints])
+    full_score = evaluate_path(full, belief, target, camera, world.sight)
+    reached = np.flatnonzero(full_score.dets[1:] <= plan.epsilon)
+    last = int(reached[0]) if reached.size else full.shape[0] - 1
+    candidate = full[:last + 1]
+    score = evaluate_path(candidate, belief, target, camera, world.sight)
+    candidate_fields: dict[str, object] = {
+        **solver_fields,
+        "candidate_cost": score.cost, "candidate_log_det_cost": float(log_det_cost(score.dets)),
+        "candidate_log_det_cost_full": float(log_det_cost(full_score.dets)),
+        "candidate_horizon": candidate.shape[0] - 1, "candidate_final_det": float(score.dets[-1]),
+        "candidate_waypoints": _frozen(candidate), "dropped_waypoints": full.shape[0] - candidate.shape[0],
+    }
+    if not path_is_free(candidate, world.tree_space):
+        return keep(RefineOutcome.COLLISION, "a refined waypoint or segment is not collision-free on the exact model",
+                    **candidate_fields)
+    if not score.dets[-1] <= plan.epsilon:
+        return keep(RefineOutcome.NOT_LOCALISED, f"the refined path ends at det Σ_i = {score.dets[-1]:.4g} > ε = "
+                    f"{plan.epsilon:.4g} on the exact model", **candidate_fields)
+    if not score.cost <= plan.cost:
+        return keep(RefineOutcome.NOT_BETTER, f"exact cost J = {score.cost:.6g} of the refined path is above the "
+                    f"tree's {plan.cost:.6g}", **candidate_fields)
+    contact = radii[name] + radius
+    grasp = grasp_point(mean, contact, candidate[-1], world.grasp_space)
+    if grasp is None:
+        return keep(RefineOutcome.NO_GRASP_POINT, "no free grasp point near the refined path's last waypoint",
+                    **candidate_fields)
+    record = dataclasses.replace(base, outcome=RefineOutcome.ACCEPTED, source="refined",
+                                 reason=f"exact cost J {plan.cost:.6g} -> {score.cost:.6g}",
+                                 total_time=time.perf_counter() - t0, **candidate_fields)  # type: ignore[arg-type]
+    logger.info("refinement accepted: %s", record.reason)
+    return _refined_plan(plan, candidate, grasp, score, belief, target, record)
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    out = np.array(array, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def _refined_plan(plan: InformativePlan, waypoints: np.ndarray, grasp: np.ndarray, score: PathScore,
+                  belief: Belief, target: int, record: RefinementRecord) -> InformativePlan:
+    n_obj = belief.n_objects
+    block = slice(2 * target, 2 * target + 2)
+    return dataclasses.replace(
+        plan,
+        waypoints=waypoints,
+        grasp_point=grasp,
+        offline_means=np.broadcast_to(belief.mean, (waypoints.shape[0] + 1, n_obj, 2)),
+        offline_covariances=score.covariances,
+        target_covariances=score.covariances[:, block, block],
+        dets=score.dets,
+        cost=score.cost,
+        log_det_cost=float(log_det_cost(score.dets)),
+        source="refined",
+        refinement_info=record.as_mapping(),
+    )
+
+
+__all__ = ["RefineCells", "RefineOutcome", "RefinementRecord", "build_cells", "refine"]
