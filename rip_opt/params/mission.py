@@ -14,7 +14,10 @@ class MissionParams:
     ``dt`` is the integration / control step (s); ``time_limit`` the simulated-time limit (s);
     ``n_cycles`` the number of suffix cycles that count as success for recurrence tasks;
     ``max_replans`` bounds replanning per grasp; ``released_floor`` is the covariance floor (m²) a
-    released object's belief collapses to.
+    released object's belief collapses to; ``grasp_tolerance`` (m) is how far the object's true centre
+    may be from the gripper's contact point for a grasp to succeed; after replanning condition (i)
+    fires at a spot from which the object was expected but not seen at distance ``d``, the planner
+    assumes a sensing range of at most ``d − range_backoff`` for that object.
     """
 
     dt: float = 0.05
@@ -22,6 +25,8 @@ class MissionParams:
     n_cycles: int = 1
     max_replans: int = 10
     released_floor: float = 1e-6
+    grasp_tolerance: float = 0.2
+    range_backoff: float = 0.3
 
     def __post_init__(self) -> None:
         if not self.dt > 0:
@@ -32,5 +37,7 @@ class MissionParams:
             raise ParameterError("n_cycles must be non-negative")
         if self.max_replans < 0:
             raise ParameterError("max_replans must be non-negative")
+        if not self.grasp_tolerance > 0:
+            raise ParameterError("grasp_tolerance must be positive")
         if not self.released_floor > 0:
             raise ParameterError("released_floor must be positive")

@@ -1,0 +1,37 @@
+"""``rip-opt run``: run a mission, print its summary, write the figure (and optionally a GIF)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser("run", help="run a mission on a scenario and draw it")
+    parser.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    parser.add_argument("--out", default=".", help="folder for the figure (default: current folder)")
+    parser.add_argument("--gif", action="store_true", help="also write an animation (GIF)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
+    from rip_opt.sim import run_mission
+    from rip_opt.viz.mission_plot import animate_mission, plot_mission
+    from rip_opt.world import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    result = run_mission(scenario, seed=args.seed)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    figure = out / f"{scenario.name}_seed{args.seed}.png"
+    plt.close(plot_mission(scenario, result, figure))
+    sys.stdout.write(result.summary() + f"\nwrote {figure}\n")
+    if args.gif:
+        gif = animate_mission(scenario, result, out / f"{scenario.name}_seed{args.seed}.gif")
+        sys.stdout.write(f"wrote {gif}\n")
+    return 0 if result.success else 1

@@ -1,0 +1,60 @@
+"""Where Fix mode puts an object out of the way: ``x**`` free and off the path (DESIGN §7, §8).
+
+Candidates are a seeded sample of the workspace; a candidate ``c`` for a carried disk of radius
+``R = r + ρ`` is admissible when ``B(c, R)`` is in free space (known + sensed obstacles), keeps
+``clearance`` from every other object's estimated disk, stays ``keep_out`` away from every region a
+release may need and from the segment ``start → goal`` of the blocked release.  Among admissible
+candidates the one nearest to the robot is chosen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from rip_opt.world.geometry import as_points
+from rip_opt.world.workspace import FreeSpace
+
+
+def _distance_to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    denom = float(ab @ ab)
+    t = np.zeros(points.shape[0]) if denom == 0 else np.clip((points - a) @ ab / denom, 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def choose_out_of_way_spot(
+    free_space: FreeSpace,
+    robot_position: np.ndarray,
+    path_start: np.ndarray,
+    path_goal: np.ndarray,
+    other_centers: Sequence[np.ndarray],
+    other_radii: Sequence[float],
+    keep_out_points: Sequence[np.ndarray],
+    disk_radius: float,
+    rng: np.random.Generator,
+    keep_out: float = 0.9,
+    clearance: float = 0.25,
+    samples: int = 4000,
+) -> np.ndarray | None:
+    """A free spot for the centre of a carried disk of radius ``disk_radius`` (module docstring)."""
+    xmin, ymin, xmax, ymax = free_space.region.bounds if not free_space.is_empty else (0, 0, 0, 0)
+    if free_space.is_empty:
+        return None
+    cand = np.column_stack([rng.uniform(xmin, xmax, samples), rng.uniform(ymin, ymax, samples)])
+    ok = free_space.contains(cand)
+    # The carried disk is larger than the robot: require its clearance too.
+    ok &= free_space.clearance(cand) >= max(disk_radius - free_space.radius, 0.0) + 0.05
+    if len(other_centers):
+        centers = as_points(np.asarray(other_centers))
+        radii = np.asarray(other_radii, dtype=float)
+        gaps = np.linalg.norm(cand[:, None, :] - centers[None], axis=2) - radii[None] - disk_radius
+        ok &= np.all(gaps >= clearance, axis=1)
+    for p in keep_out_points:
+        ok &= np.linalg.norm(cand - np.asarray(p), axis=1) >= keep_out + disk_radius
+    ok &= _distance_to_segment(cand, np.asarray(path_start, float), np.asarray(path_goal, float)) >= keep_out + disk_radius
+    if not np.any(ok):
+        return None
+    good = cand[ok]
+    return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])

@@ -1,0 +1,146 @@
+"""Value types of a simulated mission: events, per-grasp statistics, the trace and the result (DESIGN §8)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ReplanEvent:
+    """The reactive layer asked the informative planner again: ``condition`` is (i), (ii) or (iii)."""
+
+    time: float
+    object: str
+    condition: str
+    waypoint_index: int
+    position: tuple[float, float]
+    detail: str
+
+
+@dataclass(frozen=True)
+class FixEvent:
+    """Fix mode: ``blocker`` was moved from ``start`` to ``destination`` so ``blocked_action`` could go on."""
+
+    time: float
+    blocked_action: str
+    blocker: str
+    start: tuple[float, float]
+    destination: tuple[float, float]
+    reason: str
+
+
+@dataclass(frozen=True)
+class PlanRecord:
+    """One call of the informative planner (and its refinement) during a grasp."""
+
+    time: float
+    object: str
+    status: str
+    source: str
+    n_waypoints: int
+    tree_cost: float
+    final_cost: float
+    tree_time: float
+    refine_status: str
+    refine_time: float
+    iterations: int
+    nodes: int
+
+
+@dataclass(frozen=True)
+class ActionRecord:
+    """One manipulation action as executed: symbolic actions and Fix mode's ``disassemble`` alike."""
+
+    index: int
+    atom: str
+    kind: str
+    object: str
+    region: str | None
+    start_time: float
+    end_time: float
+    success: bool
+    reason: str
+    fix: bool = False
+    replans: tuple[ReplanEvent, ...] = ()
+    plans: tuple[PlanRecord, ...] = ()
+    det_at_grasp: float | None = None
+    truth_in_3sigma: bool | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Trace:
+    """Sampled trajectory of the run, for plots and animations.
+
+    ``poses`` ``(T, 3)``; ``action_index`` ``(T,)`` (index into the action log, −1 while idle);
+    ``holding`` ``(T,)`` (object index or −1); ``object_positions`` ``(T, N, 2)`` (truth);
+    ``belief_times``/``belief_means``/``belief_covariances``: snapshots of the online belief at waypoints,
+    grasps and releases; ``sensed_obstacles``: names of the unknown obstacles sensed by the end, with the
+    shapes the robot built of them (vertex arrays).
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+    action_index: np.ndarray
+    holding: np.ndarray
+    object_positions: np.ndarray
+    object_names: tuple[str, ...]
+    belief_times: np.ndarray
+    belief_means: np.ndarray
+    belief_covariances: np.ndarray
+    sensed_obstacles: tuple[tuple[str, np.ndarray], ...] = ()
+    planned_paths: tuple[tuple[float, np.ndarray], ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class MissionResult:
+    """Outcome of :func:`rip_opt.run_mission`."""
+
+    scenario: str
+    seed: int
+    success: bool
+    status: str
+    reason: str
+    actions: tuple[ActionRecord, ...]
+    replans: tuple[ReplanEvent, ...]
+    fixes: tuple[FixEvent, ...]
+    min_clearance: dict[str, float]
+    path_length: float
+    sim_time: float
+    wall_time: float
+    trace: Trace
+    filter_interventions: int = 0
+    filter_failures: int = 0
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def min_clearance_overall(self) -> float:
+        return min(self.min_clearance.values()) if self.min_clearance else float("inf")
+
+    @property
+    def grasps(self) -> tuple[ActionRecord, ...]:
+        return tuple(a for a in self.actions if a.kind == "grasp" and a.success)
+
+    def summary(self) -> str:
+        """A human-readable multi-line summary."""
+        lines = [
+            f"scenario {self.scenario} (seed {self.seed}): {'SUCCESS' if self.success else 'FAILED'} — {self.reason}",
+            f"simulated {self.sim_time:.1f} s in {self.wall_time:.2f} s wall "
+            f"({self.sim_time / max(self.wall_time, 1e-9):.0f}x real time), path {self.path_length:.2f} m",
+            f"minimum clearance {self.min_clearance_overall:.3f} m"
+            + (f" (to {min(self.min_clearance, key=self.min_clearance.__getitem__)})" if self.min_clearance else ""),
+            f"replans: {len(self.replans)}, Fix actions: {sum(1 for a in self.actions if a.fix)}, "
+            f"safety-filter interventions: {self.filter_interventions}, solver failures: {self.filter_failures}",
+            "actions:",
+        ]
+        for a in self.actions:
+            mark = "ok " if a.success else "FAIL"
+            tag = " [Fix]" if a.fix else ""
+            extra = f" det={a.det_at_grasp:.2e}" if a.det_at_grasp is not None else ""
+            lines.append(f"  {a.index:2d} {mark} {a.atom}{tag} t={a.start_time:.1f}–{a.end_time:.1f}s{extra}"
+                         + ("" if a.success else f": {a.reason}"))
+            for ev in a.replans:
+                lines.append(f"       replan ({ev.condition}) at waypoint {ev.waypoint_index} "
+                             f"({ev.position[0]:.2f}, {ev.position[1]:.2f}): {ev.detail}")
+        return "\n".join(lines)

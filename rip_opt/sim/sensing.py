@@ -1,0 +1,98 @@
+"""What the robot has learnt of the unknown obstacles, from its range sensor (DESIGN §3, §7).
+
+Familiar polygons are identified and localised whole the moment any ray hits them.  Strongly convex
+obstacles are known only through range readings: the planner's map holds the convex hull of every
+point the rays hit on them (buffered by ``hull_margin``), which grows as the robot sees more of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPoint
+
+from rip_opt.reactive.sensed import SensedWorld, sense
+from rip_opt.world.scenario import Scenario
+from rip_opt.world.shapes import Obstacle, PolygonObstacle
+
+
+class SensorMemory:
+    """Range sensing of the true world plus the memory of what was seen (owned by one mission run)."""
+
+    def __init__(self, scenario: Scenario, n_rays: int, max_range: float, hull_margin: float = 0.05) -> None:
+        self.scenario = scenario
+        self.n_rays = n_rays
+        self.max_range = max_range
+        self.hull_margin = hull_margin
+        self.known = [o.geometry for o in scenario.workspace.obstacles]
+        self.familiar = [o for o in scenario.unknown_obstacles if o.familiar]
+        self.convex = [o for o in scenario.unknown_obstacles if not o.familiar]
+        self.identified: set[int] = set()
+        self.convex_points: list[list[np.ndarray]] = [[] for _ in self.convex]
+        self._map_version = 0
+        self._planning_cache: tuple[int, tuple[Obstacle, ...]] | None = None
+
+    @property
+    def map_version(self) -> int:
+        """Increases whenever the map (identified polygons, convex hulls) changes."""
+        return self._map_version
+
+    def observe(self, pose: np.ndarray, movable_centers: np.ndarray, movable_radii: np.ndarray) -> SensedWorld:
+        """One scan from ``pose``; updates the memory and returns what the controller may use now."""
+        result = sense(
+            pose,
+            self.known,
+            [o.geometry for o in self.familiar],
+            [o.geometry for o in self.convex],
+            movable_centers,
+            movable_radii,
+            self.n_rays,
+            self.max_range,
+            already_identified=sorted(self.identified),
+        )
+        if set(result.identified) != self.identified:
+            self.identified = set(result.identified)
+            self._map_version += 1
+        scan = result.world.scan
+        if scan is not None:
+            offset = len(self.known) + len(self.familiar)
+            for k in range(len(self.convex)):
+                hits = scan.points[scan.hit_index == offset + k]
+                if hits.size:
+                    self.convex_points[k].append(hits)
+                    self._map_version += 1
+        return result.world
+
+    def identified_names(self) -> tuple[str, ...]:
+        names = [self.familiar[k].name for k in sorted(self.identified)]
+        names += [self.convex[k].name for k in range(len(self.convex)) if self.convex_points[k]]
+        return tuple(names)
+
+    def planning_obstacles(self) -> tuple[Obstacle, ...]:
+        """Sensed obstacles for the planners: identified familiar polygons and hulls of convex hits."""
+        if self._planning_cache is not None and self._planning_cache[0] == self._map_version:
+            return self._planning_cache[1]
+        out: list[Obstacle] = [self.familiar[k] for k in sorted(self.identified)]
+        for k, chunks in enumerate(self.convex_points):
+            if not chunks:
+                continue
+            pts = np.unique(np.round(np.vstack(chunks), 4), axis=0)
+            hull = MultiPoint(pts).convex_hull.buffer(self.hull_margin, quad_segs=4)
+            hull = shapely.simplify(hull, 0.005)
+            coords = np.asarray(hull.exterior.coords)[:-1]
+            out.append(PolygonObstacle(self.convex[k].name, tuple(map(tuple, coords)), familiar=False))
+        result = tuple(out)
+        self._planning_cache = (self._map_version, result)
+        return result
+
+
+def sensed_shapes(memory: SensorMemory) -> tuple[tuple[str, np.ndarray], ...]:
+    """Names and vertex arrays of the sensed obstacles (for the trace)."""
+    return tuple((o.name, np.asarray(o.vertices)) for o in memory.planning_obstacles()
+                 if isinstance(o, PolygonObstacle))
+
+
+def true_geometries(obstacles: Sequence[Obstacle]) -> list[object]:
+    return [o.geometry for o in obstacles]
