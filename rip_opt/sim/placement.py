@@ -53,7 +53,8 @@ def choose_out_of_way_spot(
         ok &= np.all(gaps >= clearance, axis=1)
     for p in keep_out_points:
         ok &= np.linalg.norm(cand - np.asarray(p), axis=1) >= keep_out + disk_radius
-    ok &= _distance_to_segment(cand, np.asarray(path_start, float), np.asarray(path_goal, float)) >= keep_out + disk_radius
+    path_gap = _distance_to_segment(cand, np.asarray(path_start, float), np.asarray(path_goal, float))
+    ok &= path_gap >= keep_out + disk_radius
     if not np.any(ok):
         return None
     good = cand[ok]

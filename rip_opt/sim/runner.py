@@ -31,11 +31,13 @@ from shapely.geometry import Point
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError, RipOptError, TaskInfeasible
+from rip_opt.formulations.info_refine import InfoRefineSolverCache
 from rip_opt.informative import InformativePlan, InformativeTreePlanner
 from rip_opt.informative.grasp import grasp_point
 from rip_opt.params.mission import MissionParams
 from rip_opt.reactive import ReactiveController
 from rip_opt.reactive.replanning import check_replanning
+from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.sim.kinematics import gripped_position, integrate_unicycle
 from rip_opt.sim.placement import choose_out_of_way_spot
 from rip_opt.sim.result import ActionRecord, FixEvent, MissionResult, PlanRecord, ReplanEvent, Trace
@@ -43,6 +45,7 @@ from rip_opt.sim.sensing import SensorMemory, sensed_shapes
 from rip_opt.symbolic import SymbolicController
 from rip_opt.world.geometry import SightChecker
 from rip_opt.world.scenario import Scenario
+from rip_opt.world.workspace import FreeSpace
 
 logger = logging.getLogger(__name__)
 
@@ -89,7 +92,7 @@ class MissionRunner:
         self.controller = ReactiveController.from_robot(scenario.workspace, robot, cparams)
         self.memory = SensorMemory(scenario, cparams.n_rays, robot.sensing_range)
         self.truth_sight = SightChecker([o.geometry for o in scenario.all_obstacles])
-        self.refine_cache: object | None = None
+        self.refine_cache: InfoRefineSolverCache | None = None
         self._range_limit: dict[int, float] = {}
         # Logs and statistics.
         self.actions: list[ActionRecord] = []
@@ -137,7 +140,9 @@ class MissionRunner:
             bodies.append((self.true_positions[self.holding], float(self.radii[self.holding])))
         for center, radius in bodies:
             p = Point(center)
-            d_wall = self._boundary.exterior.distance(p) if self._boundary.contains(p) else -self._boundary.exterior.distance(p)
+            d_wall = self._boundary.exterior.distance(p)
+            if not self._boundary.contains(p):
+                d_wall = -d_wall
             self._keep_min("boundary", d_wall - radius)
             for name, geom in self._obstacle_geoms:
                 d = geom.distance(p) if not geom.contains(p) else -geom.exterior.distance(p)
@@ -157,7 +162,7 @@ class MissionRunner:
         keep = [j for j in range(len(self.names)) if j != self.holding]
         return self.true_positions[keep], self.radii[keep]
 
-    def _sense(self) -> object:
+    def _sense(self) -> SensedWorld:
         centers, radii = self._movable_view()
         return self.memory.observe(self.pose, centers, radii)
 
@@ -276,15 +281,13 @@ class MissionRunner:
         t0 = time.perf_counter()
         try:
             if self.refine_cache is None:
-                from rip_opt.formulations.info_refine import InfoRefineSolverCache
-
                 self.refine_cache = InfoRefineSolverCache()
             refined = refine(plan, self.scenario.workspace, self._planning_camera(plan.object_index), self.belief,
                              robot_radius=self.robot.radius,
                              object_radii={o.name: o.radius for o in self.scenario.objects},
                              sensed_obstacles=self.memory.planning_obstacles(),
                              objects_as_obstacles=objects_as_obstacles,
-                             params=self.scenario.refine, cache=self.refine_cache)  # type: ignore[arg-type]
+                             params=self.scenario.refine, cache=self.refine_cache)
         except RipOptError as exc:
             self.notes.append(f"refinement failed ({exc}); the tree plan was used")
             return plan, "error", time.perf_counter() - t0
@@ -354,7 +357,7 @@ class MissionRunner:
                                       f"{fired[1]}")
         return self._approach_and_grasp(obj)
 
-    def _grasp_free_space(self) -> object:
+    def _grasp_free_space(self) -> FreeSpace:
         others = [o for o in self.memory.planning_obstacles()]
         return self.scenario.workspace.free_space(self.robot.radius, others)
 
@@ -373,7 +376,7 @@ class MissionRunner:
         sigma = self.belief.marginal_cov(obj)
         err = self.true_positions[obj] - mean
         inside = bool(err @ np.linalg.solve(sigma, err) <= 9.0)
-        self._last_grasp_stats = (det, inside)
+        self._last_grasp_stats: tuple[float | None, bool | None] = (det, inside)
         if det > self.scenario.planner.epsilon:
             return Outcome(False, f"{name} is not localised (det Σ = {det:.2e} > ε)")
         if miss > self.params.grasp_tolerance:
@@ -442,7 +445,8 @@ class MissionRunner:
         self.put_down()
         return Outcome(True)
 
-    def _spot(self, disk_radius: float, path_start: np.ndarray, path_goal: np.ndarray, exclude: int) -> np.ndarray | None:
+    def _spot(self, disk_radius: float, path_start: np.ndarray, path_goal: np.ndarray,
+              exclude: int) -> np.ndarray | None:
         others = [j for j in range(len(self.names)) if j != exclude and j != self.holding]
         keep = [r.centroid for r in self.scenario.workspace.regions]
         return choose_out_of_way_spot(
@@ -502,7 +506,7 @@ class MissionRunner:
 
     def _grasp_record(self, index: int, atom: str, obj: int, start_time: float, outcome: Outcome,
                       plans_before: int, replans_before: int, fix: bool) -> ActionRecord:
-        stats = getattr(self, "_last_grasp_stats", (None, None))
+        stats: tuple[float | None, bool | None] = getattr(self, "_last_grasp_stats", (None, None))
         self._last_grasp_stats = (None, None)
         return ActionRecord(index, atom, "grasp", self.names[obj], None, start_time, self.time, outcome.ok,
                             outcome.reason, fix=fix, replans=tuple(self._replan_buffer[replans_before:]),
@@ -532,8 +536,8 @@ class MissionRunner:
                     symbolic.report_success(action)
                 else:
                     logger.info("action %s failed: %s", action.atom, outcome.reason)
-                    symbolic.report_failure(action)
                     failures.append(f"{action.atom} at t={self.time:.1f} s: {outcome.reason}")
+                    symbolic.report_failure(action)
         except TaskInfeasible as exc:
             status, reason = "infeasible", f"the task cannot be done: {exc}" + (
                 f" (failed: {'; '.join(failures)})" if failures else "")

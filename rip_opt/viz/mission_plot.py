@@ -8,6 +8,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle, Polygon
@@ -42,7 +43,8 @@ def _draw_world(ax: Axes, scenario: Scenario, result: MissionResult) -> None:
         draw_geometry(ax, obstacle.geometry, facecolor=UNKNOWN_COLOR, alpha=0.35, edgecolor="#777777", linestyle="--")
     for name, vertices in result.trace.sensed_obstacles:
         ax.add_patch(Polygon(vertices, closed=True, facecolor="#444444", alpha=0.75, edgecolor="black", lw=1))
-        ax.text(*vertices.mean(axis=0), name, fontsize=7, color="white", ha="center", va="center")
+        cx, cy = vertices.mean(axis=0)
+        ax.text(float(cx), float(cy), name, fontsize=7, color="white", ha="center", va="center")
     del sensed
 
 
@@ -61,7 +63,7 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
         pts = trace.poses[:, :2]
         segs = np.stack([pts[:-1], pts[1:]], axis=1)
         colors = [ACTION_COLORS.get(_action_kind(result, int(a)), "#999999") for a in trace.action_index[1:]]
-        ax.add_collection(LineCollection(segs, colors=colors, linewidths=2.0, zorder=4))
+        ax.add_collection(LineCollection(list(segs), colors=colors, linewidths=2.0, zorder=4))
     for _, waypoints in trace.planned_paths:
         ax.plot(waypoints[:, 0], waypoints[:, 1], "o", ms=3, color="#66a61e", alpha=0.6, zorder=5)
     # Belief ellipses: the prior (first snapshot) and the final belief.
@@ -110,7 +112,7 @@ def animate_mission(scenario: Scenario, result: MissionResult, path: str | Path,
         ax.add_patch(patch)
     title = ax.set_title("", fontsize=9)
 
-    def update(k: int) -> list[object]:
+    def update(k: int) -> list[Artist]:
         line.set_data(trace.poses[: k + 1, 0], trace.poses[: k + 1, 1])
         robot.center = tuple(trace.poses[k, :2])
         for j, patch in enumerate(objects):

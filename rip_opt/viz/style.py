@@ -8,11 +8,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.patches import Circle, Ellipse, Polygon  # noqa: E402
-from shapely.geometry.base import BaseGeometry  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.patches import Circle, Ellipse, Polygon
+from shapely.geometry.base import BaseGeometry
 
 KNOWN_COLOR = "#222222"
 UNKNOWN_COLOR = "#9a9a9a"
@@ -55,7 +55,8 @@ def covariance_ellipse(mean: Iterable[float], cov: np.ndarray, n_sigma: float, *
     vals = np.clip(vals, 0.0, None)
     angle = float(np.degrees(np.arctan2(vecs[1, 1], vecs[0, 1])))
     width, height = 2 * n_sigma * np.sqrt(vals[1]), 2 * n_sigma * np.sqrt(vals[0])
-    return Ellipse(tuple(mean), width, height, angle=angle, **style)
+    center = tuple(float(c) for c in mean)
+    return Ellipse((center[0], center[1]), width, height, angle=angle, **style)
 
 
 def draw_robot(ax: Axes, pose: Sequence[float], radius: float, sensing_range: float | None = None) -> None:
