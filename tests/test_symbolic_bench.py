@@ -1,0 +1,27 @@
+"""The LTL benchmark runs in quick mode, writes its CSV and report, and meets the size targets."""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def test_bench_ltl_quick(tmp_path: Path) -> None:
+    sys.path.insert(0, str(BENCH))
+    import bench_ltl
+
+    status = bench_ltl.main(["--quick", "--repeats", "1", "--out", str(tmp_path)])
+    with open(tmp_path / "bench_ltl.csv", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    translate_rows = {r["instance"]: r for r in rows if r["method"] == "translate"}
+    assert {"sequencing-4", "coverage-3", "recurrence-3", "pick-and-place-4", "patrolling-3"} <= set(translate_rows)
+    for row in translate_rows.values():
+        if row["ltl2ba_states"]:
+            assert int(row["states"]) <= int(row["ltl2ba_states"]), row
+    assert int(translate_rows["pick-and-place-3"]["states"]) <= 40
+    assert any(r["method"] == "controller_first_plan" for r in rows)
+    assert "machine" in (tmp_path / "bench_ltl.md").read_text()
+    assert status == 0
