@@ -146,3 +146,13 @@ def test_guard_operations_match_brute_force(left: list, right: list) -> None:
         for x, y in itertools.permutations(guard_value.cubes, 2):
             assert not x.implies(y)
         assert all(cube.is_consistent() for cube in guard_value.cubes)
+
+
+def test_public_api_names() -> None:
+    import rip_opt
+    import rip_opt.symbolic.translation  # importing the module must not shadow the function
+
+    assert rip_opt.translate is translate and callable(rip_opt.symbolic.translate)
+    assert rip_opt.parse_ltl is parse_ltl
+    assert rip_opt.BuchiAutomaton is BuchiAutomaton
+    assert rip_opt.SymbolicController.__name__ == "SymbolicController"

@@ -17,7 +17,9 @@ of the shortest such cycle), or ``q`` accepting ``∅^ω`` (goal cost 0).  The p
 
     cost = |prefix| + |cycle|
 
-by a Dijkstra search of cost-to-go backwards from the goals.
+by a Dijkstra search of cost-to-go backwards from the goals.  (This is the usual prefix–suffix
+cost: a recurrence such as ``GF release(m1, l1) & GF release(m1, l2)`` gets a prefix that reaches
+the accepting state and then the cycle back to it, even when the prefix repeats the cycle.)
 
 Execution.  The controller tracks the *set* ``S`` of automaton states consistent with the actions
 done (``S ← {q' | q ∈ S, q →σ q'}``).  ``report_failure(a)`` removes action ``a`` at the product

@@ -139,8 +139,8 @@ class Guard:
         changed = True
         while changed:
             changed = False
-            for cube in list(cubes):
-                for lit in cube.literals:
+            for cube in sorted(cubes, key=str):  # fixed order: the same guard text in every run
+                for lit in sorted(cube.literals):
                     partner = Cube((cube.literals - {lit}) | {lit.negated()})
                     if partner in cubes:
                         cubes.add(Cube(cube.literals - {lit}))
