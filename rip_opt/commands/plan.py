@@ -1,0 +1,56 @@
+"""``rip-opt plan SCENARIO --object NAME``: run the informative tree planner and draw its result."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser("plan", help="plan informative waypoints toward an object and draw them")
+    parser.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    parser.add_argument("--object", required=True, help="name of the object to localise and grasp")
+    parser.add_argument("-o", "--output", default=None, help="PNG file to write (default: no drawing)")
+    parser.add_argument("--seed", type=int, default=None, help="sampling seed (default: the scenario's)")
+    parser.add_argument("--iterations", type=int, default=None, help="iteration budget (default: the scenario's)")
+    parser.add_argument("--time-budget", type=float, default=None, help="seconds (default: the scenario's)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
+    from rip_opt.belief import Belief
+    from rip_opt.informative import InformativeTreePlanner
+    from rip_opt.viz.plan_plot import plot_plan
+    from rip_opt.world import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    changes: dict[str, Any] = {}
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.iterations is not None:
+        changes["max_iterations"] = args.iterations
+    if args.time_budget is not None:
+        changes["time_budget"] = args.time_budget
+    params = dataclasses.replace(scenario.planner, **changes)
+    planner = InformativeTreePlanner.for_scenario(scenario, params)
+    belief = Belief.from_objects(scenario.objects)
+    plan = planner.plan(scenario.robot.start_pose, belief, belief.names[belief.index(args.object)],
+                        return_tree=args.output is not None)
+    first = "none" if plan.time_to_first is None else f"{plan.time_to_first:.3f} s"
+    grasp = "none" if plan.grasp_point is None else f"({plan.grasp_point[0]:.3f}, {plan.grasp_point[1]:.3f})"
+    sys.stdout.write(
+        f"{scenario.name}: plan for {plan.object_id}: {plan.status.value}\n"
+        f"  horizon F = {plan.horizon}, cost J = {plan.cost:.6g}, log-det cost = {plan.log_det_cost:.6g}\n"
+        f"  det Σ_i at the end = {plan.final_det:.4e} (ε = {plan.epsilon:.1e}), grasp point {grasp}\n"
+        f"  time {plan.time:.3f} s (first feasible {first}), {plan.iterations} iterations, {plan.nodes} nodes, "
+        f"{plan.expansions} expansions, stop: {plan.stop_reason}, seed {plan.seed}\n"
+    )
+    if args.output is not None:
+        fig = plot_plan(plan, scenario.workspace, args.output, title=f"{scenario.name}, object {plan.object_id}")
+        plt.close(fig)
+        sys.stdout.write(f"wrote {args.output}\n")
+    return 0 if plan.succeeded else 3

@@ -1,0 +1,37 @@
+"""``rip-opt plan`` prints the plan's figures and draws it; the planner benchmark runs in quick mode."""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+from rip_opt.cli import main
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def test_plan_command_prints_and_draws(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "plan.png"
+    assert main(["plan", "front", "--object", "m1", "-o", str(out), "--iterations", "300"]) == 0
+    text = capsys.readouterr().out
+    assert "success" in text and "cost J" in text and "det Σ_i at the end" in text and "first feasible" in text
+    assert out.stat().st_size > 10_000
+
+
+def test_plan_command_unknown_object_is_an_error(capsys) -> None:
+    assert main(["plan", "front", "--object", "zz"]) == 1
+    assert "unknown object" in capsys.readouterr().err
+
+
+def test_bench_planner_quick(tmp_path: Path) -> None:
+    sys.path.insert(0, str(BENCH))
+    import bench_planner
+
+    assert bench_planner.main(["--quick", "--out", str(tmp_path)]) == 0
+    with open(tmp_path / "bench_planner.csv", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {r["benchmark"] for r in rows} >= {"first_feasible", "anytime", "gap", "scaling"}
+    gaps = [float(r["value"]) for r in rows if r["benchmark"] == "gap" and r["metric"] == "cost_ratio"]
+    assert gaps and min(gaps) >= 1.0 - 1e-9
+    assert "machine" in (tmp_path / "bench_planner.md").read_text()
