@@ -1,4 +1,10 @@
-"""The informative planner (DESIGN §5): tree planner, plan record, exact path scoring, grasp point."""
+"""The informative planner (DESIGN §5): tree planner, plan record, exact path scoring, grasp point.
+
+The refinement (DESIGN §6, :mod:`rip_opt.informative.refine`, CasADi) loads on first use of
+``refine`` / ``RefinementRecord`` so importing the tree planner stays light.
+"""
+
+from typing import Any
 
 from rip_opt.informative.evaluation import (
     PathScore,
@@ -13,6 +19,8 @@ from rip_opt.informative.inputs import input_set
 from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus
 from rip_opt.informative.planner import InformativeTreePlanner
 
+_LAZY = {"refine": "rip_opt.informative.refine", "RefinementRecord": "rip_opt.informative.refine"}
+
 __all__ = [
     "GraspCircle",
     "InformativePlan",
@@ -20,6 +28,7 @@ __all__ = [
     "PathScore",
     "PlanStatus",
     "PlannerTree",
+    "RefinementRecord",
     "evaluate_path",
     "evaluate_paths",
     "grasp_point",
@@ -27,4 +36,14 @@ __all__ = [
     "log_det_cost",
     "path_cost",
     "path_is_free",
+    "refine",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rip_opt.informative' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(module), name)
