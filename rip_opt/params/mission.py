@@ -17,7 +17,9 @@ class MissionParams:
     released object's belief collapses to; ``grasp_tolerance`` (m) is how far the object's true centre
     may be from the gripper's contact point for a grasp to succeed; after replanning condition (i)
     fires at a spot from which the object was expected but not seen at distance ``d``, the planner
-    assumes a sensing range of at most ``d − range_backoff`` for that object.
+    assumes a sensing range of at most ``d − range_backoff`` for that object; at the grasp point the
+    robot re-aims (at most ``max_reaims`` times) when its close-range reading moves the estimate by
+    more than ``reaim_distance`` (m).
     """
 
     dt: float = 0.05
@@ -27,6 +29,8 @@ class MissionParams:
     released_floor: float = 1e-6
     grasp_tolerance: float = 0.2
     range_backoff: float = 0.3
+    max_reaims: int = 2
+    reaim_distance: float = 0.05
 
     def __post_init__(self) -> None:
         if not self.dt > 0:

@@ -362,13 +362,26 @@ class MissionRunner:
         return self.scenario.workspace.free_space(self.robot.radius, others)
 
     def _approach_and_grasp(self, obj: int) -> Outcome:
+        """Drive to ``x*`` around the estimate, face it, read the camera at close range and re-aim.
+
+        The close-range reading (σ = σ0 + κ(r + ρ)) refines the estimate; when it moves the mean by more
+        than ``reaim_distance`` the grasp point is recomputed and approached again (at most
+        ``max_reaims`` times).  Then the grasp succeeds iff ``det Σ_i ≤ ε`` and the true object is
+        within ``grasp_tolerance`` of the gripper's contact point.
+        """
         name = self.names[obj]
-        mean = self.belief.marginal_mean(obj)
         contact = self.robot.radius + float(self.radii[obj])
-        target = grasp_point(mean, contact, self.pose[:2], self._grasp_free_space())
-        if target is None:
-            return Outcome(False, f"no collision-free grasp point around the estimate of {name}")
-        self.drive(target, tolerance=self.scenario.controller.arrive_tolerance, stall_time=6.0)
+        for _ in range(self.params.max_reaims + 1):
+            mean = self.belief.marginal_mean(obj)
+            target = grasp_point(mean, contact, self.pose[:2], self._grasp_free_space())
+            if target is None:
+                return Outcome(False, f"no collision-free grasp point around the estimate of {name}")
+            self.drive(target, tolerance=self.scenario.controller.arrive_tolerance, stall_time=6.0)
+            self.turn_towards(mean)
+            self._measure()
+            if np.linalg.norm(self.belief.marginal_mean(obj) - mean) <= self.params.reaim_distance:
+                break
+        mean = self.belief.marginal_mean(obj)
         self.turn_towards(mean)
         gripper = gripped_position(self.pose, self.robot.radius, float(self.radii[obj]))
         miss = float(np.linalg.norm(self.true_positions[obj] - gripper))
