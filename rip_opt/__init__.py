@@ -46,15 +46,21 @@ _EXPORTS: dict[str, str] = {
     "translate": "rip_opt.symbolic",
     "BuchiAutomaton": "rip_opt.symbolic",
     "SymbolicController": "rip_opt.symbolic",
+    "Action": "rip_opt.symbolic",
+    "Guard": "rip_opt.symbolic",
     # informative
     "InformativeTreePlanner": "rip_opt.informative",
     "InformativePlan": "rip_opt.informative",
     "refine": "rip_opt.informative",
+    "PlanStatus": "rip_opt.informative",
+    "evaluate_path": "rip_opt.informative",
+    "path_cost": "rip_opt.informative",
     # reactive
     "ReactiveController": "rip_opt.reactive",
     # sim
     "run_mission": "rip_opt.sim",
     "MissionResult": "rip_opt.sim",
+    "apply_overrides": "rip_opt.sim",
     # params
     "TreePlannerParams": "rip_opt.params.planner",
     "RefineParams": "rip_opt.params.refine",
