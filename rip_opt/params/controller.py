@@ -47,7 +47,10 @@ class ControllerParams:
     ``barrier_inactive_value``: barrier value written into unused CBF slots.  ``field_margin`` (m):
     extra radius the navigation field gives the robot, so the field's safe set lies inside the
     filter's (choose it at least ``lookahead + max(margin, lookahead)``) and the filter only acts where
-    the field's assumptions break; ``nominal_saturation``: the nominal input is saturated to this
+    the field's assumptions break; ``heading_law``: ``"model"`` (default) turns by the
+    semnav correction ``ω = (ω̂ − (∂ξ/∂x·e) v)/(dξ/dψ)``, ``"physical"`` aligns the heading
+    with ``Dh⁻¹`` of the model-space goal direction (same equilibria, robust where Dh is very
+    anisotropic); ``nominal_saturation``: the nominal input is saturated to this
     fraction of ``v_max``/``omega_max`` (an interior-point QP needs many more iterations when its
     optimum lies exactly on an input bound; the filter itself may still use the whole box).
     """
@@ -58,7 +61,7 @@ class ControllerParams:
     mu_1: float = 0.8
     mu_2: float = 0.05
     k_linear: float = 1.0
-    k_angular: float = 1.0
+    k_angular: float = 3.0
     n_rays: int = 90
     lookahead: float = 0.05
     alpha: float = 2.0
@@ -73,6 +76,7 @@ class ControllerParams:
     lf_disk_sides: int = 32
     barrier_inactive_value: float = 1e3
     field_margin: float = 0.1
+    heading_law: str = "model"
     nominal_saturation: float = 0.99
 
     @property
@@ -95,6 +99,8 @@ class ControllerParams:
             raise ParameterError("n_slots must be at least 1")
         if self.lf_disk_sides < 8:
             raise ParameterError("lf_disk_sides must be at least 8")
+        if self.heading_law not in ("physical", "model"):
+            raise ParameterError(f"heading_law must be 'physical' or 'model', got {self.heading_law!r}")
         if self.field_margin < 0:
             raise ParameterError("field_margin must be non-negative")
         if not 0 < self.nominal_saturation <= 1:

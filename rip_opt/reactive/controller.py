@@ -39,6 +39,8 @@ from rip_opt.reactive.laws import (
     fully_actuated_model_input,
     pull_back_fully_actuated,
     pull_back_unicycle,
+    pull_back_unicycle_heading,
+    saturate_jointly,
     unicycle_model_command,
 )
 from rip_opt.reactive.local_freespace import local_free_space
@@ -286,14 +288,19 @@ class ReactiveController:
             norm = float(np.linalg.norm(eh))
             if norm > 0 and len(lf):
                 cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
-                nominal = np.array(pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim))
+                if self.params.heading_law == "model":
+                    vw = pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim)
+                else:
+                    vw = pull_back_unicycle_heading(jet, psi, cmd.v_hat, cmd.angular_goal,
+                                                    self.params.k_angular, v_lim, w_lim)
+                nominal = np.array(vw)
             else:
                 nominal = np.zeros(2)
         else:
             u_model = fully_actuated_model_input(lf, y, y_goal, self.params.k_linear)
             u_c = pull_back_fully_actuated(jet, u_model)
-            vw = gripping_inputs(u_c, psi, rho)
-            nominal = np.array([np.clip(vw[0], -v_lim, v_lim), np.clip(vw[1], -w_lim, w_lim)])
+            vg = gripping_inputs(u_c, psi, rho)
+            nominal = np.array(saturate_jointly(float(vg[0]), float(vg[1]), v_lim, w_lim))
         t1 = time.perf_counter()
         if rho is None:
             lookahead = self.params.lookahead

@@ -14,7 +14,8 @@ and back to the robot through ``ẏ = ê v`` and ``ξ̇ = (∂ξ/∂x · e) v + 
 
     v = v̂/‖ê‖,   ω = (ω̂ − (∂ξ/∂x · e) v) / (dξ/dψ).
 
-Both are saturated to ``|v| ≤ v_max``, ``|ω| ≤ ω_max`` and return zeros (never NaN) when LF is empty.
+Both are saturated jointly (one common factor) to ``|v| ≤ v_max``, ``|ω| ≤ ω_max`` and return
+zeros (never NaN) when LF is empty.
 """
 
 from __future__ import annotations
@@ -77,15 +78,57 @@ def pull_back_unicycle(
     det = float(np.linalg.det(J))
     if not (n2 > 1e-18 and det > 1e-12 and math.isfinite(n2) and math.isfinite(det)):
         return 0.0, 0.0
-    v = float(np.clip(v_hat / math.sqrt(n2), -v_max, v_max))
+    v = v_hat / math.sqrt(n2)
     de = np.einsum("ijk,j->ik", jet.hessian, e)  # ∂ê_i/∂x_k
     grad_xi = (eh[0] * de[1] - eh[1] * de[0]) / n2
     dxi_dpsi = det / n2
     omega = (omega_hat - float(grad_xi @ e) * v) / dxi_dpsi
-    omega = float(np.clip(omega, -omega_max, omega_max))
     if not (math.isfinite(v) and math.isfinite(omega)):
         return 0.0, 0.0
-    return v, omega
+    return saturate_jointly(v, omega, v_max, omega_max)
+
+
+def saturate_jointly(v: float, omega: float, v_max: float, omega_max: float) -> tuple[float, float]:
+    """Scale ``(v, ω)`` by one factor ``s = min(1, v_max/|v|, ω_max/|ω|)``.
+
+    ``(v, ω)`` is linear in the model inputs ``(v̂, ω̂)``, so a common factor is a positive time
+    rescaling of the model-space closed loop: the paths, hence safety and convergence, are kept
+    (clipping each input on its own would change the curvature and can trap the robot on a circle).
+    """
+    scale = 1.0
+    if abs(v) > v_max:
+        scale = v_max / abs(v)
+    if abs(omega) * scale > omega_max:
+        scale = omega_max / abs(omega)
+    return v * scale, omega * scale
+
+
+def pull_back_unicycle_heading(
+    jet: DiffeoJet, psi: float, v_hat: float, angular_goal: np.ndarray, k_angular: float,
+    v_max: float, omega_max: float,
+) -> tuple[float, float]:
+    """Physical ``(v, ω)`` with the angular law applied to the pulled-back goal direction.
+
+    ``v = v̂/‖ê‖`` as in :func:`pull_back_unicycle`; ``ω = k_ω atan(e⊥·d / e·d)`` with
+    ``d = Dh⁻¹ (g − y)``, the physical direction whose image is the model-space direction to the
+    angular goal ``g``.  The heading equilibria are those of the model law (``ê ∥ g − y`` iff
+    ``e ∥ d``), but the heading error is measured where the robot turns, so a strongly anisotropic
+    Dh (``dξ/dψ`` ranging over orders of magnitude near a polygon's corner) cannot make the
+    discretised heading overshoot and spin.
+    """
+    e = np.array([math.cos(psi), math.sin(psi)])
+    J = jet.jacobian
+    eh = J @ e
+    n2 = float(eh @ eh)
+    det = float(np.linalg.det(J))
+    if not (n2 > 1e-18 and det > 1e-12 and math.isfinite(n2) and math.isfinite(det)):
+        return 0.0, 0.0
+    v = v_hat / math.sqrt(n2)
+    d = np.linalg.solve(J, np.asarray(angular_goal, dtype=float) - jet.h)
+    omega = k_angular * _atan_ratio(float(-e[1] * d[0] + e[0] * d[1]), float(e @ d))
+    if not (math.isfinite(v) and math.isfinite(omega)):
+        return 0.0, 0.0
+    return saturate_jointly(v, omega, v_max, omega_max)
 
 
 def fully_actuated_model_input(lf: np.ndarray, y: np.ndarray, goal: np.ndarray, k: float) -> np.ndarray:

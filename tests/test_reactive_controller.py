@@ -1,0 +1,168 @@
+"""Controller with the filter (forced solver failure brakes), barrier values against shapely, no NaN,
+gripping Jacobian against finite differences, range scan against shapely rays, replanning checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from rip_opt.formulations.cbf_qp import CbfQpFastPath
+from shapely.geometry import LineString, Point, box
+
+from rip_opt.belief import Belief
+from rip_opt.params.controller import ControllerParams
+from rip_opt.reactive import (
+    ReactiveController,
+    SensedWorld,
+    check_replanning,
+    gripped_disk,
+    gripping_inputs,
+    gripping_jacobian,
+    integrate_unicycle,
+    simulate_range_scan,
+)
+from rip_opt.reactive.random_worlds import random_world
+
+WS = box(0, 0, 10, 10)
+
+
+def _controller(**kw):
+    factory = kw.pop("filter_factory", None)
+    return ReactiveController(WS, 0.2, 0.5, 1.5, 3.0, ControllerParams(**kw), filter_factory=factory)
+
+
+def test_forced_solver_failure_brakes_the_robot():
+    ctl = _controller(filter_factory=lambda spec: CbfQpFastPath(spec, settings={"max_iter": 0}))
+    sensed = SensedWorld(mapped_polygons=(box(4, 4, 5, 5),), convex_obstacles=(Point(2, 8).buffer(0.5),))
+    step = ctl.step([1.0, 1.0, 0.3], sensed, [8.0, 8.0])
+    assert np.linalg.norm(step.nominal) > 0.1
+    assert step.braked and step.filter_status == "solver_failed"
+    assert np.array_equal(step.command, np.zeros(2))
+
+
+def test_filter_passes_a_safe_nominal_and_barriers_match_shapely():
+    ctl = _controller()
+    obstacles = (box(4, 4, 5, 5), Point(2, 8).buffer(0.5, quad_segs=16))
+    sensed = SensedWorld(mapped_polygons=obstacles[:1], convex_obstacles=obstacles[1:],
+                         movable_centers=np.array([[7.0, 2.0]]), movable_radii=np.array([0.3]))
+    pose = np.array([3.0, 6.0, 0.4])
+    step = ctl.step(pose, sensed, [8.0, 8.0])
+    assert step.filter_status == "optimal" and not step.filter_active
+    assert np.allclose(step.command, step.nominal, atol=1e-6)
+    p = pose[:2] + ctl.params.lookahead * np.array([np.cos(pose[2]), np.sin(pose[2])])
+    radius = 0.2 + max(ctl.params.margin, ctl.params.lookahead)
+    ref = [WS.exterior.distance(Point(p)) - radius]
+    ref += [g.distance(Point(p)) - radius for g in obstacles]
+    ref += [np.linalg.norm(p - [7.0, 2.0]) - 0.3 - radius]
+    assert np.allclose(np.sort(step.barrier_values), np.sort(ref), atol=1e-9)
+
+
+def test_closed_loop_passes_an_unknown_obstacle_on_the_straight_line_to_the_goal():
+    ctl = _controller(alpha=5.0)
+    wall = Point(3.0, 1.0).buffer(0.4, quad_segs=16)
+    sensed = SensedWorld(convex_obstacles=(wall,))
+    pose = np.array([1.0, 1.0, 0.0])
+    worst = np.inf
+    for _ in range(200):
+        step = ctl.step(pose, sensed, [9.0, 1.0])
+        pose = integrate_unicycle(pose, step.command, 0.05)
+        worst = min(worst, wall.distance(Point(pose[:2])) - 0.2)
+    assert worst >= 0.0
+
+
+def test_commands_are_finite_and_bounded_everywhere():
+    w = random_world(3)
+    ctl = ReactiveController(w.workspace, w.robot_radius, 0.5, 1.5, 3.0)
+    sensed = SensedWorld(mapped_polygons=w.familiar, convex_obstacles=w.convex)
+    rng = np.random.default_rng(0)
+    blocked = shapely.unary_union(w.obstacles).buffer(0.2)
+    n = 0
+    while n < 150:
+        q = rng.uniform(0.3, 9.7, 2)
+        if blocked.contains(Point(q)):
+            continue
+        n += 1
+        for target in (w.goal, q):  # including "already at the target"
+            step = ctl.step([*q, rng.uniform(-np.pi, np.pi)], sensed, target)
+            assert np.all(np.isfinite(step.command)) and np.all(np.isfinite(step.nominal))
+            assert abs(step.command[0]) <= 0.5 + 1e-9 and abs(step.command[1]) <= 1.5 + 1e-9
+
+
+def test_waypoints_are_followed_in_order_and_arrival_is_reported():
+    ctl = _controller()
+    waypoints = np.array([[3.0, 3.0], [6.0, 3.0], [6.0, 6.0]])
+    pose = np.array([1.0, 1.0, 0.0])
+    visited: list[int] = []
+    for _ in range(1200):
+        step = ctl.step(pose, SensedWorld(), waypoints)
+        if not visited or visited[-1] != step.waypoint_index:
+            visited.append(step.waypoint_index)
+        if step.arrived:
+            break
+        pose = integrate_unicycle(pose, step.command, 0.05)
+    assert step.arrived and visited == [0, 1, 2]
+    assert ctl.arrived(pose, waypoints[-1])
+    assert np.linalg.norm(pose[:2] - waypoints[-1]) <= ctl.params.arrive_tolerance
+
+
+@pytest.mark.parametrize("psi", [0.0, 0.7, -2.5])
+def test_gripped_disk_velocity_is_T_times_inputs(psi):
+    rho, r = 0.15, 0.2
+    pose = np.array([2.0, 3.0, psi])
+    for u in ([0.3, 0.0], [0.0, 1.0], [0.2, -0.8]):
+        dt = 1e-6
+        ahead = gripped_disk(integrate_unicycle(pose, u, dt), r, rho)[0]
+        behind = gripped_disk(integrate_unicycle(pose, u, -dt), r, rho)[0]
+        fd = (ahead - behind) / (2 * dt)
+        assert np.allclose(fd, gripping_jacobian(psi, rho) @ u, atol=1e-7)
+        assert np.allclose(gripping_inputs(gripping_jacobian(psi, rho) @ u, psi, rho), u)
+    assert gripped_disk(pose, r, rho)[1] == pytest.approx(rho + r)
+
+
+def test_holding_an_object_the_gripped_disk_reaches_its_target_safely():
+    ctl = _controller()
+    obstacle = box(4.5, 4.0, 5.5, 6.0)
+    sensed = SensedWorld(mapped_polygons=(obstacle,))
+    pose = np.array([2.0, 5.0, 0.0])
+    rho = 0.15
+    target = np.array([8.0, 5.2])
+    worst = np.inf
+    for _ in range(1500):
+        step = ctl.step(pose, sensed, target, holding=rho)
+        if step.arrived:
+            break
+        pose = integrate_unicycle(pose, step.command, 0.05)
+        c, rad = gripped_disk(pose, 0.2, rho)
+        worst = min(worst, obstacle.distance(Point(c)) - rad)
+    assert step.arrived and worst >= 0.0
+
+
+def test_range_scan_matches_shapely_rays():
+    rng = np.random.default_rng(4)
+    geoms = [Point(3, 3).buffer(0.7), box(5, 1, 6, 4), Point(2, 6).buffer(0.5)]
+    union = shapely.unary_union(geoms)
+    pose = np.array([3.5, 4.5, 0.3])
+    scan = simulate_range_scan(pose, geoms, 64, 4.0)
+    for ang, rng_k in zip(scan.angles, scan.ranges, strict=True):
+        far = pose[:2] + 4.0 * np.array([np.cos(ang), np.sin(ang)])
+        hit = LineString([pose[:2], far]).intersection(union)
+        ref = 4.0 if hit.is_empty else Point(pose[:2]).distance(hit)
+        assert rng_k == pytest.approx(ref, abs=1e-9)
+    assert set(scan.hit_geometries) <= {0, 1, 2}
+    assert rng is not None
+
+
+def test_replanning_conditions():
+    belief = Belief.from_priors(["m1"], [[5.0, 5.0]], [np.eye(2) * 0.1])
+    det = belief.marginal_det("m1")
+    prm = ControllerParams()
+    ok = check_replanning(1, belief, [5.0, 5.0], det, [1.0, 1.0], [box(3, 3, 4, 4)], 0.2, prm, obj="m1")
+    assert ok.condition is None
+    unc = check_replanning(1, belief, [5.0, 5.0], det - 2 * prm.eps_sigma, None, [], 0.2, prm, obj="m1")
+    assert unc.condition == "uncertainty"
+    shift = check_replanning(1, belief, [5.0, 5.4], det, None, [], 0.2, prm, obj="m1")
+    assert shift.condition == "mean_shift" and shift.detail["mean_shift"] == pytest.approx(0.4)
+    bad = check_replanning(1, belief, [5.0, 5.0], det, [3.5, 3.5], [box(3, 3, 4, 4)], 0.2, prm, obj="m1")
+    assert bad.condition == "invalid_waypoint"
+    near = check_replanning(1, belief, [5.0, 5.0], det, [4.1, 3.5], [box(3, 3, 4, 4)], 0.2, prm, obj="m1")
+    assert near.condition == "invalid_waypoint"  # within the robot radius of the obstacle

@@ -1,0 +1,50 @@
+"""Convergence and safety of the closed loop in seeded random worlds that satisfy the separation
+assumptions (disjoint dilated polygons, strongly convex well separated unknown obstacles).
+
+The unicycle is integrated exactly (circular arcs, dt = 0.05 s) under the full controller (field +
+CBF-QP filter) with range sensing of the unknown obstacles; the clearance of the robot disk is
+computed independently with shapely at every step.  Success = the robot centre within the arrive
+tolerance of the goal before the time limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rip_opt.params.controller import ControllerParams
+from rip_opt.reactive import ReactiveController, clearance, integrate_unicycle, sense
+from rip_opt.reactive.random_worlds import random_world
+
+N_WORLDS = 30
+DT = 0.05
+T_MAX = 60.0
+V_MAX, OMEGA_MAX, RANGE = 0.5, 1.5, 3.0
+
+
+def _run(seed: int) -> tuple[bool, float, float]:
+    world = random_world(seed)
+    params = ControllerParams()
+    ctl = ReactiveController(world.workspace, world.robot_radius, V_MAX, OMEGA_MAX, RANGE, params)
+    rng = np.random.default_rng(10_000 + seed)
+    pose = np.array([*world.start, rng.uniform(-np.pi, np.pi)])
+    worst = clearance(pose[:2], world.robot_radius, world.workspace, world.obstacles)
+    for _ in range(int(T_MAX / DT)):
+        seen = sense(pose, world.familiar, (), world.convex, np.empty((0, 2)), np.empty(0), params.n_rays, RANGE)
+        step = ctl.step(pose, seen.world, world.goal)
+        assert np.all(np.isfinite(step.command))
+        assert abs(step.command[0]) <= V_MAX + 1e-9 and abs(step.command[1]) <= OMEGA_MAX + 1e-9
+        if step.arrived:
+            break
+        pose = integrate_unicycle(pose, step.command, DT)
+        worst = min(worst, clearance(pose[:2], world.robot_radius, world.workspace, world.obstacles))
+    reached = float(np.linalg.norm(pose[:2] - world.goal)) <= params.arrive_tolerance
+    return reached, worst, float(np.linalg.norm(pose[:2] - world.goal))
+
+
+def test_unicycle_reaches_the_goal_safely_in_random_worlds():
+    results = [_run(seed) for seed in range(N_WORLDS)]
+    reached = [r[0] for r in results]
+    worst = [r[1] for r in results]
+    failures = [(seed, r[2]) for seed, r in enumerate(results) if not r[0]]
+    assert min(worst) >= 0.0, f"collision: minimum clearance {min(worst):.4f} m"
+    assert np.mean(reached) >= 0.98, f"{len(failures)} of {N_WORLDS} runs did not arrive: {failures}"
