@@ -16,16 +16,17 @@ from rip_opt.reactive import ReactiveController, clearance, integrate_unicycle, 
 from rip_opt.reactive.random_worlds import random_world
 
 N_WORLDS = 30
+STARTS_PER_WORLD = 2
 DT = 0.05
 T_MAX = 60.0
 V_MAX, OMEGA_MAX, RANGE = 0.5, 1.5, 3.0
 
 
-def _run(seed: int) -> tuple[bool, float, float]:
+def _run(seed: int, trial: int) -> tuple[bool, float, float]:
     world = random_world(seed)
     params = ControllerParams()
     ctl = ReactiveController(world.workspace, world.robot_radius, V_MAX, OMEGA_MAX, RANGE, params)
-    rng = np.random.default_rng(10_000 + seed)
+    rng = np.random.default_rng(10_000 + seed if trial == 0 else 20_000 + 100 * seed + trial)
     pose = np.array([*world.start, rng.uniform(-np.pi, np.pi)])
     worst = clearance(pose[:2], world.robot_radius, world.workspace, world.obstacles)
     for _ in range(int(T_MAX / DT)):
@@ -42,9 +43,10 @@ def _run(seed: int) -> tuple[bool, float, float]:
 
 
 def test_unicycle_reaches_the_goal_safely_in_random_worlds():
-    results = [_run(seed) for seed in range(N_WORLDS)]
+    runs = [(seed, trial) for seed in range(N_WORLDS) for trial in range(STARTS_PER_WORLD)]
+    results = [_run(seed, trial) for seed, trial in runs]
     reached = [r[0] for r in results]
     worst = [r[1] for r in results]
-    failures = [(seed, r[2]) for seed, r in enumerate(results) if not r[0]]
+    failures = [(run, r[2]) for run, r in zip(runs, results, strict=True) if not r[0]]
     assert min(worst) >= 0.0, f"collision: minimum clearance {min(worst):.4f} m"
-    assert np.mean(reached) >= 0.98, f"{len(failures)} of {N_WORLDS} runs did not arrive: {failures}"
+    assert np.mean(reached) >= 0.98, f"{len(failures)} of {len(runs)} runs did not arrive: {failures}"

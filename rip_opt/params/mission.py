@@ -25,7 +25,7 @@ class MissionParams:
     dt: float = 0.05
     time_limit: float = 600.0
     n_cycles: int = 1
-    max_replans: int = 10
+    max_replans: int = 20
     released_floor: float = 1e-6
     grasp_tolerance: float = 0.2
     range_backoff: float = 0.3

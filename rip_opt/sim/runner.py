@@ -336,6 +336,9 @@ class MissionRunner:
                     None if next_point is None else np.asarray(next_point),
                     self.memory.planning_obstacles(), self.robot.radius, self.scenario.controller,
                     obj=obj)
+                if obj in seen:
+                    # The object was seen: the estimate is fresh, earlier blind spots no longer apply.
+                    self._range_limit.pop(obj, None)
                 if decision.condition == "uncertainty" and obj not in seen:
                     expected = float(np.linalg.norm(plan.offline_means[k + 1][obj] - self.pose[:2]))
                     limit = expected - self.params.range_backoff
@@ -352,6 +355,8 @@ class MissionRunner:
             self.replans.append(event)
             self._replan_buffer.append(event)
             replans += 1
+            if self.belief.marginal_det(obj) <= eps:
+                break  # localised on the way: go and grasp it (the replanning event stays in the log)
             if replans > self.params.max_replans:
                 return Outcome(False, f"{name} was not localised after {replans - 1} replans; last: ({fired[0]}) "
                                       f"{fired[1]}")
