@@ -112,22 +112,24 @@ def test_bad_tasks_end_with_a_reason(task: str, status: str, fragment: str) -> N
 
 
 def test_unreachable_region_ends_with_a_reason(tmp_path) -> None:
-    text = (load_scenario.__module__ and __import__("importlib.resources", fromlist=["files"]).files(
-        "rip_opt.world.scenarios").joinpath("front.toml").read_text())
-    # A region walled in by a known obstacle ring: the robot can never carry the object there.
-    text = text.replace('vertices = [[0.6, 6.0], [1.8, 6.0], [1.8, 7.2], [0.6, 7.2]]',
-                        'vertices = [[0.9, 6.3], [1.5, 6.3], [1.5, 6.9], [0.9, 6.9]]')
+    from importlib import resources
+
+    text = resources.files("rip_opt.world.scenarios").joinpath("front.toml").read_text()
+    # The region sits in a slot 0.6 m wide between the wall and a known obstacle: the combined disk of
+    # robot and object (diameter 0.9 m) can never get there.
+    text = text.replace("vertices = [[0.6, 6.0], [1.8, 6.0], [1.8, 7.2], [0.6, 7.2]]",
+                        "vertices = [[0.1, 6.0], [0.5, 6.0], [0.5, 7.0], [0.1, 7.0]]")
     text += """
 [[workspace.obstacles]]
-name = "ring"
-vertices = [[0.3, 5.7], [2.1, 5.7], [2.1, 7.5], [0.3, 7.5], [0.3, 7.3], [1.9, 7.3], [1.9, 5.9], [0.5, 5.9], [0.5, 7.3], [0.3, 7.3]]
+name = "partition"
+vertices = [[0.6, 5.0], [1.0, 5.0], [1.0, 7.9], [0.6, 7.9]]
 """
-    path = tmp_path / "walled.toml"
+    path = tmp_path / "slot.toml"
     path.write_text(text)
-    result = run_mission(str(path), seed=0, time_limit=200.0)
+    result = run_mission(str(path), seed=0, time_limit=300.0)
     assert not result.success
-    assert result.reason
-    assert result.status in {"infeasible", "timeout", "invalid_scenario"}
+    assert result.status in {"infeasible", "timeout"}, result.reason
+    assert "release(m1, l1)" in result.reason or "time" in result.reason
 
 
 def test_bad_overrides_are_reported_not_raised() -> None:

@@ -538,6 +538,8 @@ class MissionRunner:
         failures: list[str] = []
         try:
             symbolic = SymbolicController(self.scenario.task, self.names, self.scenario.region_names)
+        except TaskInfeasible as exc:
+            return self._result(False, "infeasible", f"the task cannot be done: {exc}", wall0)
         except RipOptError as exc:
             return self._result(False, "invalid_task", f"the task cannot be used: {exc}", wall0)
         try:
