@@ -184,8 +184,9 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
     from rip_opt.world import load_scenario
 
     p = _take(params, {"scenario", "random", "overrides", "randomisation"}, "mission")
-    base = load_scenario(str(p.get("scenario", "front")))
-    scenario = random_scenario(base, seed, **dict(p.get("randomisation", {}))) if p.get("random") else base
+    name = str(p.get("scenario", "front"))
+    randomisation = dict(p.get("randomisation", {}))
+    scenario = random_scenario(name, seed, **randomisation) if p.get("random") else load_scenario(name)
     result = run_mission(scenario, seed=seed, **dict(p.get("overrides", {})))
     grasps = [a for a in result.actions if a.kind == "grasp" and a.success]
     in_ellipse = [a.truth_in_3sigma for a in grasps if a.truth_in_3sigma is not None]
