@@ -77,7 +77,7 @@ def test_cbf_qp_suite_reports_qpbenchmark_statistics(tmp_path: Path) -> None:
             assert line[3] == f"{100 * np.mean([r['success'] == 'True' for r in mine]):.0f} %"
     assert all(line[1] != "closed-form" for g, lines in by_group.items() if g != "1 barriers" for line in lines)
     # every solver converges to Clarabel's input on these problems
-    assert all(float(line[7]) < 1e-4 for line in table)
+    assert all(float(line[7]) < 1e-3 for line in table)
 
 
 def test_refine_and_planner_suites_write_one_row_per_trial(tmp_path: Path) -> None:

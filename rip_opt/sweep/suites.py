@@ -246,11 +246,13 @@ def _planner_report(rows: Sequence[Row]) -> list[str]:
     table = []
     for cid in dict.fromkeys(r["config_id"] for r in rows):
         mine = [r for r in _ok(rows) if r["config_id"] == cid]
-        table.append([cid, len(mine), f"{100 * np.mean([r['plan_status'] == 'success' for r in mine]):.0f} %",
-                      _median([as_float(r["cost"]) for r in mine]),
+        solved = [r for r in mine if r["plan_status"] == "success"]
+        table.append([cid, len(mine), f"{100 * len(solved) / max(len(mine), 1):.0f} %",
+                      _median([as_float(r["cost"]) for r in solved]),
                       _median([as_float(r["wall_first_feasible_s"]) for r in mine]),
                       _median([as_float(r["wall_plan_s"]) for r in mine])])
-    return [markdown_table(["setting", "n", "success", "median cost", "median first feasible (s)",
+    return ["Median cost over the successful plans (cost J = Σ det Σ_i(k+1)).",
+            markdown_table(["setting", "n", "success", "median cost", "median first feasible (s)",
                             "median plan time (s)"], table)]
 
 
