@@ -130,3 +130,12 @@ def test_an_unrelated_csv_is_not_overwritten(tmp_path: Path) -> None:
     with pytest.raises(SweepError, match="not a sweep result file"):
         run_sweep(_ltl_configs(), [0], out, progress=False)
     assert out.read_text(encoding="utf-8") == "a,b\n1,2\n"
+
+
+def test_progress_bar_counts_over_the_known_total(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "p.csv"
+    run_sweep(_ltl_configs(), [0], out, progress=True)
+    assert "2/2" in capsys.readouterr().err
+    run_sweep(_ltl_configs(), [0, 1, 2], out, progress=True)  # resumed: starts at 2 of 6
+    err = capsys.readouterr().err
+    assert "2/6" in err and "6/6" in err
