@@ -35,10 +35,10 @@ from rip_opt.formulations.info_refine import InfoRefineSolverCache
 from rip_opt.informative import InformativePlan, InformativeTreePlanner
 from rip_opt.informative.grasp import grasp_point
 from rip_opt.params.mission import MissionParams
-from rip_opt.reactive import ReactiveController
+from rip_opt.reactive import ReactiveController, integrate_unicycle
+from rip_opt.reactive.gripping import gripped_disk, held_object_center
 from rip_opt.reactive.replanning import check_replanning
 from rip_opt.reactive.sensed import SensedWorld
-from rip_opt.sim.kinematics import gripped_position, integrate_unicycle
 from rip_opt.sim.placement import choose_out_of_way_spot
 from rip_opt.sim.result import ActionRecord, FixEvent, MissionResult, PlanRecord, ReplanEvent, Trace
 from rip_opt.sim.sensing import SensorMemory, sensed_shapes
@@ -94,6 +94,7 @@ class MissionRunner:
         self.truth_sight = SightChecker([o.geometry for o in scenario.all_obstacles])
         self.refine_cache: InfoRefineSolverCache | None = None
         self._range_limit: dict[int, float] = {}
+        self._last_grasp_stats: tuple[float | None, bool | None] = (None, None)
         # Logs and statistics.
         self.actions: list[ActionRecord] = []
         self.replans: list[ReplanEvent] = []
@@ -168,12 +169,13 @@ class MissionRunner:
 
     def _apply(self, v: float, omega: float) -> None:
         dt = self.params.dt
-        new_pose = integrate_unicycle(self.pose, v, omega, dt)
+        new_pose = integrate_unicycle(self.pose, (v, omega), dt)
+        new_pose[2] = math.atan2(math.sin(new_pose[2]), math.cos(new_pose[2]))
         self.path_length += float(np.linalg.norm(new_pose[:2] - self.pose[:2]))
         self.pose = new_pose
         self.time += dt
         if self.holding is not None:
-            self.true_positions[self.holding] = gripped_position(self.pose, self.robot.radius,
+            self.true_positions[self.holding] = held_object_center(self.pose, self.robot.radius,
                                                                  float(self.radii[self.holding]))
         self._update_clearance()
         self._record()
@@ -183,8 +185,7 @@ class MissionRunner:
     def _controlled_point(self) -> np.ndarray:
         if self.holding is None:
             return self.pose[:2].copy()
-        rho = float(self.radii[self.holding])
-        return self.pose[:2] + rho * np.array([math.cos(self.pose[2]), math.sin(self.pose[2])])
+        return gripped_disk(self.pose, self.robot.radius, float(self.radii[self.holding]))[0]
 
     def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float = 10.0,
               max_time: float = 240.0) -> Outcome:
@@ -388,13 +389,13 @@ class MissionRunner:
                 break
         mean = self.belief.marginal_mean(obj)
         self.turn_towards(mean)
-        gripper = gripped_position(self.pose, self.robot.radius, float(self.radii[obj]))
+        gripper = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
         miss = float(np.linalg.norm(self.true_positions[obj] - gripper))
         det = self.belief.marginal_det(obj)
         sigma = self.belief.marginal_cov(obj)
         err = self.true_positions[obj] - mean
         inside = bool(err @ np.linalg.solve(sigma, err) <= 9.0)
-        self._last_grasp_stats: tuple[float | None, bool | None] = (det, inside)
+        self._last_grasp_stats = (det, inside)
         if det > self.scenario.planner.epsilon:
             return Outcome(False, f"{name} is not localised (det Σ = {det:.2e} > ε)")
         if miss > self.params.grasp_tolerance:
@@ -524,7 +525,7 @@ class MissionRunner:
 
     def _grasp_record(self, index: int, atom: str, obj: int, start_time: float, outcome: Outcome,
                       plans_before: int, replans_before: int, fix: bool) -> ActionRecord:
-        stats: tuple[float | None, bool | None] = getattr(self, "_last_grasp_stats", (None, None))
+        stats = self._last_grasp_stats
         self._last_grasp_stats = (None, None)
         return ActionRecord(index, atom, "grasp", self.names[obj], None, start_time, self.time, outcome.ok,
                             outcome.reason, fix=fix, replans=tuple(self._replan_buffer[replans_before:]),
