@@ -9,7 +9,11 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ReplanEvent:
-    """The reactive layer asked the informative planner again: ``condition`` is (i), (ii) or (iii)."""
+    """The reactive layer asked the informative planner again.
+
+    ``condition`` is the paper's (i) ``"uncertainty"``, (ii) ``"mean_shift"`` or (iii) ``"invalid_waypoint"``,
+    or ``"unreachable_waypoint"`` (our addition: the reactive controller made no progress toward ``w(k)``).
+    """
 
     time: float
     object: str

@@ -328,7 +328,7 @@ class MissionRunner:
                     outcome = self.drive(waypoints[k])
                     near = np.linalg.norm(self.pose[:2] - waypoints[k]) <= 3 * self.scenario.controller.arrive_tolerance
                     if not outcome.ok and not near:
-                        fired = ("invalid_waypoint", f"waypoint {k} unreachable: {outcome.reason}")
+                        fired = ("unreachable_waypoint", f"waypoint {k} unreachable: {outcome.reason}")
                         break
                 seen = self._measure()
                 next_point = waypoints[k + 1] if k + 1 < waypoints.shape[0] else plan.grasp_point
