@@ -42,6 +42,28 @@ class GraspCircle:
         k = int(np.argmin(np.sum((self.free_points - ref) ** 2, axis=1)))
         return np.array(self.free_points[k])
 
+    def nearest_each(self, references: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`nearest` for each of ``references`` ``(n, 2)`` at once: the points ``(n, 2)`` and a bool
+        ``(n,)`` that is false where :meth:`nearest` gives None (those rows of the points are meaningless)."""
+        ref = np.asarray(references, dtype=float).reshape(-1, 2)
+        offset = ref - self.center
+        norm = np.hypot(offset[:, 0], offset[:, 1])
+        out = np.zeros_like(ref)
+        exact = norm > 0.0
+        if np.any(exact):
+            projection = self.center + self.radius * offset[exact] / norm[exact, None]
+            free = self._free_space.contains(projection)
+            rows = np.flatnonzero(exact)[free]
+            out[rows] = projection[free]
+            exact[np.flatnonzero(exact)[~free]] = False
+        if not self.has_free_point:
+            return out, exact
+        rest = np.flatnonzero(~exact)
+        if rest.size:
+            d2 = np.sum((self.free_points[None, :, :] - ref[rest, None, :]) ** 2, axis=2)
+            out[rest] = self.free_points[np.argmin(d2, axis=1)]
+        return out, np.ones(ref.shape[0], dtype=bool)
+
     def nearest_many(self, references: np.ndarray) -> np.ndarray | None:
         """Nearest free sampled circle point for each of ``references`` ``(n, 2)`` (no exact projection)."""
         if not self.has_free_point:

@@ -37,6 +37,7 @@ Bookkeeping that changes no result of the sampling scheme, only its waste:
 
 from __future__ import annotations
 
+import bisect
 import logging
 import math
 import time
@@ -107,28 +108,35 @@ class TreeSearch:
         if joint:
             self.max_nodes = max(1, min(self.max_nodes, JOINT_FLOAT_BUDGET // (dim * dim)))
         cap = min(self.max_nodes, 4096)
-        n_inputs = inputs.shape[0]
         self.pos = np.zeros((cap, 2))
         self.parent = np.zeros(cap, dtype=np.int64)
         self.depth = np.zeros(cap, dtype=np.int64)
         self.cost = np.zeros(cap)
         self.det = np.zeros(cap)
         self.cov = np.zeros((cap, dim, dim))
-        self.tried = np.zeros((cap, n_inputs), dtype=bool)
         self.n = 0
         self.best_cost = math.inf
-        # sets V_k
+        # per-node values read one at a time by the bookkeeping, as Python lists (cheaper than numpy scalars);
+        # ``_tried[n]`` is the bit mask of the inputs node n has applied
+        self._cost: list[float] = []
+        self._det: list[float] = []
+        self._depth: list[int] = []
+        self._tried: list[int] = []
+        self._all_inputs = (1 << inputs.shape[0]) - 1
+        # sets V_k: members (nodes with an input left), Pareto front, open flag, depth, biased input
         self._key_to_set: dict[int, int] = {}
-        self._members: list[np.ndarray] = []
-        self._front: list[np.ndarray] = []
-        self._open = np.zeros(64, dtype=bool)
-        self._set_depth = np.zeros(64, dtype=np.int64)
-        self._greedy = np.zeros(64, dtype=np.int64)
-        self._n_sets = 0
+        self._members: list[list[int]] = []
+        self._front: list[list[int]] = []
+        self._open: list[bool] = []
+        self._set_depth: list[int] = []
+        self._greedy: list[int] = []
+        # the open sets in increasing index order, overall and per set depth
+        self._open_sorted: list[int] = []
+        self._by_depth: dict[int, list[int]] = {}
         self.outcome = SearchOutcome()
         # root: measure at the start
         root_cov = self._riccati(start[None, :], covariance[None, :, :])
-        root_det = self._det(root_cov)
+        root_det = self._det_of(root_cov)
         self._append(start[None, :], np.array([-1]), np.array([0]), root_det.copy(), root_det, root_cov)
 
     # ------------------------------------------------------------------ model
@@ -138,7 +146,7 @@ class TreeSearch:
             return riccati_map(positions, covs, self.means, self.camera, self.world.sight)
         return riccati_map_blocks(positions, covs[:, None, :, :], self.mean_i, self.camera, self.world.sight)[:, 0]
 
-    def _det(self, covs: np.ndarray) -> np.ndarray:
+    def _det_of(self, covs: np.ndarray) -> np.ndarray:
         return marginal_dets(covs, self.target) if self.joint else block_dets(covs)
 
     # ------------------------------------------------------------------ storage
@@ -147,34 +155,37 @@ class TreeSearch:
         if needed <= cap:
             return
         new_cap = max(needed, min(2 * cap, self.max_nodes))
-        for name in ("pos", "parent", "depth", "cost", "det", "cov", "tried"):
+        for name in ("pos", "parent", "depth", "cost", "det", "cov"):
             old = getattr(self, name)
             arr = np.zeros((new_cap, *old.shape[1:]), dtype=old.dtype)
             arr[:cap] = old
             setattr(self, name, arr)
 
     def _append(self, pos: np.ndarray, parent: np.ndarray, depth: np.ndarray, cost: np.ndarray,
-                det: np.ndarray, cov: np.ndarray) -> np.ndarray:
+                det: np.ndarray, cov: np.ndarray) -> None:
         m = pos.shape[0]
         self._grow(self.n + m)
-        sl = slice(self.n, self.n + m)
+        first = self.n
+        sl = slice(first, first + m)
         self.pos[sl] = pos
         self.parent[sl] = parent
         self.depth[sl] = depth
         self.cost[sl] = cost
         self.det[sl] = det
         self.cov[sl] = cov
-        ids = np.arange(self.n, self.n + m)
         self.n += m
+        self._cost.extend(cost.tolist())
+        self._det.extend(det.tolist())
+        self._depth.extend(depth.tolist())
+        self._tried.extend([0] * m)
         feasible = det <= self.params.epsilon
         if np.any(feasible):
             j = int(np.argmin(np.where(feasible, cost, np.inf)))
             if cost[j] < self.best_cost:
-                self._improve(int(ids[j]), float(cost[j]))
+                self._improve(first + j, float(cost[j]))
         expandable = ~feasible & (depth < self.max_depth) & (cost < self.best_cost)
         if np.any(expandable):
-            self._assign(ids[expandable])
-        return ids
+            self._assign(np.flatnonzero(expandable) + first)
 
     def _improve(self, node: int, cost: float) -> None:
         elapsed = time.perf_counter() - self._t0
@@ -187,37 +198,80 @@ class TreeSearch:
 
     # ------------------------------------------------------------------ sets V_k
     def _assign(self, ids: np.ndarray) -> None:
+        """Add new nodes (increasing indices) to the sets of their cells; new sets are numbered by cell code."""
         cell = self.params.cell_size
         k = np.floor(self.pos[ids] / cell).astype(np.int64) + _KEY_OFFSET
-        codes = k[:, 0] * _KEY_STRIDE + k[:, 1]
-        if codes.min() == codes.max():
-            self._add_to_set(int(codes[0]), ids)
-            return
-        uniq, inverse = np.unique(codes, return_inverse=True)
-        for g, code in enumerate(uniq):
-            self._add_to_set(int(code), ids[inverse == g])
+        codes = (k[:, 0] * _KEY_STRIDE + k[:, 1]).tolist()
+        groups: dict[int, list[int]] = {}
+        for node, code in zip(ids.tolist(), codes, strict=True):
+            group = groups.get(code)
+            if group is None:
+                groups[code] = [node]
+            else:
+                group.append(node)
+        new_sets: list[int] = []
+        representatives: list[int] = []
+        for code in sorted(groups):
+            group = groups[code]
+            s = self._key_to_set.get(code)
+            if s is None:
+                kept = self._undominated(group, 0) if len(group) > 1 else group
+                s = self._new_set(code, kept)
+                new_sets.append(s)
+                representatives.append(kept[0])
+            else:
+                self._add_to_set(s, group)
+        if new_sets:
+            greedy = self._greedy_inputs(self.pos[representatives])
+            for s, u in zip(new_sets, greedy.tolist(), strict=True):
+                self._greedy[s] = u
 
-    def _add_to_set(self, code: int, ids: np.ndarray) -> None:
-        s = self._key_to_set.get(code)
-        if s is None:
-            keep = ~self._dominated(ids) if self.params.prune_dominated else np.ones(ids.size, dtype=bool)
-            self._new_set(code, ids[keep])
-            return
+    def _add_to_set(self, s: int, ids: list[int]) -> None:
         front = self._front[s]
-        pool = np.concatenate([front, ids])
-        keep = ~self._dominated(pool) if self.params.prune_dominated else np.ones(pool.size, dtype=bool)
-        if not np.any(keep[front.size:]):
-            return
-        fresh = ids[keep[front.size:]]
-        dropped = front[~keep[:front.size]]
-        self._front[s] = pool[keep]
-        members = self._members[s] if self._open[s] else ids[:0]
-        if dropped.size and members.size:
-            members = members[~np.isin(members, dropped)]
-        members = np.concatenate([members, fresh])
+        n_front = len(front)
+        pool = front + ids
+        kept = self._undominated(pool, n_front)
+        n_old = sum(1 for node in kept if node < ids[0]) if kept else 0
+        if n_old == len(kept):
+            return  # no new node survives: the set is left as it was
+        fresh = kept[n_old:]
+        self._front[s] = kept
+        members = self._members[s] if self._open[s] else []
+        if n_old < n_front and members:
+            survivors = set(kept[:n_old])
+            dropped = [node for node in front if node not in survivors]
+            gone = set(dropped)
+            members = [node for node in members if node not in gone]
+        members = members + fresh
         self._members[s] = members
-        self._open[s] = True
-        self._set_depth[s] = int(self.depth[members].max())
+        depth = self._depth
+        self._set_depth_of(s, max(depth[node] for node in members))
+
+    def _undominated(self, pool: list[int], n_front: int) -> list[int]:
+        """The nodes of ``pool`` (one cell, increasing indices, the first ``n_front`` its Pareto front) that no
+        other node of ``pool`` dominates (:meth:`_dominated`).
+
+        Front nodes never dominate each other (each entered its front undominated by the others, and the
+        relation does not change), so only the pairs with a new node are compared.
+        """
+        if not self.params.prune_dominated:
+            return pool
+        if self.params.dominance_radius is not None or len(pool) * (len(pool) - n_front) > 64:
+            ids = np.array(pool, dtype=np.int64)
+            return ids[~self._dominated(ids)].tolist()
+        cost, det, depth = self._cost, self._det, self._depth
+        capped = self.params.max_depth is not None
+        keys = [(cost[n], det[n], depth[n] if capped else 0) for n in pool]
+        kept = []
+        for b, (cb, db, hb) in enumerate(keys):
+            rivals = range(len(pool)) if b >= n_front else range(n_front, len(pool))
+            for a in rivals:
+                ca, da, ha = keys[a]
+                if ca <= cb and da <= db and ha <= hb and a != b and (a < b or ca != cb or da != db or ha != hb):
+                    break
+            else:
+                kept.append(pool[b])
+        return kept
 
     def _dominated(self, ids: np.ndarray) -> np.ndarray:
         """Which of ``ids`` (one cell) another node of ``ids`` dominates.
@@ -249,31 +303,59 @@ class TreeSearch:
         np.fill_diagonal(dom, False)
         return np.any(dom, axis=0)
 
-    def _new_set(self, code: int, ids: np.ndarray) -> int:
-        s = self._n_sets
-        if s >= self._open.shape[0]:
-            grow = self._open.shape[0]
-            self._open = np.concatenate([self._open, np.zeros(grow, dtype=bool)])
-            self._set_depth = np.concatenate([self._set_depth, np.zeros(grow, dtype=np.int64)])
-            self._greedy = np.concatenate([self._greedy, np.zeros(grow, dtype=np.int64)])
-        self._n_sets += 1
+    def _new_set(self, code: int, ids: list[int]) -> int:
+        s = len(self._members)
         self._key_to_set[code] = s
         self._members.append(ids)
         self._front.append(ids)
-        self._open[s] = True
-        self._set_depth[s] = int(self.depth[ids].max())
-        self._greedy[s] = self._greedy_input(self.pos[ids[0]])
+        self._open.append(False)
+        self._set_depth.append(0)
+        self._greedy.append(0)
+        self._set_depth_of(s, max(self._depth[node] for node in ids))
         return s
 
-    def _greedy_input(self, x: np.ndarray) -> int:
-        """The input of ``f_U``'s bias: toward ``μ_i`` until the object is visible from ``x``, then ``x*``."""
-        goal = self.mean_i[0]
-        if self.grasp.has_free_point and bool(self.camera.visibility(x[None, :], self.mean_i, self.world.sight)[0, 0]):
-            near = self.grasp.nearest(x)
-            if near is not None:
-                goal = near
-        reach = x[None, :] + self.inputs - goal[None, :]
-        return int(np.argmin(np.einsum("ij,ij->i", reach, reach)))
+    def _set_depth_of(self, s: int, depth: int) -> None:
+        """Open set ``s`` (if closed) with set depth ``depth``, keeping the sorted open lists."""
+        if self._open[s]:
+            old = self._set_depth[s]
+            if old == depth:
+                return
+            self._unlist(self._by_depth, old, s)
+        else:
+            self._open[s] = True
+            bisect.insort(self._open_sorted, s)
+        self._set_depth[s] = depth
+        bucket = self._by_depth.get(depth)
+        if bucket is None:
+            self._by_depth[depth] = [s]
+        else:
+            bisect.insort(bucket, s)
+
+    def _close(self, s: int) -> None:
+        self._members[s] = []
+        self._open[s] = False
+        self._unlist(self._by_depth, self._set_depth[s], s)
+        del self._open_sorted[bisect.bisect_left(self._open_sorted, s)]
+
+    @staticmethod
+    def _unlist(buckets: dict[int, list[int]], depth: int, s: int) -> None:
+        bucket = buckets[depth]
+        del bucket[bisect.bisect_left(bucket, s)]
+        if not bucket:
+            del buckets[depth]
+
+    def _greedy_inputs(self, x: np.ndarray) -> np.ndarray:
+        """The inputs of ``f_U``'s bias from positions ``x`` ``(n, 2)``: toward ``μ_i`` until the object is
+        visible from there, then toward the grasp point ``x*`` nearest to it."""
+        goal = np.repeat(self.mean_i, x.shape[0], axis=0)
+        if self.grasp.has_free_point:
+            seen = self.camera.visibility(x, self.mean_i, self.world.sight)[:, 0]
+            if np.any(seen):
+                near, found = self.grasp.nearest_each(x[seen])
+                rows = np.flatnonzero(seen)[found]
+                goal[rows] = near[found]
+        reach = x[:, None, :] + self.inputs[None, :, :] - goal[:, None, :]
+        return np.argmin(np.einsum("nij,nij->ni", reach, reach), axis=1)
 
     # ------------------------------------------------------------------ growth
     def run(self) -> SearchOutcome:
@@ -282,6 +364,7 @@ class TreeSearch:
         rng = self.rng
         out = self.outcome
         deadline = self._t0 + params.time_budget
+        open_sorted, by_depth = self._open_sorted, self._by_depth
         while True:
             if params.stop_at_first and out.best >= 0:
                 out.stop_reason = "first_feasible"
@@ -295,74 +378,76 @@ class TreeSearch:
             if self.n >= self.max_nodes:
                 out.stop_reason = "node_limit"
                 break
-            open_ids = np.flatnonzero(self._open[:self._n_sets])
-            if open_ids.size == 0:
+            if not open_sorted:
                 out.stop_reason = "exhausted"
                 break
             rounds = min(params.batch_size, params.max_iterations - out.iterations)
-            chosen_parents: list[np.ndarray] = []
+            chosen_parents: list[int] = []
             chosen_inputs: list[int] = []
             for _ in range(rounds):
-                if open_ids.size == 0:
+                if not open_sorted:
                     break
                 out.iterations += 1
                 if rng.random() < params.p_v:
-                    depths = self._set_depth[open_ids]
-                    candidates = open_ids[depths == depths.max()]
-                    s = int(candidates[rng.integers(candidates.size)])
+                    candidates = by_depth[max(by_depth)]
+                    s = candidates[int(rng.integers(len(candidates)))]
                 else:
-                    s = int(open_ids[rng.integers(open_ids.size)])
-                parents, u = self._choose(s)
-                if parents.size:
-                    chosen_parents.append(parents)
-                    chosen_inputs.append(u)
-                if not self._open[s]:
-                    open_ids = open_ids[open_ids != s]
+                    s = open_sorted[int(rng.integers(len(open_sorted)))]
+                u = self._choose(s, chosen_parents)
+                if u >= 0:
+                    chosen_inputs.extend([u] * (len(chosen_parents) - len(chosen_inputs)))
             if chosen_parents:
                 self._extend(chosen_parents, chosen_inputs)
         return out
 
-    def _choose(self, s: int) -> tuple[np.ndarray, int]:
+    def _choose(self, s: int, parents: list[int]) -> int:
         """Draw an input for set ``s`` from ``f_U`` among the inputs its nodes have left; mark it applied.
 
-        Returns the nodes of ``s`` that take the input and the input's index.
+        Appends the nodes of ``s`` that take the input to ``parents`` and returns the input's index
+        (−1 when the set had nothing left: it is closed).
         """
         ids = self._members[s]
-        alive = self.cost[ids] < self.best_cost
-        if not np.all(alive):
-            ids = ids[alive]
-        avail = ~self.tried[ids]
-        usable = np.any(avail, axis=0)
-        greedy = int(self._greedy[s])
+        cost, tried = self._cost, self._tried
+        best = self.best_cost
+        if any(cost[node] >= best for node in ids):
+            ids = [node for node in ids if cost[node] < best]
         biased = self.rng.random() < self.params.p_u
-        if ids.size == 0 or not usable.any():
-            self._members[s] = ids[:0]
-            self._open[s] = False
-            return ids[:0], -1
-        if biased and usable[greedy]:
+        everything = self._all_inputs
+        done = everything
+        for node in ids:
+            done &= tried[node]
+        usable = everything & ~done
+        if not ids or not usable:
+            self._close(s)
+            return -1
+        greedy = self._greedy[s]
+        if biased and usable >> greedy & 1:
             u = greedy
         else:
-            choices = np.flatnonzero(usable)
-            u = int(choices[self.rng.integers(choices.size)])
-        pick = avail[:, u]
-        parents = ids[pick]
-        self.tried[parents, u] = True
-        avail[pick, u] = False
-        remaining = np.any(avail, axis=1)
-        if not np.all(remaining):
-            ids = ids[remaining]
-        self._members[s] = ids
-        if ids.size == 0:
-            self._open[s] = False
-        else:
-            self._set_depth[s] = int(self.depth[ids].max())
-        return parents, u
+            choices = [j for j in range(usable.bit_length()) if usable >> j & 1]
+            u = choices[int(self.rng.integers(len(choices)))]
+        bit = 1 << u
+        remaining = []
+        for node in ids:
+            mask = tried[node]
+            if not mask & bit:
+                parents.append(node)
+                mask |= bit
+                tried[node] = mask
+            if mask != everything:
+                remaining.append(node)
+        if not remaining:
+            self._close(s)
+            return u
+        self._members[s] = remaining
+        depth = self._depth
+        self._set_depth_of(s, max(depth[node] for node in remaining))
+        return u
 
-    def _extend(self, parent_groups: list[np.ndarray], inputs: list[int]) -> None:
+    def _extend(self, parent_list: list[int], input_list: list[int]) -> None:
         """Apply the chosen inputs to their nodes in one vectorised batch (segments, Riccati map, sets)."""
-        parents = np.concatenate(parent_groups)
-        sizes = np.array([g.size for g in parent_groups])
-        u = np.repeat(np.array(inputs, dtype=np.int64), sizes)
+        parents = np.array(parent_list, dtype=np.int64)
+        u = np.array(input_list, dtype=np.int64)
         self.outcome.expansions += int(parents.size)
         start = self.pos[parents]
         end = start + self.inputs[u]
@@ -378,7 +463,7 @@ class TreeSearch:
         if parents.size > room:
             parents, end = parents[:room], end[:room]
         covs = self._riccati(end, self.cov[parents])
-        dets = self._det(covs)
+        dets = self._det_of(covs)
         self._append(end, parents, self.depth[parents] + 1, self.cost[parents] + dets, dets, covs)
 
     # ------------------------------------------------------------------ results
