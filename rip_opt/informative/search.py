@@ -44,8 +44,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
-from rip_opt.belief import Camera, block_dets, marginal_dets, riccati_map, riccati_map_blocks
+from rip_opt.belief import Camera, block_dets, marginal_dets, riccati_map, riccati_map_blocks, update_blocks
 from rip_opt.informative.grasp import GraspCircle
 from rip_opt.informative.model import PlanningWorld
 from rip_opt.params.planner import TreePlannerParams
@@ -162,7 +163,9 @@ class TreeSearch:
             setattr(self, name, arr)
 
     def _append(self, pos: np.ndarray, parent: np.ndarray, depth: np.ndarray, cost: np.ndarray,
-                det: np.ndarray, cov: np.ndarray) -> None:
+                det: np.ndarray, cov: np.ndarray, seen: np.ndarray | None = None) -> None:
+        """Store new nodes and add the expandable ones to their sets; ``seen`` (optional) tells whether the
+        target is visible from each new position (it saves a visibility query for the biased inputs)."""
         m = pos.shape[0]
         self._grow(self.n + m)
         first = self.n
@@ -185,7 +188,8 @@ class TreeSearch:
                 self._improve(first + j, float(cost[j]))
         expandable = ~feasible & (depth < self.max_depth) & (cost < self.best_cost)
         if np.any(expandable):
-            self._assign(np.flatnonzero(expandable) + first)
+            rows = np.flatnonzero(expandable)
+            self._assign(rows + first, None if seen is None else seen[rows])
 
     def _improve(self, node: int, cost: float) -> None:
         elapsed = time.perf_counter() - self._t0
@@ -197,7 +201,7 @@ class TreeSearch:
         logger.debug("iteration %d: new best cost %.6g at node %d", self.outcome.iterations, cost, node)
 
     # ------------------------------------------------------------------ sets V_k
-    def _assign(self, ids: np.ndarray) -> None:
+    def _assign(self, ids: np.ndarray, seen: np.ndarray | None) -> None:
         """Add new nodes (increasing indices) to the sets of their cells; new sets are numbered by cell code."""
         cell = self.params.cell_size
         k = np.floor(self.pos[ids] / cell).astype(np.int64) + _KEY_OFFSET
@@ -211,6 +215,7 @@ class TreeSearch:
                 group.append(node)
         new_sets: list[int] = []
         representatives: list[int] = []
+        row_of = {node: row for row, node in enumerate(ids.tolist())} if seen is not None else {}
         for code in sorted(groups):
             group = groups[code]
             s = self._key_to_set.get(code)
@@ -222,7 +227,8 @@ class TreeSearch:
             else:
                 self._add_to_set(s, group)
         if new_sets:
-            greedy = self._greedy_inputs(self.pos[representatives])
+            rep_seen = None if seen is None else seen[[row_of[node] for node in representatives]]
+            greedy = self._greedy_inputs(self.pos[representatives], rep_seen)
             for s, u in zip(new_sets, greedy.tolist(), strict=True):
                 self._greedy[s] = u
 
@@ -344,12 +350,13 @@ class TreeSearch:
         if not bucket:
             del buckets[depth]
 
-    def _greedy_inputs(self, x: np.ndarray) -> np.ndarray:
+    def _greedy_inputs(self, x: np.ndarray, seen: np.ndarray | None = None) -> np.ndarray:
         """The inputs of ``f_U``'s bias from positions ``x`` ``(n, 2)``: toward ``μ_i`` until the object is
-        visible from there, then toward the grasp point ``x*`` nearest to it."""
+        visible from there (``seen``, computed when None), then toward the grasp point ``x*`` nearest to it."""
         goal = np.repeat(self.mean_i, x.shape[0], axis=0)
         if self.grasp.has_free_point:
-            seen = self.camera.visibility(x, self.mean_i, self.world.sight)[:, 0]
+            if seen is None:
+                seen = self.camera.visibility(x, self.mean_i, self.world.sight)[:, 0]
             if np.any(seen):
                 near, found = self.grasp.nearest_each(x[seen])
                 rows = np.flatnonzero(seen)[found]
@@ -388,11 +395,12 @@ class TreeSearch:
                 if not open_sorted:
                     break
                 out.iterations += 1
+                # (``integers(1)`` is always 0 and leaves the generator's state alone: skipped)
                 if rng.random() < params.p_v:
                     candidates = by_depth[max(by_depth)]
-                    s = candidates[int(rng.integers(len(candidates)))]
+                    s = candidates[int(rng.integers(len(candidates)))] if len(candidates) > 1 else candidates[0]
                 else:
-                    s = open_sorted[int(rng.integers(len(open_sorted)))]
+                    s = open_sorted[int(rng.integers(len(open_sorted)))] if len(open_sorted) > 1 else open_sorted[0]
                 u = self._choose(s, chosen_parents)
                 if u >= 0:
                     chosen_inputs.extend([u] * (len(chosen_parents) - len(chosen_inputs)))
@@ -425,7 +433,7 @@ class TreeSearch:
             u = greedy
         else:
             choices = [j for j in range(usable.bit_length()) if usable >> j & 1]
-            u = choices[int(self.rng.integers(len(choices)))]
+            u = choices[int(self.rng.integers(len(choices)))] if len(choices) > 1 else choices[0]
         bit = 1 << u
         remaining = []
         for node in ids:
@@ -454,7 +462,7 @@ class TreeSearch:
         moving = u != self.stay if self.stay is not None else np.ones(u.size, dtype=bool)
         if np.any(moving):
             free = np.ones(u.size, dtype=bool)
-            free[moving] = self.world.tree_space.segments_free(start[moving], end[moving])
+            free[moving] = self._segments_free(start[moving], end[moving])
             if not np.all(free):
                 parents, end = parents[free], end[free]
                 if parents.size == 0:
@@ -462,9 +470,24 @@ class TreeSearch:
         room = self.max_nodes - self.n
         if parents.size > room:
             parents, end = parents[:room], end[:room]
-        covs = self._riccati(end, self.cov[parents])
+        if self.joint:
+            covs = riccati_map(end, self.cov[parents], self.means, self.camera, self.world.sight)
+            seen = None
+        else:
+            # riccati_map_blocks on the target block, with the visibility kept for the biased inputs
+            dist = np.linalg.norm(self.mean_i[None, :, :] - end[:, None, :], axis=2)
+            visible = self.camera.visibility(end, self.mean_i, self.world.sight)
+            covs = update_blocks(self.cov[parents][:, None], self.camera.noise_variance(dist), visible)[:, 0]
+            seen = visible[:, 0]
         dets = self._det_of(covs)
-        self._append(end, parents, self.depth[parents] + 1, self.cost[parents] + dets, dets, covs)
+        self._append(end, parents, self.depth[parents] + 1, self.cost[parents] + dets, dets, covs, seen)
+
+    def _segments_free(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """:meth:`FreeSpace.segments_free` of the tree space on finite, non-degenerate segments (no re-validation)."""
+        if np.any(np.all(starts == ends, axis=1)):
+            return self.world.tree_space.segments_free(starts, ends)
+        lines = shapely.linestrings(np.stack([starts, ends], axis=1))
+        return np.asarray(shapely.covers(self.world.tree_space.region, lines), dtype=bool)
 
     # ------------------------------------------------------------------ results
     def branch(self, node: int) -> np.ndarray:
