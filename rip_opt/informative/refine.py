@@ -20,11 +20,24 @@
    rest is no longer needed), gets the grasp point of the new last waypoint, and is accepted iff
    every waypoint and segment is collision-free, ``det Σ_i(F'+1) ≤ ε`` and the paper's cost
    ``J = Σ det Σ_i(k+1)`` is not above the tree's.  Otherwise the tree plan is returned with the reason.
+5. **Second start (horizon reduction).**  Out of range every term of ``J`` is ``det Σ_i(0)``, so ``J``
+   is set by how many waypoints come before the first one in range.  Each cell holds waypoint ``k``
+   near the *tree's* waypoint ``k``, so a start that dawdles (a tree path longer than needed) keeps
+   every later waypoint behind, however the NLP moves them.  With ``horizon_reduction`` the best path
+   so far (the accepted candidate, else the tree path) is shortened greedily
+   (:func:`shortcut_path`: jump to the farthest later waypoint whose segment is free), resampled to
+   ``F' = min(⌈L/δ⌉, F_best − 1)`` moves of equal length (:func:`resample_path`; with ``F'δ < L`` the
+   points stop short and the NLP must close the gap), padded with "stay" moves to the tree's
+   horizon ``F``, and the same NLP (same horizon, same solver) is solved again from it with new
+   cells, at the final ``τ``.  The result goes through step 4 unchanged and replaces the incumbent
+   only if its exact cost is lower; rounds repeat up to ``reduction_rounds`` times and stop at the
+   first that does not improve, or once ``F'`` would fall below the bound ``⌈(‖x0 − μ_i‖ − range)/δ⌉``
+   (:func:`steps_lower_bound`) that no path can beat.
 
 Either way the returned plan carries a :class:`RefinementRecord` (as ``plan.refinement_info``, a
 mapping; read it back with :meth:`RefinementRecord.of`): both costs of both paths, IPOPT's status,
-iterations and time.  Solver failures never raise; bad inputs raise :class:`PlanningError` or
-:class:`ParameterError`.
+iterations and time (summed over every solve).  Solver failures never raise; bad inputs raise
+:class:`PlanningError` or :class:`ParameterError`.
 """
 
 from __future__ import annotations
@@ -38,6 +51,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 
@@ -51,8 +65,9 @@ from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.informative.plan import InformativePlan, PlanStatus
 from rip_opt.informative.visibility import shadow_region
 from rip_opt.params.refine import RefineParams
+from rip_opt.world.geometry import segments
 from rip_opt.world.shapes import Obstacle
-from rip_opt.world.workspace import BUFFER_INFLATION, Workspace
+from rip_opt.world.workspace import BUFFER_INFLATION, FreeSpace, Workspace
 
 logger = logging.getLogger(__name__)
 
@@ -82,6 +97,10 @@ class RefinementRecord:
     ``candidate_log_det_cost_full`` is that of the whole candidate at the tree's horizon (comparable
     with ``tree_log_det_cost`` term for term).  ``nan`` where there is no candidate.
     ``candidate_waypoints`` is the (cut) refined path ``(F'+1, 2)`` whether accepted or not.
+    The candidate and solver fields are those of the accepted solve (else of the first solve, from
+    the tree path); ``ipopt_time``, ``ipopt_iterations``, ``build_time`` and ``stages`` are summed
+    over every solve; ``reduction_solves`` counts the second-start solves (module docstring, step 5)
+    and ``reduced_horizon`` says whether the returned path came from one of them.
     """
 
     outcome: RefineOutcome
@@ -106,6 +125,8 @@ class RefinementRecord:
     cells_cut: int = 0
     vis_dropped: int = 0
     dropped_waypoints: int = 0
+    reduction_solves: int = 0
+    reduced_horizon: bool = False
     total_time: float = 0.0
 
     @property
@@ -287,91 +308,244 @@ def refine(
 
     world = build_world(workspace, sensed_obstacles, radius, belief, radii, target, objects_as_obstacles)
     tree_w = np.asarray(plan.waypoints)
-    mean = np.asarray(belief.mean[target], dtype=float)
-    name = belief.names[target]
-    disk_radius = radii[name] + radius * BUFFER_INFLATION
-    x_min, y_min, x_max, y_max = workspace.bounds
-    reach = 2.0 * math.hypot(x_max - x_min, y_max - y_min)
-
-    built = build_cells(tree_w, world, mean, disk_radius, params, reach)
-    if isinstance(built, CellFailure):
-        return keep(RefineOutcome.NO_CELLS, built.reason)
     moves = np.linalg.norm(np.diff(tree_w, axis=0), axis=1)
     step_max = params.step_max if params.step_max is not None else float(np.max(moves))
     if not step_max > 0:
         return keep(RefineOutcome.NOT_APPLICABLE, "the tree path never moves; set refine.step_max to refine it")
-    rows = _shift_rows(max(c.rows for c in built.cells), params.cell_rows)
-    options = _options(params, rows)
+    mean = np.asarray(belief.mean[target], dtype=float)
+    name = belief.names[target]
+    x_min, y_min, x_max, y_max = workspace.bounds
+    setup = _Setup(plan=plan, world=world, camera=camera, belief=belief, target=target, mean=mean,
+                   disk_radius=radii[name] + radius * BUFFER_INFLATION, contact=radii[name] + radius,
+                   reach=2.0 * math.hypot(x_max - x_min, y_max - y_min), step_max=step_max, params=params,
+                   cache=ir.InfoRefineSolverCache() if cache is None else cache)
 
+    first = _attempt(tree_w, params.tau_schedule, setup, 0)
+    if first.outcome is RefineOutcome.NO_CELLS:
+        return keep(RefineOutcome.NO_CELLS, first.reason)
+    attempts = [first]
+    best = first if first.accepted else None
+    if params.horizon_reduction:
+        bound = max(1, steps_lower_bound(tree_w[0], mean, camera.sensing_range, step_max))
+        path = tree_w if best is None or best.candidate is None else best.candidate
+        for _ in range(params.reduction_rounds):
+            polyline = shortcut_path(path, world.tree_space, params.cell_clearance)
+            length = float(np.sum(np.linalg.norm(np.diff(polyline, axis=0), axis=1)))
+            steps = min(math.ceil(length / step_max - 1e-9), path.shape[0] - 2)
+            if steps < bound:
+                break
+            guess = _stay_until(resample_path(polyline, steps, step_max), plan.horizon)
+            attempt = _attempt(guess, (params.tau,), setup, first.rows)
+            attempts.append(attempt)
+            incumbent = best.cost if best is not None else plan.cost
+            if not (attempt.accepted and attempt.cost < incumbent and attempt.candidate is not None):
+                break
+            best = attempt
+            path = attempt.candidate
+    totals: dict[str, object] = {
+        "ipopt_time": sum(a.ipopt_time for a in attempts), "build_time": sum(a.build_time for a in attempts),
+        "ipopt_iterations": sum(a.iterations for a in attempts), "stages": sum(a.stages for a in attempts),
+        "solver_reused": all(a.solver_reused for a in attempts), "reduction_solves": len(attempts) - 1,
+    }
+    if best is None:
+        return keep(first.outcome, first.reason, **{**first.fields, **totals})
+    reduced = best is not first
+    how = f" (from the shortcut start, horizon {best.horizon})" if reduced else ""
+    record = dataclasses.replace(base, outcome=RefineOutcome.ACCEPTED, source="refined",
+                                 reason=f"exact cost J {plan.cost:.6g} -> {best.cost:.6g}{how}",
+                                 total_time=time.perf_counter() - t0, reduced_horizon=reduced,
+                                 **{**best.fields, **totals})  # type: ignore[arg-type]
+    logger.info("refinement accepted: %s", record.reason)
+    assert best.candidate is not None and best.score is not None and best.grasp is not None
+    return _refined_plan(plan, best.candidate, best.grasp, best.score, belief, target, record)
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """What every refinement solve of one call shares."""
+
+    plan: InformativePlan
+    world: PlanningWorld
+    camera: Camera
+    belief: Belief
+    target: int
+    mean: np.ndarray
+    disk_radius: float
+    contact: float
+    reach: float
+    step_max: float
+    params: RefineParams
+    cache: ir.InfoRefineSolverCache
+
+
+@dataclass(frozen=True, eq=False)
+class _Attempt:
+    """One NLP solve from one initial path, re-scored on the exact model (module docstring, steps 1–4).
+
+    ``outcome`` is ``ACCEPTED`` iff the candidate passes every check against the tree plan; ``fields``
+    are the record fields of this solve.
+    """
+
+    outcome: RefineOutcome
+    reason: str
+    fields: Mapping[str, object]
+    ipopt_time: float = 0.0
+    build_time: float = 0.0
+    iterations: int = 0
+    stages: int = 0
+    solver_reused: bool = True
+    rows: int = 0
+    candidate: np.ndarray | None = None
+    score: PathScore | None = None
+    grasp: np.ndarray | None = None
+
+    @property
+    def accepted(self) -> bool:
+        return self.outcome is RefineOutcome.ACCEPTED
+
+    @property
+    def cost(self) -> float:
+        return self.score.cost if self.score is not None else math.inf
+
+    @property
+    def horizon(self) -> int:
+        return -1 if self.candidate is None else self.candidate.shape[0] - 1
+
+
+def _stay_until(path: np.ndarray, horizon: int) -> np.ndarray:
+    """``path`` (n, 2) followed by "stay" moves at its last waypoint up to ``horizon + 1`` waypoints."""
+    extra = horizon + 1 - path.shape[0]
+    return path if extra <= 0 else np.vstack([path, np.repeat(path[-1:], extra, axis=0)])
+
+
+def _attempt(initial: np.ndarray, taus: Sequence[float], setup: _Setup, min_rows: int) -> _Attempt:
+    """Cells around ``initial`` (F+1, 2), the NLP over the sigmoid widths ``taus``, the exact checks.
+
+    The solver is built for at least ``min_rows`` half-planes per cell (so a second start can reuse
+    the first start's solver).
+    """
+    plan, world, params, target = setup.plan, setup.world, setup.params, setup.target
+    belief, camera = setup.belief, setup.camera
+    built = build_cells(initial, world, setup.mean, setup.disk_radius, params, setup.reach)
+    if isinstance(built, CellFailure):
+        return _Attempt(RefineOutcome.NO_CELLS, built.reason, {})
+    rows = max(min_rows, _shift_rows(max(c.rows for c in built.cells), params.cell_rows))
+    options = _options(params, rows)
     try:
         problem = ir.InfoRefineProblem(
-            x0=tree_w[0], waypoints_init=tree_w[1:], prior_cov=belief.marginal_cov(target), mean=mean,
+            x0=initial[0], waypoints_init=initial[1:], prior_cov=belief.marginal_cov(target), mean=setup.mean,
             cells=[(c.a, c.b) for c in built.cells], vis=built.vis, sensing_range=camera.sensing_range,
-            sigma0=camera.sigma0, kappa=camera.kappa, tau=params.tau_schedule[0], step_max=step_max,
+            sigma0=camera.sigma0, kappa=camera.kappa, tau=taus[0], step_max=setup.step_max,
             epsilon=plan.epsilon * (1.0 - params.epsilon_margin), distance_smoothing=params.distance_smoothing)
     except ir.InfoRefineProblemError as exc:
         raise PlanningError(f"could not set up the refinement NLP: {exc}") from exc
 
-    cache = ir.InfoRefineSolverCache() if cache is None else cache
     ipopt_time = build_time = 0.0
     iterations = 0
     reused = True
     result: ir.InfoRefineResult | None = None
-    guess = tree_w[1:]
-    for stage, tau in enumerate(params.tau_schedule):
+    guess = initial[1:]
+    for stage, tau in enumerate(taus):
         stage_problem = dataclasses.replace(problem, tau=tau, waypoints_init=guess)
-        result = ir.solve_info_refine(stage_problem, options, cache)
+        result = ir.solve_info_refine(stage_problem, options, setup.cache)
         ipopt_time += result.solve_time
         build_time += result.build_time
         iterations += max(0, result.iterations)
         reused = reused and result.solver_reused
-        logger.debug("refine stage %d tau=%.3g: %s (%d it, %.3f s)", stage, tau, result.status,
-                     result.iterations, result.solve_time)
+        logger.debug("refine F=%d stage %d tau=%.3g: %s (%d it, %.3f s)", problem.horizon, stage, tau,
+                     result.status, result.iterations, result.solve_time)
         if np.all(np.isfinite(result.waypoints)) and result.status in ir.SUCCESS_STATUSES:
             guess = np.asarray(result.waypoints)
     assert result is not None
-    solver_fields: dict[str, object] = {
-        "ipopt_status": result.status, "ipopt_iterations": iterations, "ipopt_time": ipopt_time,
-        "build_time": build_time, "solver_reused": reused, "stages": len(params.tau_schedule),
-        "nlp_objective": result.objective, "cells_cut": int(np.sum(built.cut)),
+    solver = {"ipopt_time": ipopt_time, "build_time": build_time, "iterations": iterations, "stages": len(taus),
+              "solver_reused": reused, "rows": rows}
+    fields: dict[str, object] = {
+        "ipopt_status": result.status, "nlp_objective": result.objective, "cells_cut": int(np.sum(built.cut)),
         "vis_dropped": int(np.sum(built.sight) - np.sum(built.vis)),
     }
     if not result.success:
         why = result.message or "no converged feasible point"
-        return keep(RefineOutcome.SOLVER_FAILED, f"IPOPT returned {result.status}: {why}", **solver_fields)
+        return _Attempt(RefineOutcome.SOLVER_FAILED, f"IPOPT returned {result.status}: {why}", fields,
+                        **solver)  # type: ignore[arg-type]
 
-    full = np.vstack([tree_w[:1], result.waypoints])
+    full = np.vstack([initial[:1], result.waypoints])
     full_score = evaluate_path(full, belief, target, camera, world.sight)
     reached = np.flatnonzero(full_score.dets[1:] <= plan.epsilon)
     last = int(reached[0]) if reached.size else full.shape[0] - 1
     candidate = full[:last + 1]
     score = evaluate_path(candidate, belief, target, camera, world.sight)
-    candidate_fields: dict[str, object] = {
-        **solver_fields,
+    dropped = full.shape[0] - candidate.shape[0]
+    fields.update({
         "candidate_cost": score.cost, "candidate_log_det_cost": float(log_det_cost(score.dets)),
         "candidate_log_det_cost_full": float(log_det_cost(full_score.dets)),
         "candidate_horizon": candidate.shape[0] - 1, "candidate_final_det": float(score.dets[-1]),
-        "candidate_waypoints": _frozen(candidate), "dropped_waypoints": full.shape[0] - candidate.shape[0],
-    }
+        "candidate_waypoints": _frozen(candidate), "dropped_waypoints": dropped,
+    })
+
+    def reject(outcome: RefineOutcome, reason: str) -> _Attempt:
+        return _Attempt(outcome, reason, fields, **solver)  # type: ignore[arg-type]
+
     if not path_is_free(candidate, world.tree_space):
-        return keep(RefineOutcome.COLLISION, "a refined waypoint or segment is not collision-free on the exact model",
-                    **candidate_fields)
+        return reject(RefineOutcome.COLLISION, "a refined waypoint or segment is not collision-free on the exact "
+                      "model")
     if not score.dets[-1] <= plan.epsilon:
-        return keep(RefineOutcome.NOT_LOCALISED, f"the refined path ends at det Σ_i = {score.dets[-1]:.4g} > ε = "
-                    f"{plan.epsilon:.4g} on the exact model", **candidate_fields)
+        return reject(RefineOutcome.NOT_LOCALISED, f"the refined path ends at det Σ_i = {score.dets[-1]:.4g} > ε = "
+                      f"{plan.epsilon:.4g} on the exact model")
     if not score.cost <= plan.cost:
-        return keep(RefineOutcome.NOT_BETTER, f"exact cost J = {score.cost:.6g} of the refined path is above the "
-                    f"tree's {plan.cost:.6g}", **candidate_fields)
-    contact = radii[name] + radius
-    grasp = grasp_point(mean, contact, candidate[-1], world.grasp_space)
+        return reject(RefineOutcome.NOT_BETTER, f"exact cost J = {score.cost:.6g} of the refined path is above the "
+                      f"tree's {plan.cost:.6g}")
+    grasp = grasp_point(setup.mean, setup.contact, candidate[-1], world.grasp_space)
     if grasp is None:
-        return keep(RefineOutcome.NO_GRASP_POINT, "no free grasp point near the refined path's last waypoint",
-                    **candidate_fields)
-    record = dataclasses.replace(base, outcome=RefineOutcome.ACCEPTED, source="refined",
-                                 reason=f"exact cost J {plan.cost:.6g} -> {score.cost:.6g}",
-                                 total_time=time.perf_counter() - t0, **candidate_fields)  # type: ignore[arg-type]
-    logger.info("refinement accepted: %s", record.reason)
-    return _refined_plan(plan, candidate, grasp, score, belief, target, record)
+        return reject(RefineOutcome.NO_GRASP_POINT, "no free grasp point near the refined path's last waypoint")
+    return _Attempt(RefineOutcome.ACCEPTED, "", fields, candidate=candidate, score=score, grasp=grasp,
+                    **solver)  # type: ignore[arg-type]
+
+
+def steps_lower_bound(start: np.ndarray, mean: np.ndarray, sensing_range: float, step: float) -> int:
+    """Fewest moves before a waypoint can be within ``sensing_range`` of ``mean``: ``⌈(‖x0 − μ‖ − range)/δ⌉``.
+
+    After ``k`` moves of length ``≤ δ``, ``‖w(k) − μ‖ ≥ ‖x0 − μ‖ − kδ`` (triangle inequality), so no
+    waypoint before that index measures; a path localising an object whose prior has ``det Σ_i > ε``
+    needs at least one measurement, hence a horizon of at least this many moves (0 when ``x0`` is in range).
+    """
+    gap = float(np.hypot(*(np.asarray(start, dtype=float) - np.asarray(mean, dtype=float)))) - sensing_range
+    return max(0, math.ceil(gap / step - 1e-9))
+
+
+def shortcut_path(path: np.ndarray, free_space: FreeSpace, clearance: float) -> np.ndarray:
+    """The greedy shortcut of ``path`` (n, 2): from each kept vertex, jump to the farthest later vertex in reach.
+
+    ``w(i) → w(j)`` is in reach when the swept disk stays in free space and the segment keeps
+    ``clearance`` from the free space's boundary (so a cell can be grown around it).  Keeps the first
+    and last vertices; never longer than ``path`` (each jump replaces a sub-path by its chord).
+    """
+    w = np.asarray(path, dtype=float)
+    boundary = free_space.region.boundary
+    shapely.prepare(boundary)
+    kept = [0]
+    i, last = 0, w.shape[0] - 1
+    while i < last:
+        later = np.arange(last, i, -1)
+        ends = w[later]
+        starts = np.repeat(w[i:i + 1], later.size, axis=0)
+        lines = segments(starts, ends)
+        ok = free_space.segments_free(starts, ends) & (shapely.distance(boundary, lines) > clearance)
+        i = int(later[np.flatnonzero(ok)[0]]) if ok.any() else i + 1
+        kept.append(i)
+    return w[kept]
+
+
+def resample_path(polyline: np.ndarray, steps: int, step: float) -> np.ndarray:
+    """``steps + 1`` points along ``polyline`` at arc lengths ``k · min(L/steps, δ)`` (k = 0..steps).
+
+    Consecutive points are at most ``δ`` apart (a chord is no longer than its arc); with
+    ``steps · δ ≥ L`` the last point is the polyline's end, otherwise the points stop short of it.
+    """
+    p = np.asarray(polyline, dtype=float)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    spacing = min(arc[-1] / steps, step)
+    s = np.minimum(spacing * np.arange(steps + 1), arc[-1])
+    return np.column_stack([np.interp(s, arc, p[:, 0]), np.interp(s, arc, p[:, 1])])
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -399,4 +573,5 @@ def _refined_plan(plan: InformativePlan, waypoints: np.ndarray, grasp: np.ndarra
     )
 
 
-__all__ = ["RefineCells", "RefineOutcome", "RefinementRecord", "build_cells", "refine"]
+__all__ = ["RefineCells", "RefineOutcome", "RefinementRecord", "build_cells", "refine", "resample_path",
+           "shortcut_path", "steps_lower_bound"]

@@ -30,6 +30,10 @@ class RefineParams:
 
     IPOPT: ``max_iter`` and ``max_cpu_time`` (s, per solve) bound it; ``tol`` is its tolerance;
     ``linear_solver`` its linear solver; ``warm_start`` seeds it with the tree path.
+
+    Horizon reduction (after the solve at the tree's horizon): with ``horizon_reduction`` up to
+    ``reduction_rounds`` further solves at shorter horizons ``F'``, each from the greedy shortcut of
+    the best path so far resampled to ``F'`` moves (:func:`rip_opt.informative.refine.refine`).
     """
 
     enabled: bool = True
@@ -48,6 +52,8 @@ class RefineParams:
     tol: float = 1e-6
     linear_solver: str = "mumps"
     warm_start: bool = True
+    horizon_reduction: bool = True
+    reduction_rounds: int = 3
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:
@@ -65,15 +71,16 @@ class RefineParams:
             raise ParameterError(f"tau_start ({self.tau_start}) must be at least tau ({self.tau}), or omitted")
         if not (isinstance(self.epsilon_margin, (int, float)) and 0.0 <= self.epsilon_margin < 1.0):
             raise ParameterError(f"epsilon_margin must lie in [0, 1), got {self.epsilon_margin!r}")
-        for name, low in (("continuation_stages", 1), ("cell_rows", 4), ("max_cell_planes", 1), ("max_iter", 1)):
+        for name, low in (("continuation_stages", 1), ("reduction_rounds", 1), ("cell_rows", 4),
+                          ("max_cell_planes", 1), ("max_iter", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ParameterError(f"{name} must be an integer >= {low}, got {value!r}")
         if self.linear_solver not in LINEAR_SOLVERS:
             raise ParameterError(f"linear_solver must be one of {list(LINEAR_SOLVERS)} (mumps ships with CasADi), "
                                  f"got {self.linear_solver!r}")
-        if not isinstance(self.enabled, bool) or not isinstance(self.warm_start, bool):
-            raise ParameterError("enabled and warm_start must be true or false")
+        if not all(isinstance(getattr(self, n), bool) for n in ("enabled", "warm_start", "horizon_reduction")):
+            raise ParameterError("enabled, warm_start and horizon_reduction must be true or false")
 
     @property
     def tau_schedule(self) -> tuple[float, ...]:
