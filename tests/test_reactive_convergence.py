@@ -12,7 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from rip_opt.params.controller import ControllerParams
-from rip_opt.reactive import ReactiveController, clearance, integrate_unicycle, sense
+import shapely
+
+from rip_opt.reactive import ReactiveController, integrate_unicycle, sense
 from rip_opt.reactive.random_worlds import random_world
 
 N_WORLDS = 30
@@ -20,6 +22,16 @@ STARTS_PER_WORLD = 2
 DT = 0.05
 T_MAX = 60.0
 V_MAX, OMEGA_MAX, RANGE = 0.5, 1.5, 3.0
+
+
+def clearance(position: np.ndarray, radius: float, workspace: object, obstacles: list) -> float:
+    """Reference clearance with plain shapely: distance to the boundary and to every obstacle, minus r."""
+    p = shapely.Point(float(position[0]), float(position[1]))
+    outline = getattr(workspace, "boundary_geometry", workspace)
+    wall = outline.exterior.distance(p) if outline.contains(p) else -outline.exterior.distance(p)
+    gaps = [g.distance(p) if not g.contains(p) else -g.exterior.distance(p)
+            for g in (getattr(o, "geometry", o) for o in obstacles)]
+    return float(min([wall, *gaps]) - radius)
 
 
 def _run(seed: int, trial: int) -> tuple[bool, float, float]:

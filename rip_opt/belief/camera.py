@@ -72,8 +72,11 @@ class Camera:
         return cls(robot.sensing_range, robot.sigma0, robot.kappa)
 
     def noise_std(self, distance: np.ndarray | float) -> np.ndarray:
-        """``σ(d) = σ0 + κ d`` elementwise."""
-        return self.sigma0 + self.kappa * np.asarray(distance, dtype=float)
+        """``σ(d) = σ0 + κ d`` elementwise (distances must be finite and non-negative)."""
+        d = np.asarray(distance, dtype=float)
+        if not (np.all(np.isfinite(d)) and np.all(d >= 0)):
+            raise BeliefError("camera noise needs finite, non-negative distances")
+        return self.sigma0 + self.kappa * d
 
     def noise_variance(self, distance: np.ndarray | float) -> np.ndarray:
         """The scalar ``s²`` with ``R = s² I₂``."""

@@ -60,6 +60,8 @@ class Belief:
         if len(set(names)) != len(names):
             raise BeliefError(f"object names must be unique, got {names}")
         n = len(names)
+        if n == 0:
+            raise BeliefError("a belief needs at least one object")
         mean = np.array(self.mean, dtype=float)
         if mean.shape != (n, 2):
             raise BeliefError(f"mean must have shape ({n}, 2) for {n} objects, got {mean.shape}")

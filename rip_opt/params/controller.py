@@ -47,10 +47,11 @@ class ControllerParams:
     ``barrier_inactive_value``: barrier value written into unused CBF slots.  ``field_margin`` (m):
     extra radius the navigation field gives the robot, so the field's safe set lies inside the
     filter's (choose it at least ``lookahead + max(margin, lookahead)``) and the filter only acts where
-    the field's assumptions break; ``heading_law``: ``"model"`` (default) turns by the
+    the field's assumptions break; ``heading_law``: ``"model"`` turns by the
     semnav correction ``ω = (ω̂ − (∂ξ/∂x·e) v)/(dξ/dψ)``, ``"physical"`` aligns the heading
     with ``Dh⁻¹`` of the model-space goal direction (same equilibria, robust where Dh is very
-    anisotropic); ``nominal_saturation``: the nominal input is saturated to this
+    anisotropic), ``"adaptive"`` (default) uses the model law where the condition number of Dh is at most
+    ``anisotropy_limit`` and the physical law elsewhere; ``nominal_saturation``: the nominal input is saturated to this
     fraction of ``v_max``/``omega_max`` (an interior-point QP needs many more iterations when its
     optimum lies exactly on an input bound; the filter itself may still use the whole box).
     """
@@ -76,7 +77,8 @@ class ControllerParams:
     lf_disk_sides: int = 32
     barrier_inactive_value: float = 1e3
     field_margin: float = 0.1
-    heading_law: str = "model"
+    heading_law: str = "adaptive"
+    anisotropy_limit: float = 10.0
     nominal_saturation: float = 0.99
 
     @property
@@ -99,8 +101,11 @@ class ControllerParams:
             raise ParameterError("n_slots must be at least 1")
         if self.lf_disk_sides < 8:
             raise ParameterError("lf_disk_sides must be at least 8")
-        if self.heading_law not in ("physical", "model"):
-            raise ParameterError(f"heading_law must be 'physical' or 'model', got {self.heading_law!r}")
+        if self.heading_law not in ("physical", "model", "adaptive"):
+            raise ParameterError(
+                f"heading_law must be 'physical', 'model' or 'adaptive', got {self.heading_law!r}")
+        if not self.anisotropy_limit >= 1:
+            raise ParameterError("anisotropy_limit must be at least 1")
         if self.field_margin < 0:
             raise ParameterError("field_margin must be non-negative")
         if not 0 < self.nominal_saturation <= 1:

@@ -29,7 +29,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError, ParameterError
-from rip_opt.formulations.cbf_qp import CbfQpFastPath, CbfQpFilter, CbfQpResult, CbfQpSpec
+from rip_opt.formulations.cbf_qp import CbfQpError, CbfQpFastPath, CbfQpFilter, CbfQpResult, CbfQpSpec
 from rip_opt.params.controller import ControllerParams
 from rip_opt.reactive.convex import inward_normals
 from rip_opt.reactive.diffeomorphism import Diffeomorphism, DiffeomorphismCache
@@ -288,7 +288,11 @@ class ReactiveController:
             norm = float(np.linalg.norm(eh))
             if norm > 0 and len(lf):
                 cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
-                if self.params.heading_law == "model":
+                law = self.params.heading_law
+                if law == "adaptive":
+                    sv = np.linalg.svd(jet.jacobian, compute_uv=False)
+                    law = "model" if sv[0] <= self.params.anisotropy_limit * sv[-1] else "physical"
+                if law == "model":
                     vw = pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim)
                 else:
                     vw = pull_back_unicycle_heading(jet, psi, cmd.v_hat, cmd.angular_goal,
@@ -314,9 +318,14 @@ class ReactiveController:
             keep = np.argsort(h, kind="stable")[: self.params.n_slots]
             h, grad = h[keep], grad[keep]
         if self.params.use_filter:
-            result = self.safety_filter(lookahead).solve(nominal, psi, h, grad)
-            filtered = np.asarray(result.u, dtype=float) if result.ok else np.zeros(2)
-            status, active = result.status, bool(result.active)
+            try:
+                result = self.safety_filter(lookahead).solve(nominal, psi, h, grad)
+            except CbfQpError as exc:  # malformed barrier data: brake rather than move unfiltered
+                logger.warning("safety filter rejected its input (%s); braking", exc)
+                filtered, status, active = np.zeros(2), "solver_failed", True
+            else:
+                filtered = np.asarray(result.u, dtype=float) if result.ok else np.zeros(2)
+                status, active = result.status, bool(result.active)
         else:
             filtered, status, active = nominal.copy(), "off", False
         if not np.all(np.isfinite(filtered)):
@@ -330,7 +339,18 @@ class ReactiveController:
 
 
 def integrate_unicycle(pose: object, command: object, dt: float) -> np.ndarray:
-    """Exact unicycle motion over ``dt`` with constant ``(v, ω)`` (a circular arc)."""
+    """Exact unicycle motion over ``dt`` with constant ``(v, ω)`` (a circular arc).
+
+    ``ψ⁺ = ψ + ω dt``; ``x⁺ = x + (v/ω)(sin ψ⁺ − sin ψ)``, ``y⁺ = y − (v/ω)(cos ψ⁺ − cos ψ)``; the straight
+    line ``x⁺ = x + v dt cos ψ`` in the limit ``ω → 0``.
+    """
+    q = np.asarray(pose, dtype=float).reshape(-1)
+    u = np.asarray(command, dtype=float).reshape(-1)
+    if q.shape != (3,) or u.shape != (2,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(u))):
+        raise GeometryError(f"integrate_unicycle needs a finite pose (x, y, psi) and command (v, omega), got "
+                            f"{pose!r} and {command!r}")
+    if not math.isfinite(dt):
+        raise GeometryError(f"integrate_unicycle needs a finite time step, got dt={dt!r}")
     x, y, psi = (float(c) for c in np.asarray(pose, dtype=float).reshape(3))
     v, w = (float(c) for c in np.asarray(command, dtype=float).reshape(2))
     if abs(w) < 1e-9:

@@ -8,6 +8,7 @@ the true world with :func:`simulate_range_scan`, for simulators and tests.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -17,6 +18,7 @@ from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
 from rip_opt.reactive.range_sensor import RangeScan, simulate_range_scan
+from rip_opt.world.geometry import disk_clearances
 
 
 def _geometry(obj: object, what: str) -> BaseGeometry:
@@ -107,12 +109,10 @@ def sense(
 def clearance(position: object, radius: float, workspace: BaseGeometry, obstacles: Sequence[object]) -> float:
     """Exact clearance of the disk ``B(position, radius)``: distance to the nearest obstacle or to
     the workspace boundary, minus the radius (shapely; negative in collision)."""
-    p = Point(np.asarray(position, dtype=float))
     ws = _geometry(workspace, "workspace")
-    d_ws = ws.exterior.distance(p) if ws.contains(p) else -ws.exterior.distance(p)
     geoms = [_geometry(o, "obstacle") for o in obstacles]
-    d_obs = min((g.distance(p) if not g.contains(p) else -g.exterior.distance(p) for g in geoms), default=np.inf)
-    return float(min(d_ws, d_obs) - radius)
+    wall, per_obstacle = disk_clearances(np.asarray(position, dtype=float), radius, ws, geoms)
+    return float(min(wall, float(per_obstacle.min()) if per_obstacle.size else math.inf))
 
 
 __all__ = ["SensedWorld", "SensingResult", "clearance", "sense"]

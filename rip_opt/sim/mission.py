@@ -71,6 +71,9 @@ def run_mission(scenario: Scenario | str, seed: int = 0, **overrides: Any) -> Mi
     with ``success = False`` and a reason instead of an exception.
     """
     wall0 = time.perf_counter()
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        return _failed(str(getattr(scenario, "name", scenario)), 0, "invalid_scenario",
+                       f"seed must be a non-negative integer, got {seed!r}", wall0)
     name = scenario.name if isinstance(scenario, Scenario) else str(scenario)
     try:
         loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)

@@ -27,7 +27,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from shapely.geometry import Point
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError, RipOptError, TaskInfeasible
@@ -43,7 +42,7 @@ from rip_opt.sim.placement import choose_out_of_way_spot
 from rip_opt.sim.result import ActionRecord, FixEvent, MissionResult, PlanRecord, ReplanEvent, Trace
 from rip_opt.sim.sensing import SensorMemory, sensed_shapes
 from rip_opt.symbolic import SymbolicController
-from rip_opt.world.geometry import SightChecker
+from rip_opt.world.geometry import SightChecker, disk_clearances
 from rip_opt.world.scenario import Scenario
 from rip_opt.world.workspace import FreeSpace
 
@@ -96,7 +95,7 @@ class MissionRunner:
         self._range_limit: dict[int, float] = {}
         self._last_grasp_stats: tuple[float | None, bool | None] = (None, None)
         # Logs and statistics.
-        self.actions: list[ActionRecord] = []
+        self.actions: list[ActionRecord | None] = []  # slots reserved when an action starts
         self.replans: list[ReplanEvent] = []
         self.fixes: list[FixEvent] = []
         self.notes: list[str] = []
@@ -139,20 +138,31 @@ class MissionRunner:
         bodies = [(self.pose[:2], self.robot.radius)]
         if self.holding is not None:
             bodies.append((self.true_positions[self.holding], float(self.radii[self.holding])))
+        names = [name for name, _ in self._obstacle_geoms]
+        geoms = [geom for _, geom in self._obstacle_geoms]
         for center, radius in bodies:
-            p = Point(center)
-            d_wall = self._boundary.exterior.distance(p)
-            if not self._boundary.contains(p):
-                d_wall = -d_wall
-            self._keep_min("boundary", d_wall - radius)
-            for name, geom in self._obstacle_geoms:
-                d = geom.distance(p) if not geom.contains(p) else -geom.exterior.distance(p)
-                self._keep_min(name, d - radius)
+            wall, per_obstacle = disk_clearances(center, radius, self._boundary, geoms)
+            self._keep_min("boundary", wall)
+            for name, value in zip(names, per_obstacle, strict=True):
+                self._keep_min(name, float(value))
             for j, name in enumerate(self.names):
                 if j == self.holding:
                     continue
                 gap = float(np.linalg.norm(self.true_positions[j] - center)) - self.radii[j] - radius
                 self._keep_min(name, gap)
+
+    def _begin_action(self) -> int:
+        """Reserve the log slot of an action that starts now; the trace points at it while it runs."""
+        index = len(self.actions)
+        self.actions.append(None)
+        self._current_action = index
+        return index
+
+    def _end_action(self, index: int, record: ActionRecord) -> None:
+        """Fill the slot of a finished action; the trace goes back to the action that contains it."""
+        self.actions[index] = record
+        enclosing = [k for k, a in enumerate(self.actions) if a is None]
+        self._current_action = enclosing[-1] if enclosing else -1
 
     def _keep_min(self, name: str, value: float) -> None:
         if value < self.min_clearance.get(name, math.inf):
@@ -499,13 +509,13 @@ class MissionRunner:
                     already_held: bool = False) -> Outcome:
         start_time = self.time
         start = self.true_positions[obj].copy()
-        index = len(self.actions)
-        self._current_action = index
+        index = self._begin_action()
         outcome = self.drive(destination)
         if outcome.ok:
             self.put_down()
-        self.actions.append(ActionRecord(index, f"disassemble({self.names[obj]}, x**)", "disassemble", self.names[obj],
-                                         None, start_time, self.time, outcome.ok, outcome.reason, fix=True))
+        self._end_action(index, ActionRecord(index, f"disassemble({self.names[obj]}, x**)", "disassemble",
+                                             self.names[obj], None, start_time, self.time, outcome.ok,
+                                             outcome.reason, fix=True))
         if outcome.ok:
             self.fixes.append(FixEvent(start_time, blocked, self.names[obj], (float(start[0]), float(start[1])),
                                        (float(self.true_positions[obj][0]), float(self.true_positions[obj][1])),
@@ -514,13 +524,12 @@ class MissionRunner:
 
     def _run_fix_grasp(self, obj: int) -> Outcome:
         start_time = self.time
-        index = len(self.actions)
-        self._current_action = index
+        index = self._begin_action()
         plans_before = len(self._plan_records)
         replans_before = len(self._replan_buffer)
         outcome = self.grasp(obj)
-        self.actions.append(self._grasp_record(index, f"grasp({self.names[obj]})", obj, start_time, outcome,
-                                               plans_before, replans_before, fix=True))
+        self._end_action(index, self._grasp_record(index, f"grasp({self.names[obj]})", obj, start_time, outcome,
+                                                   plans_before, replans_before, fix=True))
         return outcome
 
     def _grasp_record(self, index: int, atom: str, obj: int, start_time: float, outcome: Outcome,
@@ -571,20 +580,19 @@ class MissionRunner:
     def _execute(self, action: object) -> Outcome:
         kind = action.kind  # type: ignore[attr-defined]
         obj = self.names.index(action.obj)  # type: ignore[attr-defined]
-        index = len(self.actions)
-        self._current_action = index
+        index = self._begin_action()
         start_time = self.time
         plans_before = len(self._plan_records)
         replans_before = len(self._replan_buffer)
         if kind == "grasp":
             outcome = self.grasp(obj)
-            self.actions.append(self._grasp_record(index, action.atom, obj, start_time, outcome,  # type: ignore[attr-defined]
-                                                   plans_before, replans_before, fix=False))
+            self._end_action(index, self._grasp_record(index, action.atom, obj, start_time, outcome,  # type: ignore[attr-defined]
+                                                       plans_before, replans_before, fix=False))
         else:
             region = action.region  # type: ignore[attr-defined]
             outcome = self.release(obj, region)
-            self.actions.append(ActionRecord(len(self.actions), action.atom, "release", self.names[obj], region,  # type: ignore[attr-defined]
-                                             start_time, self.time, outcome.ok, outcome.reason))
+            self._end_action(index, ActionRecord(index, action.atom, "release", self.names[obj], region,  # type: ignore[attr-defined]
+                                                 start_time, self.time, outcome.ok, outcome.reason))
         return outcome
 
     def _result(self, success: bool, status: str, reason: str, wall0: float) -> MissionResult:
@@ -596,7 +604,8 @@ class MissionRunner:
             planned_paths=tuple(self._planned_paths))
         return MissionResult(
             scenario=self.scenario.name, seed=self.seed, success=success, status=status, reason=reason,
-            actions=tuple(self.actions), replans=tuple(self.replans), fixes=tuple(self.fixes),
+            actions=tuple(a for a in self.actions if a is not None), replans=tuple(self.replans),
+            fixes=tuple(self.fixes),
             min_clearance=dict(self.min_clearance), path_length=self.path_length, sim_time=self.time,
             wall_time=time.perf_counter() - wall0, trace=trace, filter_interventions=self.filter_interventions,
             filter_failures=self.filter_failures, notes=tuple(self.notes))

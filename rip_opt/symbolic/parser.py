@@ -243,4 +243,7 @@ def parse_ltl(text: str) -> Formula:
     """
     if not isinstance(text, str):
         raise LTLSyntaxError(f"an LTL formula must be a string, got {type(text).__name__}", repr(text), 1)
-    return _Parser(text).parse()
+    try:
+        return _Parser(text).parse()
+    except RecursionError:
+        raise LTLSyntaxError("the formula is nested too deeply to parse; simplify or split it", text, 1) from None

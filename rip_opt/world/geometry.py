@@ -139,3 +139,25 @@ class SightChecker:
 def line_of_sight(starts: object, ends: object, geometries: Iterable[BaseGeometry]) -> np.ndarray:
     """Convenience wrapper: ``SightChecker(geometries).visible(starts, ends)``."""
     return SightChecker(geometries).visible(starts, ends)
+
+
+def disk_clearances(center: object, radius: float, boundary: BaseGeometry,
+                    geometries: Sequence[BaseGeometry]) -> tuple[float, np.ndarray]:
+    """Exact clearance of the disk ``B(center, radius)``: to the boundary (positive inside) and to each geometry.
+
+    ``clearance_j = sd(center, O_j) − radius`` (negative when the disk overlaps ``O_j``) and
+    ``clearance_∂Ω = ±dist(center, ∂Ω) − radius`` (sign + inside Ω).
+    """
+    p = shapely.points(as_points(center, "center")[0])
+    d_wall = float(shapely.distance(p, boundary.exterior))
+    if not shapely.contains(boundary, p):
+        d_wall = -d_wall
+    if not geometries:
+        return d_wall - radius, np.zeros(0)
+    geoms = np.asarray(list(geometries), dtype=object)
+    dist = shapely.distance(geoms, p)
+    inside = dist == 0
+    if np.any(inside):
+        dist = dist.astype(float)
+        dist[inside] = -shapely.distance(shapely.boundary(geoms[inside]), p)
+    return d_wall - radius, np.asarray(dist, dtype=float) - radius

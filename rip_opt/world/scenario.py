@@ -353,6 +353,8 @@ def loads_scenario(text: str, name: str = "scenario") -> Scenario:
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name (see :func:`builtin_scenarios`) or a TOML file by path."""
+    if not isinstance(name_or_path, (str, Path)):
+        raise ScenarioError(f"a scenario is a built-in name or a .toml path, got {type(name_or_path).__name__}")
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
