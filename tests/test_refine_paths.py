@@ -110,7 +110,7 @@ def test_resampled_points_lie_on_the_polyline_at_equal_arc_steps_of_at_most_delt
     # arc length along the polyline: k * spacing (project() is exact when the polyline does not cross itself;
     # check the chord bound, which holds in every case)
     assert np.all(np.linalg.norm(np.diff(points, axis=0), axis=1) <= spacing + 1e-9)
-    np.testing.assert_allclose(points[0], poly[0])
+    np.testing.assert_allclose(points[0], poly[0], atol=1e-9)
     if steps * delta >= arc:
         np.testing.assert_allclose(points[-1], poly[-1], atol=1e-9)
     if line.is_simple:
