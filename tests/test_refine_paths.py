@@ -104,17 +104,15 @@ def test_resampled_points_lie_on_the_polyline_at_equal_arc_steps_of_at_most_delt
     points = resample_path(poly, steps, delta)
     assert points.shape == (steps + 1, 2)
     line = shapely.LineString(poly)
-    positions = np.array([line.project(shapely.Point(p)) for p in points])
     assert max(line.distance(shapely.Point(p)) for p in points) < 1e-9
     spacing = min(arc / steps, delta)
-    # arc length along the polyline: k * spacing (project() is exact when the polyline does not cross itself;
-    # check the chord bound, which holds in every case)
     assert np.all(np.linalg.norm(np.diff(points, axis=0), axis=1) <= spacing + 1e-9)
     np.testing.assert_allclose(points[0], poly[0], atol=1e-9)
     if steps * delta >= arc:
         np.testing.assert_allclose(points[-1], poly[-1], atol=1e-9)
-    if line.is_simple:
-        np.testing.assert_allclose(positions, spacing * np.arange(steps + 1), atol=1e-7)
+    # point k lies at arc length k * spacing along the polyline (shapely's interpolation as the reference)
+    expected = np.array([line.interpolate(min(k * spacing, arc)).coords[0] for k in range(steps + 1)])
+    np.testing.assert_allclose(points, expected, atol=1e-7)
 
 
 @settings(max_examples=80, deadline=None)
