@@ -33,6 +33,13 @@ Bookkeeping that changes no result of the sampling scheme, only its waste:
   the sets for resolution completeness at the scale of the cell;
 * a set is *open* while it holds a node with an input left to try; when no set is open the search space
   (under the depth cap) has been exhausted and the best node found is optimal.
+
+Implementation: after dominance pruning a set holds few nodes, so the per-iteration work (steps 1–2)
+runs on plain Python lists — per node its cost, ``det Σ_i``, depth and a bit mask of the inputs it has
+applied; per set its members and front; the open sets in increasing index order, overall and bucketed by
+set depth — while the per-batch work (segments, Riccati map, cell codes, biased inputs of new sets) is
+vectorised over the whole batch.  Comparisons within a cell involve only pairs with a new node (front
+nodes never dominate each other).
 """
 
 from __future__ import annotations

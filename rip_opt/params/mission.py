@@ -15,7 +15,8 @@ class MissionParams:
     ``n_cycles`` the number of suffix cycles that count as success for recurrence tasks;
     ``max_replans`` bounds replanning per grasp; ``released_floor`` is the covariance floor (m²) a
     released object's belief collapses to; ``grasp_tolerance`` (m) is how far the object's true centre
-    may be from the gripper's contact point for a grasp to succeed; after replanning condition (i)
+    may be from the gripper's contact point for a grasp to succeed (the reach of the arm: the reactive
+    field keeps a margin from the object, so the robot stops a little short of contact); after replanning condition (i)
     fires at a spot from which the object was expected but not seen at distance ``d``, the planner
     assumes a sensing range of at most ``d − range_backoff`` for that object; at the grasp point the
     robot re-aims (at most ``max_reaims`` times) when its close-range reading moves the estimate by
@@ -27,7 +28,7 @@ class MissionParams:
     n_cycles: int = 1
     max_replans: int = 20
     released_floor: float = 1e-6
-    grasp_tolerance: float = 0.2
+    grasp_tolerance: float = 0.3
     range_backoff: float = 0.3
     max_reaims: int = 2
     reaim_distance: float = 0.05

@@ -251,9 +251,33 @@ class ReactiveController:
             gs.append(gap / np.where(dist > 0, dist, 1.0)[:, None])
         return np.concatenate(hs), np.vstack(gs)
 
+    def _direct_nominal(self, controlled: np.ndarray, psi: float, target: np.ndarray, rho: float | None,
+                        v_lim: float, w_lim: float) -> np.ndarray:
+        """Go-to-point nominal input without the diffeomorphism (the safety filter still applies).
+
+        Robot: ``v = k_v ‖d‖ max(cos α, 0)``, ``ω = k_ω α`` with ``d = t − x`` and ``α`` the heading error;
+        holding: ``(v, ω) = T_{i,c}(ψ)⁻¹ k_v (t − x_c)``; both saturated jointly.
+        """
+        d = target - controlled
+        if rho is None:
+            alpha = math.atan2(d[1], d[0]) - psi
+            alpha = math.atan2(math.sin(alpha), math.cos(alpha))
+            v = self.params.k_linear * float(np.linalg.norm(d)) * max(math.cos(alpha), 0.0)
+            omega = self.params.k_angular * alpha
+        else:
+            v, omega = (float(c) for c in gripping_inputs(self.params.k_linear * d, psi, rho))
+        return np.array(saturate_jointly(v, omega, v_lim, w_lim))
+
     def step(self, pose: object, sensed: SensedWorld, target_or_waypoints: object,
-             holding: object = None) -> ControlStep:
-        """One control step from ``pose = (x, y, ψ)`` (see the module docstring)."""
+             holding: object = None, law: str = "field") -> ControlStep:
+        """One control step from ``pose = (x, y, ψ)`` (see the module docstring).
+
+        ``law = "field"`` is the diffeomorphism-based field of DESIGN §7; ``law = "direct"`` a plain
+        go-to-point input (:meth:`_direct_nominal`) for following a route that is free in the map, where
+        the CBF-QP filter alone keeps the robot safe.
+        """
+        if law not in ("field", "direct"):
+            raise ParameterError(f"law must be 'field' or 'direct', got {law!r}")
         t0 = time.perf_counter()
         q = np.asarray(pose, dtype=float).reshape(-1)
         if q.shape != (3,) or not np.all(np.isfinite(q)):
@@ -274,37 +298,41 @@ class ReactiveController:
         v_lim = self.params.nominal_saturation * self.v_max
         w_lim = self.params.nominal_saturation * self.omega_max
         target, index, done = self._current_target(controlled, targets)
-        diffeo = self.diffeomorphism(sensed, body)
-        jet = diffeo.evaluate(controlled)
-        y = jet.h
-        y_goal = diffeo.evaluate(target).h
-        lf = local_free_space(y, self._model_obstacle_points(diffeo, sensed, y, body), self.sensing_range,
-                              self.params.lf_disk_sides)
-        if done:
-            nominal = np.zeros(2)
-        elif rho is None:
-            e = np.array([math.cos(psi), math.sin(psi)])
-            eh = jet.jacobian @ e
-            norm = float(np.linalg.norm(eh))
-            if norm > 0 and len(lf):
-                cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
-                law = self.params.heading_law
-                if law == "adaptive":
-                    sv = np.linalg.svd(jet.jacobian, compute_uv=False)
-                    law = "model" if sv[0] <= self.params.anisotropy_limit * sv[-1] else "physical"
-                if law == "model":
-                    vw = pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim)
-                else:
-                    vw = pull_back_unicycle_heading(jet, psi, cmd.v_hat, cmd.angular_goal,
-                                                    self.params.k_angular, v_lim, w_lim)
-                nominal = np.array(vw)
-            else:
-                nominal = np.zeros(2)
+        if law == "direct":
+            y, lf = controlled, np.zeros((0, 2))
+            nominal = np.zeros(2) if done else self._direct_nominal(controlled, psi, target, rho, v_lim, w_lim)
         else:
-            u_model = fully_actuated_model_input(lf, y, y_goal, self.params.k_linear)
-            u_c = pull_back_fully_actuated(jet, u_model)
-            vg = gripping_inputs(u_c, psi, rho)
-            nominal = np.array(saturate_jointly(float(vg[0]), float(vg[1]), v_lim, w_lim))
+            diffeo = self.diffeomorphism(sensed, body)
+            jet = diffeo.evaluate(controlled)
+            y = jet.h
+            y_goal = diffeo.evaluate(target).h
+            lf = local_free_space(y, self._model_obstacle_points(diffeo, sensed, y, body), self.sensing_range,
+                                  self.params.lf_disk_sides)
+            if done:
+                nominal = np.zeros(2)
+            elif rho is None:
+                e = np.array([math.cos(psi), math.sin(psi)])
+                eh = jet.jacobian @ e
+                norm = float(np.linalg.norm(eh))
+                if norm > 0 and len(lf):
+                    cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
+                    heading = self.params.heading_law
+                    if heading == "adaptive":
+                        sv = np.linalg.svd(jet.jacobian, compute_uv=False)
+                        heading = "model" if sv[0] <= self.params.anisotropy_limit * sv[-1] else "physical"
+                    if heading == "model":
+                        vw = pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim)
+                    else:
+                        vw = pull_back_unicycle_heading(jet, psi, cmd.v_hat, cmd.angular_goal,
+                                                        self.params.k_angular, v_lim, w_lim)
+                    nominal = np.array(vw)
+                else:
+                    nominal = np.zeros(2)
+            else:
+                u_model = fully_actuated_model_input(lf, y, y_goal, self.params.k_linear)
+                u_c = pull_back_fully_actuated(jet, u_model)
+                vg = gripping_inputs(u_c, psi, rho)
+                nominal = np.array(saturate_jointly(float(vg[0]), float(vg[1]), v_lim, w_lim))
         t1 = time.perf_counter()
         if rho is None:
             lookahead = self.params.lookahead

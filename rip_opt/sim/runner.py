@@ -40,10 +40,12 @@ from rip_opt.reactive.replanning import check_replanning
 from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.sim.placement import choose_out_of_way_spot
 from rip_opt.sim.result import ActionRecord, FixEvent, MissionResult, PlanRecord, ReplanEvent, Trace
+from rip_opt.sim.routing import grid_route
 from rip_opt.sim.sensing import SensorMemory, sensed_shapes
 from rip_opt.symbolic import SymbolicController
 from rip_opt.world.geometry import SightChecker, disk_clearances
 from rip_opt.world.scenario import Scenario
+from rip_opt.world.shapes import PolygonObstacle
 from rip_opt.world.workspace import FreeSpace
 
 logger = logging.getLogger(__name__)
@@ -55,6 +57,16 @@ def _fmt(value: object) -> str:
     if isinstance(value, np.ndarray):
         return np.array2string(value, precision=2)
     return str(value)
+
+
+class MissionAborted(RipOptError):
+    """The simulated robot ended in a state the symbolic controller cannot know (e.g. lost its object)."""
+
+
+def _disk_vertices(center: np.ndarray, radius: float, sides: int = 24) -> tuple[tuple[float, float], ...]:
+    angles = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    scale = radius / math.cos(math.pi / sides)  # circumscribed polygon: contains the disk
+    return tuple((float(center[0] + scale * math.cos(a)), float(center[1] + scale * math.sin(a))) for a in angles)
 
 
 class MissionTimeout(RipOptError):
@@ -198,7 +210,7 @@ class MissionRunner:
         return gripped_disk(self.pose, self.robot.radius, float(self.radii[self.holding]))[0]
 
     def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float = 10.0,
-              max_time: float = 240.0) -> Outcome:
+              max_time: float = 240.0, law: str = "field") -> Outcome:
         """Follow ``targets`` (one point or a list) with the reactive controller until arrived or stuck."""
         targets = np.asarray(targets, dtype=float).reshape(-1, 2)
         tol = self.scenario.controller.arrive_tolerance if tolerance is None else tolerance
@@ -220,7 +232,7 @@ class MissionRunner:
             if self.time - start > max_time:
                 return Outcome(False, f"did not reach ({goal[0]:.2f}, {goal[1]:.2f}) within {max_time:.0f} s")
             sensed = self._sense()
-            step = self.controller.step(self.pose, sensed, targets, holding)
+            step = self.controller.step(self.pose, sensed, targets, holding, law=law)
             if step.filter_active:
                 self.filter_interventions += 1
             if step.braked:
@@ -228,6 +240,26 @@ class MissionRunner:
             if step.arrived:
                 return Outcome(True)
             self._apply(float(step.command[0]), float(step.command[1]))
+
+    def drive_routed(self, goal: np.ndarray) -> Outcome:
+        """:meth:`drive` to ``goal``; when it stalls, follow a global grid route through the known and
+        sensed map (other objects at their estimated disks) and try again (:mod:`rip_opt.sim.routing`)."""
+        first = self.drive(goal)
+        if first.ok:
+            return first
+        body = self.robot.radius if self.holding is None else self.robot.radius + float(self.radii[self.holding])
+        others = [PolygonObstacle(f"estimate of {self.names[j]}", _disk_vertices(self.belief.mean[j], self.radii[j]))
+                  for j in range(len(self.names)) if j != self.holding]
+        free = self.scenario.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
+        route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float))
+        if route is None:
+            return Outcome(False, f"{first.reason}; no route around the obstacles known so far")
+        self.notes.append(f"t={self.time:.1f} s: drive stalled ({first.reason}); "
+                          f"following a {len(route)}-waypoint route")
+        # Along a route that is free in the map, a go-to-point input filtered by the CBF-QP is enough;
+        # the filter keeps the robot safe where the field's separation assumptions break.
+        second = self.drive(route, law="direct")
+        return second if second.ok else Outcome(False, f"{first.reason}; the detour failed too: {second.reason}")
 
     def turn_towards(self, point: np.ndarray, tolerance: float = 0.05, max_time: float = 20.0) -> None:
         """Rotate in place until the heading points at ``point``."""
@@ -456,7 +488,7 @@ class MissionRunner:
         while True:
             blocker = self._blocker(obj, goal)
             if blocker is None:
-                outcome = self.drive(goal)
+                outcome = self.drive_routed(goal)
                 if outcome.ok:
                     break
                 blocker = self._nearest_object(obj, within=1.0)
@@ -495,22 +527,36 @@ class MissionRunner:
             return ok
         grasped = self._run_fix_grasp(blocker)
         if not grasped.ok:
-            return grasped
+            return self._recover(obj, grasped)
         away = self._spot(self.robot.radius + float(self.radii[blocker]), self.true_positions[obj], goal,
                           exclude=blocker)
         if away is None:
             return Outcome(False, f"no free spot to move {self.names[blocker]} to")
         moved = self._fix_action(blocker, away, atom, reason, carry=True, already_held=True)
         if not moved.ok:
-            return moved
+            if self.holding is not None:
+                self.put_down()
+            return self._recover(obj, moved)
         return self._run_fix_grasp(obj)
+
+    def _recover(self, obj: int, failure: Outcome) -> Outcome:
+        """After a failed Fix step, grasp the originally held object again so the gripper state matches
+        what the symbolic controller believes; a failure to do so ends the mission."""
+        if self.holding is not None and self.holding != obj:
+            self.put_down()
+        if self.holding != obj:
+            again = self._run_fix_grasp(obj)
+            if not again.ok:
+                raise MissionAborted(f"Fix mode failed ({failure.reason}) and {self.names[obj]} could not be "
+                                     f"grasped again: {again.reason}")
+        return failure
 
     def _fix_action(self, obj: int, destination: np.ndarray, blocked: str, reason: str, carry: bool,
                     already_held: bool = False) -> Outcome:
         start_time = self.time
         start = self.true_positions[obj].copy()
         index = self._begin_action()
-        outcome = self.drive(destination)
+        outcome = self.drive_routed(destination)
         if outcome.ok:
             self.put_down()
         self._end_action(index, ActionRecord(index, f"disassemble({self.names[obj]}, x**)", "disassemble",
@@ -573,6 +619,8 @@ class MissionRunner:
                 f" (failed: {'; '.join(failures)})" if failures else "")
         except MissionTimeout as exc:
             status, reason = "timeout", str(exc)
+        except MissionAborted as exc:
+            status, reason = "aborted", str(exc)
         except RipOptError as exc:
             status, reason = "error", f"{type(exc).__name__}: {exc}"
         return self._result(status == "success", status, reason, wall0)
