@@ -9,6 +9,10 @@ Measures, in one run:
 * ``scaling``: time to first feasible and node expansions per second (target ≥ 2e4) for 1, 5, 10
   objects × 5, 20, 50 obstacles in a 20 m × 20 m workspace.
 
+Rates are per second of the whole plan call (set-up and exact re-score included).  ``expansions_per_s``
+counts the attempted extensions (node × input pairs, collision-rejected ones included: the plan's
+``expansions``); ``created_per_s`` counts the child nodes actually added to the tree (``nodes − 1``).
+
 Writes benchmarks/results/bench_planner.csv (long format) and bench_planner.md.
 """
 
@@ -35,7 +39,7 @@ from rip_opt.world import PolygonObstacle, SightChecker, Workspace, load_scenari
 COLUMNS = ("benchmark", "instance", "setting", "seed", "metric", "value")
 
 
-def _front(seeds: int, iterations: int, rows: list[dict]) -> tuple[float, dict[int, float]]:
+def _front(seeds: int, iterations: int, rows: list[dict]) -> tuple[float, dict[int, float], tuple[float, float]]:
     scenario = load_scenario("front")
     belief = Belief.from_objects(scenario.objects)
     firsts = []
@@ -51,6 +55,7 @@ def _front(seeds: int, iterations: int, rows: list[dict]) -> tuple[float, dict[i
                          metric="plan_call_s", value=plan.time))
     checkpoints = [c for c in (50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000) if c <= iterations]
     curves = []
+    rates, created = [], []
     planner = InformativeTreePlanner.for_scenario(
         scenario, dataclasses.replace(scenario.planner, max_iterations=iterations, time_budget=60.0))
     for seed in range(seeds):
@@ -63,11 +68,15 @@ def _front(seeds: int, iterations: int, rows: list[dict]) -> tuple[float, dict[i
             curve.append(cost)
             rows.append(dict(benchmark="anytime", instance="front", setting=f"iterations={c}", seed=seed,
                              metric="best_cost", value=cost))
+        rates.append(plan.expansions / plan.time)
+        created.append((plan.nodes - 1) / plan.time)
         rows.append(dict(benchmark="anytime", instance="front", setting=f"iterations={iterations}", seed=seed,
-                         metric="expansions_per_s", value=plan.expansions / plan.time))
+                         metric="expansions_per_s", value=rates[-1]))
+        rows.append(dict(benchmark="anytime", instance="front", setting=f"iterations={iterations}", seed=seed,
+                         metric="created_per_s", value=created[-1]))
         curves.append(curve)
     median_curve = {c: float(np.median([cv[k] for cv in curves])) for k, c in enumerate(checkpoints)}
-    return float(np.median(firsts)), median_curve
+    return float(np.median(firsts)), median_curve, (float(np.median(rates)), float(np.median(created)))
 
 
 def _box(name: str, c: np.ndarray, w: float, h: float) -> PolygonObstacle:
@@ -106,7 +115,7 @@ def _small_instance(rng: np.random.Generator, horizon: int):
                 edge_ok = np.ones(a.shape[0], dtype=bool)
                 keys, inverse = np.unique(np.round(np.hstack([a[moving], b[moving]]), 9), axis=0, return_inverse=True)
                 edge_ok[moving] = free.segments_free(keys[:, :2], keys[:, 2:])[inverse.reshape(-1)]
-                ok = edge_ok.reshape(seqs.shape[0], length).all(axis=1)
+                ok = np.all(edge_ok.reshape(seqs.shape[0], length), axis=1)
             dets = evaluate_paths(paths[ok], belief, 0, camera, sight)
             levels.append((dets[:, -1], np.asarray(path_cost(dets))))
             best_final.append(float(dets[:, -1].min()))
@@ -144,21 +153,22 @@ def _random_polygons(rng: np.random.Generator, count: int, start: np.ndarray) ->
             continue
         angles = np.sort(rng.uniform(0, 2 * np.pi, 6))
         pts = c + np.c_[np.cos(angles), np.sin(angles)] * rng.uniform(0.2, 0.8, (6, 1))
-        out.append(PolygonObstacle(f"p{len(out)}", list(MultiPoint(pts).convex_hull.exterior.coords)[:-1]))
+        hull = tuple((float(x), float(y)) for x, y in MultiPoint(pts).convex_hull.exterior.coords)[:-1]
+        out.append(PolygonObstacle(f"p{len(out)}", hull))
     return out
 
 
-def _scaling(seeds: int, iterations: int, rows: list[dict]) -> dict[tuple[int, int], tuple[float, float]]:
+def _scaling(seeds: int, iterations: int, rows: list[dict]) -> dict[tuple[int, int], tuple[float, float, float]]:
     out = {}
     start = np.array([1.0, 1.0])
     for n_obj, n_obs in itertools.product((1, 5, 10), (5, 20, 50)):
-        firsts, rates = [], []
+        firsts, rates, created = [], [], []
         for seed in range(seeds):
             rng = np.random.default_rng(100 * n_obj + n_obs + 7919 * seed)
             obstacles = _random_polygons(rng, n_obs, start)
             ws = Workspace(((0, 0), (20, 0), (20, 20), (0, 20)), tuple(obstacles))
             free = ws.free_space(0.25)
-            means = []
+            means: list[np.ndarray] = []
             while len(means) < n_obj:
                 m = rng.uniform(2.0, 19.0, 2)
                 if free.contains(m[None])[0] and np.linalg.norm(m - start) > 6.0:
@@ -173,13 +183,16 @@ def _scaling(seeds: int, iterations: int, rows: list[dict]) -> dict[tuple[int, i
             rate = plan.expansions / plan.time
             firsts.append(first)
             rates.append(rate)
+            created.append((plan.nodes - 1) / plan.time)
             setting = f"objects={n_obj},obstacles={n_obs}"
             rows.append(dict(benchmark="scaling", instance="random20x20", setting=setting, seed=seed,
                              metric="time_to_first_s", value=first))
             rows.append(dict(benchmark="scaling", instance="random20x20", setting=setting, seed=seed,
                              metric="expansions_per_s", value=rate))
+            rows.append(dict(benchmark="scaling", instance="random20x20", setting=setting, seed=seed,
+                             metric="created_per_s", value=created[-1]))
         out[(n_obj, n_obs)] = (float(np.nanmedian(firsts)) if np.any(np.isfinite(firsts)) else float("nan"),
-                               float(np.median(rates)))
+                               float(np.median(rates)), float(np.median(created)))
     return out
 
 
@@ -190,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     quick = args.quick
     rows: list[dict] = []
-    first_median, curve = _front(3 if quick else 21, 1000 if quick else 20000, rows)
+    first_median, curve, front_rates = _front(3 if quick else 21, 1000 if quick else 20000, rows)
     gap_budgets = (100, 2000) if quick else (300, 20000)
     ratios = _gap(2 if quick else 20, 4 if quick else 5, gap_budgets, rows)
     scaling = _scaling(1 if quick else 5, 200 if quick else 2000, rows)
@@ -202,13 +215,16 @@ def main(argv: list[str] | None = None) -> int:
         markdown_table(["median plan call with stop_at_first [s]"], [[first_median]]),
         "## Anytime curve on `front` (median best cost over seeds)",
         markdown_table(["iterations", "best cost J"], [[c, v] for c, v in curve.items()]),
+        "## Expansion rate on `front` (median over the anytime runs; target ≥ 2e4/s)",
+        markdown_table(["median expansions/s", "median created nodes/s"], [list(front_rates)]),
         "## Gap to the brute-force optimum (cost / J*)",
         markdown_table(["iterations", "median", "max", "share ≤ 1.05"],
                        [[b, float(np.median(r)), float(np.max(r)), float(np.mean(np.asarray(r) <= 1.05))]
                         for b, r in ratios.items()]),
         "## Scaling (20 m × 20 m, random obstacles; target ≥ 2e4 expansions/s)",
-        markdown_table(["objects", "obstacles", "median time to first [s]", "median expansions/s"],
-                       [[k[0], k[1], v[0], v[1]] for k, v in scaling.items()]),
+        markdown_table(["objects", "obstacles", "median time to first [s]", "median expansions/s",
+                        "median created nodes/s"],
+                       [[k[0], k[1], v[0], v[1], v[2]] for k, v in scaling.items()]),
     ]
     write_markdown(out / "bench_planner.md", "Informative tree planner benchmark" + (" (quick)" if quick else ""),
                    run_header(("numpy", "shapely")), body)

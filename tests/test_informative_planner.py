@@ -10,6 +10,7 @@ import pytest
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import ParameterError, PlanningError, RipOptError
 from rip_opt.informative import (
+    GraspCircle,
     InformativeTreePlanner,
     PlanStatus,
     evaluate_path,
@@ -180,6 +181,31 @@ def test_grasp_point_is_on_the_circle_free_and_nearest():
     # unobstructed: the radial projection exactly
     y = grasp_point(mu, contact, np.array([8.0, 4.0]), free)
     np.testing.assert_allclose(y, [5.45, 4.0])
+
+
+def test_grasp_points_of_many_references_are_free_and_nearest_on_a_dense_circle():
+    """The batch query (used for the biased inputs of new sets) against a 20000-point sampling of the circle."""
+    ws = Workspace(((0, 0), (10, 0), (10, 8), (0, 8)), (_box("block", 3.0, 3.5, 4.6, 4.5),))
+    free = ws.free_space(0.25)
+    mu, contact = np.array([5.0, 4.0]), 0.45
+    circle = GraspCircle(mu, contact, free)
+    rng = np.random.default_rng(3)
+    refs = np.vstack([rng.uniform([0.5, 0.5], [9.5, 7.5], (200, 2)), mu[None]])  # the centre itself too
+    points, found = circle.nearest_each(refs)
+    assert np.all(found)
+    angles = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
+    dense = mu + contact * np.column_stack([np.cos(angles), np.sin(angles)])
+    dense = dense[free.contains(dense)]
+    np.testing.assert_allclose(np.linalg.norm(points - mu, axis=1), contact, atol=1e-9)
+    assert np.all(free.contains(points))
+    best = np.min(np.linalg.norm(dense[None, :, :] - refs[:, None, :], axis=2), axis=1)
+    assert np.all(np.linalg.norm(points - refs, axis=1) <= best + contact * 2 * np.pi / 720)
+    for ref, point in zip(refs[::20], points[::20], strict=True):
+        np.testing.assert_array_equal(circle.nearest(ref), point)
+    # no free point at all: nothing found
+    walled = Workspace(((0, 0), (10, 0), (10, 8), (0, 8)), (_box("cover", 4.0, 3.0, 6.0, 5.0),))
+    _, none = GraspCircle(mu, contact, walled.free_space(0.25)).nearest_each(refs[:5])
+    assert not np.any(none)
 
 
 def test_no_grasp_point_status_when_the_circle_is_blocked():
