@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 
 from rip_opt.sim import MissionResult, run_mission
 from rip_opt.world import load_scenario
@@ -20,23 +21,54 @@ SUCCESSFUL = ("front", "rearrangement", "replan_occluded", "replan_mean_shift", 
 CONDITION = {"replan_occluded": "uncertainty", "replan_mean_shift": "mean_shift",
              "replan_invalid_waypoint": "invalid_waypoint"}
 
-_CACHE: dict[tuple[str, int], MissionResult] = {}
+@pytest.fixture(scope="module")
+def missions() -> dict[tuple[str, int], MissionResult]:
+    """Every scenario × seed run once for the module."""
+    names = (*SUCCESSFUL, "failure_small_range")
+    return {(name, seed): run_mission(name, seed=seed) for name in names for seed in SEEDS}
 
 
-def mission(name: str, seed: int) -> MissionResult:
-    key = (name, seed)
-    if key not in _CACHE:
-        _CACHE[key] = run_mission(name, seed=seed)
-    return _CACHE[key]
+def trace_clearance(name: str, result: MissionResult) -> float:
+    """Reference clearance from the trace alone: every sampled robot disk (and held object disk) against
+    the true obstacles, the boundary and the objects not held, with plain shapely distances."""
+    scenario = load_scenario(name)
+    trace = result.trace
+    r = scenario.robot.radius
+    radii = np.array([o.radius for o in scenario.objects])
+    outline = scenario.workspace.boundary_geometry
+    geoms = [o.geometry for o in scenario.all_obstacles]
+    worst = np.inf
+    bodies = [(trace.poses[:, :2], np.full(len(trace.times), r))]
+    held = trace.holding >= 0
+    if np.any(held):
+        rows = np.flatnonzero(held)
+        bodies.append((trace.object_positions[rows, trace.holding[rows]], radii[trace.holding[rows]]))
+    for centers, body in bodies:
+        pts = shapely.points(centers)
+        inside = shapely.contains(outline, pts)
+        worst = min(worst, float(np.min(np.where(inside, shapely.distance(outline.exterior, pts), -1.0) - body)))
+        for g in geoms:
+            worst = min(worst, float(np.min(shapely.distance(g, pts) - body)))
+    for j in range(len(scenario.objects)):
+        free = trace.holding != j
+        gap = np.linalg.norm(trace.poses[free, :2] - trace.object_positions[free, j], axis=1) - r - radii[j]
+        worst = min(worst, float(gap.min()))
+        carried = free & held
+        if np.any(carried):
+            rows = np.flatnonzero(carried)
+            held_centers = trace.object_positions[rows, trace.holding[rows]]
+            gap = np.linalg.norm(held_centers - trace.object_positions[rows, j], axis=1)
+            worst = min(worst, float(np.min(gap - radii[trace.holding[rows]] - radii[j])))
+    return worst
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", SUCCESSFUL)
-def test_scenario_succeeds_safely(name: str, seed: int) -> None:
-    result = mission(name, seed)
+def test_scenario_succeeds_safely(missions: dict, name: str, seed: int) -> None:
+    result = missions[(name, seed)]
     assert result.success, result.summary()
-    assert result.min_clearance, "clearance was never measured"
-    assert result.min_clearance_overall >= 0.0, result.summary()
+    assert trace_clearance(name, result) >= 0.0, result.summary()
+    assert result.min_clearance_overall == pytest.approx(trace_clearance(name, result), abs=0.02)
     scenario = load_scenario(name)
     # Every released object ends inside the region the task names for it.
     for action in result.actions:
@@ -54,8 +86,8 @@ def _point(xy: np.ndarray) -> object:
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_rearrangement_uses_fix_mode_and_rotates_the_objects(seed: int) -> None:
-    result = mission("rearrangement", seed)
+def test_rearrangement_uses_fix_mode_and_rotates_the_objects(missions: dict, seed: int) -> None:
+    result = missions[("rearrangement", seed)]
     assert any(a.fix for a in result.actions) and result.fixes, result.summary()
     scenario = load_scenario("rearrangement")
     start = {o.name: np.array(o.true_position) for o in scenario.objects}
@@ -66,32 +98,43 @@ def test_rearrangement_uses_fix_mode_and_rotates_the_objects(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", sorted(CONDITION))
-def test_named_replanning_condition_fires(name: str, seed: int) -> None:
-    result = mission(name, seed)
+def test_named_replanning_condition_fires(missions: dict, name: str, seed: int) -> None:
+    result = missions[(name, seed)]
     fired = {event.condition for event in result.replans}
     assert CONDITION[name] in fired, (fired, result.summary())
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_small_range_fails_with_a_reason_and_large_range_succeeds(seed: int) -> None:
-    small = mission("failure_small_range", seed)
+def test_small_range_fails_with_a_reason_and_large_range_succeeds(missions: dict, seed: int) -> None:
+    small = missions[("failure_small_range", seed)]
     assert not small.success
     assert small.status == "infeasible"
     assert "grasp(m1)" in small.reason and "m1" in small.reason
-    assert small.min_clearance_overall >= 0.0
-    assert mission("success_large_range", seed).success
+    assert trace_clearance("failure_small_range", small) >= 0.0
+    assert missions[("success_large_range", seed)].success
 
 
-def test_online_belief_is_honest_at_every_grasp() -> None:
-    grasps = [a for r in _all_results() for a in r.actions if a.kind == "grasp" and a.success]
-    assert grasps
-    assert all(a.truth_in_3sigma for a in grasps), [(a.atom, a.det_at_grasp) for a in grasps]
+def test_online_belief_is_honest_at_every_grasp(missions: dict) -> None:
+    """From the trace: at each grasp the true centre lies in the 3-σ ellipse of the belief the robot had."""
     eps = load_scenario("front").planner.epsilon
-    assert all(a.det_at_grasp is not None and a.det_at_grasp <= eps for a in grasps)
-
-
-def _all_results() -> list[MissionResult]:
-    return [mission(name, seed) for name in (*SUCCESSFUL, "failure_small_range") for seed in SEEDS]
+    checked = 0
+    for (name, _), result in missions.items():
+        trace = result.trace
+        names = list(trace.object_names)
+        for action in result.actions:
+            if action.kind != "grasp" or not action.success:
+                continue
+            j = names.index(action.object)
+            snaps = np.flatnonzero(trace.belief_times <= action.end_time + 1e-9)
+            before = snaps[-2]  # the last snapshot is the collapse onto the gripper at the grasp itself
+            mean = trace.belief_means[before, j]
+            cov = trace.belief_covariances[before, 2 * j:2 * j + 2, 2 * j:2 * j + 2]
+            row = np.flatnonzero(trace.times <= action.end_time + 1e-9)[-1]
+            err = trace.object_positions[row, j] - mean
+            assert float(err @ np.linalg.solve(cov, err)) <= 9.0, (name, action.atom, err, cov)
+            assert np.linalg.det(cov) <= eps, (name, action.atom)
+            checked += 1
+    assert checked >= len(missions) // 2
 
 
 @pytest.mark.parametrize(
@@ -128,8 +171,8 @@ vertices = [[0.6, 5.0], [1.0, 5.0], [1.0, 7.9], [0.6, 7.9]]
     path.write_text(text)
     result = run_mission(str(path), seed=0, time_limit=300.0)
     assert not result.success
-    assert result.status in {"infeasible", "timeout"}, result.reason
-    assert "release(m1, l1)" in result.reason or "time" in result.reason
+    assert result.status == "infeasible", result.reason
+    assert "release(m1, l1)" in result.reason
 
 
 def test_bad_overrides_are_reported_not_raised() -> None:
