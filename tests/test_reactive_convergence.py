@@ -10,10 +10,9 @@ tolerance of the goal before the time limit.
 from __future__ import annotations
 
 import numpy as np
-
-from rip_opt.params.controller import ControllerParams
 import shapely
 
+from rip_opt.params.controller import ControllerParams
 from rip_opt.reactive import ReactiveController, integrate_unicycle, sense
 from rip_opt.reactive.random_worlds import random_world
 

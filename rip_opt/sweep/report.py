@@ -7,6 +7,7 @@ time, as qpbenchmark does.
 
 from __future__ import annotations
 
+import csv
 import datetime as _dt
 import importlib.metadata
 import math
@@ -21,7 +22,8 @@ import numpy as np
 from rip_opt.sweep.errors import SweepError
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The processor's model name (``/proc/cpuinfo`` on Linux, else ``platform.processor()``)."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as handle:
             for line in handle:
@@ -32,11 +34,12 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def run_header(packages: Iterable[str], extra: Mapping[str, str] | None = None) -> dict[str, str]:
+def run_header(packages: Iterable[str] = ("numpy", "scipy"),
+               extra: Mapping[str, str] | None = None) -> dict[str, str]:
     """Date, machine, OS, Python and the versions of ``packages`` (``not installed`` when missing)."""
     header = {
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"),
-        "machine": f"{platform.machine()}, {_cpu_model()}, {os.cpu_count()} logical cores",
+        "machine": f"{platform.machine()}, {cpu_model()}, {os.cpu_count()} logical cores",
         "os": platform.platform(),
         "python": platform.python_version(),
     }
@@ -55,6 +58,17 @@ def shifted_geometric_mean(values: Sequence[float], shift: float) -> float:
     if array.size == 0 or not shift > 0 or np.any(array < 0) or not np.all(np.isfinite(array)):
         raise SweepError("shifted_geometric_mean needs a non-empty list of finite values >= 0 and a shift > 0")
     return float(math.exp(float(np.mean(np.log(array + shift)))) - shift)
+
+
+def write_csv(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> Path:
+    """Write long-format rows (one mapping per row, keys among ``columns``) to ``path``; return it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(columns), extrasaction="raise")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({key: row.get(key, "") for key in columns})
+    return path
 
 
 def _cell(value: Any) -> str:
