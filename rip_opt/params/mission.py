@@ -20,7 +20,8 @@ class MissionParams:
     fires at a spot from which the object was expected but not seen at distance ``d``, the planner
     assumes a sensing range of at most ``d − range_backoff`` for that object; at the grasp point the
     robot re-aims (at most ``max_reaims`` times) when its close-range reading moves the estimate by
-    more than ``reaim_distance`` (m).
+    more than ``reaim_distance`` (m); a stalled drive follows a grid route planned for the moving disk
+    grown by the safety filter's margin plus ``route_slack`` (m).
     """
 
     dt: float = 0.05
@@ -32,6 +33,7 @@ class MissionParams:
     range_backoff: float = 0.3
     max_reaims: int = 2
     reaim_distance: float = 0.05
+    route_slack: float = 0.05
 
     def __post_init__(self) -> None:
         if not self.dt > 0:

@@ -105,6 +105,9 @@ class MissionRunner:
         self.truth_sight = SightChecker([o.geometry for o in scenario.all_obstacles])
         self.refine_cache: InfoRefineSolverCache | None = None
         self._range_limit: dict[int, float] = {}
+        # Waypoints are planned for the disk the reactive field steers (radius grown by its margin), so the
+        # field can reach every waypoint the planner returns.
+        self._plan_radius = robot.radius + cparams.field_margin
         self._last_grasp_stats: tuple[float | None, bool | None] = (None, None)
         # Logs and statistics.
         self.actions: list[ActionRecord | None] = []  # slots reserved when an action starts
@@ -247,7 +250,12 @@ class MissionRunner:
         first = self.drive(goal)
         if first.ok:
             return first
-        body = self.robot.radius if self.holding is None else self.robot.radius + float(self.radii[self.holding])
+        cp = self.scenario.controller
+        # The route must leave the room the safety filter keeps (its margin), plus a little slack.
+        if self.holding is None:
+            body = self.robot.radius + max(cp.margin, cp.lookahead) + self.params.route_slack
+        else:
+            body = self.robot.radius + float(self.radii[self.holding]) + cp.margin + self.params.route_slack
         others = [PolygonObstacle(f"estimate of {self.names[j]}", _disk_vertices(self.belief.mean[j], self.radii[j]))
                   for j in range(len(self.names)) if j != self.holding]
         free = self.scenario.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
@@ -286,7 +294,7 @@ class MissionRunner:
         return InformativeTreePlanner(
             self.scenario.workspace, self._planning_camera(obj),
             params if params is not None else self.scenario.planner,  # type: ignore[arg-type]
-            robot_radius=self.robot.radius, object_radii={o.name: o.radius for o in self.scenario.objects},
+            robot_radius=self._plan_radius, object_radii={o.name: o.radius for o in self.scenario.objects},
             sensed_obstacles=self.memory.planning_obstacles())
 
     def plan_for(self, obj: int) -> InformativePlan | str:
@@ -326,7 +334,7 @@ class MissionRunner:
             if self.refine_cache is None:
                 self.refine_cache = InfoRefineSolverCache()
             refined = refine(plan, self.scenario.workspace, self._planning_camera(plan.object_index), self.belief,
-                             robot_radius=self.robot.radius,
+                             robot_radius=self._plan_radius,
                              object_radii={o.name: o.radius for o in self.scenario.objects},
                              sensed_obstacles=self.memory.planning_obstacles(),
                              objects_as_obstacles=objects_as_obstacles,
@@ -367,7 +375,7 @@ class MissionRunner:
             waypoints = plan.waypoints
             for k in range(waypoints.shape[0]):
                 if k > 0:
-                    outcome = self.drive(waypoints[k])
+                    outcome = self.drive_routed(waypoints[k])
                     near = np.linalg.norm(self.pose[:2] - waypoints[k]) <= 3 * self.scenario.controller.arrive_tolerance
                     if not outcome.ok and not near:
                         fired = ("unreachable_waypoint", f"waypoint {k} unreachable: {outcome.reason}")
@@ -424,7 +432,9 @@ class MissionRunner:
             target = grasp_point(mean, contact, self.pose[:2], self._grasp_free_space())
             if target is None:
                 return Outcome(False, f"no collision-free grasp point around the estimate of {name}")
-            self.drive(target, tolerance=self.scenario.controller.arrive_tolerance, stall_time=6.0)
+            reached = self.drive_routed(target)
+            if not reached.ok and np.linalg.norm(self.pose[:2] - target) > self.params.grasp_tolerance:
+                return Outcome(False, f"could not reach the grasp point of {name}: {reached.reason}")
             self.turn_towards(mean)
             self._measure()
             if np.linalg.norm(self.belief.marginal_mean(obj) - mean) <= self.params.reaim_distance:
