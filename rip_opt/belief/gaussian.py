@@ -142,7 +142,11 @@ class Belief:
         camera: Camera,
         reference_means: object | None = None,
     ) -> Belief:
-        """Posterior after fusing ``measurements`` one by one (Joseph form, see module docstring).
+        """Posterior after fusing ``measurements`` one by one (Joseph form).
+
+        Per reading of object ``i`` (world frame ``z = x + Rot(ψ) y``, ``H = [0 … I₂ … 0]``,
+        ``R = s² I``): ``S = HΣHᵀ + R``, ``K = ΣHᵀS⁻¹``, ``μ⁺ = μ + K(z − Hμ)``,
+        ``Σ⁺ = (I − KH)Σ(I − KH)ᵀ + KRKᵀ``.
 
         ``reference_means`` (``(N, 2)``) is where ``R_i`` is evaluated; default: this belief's mean.
         """

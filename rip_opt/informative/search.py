@@ -373,7 +373,14 @@ class TreeSearch:
 
     # ------------------------------------------------------------------ growth
     def run(self) -> SearchOutcome:
-        """Grow the tree until the budget or the search space is exhausted (module docstring)."""
+        """Grow the tree until the budget or the search space is exhausted (module docstring).
+
+        Each iteration samples a set ``V_k`` from ``f_V`` (probability ``p_V`` spread over the sets holding
+        a node of maximal depth, ``1 − p_V`` uniform over all sets), an input ``δ`` from ``f_U``
+        (probability ``p_U`` on the input closest to the target, the rest uniform), and extends every
+        node of ``V_k``: ``x_new = x + δ`` (segment collision-free), ``Σ_new = ξ(x_new, Σ)``,
+        ``J(new) = J(parent) + det Σ_i(new)``.
+        """
         params = self.params
         rng = self.rng
         out = self.outcome
@@ -460,7 +467,11 @@ class TreeSearch:
         return u
 
     def _extend(self, parent_list: list[int], input_list: list[int]) -> None:
-        """Apply the chosen inputs to their nodes in one vectorised batch (segments, Riccati map, sets)."""
+        """Apply the chosen inputs to their nodes in one vectorised batch (segments, Riccati map, sets).
+
+        For each (parent, δ): ``x = x_parent + δ``, kept iff the swept disk is free; ``Σ = ξ(x, Σ_parent)``
+        (block ``s² Σ (Σ + s² I)⁻¹`` when the object is visible at its mean); ``J = J_parent + det Σ_i``.
+        """
         parents = np.array(parent_list, dtype=np.int64)
         u = np.array(input_list, dtype=np.int64)
         self.outcome.expansions += int(parents.size)

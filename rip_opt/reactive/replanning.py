@@ -59,7 +59,12 @@ def check_replanning(
 ) -> ReplanDecision:
     """Checks (i)–(iii) at waypoint ``k`` for object ``obj`` of ``online_belief`` (a Belief with
     ``marginal_det``, ``marginal_mean`` or ``mean``/``index``); ``next_waypoint`` is ``w(k+1)`` or
-    None at the last waypoint."""
+    None at the last waypoint.
+
+    (i)  ``det Σ_i,online(k) > det Σ_i,offline(k) + ε_Σ``  → ``"uncertainty"``;
+    (ii) ``‖μ_i,online(k) − μ_i,offline(k)‖ > ε_μ``        → ``"mean_shift"``;
+    (iii) ``w(k+1)`` lies in a sensed obstacle dilated by the robot radius → ``"invalid_waypoint"``.
+    """
     prm = params or ControllerParams()
     if not (isinstance(k, (int, np.integer)) and k >= 0):
         raise BeliefError(f"waypoint index k must be a non-negative integer, got {k!r}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -109,7 +110,7 @@ class MissionResult:
     actions: tuple[ActionRecord, ...]
     replans: tuple[ReplanEvent, ...]
     fixes: tuple[FixEvent, ...]
-    min_clearance: dict[str, float]
+    min_clearance: Mapping[str, float]
     path_length: float
     sim_time: float
     wall_time: float
@@ -117,6 +118,10 @@ class MissionResult:
     filter_interventions: int = 0
     filter_failures: int = 0
     notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        # A private copy (a plain dict so results stay picklable for process pools).
+        object.__setattr__(self, "min_clearance", dict(self.min_clearance))
 
     @property
     def min_clearance_overall(self) -> float:
