@@ -185,9 +185,23 @@ def test_fast_path_agrees_with_plain_cvxpy_clarabel(instance):
     u_nom, psi, h, grad = instance
     filt = _filter()
     fast = filt.solve_fast(u_nom, psi, h, grad)
-    u_plain, slack_plain = _plain_cvxpy_clarabel(filt, u_nom, psi, h, grad)
-    np.testing.assert_allclose(fast.u, u_plain, atol=DEGENERATE_ATOL)
-    assert fast.slack == pytest.approx(slack_plain, abs=DEGENERATE_ATOL)
+    rows = assemble_rows(SPEC, u_nom, psi, h, grad)
+    filt.parameters["A"].value = rows.A
+    filt.parameters["b"].value = rows.b
+    filt.parameters["u_nom"].value = rows.u_nom
+    filt.problem.solve(solver=cp.CLARABEL, **cbf_qp.CLARABEL_SETTINGS)
+    assert filt.problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+    u_plain = np.asarray(filt.variables["u"].value)
+    slack_plain = float(filt.variables["slack"].value)
+    if filt.problem.status == cp.OPTIMAL:
+        np.testing.assert_allclose(fast.u, u_plain, atol=DEGENERATE_ATOL)
+        assert fast.slack == pytest.approx(slack_plain, abs=DEGENERATE_ATOL)
+    else:
+        # cvxpy's own solve stopped short on a degenerate instance (a binding row with a zero
+        # multiplier): judge both against the exact active-set reference instead.
+        reference = _reference_for(SPEC, u_nom, psi, h, grad)
+        np.testing.assert_allclose(fast.u, reference[:2], atol=DEGENERATE_ATOL)
+        np.testing.assert_allclose(u_plain, reference[:2], atol=1e-3)
 
 
 @settings(max_examples=80, deadline=None)
