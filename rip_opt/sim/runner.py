@@ -290,32 +290,40 @@ class MissionRunner:
             return self.camera
         return Camera(max(limit, 1e-3), self.camera.sigma0, self.camera.kappa)
 
-    def _planner(self, obj: int, params: object | None = None) -> InformativeTreePlanner:
+    def _planner(self, obj: int, params: object | None = None, radius: float | None = None) -> InformativeTreePlanner:
         return InformativeTreePlanner(
             self.scenario.workspace, self._planning_camera(obj),
             params if params is not None else self.scenario.planner,  # type: ignore[arg-type]
-            robot_radius=self._plan_radius, object_radii={o.name: o.radius for o in self.scenario.objects},
+            robot_radius=self._plan_radius if radius is None else radius,
+            object_radii={o.name: o.radius for o in self.scenario.objects},
             sensed_obstacles=self.memory.planning_obstacles())
 
     def plan_for(self, obj: int) -> InformativePlan | str:
-        """Tree (then refinement) plan for object ``obj`` from the current pose and online belief."""
-        planner = self._planner(obj)
+        """Tree (then refinement) plan for object ``obj`` from the current pose and online belief.
+
+        The planner is asked with the field's disk and the objects as obstacles; when the robot stands
+        where that start is not free (an estimate moved onto it, or it was pushed close to an obstacle),
+        it is asked again without the objects, then with the robot's true radius.
+        """
         seed = int(self.rng.integers(2**31 - 1))
-        objects_as_obstacles = planner.params.objects_as_obstacles
-        try:
-            plan = planner.plan(self.pose, self.belief, obj, seed=seed)
-        except PlanningError:
-            # Standing inside an object's estimated disk (the estimate moved): plan ignoring objects.
-            relaxed = dataclasses.replace(planner.params, objects_as_obstacles=False)
-            objects_as_obstacles = False
+        base = self.scenario.planner
+        relaxed = dataclasses.replace(base, objects_as_obstacles=False)
+        attempts = ((base, self._plan_radius), (relaxed, self._plan_radius), (relaxed, self.robot.radius))
+        error = ""
+        for params, radius in attempts:
             try:
-                plan = self._planner(obj, relaxed).plan(self.pose, self.belief, obj, seed=seed)
+                plan = self._planner(obj, params, radius).plan(self.pose, self.belief, obj, seed=seed)
             except PlanningError as exc:
-                return f"the informative planner cannot start here: {exc}"
+                error = str(exc)
+                continue
+            objects_as_obstacles, planned_radius = params.objects_as_obstacles, radius
+            break
+        else:
+            return f"the informative planner cannot start here: {error}"
         tree_cost, tree_time = plan.cost, plan.time
         refine_status, refine_time = "disabled", 0.0
         if plan.succeeded and self.scenario.refine.enabled and plan.waypoints.shape[0] > 2:
-            plan, refine_status, refine_time = self._refine(plan, objects_as_obstacles)
+            plan, refine_status, refine_time = self._refine(plan, objects_as_obstacles, planned_radius)
         self._plan_records.append(PlanRecord(
             time=self.time, object=self.names[obj], status=plan.status.value, source=plan.source,
             n_waypoints=int(plan.waypoints.shape[0]), tree_cost=float(tree_cost), final_cost=float(plan.cost),
@@ -324,7 +332,8 @@ class MissionRunner:
         self._planned_paths.append((self.time, np.array(plan.waypoints)))
         return plan
 
-    def _refine(self, plan: InformativePlan, objects_as_obstacles: bool) -> tuple[InformativePlan, str, float]:
+    def _refine(self, plan: InformativePlan, objects_as_obstacles: bool,
+                radius: float) -> tuple[InformativePlan, str, float]:
         try:
             from rip_opt.informative.refine import refine
         except ImportError:  # pragma: no cover - refinement module missing
@@ -334,7 +343,7 @@ class MissionRunner:
             if self.refine_cache is None:
                 self.refine_cache = InfoRefineSolverCache()
             refined = refine(plan, self.scenario.workspace, self._planning_camera(plan.object_index), self.belief,
-                             robot_radius=self._plan_radius,
+                             robot_radius=radius,
                              object_radii={o.name: o.radius for o in self.scenario.objects},
                              sensed_obstacles=self.memory.planning_obstacles(),
                              objects_as_obstacles=objects_as_obstacles,
@@ -433,7 +442,7 @@ class MissionRunner:
             if target is None:
                 return Outcome(False, f"no collision-free grasp point around the estimate of {name}")
             reached = self.drive_routed(target)
-            if not reached.ok and np.linalg.norm(self.pose[:2] - target) > self.params.grasp_tolerance:
+            if not reached.ok and np.linalg.norm(self.pose[:2] - target) > contact + self.params.grasp_tolerance:
                 return Outcome(False, f"could not reach the grasp point of {name}: {reached.reason}")
             self.turn_towards(mean)
             self._measure()
