@@ -244,11 +244,12 @@ class MissionRunner:
                 return Outcome(True)
             self._apply(float(step.command[0]), float(step.command[1]))
 
-    def drive_routed(self, goal: np.ndarray) -> Outcome:
-        """:meth:`drive` to ``goal``; when it stalls, follow a global grid route through the known and
-        sensed map (other objects at their estimated disks) and try again (:mod:`rip_opt.sim.routing`)."""
+    def drive_routed(self, goal: np.ndarray, accept_within: float = 0.0) -> Outcome:
+        """:meth:`drive` to ``goal``; when it stalls farther than ``accept_within`` from it, follow a global
+        grid route through the known and sensed map (other objects at their estimated disks) and try
+        again (:mod:`rip_opt.sim.routing`)."""
         first = self.drive(goal)
-        if first.ok:
+        if first.ok or np.linalg.norm(self._controlled_point() - np.asarray(goal, dtype=float)) <= accept_within:
             return first
         cp = self.scenario.controller
         # The route must leave the room the safety filter keeps (its margin), plus a little slack.
@@ -384,7 +385,8 @@ class MissionRunner:
             waypoints = plan.waypoints
             for k in range(waypoints.shape[0]):
                 if k > 0:
-                    outcome = self.drive_routed(waypoints[k])
+                    outcome = self.drive_routed(waypoints[k],
+                                                accept_within=3 * self.scenario.controller.arrive_tolerance)
                     near = np.linalg.norm(self.pose[:2] - waypoints[k]) <= 3 * self.scenario.controller.arrive_tolerance
                     if not outcome.ok and not near:
                         fired = ("unreachable_waypoint", f"waypoint {k} unreachable: {outcome.reason}")
@@ -441,7 +443,7 @@ class MissionRunner:
             target = grasp_point(mean, contact, self.pose[:2], self._grasp_free_space())
             if target is None:
                 return Outcome(False, f"no collision-free grasp point around the estimate of {name}")
-            reached = self.drive_routed(target)
+            reached = self.drive_routed(target, accept_within=self.params.grasp_tolerance)
             if not reached.ok and np.linalg.norm(self.pose[:2] - target) > contact + self.params.grasp_tolerance:
                 return Outcome(False, f"could not reach the grasp point of {name}: {reached.reason}")
             self.turn_towards(mean)
