@@ -29,7 +29,6 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +56,7 @@ from rip_opt.formulations.cbf_qp import (
 )
 
 from rip_opt.params.controller import ControllerParams
+from rip_opt.sweep.cbf_instances import OMEGA_MAX, V_MAX, CbfInstance, cbf_instance
 
 CSV_COLUMNS = (
     "n_barriers", "instance", "method", "solver", "status", "success", "time_median_s", "time_min_s",
@@ -68,31 +68,15 @@ FAST_METHOD = "fast-CLARABEL"
 CLOSED_METHOD = "closed-form"
 TARGET_FAST_MEDIAN_S = 0.25e-3
 SHIFT_S = 1e-4
-V_MAX, OMEGA_MAX = 0.5, 2.0
 
 
-@dataclass(frozen=True)
-class Instance:
-    """One filter problem: nominal input, heading, barrier values and gradients."""
-
-    u_nom: np.ndarray
-    psi: float
-    h: np.ndarray
-    grad_h: np.ndarray
+Instance = CbfInstance
 
 
-def make_instances(n_instances: int, n_barriers: int, rng: np.random.Generator) -> list[Instance]:
-    """Random filter problems with obstacles mostly ahead of the robot (seeded by ``rng``)."""
-    instances = []
-    for _ in range(n_instances):
-        psi = float(rng.uniform(-math.pi, math.pi))
-        u_nom = np.array([rng.uniform(0.3, 1.0) * V_MAX, rng.uniform(-0.5, 0.5) * OMEGA_MAX])
-        # ∇h points from the obstacle to the look-ahead point: about opposite to the heading.
-        bearing = psi + math.pi + rng.normal(0.0, 0.8, size=n_barriers)
-        grad = np.column_stack([np.cos(bearing), np.sin(bearing)])
-        h = rng.uniform(-0.02, 0.4, size=n_barriers)
-        instances.append(Instance(u_nom=u_nom, psi=psi, h=h, grad_h=grad))
-    return instances
+def make_instances(n_instances: int, n_barriers: int, seed: int) -> list[Instance]:
+    """Seeded filter problems with obstacles mostly ahead of the robot (the sweep engine's generator,
+    :func:`rip_opt.sweep.cbf_instances.cbf_instance`, so both benchmarks solve the same problems)."""
+    return [cbf_instance(n_barriers, seed * 100_003 + k) for k in range(n_instances)]
 
 
 def _objective(spec: CbfQpSpec, instance: Instance, u: np.ndarray) -> tuple[float, float, float]:
@@ -137,9 +121,8 @@ def _caller(solve: Callable[[Any, Any, Any, Any], CbfQpResult]) -> Callable[[Ins
 def run(instances_per_count: int, repeats: int, seed: int, barrier_counts: Sequence[int],
         spec: CbfQpSpec) -> list[dict[str, Any]]:
     """Solve every instance with every method; return long-format rows."""
-    rng = np.random.default_rng(seed)
     methods = build_methods(spec)
-    warm = make_instances(1, 1, np.random.default_rng(seed + 1))[0]
+    warm = make_instances(1, 1, seed + 1)[0]
 
     def closed_form(inst: Instance) -> CbfQpResult:
         return solve_single_barrier_closed_form(spec, inst.u_nom, inst.psi, inst.h, inst.grad_h)
@@ -148,7 +131,7 @@ def run(instances_per_count: int, repeats: int, seed: int, barrier_counts: Seque
         method(warm)
     rows: list[dict[str, Any]] = []
     for k in barrier_counts:
-        for index, instance in enumerate(make_instances(instances_per_count, k, rng)):
+        for index, instance in enumerate(make_instances(instances_per_count, k, seed)):
             calls = dict(methods)
             if k == 1:
                 calls[CLOSED_METHOD] = closed_form

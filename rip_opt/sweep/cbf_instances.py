@@ -1,4 +1,4 @@
-"""Seeded CBF-QP filter problems for the solver sweep (same distribution as benchmarks/bench_cbf_qp.py).
+"""Seeded CBF-QP filter problems for the solver sweep (also used by benchmarks/bench_cbf_qp.py).
 
 Robot heading ``ψ ~ U(−π, π)``; nominal input ``v ~ U(0.3, 1) v_max``, ``ω ~ U(−0.5, 0.5) ω_max``;
 barrier gradients point from the obstacle to the look-ahead point, at bearing ``ψ + π + N(0, 0.8)``

@@ -52,7 +52,7 @@ def run_header(packages: Iterable[str] = ("numpy", "scipy"),
     return header
 
 
-def shifted_geometric_mean(values: Sequence[float], shift: float) -> float:
+def shifted_geometric_mean(values: Sequence[float] | np.ndarray, shift: float) -> float:
     """``exp(mean(log(t + shift))) − shift`` over finite non-negative ``values``."""
     array = np.asarray(values, dtype=float)
     if array.size == 0 or not shift > 0 or np.any(array < 0) or not np.all(np.isfinite(array)):
