@@ -30,7 +30,7 @@ def random_polygons(rng: np.random.Generator, count: int) -> list[PolygonObstacl
         angles = np.sort(rng.uniform(0, 2 * np.pi, 6))
         pts = c + np.c_[np.cos(angles), np.sin(angles)] * rng.uniform(0.2, 0.6, (6, 1))
         hull = MultiPoint(pts).convex_hull
-        out.append(PolygonObstacle(f"p{k}", list(hull.exterior.coords)[:-1]))
+        out.append(PolygonObstacle(f"p{k}", tuple((float(x), float(y)) for x, y in hull.exterior.coords[:-1])))
     return out
 
 
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             rate, med = median_rate(fn, count, repeats)
             rows.append({"benchmark": label, "objects": n_obj, "polygons": 20 if use_sight else 0,
                          "batch": count, "median_s": med, "per_second": rate, "target_per_second": 1e5})
-    workspace = Workspace([(0, 0), (20, 0), (20, 20), (0, 20)], tuple(polygons))
+    workspace = Workspace(((0.0, 0.0), (20.0, 0.0), (20.0, 20.0), (0.0, 20.0)), tuple(polygons))
     free = workspace.free_space(0.25)
     a = rng.uniform(0, 20, (batch, 2))
     b = a + rng.normal(0, 0.5, (batch, 2))
