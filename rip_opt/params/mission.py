@@ -21,7 +21,10 @@ class MissionParams:
     assumes a sensing range of at most ``d − range_backoff`` for that object; at the grasp point the
     robot re-aims (at most ``max_reaims`` times) when its close-range reading moves the estimate by
     more than ``reaim_distance`` (m); a stalled drive follows a grid route planned for the moving disk
-    grown by the safety filter's margin plus ``route_slack`` (m).
+    grown by the safety filter's margin plus ``route_slack`` (m).  A drive has stalled after
+    ``stall_time`` s without 5 cm of progress and gives up after ``max_drive_time`` s; after a release
+    the robot backs off ``backoff_distance`` m; a stalled release blames the nearest object within
+    ``blocker_distance`` m of the robot (Fix mode), at most ``max_fixes`` times per release.
     """
 
     dt: float = 0.05
@@ -34,6 +37,11 @@ class MissionParams:
     max_reaims: int = 2
     reaim_distance: float = 0.05
     route_slack: float = 0.05
+    stall_time: float = 10.0
+    max_drive_time: float = 240.0
+    backoff_distance: float = 0.15
+    blocker_distance: float = 1.0
+    max_fixes: int = 3
 
     def __post_init__(self) -> None:
         if not self.dt > 0:
@@ -44,6 +52,12 @@ class MissionParams:
             raise ParameterError("n_cycles must be non-negative")
         if self.max_replans < 0:
             raise ParameterError("max_replans must be non-negative")
+        for name in ("stall_time", "max_drive_time", "backoff_distance", "blocker_distance", "route_slack",
+                     "range_backoff", "reaim_distance"):
+            if not getattr(self, name) >= 0:
+                raise ParameterError(f"{name} must be non-negative")
+        if self.max_fixes < 0 or self.max_reaims < 0:
+            raise ParameterError("max_fixes and max_reaims must be non-negative")
         if not self.grasp_tolerance > 0:
             raise ParameterError("grasp_tolerance must be positive")
         if not self.released_floor > 0:

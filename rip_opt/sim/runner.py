@@ -212,11 +212,13 @@ class MissionRunner:
             return self.pose[:2].copy()
         return gripped_disk(self.pose, self.robot.radius, float(self.radii[self.holding]))[0]
 
-    def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float = 10.0,
-              max_time: float = 240.0, law: str = "field") -> Outcome:
+    def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float | None = None,
+              max_time: float | None = None, law: str = "field") -> Outcome:
         """Follow ``targets`` (one point or a list) with the reactive controller until arrived or stuck."""
         targets = np.asarray(targets, dtype=float).reshape(-1, 2)
         tol = self.scenario.controller.arrive_tolerance if tolerance is None else tolerance
+        stall_time = self.params.stall_time if stall_time is None else stall_time
+        max_time = self.params.max_drive_time if max_time is None else max_time
         holding = None if self.holding is None else float(self.radii[self.holding])
         start = self.time
         best = math.inf
@@ -477,7 +479,7 @@ class MissionRunner:
         self.belief = self.belief.with_known_position(obj, self.true_positions[obj], self.params.released_floor)
         self._snapshot_belief()
         # Back off so the released object is not in contact with the robot.
-        for _ in range(int(0.3 / (self.robot.v_max * self.params.dt)) + 1):
+        for _ in range(int(self.params.backoff_distance / (0.5 * self.robot.v_max * self.params.dt)) + 1):
             self._apply(-0.5 * self.robot.v_max, 0.0)
 
     def _blocker(self, obj: int, goal: np.ndarray) -> int | None:
@@ -512,14 +514,14 @@ class MissionRunner:
                 outcome = self.drive_routed(goal)
                 if outcome.ok:
                     break
-                blocker = self._nearest_object(obj, within=1.0)
+                blocker = self._nearest_object(obj, within=self.params.blocker_distance)
                 if blocker is None:
                     return Outcome(False, f"release of {self.names[obj]} in {region} failed: {outcome.reason}")
                 reason = f"{self.names[blocker]} stops the progress ({outcome.reason})"
             else:
                 reason = f"{self.names[blocker]} occupies the release spot in {region}"
             fixes += 1
-            if fixes > 3:
+            if fixes > self.params.max_fixes:
                 return Outcome(False, f"Fix mode could not clear the way for {self.names[obj]} to {region}")
             fixed = self.fix_mode(obj, blocker, goal, reason)
             if not fixed.ok:
