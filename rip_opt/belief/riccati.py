@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from rip_opt.belief.camera import Camera
+from rip_opt.belief.gaussian import check_covariance
 from rip_opt.errors import BeliefError
 from rip_opt.world.geometry import SightChecker, as_points
 
@@ -36,13 +37,16 @@ def riccati_map(
     camera: Camera,
     sight: SightChecker | None = None,
 ) -> np.ndarray:
-    """``ξ(w_k, Σ_k)`` for every waypoint: ``(n, 2N, 2N)`` from ``(2N, 2N)`` or ``(n, 2N, 2N)`` covariances."""
+    """``ξ(w_k, Σ_k)`` for every waypoint: ``(n, 2N, 2N)`` from ``(2N, 2N)`` or ``(n, 2N, 2N)`` covariances.
+
+    A single ``(2N, 2N)`` covariance is checked to be symmetric positive definite; a batch to be finite.
+    """
     w = as_points(waypoints, "waypoints")
     mu = as_points(means, "means")
     cov = np.asarray(covariances, dtype=float)
     n, n_obj = w.shape[0], mu.shape[0]
     if cov.ndim == 2:
-        cov = np.broadcast_to(cov, (n, *cov.shape))
+        cov = np.broadcast_to(check_covariance(cov, "covariance"), (n, *cov.shape))
     if cov.shape != (n, 2 * n_obj, 2 * n_obj):
         raise BeliefError(f"covariances must have shape ({2 * n_obj}, {2 * n_obj}) or (n, ...), got {cov.shape}")
     if not np.all(np.isfinite(cov)):
@@ -52,18 +56,21 @@ def riccati_map(
     # Sequential rank-2 updates, one object at a time (equal to the batch formula because the readings
     # of different objects are independent):  Σ ← Σ − Σ[:, i] (Σ_ii + s_i² I)⁻¹ Σ[i, :].
     for i in range(n_obj):
-        if not np.any(vis[:, i]):
+        rows = np.flatnonzero(vis[:, i])  # only the waypoints that see object i change
+        if rows.size == 0:
             continue
         sl = slice(2 * i, 2 * i + 2)
-        block = out[:, sl, sl]
-        a, b, c = block[:, 0, 0] + s2[:, i], 0.5 * (block[:, 0, 1] + block[:, 1, 0]), block[:, 1, 1] + s2[:, i]
+        sub = out[rows]
+        block = sub[:, sl, sl]
+        s2_i = s2[rows, i]
+        a, b, c = block[:, 0, 0] + s2_i, 0.5 * (block[:, 0, 1] + block[:, 1, 0]), block[:, 1, 1] + s2_i
         det = a * c - b * b
-        inv = np.empty((n, 2, 2))
+        inv = np.empty((rows.size, 2, 2))
         inv[:, 0, 0], inv[:, 0, 1], inv[:, 1, 0], inv[:, 1, 1] = c / det, -b / det, -b / det, a / det
-        inv *= vis[:, i, None, None]
-        cols = out[:, :, sl]  # Σ[:, i], shape (n, 2N, 2)
-        out -= cols @ inv @ np.swapaxes(cols, 1, 2)
-    return 0.5 * (out + np.swapaxes(out, 1, 2))
+        cols = sub[:, :, sl]  # Σ[:, i], shape (m, 2N, 2)
+        new = sub - cols @ inv @ np.swapaxes(cols, 1, 2)
+        out[rows] = 0.5 * (new + np.swapaxes(new, 1, 2))
+    return out
 
 
 def riccati_map_blocks(
