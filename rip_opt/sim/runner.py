@@ -224,13 +224,18 @@ class MissionRunner:
         best = math.inf
         best_time = self.time
         goal = targets[-1]
+        # Progress is the length still to go along the targets: ‖p − t_j‖ + Σ_{k ≥ j} ‖t_{k+1} − t_k‖ for
+        # the target j the controller tracks now (a route may first lead away from its goal).
+        legs = np.r_[np.cumsum(np.linalg.norm(np.diff(targets, axis=0), axis=1)[::-1])[::-1], 0.0]
+        index = 0
         while True:
             point = self._controlled_point()
             dist = float(np.linalg.norm(point - goal))
             if dist <= tol:
                 return Outcome(True)
-            if dist < best - 0.05:
-                best, best_time = dist, self.time
+            to_go = float(np.linalg.norm(point - targets[index])) + float(legs[index])
+            if to_go < best - 0.05:
+                best, best_time = to_go, self.time
             if self.time - best_time > stall_time:
                 return Outcome(False, f"no progress toward ({goal[0]:.2f}, {goal[1]:.2f}) for {stall_time:.0f} s "
                                       f"(stopped {dist:.2f} m away)")
@@ -238,6 +243,7 @@ class MissionRunner:
                 return Outcome(False, f"did not reach ({goal[0]:.2f}, {goal[1]:.2f}) within {max_time:.0f} s")
             sensed = self._sense()
             step = self.controller.step(self.pose, sensed, targets, holding, law=law)
+            index = step.waypoint_index
             if step.filter_active:
                 self.filter_interventions += 1
             if step.braked:
