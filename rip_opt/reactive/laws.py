@@ -67,17 +67,26 @@ def unicycle_model_command(
     return ModelCommand(v_hat, omega_hat, lin, g)
 
 
-def pull_back_unicycle(
-    jet: DiffeoJet, psi: float, v_hat: float, omega_hat: float, v_max: float, omega_max: float
-) -> tuple[float, float]:
-    """Physical ``(v, ω)`` that realise the model inputs, saturated; zeros if Dh is degenerate."""
+def _heading_frame(jet: DiffeoJet, psi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float] | None:
+    """``e = [cos ψ, sin ψ]``, ``Dh``, ``ê = Dh e``, ``‖ê‖²`` and ``det Dh``; None where Dh is degenerate."""
     e = np.array([math.cos(psi), math.sin(psi)])
     J = jet.jacobian
     eh = J @ e
     n2 = float(eh @ eh)
     det = float(np.linalg.det(J))
     if not (n2 > 1e-18 and det > 1e-12 and math.isfinite(n2) and math.isfinite(det)):
+        return None
+    return e, J, eh, n2, det
+
+
+def pull_back_unicycle(
+    jet: DiffeoJet, psi: float, v_hat: float, omega_hat: float, v_max: float, omega_max: float
+) -> tuple[float, float]:
+    """Physical ``(v, ω)`` that realise the model inputs, saturated; zeros if Dh is degenerate."""
+    frame = _heading_frame(jet, psi)
+    if frame is None:
         return 0.0, 0.0
+    e, _, eh, n2, det = frame
     v = v_hat / math.sqrt(n2)
     de = np.einsum("ijk,j->ik", jet.hessian, e)  # ∂ê_i/∂x_k
     grad_xi = (eh[0] * de[1] - eh[1] * de[0]) / n2
@@ -116,13 +125,10 @@ def pull_back_unicycle_heading(
     Dh (``dξ/dψ`` ranging over orders of magnitude near a polygon's corner) cannot make the
     discretised heading overshoot and spin.
     """
-    e = np.array([math.cos(psi), math.sin(psi)])
-    J = jet.jacobian
-    eh = J @ e
-    n2 = float(eh @ eh)
-    det = float(np.linalg.det(J))
-    if not (n2 > 1e-18 and det > 1e-12 and math.isfinite(n2) and math.isfinite(det)):
+    frame = _heading_frame(jet, psi)
+    if frame is None:
         return 0.0, 0.0
+    e, J, _, n2, _ = frame
     v = v_hat / math.sqrt(n2)
     d = np.linalg.solve(J, np.asarray(angular_goal, dtype=float) - jet.h)
     omega = k_angular * _atan_ratio(float(-e[1] * d[0] + e[0] * d[1]), float(e @ d))
