@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import logging
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -15,8 +14,6 @@ from rip_opt.params import from_table
 from rip_opt.sim.result import MissionResult, Trace
 from rip_opt.sim.runner import MissionRunner
 from rip_opt.world.scenario import RobotSpec, Scenario, load_scenario, validate_scenario
-
-logger = logging.getLogger(__name__)
 
 _TABLES = ("planner", "refine", "controller", "mission")
 _ROBOT_FIELDS = {f.name for f in dataclasses.fields(RobotSpec)}

@@ -33,6 +33,7 @@ from rip_opt.errors import PlanningError, RipOptError, TaskInfeasible
 from rip_opt.formulations.info_refine import InfoRefineSolverCache
 from rip_opt.informative import InformativePlan, InformativeTreePlanner
 from rip_opt.informative.grasp import grasp_point
+from rip_opt.informative.refine import refine
 from rip_opt.params.mission import MissionParams
 from rip_opt.reactive import ReactiveController, integrate_unicycle
 from rip_opt.reactive.gripping import gripped_disk, held_object_center
@@ -45,7 +46,7 @@ from rip_opt.sim.sensing import SensorMemory, sensed_shapes
 from rip_opt.symbolic import SymbolicController
 from rip_opt.world.geometry import SightChecker, disk_clearances
 from rip_opt.world.scenario import Scenario
-from rip_opt.world.shapes import PolygonObstacle
+from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
 logger = logging.getLogger(__name__)
@@ -61,12 +62,6 @@ def _fmt(value: object) -> str:
 
 class MissionAborted(RipOptError):
     """The simulated robot ended in a state the symbolic controller cannot know (e.g. lost its object)."""
-
-
-def _disk_vertices(center: np.ndarray, radius: float, sides: int = 24) -> tuple[tuple[float, float], ...]:
-    angles = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
-    scale = radius / math.cos(math.pi / sides)  # circumscribed polygon: contains the disk
-    return tuple((float(center[0] + scale * math.cos(a)), float(center[1] + scale * math.sin(a))) for a in angles)
 
 
 class MissionTimeout(RipOptError):
@@ -130,7 +125,8 @@ class MissionRunner:
         self._belief_mean: list[np.ndarray] = []
         self._belief_cov: list[np.ndarray] = []
         self._planned_paths: list[tuple[float, np.ndarray]] = []
-        self._obstacle_geoms = [(o.name, o.geometry) for o in scenario.all_obstacles]
+        self._obstacle_names = [o.name for o in scenario.all_obstacles]
+        self._obstacle_geoms = [o.geometry for o in scenario.all_obstacles]
         self._boundary = scenario.workspace.boundary_geometry
         self._record()
         self._snapshot_belief()
@@ -153,12 +149,10 @@ class MissionRunner:
         bodies = [(self.pose[:2], self.robot.radius)]
         if self.holding is not None:
             bodies.append((self.true_positions[self.holding], float(self.radii[self.holding])))
-        names = [name for name, _ in self._obstacle_geoms]
-        geoms = [geom for _, geom in self._obstacle_geoms]
         for center, radius in bodies:
-            wall, per_obstacle = disk_clearances(center, radius, self._boundary, geoms)
+            wall, per_obstacle = disk_clearances(center, radius, self._boundary, self._obstacle_geoms)
             self._keep_min("boundary", wall)
-            for name, value in zip(names, per_obstacle, strict=True):
+            for name, value in zip(self._obstacle_names, per_obstacle, strict=True):
                 self._keep_min(name, float(value))
             for j, name in enumerate(self.names):
                 if j == self.holding:
@@ -253,19 +247,21 @@ class MissionRunner:
             self._apply(float(step.command[0]), float(step.command[1]))
 
     def drive_routed(self, goal: np.ndarray, accept_within: float = 0.0) -> Outcome:
-        """:meth:`drive` to ``goal``; when it stalls farther than ``accept_within`` from it, follow a global
-        grid route through the known and sensed map (other objects at their estimated disks) and try
-        again (:mod:`rip_opt.sim.routing`)."""
+        """:meth:`drive` to ``goal``; a stall within ``accept_within`` of it counts as arrived; a stall
+        farther away follows a global grid route through the known and sensed map (other objects at
+        their estimated disks) and tries again (:mod:`rip_opt.sim.routing`)."""
         first = self.drive(goal)
-        if first.ok or np.linalg.norm(self._controlled_point() - np.asarray(goal, dtype=float)) <= accept_within:
+        if first.ok:
             return first
+        if np.linalg.norm(self._controlled_point() - np.asarray(goal, dtype=float)) <= accept_within:
+            return Outcome(True)
         cp = self.scenario.controller
         # The route must leave the room the safety filter keeps (its margin), plus a little slack.
         if self.holding is None:
             body = self.robot.radius + max(cp.margin, cp.lookahead) + self.params.route_slack
         else:
             body = self.robot.radius + float(self.radii[self.holding]) + cp.margin + self.params.route_slack
-        others = [PolygonObstacle(f"estimate of {self.names[j]}", _disk_vertices(self.belief.mean[j], self.radii[j]))
+        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
                   for j in range(len(self.names)) if j != self.holding]
         free = self.scenario.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
         route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float))
@@ -343,10 +339,6 @@ class MissionRunner:
 
     def _refine(self, plan: InformativePlan, objects_as_obstacles: bool,
                 radius: float) -> tuple[InformativePlan, str, float]:
-        try:
-            from rip_opt.informative.refine import refine
-        except ImportError:  # pragma: no cover - refinement module missing
-            return plan, "unavailable", 0.0
         t0 = time.perf_counter()
         try:
             if self.refine_cache is None:
@@ -395,8 +387,7 @@ class MissionRunner:
                 if k > 0:
                     outcome = self.drive_routed(waypoints[k],
                                                 accept_within=3 * self.scenario.controller.arrive_tolerance)
-                    near = np.linalg.norm(self.pose[:2] - waypoints[k]) <= 3 * self.scenario.controller.arrive_tolerance
-                    if not outcome.ok and not near:
+                    if not outcome.ok:
                         fired = ("unreachable_waypoint", f"waypoint {k} unreachable: {outcome.reason}")
                         break
                 seen = self._measure()
@@ -433,8 +424,7 @@ class MissionRunner:
         return self._approach_and_grasp(obj)
 
     def _grasp_free_space(self) -> FreeSpace:
-        others = [o for o in self.memory.planning_obstacles()]
-        return self.scenario.workspace.free_space(self.robot.radius, others)
+        return self.scenario.workspace.free_space(self.robot.radius, self.memory.planning_obstacles())
 
     def _approach_and_grasp(self, obj: int) -> Outcome:
         """Drive to ``x*`` around the estimate, face it, read the camera at close range and re-aim.
@@ -551,7 +541,7 @@ class MissionRunner:
         drop = self._spot(carried, self.pose[:2], goal, exclude=obj)
         if drop is None:
             return Outcome(False, "no free spot to put the held object down")
-        ok = self._fix_action(obj, drop, atom, reason, carry=True)
+        ok = self._fix_action(obj, drop, atom, reason)
         if not ok.ok:
             return ok
         grasped = self._run_fix_grasp(blocker)
@@ -561,7 +551,7 @@ class MissionRunner:
                           exclude=blocker)
         if away is None:
             return Outcome(False, f"no free spot to move {self.names[blocker]} to")
-        moved = self._fix_action(blocker, away, atom, reason, carry=True, already_held=True)
+        moved = self._fix_action(blocker, away, atom, reason)
         if not moved.ok:
             if self.holding is not None:
                 self.put_down()
@@ -580,8 +570,8 @@ class MissionRunner:
                                      f"grasped again: {again.reason}")
         return failure
 
-    def _fix_action(self, obj: int, destination: np.ndarray, blocked: str, reason: str, carry: bool,
-                    already_held: bool = False) -> Outcome:
+    def _fix_action(self, obj: int, destination: np.ndarray, blocked: str, reason: str) -> Outcome:
+        """``DisassembleObject(obj, destination)``: carry the held ``obj`` there and put it down."""
         start_time = self.time
         start = self.true_positions[obj].copy()
         index = self._begin_action()

@@ -7,8 +7,6 @@ point the rays hit on them (buffered by ``hull_margin``), which grows as the rob
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 import shapely
 from shapely.geometry import MultiPoint
@@ -93,6 +91,3 @@ def sensed_shapes(memory: SensorMemory) -> tuple[tuple[str, np.ndarray], ...]:
     return tuple((o.name, np.asarray(o.vertices)) for o in memory.planning_obstacles()
                  if isinstance(o, PolygonObstacle))
 
-
-def true_geometries(obstacles: Sequence[Obstacle]) -> list[object]:
-    return [o.geometry for o in obstacles]
