@@ -1,0 +1,47 @@
+"""Refactoring guard for the mission runner (issue 15): the built-in scenarios, seeds 0 and 1, give the
+action logs recorded by ``tests/data/mission_action_logs.json``.
+
+The file was made by running the runner as it stood before ``sim/`` was split into its rooms (trace
+recorder, action log, waypoint following, Fix mode), with the planner's and refinement's wall-clock
+limits lifted (``overrides`` in the file) so every budget is an iteration count and a seed fixes the
+run on any machine.  A change meant to move these results (another part's planner or controller
+change) regenerates the file with a note in the commit; a pure refactor must leave it as it is.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from rip_opt.sim import run_mission
+
+DATA = Path(__file__).resolve().parent / "data" / "mission_action_logs.json"
+RECORDED = json.loads(DATA.read_text(encoding="utf-8"))
+
+
+def action_log(name: str, seed: int) -> dict:
+    result = run_mission(name, seed=seed, **RECORDED["overrides"])
+    return {
+        "status": str(getattr(result.status, "value", result.status)),
+        "actions": [{"atom": a.atom, "ok": a.success, "fix": a.fix, "start": round(a.start_time, 2),
+                     "end": round(a.end_time, 2)} for a in result.actions],
+        "n_replans": len(result.replans), "sim_time": round(result.sim_time, 2),
+    }
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", sorted(RECORDED["runs"]))
+def test_action_log_matches_the_recorded_run(key: str) -> None:
+    name, seed = key.rsplit("/", 1)
+    got = action_log(name, int(seed))
+    expected = RECORDED["runs"][key]
+    assert got["status"] == expected["status"]
+    assert [(a["atom"], a["ok"], a["fix"]) for a in got["actions"]] == \
+        [(a["atom"], a["ok"], a["fix"]) for a in expected["actions"]]
+    for mine, theirs in zip(got["actions"], expected["actions"], strict=True):
+        assert mine["start"] == pytest.approx(theirs["start"], abs=0.011)
+        assert mine["end"] == pytest.approx(theirs["end"], abs=0.011)
+    assert got["n_replans"] == expected["n_replans"]
+    assert got["sim_time"] == pytest.approx(expected["sim_time"], abs=0.011)
