@@ -257,3 +257,140 @@ def test_action_atoms_round_trip() -> None:
         assert Action.from_atom(action.atom) == action
     assert Action.from_atom("a") is None
     assert release("m1", "l1").atom == "release(m1, l1)"
+
+
+# ----------------------------------------------------------------- the executed word (every step a letter)
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from test_symbolic_oracle import random_formulas  # noqa: E402
+
+from rip_opt.symbolic import WordStep  # noqa: E402
+
+ACTION_ATOMS = [a.atom for a in all_actions()]
+
+
+def steps_from(holding: str | None, objects=OBJECTS, regions=REGIONS) -> list[WordStep]:
+    """Every step the gripper allows: grasps or a pause when empty, releases or a put-down when holding."""
+    if holding is None:
+        return [WordStep(grasp(o).letter, o) for o in objects] + [WordStep(IDLE, None)]
+    return [WordStep(release(holding, r).letter, None) for r in regions] + [WordStep(IDLE, None)]
+
+
+def continuation_exists(formula, word: list, holding: str | None, max_total: int = 3) -> bool:
+    """Brute force: some gripper-valid lasso of single actions (or idling) after ``word`` satisfies it."""
+    actions = all_actions()
+    for total in range(0, max_total + 1):
+        for cont in itertools.product(actions, repeat=total):
+            for split in range(total + 1):
+                prefix, cycle = list(cont[:split]), list(cont[split:])
+                end = gripper_allows(prefix, holding)
+                if end is False or (cycle and gripper_allows(cycle, end) != end):
+                    continue
+                letters, cyc = word_of(tuple(prefix), tuple(cycle))
+                if holds(formula, word + letters, cyc):
+                    return True
+    return False
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    formula=random_formulas(ACTION_ATOMS, max_depth=3, next_op=False),
+    choices=st.lists(st.integers(min_value=0, max_value=2), max_size=6),
+)
+def test_admits_execute_and_word_acceptance_follow_the_lasso_semantics(formula, choices) -> None:
+    try:
+        controller = SymbolicController(str(formula), OBJECTS, REGIONS)
+    except TaskInfeasible:
+        assert not continuation_exists(formula, [], None)
+        return
+    word: list = []
+    holding = None
+    for choice in choices:
+        options = steps_from(holding)
+        step = options[choice % len(options)]
+        admission = controller.admits([step])
+        if not admission.ok:
+            assert admission.reason
+            assert not continuation_exists(formula, [*word, step.letter], step.holding_after)
+            with pytest.raises(TaskInfeasible):
+                controller.execute(step)
+            word.append(step.letter)
+            assert controller.executed_word == tuple(word)
+            assert controller.word_accepted(1) is False
+            return
+        controller.execute(step)
+        word.append(step.letter)
+        holding = step.holding_after
+        assert controller.executed_word == tuple(word) and controller.holding == holding
+        # the plan from here is a gripper-valid continuation that satisfies the task
+        plan = controller.plan()
+        end = gripper_allows(list(plan.prefix), holding)
+        assert end is not False and (not plan.cycle or gripper_allows(list(plan.cycle), end) == end)
+        letters, cycle = word_of(plan.prefix, plan.cycle)
+        assert holds(formula, word + letters, cycle)
+    # no cycle was completed by these steps: only the idle reading w·∅^ω applies
+    assert controller.word_accepted(1) is holds(formula, word, [IDLE])
+
+
+def test_fix_step_forbidden_by_a_negated_predicate_is_named() -> None:
+    task = "F(grasp(m1) & F release(m1, l1)) & G !grasp(m2)"
+    controller = SymbolicController(task, OBJECTS, REGIONS)
+    controller.report_success(grasp("m1"))
+    put_down = WordStep(IDLE, None)
+    assert controller.admits([put_down]).ok
+    admission = controller.admits([put_down, WordStep(grasp("m2").letter, "m2")])
+    assert not admission.ok and "grasp(m2) is forbidden by the task" in admission.reason
+    assert controller.states and controller.holding == "m1"  # admits changes nothing
+    controller.execute(put_down)
+    assert controller.next_action() == grasp("m1")
+    with pytest.raises(TaskInfeasible, match=r"grasp\(m2\) is forbidden"):
+        controller.execute(WordStep(grasp("m2").letter, "m2"))
+
+
+def test_step_after_which_the_task_is_lost_is_named() -> None:
+    # holding m2, the gripper could only be emptied by a release the task forbids
+    task = "F grasp(m1) & G !release(m2, l1) & G !release(m2, l2)"
+    controller = SymbolicController(task, OBJECTS, REGIONS)
+    admission = controller.admits([WordStep(grasp("m2").letter, "m2")])
+    assert not admission.ok
+    assert admission.reason == "after grasp(m2) the task can no longer be satisfied"
+    # a put-down outside every region empties the gripper without a forbidden letter
+    assert controller.admits([WordStep(grasp("m2").letter, "m2"), WordStep(IDLE, None)]).ok
+    controller.execute(WordStep(IDLE, None))  # a pause with an empty gripper
+    with pytest.raises(TaskInfeasible, match="can no longer be satisfied"):
+        controller.execute(WordStep(grasp("m2").letter, "m2"))
+
+
+def test_word_of_planned_and_fix_steps_is_accepted_when_done() -> None:
+    task = "F(grasp(m1) & F release(m1, l1)) & F(grasp(m2) & F release(m2, l2))"
+    controller = SymbolicController(task, OBJECTS, REGIONS)
+    first = controller.next_action()
+    assert first is not None
+    controller.report_success(first)
+    controller.execute(WordStep(IDLE, None))  # Fix: the held object put down outside every region
+    while (action := controller.next_action()) is not None:
+        assert not controller.word_accepted(1)
+        controller.report_success(action)
+    word = list(controller.executed_word)
+    assert IDLE in word and controller.word_accepted(1) and holds(parse_ltl(task), word, [IDLE])
+
+
+def test_recurrence_word_is_read_as_prefix_and_last_cycle() -> None:
+    task = "GF release(m1, l1) & GF release(m1, l2)"
+    controller, done = executes(task, n_cycles=2, max_steps=60)
+    word = list(controller.executed_word)
+    assert word == [a.letter for a in done]
+    assert controller.word_accepted(2) and not controller.word_accepted(3)
+    assert not holds(parse_ltl(task), word, [IDLE])  # idling after the cycles would not do
+    cycle = [a.letter for a in controller.plan().cycle]
+    assert holds(parse_ltl(task), word[: len(word) - len(cycle)], cycle)
+
+
+def test_bad_steps_are_rejected() -> None:
+    controller = SymbolicController("F grasp(m1)", OBJECTS, REGIONS)
+    with pytest.raises(TaskError, match="cannot leave the gripper"):
+        controller.admits([WordStep(grasp("m1").letter, None)])
+    with pytest.raises(TaskError, match="not one action"):
+        controller.admits([WordStep(frozenset({"grasp(m1)", "grasp(m2)"}), "m1")])
+    with pytest.raises(TaskError, match="WordStep"):
+        controller.admits([grasp("m1")])  # type: ignore[list-item]

@@ -35,6 +35,8 @@ _EXPORTS: dict[str, str] = {
     "SymbolicController": "rip_opt.symbolic.controller",
     "Action": "rip_opt.symbolic.controller",
     "Plan": "rip_opt.symbolic.controller",
+    "WordStep": "rip_opt.symbolic.controller",
+    "Admission": "rip_opt.symbolic.controller",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -22,7 +22,12 @@ cost: a recurrence such as ``GF release(m1, l1) & GF release(m1, l2)`` gets a pr
 the accepting state and then the cycle back to it, even when the prefix repeats the cycle.)
 
 Execution.  The controller tracks the *set* ``S`` of automaton states consistent with the actions
-done (``S ← {q' | q ∈ S, q →σ q'}``).  ``report_failure(a)`` removes action ``a`` at the product
+done (``S ← {q' | q ∈ S, q →σ q'}``).  Every executed step is a letter of the task's word, the
+planned actions (:meth:`SymbolicController.report_success`) and the steps done outside the plan
+alike (:meth:`SymbolicController.execute`, e.g. Fix mode: a grasp is ``{grasp(o)}``, a put-down in
+region ``r`` is ``{release(o, r)}``, a put-down outside every region is the empty letter ``∅``).
+:meth:`SymbolicController.admits` tells beforehand whether some steps keep the task satisfiable.
+``report_failure(a)`` removes action ``a`` at the product
 states ``(q, h), q ∈ S`` and replans: first another action reaching the automaton state the failed
 action aimed at, then any other plan; when nothing is left it raises
 :class:`~rip_opt.errors.TaskInfeasible` listing every failure.
@@ -102,6 +107,32 @@ class Plan:
 
 
 @dataclass(frozen=True)
+class WordStep:
+    """One executed step as a letter of the task's word, and what the gripper holds after it.
+
+    ``letter`` is the set of atoms true at the step: ``{grasp(o)}`` for a grasp,
+    ``{release(o, r)}`` for a put-down inside region ``r``, ``frozenset()`` (the empty letter ``∅``)
+    for a put-down outside every region.  ``holding_after`` is the gripper's content after the step.
+    """
+
+    letter: frozenset[str]
+    holding_after: str | None
+
+    @staticmethod
+    def of(action: Action) -> WordStep:
+        """The step of a manipulation action (a grasp holds the object, a release empties the gripper)."""
+        return WordStep(action.letter, action.obj if action.kind == "grasp" else None)
+
+
+@dataclass(frozen=True)
+class Admission:
+    """Whether some steps keep the task satisfiable; ``reason`` names the constraint when not ``ok``."""
+
+    ok: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
 class Failure:
     """An action that failed, the automaton states it was tried from, and what the gripper held."""
 
@@ -152,6 +183,9 @@ class SymbolicController:
         self.states: frozenset[int] = frozenset({self.automaton.initial})
         self.holding: str | None = None
         self.history: list[Action] = []
+        self._word: list[frozenset[str]] = []
+        self._cycle_start: int | None = None  # word index where the current pass through the cycle began
+        self._last_cycle: tuple[int, int] | None = None  # word slice of the last completed cycle
         self.completed_cycles = 0
         self._cost: dict[Node, int] = {}
         self._goal_cost: dict[Node, int] = {}
@@ -358,6 +392,7 @@ class SymbolicController:
         self._prefix_length = len(prefix)
         self._step = 0
         self._goal = goal
+        self._cycle_start = len(self._word) if cycle and not prefix else None
         logger.debug("plan: prefix %s, cycle %s", [str(a) for _, a in prefix], [str(a) for _, a in cycle])
 
     def _why_infeasible(self) -> str:
@@ -423,6 +458,7 @@ class SymbolicController:
         )
         planned = self.next_action()
         self.history.append(action)
+        self._word.append(action.letter)
         self.holding = held
         if not new_states:
             self.states = new_states
@@ -433,8 +469,13 @@ class SymbolicController:
         self.states = new_states
         if planned == action and self._target_of(self._step) in self._current_nodes():
             self._step += 1
+            if self._step == self._prefix_length < len(self._path):
+                self._cycle_start = len(self._word)  # prefix done: the first pass through the cycle begins
             if self._step == len(self._path) and len(self._path) > self._prefix_length:
                 self.completed_cycles += 1  # back at the goal: one more pass through the cycle
+                if self._cycle_start is not None:
+                    self._last_cycle = (self._cycle_start, len(self._word))
+                self._cycle_start = len(self._word)
                 self._step = self._prefix_length
         else:
             self._replan()
@@ -471,3 +512,124 @@ class SymbolicController:
         if self._step >= len(self._path):  # idle plan with its prefix done
             return True
         return self.completed_cycles >= n_cycles
+
+    # ----------------------------------------------------------------- the executed word
+    @property
+    def executed_word(self) -> tuple[frozenset[str], ...]:
+        """Every executed letter in order: planned actions and steps done outside the plan (Fix)."""
+        return tuple(self._word)
+
+    def _post(self, states: frozenset[int], letter: frozenset[str]) -> frozenset[int]:
+        """``{q' | q ∈ states, q →letter q'}``."""
+        return frozenset(t for q in states for t in self.automaton.successors(q, letter))
+
+    def _viable(self, states: frozenset[int], holding: str | None) -> bool:
+        """Whether some product node ``(q, holding)``, ``q ∈ states``, still reaches a goal."""
+        return any((q, holding) in self._cost for q in states)
+
+    def _step_gripper(self, step: WordStep, holding: str | None) -> None:
+        """Check that ``step`` is something the gripper can do while holding ``holding``."""
+        if not isinstance(step, WordStep):
+            raise TaskError(f"expected a WordStep (letter, holding_after), got {type(step).__name__}")
+        if step.holding_after is not None and step.holding_after not in self.objects:
+            raise TaskError(f"{step.holding_after!r} is not an object of this controller ({list(self.objects)})")
+        held = "nothing" if holding is None else holding
+        if not step.letter:
+            if step.holding_after not in (None, holding):
+                raise TaskError(
+                    f"an empty-letter step (a put-down outside every region) cannot leave the gripper holding "
+                    f"{step.holding_after} when it held {held}"
+                )
+            return
+        (atom,) = step.letter if len(step.letter) == 1 else (None,)
+        action = Action.from_atom(atom) if isinstance(atom, str) else None
+        if action is None or action not in self.actions:
+            raise TaskError(
+                f"the letter {{{', '.join(sorted(map(str, step.letter)))}}} is not one action of this controller "
+                f"(grasp(o) / release(o, r) with o in {list(self.objects)} and r in {list(self.regions)})"
+            )
+        allowed, after = _gripper_step(holding, action)
+        if not allowed or after != step.holding_after:
+            after_text = "nothing" if step.holding_after is None else step.holding_after
+            raise TaskError(f"{action} while holding {held} cannot leave the gripper holding {after_text}")
+
+    @staticmethod
+    def _describe(step: WordStep, holding: str | None) -> str:
+        if step.letter:
+            return ", ".join(sorted(step.letter))
+        if holding is not None and step.holding_after is None:
+            return f"putting {holding} down outside every region (the empty letter)"
+        return "the empty letter"
+
+    def _simulate(self, steps: Sequence[WordStep]) -> tuple[Admission, frozenset[int], str | None]:
+        """(admission, tracked states, gripper) after ``steps`` from the current ones."""
+        states, holding = self.states, self.holding
+        for index, step in enumerate(steps):
+            self._step_gripper(step, holding)
+            what = self._describe(step, holding)
+            states, holding = self._post(states, frozenset(step.letter)), step.holding_after
+            if not states:
+                where = "" if index == 0 else f" after {', '.join(self._describe(s, None) for s in steps[:index])}"
+                return Admission(False, f"{what} is forbidden by the task{where}"), states, holding
+        if steps and not self._viable(states, holding):
+            what = ", ".join(self._describe(s, None) for s in steps)
+            return Admission(False, f"after {what} the task can no longer be satisfied"), states, holding
+        return Admission(True, ""), states, holding
+
+    def admits(self, steps: Sequence[WordStep]) -> Admission:
+        """Whether doing ``steps`` from the tracked automaton states and gripper keeps the task satisfiable.
+
+        The letters are read from the tracked set ``S`` (``S ← {q' | q ∈ S, q →σ q'}``, the empty
+        letter ``∅`` included); the steps are admitted iff ``S`` never becomes empty and, after the
+        last step, some node ``(q, h)``, ``q ∈ S``, ``h`` the gripper then, still reaches an
+        accepting cycle or an idle-accepting state in the product of single actions (failed actions
+        stay banned).  Intermediate steps may pass through gripper states from which no single
+        action would continue (e.g. holding a blocker that a later step puts down outside).  Nothing is
+        changed.  Raises :class:`TaskError` for a step the gripper cannot do.
+        """
+        return self._simulate(list(steps))[0]
+
+    def execute(self, step: WordStep) -> None:
+        """Advance the tracked automaton states and gripper by a step done outside the plan, and replan.
+
+        Raises :class:`TaskInfeasible` (with the reason of :meth:`admits`) when the step leaves the
+        task unsatisfiable; the step is recorded in the word all the same, since it was done.
+        """
+        admission, states, holding = self._simulate([step])
+        self._word.append(frozenset(step.letter))
+        action = Action.from_atom(next(iter(step.letter))) if step.letter else None
+        if action is not None:
+            self.history.append(action)
+        self.states, self.holding = states, holding
+        if not admission.ok:
+            raise TaskInfeasible(f"task {self.task!r}: {admission.reason}")
+        self._replan()
+
+    def _accepts(self, prefix: Sequence[frozenset[str]], cycle: Sequence[frozenset[str]]) -> bool:
+        return self.automaton.accepts(prefix, cycle)
+
+    def word_accepted(self, n_cycles: int = 1) -> bool:
+        """Whether the task's automaton accepts the executed word (:attr:`executed_word`) read as a robot run.
+
+        Two readings, either suffices:
+
+        * idling: ``w · ∅^ω`` is accepted, ``w`` the whole executed word (the robot stops after its
+          last step) — the reading of tasks satisfied by idling;
+        * recurrence: at least ``n_cycles ≥ 1`` passes through a plan cycle were completed, the last
+          one being the letters ``w[s:e]``; the letters after ``e`` (a pass in progress) repeat the
+          cycle's first letters; and the lasso ``w[:s] · (w[s:e])^ω`` is accepted — the robot goes
+          on repeating its last cycle.
+        """
+        if n_cycles < 0:
+            raise TaskError(f"n_cycles must be >= 0, got {n_cycles}")
+        word = self._word
+        if self._accepts(word, [frozenset()]):
+            return True
+        if n_cycles < 1 or self.completed_cycles < n_cycles or self._last_cycle is None:
+            return False
+        start, end = self._last_cycle
+        cycle = word[start:end]
+        trailing = word[end:]
+        if not cycle or any(letter != cycle[i % len(cycle)] for i, letter in enumerate(trailing)):
+            return False
+        return self._accepts(word[:start], cycle)
