@@ -1,0 +1,173 @@
+"""The mission viewer page in a real headless browser (Debian's chromium + chromedriver, driven by selenium).
+
+The page must load offline with no console error, the slider must move the robot to the trace's pose of
+that frame (the reference is the trace itself, not the page's data), the sensed obstacles must appear at
+the first time a ray of the recomputed scan hit them, and a screenshot must not be blank.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rip_opt
+from rip_opt.errors import ScenarioError
+from rip_opt.sim.result import MissionResult
+from rip_opt.viz import mission_html
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+DRIVER = shutil.which("chromedriver")
+
+
+@pytest.fixture(scope="module")
+def result() -> MissionResult:
+    return rip_opt.run_mission("front", seed=0)
+
+
+@pytest.fixture(scope="module")
+def page(result: MissionResult, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("viewer") / "front.html"
+    mission_html(result, path=path)
+    return path
+
+
+def _payload(text: str) -> dict:
+    match = re.search(r'<script id="mission-data" type="application/json">(.*?)</script>', text, re.S)
+    assert match is not None
+    return json.loads(match.group(1).replace("<\\/", "</"))
+
+
+def test_page_is_self_contained(page: Path, result: MissionResult) -> None:
+    text = page.read_text(encoding="utf-8")
+    # No external resource: nothing loaded over the network or from another file.
+    assert not re.search(r"""(src|href)\s*=\s*["'](?!data:|#)""", text)
+    assert "http://" not in text.replace("http://www.w3.org/2000/svg", "")
+    assert "https://" not in text
+    data = _payload(text)
+    assert len(data["frames"]["t"]) == result.trace.times.shape[0]
+    assert [e["kind"] for e in data["events"]].count("replan") == len(result.replans)
+    assert len(data["plans"]) == len(result.trace.planned_paths)
+    assert {s["name"] for s in data["sensed"]} == {n for n, _ in result.trace.sensed_obstacles}
+
+
+def test_frames_are_thinned_to_max_frames(result: MissionResult) -> None:
+    data = _payload(mission_html(result, max_frames=100))
+    times = np.array(data["frames"]["t"])
+    assert len(times) <= 100 and times[0] == pytest.approx(result.trace.times[0])
+    assert times[-1] == pytest.approx(result.trace.times[-1], abs=1e-4) and np.all(np.diff(times) > 0)
+
+
+def test_empty_trace_is_refused() -> None:
+    failed = rip_opt.run_mission("front", seed=-1)  # refused before it starts: no trace
+    assert not failed.success
+    with pytest.raises(ScenarioError, match=r"empty trace|nothing to show"):
+        mission_html(failed)
+
+
+def test_unknown_scenario_names_the_fix(result: MissionResult) -> None:
+    import dataclasses
+
+    renamed = dataclasses.replace(result, scenario="no_such_scenario_here")
+    with pytest.raises(ScenarioError, match="scenario="):
+        mission_html(renamed)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    if CHROMIUM is None or DRIVER is None:
+        pytest.skip("chromium and chromedriver are not installed (apt-get install chromium chromium-driver)")
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service
+
+    profile = tempfile.mkdtemp(prefix="rip-opt-chromium-")
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
+                 f"--user-data-dir={profile}", "--window-size=1300,900"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(executable_path=DRIVER), options=options)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def _robot(driver: object) -> np.ndarray:
+    robot = driver.find_element("id", "robot")  # type: ignore[attr-defined]
+    return np.array([float(robot.get_attribute("cx")), float(robot.get_attribute("cy"))])
+
+
+def test_viewer_in_headless_chromium(browser: object, page: Path, result: MissionResult) -> None:
+    from selenium.webdriver.common.keys import Keys
+
+    driver = browser
+    driver.get(page.as_uri())  # type: ignore[attr-defined]
+    errors = [entry for entry in driver.get_log("browser") if entry["level"] in ("SEVERE", "ERROR")]  # type: ignore[attr-defined]
+    assert errors == [], errors
+    poses = result.trace.poses
+    np.testing.assert_allclose(_robot(driver), poses[0, :2], atol=1e-3)
+
+    slider = driver.find_element("id", "slider")  # type: ignore[attr-defined]
+    assert int(slider.get_attribute("max")) == poses.shape[0] - 1
+    # Keyboard on the slider, as a person would: End jumps to the last frame, arrows step back.
+    slider.click()
+    slider.send_keys(Keys.END)
+    np.testing.assert_allclose(_robot(driver), poses[-1, :2], atol=1e-3)
+    slider.send_keys(Keys.ARROW_LEFT * 5)
+    np.testing.assert_allclose(_robot(driver), poses[-6, :2], atol=1e-3)
+    assert np.linalg.norm(poses[-1, :2] - poses[0, :2]) > 0.5  # the robot did move
+
+    # A frame in the middle of the first grasp: the action panel names it.
+    grasp = result.actions[0]
+    k = int(np.searchsorted(result.trace.times, 0.5 * (grasp.start_time + grasp.end_time)))
+    driver.execute_script(  # type: ignore[attr-defined]
+        "const s = document.getElementById('slider'); s.value = arguments[0];"
+        "s.dispatchEvent(new Event('input'));", k)
+    np.testing.assert_allclose(_robot(driver), poses[k, :2], atol=1e-3)
+    assert grasp.atom in driver.find_element("id", "action").text  # type: ignore[attr-defined]
+
+    # Sensed obstacles: hidden before they were first sensed, shown after.
+    timeline = rip_opt.viz.mission_timeline(result)
+    later = [s for s in timeline.sensed if s.first_seen > result.trace.times[0]]
+    assert later, "front senses at least one obstacle after the start"
+    shape = later[0]
+    before = int(np.searchsorted(result.trace.times, shape.first_seen)) - 1
+    for frame, expected in ((before, "hidden"), (before + 1, "visible")):
+        driver.execute_script(  # type: ignore[attr-defined]
+            "const s = document.getElementById('slider'); s.value = arguments[0];"
+            "s.dispatchEvent(new Event('input'));", frame)
+        group = driver.find_element("css selector", f"g.sensed[data-name='{shape.name}']")  # type: ignore[attr-defined]
+        assert group.get_attribute("visibility") == expected
+
+    # Play advances the frame by itself.
+    driver.execute_script(  # type: ignore[attr-defined]
+        "const s = document.getElementById('slider'); s.value = 0; s.dispatchEvent(new Event('input'));")
+    driver.find_element("id", "play").click()  # type: ignore[attr-defined]
+    import time
+
+    time.sleep(0.6)
+    driver.find_element("id", "play").click()  # type: ignore[attr-defined]
+    assert int(driver.find_element("id", "map").get_attribute("data-frame")) > 0  # type: ignore[attr-defined]
+
+    from PIL import Image
+
+    shot = Image.open(io.BytesIO(driver.get_screenshot_as_png())).convert("RGB")  # type: ignore[attr-defined]
+    pixels = np.asarray(shot).reshape(-1, 3)
+    colours = np.unique(pixels // 16, axis=0)
+    assert colours.shape[0] > 20, "the screenshot is (nearly) one colour"
+    # The robot's orange is on screen.
+    orange = np.all(np.abs(pixels.astype(int) - np.array([0xD9, 0x5F, 0x02])) < 40, axis=1)
+    assert orange.sum() > 30
+    errors = [entry for entry in driver.get_log("browser") if entry["level"] in ("SEVERE", "ERROR")]  # type: ignore[attr-defined]
+    assert errors == [], errors
