@@ -20,7 +20,7 @@ from collections.abc import Iterable, Sequence
 import networkx as nx
 
 from rip_opt.symbolic.generalized import TGBA
-from rip_opt.symbolic.guards import Guard, MaskCube, guard_from_masks
+from rip_opt.symbolic.guards import Guard, GuardFactory, MaskCube, minimal_mask_cubes
 from rip_opt.symbolic.sccs import nontrivial_components, strongly_connected_components
 
 BTransition = tuple[int, int, int]
@@ -30,13 +30,27 @@ Letter = frozenset[str]
 
 
 def _prune_same_target(ts: Iterable[BTransition]) -> list[BTransition]:
-    """Drop ``(p, n, q)`` when another ``(p', n', q)`` has ``p' ⊆ p`` and ``n' ⊆ n``."""
-    ordered = sorted(set(ts), key=lambda t: (t[0].bit_count() + t[1].bit_count(), t))
-    kept: list[BTransition] = []
-    for pos, neg, to in ordered:
-        if not any(q == to and (p & ~pos) == 0 and (n & ~neg) == 0 for p, n, q in kept):
-            kept.append((pos, neg, to))
-    return kept
+    """Drop ``(p, n, q)`` when another ``(p', n', q)`` has ``p' ⊆ p`` and ``n' ⊆ n``.
+
+    Transitions are grouped by target first, so the domination test only compares cubes that share
+    a target: linear in the number of transitions when targets are distinct (the usual case).
+    """
+    by_target: dict[int, list[MaskCube]] = {}
+    for pos, neg, q in ts:
+        group = by_target.get(q)
+        if group is None:
+            by_target[q] = [(pos, neg)]
+        elif (pos, neg) not in group:
+            group.append((pos, neg))
+    out: list[BTransition] = []
+    for q in sorted(by_target):
+        group = by_target[q]
+        if len(group) == 1:
+            pos, neg = group[0]
+            out.append((pos, neg, q))
+        else:
+            out.extend((pos, neg, q) for pos, neg in minimal_mask_cubes(group))
+    return out
 
 
 def degeneralise(tgba: TGBA) -> tuple[list[list[BTransition]], list[bool]]:
@@ -122,8 +136,10 @@ def _merge_bisimilar(
         signatures: dict[tuple[bool, frozenset[BTransition]], int] = {}
         new_block = []
         for s in range(n):
-            moved = frozenset(_prune_same_target((p, ng, block[q]) for p, ng, q in trans[s]))
-            new_block.append(signatures.setdefault((accepting[s], moved), len(signatures)))
+            mapped = [(p, ng, block[q]) for p, ng, q in trans[s]]
+            if len({t[2] for t in mapped}) < len(mapped):  # two targets fell into one block
+                mapped = _prune_same_target(mapped)
+            new_block.append(signatures.setdefault((accepting[s], frozenset(mapped)), len(signatures)))
         stable = len(signatures) == n_blocks
         block, n_blocks = new_block, len(signatures)
         if stable:
@@ -149,10 +165,14 @@ def _merge_bisimilar(
 def _merge_acyclic_twins(
     trans: list[list[BTransition]], accepting: list[bool]
 ) -> tuple[list[list[BTransition]], list[bool], bool]:
-    """Merge a state on no cycle into another state with exactly the same transitions.
+    """Merge every state on no cycle into another state with exactly the same transitions.
 
     A run visits a state ``s`` on no cycle at most once, so its acceptance never matters; if ``t``
     has the transitions of ``s``, redirecting the edges into ``s`` to ``t`` keeps the language.
+    All such merges are done at once: a run meets the finitely many acyclic states finitely often
+    in total, so retargeting all of them changes no run's acceptance.  A state that transitions
+    into ``s`` cannot have the moves of ``s`` (``s`` would be on a self-loop), so no merged
+    state is the twin of another.
     """
     succ = [[q for _, _, q in ts] for ts in trans]
     component = strongly_connected_components(succ)
@@ -162,39 +182,57 @@ def _merge_acyclic_twins(
     for s in range(len(trans)):
         if component[s] in cyclic:
             owner.setdefault(moves[s], s)
+    into: dict[int, int] = {}
     for s in range(len(trans)):
         if component[s] not in cyclic:
-            twin = owner.get(moves[s])
-            if twin is not None:
-                new_trans, new_accepting = _redirect(trans, accepting, s, twin)
-                return new_trans, new_accepting, True
-            owner.setdefault(moves[s], s)
-    return trans, accepting, False
+            twin = owner.setdefault(moves[s], s)
+            if twin != s:
+                into[s] = twin
+    if not into:
+        return trans, accepting, False
+    new_trans, new_accepting = _redirect_all(trans, accepting, into)
+    return new_trans, new_accepting, True
+
+
+def _redirect_all(
+    trans: list[list[BTransition]], accepting: list[bool], into: dict[int, int]
+) -> tuple[list[list[BTransition]], list[bool]]:
+    """Remove the states ``gone`` in ``into``, sending their incoming edges to ``into[gone]``.
+
+    The target of the initial state becomes the initial state when the initial state goes.
+    """
+    keep = [s for s in range(len(trans)) if s not in into]
+    if 0 in into:
+        keep.remove(into[0])
+        keep.insert(0, into[0])
+    renumber = {old: new for new, old in enumerate(keep)}
+    for gone, target in into.items():
+        renumber[gone] = renumber[target]
+    new_trans = [_prune_same_target((p, n, renumber[q]) for p, n, q in trans[old]) for old in keep]
+    return new_trans, [accepting[old] for old in keep]
 
 
 def _redirect(
     trans: list[list[BTransition]], accepting: list[bool], gone: int, into: int
 ) -> tuple[list[list[BTransition]], list[bool]]:
     """Remove state ``gone``, sending its incoming edges to ``into`` (``into`` is initial if ``gone`` was)."""
-    keep = [s for s in range(len(trans)) if s != gone]
-    if gone == 0:
-        keep.remove(into)
-        keep.insert(0, into)
-    renumber = {old: new for new, old in enumerate(keep)}
-    renumber[gone] = renumber[into]
-    new_trans = [_prune_same_target((p, n, renumber[q]) for p, n, q in trans[old]) for old in keep]
-    return new_trans, [accepting[old] for old in keep]
+    return _redirect_all(trans, accepting, {gone: into})
 
 
 def simplify_buchi(
     trans: list[list[BTransition]], accepting: list[bool]
 ) -> tuple[list[list[BTransition]], list[bool]]:
-    """Remove useless states and merge equivalent ones until nothing changes."""
+    """Remove useless states, then merge equivalent ones until nothing changes.
+
+    Both merges keep every state useful and reachable (merged states have the same successors),
+    so the useless states are removed once.  A bisimulation quotient is already minimal for the
+    bisimulation, so the loop stops as soon as the acyclic-twin merge finds nothing.
+    """
+    trans, accepting = _restrict(trans, accepting, _useful_states(trans, accepting))
     while True:
-        trans, accepting = _restrict(trans, accepting, _useful_states(trans, accepting))
-        trans, accepting, merged = _merge_bisimilar(trans, accepting)
+        trans, accepting, _ = _merge_bisimilar(trans, accepting)
         trans, accepting, twins = _merge_acyclic_twins(trans, accepting)
-        if not (merged or twins):
+        if not twins:
             return trans, accepting
 
 
@@ -233,12 +271,14 @@ class BuchiAutomaton:
         graph = nx.DiGraph()
         for s in range(len(trans)):
             graph.add_node(s, accepting=bool(accepting[s]))
+        factory = GuardFactory(atoms)
+        edges = []
         for s, ts in enumerate(trans):
             cubes: dict[int, list[MaskCube]] = {}
             for pos, neg, q in ts:
                 cubes.setdefault(q, []).append((pos, neg))
-            for q in sorted(cubes):
-                graph.add_edge(s, q, guard=guard_from_masks(cubes[q], atoms))
+            edges.extend((s, q, {"guard": factory.guard(cubes[q])}) for q in sorted(cubes))
+        graph.add_edges_from(edges)
         accepting_set = frozenset(s for s in range(len(trans)) if accepting[s])
         return cls(graph, 0, accepting_set, frozenset(atoms), formula)
 

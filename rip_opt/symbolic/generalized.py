@@ -47,20 +47,46 @@ class TGBA:
         return len(self.transitions)
 
 
+class AcceptanceLabeller:
+    """The acceptance sets of VWAA-product transitions, ``T_j`` membership as defined above.
+
+    ``labeller(pos, neg, to)`` is the bit mask of the ``j`` with ``(pos, neg) → to`` in ``T_j``;
+    results are memoised per transition (different TGBA states often share transitions).
+    """
+
+    def __init__(self, vwaa: VWAA) -> None:
+        self.all_sets = (1 << len(vwaa.eventualities)) - 1
+        self.eventuality_states = 0
+        self._checks: list[tuple[int, int, tuple[ATransition, ...]]] = []
+        for j, state in enumerate(vwaa.eventualities):
+            self.eventuality_states |= 1 << state
+            self._checks.append((1 << j, 1 << state, vwaa.delta[state]))
+        self._memo: dict[ATransition, int] = {}
+
+    def __call__(self, pos: int, neg: int, to: int) -> int:
+        if not (to & self.eventuality_states):
+            return self.all_sets
+        key = (pos, neg, to)
+        mask = self._memo.get(key)
+        if mask is not None:
+            return mask
+        mask = 0
+        for set_bit, state_bit, delta in self._checks:
+            if not (to & state_bit):
+                mask |= set_bit
+                continue
+            rest = to & ~state_bit
+            for bpos, bneg, bto in delta:
+                if not (bpos & ~pos) and not (bneg & ~neg) and not (bto & ~rest):
+                    mask |= set_bit
+                    break
+        self._memo[key] = mask
+        return mask
+
+
 def _acceptance(vwaa: VWAA, pos: int, neg: int, to: int) -> int:
     """Bit mask of the acceptance sets ``T_j`` the transition ``(pos, neg) → to`` belongs to."""
-    mask = 0
-    for j, state in enumerate(vwaa.eventualities):
-        bit = 1 << state
-        if not (to & bit):
-            mask |= 1 << j
-            continue
-        rest = to & ~bit
-        for bpos, bneg, bto in vwaa.delta[state]:
-            if (bpos & ~pos) == 0 and (bneg & ~neg) == 0 and (bto & ~rest) == 0:
-                mask |= 1 << j
-                break
-    return mask
+    return AcceptanceLabeller(vwaa)(pos, neg, to)
 
 
 def _product_transitions(vwaa: VWAA, conf: int) -> list[ATransition]:
@@ -87,16 +113,30 @@ def _product_transitions(vwaa: VWAA, conf: int) -> list[ATransition]:
 def _prune_dominated_on_the_fly(
     transitions: list[tuple[int, int, int, int]],
 ) -> list[tuple[int, int, int, int]]:
-    """Drop ``(p, n, e, A)`` when another ``(p', n', e', A)`` has ``p' ⊆ p``, ``n' ⊆ n``, ``e' ⊆ e``."""
-    ordered = sorted(
-        set(transitions), key=lambda t: (t[0].bit_count() + t[1].bit_count() + t[2].bit_count(), t)
-    )
+    """Drop ``(p, n, e, A)`` when another ``(p', n', e', A)`` has ``p' ⊆ p``, ``n' ⊆ n``, ``e' ⊆ e``.
+
+    Only transitions with the same acceptance sets are compared (grouped first); within a group
+    they are taken by increasing size, so a kept transition is never dominated by a later one.
+    """
+    groups: dict[int, list[tuple[int, int, int]]] = {}
+    for pos, neg, to, acc in set(transitions):
+        groups.setdefault(acc, []).append((pos, neg, to))
     kept: list[tuple[int, int, int, int]] = []
-    for pos, neg, to, acc in ordered:
-        if not any(
-            a == acc and (p & ~pos) == 0 and (n & ~neg) == 0 and (e & ~to) == 0 for p, n, e, a in kept
-        ):
+    for acc in sorted(groups):
+        group = groups[acc]
+        if len(group) == 1:
+            pos, neg, to = group[0]
             kept.append((pos, neg, to, acc))
+            continue
+        group.sort(key=lambda t: ((t[0] | t[1]).bit_count() + t[2].bit_count(), t))
+        mine: list[tuple[int, int, int]] = []
+        for pos, neg, to in group:
+            for p, n, e in mine:
+                if not (p & ~pos) and not (n & ~neg) and not (e & ~to):
+                    break
+            else:
+                mine.append((pos, neg, to))
+        kept.extend((pos, neg, to, acc) for pos, neg, to in mine)
     return kept
 
 
@@ -113,13 +153,11 @@ def build_tgba(vwaa: VWAA) -> TGBA:
         return index[conf]
 
     initial = [lookup(conf) for conf in vwaa.initial]
+    label = AcceptanceLabeller(vwaa)
     done = 0
     while done < len(confs):
         conf = confs[done]
-        labelled = [
-            (pos, neg, to, _acceptance(vwaa, pos, neg, to))
-            for pos, neg, to in _product_transitions(vwaa, conf)
-        ]
+        labelled = [(pos, neg, to, label(pos, neg, to)) for pos, neg, to in _product_transitions(vwaa, conf)]
         kept = _prune_dominated_on_the_fly(labelled)
         raw.append([(pos, neg, lookup(to), acc) for pos, neg, to, acc in kept])
         done += 1
@@ -185,14 +223,33 @@ def _normalise_acceptance(trans: list[list[GTransition]], n_sets: int) -> list[l
 
 
 def _prune_same_target(ts: list[GTransition]) -> list[GTransition]:
-    """Drop a transition when another to the same target has a weaker cube and ⊇ acceptance sets."""
-    ordered = sorted(set(ts), key=lambda t: (t[0].bit_count() + t[1].bit_count(), -t[3].bit_count(), t))
+    """Drop a transition when another to the same target has a weaker cube and ⊇ acceptance sets.
+
+    Transitions are grouped by target, so only transitions into the same state are compared.
+    """
+    groups: dict[int, list[tuple[int, int, int]]] = {}
+    for pos, neg, to, acc in ts:
+        group = groups.get(to)
+        if group is None:
+            groups[to] = [(pos, neg, acc)]
+        elif (pos, neg, acc) not in group:
+            group.append((pos, neg, acc))
     kept: list[GTransition] = []
-    for pos, neg, to, acc in ordered:
-        if not any(
-            e == to and (p & ~pos) == 0 and (n & ~neg) == 0 and (acc & ~a) == 0 for p, n, e, a in kept
-        ):
+    for to in sorted(groups):
+        group = groups[to]
+        if len(group) == 1:
+            pos, neg, acc = group[0]
             kept.append((pos, neg, to, acc))
+            continue
+        group.sort(key=lambda t: ((t[0] | t[1]).bit_count(), -t[2].bit_count(), t))
+        mine: list[tuple[int, int, int]] = []
+        for pos, neg, acc in group:
+            for p, n, a in mine:
+                if not (p & ~pos) and not (n & ~neg) and not (acc & ~a):
+                    break
+            else:
+                mine.append((pos, neg, acc))
+        kept.extend((pos, neg, to, acc) for pos, neg, acc in mine)
     return kept
 
 

@@ -176,6 +176,80 @@ def cube_from_masks(pos: int, neg: int, atoms: Sequence[str]) -> Cube:
     return Cube(frozenset(literals))
 
 
+def minimal_mask_cubes(cubes: Iterable[MaskCube]) -> list[MaskCube]:
+    """The antichain of consistent minimal mask cubes: ``(p, n)`` goes if some ``(p', n')`` has ``p' ⊆ p, n' ⊆ n``.
+
+    Cubes are taken by increasing number of literals, so a kept cube is never implied by a later one.
+    """
+    ordered = sorted(
+        {(p, n) for p, n in cubes if not (p & n)}, key=lambda c: ((c[0] | c[1]).bit_count(), c)
+    )
+    kept: list[MaskCube] = []
+    for pos, neg in ordered:
+        for p, n in kept:
+            if not (p & ~pos) and not (n & ~neg):
+                break
+        else:
+            kept.append((pos, neg))
+    return kept
+
+
+def simplify_mask_cubes(cubes: Iterable[MaskCube]) -> list[MaskCube]:
+    """Minimal cubes with ``(c ∧ p) ∨ (c ∧ ¬p)`` merged into ``c`` until no merge applies (bit-mask form).
+
+    Each pass merges every complementary pair it finds and takes the antichain again; the
+    disjunction is unchanged at every step, and the number of literals strictly drops, so it ends.
+    """
+    current = minimal_mask_cubes(cubes)
+    while len(current) > 1:
+        present = set(current)
+        merged: list[MaskCube] = []
+        for pos, neg in current:
+            lits = pos | neg
+            while lits:
+                bit = lits & -lits
+                lits ^= bit
+                partner = (pos & ~bit, neg | bit) if pos & bit else (pos | bit, neg & ~bit)
+                if partner in present:
+                    merged.append((pos & ~bit, neg & ~bit))
+        if not merged:
+            break
+        current = minimal_mask_cubes(current + merged)
+    return current
+
+
+class GuardFactory:
+    """Builds the guards of one automaton from mask cubes, memoised per cube set and per cube.
+
+    One factory serves one atom list; equal cube sets (frequent: many edges of a product-shaped
+    automaton read the same condition) share one :class:`Guard` object.
+    """
+
+    def __init__(self, atoms: Sequence[str]) -> None:
+        self.atoms = tuple(atoms)
+        self._cubes: dict[MaskCube, Cube] = {}
+        self._guards: dict[frozenset[MaskCube], Guard] = {}
+
+    def cube(self, pos: int, neg: int) -> Cube:
+        """The :class:`Cube` of ``(pos, neg)``."""
+        key = (pos, neg)
+        cube = self._cubes.get(key)
+        if cube is None:
+            cube = cube_from_masks(pos, neg, self.atoms)
+            self._cubes[key] = cube
+        return cube
+
+    def guard(self, cubes: Iterable[MaskCube]) -> Guard:
+        """The simplified guard of the disjunction of ``cubes`` (same result as :func:`guard_from_masks`)."""
+        key = frozenset(cubes)
+        guard = self._guards.get(key)
+        if guard is None:
+            simple = simplify_mask_cubes(key)
+            guard = Guard(frozenset(self.cube(pos, neg) for pos, neg in simple))
+            self._guards[key] = guard
+        return guard
+
+
 def guard_from_masks(cubes: Iterable[MaskCube], atoms: Sequence[str]) -> Guard:
     """The guard (simplified antichain) of mask cubes over ``atoms``."""
-    return Guard(frozenset(cube_from_masks(pos, neg, atoms) for pos, neg in cubes)).simplified()
+    return GuardFactory(atoms).guard(cubes)
