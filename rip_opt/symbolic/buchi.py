@@ -272,7 +272,7 @@ class BuchiAutomaton:
         for s in range(len(trans)):
             graph.add_node(s, accepting=bool(accepting[s]))
         factory = GuardFactory(atoms)
-        edges = []
+        edges: list[tuple[int, int, dict[str, Guard]]] = []
         for s, ts in enumerate(trans):
             cubes: dict[int, list[MaskCube]] = {}
             for pos, neg, q in ts:
