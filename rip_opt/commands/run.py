@@ -14,6 +14,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     parser.add_argument("--out", default=".", help="folder for the figure (default: current folder)")
     parser.add_argument("--gif", action="store_true", help="also write an animation (GIF)")
+    parser.add_argument("--html", metavar="FILE", help="also write the run as one self-contained HTML viewer page")
+    parser.add_argument("--mcap", metavar="FILE", help="also write the run as an MCAP log (Foxglove schemas)")
     parser.set_defaults(func=run)
 
 
@@ -34,4 +36,13 @@ def run(args: argparse.Namespace) -> int:
     if args.gif:
         gif = animate_mission(scenario, result, out / f"{scenario.name}_seed{args.seed}.gif")
         sys.stdout.write(f"wrote {gif}\n")
+    if args.html or args.mcap:
+        from rip_opt.viz import mission_html, mission_mcap
+
+        if args.html:
+            mission_html(result, scenario, path=args.html)
+            sys.stdout.write(f"wrote {args.html}\n")
+        if args.mcap:
+            mission_mcap(result, args.mcap, scenario)
+            sys.stdout.write(f"wrote {args.mcap}\n")
     return 0 if result.success else 1
