@@ -11,7 +11,7 @@ import numpy as np
 
 from rip_opt.errors import ParameterError, RipOptError
 from rip_opt.params import from_table
-from rip_opt.sim.result import MissionResult, Trace
+from rip_opt.sim.result import MissionResult, MissionStatus, Trace
 from rip_opt.sim.runner import MissionRunner
 from rip_opt.world.scenario import RobotSpec, Scenario, load_scenario, validate_scenario
 
@@ -56,7 +56,8 @@ def _failed(name: str, seed: int, status: str, reason: str, wall0: float) -> Mis
     trace = Trace(times=empty, poses=np.zeros((0, 3)), action_index=empty.astype(int), holding=empty.astype(int),
                   object_positions=np.zeros((0, 0, 2)), object_names=(), belief_times=empty,
                   belief_means=np.zeros((0, 0, 2)), belief_covariances=np.zeros((0, 0, 0)))
-    return MissionResult(scenario=name, seed=seed, success=False, status=status, reason=reason, actions=(),
+    return MissionResult(scenario=name, seed=seed, success=False, status=MissionStatus(status), reason=reason,
+                         actions=(),
                          replans=(), fixes=(), min_clearance={}, path_length=0.0, sim_time=0.0,
                          wall_time=time.perf_counter() - wall0, trace=trace)
 

@@ -2,10 +2,62 @@
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from rip_opt.informative.plan import PlanStatus
+from rip_opt.sim.outcome import FailureKind
+
+
+class MissionStatus(str, enum.Enum):
+    """How a mission ended (``MissionResult.status``); a ``str`` so ``status == "success"`` works.
+
+    ``SUCCESS`` requires the automaton to accept the executed word and no collision; ``INFEASIBLE``:
+    the symbolic controller has no plan left (every failure is listed in the reason); ``COLLISION``:
+    the robot or the carried object had negative clearance (``MissionResult.collision`` says where and
+    when); ``TIMEOUT``: the simulated-time limit; ``ABORTED``: the robot ended in a state the symbolic
+    controller cannot know (e.g. it lost its object); ``INVALID_TASK`` / ``INVALID_SCENARIO``: bad
+    input; ``ERROR``: an internal error (logged).
+    """
+
+    SUCCESS = "success"
+    INFEASIBLE = "infeasible"
+    COLLISION = "collision"
+    TIMEOUT = "timeout"
+    ABORTED = "aborted"
+    INVALID_TASK = "invalid_task"
+    INVALID_SCENARIO = "invalid_scenario"
+    ERROR = "error"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class ActionKind(str, enum.Enum):
+    """Kind of an executed action: the symbolic ``grasp``/``release`` and Fix mode's put-down."""
+
+    GRASP = "grasp"
+    RELEASE = "release"
+    DISASSEMBLE = "disassemble"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class ReplanCondition(str, enum.Enum):
+    """Why the informative planner was asked again (paper §VI-B (i)–(iii), plus our own
+    ``UNREACHABLE_WAYPOINT``: the reactive controller made no progress toward ``w(k)``)."""
+
+    UNCERTAINTY = "uncertainty"
+    MEAN_SHIFT = "mean_shift"
+    INVALID_WAYPOINT = "invalid_waypoint"
+    UNREACHABLE_WAYPOINT = "unreachable_waypoint"
+
+    def __str__(self) -> str:
+        return self.value
 
 
 @dataclass(frozen=True)
@@ -18,7 +70,7 @@ class ReplanEvent:
 
     time: float
     object: str
-    condition: str
+    condition: ReplanCondition
     waypoint_index: int
     position: tuple[float, float]
     detail: str
@@ -37,12 +89,53 @@ class FixEvent:
 
 
 @dataclass(frozen=True)
+class Collision:
+    """The first sample with negative clearance: ``body`` (``"robot"`` or the carried object's name)
+    overlapped ``obstacle`` (an obstacle's or object's name, or ``"boundary"``) by ``−clearance`` m at
+    ``time`` with its centre at ``position``."""
+
+    time: float
+    body: str
+    obstacle: str
+    clearance: float
+    position: tuple[float, float]
+
+    def describe(self) -> str:
+        return (f"{self.body} overlaps {self.obstacle} by {-self.clearance:.3f} m at t={self.time:.2f} s, "
+                f"centre ({self.position[0]:.2f}, {self.position[1]:.2f})")
+
+
+@dataclass(frozen=True)
+class WordLetter:
+    """One letter of the executed word: the atoms true when the action at ``action_index`` finished at
+    ``time`` (``{grasp(o)}``, ``{release(o, r)}``, or ``∅`` for a put-down outside every region);
+    ``fix`` marks Fix-mode steps."""
+
+    time: float
+    letter: frozenset[str]
+    action_index: int
+    fix: bool = False
+
+    def __str__(self) -> str:
+        return "{" + ", ".join(sorted(self.letter)) + "}" if self.letter else "∅"
+
+
+@dataclass(frozen=True)
+class BrakeEvent:
+    """The safety filter's answer was refused (failed, non-finite or out of bounds) and the robot braked."""
+
+    time: float
+    position: tuple[float, float]
+    filter_status: str
+
+
+@dataclass(frozen=True)
 class PlanRecord:
     """One call of the informative planner (and its refinement) during a grasp."""
 
     time: float
     object: str
-    status: str
+    status: PlanStatus
     source: str
     n_waypoints: int
     tree_cost: float
@@ -60,7 +153,7 @@ class ActionRecord:
 
     index: int
     atom: str
-    kind: str
+    kind: ActionKind
     object: str
     region: str | None
     start_time: float
@@ -105,7 +198,7 @@ class MissionResult:
     scenario: str
     seed: int
     success: bool
-    status: str
+    status: MissionStatus
     reason: str
     actions: tuple[ActionRecord, ...]
     replans: tuple[ReplanEvent, ...]
@@ -118,10 +211,22 @@ class MissionResult:
     filter_interventions: int = 0
     filter_failures: int = 0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    word: tuple[WordLetter, ...] = ()
+    collision: Collision | None = None
+    brakes: tuple[BrakeEvent, ...] = ()
+    causes: tuple[FailureKind, ...] = ()
 
     def __post_init__(self) -> None:
         # A private copy (a plain dict so results stay picklable for process pools).
         object.__setattr__(self, "min_clearance", dict(self.min_clearance))
+        object.__setattr__(self, "status", MissionStatus(self.status))
+        if self.success and (self.status is not MissionStatus.SUCCESS or self.collision is not None):
+            raise ValueError(f"a {self.status.value} mission cannot be a success")
+
+    @property
+    def letters(self) -> tuple[frozenset[str], ...]:
+        """The executed word's letters in order (Fix steps included)."""
+        return tuple(w.letter for w in self.word)
 
     @property
     def min_clearance_overall(self) -> float:
@@ -138,9 +243,12 @@ class MissionResult:
             f"simulated {self.sim_time:.1f} s in {self.wall_time:.2f} s wall "
             f"({self.sim_time / max(self.wall_time, 1e-9):.0f}x real time), path {self.path_length:.2f} m",
             f"minimum clearance {self.min_clearance_overall:.3f} m"
-            + (f" (to {min(self.min_clearance, key=self.min_clearance.__getitem__)})" if self.min_clearance else ""),
+            + (f" (to {min(self.min_clearance, key=self.min_clearance.__getitem__)})" if self.min_clearance else "")
+            + (f"; COLLISION: {self.collision.describe()}" if self.collision is not None else ""),
+            "word: " + (" ".join(str(w) for w in self.word) if self.word else "(empty)"),
             f"replans: {len(self.replans)}, Fix actions: {sum(1 for a in self.actions if a.fix)}, "
-            f"safety-filter interventions: {self.filter_interventions}, solver failures: {self.filter_failures}",
+            f"safety-filter interventions: {self.filter_interventions}, solver failures: {self.filter_failures}"
+            + (f", brakes: {len(self.brakes)}" if self.brakes else ""),
             "actions:",
         ]
         for a in self.actions:

@@ -1,0 +1,76 @@
+"""Following an informative plan: drive to each waypoint, read the camera, check the replanning conditions.
+
+At waypoint ``w(k)`` (``k = 0`` is the start) the camera's readings are fused into the online belief and
+the paper's conditions (§VI-B) are checked with the offline statistics the plan expected after
+measuring there, ``μ_offline(k+1)`` and ``det Σ_offline(k+1)``:
+
+    (i)   det Σ_i,online > det Σ_i,offline + ε_Σ,   (ii)  ‖μ_i,online − μ_i,offline‖ > ε_μ,
+    (iii) w(k+1) (or the grasp point after the last waypoint) lies in a sensed obstacle,
+
+plus ``unreachable_waypoint`` when the drive to ``w(k)`` fails.  When (i) fires at a spot from which
+the object was expected but not seen at distance ``d``, the planner's camera range for that object is
+shortened to ``d − range_backoff`` (:attr:`FollowingState.range_limit`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from rip_opt.informative import InformativePlan
+from rip_opt.reactive.replanning import check_replanning
+from rip_opt.sim.result import ReplanCondition
+
+if TYPE_CHECKING:
+    from rip_opt.sim.runner import MissionRunner
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    if isinstance(value, np.ndarray):
+        return np.array2string(value, precision=2)
+    return str(value)
+
+
+@dataclass(frozen=True)
+class Followed:
+    """How following a plan ended: ``condition`` (None when every waypoint was visited without a
+    replanning condition firing), its ``detail`` and the waypoint ``index`` it ended at."""
+
+    condition: ReplanCondition | None
+    detail: str
+    index: int
+
+
+def follow_plan(runner: MissionRunner, plan: InformativePlan, obj: int) -> Followed:
+    """Visit the plan's waypoints in order until a replanning condition fires (module docstring)."""
+    waypoints = plan.waypoints
+    tolerance = 3 * runner.scenario.controller.arrive_tolerance
+    k = 0
+    for k in range(waypoints.shape[0]):
+        if k > 0:
+            outcome = runner.drive_routed(waypoints[k], accept_within=tolerance)
+            if not outcome.ok:
+                return Followed(ReplanCondition.UNREACHABLE_WAYPOINT, f"waypoint {k} unreachable: {outcome.reason}",
+                                k)
+        seen = runner.measure()
+        next_point = waypoints[k + 1] if k + 1 < waypoints.shape[0] else plan.grasp_point
+        decision = check_replanning(
+            k, runner.belief, plan.offline_means[k + 1][obj], float(plan.dets[k + 1]),
+            None if next_point is None else np.asarray(next_point),
+            runner.memory.planning_obstacles(), runner.robot.radius, runner.scenario.controller, obj=obj)
+        if obj in seen:
+            # The object was seen: the estimate is fresh, earlier blind spots no longer apply.
+            runner.range_limit.pop(obj, None)
+        if decision.condition == ReplanCondition.UNCERTAINTY and obj not in seen:
+            expected = float(np.linalg.norm(plan.offline_means[k + 1][obj] - runner.pose[:2]))
+            limit = expected - runner.params.range_backoff
+            runner.range_limit[obj] = min(runner.range_limit.get(obj, math.inf), limit)
+        if decision.condition is not None:
+            detail = ", ".join(f"{key}={_fmt(value)}" for key, value in decision.detail.items())
+            return Followed(ReplanCondition(decision.condition), detail, k)
+    return Followed(None, "", k)

@@ -1,0 +1,103 @@
+"""The trace recorder of a mission: sampled poses, belief snapshots and exact clearance bookkeeping.
+
+Every recorded sample (the start pose included) is checked against the true geometry: the robot disk
+``B(x, r)`` and, while an object is held, its disk ``B(c_i, ρ_i)``, against the workspace boundary, every
+true obstacle (known and unknown) and every object not held:
+
+    clearance_∂Ω = ±dist(c, ∂Ω) − R,   clearance_j = sd(c, O_j) − R,   clearance_k = ‖c − c_k‖ − R − ρ_k.
+
+The minimum per obstacle name is kept; the first sample whose clearance is below ``−COLLISION_TOLERANCE``
+is the mission's :class:`~rip_opt.sim.result.Collision` (where and when).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from shapely.geometry.base import BaseGeometry
+
+from rip_opt.belief import Belief
+from rip_opt.sim.result import Collision, Trace
+from rip_opt.world.geometry import disk_clearances
+
+COLLISION_TOLERANCE = 1e-9
+"""Clearances above ``−COLLISION_TOLERANCE`` (m) count as contact, not collision (floating-point rounding)."""
+
+
+class TraceRecorder:
+    """Collects the trace and the clearance table of one run (owned by one runner, not shared)."""
+
+    def __init__(self, object_names: Sequence[str], object_radii: np.ndarray, robot_radius: float,
+                 boundary: BaseGeometry, obstacle_names: Sequence[str],
+                 obstacle_geometries: Sequence[BaseGeometry]) -> None:
+        self.object_names = tuple(object_names)
+        self.radii = np.asarray(object_radii, dtype=float)
+        self.robot_radius = float(robot_radius)
+        self._boundary = boundary
+        self._obstacle_names = list(obstacle_names)
+        self._obstacle_geoms = list(obstacle_geometries)
+        self.min_clearance: dict[str, float] = {}
+        self.collision: Collision | None = None
+        self._t: list[float] = []
+        self._pose: list[np.ndarray] = []
+        self._action: list[int] = []
+        self._hold: list[int] = []
+        self._obj: list[np.ndarray] = []
+        self._belief_t: list[float] = []
+        self._belief_mean: list[np.ndarray] = []
+        self._belief_cov: list[np.ndarray] = []
+        self.planned_paths: list[tuple[float, np.ndarray]] = []
+
+    # ------------------------------------------------------------------ samples
+    def record(self, time: float, pose: np.ndarray, action: int, holding: int | None,
+               object_positions: np.ndarray) -> Collision | None:
+        """Append one sample and check its clearance; returns the collision if this sample is the first."""
+        self._t.append(time)
+        self._pose.append(np.array(pose, dtype=float))
+        self._action.append(action)
+        self._hold.append(-1 if holding is None else holding)
+        self._obj.append(np.array(object_positions, dtype=float))
+        return self._check(time, pose, holding, object_positions)
+
+    def snapshot_belief(self, time: float, belief: Belief) -> None:
+        self._belief_t.append(time)
+        self._belief_mean.append(np.array(belief.mean))
+        self._belief_cov.append(np.array(belief.covariance))
+
+    def planned_path(self, time: float, waypoints: np.ndarray) -> None:
+        self.planned_paths.append((time, np.array(waypoints)))
+
+    # ------------------------------------------------------------------ clearance
+    def _check(self, time: float, pose: np.ndarray, holding: int | None,
+               positions: np.ndarray) -> Collision | None:
+        bodies: list[tuple[str, np.ndarray, float]] = [("robot", np.asarray(pose[:2], dtype=float), self.robot_radius)]
+        if holding is not None:
+            bodies.append((self.object_names[holding], positions[holding], float(self.radii[holding])))
+        first: Collision | None = None
+        for body, center, radius in bodies:
+            wall, per_obstacle = disk_clearances(center, radius, self._boundary, self._obstacle_geoms)
+            values = [("boundary", wall), *zip(self._obstacle_names, (float(v) for v in per_obstacle), strict=True)]
+            for j, name in enumerate(self.object_names):
+                if j == holding:
+                    continue
+                values.append((name, float(np.linalg.norm(positions[j] - center)) - float(self.radii[j]) - radius))
+            for name, value in values:
+                if value < self.min_clearance.get(name, math.inf):
+                    self.min_clearance[name] = float(value)
+                if value < -COLLISION_TOLERANCE and self.collision is None and first is None:
+                    first = Collision(float(time), body, name, float(value),
+                                      (float(center[0]), float(center[1])))
+        if first is not None:
+            self.collision = first
+        return first
+
+    # ------------------------------------------------------------------ the trace
+    def trace(self, sensed_obstacles: tuple[tuple[str, np.ndarray], ...]) -> Trace:
+        return Trace(
+            times=np.array(self._t), poses=np.array(self._pose), action_index=np.array(self._action),
+            holding=np.array(self._hold), object_positions=np.array(self._obj), object_names=self.object_names,
+            belief_times=np.array(self._belief_t), belief_means=np.array(self._belief_mean),
+            belief_covariances=np.array(self._belief_cov), sensed_obstacles=sensed_obstacles,
+            planned_paths=tuple(self.planned_paths))
