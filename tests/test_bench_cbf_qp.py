@@ -16,34 +16,33 @@ sys.path.insert(0, str(BENCHMARKS))
 
 from _report import markdown_table, shifted_geometric_mean  # noqa: E402
 
-EXPECTED_COLUMNS = [
-    "n_barriers", "instance", "method", "solver", "status", "success", "time_median_s", "time_min_s",
-    "repeats", "v", "omega", "slack", "objective", "deviation_vs_clarabel", "bound_violation",
-    "cbf_violation", "iterations",
-]
-
 
 def test_quick_benchmark_writes_csv_and_markdown(tmp_path):
     completed = subprocess.run(
-        [sys.executable, str(BENCHMARKS / "bench_cbf_qp.py"), "--quick", "--out-dir", str(tmp_path)],
-        capture_output=True, text=True, timeout=120, check=False,
+        [sys.executable, str(BENCHMARKS / "bench_cbf_qp.py"), "--quick", "--seeds", "2", "--repeats", "2",
+         "--out-dir", str(tmp_path)],
+        capture_output=True, text=True, timeout=300, check=False,
     )
     assert completed.returncode == 0, completed.stderr
-    with open(tmp_path / "cbf_qp_quick.csv", newline="", encoding="utf-8") as handle:
-        reader = csv.DictReader(handle)
-        assert reader.fieldnames == EXPECTED_COLUMNS
-        rows = list(reader)
+    with open(tmp_path / "sweep_cbf_qp_quick.csv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    assert all(row["status"] == "ok" for row in rows)
     methods = {row["method"] for row in rows}
     assert {"cvxpy-CLARABEL", "fast-CLARABEL", "closed-form"} <= methods
     assert {int(row["n_barriers"]) for row in rows} == {1, 4, 12}
     assert {row["method"] for row in rows if row["n_barriers"] != "1"}.isdisjoint({"closed-form"})
+    reference = {(r["n_barriers"], r["seed"]): r for r in rows if r["method"] == "cvxpy-CLARABEL"}
     for row in rows:
-        if row["method"] in ("fast-CLARABEL", "closed-form") and row["success"] == "1":
+        if row["method"] in ("fast-CLARABEL", "closed-form") and row["success"] == "True":
             # both solve the same QP as the cvxpy-Clarabel reference
-            assert float(row["deviation_vs_clarabel"]) < 1e-6
-        assert float(row["time_median_s"]) > 0
-    markdown = (tmp_path / "cbf_qp_quick.md").read_text(encoding="utf-8")
-    for needle in ("cvxpy", "clarabel", "date", "machine", "fast-CLARABEL", "sgm ratio"):
+            ref = reference[(row["n_barriers"], row["seed"])]
+            assert abs(float(row["v"]) - float(ref["v"])) < 1e-6
+            assert abs(float(row["omega"]) - float(ref["omega"])) < 1e-6
+        if row["success"] == "True":
+            assert float(row["bound_violation"]) < 1e-6
+        assert float(row["wall_solve_median_s"]) > 0
+    markdown = (tmp_path / "sweep_cbf_qp_quick.md").read_text(encoding="utf-8")
+    for needle in ("cvxpy", "clarabel", "date", "machine", "fast-CLARABEL", "sgm ratio", "Fast path median"):
         assert needle in markdown
 
 

@@ -44,10 +44,12 @@ def _bench(tmp_path: Path, suite: str, *extra: str) -> tuple[list[dict[str, str]
 def test_ltl_suite_rows_match_direct_translation_and_resume(tmp_path: Path, capsys) -> None:
     rows, markdown = _bench(tmp_path, "ltl")
     assert rows and all(r["status"] == "ok" for r in rows)
-    for row in rows:
+    table = {(line[0], line[1]): line for line in _table(markdown, "instance")}
+    for row in (r for r in rows if r["kind"] == "ltl"):
         automaton = translate(row["formula"])
         assert (int(row["states"]), int(row["edges"])) == (automaton.n_states, automaton.n_edges)
-        assert f"| {row['config_id']} | {row['states']} | {row['edges']} |" in markdown
+        assert table[(row["config_id"], "translate")][3:5] == [row["states"], row["edges"]]
+    assert {k for k, m in table if m == "controller_first_plan"} == {f"pick-and-place-{k}" for k in range(1, 5)}
     capsys.readouterr()
     assert main(["bench", "ltl", "--quick", "--out", str(tmp_path), "--no-progress"]) == 0
     assert f"{len(rows)} ({len(rows)} resumed from the CSV, 0 failed now)" in capsys.readouterr().out
@@ -82,14 +84,22 @@ def test_cbf_qp_suite_reports_qpbenchmark_statistics(tmp_path: Path) -> None:
 
 def test_refine_and_planner_suites_write_one_row_per_trial(tmp_path: Path) -> None:
     rows, markdown = _bench(tmp_path, "refine")
-    assert len(rows) == 2 * 2 * 2  # tolerances × warm/cold × seeds
-    assert {r["config_id"].split("/")[1] for r in rows} == {"mumps"}
+    grid = [r for r in rows if r["config_id"].count("/") == 3]
+    assert len(rows) == (2 + 2 * 2) * 3  # (default at F10, F20 + tolerances × warm/cold) × seeds
+    assert len(grid) == 2 * 2 * 3 and {r["config_id"].split("/")[1] for r in grid} == {"mumps"}
     for line in _table(markdown, "horizon"):
-        mine = [r for r in rows if r["config_id"] == f"{line[0]}/{line[1]}"]
+        mine = [r for r in grid if r["config_id"] == f"{line[0]}/{line[1]}" and r["tree_status"] == "success"]
         ok = np.mean([r["ipopt_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") for r in mine])
         assert line[3] == f"{100 * ok:.0f} %"
-    rows, _ = _bench(tmp_path, "planner")
-    assert len(rows) == 3 * 2 and all(r["status"] == "ok" for r in rows)
+    rows, markdown = _bench(tmp_path, "planner")
+    assert len(rows) == 2 * 3 + 2 * 2 + 9 and all(r["status"] == "ok" for r in rows)
+    # the tree never beats the brute-force optimum over the same inputs
+    assert all(float(r["cost_ratio"]) >= 1.0 - 1e-9 for r in rows if r["kind"] == "planner_gap")
+    anytime = [r for r in rows if r["config_id"] == "front/iterations=1000"]
+    for r in anytime:  # the anytime curve never rises, and ends at the plan's cost
+        curve = [float(r[f"cost_at_{c}"]) for c in (50, 100, 200, 500, 1000)]
+        assert curve == sorted(curve, reverse=True) and curve[-1] == pytest.approx(float(r["cost"]))
+    assert "## Gap to the brute-force optimum" in markdown
 
 
 def test_missions_benchmark_script_quick(tmp_path: Path) -> None:

@@ -1,8 +1,9 @@
-"""The refinement benchmark runs in --quick mode and writes a consistent CSV and markdown table."""
+"""The refinement benchmark script runs in --quick mode and writes a consistent CSV and markdown report."""
 
 from __future__ import annotations
 
 import csv
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -12,25 +13,34 @@ BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 def test_quick_refine_benchmark_writes_csv_and_markdown(tmp_path: Path) -> None:
     completed = subprocess.run(
-        [sys.executable, str(BENCHMARKS / "bench_refine.py"), "--quick", "--out-dir", str(tmp_path)],
-        capture_output=True, text=True, timeout=120, check=False,
+        [sys.executable, str(BENCHMARKS / "bench_refine.py"), "--quick", "--ablation", "--out-dir", str(tmp_path)],
+        capture_output=True, text=True, timeout=300, check=False,
     )
     assert completed.returncode == 0, completed.stderr
-    with open(tmp_path / "refine_quick.csv", newline="", encoding="utf-8") as handle:
+    with open(tmp_path / "sweep_refine_quick.csv", newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
-    assert {row["method"] for row in rows} == {"tree", "returned"}
-    assert {int(row["horizon_nominal"]) for row in rows} == {10, 20}
-    by_key: dict[tuple[str, str], dict[str, dict[str, str]]] = {}
+    assert all(row["status"] == "ok" for row in rows)
+    groups = {row["config_id"].split("/", 1)[1] for row in rows}
+    assert {"default", "first_start"} <= groups
+    assert {row["config_id"].split("/")[0] for row in rows if row["config_id"].endswith("/default")} == {"F10", "F20"}
     for row in rows:
-        by_key.setdefault((row["horizon_nominal"], row["seed"]), {})[row["method"]] = row
-    for pair in by_key.values():
-        tree, returned = pair["tree"], pair["returned"]
+        tree, returned = float(row["tree_cost"]), float(row["returned_cost"])
         # the plan refine returns is never worse than the tree's on the exact paper cost
-        assert float(returned["cost"]) <= float(tree["cost"])
-        if returned["outcome"] == "accepted":
-            assert float(returned["final_det"]) <= 1e-3
-            assert int(returned["horizon"]) <= int(tree["horizon"])
+        assert returned <= tree
+        if row["outcome"] == "accepted":
+            assert float(row["returned_final_det"]) <= 1e-3
+            assert int(row["returned_horizon"]) <= int(row["tree_horizon"])
+            # no path of moves <= step reaches the sensing range before the straight-run bound
+            assert int(row["returned_horizon"]) >= int(row["steps_bound"])
         else:
-            assert returned["cost"] == tree["cost"]
-    text = (tmp_path / "refine_quick.md").read_text(encoding="utf-8")
-    assert "| F nominal |" in text and "casadi" in text and "target" in text
+            assert returned == tree
+    # the first start alone never beats the default (which also tries the second start)
+    default = {(r["config_id"].split("/")[0], r["seed"]): r for r in rows if r["config_id"].endswith("/default")}
+    for r in (r for r in rows if r["config_id"].endswith("/first_start")):
+        assert float(default[(r["config_id"].split("/")[0], r["seed"])]["returned_cost"]) <= float(r["returned_cost"])
+    text = (tmp_path / "sweep_refine_quick.md").read_text(encoding="utf-8")
+    assert "| F nominal |" in text and "casadi" in text and "target" in text and "second start off" in text
+    # the pooled median reduction of the report, recomputed from the CSV
+    ok = [r for r in default.values() if r["tree_status"] == "success"]
+    pooled = statistics.median(1 - float(r["returned_cost"]) / float(r["tree_cost"]) for r in ok)
+    assert f"All horizons: median reduction {100 * pooled:.1f} %" in text

@@ -29,9 +29,9 @@ def test_bench_planner_quick(tmp_path: Path) -> None:
     import bench_planner
 
     assert bench_planner.main(["--quick", "--out", str(tmp_path)]) == 0
-    with open(tmp_path / "bench_planner.csv", encoding="utf-8") as handle:
+    with open(tmp_path / "sweep_planner_quick.csv", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
-    assert {r["benchmark"] for r in rows} >= {"first_feasible", "anytime", "gap", "scaling"}
-    gaps = [float(r["value"]) for r in rows if r["benchmark"] == "gap" and r["metric"] == "cost_ratio"]
+    assert {r["config_id"].split("/")[0] for r in rows} >= {"front", "gap", "scaling"}
+    gaps = [float(r["cost_ratio"]) for r in rows if r["kind"] == "planner_gap"]
     assert gaps and min(gaps) >= 1.0 - 1e-9
-    assert "machine" in (tmp_path / "bench_planner.md").read_text()
+    assert "machine" in (tmp_path / "sweep_planner_quick.md").read_text()

@@ -14,14 +14,14 @@ def test_bench_ltl_quick(tmp_path: Path) -> None:
     import bench_ltl
 
     status = bench_ltl.main(["--quick", "--repeats", "1", "--out", str(tmp_path)])
-    with open(tmp_path / "bench_ltl.csv", encoding="utf-8") as handle:
+    with open(tmp_path / "sweep_ltl_quick.csv", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
-    translate_rows = {r["instance"]: r for r in rows if r["method"] == "translate"}
+    translate_rows = {r["config_id"]: r for r in rows if r["method"] == "translate"}
     assert {"sequencing-4", "coverage-3", "recurrence-3", "pick-and-place-4", "patrolling-3"} <= set(translate_rows)
-    for row in translate_rows.values():
-        if row["ltl2ba_states"]:
-            assert int(row["states"]) <= int(row["ltl2ba_states"]), row
+    for name, row in translate_rows.items():
+        if name in bench_ltl.study.LTL2BA_STATES:
+            assert int(row["states"]) <= bench_ltl.study.LTL2BA_STATES[name], row
     assert int(translate_rows["pick-and-place-3"]["states"]) <= 40
     assert any(r["method"] == "controller_first_plan" for r in rows)
-    assert "machine" in (tmp_path / "bench_ltl.md").read_text()
+    assert "machine" in (tmp_path / "sweep_ltl_quick.md").read_text()
     assert status == 0

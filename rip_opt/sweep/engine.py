@@ -5,101 +5,43 @@ inputs (a :class:`TrialConfig` — kind, config id and JSON parameters — and a
 output is picklable primitive values.  Every solver a trial needs (CasADi, IPOPT, cvxpy) is built
 inside the trial, hence inside the worker process that runs it; nothing is shared between processes.
 
-:func:`run_sweep` runs the Cartesian product ``configs × seeds``, skips the trials whose
-``(kind, config_id, seed)`` row is already in the output CSV (resume) unless ``rerun``, and appends
-one row per trial as results arrive, in the order of the product, so serial, ``jobs=N`` and Dask runs
-write the same file.  A trial that raises becomes a row with ``status = "failed"`` and the exception
-text in ``error``; the sweep goes on.  Row columns: ``kind, config_id, seed, status, error``, the
-trial's deterministic values, then its timings prefixed ``wall_`` (the only columns that may differ
-between runs with the same seeds).
+:func:`run_sweep` runs the Cartesian product ``configs × seeds`` (:func:`run_trials` an explicit
+list), skips the trials whose ``(kind, config_id, seed)`` row is already in the output CSV (resume)
+unless ``rerun``, and appends one row per trial as results arrive, in the order of the list, so
+serial, ``jobs=N`` and Dask runs write the same file.  A trial that raises becomes a row with
+``status = "failed"`` and the exception text in ``error``; the sweep goes on.  Row columns:
+``kind, config_id, seed, status, error``, the trial's deterministic values, then its timings
+prefixed ``wall_`` (the only columns that may differ between runs with the same seeds).
+
+The trial kinds are those of the studies (:data:`rip_opt.sweep.studies.TRIAL_KINDS`); the value
+types are in :mod:`rip_opt.sweep.trial`.  Imports point one way: ``engine → studies → trial``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import logging
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rip_opt.sweep.errors import SweepError
-from rip_opt.sweep.results_file import ResultFile, RowKey
+from rip_opt.sweep.results_file import ResultFile
+from rip_opt.sweep.studies import TRIAL_KINDS
+from rip_opt.sweep.trial import (
+    TIMING_PREFIX,
+    Measured,
+    Scalar,
+    TrialConfig,
+    TrialFunction,
+    TrialResult,
+    TrialStatus,
+)
 
 logger = logging.getLogger(__name__)
-
-Scalar = bool | int | float | str
-TIMING_PREFIX = "wall_"
-"""Prefix of the timing columns (excluded from determinism comparisons)."""
-STATUS_OK = "ok"
-STATUS_FAILED = "failed"
-
-
-@dataclass(frozen=True)
-class TrialConfig:
-    """What to run: trial ``kind``, a ``config_id`` naming this setting, parameters as sorted JSON."""
-
-    kind: str
-    config_id: str
-    params_json: str = "{}"
-
-    @classmethod
-    def of(cls, kind: str, config_id: str, **params: Any) -> TrialConfig:
-        """A config from keyword parameters (they must be JSON values: numbers, strings, lists, dicts)."""
-        try:
-            text = json.dumps(params, sort_keys=True, allow_nan=False)
-        except (TypeError, ValueError) as exc:
-            raise SweepError(f"parameters of {kind}/{config_id} must be finite JSON values: {exc}") from exc
-        return cls(kind=str(kind), config_id=str(config_id), params_json=text)
-
-    @property
-    def params(self) -> dict[str, Any]:
-        """The parameters as a fresh dict."""
-        value = json.loads(self.params_json)
-        if not isinstance(value, dict):
-            raise SweepError(f"params_json of {self.kind}/{self.config_id} must encode an object")
-        return value
-
-
-@dataclass(frozen=True)
-class Measured:
-    """What a trial function returns: deterministic ``values`` and wall-clock ``timings`` (s)."""
-
-    values: Mapping[str, Scalar]
-    timings: Mapping[str, float] = dataclasses.field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class TrialResult:
-    """One trial's outcome (only primitive fields, so it pickles across processes)."""
-
-    kind: str
-    config_id: str
-    seed: int
-    status: str
-    error: str
-    values: tuple[tuple[str, Scalar], ...]
-    timings: tuple[tuple[str, float], ...]
-
-    @property
-    def key(self) -> RowKey:
-        return self.kind, self.config_id, self.seed
-
-    @property
-    def ok(self) -> bool:
-        return self.status == STATUS_OK
-
-    def row(self) -> dict[str, Scalar]:
-        """The CSV row: key, status, error, values, then ``wall_*`` timings."""
-        row: dict[str, Scalar] = {"kind": self.kind, "config_id": self.config_id, "seed": self.seed,
-                                  "status": self.status, "error": self.error}
-        row.update(self.values)
-        row.update({TIMING_PREFIX + name: value for name, value in self.timings})
-        return row
 
 
 @dataclass(frozen=True)
@@ -112,9 +54,6 @@ class SweepSummary:
     ran: int
     failed: int
     wall_time: float
-
-
-TrialFunction = Callable[[Mapping[str, Any], int], Measured]
 
 
 def _check_scalar(name: str, value: Any) -> Scalar:
@@ -133,8 +72,6 @@ def _check_scalar(name: str, value: Any) -> Scalar:
 
 def run_trial(config: TrialConfig, seed: int) -> TrialResult:
     """Run one trial in this process; an exception becomes a failed result with its text."""
-    from rip_opt.sweep.trials import TRIAL_KINDS
-
     function = TRIAL_KINDS.get(config.kind)
     try:
         if function is None:
@@ -146,18 +83,8 @@ def run_trial(config: TrialConfig, seed: int) -> TrialResult:
         text = f"{type(exc).__name__}: {exc}"
         logger.warning("trial %s/%s seed %d failed: %s", config.kind, config.config_id, seed, text)
         logger.debug("%s", traceback.format_exc())
-        return TrialResult(config.kind, config.config_id, int(seed), STATUS_FAILED, text, (), ())
-    return TrialResult(config.kind, config.config_id, int(seed), STATUS_OK, "", values, timings)
-
-
-def _trials(configs: Sequence[TrialConfig], seeds: Iterable[int]) -> list[tuple[TrialConfig, int]]:
-    seed_list = [int(s) for s in seeds]
-    if len(set(seed_list)) != len(seed_list):
-        raise SweepError("seeds must be distinct")
-    ids = [(c.kind, c.config_id) for c in configs]
-    if len(set(ids)) != len(ids):
-        raise SweepError("every config needs a distinct (kind, config_id)")
-    return [(c, s) for c in configs for s in seed_list]
+        return TrialResult(config.kind, config.config_id, int(seed), TrialStatus.FAILED, text, (), ())
+    return TrialResult(config.kind, config.config_id, int(seed), TrialStatus.OK, "", values, timings)
 
 
 def _results(pending: list[tuple[TrialConfig, int]], jobs: int, dask_address: str | None,
@@ -189,24 +116,46 @@ def _results(pending: list[tuple[TrialConfig, int]], jobs: int, dask_address: st
 def run_sweep(configs: Sequence[TrialConfig], seeds: Iterable[int], out_csv: Path | str, *, jobs: int = 1,
               dask_address: str | None = None, rerun: bool = False, progress: bool = True,
               connect_timeout: float = 20.0) -> SweepSummary:
-    """Run every ``(config, seed)`` trial not yet in ``out_csv`` and append its row (module docstring).
+    """Run every ``(config, seed)`` trial of ``configs × seeds`` not yet in ``out_csv`` (module docstring).
 
     ``jobs`` worker processes (joblib; 1 = in this process, −1 = all cores); ``dask_address`` (e.g.
     ``"tcp://10.0.0.5:8786"``) runs the trials on that Dask cluster instead; ``rerun`` replaces
     existing rows of these trials instead of skipping them; ``connect_timeout`` (s) bounds the wait
     for the Dask scheduler.
     """
+    seed_list = [int(s) for s in seeds]
+    if len(set(seed_list)) != len(seed_list):
+        raise SweepError("seeds must be distinct")
+    ids = [(c.kind, c.config_id) for c in configs]
+    if len(set(ids)) != len(ids):
+        raise SweepError("every config needs a distinct (kind, config_id)")
+    return run_trials([(c, s) for c in configs for s in seed_list], out_csv, jobs=jobs, dask_address=dask_address,
+                      rerun=rerun, progress=progress, connect_timeout=connect_timeout)
+
+
+def run_trials(trials: Sequence[tuple[TrialConfig, int]], out_csv: Path | str, *, jobs: int = 1,
+               dask_address: str | None = None, rerun: bool = False, progress: bool = True,
+               connect_timeout: float = 20.0) -> SweepSummary:
+    """Like :func:`run_sweep` for an explicit list of ``(config, seed)`` trials (rows in this order).
+
+    Distinct configs must have distinct ``(kind, config_id)``; a trial ``(kind, config_id, seed)``
+    may appear only once.
+    """
     started = time.perf_counter()
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs == 0 or jobs < -1:
         raise SweepError(f"jobs must be a positive integer or -1 (all cores), got {jobs!r}")
-    from rip_opt.sweep.trials import TRIAL_KINDS
-
-    unknown = sorted({c.kind for c in configs} - set(TRIAL_KINDS))
+    unknown = sorted({c.kind for c, _ in trials} - set(TRIAL_KINDS))
     if unknown:
         raise SweepError(f"unknown trial kind(s) {unknown}; known: {sorted(TRIAL_KINDS)}")
-    trials = _trials(configs, seeds)
-    out = ResultFile(Path(out_csv))
+    trials = [(c, int(s)) for c, s in trials]
+    by_id: dict[tuple[str, str], TrialConfig] = {}
+    for config, _ in trials:
+        if by_id.setdefault((config.kind, config.config_id), config) != config:
+            raise SweepError(f"two different configs share the id {config.kind}/{config.config_id}")
     wanted = {(c.kind, c.config_id, s) for c, s in trials}
+    if len(wanted) != len(trials):
+        raise SweepError("a (kind, config_id, seed) trial is listed twice")
+    out = ResultFile(Path(out_csv))
     if rerun:
         out.drop(wanted)
     done = out.keys() & wanted
@@ -229,3 +178,7 @@ def deterministic_columns(row: Mapping[str, Any]) -> dict[str, Any]:
     """The row without its ``wall_*`` timing columns (what must repeat for the same seeds)."""
     return {k: v for k, v in row.items() if not k.startswith(TIMING_PREFIX)}
 
+
+
+__all__ = ["Measured", "Scalar", "SweepSummary", "TrialConfig", "TrialFunction", "TrialResult", "TrialStatus",
+           "deterministic_columns", "run_sweep", "run_trial", "run_trials"]

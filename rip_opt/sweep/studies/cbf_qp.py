@@ -1,0 +1,159 @@
+"""CBF-QP safety filter solvers (DESIGN §7, §11): ``rip-opt bench cbf-qp``, benchmarks/bench_cbf_qp.py.
+
+Seeded random filter problems (:mod:`rip_opt.sweep.cbf_instances`; 1, 4 and 12 barriers in a
+12-slot filter, heading random, nominal input mostly forward, obstacles mostly ahead) are solved by
+
+- ``cvxpy-<SOLVER>``: ``CbfQpFilter(spec, solver).solve`` for every installed cvxpy solver that
+  accepts the QP (Clarabel with the module's tight tolerances, the others with cvxpy's defaults);
+- ``fast-CLARABEL``: ``CbfQpFastPath.solve`` (Clarabel called directly, no cvxpy at solve time);
+- ``closed-form``: ``solve_single_barrier_closed_form`` on the one-barrier problems where no input
+  bound binds (its statistics are over those problems only).
+
+One trial (kind ``cbf_qp``) = one problem (seed) × one method: ``repeats`` timed calls after a
+warm-up call on another problem (the first cvxpy solve canonicalises); its time is their median.
+Per method and barrier count the report gives the success rate (status optimal or
+optimal_inaccurate), the median time, the shifted geometric mean of time (shift 1e-4 s, failures
+charged ``fail_time``) with its ratio to the best method of the same barrier count (qpbenchmark's
+summary), and the largest deviation ``max |u − u_clarabel|`` from the cvxpy-Clarabel input.
+Target: fast path median ≤ 0.25 ms per solve.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from rip_opt.sweep.errors import SweepError
+from rip_opt.sweep.report import as_bool, as_float, markdown_table
+from rip_opt.sweep.studies._base import (
+    Row,
+    Study,
+    StudyOption,
+    StudyPlan,
+    StudyReport,
+    StudySettings,
+    median,
+    median_time,
+    ok_rows,
+    solver_table,
+    take,
+    verdict,
+)
+from rip_opt.sweep.trial import Measured, TrialConfig
+
+SHIFT_S = 1e-4
+FAIL_TIME_S = 1.0
+REFERENCE_METHOD = "cvxpy-CLARABEL"
+FAST_METHOD = "fast-CLARABEL"
+CLOSED_METHOD = "closed-form"
+TARGET_FAST_MEDIAN_S = 0.25e-3
+
+
+def cbf_qp_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """One seeded filter problem solved by one method (module docstring)."""
+    from rip_opt.formulations import cbf_qp as cq
+    from rip_opt.sweep.cbf_instances import cbf_instance, cbf_spec
+
+    p = take(params, {"method", "n_barriers", "repeats"}, "cbf_qp")
+    method, k = str(p["method"]), int(p["n_barriers"])
+    spec = cbf_spec(max(k, 1))
+    inst = cbf_instance(k, seed)
+    warm = cbf_instance(k, seed + 1_000_003)
+    solve: Callable[..., Any]
+    if method == FAST_METHOD:
+        solve = cq.CbfQpFastPath(spec).solve
+    elif method == CLOSED_METHOD:
+        if k != 1:
+            raise SweepError("closed-form needs n_barriers = 1")
+        solve = lambda *a: cq.solve_single_barrier_closed_form(spec, *a)  # noqa: E731
+    elif method.startswith("cvxpy-"):
+        name = method.removeprefix("cvxpy-")
+        options: dict[str, Any] = {"output_flag": False} if name == "HIGHS" else {}
+        solve = cq.CbfQpFilter(spec, solver=name, solver_options=options).solve
+    else:
+        raise SweepError(f"unknown CBF-QP method {method!r}; use cvxpy-<SOLVER>, fast-CLARABEL or closed-form")
+    solve(warm.u_nom, warm.psi, warm.h, warm.grad_h)  # canonicalisation / first call kept out of the timing
+    result, med, fastest = median_time(lambda: solve(inst.u_nom, inst.psi, inst.h, inst.grad_h),
+                                       int(p.get("repeats", 3)))
+    rows = cq.assemble_rows(spec, inst.u_nom, inst.psi, inst.h, inst.grad_h)
+    shortfall = rows.b[: rows.n_used] - rows.A[: rows.n_used] @ result.u
+    implied = float(max(0.0, shortfall.max())) if rows.n_used else 0.0
+    deviation = result.u - rows.u_nom
+    objective = float(deviation @ (spec.weights * deviation) + spec.slack_penalty * implied)
+    return Measured(values={"method": method, "n_barriers": k, "solver": str(result.solver),
+                            "solve_status": str(result.status), "success": bool(result.ok),
+                            "v": float(result.u[0]), "omega": float(result.u[1]), "slack": float(result.slack),
+                            "objective": objective if result.ok else math.nan,
+                            "cbf_violation": max(0.0, implied - float(result.slack)),
+                            "bound_violation": float(max(0.0, np.max(np.abs(result.u) - spec.input_bounds))),
+                            "iterations": int(result.iterations)},
+                    timings={"solve_median_s": med, "solve_min_s": fastest})
+
+
+def plan(settings: StudySettings) -> StudyPlan:
+    """Every capable cvxpy solver and the fast path at each barrier count, the closed form at one."""
+    from rip_opt.formulations.cbf_qp import qp_capable_solvers
+    from rip_opt.sweep.cbf_instances import cbf_spec
+
+    counts = settings.int_list("barriers", (1, 4, 12))
+    methods = [f"cvxpy-{name}" for name in qp_capable_solvers(cbf_spec(max(counts)))] + [FAST_METHOD]
+    repeats = int(settings.option("repeats", 3 if settings.quick else 7))
+    if repeats < 1:
+        raise SweepError(f"--repeats must be >= 1, got {repeats}")
+    configs = [TrialConfig.of("cbf_qp", f"{m}/k{k}", method=m, n_barriers=k, repeats=repeats)
+               for k in counts for m in methods]
+    if 1 in counts:
+        configs.append(TrialConfig.of("cbf_qp", f"{CLOSED_METHOD}/k1", method=CLOSED_METHOD, n_barriers=1,
+                                      repeats=repeats))
+    seeds = settings.seed_range(3, 100)
+    return StudyPlan.product(configs, seeds, f"{len(seeds)} problems per barrier count, median of {repeats} "
+                             "calls each.")
+
+
+def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
+    """Solver table per barrier count, deviation from cvxpy-Clarabel, the fast-path target."""
+    fail_time = float(settings.option("fail_time", FAIL_TIME_S))
+    ok = ok_rows(rows)
+    reference = {(r["n_barriers"], r["seed"]): r for r in ok if r["method"] == REFERENCE_METHOD}
+    groups: dict[str, dict[str, list[tuple[bool, float]]]] = {}
+    deviation: dict[tuple[str, str], float] = {}
+    for r in ok:
+        if r["method"] == CLOSED_METHOD and r["solve_status"] == "not_applicable":
+            continue
+        key = f"{r['n_barriers']} barriers"
+        groups.setdefault(key, {}).setdefault(r["method"], []).append(
+            (as_bool(r["success"]), as_float(r["wall_solve_median_s"])))
+        ref = reference.get((r["n_barriers"], r["seed"]))
+        if ref is not None and as_bool(r["success"]) and as_bool(ref["success"]):
+            d = max(abs(as_float(r["v"]) - as_float(ref["v"])), abs(as_float(r["omega"]) - as_float(ref["omega"])))
+            deviation[(key, r["method"])] = max(deviation.get((key, r["method"]), 0.0), d)
+    table: list[list[object]] = []
+    for group, method, n, success, med, sgm, ratio in solver_table(groups, SHIFT_S, fail_time):
+        table.append([group, method, n, success, float(med) * 1e6, float(sgm) * 1e6, ratio,  # type: ignore[arg-type]
+                      deviation.get((str(group), str(method)), math.nan)])
+    blocks = [f"Shifted geometric mean with shift {SHIFT_S:g} s, failures charged {fail_time:g} s; ratio = sgm / "
+              "best sgm of the same barrier count. Success = status optimal or optimal_inaccurate. closed-form: "
+              "one-barrier problems where no input bound binds only.",
+              markdown_table(["group", "method", "n", "success", "median (µs)", "sgm (µs)", "sgm ratio",
+                              "max |u − u_clarabel|"], table)]
+    fast = median(as_float(r["wall_solve_median_s"]) for r in ok if r["method"] == FAST_METHOD)
+    ref_median = median(as_float(r["wall_solve_median_s"]) for r in ok if r["method"] == REFERENCE_METHOD)
+    met = None
+    if not math.isnan(fast):
+        met = fast <= TARGET_FAST_MEDIAN_S
+        blocks.append(f"Fast path median over all problems: {fast * 1e6:.1f} µs (target ≤ "
+                      f"{TARGET_FAST_MEDIAN_S * 1e6:.0f} µs: {verdict(met)}); cvxpy-Clarabel median "
+                      f"{ref_median * 1e6:.1f} µs, ratio {ref_median / fast:.1f}×.")
+    return StudyReport(tuple(blocks), met)
+
+
+STUDY = Study(
+    name="cbf-qp", title="CBF-QP safety filter solvers", kinds={"cbf_qp": cbf_qp_trial}, plan=plan, report=report,
+    packages=("numpy", "scipy", "casadi", "cvxpy", "clarabel", "osqp", "scs", "ecos", "proxsuite", "highspy"),
+    options=(StudyOption("barriers", str, "comma-separated barrier counts (default 1,4,12)"),
+             StudyOption("repeats", int, "timed calls per problem and method (default 3 quick, 7 full)"),
+             StudyOption("fail_time", float, "seconds charged to a failed solve in the shifted geometric mean")),
+)

@@ -1,0 +1,166 @@
+"""LTL → Büchi translation and the symbolic controller's first plan: ``rip-opt bench ltl``, benchmarks/bench_ltl.py.
+
+Families: sequencing-n ``F(a1 & F(a2 & … F an))`` (n = 2..6), coverage-n ``F a1 & … & F an``,
+recurrence-n ``GF a1 & … & GF an``, pick-and-place-k ``∧_i F(grasp(mi) & F release(mi, li))``
+(k = 1..4, action atoms, also planned by the SymbolicController: kind ``ltl_controller``) and
+sequenced patrolling ``GF(a & F(b & F c))``.
+
+One ``ltl`` trial translates one formula ``repeats`` times (median time) and checks the acceptance
+of a lasso of random letters drawn from the seed (prefix ≤ 3, cycle ≤ 3).  The report gives per
+instance the Büchi states and edges, the ltl2ba 1.3 state count where DESIGN §4 lists one and the
+ratio, the median translation time and its ratio to the previous instance of the family, and the
+controller construction time (translation + product + first plan) over the translation time.
+Targets: pick-and-place-3 in ≤ 0.2 s with ≤ 40 states (ltl2ba), pick-and-place-4 in ≤ 2 s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from rip_opt.sweep.errors import SweepError
+from rip_opt.sweep.report import as_bool, as_float, markdown_table
+from rip_opt.sweep.studies._base import (
+    Row,
+    Study,
+    StudyOption,
+    StudyPlan,
+    StudyReport,
+    StudySettings,
+    median,
+    median_time,
+    ok_rows,
+    take,
+)
+from rip_opt.sweep.trial import Measured, TrialConfig
+
+LTL2BA_STATES = {
+    "sequencing-2": 3, "sequencing-3": 4, "recurrence-2": 3, "coverage-3": 8, "pick-and-place-2": 12,
+    "pick-and-place-3": 40, "pick-and-place-4": 132, "patrolling-3": 9,
+}
+"""Büchi state counts of ltl2ba 1.3 (DESIGN §4)."""
+TARGET_SECONDS = {"pick-and-place-3": 0.2, "pick-and-place-4": 2.0}
+PATROLLING = "GF(a & F(b & F c))"
+
+
+def ltl_formula(family: str, size: int) -> str:
+    """The benchmark formula families: sequencing, coverage, recurrence, pick-and-place, patrolling (size 3)."""
+    if family == "sequencing":
+        text = f"a{size}"
+        for i in range(size - 1, 0, -1):
+            text = f"a{i} & F({text})"
+        return f"F({text})"
+    if family == "coverage":
+        return " & ".join(f"F a{i}" for i in range(1, size + 1))
+    if family == "recurrence":
+        return " & ".join(f"GF a{i}" for i in range(1, size + 1))
+    if family == "pick-and-place":
+        return " & ".join(f"F(grasp(m{i}) & F release(m{i}, l{i}))" for i in range(1, size + 1))
+    if family == "patrolling" and size == 3:
+        return PATROLLING
+    raise SweepError(f"unknown LTL family {family!r} (size {size}); use sequencing, coverage, recurrence, "
+                     "pick-and-place or patrolling (size 3)")
+
+
+def ltl_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """Translate the formula; check acceptance of a lasso of random letters (prefix ≤ 3, cycle ≤ 3)."""
+    from rip_opt.symbolic import translate
+
+    p = take(params, {"formula", "family", "size", "repeats"}, "ltl")
+    formula = p.get("formula") or ltl_formula(str(p.get("family", "")), int(p.get("size", 0)))
+    automaton, med, _ = median_time(lambda: translate(formula), int(p.get("repeats", 1)))
+    rng = np.random.default_rng(seed)
+    atoms = sorted(automaton.atoms)
+
+    def letter() -> frozenset[str]:
+        return frozenset(a for a in atoms if rng.random() < 0.5)
+
+    prefix = [letter() for _ in range(int(rng.integers(0, 4)))]
+    cycle = [letter() for _ in range(int(rng.integers(1, 4)))]
+    return Measured(values={"formula": formula, "method": "translate", "states": automaton.n_states,
+                            "edges": automaton.n_edges,
+                            "lasso": " ".join("{" + ",".join(sorted(x)) + "}" for x in prefix) + " | "
+                            + " ".join("{" + ",".join(sorted(x)) + "}" for x in cycle),
+                            "lasso_accepted": bool(automaton.accepts(prefix, cycle))},
+                    timings={"translate_s": med})
+
+
+def controller_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """Build the SymbolicController of pick-and-place-``size`` (translation, product, first plan)."""
+    from rip_opt.symbolic import SymbolicController
+
+    p = take(params, {"size", "repeats"}, "ltl_controller")
+    size = int(p["size"])
+    formula = ltl_formula("pick-and-place", size)
+    objects = [f"m{i}" for i in range(1, size + 1)]
+    regions = [f"l{i}" for i in range(1, size + 1)]
+    controller, med, _ = median_time(lambda: SymbolicController(formula, objects, regions), int(p.get("repeats", 1)))
+    return Measured(values={"formula": formula, "method": "controller_first_plan",
+                            "plan_actions": len(controller.plan().prefix)},
+                    timings={"controller_s": med})
+
+
+def _instances(quick: bool) -> list[tuple[str, int]]:
+    top = 4 if quick else 6
+    return ([("sequencing", n) for n in range(2, top + 1)] + [("coverage", n) for n in range(2, top)]
+            + [("recurrence", n) for n in range(2, top)] + [("pick-and-place", k) for k in range(1, 5)]
+            + [("patrolling", 3)])
+
+
+def plan(settings: StudySettings) -> StudyPlan:
+    """Every instance of every family; the controller for each pick-and-place size."""
+    repeats = int(settings.option("repeats", 3 if settings.quick else 9))
+    if repeats < 1:
+        raise SweepError(f"--repeats must be >= 1, got {repeats}")
+    configs = [TrialConfig.of("ltl", f"{family}-{n}", family=family, size=n, repeats=repeats)
+               for family, n in _instances(settings.quick)]
+    configs += [TrialConfig.of("ltl_controller", f"pick-and-place-{k}", size=k, repeats=repeats) for k in range(1, 5)]
+    return StudyPlan.product(configs, settings.seed_range(1, 5), f"Median of {repeats} repeats; each seed also "
+                             "checks acceptance of one random lasso.")
+
+
+def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
+    """States, edges, ltl2ba comparison, times and their ratios, targets."""
+    ok = ok_rows(rows)
+    table: list[list[object]] = []
+    previous: dict[str, float] = {}
+    translate_time: dict[str, float] = {}
+    met = True
+    for cid in dict.fromkeys(r["config_id"] for r in ok if r["kind"] == "ltl"):
+        mine = [r for r in ok if r["kind"] == "ltl" and r["config_id"] == cid]
+        family = cid.rsplit("-", 1)[0]
+        seconds = median(as_float(r["wall_translate_s"]) for r in mine)
+        translate_time[cid] = seconds
+        states = int(mine[0]["states"])
+        reference = LTL2BA_STATES.get(cid)
+        target = TARGET_SECONDS.get(cid)
+        good = (reference is None or states <= reference) and (target is None or seconds <= target)
+        met = met and good
+        table.append([cid, "translate", seconds, states, mine[0]["edges"], reference or "",
+                      states / reference if reference else "",
+                      seconds / previous[family] if family in previous else "", target or "",
+                      f"{sum(as_bool(r['lasso_accepted']) for r in mine)}/{len(mine)}",
+                      "ok" if good else "missed target"])
+        previous[family] = seconds
+    for cid in dict.fromkeys(r["config_id"] for r in ok if r["kind"] == "ltl_controller"):
+        mine = [r for r in ok if r["kind"] == "ltl_controller" and r["config_id"] == cid]
+        seconds = median(as_float(r["wall_controller_s"]) for r in mine)
+        table.append([cid, "controller_first_plan", seconds, "", "", "", "",
+                      seconds / translate_time[cid] if cid in translate_time else "", "", "",
+                      f"plan of {mine[0]['plan_actions']} actions"])
+    blocks = (markdown_table(["instance", "method", "median [s]", "states", "edges", "ltl2ba", "states/ltl2ba",
+                              "time ratio", "target [s]", "random lassos accepted", "status"], table),
+              "time ratio: translate rows = time / previous instance of the family; controller rows = "
+              "controller construction (translation + product + first plan) / translation time.")
+    return StudyReport(blocks, met and len(ok) == len(rows))
+
+
+STUDY = Study(
+    name="ltl", title="LTL → Büchi translation", kinds={"ltl": ltl_trial, "ltl_controller": controller_trial},
+    plan=plan, report=report, packages=("numpy", "networkx"),
+    options=(StudyOption("repeats", int, "timing repeats (default 3 quick, 9 full)"),),
+)
+
+__all__ = ["LTL2BA_STATES", "STUDY", "ltl_formula"]
