@@ -35,6 +35,9 @@ def _prune_same_target(ts: Iterable[BTransition]) -> list[BTransition]:
     Transitions are grouped by target first, so the domination test only compares cubes that share
     a target: linear in the number of transitions when targets are distinct (the usual case).
     """
+    ts = list(ts)
+    if len({t[2] for t in ts}) == len(ts):  # no two transitions share a target: nothing to drop
+        return ts
     by_target: dict[int, list[MaskCube]] = {}
     for pos, neg, q in ts:
         group = by_target.get(q)

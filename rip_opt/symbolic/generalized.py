@@ -51,36 +51,30 @@ class AcceptanceLabeller:
     """The acceptance sets of VWAA-product transitions, ``T_j`` membership as defined above.
 
     ``labeller(pos, neg, to)`` is the bit mask of the ``j`` with ``(pos, neg) → to`` in ``T_j``;
-    results are memoised per transition (different TGBA states often share transitions).
+    only the eventualities that ``to`` keeps are tested against their own transitions.
     """
 
     def __init__(self, vwaa: VWAA) -> None:
         self.all_sets = (1 << len(vwaa.eventualities)) - 1
         self.eventuality_states = 0
-        self._checks: list[tuple[int, int, tuple[ATransition, ...]]] = []
+        self._checks: dict[int, tuple[int, tuple[ATransition, ...]]] = {}
         for j, state in enumerate(vwaa.eventualities):
             self.eventuality_states |= 1 << state
-            self._checks.append((1 << j, 1 << state, vwaa.delta[state]))
-        self._memo: dict[ATransition, int] = {}
+            self._checks[1 << state] = (1 << j, vwaa.delta[state])
 
     def __call__(self, pos: int, neg: int, to: int) -> int:
-        if not (to & self.eventuality_states):
-            return self.all_sets
-        key = (pos, neg, to)
-        mask = self._memo.get(key)
-        if mask is not None:
-            return mask
-        mask = 0
-        for set_bit, state_bit, delta in self._checks:
-            if not (to & state_bit):
-                mask |= set_bit
-                continue
-            rest = to & ~state_bit
+        present = to & self.eventuality_states
+        mask = self.all_sets
+        while present:  # only eventualities kept in the target can miss their set
+            state_bit = present & -present
+            present ^= state_bit
+            set_bit, delta = self._checks[state_bit]
+            rest = to ^ state_bit
             for bpos, bneg, bto in delta:
                 if not (bpos & ~pos) and not (bneg & ~neg) and not (bto & ~rest):
-                    mask |= set_bit
                     break
-        self._memo[key] = mask
+            else:
+                mask ^= set_bit
         return mask
 
 

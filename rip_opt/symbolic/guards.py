@@ -100,6 +100,13 @@ class Guard:
         consistent = [cube for cube in self.cubes if cube.is_consistent()]
         object.__setattr__(self, "cubes", _minimal(consistent))
 
+    @classmethod
+    def _of_minimal(cls, cubes: frozenset[Cube]) -> Guard:
+        """A guard from cubes already known consistent and pairwise non-implying (no re-check)."""
+        guard = object.__new__(cls)
+        object.__setattr__(guard, "cubes", cubes)
+        return guard
+
     @staticmethod
     def true() -> Guard:
         """The guard satisfied by every letter."""
@@ -219,7 +226,7 @@ def simplify_mask_cubes(cubes: Iterable[MaskCube]) -> list[MaskCube]:
 
 
 class GuardFactory:
-    """Builds the guards of one automaton from mask cubes, memoised per cube set and per cube.
+    """Builds the guards of one automaton from mask cubes, memoised per cube set, cube and literal.
 
     One factory serves one atom list; equal cube sets (frequent: many edges of a product-shaped
     automaton read the same condition) share one :class:`Guard` object.
@@ -227,15 +234,30 @@ class GuardFactory:
 
     def __init__(self, atoms: Sequence[str]) -> None:
         self.atoms = tuple(atoms)
+        self._literals: dict[tuple[int, bool], Literal] = {}
         self._cubes: dict[MaskCube, Cube] = {}
         self._guards: dict[frozenset[MaskCube], Guard] = {}
 
+    def _literal(self, bit: int, positive: bool) -> Literal:
+        key = (bit, positive)
+        literal = self._literals.get(key)
+        if literal is None:
+            literal = Literal(self.atoms[bit.bit_length() - 1], positive)
+            self._literals[key] = literal
+        return literal
+
     def cube(self, pos: int, neg: int) -> Cube:
-        """The :class:`Cube` of ``(pos, neg)``."""
+        """The :class:`Cube` of ``(pos, neg)`` (the same as :func:`cube_from_masks`)."""
         key = (pos, neg)
         cube = self._cubes.get(key)
         if cube is None:
-            cube = cube_from_masks(pos, neg, self.atoms)
+            literals = []
+            for mask, positive in ((pos, True), (neg, False)):
+                while mask:
+                    bit = mask & -mask
+                    mask ^= bit
+                    literals.append(self._literal(bit, positive))
+            cube = Cube(frozenset(literals))
             self._cubes[key] = cube
         return cube
 
@@ -244,8 +266,8 @@ class GuardFactory:
         key = frozenset(cubes)
         guard = self._guards.get(key)
         if guard is None:
-            simple = simplify_mask_cubes(key)
-            guard = Guard(frozenset(self.cube(pos, neg) for pos, neg in simple))
+            simple = simplify_mask_cubes(key) if len(key) > 1 else minimal_mask_cubes(key)
+            guard = Guard._of_minimal(frozenset(self.cube(pos, neg) for pos, neg in simple))
             self._guards[key] = guard
         return guard
 
