@@ -1,0 +1,64 @@
+"""MkDocs hook: one page per built-in scenario, each with its figure drawn at build time.
+
+``on_config`` lists every built-in scenario (``rip_opt.builtin_scenarios()``) under "Scenarios" in the
+navigation; ``on_files`` draws ``scenarios/<name>.png`` with :func:`rip_opt.viz.plot_scenario` and, for a
+scenario without a hand-written ``scenarios/<name>.md``, generates a page from the scenario's own
+description, so a new built-in scenario can never be left without a page.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from typing import Any
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def _scenarios() -> list[str]:
+    import rip_opt
+
+    return list(rip_opt.builtin_scenarios())
+
+
+def on_config(config: Any) -> Any:
+    for item in config["nav"]:
+        if isinstance(item, dict) and "Scenarios" in item:
+            item["Scenarios"] = ["scenarios/index.md"] + [{name: f"scenarios/{name}.md"} for name in _scenarios()]
+    return config
+
+
+def _figure(name: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import rip_opt
+    from rip_opt.viz import plot_scenario
+
+    fig = plot_scenario(rip_opt.load_scenario(name))
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=80)
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def _generated_page(name: str) -> str:
+    import rip_opt
+
+    scenario = rip_opt.load_scenario(name)
+    objects = ", ".join(o.name for o in scenario.objects)
+    return (f"# `{name}`\n\n{scenario.description}\n\n![The {name} scenario]({name}.png)\n\n"
+            f"Task: `{scenario.task}`. Objects: {objects}. Regions: {', '.join(scenario.region_names)}.\n\n"
+            f"```bash\nrip-opt show {name} -o {name}.png\nrip-opt run {name} --out out --html {name}.html\n```\n")
+
+
+def on_files(files: Any, config: Any) -> Any:
+    from mkdocs.structure.files import File
+
+    for name in _scenarios():
+        files.append(File.generated(config, f"scenarios/{name}.png", content=_figure(name)))
+        if files.get_file_from_path(f"scenarios/{name}.md") is None:
+            files.append(File.generated(config, f"scenarios/{name}.md", content=_generated_page(name)))
+    return files
