@@ -11,6 +11,13 @@ instance the Büchi states and edges, the ltl2ba 1.3 state count where DESIGN §
 ratio, the median translation time and its ratio to the previous instance of the family, and the
 controller construction time (translation + product + first plan) over the translation time.
 Targets: pick-and-place-3 in ≤ 0.2 s with ≤ 40 states (ltl2ba), pick-and-place-4 in ≤ 2 s.
+
+Scale study (kind ``ltl_scale``, :mod:`rip_opt.symbolic.scale`): pick-and-place-N, rotate-N and
+mixed-N (with a safety part) for N = 2…20 (quick: 2, 4, 10, 20): seconds from the controller's
+construction to its first action and peak memory traced by :mod:`tracemalloc` (Python allocations
+of the construction, not the interpreter's resident size), on the ``auto`` path, and on the
+explicit path for N = 2…5 (quick 2, 4) with the explicit/auto time ratio.  Targets: N = 10 ≤ 1 s and
+≤ 300 MB, N = 20 ≤ 10 s.
 """
 
 from __future__ import annotations
@@ -102,6 +109,52 @@ def controller_trial(params: Mapping[str, Any], seed: int) -> Measured:
                     timings={"controller_s": med})
 
 
+def scale_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """Time to the first action and peak memory of one scale-study task (:mod:`rip_opt.symbolic.scale`)."""
+    from rip_opt.symbolic.scale import first_action_figures
+
+    p = take(params, {"family", "size", "method"}, "ltl_scale")
+    figures = first_action_figures(str(p["family"]), int(p["size"]), str(p.get("method", "auto")))
+    seconds = figures.pop("first_action_s")
+    return Measured(values=figures, timings={"first_action_s": seconds})
+
+
+SCALE_TARGETS = {10: (1.0, 300.0), 20: (10.0, None)}
+"""N → (first action [s], peak memory [MB]) targets of the scale study."""
+
+
+def _scale_configs(quick: bool) -> list[TrialConfig]:
+    from rip_opt.symbolic.scale import SCALE_FAMILIES
+
+    sizes = (2, 4, 10, 20) if quick else tuple(range(2, 21))
+    explicit = (2, 4) if quick else (2, 3, 4, 5)
+    out = [TrialConfig.of("ltl_scale", f"{family}-{n}-auto", family=family, size=n, method="auto")
+           for family in SCALE_FAMILIES for n in sizes]
+    out += [TrialConfig.of("ltl_scale", f"{family}-{n}-explicit", family=family, size=n, method="explicit")
+            for family in SCALE_FAMILIES for n in explicit]
+    return out
+
+
+def _scale_report(ok: Sequence[Row]) -> tuple[list[list[object]], bool]:
+    mine = [r for r in ok if r["kind"] == "ltl_scale"]
+    seconds = {cid: median(as_float(r["wall_first_action_s"]) for r in mine if r["config_id"] == cid)
+               for cid in dict.fromkeys(r["config_id"] for r in mine)}
+    table: list[list[object]] = []
+    met = True
+    for cid, t in seconds.items():
+        row = next(r for r in mine if r["config_id"] == cid)
+        family, size, method = cid.rsplit("-", 2)
+        peak = as_float(row["peak_mb"])
+        target = SCALE_TARGETS.get(int(size)) if method == "auto" else None
+        good = target is None or (t <= target[0] and (target[1] is None or peak <= target[1]))
+        met = met and good
+        other = seconds.get(f"{family}-{size}-auto") if method == "explicit" else None
+        wanted = "" if target is None else f"≤ {target[0]} s" + ("" if target[1] is None else f", ≤ {target[1]} MB")
+        table.append([cid, row["method"], t, peak, row["plan_actions"], t / other if other else "", wanted,
+                      "ok" if good else "missed target"])
+    return table, met
+
+
 def _instances(quick: bool) -> list[tuple[str, int]]:
     top = 4 if quick else 6
     return ([("sequencing", n) for n in range(2, top + 1)] + [("coverage", n) for n in range(2, top)]
@@ -117,6 +170,7 @@ def plan(settings: StudySettings) -> StudyPlan:
     configs = [TrialConfig.of("ltl", f"{family}-{n}", family=family, size=n, repeats=repeats)
                for family, n in _instances(settings.quick)]
     configs += [TrialConfig.of("ltl_controller", f"pick-and-place-{k}", size=k, repeats=repeats) for k in range(1, 5)]
+    configs += _scale_configs(settings.quick)
     return StudyPlan.product(configs, settings.seed_range(1, 5), f"Median of {repeats} repeats; each seed also "
                              "checks acceptance of one random lasso.")
 
@@ -150,15 +204,23 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
         table.append([cid, "controller_first_plan", seconds, "", "", "", "",
                       seconds / translate_time[cid] if cid in translate_time else "", "", "",
                       f"plan of {mine[0]['plan_actions']} actions"])
-    blocks = (markdown_table(["instance", "method", "median [s]", "states", "edges", "ltl2ba", "states/ltl2ba",
+    blocks: tuple[str, ...] = (
+              markdown_table(["instance", "method", "median [s]", "states", "edges", "ltl2ba", "states/ltl2ba",
                               "time ratio", "target [s]", "random lassos accepted", "status"], table),
               "time ratio: translate rows = time / previous instance of the family; controller rows = "
               "controller construction (translation + product + first plan) / translation time.")
-    return StudyReport(blocks, met and len(ok) == len(rows))
+    scale, scale_met = _scale_report(ok)
+    if scale:
+        blocks += (markdown_table(["task", "method", "first action [s]", "peak memory [MB]", "plan actions",
+                                   "explicit / auto time", "target", "status"], scale),
+                   "Scale study: seconds from the controller's construction to its first action (median over "
+                   "seeds) and peak memory traced during a second construction.")
+    return StudyReport(blocks, met and scale_met and len(ok) == len(rows))
 
 
 STUDY = Study(
-    name="ltl", title="LTL → Büchi translation", kinds={"ltl": ltl_trial, "ltl_controller": controller_trial},
+    name="ltl", title="LTL → Büchi translation", kinds={"ltl": ltl_trial, "ltl_controller": controller_trial,
+                                                             "ltl_scale": scale_trial},
     plan=plan, report=report, packages=("numpy", "networkx"),
     options=(StudyOption("repeats", int, "timing repeats (default 3 quick, 9 full)"),),
 )
