@@ -48,7 +48,17 @@ class Measurement:
 
 @dataclass(frozen=True)
 class Camera:
-    """Range-limited camera with distance-dependent isotropic noise ``σ(d) = σ0 + κ d``."""
+    """Range-limited camera with distance-dependent isotropic noise ``σ(d) = σ0 + κ d``.
+
+    Parameters
+    ----------
+    sensing_range : float
+        Objects farther than this (m) are not measured.
+    sigma0 : float
+        Noise standard deviation at zero distance (m), the floor that keeps ``R`` positive definite.
+    kappa : float
+        Growth of the standard deviation per metre of distance.
+    """
 
     sensing_range: float
     sigma0: float = 0.01

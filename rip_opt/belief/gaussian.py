@@ -48,7 +48,22 @@ def check_covariance(cov: np.ndarray, what: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Belief:
-    """Joint Gaussian belief over the centres of the movable objects ``names``."""
+    """Joint Gaussian belief over the centres of the movable objects ``names``.
+
+    Parameters
+    ----------
+    names : tuple of str
+        The objects, in the order of the rows of ``mean``.
+    mean : numpy.ndarray
+        ``(N, 2)`` means of the object centres.
+    covariance : numpy.ndarray
+        ``(2N, 2N)`` joint covariance (symmetric positive definite), object ``j`` in rows ``2j, 2j+1``.
+
+    Raises
+    ------
+    BeliefError
+        For duplicate names, wrong shapes, non-finite values or a covariance that is not SPD.
+    """
 
     names: tuple[str, ...]
     mean: np.ndarray

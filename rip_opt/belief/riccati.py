@@ -40,6 +40,29 @@ def riccati_map(
     """``ξ(w_k, Σ_k)`` for every waypoint: ``(n, 2N, 2N)`` from ``(2N, 2N)`` or ``(n, 2N, 2N)`` covariances.
 
     A single ``(2N, 2N)`` covariance is checked to be symmetric positive definite; a batch to be finite.
+
+    Parameters
+    ----------
+    waypoints : array_like
+        ``(n, 2)`` measurement positions ``w_k``.
+    covariances : numpy.ndarray
+        ``(2N, 2N)`` (one prior for every waypoint) or ``(n, 2N, 2N)`` covariances ``Σ_k``.
+    means : array_like
+        ``(N, 2)`` object means at which range, sight and ``R`` are evaluated.
+    camera : Camera
+        The camera model.
+    sight : SightChecker, optional
+        Line-of-sight test (none: everything in range is seen).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n, 2N, 2N)`` covariances after the measurement from each waypoint.
+
+    Raises
+    ------
+    BeliefError
+        For wrong shapes, non-finite values or a single covariance that is not SPD.
     """
     w = as_points(waypoints, "waypoints")
     mu = as_points(means, "means")

@@ -36,7 +36,23 @@ class PathScore(NamedTuple):
 
 
 def path_cost(dets: object) -> np.ndarray | float:
-    """``J = Σ_{k=0}^{F} det Σ_i(k+1)`` from ``dets = [det Σ_i(0), …, det Σ_i(F+1)]`` (last axis)."""
+    """``J = Σ_{k=0}^{F} det Σ_i(k+1)`` from ``dets = [det Σ_i(0), …, det Σ_i(F+1)]`` (last axis).
+
+    Parameters
+    ----------
+    dets : array_like
+        ``(..., F+2)`` determinants, the prior's first.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The cost (one per leading index).
+
+    Raises
+    ------
+    PlanningError
+        When the last axis holds fewer than two values.
+    """
     d = np.asarray(dets, dtype=float)
     if d.ndim == 0 or d.shape[-1] < 2:
         raise PlanningError("dets must hold det Σ_i(k) for k = 0..F+1 (at least the prior and one measurement)")
@@ -73,6 +89,24 @@ def evaluate_path(
 
     Uses the block-diagonal Riccati map when the belief is block diagonal (then every block updates
     on its own) and the joint map otherwise.
+
+    Parameters
+    ----------
+    waypoints : array_like
+        ``(F+1, 2)`` path, the start first.
+    belief : Belief
+        The belief the path starts from.
+    object_id : str or int
+        The target object (name or index).
+    camera : Camera
+        The camera model.
+    sight : SightChecker, optional
+        Line-of-sight test against the planning map (none: everything in range is seen).
+
+    Returns
+    -------
+    PathScore
+        Joint covariances ``(F+2, 2N, 2N)``, the target's ``det Σ_i(k)`` ``(F+2,)`` and the cost.
     """
     w = _as_path(waypoints)
     i = belief.index(object_id)

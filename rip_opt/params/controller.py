@@ -41,7 +41,8 @@ class ControllerParams:
     Diffeomorphism (semnav defaults): ``p`` (R-function exponent), ``epsilon`` and ``varepsilon``
     (switch widths, m), ``mu_1``, ``mu_2``.  Field: gains ``k_linear``, ``k_angular``; range sensor with
     ``n_rays`` rays.  CBF-QP: look-ahead ``lookahead`` (m), class-K gain ``alpha``, safety ``margin`` (m),
-    ``n_slots`` constraint slots, slack penalty, ``qp_solver`` name.  Replanning thresholds
+    ``n_slots`` constraint slots, ``slack_penalty``, ``qp_solver`` name, ``use_filter`` (False: the
+    field's input goes to the robot unfiltered).  Replanning thresholds
     ``eps_sigma`` and ``eps_mu`` (m); waypoint ``arrive_tolerance`` (m).  ``lf_disk_sides``: sides of
     the inscribed polygon that stands for the sensing disk in the local free space;
     ``barrier_inactive_value``: barrier value written into unused CBF slots.  ``field_margin`` (m):

@@ -112,7 +112,30 @@ def _held_radius(holding: object) -> float | None:
 
 
 class ReactiveController:
-    """Tracks a target or a list of waypoints among mapped and unmapped obstacles (DESIGN §7)."""
+    """Tracks a target or a list of waypoints among mapped and unmapped obstacles (DESIGN §7).
+
+    Parameters
+    ----------
+    workspace : Workspace or shapely Polygon
+        The workspace (its boundary polygon is used).
+    robot_radius : float
+        The robot's radius ``r`` (m).
+    v_max, omega_max : float
+        Input bounds (m/s, rad/s).
+    sensing_range : float
+        Radius of the sensing disk that bounds the local free space (m).
+    params : ControllerParams, optional
+        Field, filter and replanning parameters (defaults when omitted).
+    filter_factory : callable, optional
+        Builds the safety filter from its specification (default: from ``params.qp_solver``).
+
+    Raises
+    ------
+    ParameterError
+        For non-positive or non-finite sizes and limits.
+    GeometryError
+        For a workspace that is not a valid polygon.
+    """
 
     def __init__(
         self,

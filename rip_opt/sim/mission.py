@@ -25,6 +25,23 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenari
     ``planner=``, ``refine=``, ``controller=``, ``mission=`` take mappings of that table's keys;
     ``robot=`` a mapping of robot fields (e.g. ``sensing_range``); ``task=`` a new LTL string; any other
     keyword must be a field of the ``[mission]`` table (e.g. ``time_limit=120``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario to copy.
+    overrides : mapping of str to object
+        The overrides, as above.
+
+    Returns
+    -------
+    Scenario
+        The copy with the overrides applied (validated again when the robot changed).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown table field or robot field, or an invalid value.
     """
     changes: dict[str, Any] = {}
     mission_fields: dict[str, Any] = {}
@@ -67,6 +84,21 @@ def run_mission(scenario: Scenario | str, seed: int = 0, **overrides: Any) -> Mi
 
     Returns a :class:`MissionResult` in every case: bad scenarios, bad tasks and bad overrides end
     with ``success = False`` and a reason instead of an exception.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The scenario, a built-in name or the path of a TOML file.
+    seed : int
+        Seed of every random choice of the run (non-negative); a seed reproduces a run exactly.
+    **overrides
+        Parameter overrides, as in :func:`apply_overrides` (``planner=``, ``refine=``,
+        ``controller=``, ``mission=``, ``robot=``, ``task=``, or ``[mission]`` fields).
+
+    Returns
+    -------
+    MissionResult
+        Status, reason, action log with replanning and Fix events, clearances, times and the trace.
     """
     wall0 = time.perf_counter()
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

@@ -246,6 +246,19 @@ class BuchiAutomaton:
     one edge per (source, target) with attribute ``guard`` (:class:`~rip_opt.symbolic.guards.Guard`);
     ``initial`` is the initial state, ``accepting`` the accepting states, ``atoms`` the atom strings
     of the formula.  A word is accepted iff some run visits an accepting state infinitely often.
+
+    Parameters
+    ----------
+    graph : networkx.DiGraph
+        States ``0..n-1`` with edge attribute ``guard``.
+    initial : int
+        The initial state.
+    accepting : frozenset of int
+        The accepting states.
+    atoms : frozenset of str
+        The atoms of the formula.
+    formula : str
+        The formula's text, for messages and DOT export.
     """
 
     def __init__(

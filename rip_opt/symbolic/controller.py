@@ -62,7 +62,17 @@ Node = tuple[int, str | None]
 
 @dataclass(frozen=True, order=True)
 class Action:
-    """A manipulation action: ``grasp(obj)`` or ``release(obj, region)``."""
+    """A manipulation action: ``grasp(obj)`` or ``release(obj, region)``.
+
+    Parameters
+    ----------
+    kind : {"grasp", "release"}
+        Which action.
+    obj : str
+        The object's name.
+    region : str, optional
+        The target region's name (``release`` only).
+    """
 
     kind: Literal["grasp", "release"]
     obj: str

@@ -240,6 +240,21 @@ def parse_ltl(text: str) -> Formula:
 
     Raises :class:`rip_opt.errors.LTLSyntaxError` (with the column and what was expected) on bad
     input, including input that is not a string.
+
+    Parameters
+    ----------
+    text : str
+        The formula.
+
+    Returns
+    -------
+    Formula
+        The syntax tree.
+
+    Raises
+    ------
+    LTLSyntaxError
+        On bad input, with the column and what was expected.
     """
     if not isinstance(text, str):
         raise LTLSyntaxError(f"an LTL formula must be a string, got {type(text).__name__}", repr(text), 1)

@@ -25,6 +25,21 @@ def translate(formula: str | Formula) -> BuchiAutomaton:
 
     Full LTL is accepted, negation and ``X`` included.  The automaton's ``atoms`` are the atoms of
     the formula; letters may hold other atoms, which no guard reads.
+
+    Parameters
+    ----------
+    formula : str or Formula
+        The formula, as text or parsed by :func:`parse_ltl`.
+
+    Returns
+    -------
+    BuchiAutomaton
+        The automaton (LTL2BA pipeline with its simplifications).
+
+    Raises
+    ------
+    LTLSyntaxError
+        When the text does not parse.
     """
     if isinstance(formula, str):
         node = parse_ltl(formula)

@@ -55,7 +55,22 @@ def _action_kind(result: MissionResult, index: int) -> str:
 
 
 def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | None = None) -> plt.Figure:
-    """The whole run: path coloured by action, sensed obstacles, belief ellipses at grasps and at the end."""
+    """The whole run: path coloured by action, sensed obstacles, the prior and final belief ellipses, replanning.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario the mission ran on.
+    result : MissionResult
+        The run.
+    path : str or Path, optional
+        When given, the figure is also written there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_axes(scenario.workspace.bounds)
     _draw_world(ax, scenario, result)
     trace = result.trace
@@ -98,7 +113,26 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
 
 def animate_mission(scenario: Scenario, result: MissionResult, path: str | Path, fps: int = 12,
                     max_frames: int = 240) -> Path:
-    """A GIF of the run (Pillow writer, no external tools)."""
+    """A GIF of the run (Pillow writer, no external tools).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario the mission ran on.
+    result : MissionResult
+        The run.
+    path : str or Path
+        The GIF to write.
+    fps : int
+        Frames per second.
+    max_frames : int
+        At most this many trace samples (evenly spaced) become frames.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     trace = result.trace
     fig, ax = new_axes(scenario.workspace.bounds, size=5.5)
     _draw_world(ax, scenario, result)

@@ -43,7 +43,23 @@ def plot_plan(
 ) -> plt.Figure:
     """Draw ``plan`` over ``workspace``; the ellipses are the target's 2-σ ellipses of ``Σ_i(k)`` at ``μ_i``.
 
-    Writes ``path`` (PNG) when given and returns the figure.
+    Parameters
+    ----------
+    plan : InformativePlan
+        The plan to draw (its tree too, when it kept one).
+    workspace : Workspace
+        The map it was planned in.
+    path : str or Path, optional
+        When given, the figure is also written there (PNG).
+    sensed_obstacles : sequence of Obstacle
+        Sensed obstacles the planner knew of, drawn grey.
+    title : str, optional
+        A title put before the plan's summary line.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     fig, ax = new_axes(workspace.bounds)
     draw_boundary(ax, workspace.boundary)

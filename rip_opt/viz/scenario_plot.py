@@ -24,7 +24,21 @@ from rip_opt.world.scenario import Scenario
 
 
 def plot_scenario(scenario: Scenario, path: str | Path | None = None) -> plt.Figure:
-    """Draw ``scenario``; known obstacles solid black, unknown ones hatched grey; writes ``path`` if given."""
+    """Draw ``scenario``: known obstacles solid black, unknown ones hatched grey, regions, objects with their
+    prior 1-σ and 3-σ ellipses, robot and sensing range.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario to draw.
+    path : str or Path, optional
+        When given, the figure is also written there (PNG, 120 dpi).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (close it with ``plt.close`` when done).
+    """
     fig, ax = new_axes(scenario.workspace.bounds)
     draw_boundary(ax, scenario.workspace.boundary)
     for region in scenario.workspace.regions:

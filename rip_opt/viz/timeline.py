@@ -77,7 +77,23 @@ class Scan:
 
 @dataclass(frozen=True, eq=False)
 class MissionTimeline:
-    """Everything the viewers draw, indexed by time (see the module docstring for what is derived)."""
+    """Everything the viewers draw, indexed by time (see the module docstring for what is derived).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario the mission ran on.
+    result : MissionResult
+        The run itself.
+    scans : tuple of Scan
+        The range scans recomputed at the trace samples.
+    sensed : tuple of SensedShape
+        The sensed unknown obstacles with the time each was first hit by a ray.
+    automaton : tuple of AutomatonStep
+        The automaton states after each symbolic action (empty when the task cannot be replayed).
+    events : tuple of TimelineEvent
+        Actions, planner calls, replanning, Fix, braking and collision events in time order.
+    """
 
     scenario: Scenario
     result: MissionResult

@@ -42,7 +42,26 @@ else:  # pragma: no cover
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The robot: start pose ``(x, y, ψ)``, disk radius, input limits and camera parameters."""
+    """The robot: start pose ``(x, y, ψ)``, disk radius, input limits and camera parameters.
+
+    Parameters
+    ----------
+    start_pose : (float, float, float)
+        ``(x, y, ψ)`` at the start (m, m, rad).
+    radius : float
+        Disk radius ``r`` (m).
+    v_max, omega_max : float
+        Bounds on ``|v|`` (m/s) and ``|ω|`` (rad/s).
+    sensing_range : float
+        Range of the camera and of the range sensor (m).
+    sigma0, kappa : float
+        Camera noise ``σ(d) = σ0 + κ d`` (see :class:`rip_opt.Camera`).
+
+    Raises
+    ------
+    ScenarioError
+        For non-positive or non-finite values.
+    """
 
     start_pose: tuple[float, float, float]
     radius: float
@@ -63,7 +82,27 @@ class RobotSpec:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A complete problem instance: world, truth, robot, task and parameters."""
+    """A complete problem instance: world, truth, robot, task and parameters.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    workspace : Workspace
+        Boundary, known obstacles and regions (what the robot is given).
+    unknown_obstacles : tuple of Obstacle
+        The obstacles of the truth the robot must discover.
+    objects : tuple of MovableObject
+        The movable objects with their truth and priors.
+    robot : RobotSpec
+        The robot.
+    task : str
+        The LTL task.
+    description : str
+        One line saying what the scenario shows.
+    planner, refine, controller, mission : TreePlannerParams, RefineParams, ControllerParams, MissionParams
+        The parameter tables.
+    """
 
     name: str
     workspace: Workspace
@@ -332,7 +371,13 @@ SCENARIO_PACKAGE = "rip_opt.world.scenarios"
 
 
 def builtin_scenarios() -> dict[str, str]:
-    """Names of the built-in scenarios with their one-line descriptions."""
+    """Names of the built-in scenarios with their one-line descriptions.
+
+    Returns
+    -------
+    dict of str to str
+        Name → description, sorted by name.
+    """
     out = {}
     for entry in sorted(resources.files(SCENARIO_PACKAGE).iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".toml"):
@@ -352,7 +397,24 @@ def loads_scenario(text: str, name: str = "scenario") -> Scenario:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load a built-in scenario by name (see :func:`builtin_scenarios`) or a TOML file by path."""
+    """Load a built-in scenario by name (see :func:`builtin_scenarios`) or a TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name or the path of a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown name, a missing file, or a file that is not a valid scenario (the message
+        names the entry).
+    """
     if not isinstance(name_or_path, (str, Path)):
         raise ScenarioError(f"a scenario is a built-in name or a .toml path, got {type(name_or_path).__name__}")
     path = Path(name_or_path)

@@ -53,7 +53,17 @@ def as_vertices(value: object, what: str) -> tuple[Point2, ...]:
 
 @dataclass(frozen=True)
 class PolygonObstacle:
-    """A polygonal obstacle; ``familiar`` ones are identified whole once any part is sensed."""
+    """A polygonal obstacle; ``familiar`` ones are identified whole once any part is sensed.
+
+    Parameters
+    ----------
+    name : str
+        Unique name in the scenario.
+    vertices : sequence of (float, float)
+        The polygon's vertices (m), stored counter-clockwise.
+    familiar : bool
+        Whether the robot recognises it whole the moment a ray hits it.
+    """
 
     name: str
     vertices: tuple[Point2, ...]
@@ -76,7 +86,17 @@ class PolygonObstacle:
 
 @dataclass(frozen=True)
 class CircleObstacle:
-    """A disk obstacle of ``radius`` around ``center``: strongly convex, seen only through range rays."""
+    """A disk obstacle of ``radius`` around ``center``: strongly convex, seen only through range rays.
+
+    Parameters
+    ----------
+    name : str
+        Unique name in the scenario.
+    center : (float, float)
+        Centre (m).
+    radius : float
+        Radius (m), positive.
+    """
 
     name: str
     center: Point2
@@ -101,7 +121,19 @@ class CircleObstacle:
 
 @dataclass(frozen=True)
 class EllipseObstacle:
-    """An ellipse with semi-axes ``(a, b)`` rotated by ``angle`` (rad): strongly convex, unknown."""
+    """An ellipse with semi-axes ``(a, b)`` rotated by ``angle`` (rad): strongly convex, unknown.
+
+    Parameters
+    ----------
+    name : str
+        Unique name in the scenario.
+    center : (float, float)
+        Centre (m).
+    semi_axes : (float, float)
+        Semi-axes ``(a, b)`` (m), positive.
+    angle : float
+        Rotation of the ``a`` axis from the x axis (rad).
+    """
 
     name: str
     center: Point2
@@ -137,7 +169,15 @@ Obstacle = PolygonObstacle | CircleObstacle | EllipseObstacle
 
 @dataclass(frozen=True)
 class Region:
-    """A named goal region ℓ_j (a polygon); its target is the centroid."""
+    """A named goal region ℓ_j (a polygon); its target is the centroid.
+
+    Parameters
+    ----------
+    name : str
+        The name used in ``release(o, name)``.
+    vertices : sequence of (float, float)
+        The polygon's vertices (m).
+    """
 
     name: str
     vertices: tuple[Point2, ...]
@@ -157,7 +197,21 @@ class Region:
 
 @dataclass(frozen=True)
 class MovableObject:
-    """A disk-shaped movable object: its true centre (simulation truth) and the Gaussian prior over it."""
+    """A disk-shaped movable object: its true centre (simulation truth) and the Gaussian prior over it.
+
+    Parameters
+    ----------
+    name : str
+        The name used in ``grasp(name)``.
+    radius : float
+        Radius ``ρ_i`` (m).
+    true_position : (float, float)
+        The true centre ``p_i`` (known to the simulator only).
+    prior_mean : (float, float)
+        The prior mean ``μ_i``.
+    prior_cov : 2x2 array_like
+        The prior covariance ``Σ_i`` (symmetric positive definite).
+    """
 
     name: str
     radius: float

@@ -28,7 +28,17 @@ BUFFER_INFLATION = 1.0 / math.cos(math.pi / (4 * QUAD_SEGMENTS))
 
 @dataclass(frozen=True)
 class Workspace:
-    """The workspace: a boundary polygon, the known obstacles (the map) and named regions."""
+    """The workspace: a boundary polygon, the known obstacles (the map) and named regions.
+
+    Parameters
+    ----------
+    boundary : sequence of (float, float)
+        The vertices of the workspace polygon Ω (m).
+    obstacles : tuple of Obstacle
+        The known obstacles (the robot's map).
+    regions : tuple of Region
+        The named goal regions.
+    """
 
     boundary: tuple[Point2, ...]
     obstacles: tuple[Obstacle, ...] = ()
@@ -82,7 +92,22 @@ class Workspace:
 
 
 class FreeSpace:
-    """Prepared free space of a disk of radius ``r`` (DESIGN §3) with vectorised queries."""
+    """Prepared free space of a disk of radius ``r`` (DESIGN §3) with vectorised queries.
+
+    Parameters
+    ----------
+    boundary : shapely Polygon
+        The workspace polygon.
+    obstacles : sequence of shapely geometries
+        The obstacles to keep the disk off.
+    radius : float
+        The disk's radius ``r`` (m), non-negative.
+
+    Raises
+    ------
+    GeometryError
+        For a negative or non-finite radius.
+    """
 
     def __init__(self, boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radius: float) -> None:
         if not (math.isfinite(radius) and radius >= 0):
