@@ -85,6 +85,14 @@ class InformativePlan:
     ``cost = Σ_{k=0}^{F} det Σ_i(k+1)``, ``log_det_cost = Σ_{k=0}^{F} log det Σ_i(k+1)``.  When the
     status is ``NO_INFORMATIVE_PATH`` the waypoints are the tree's most informative branch (the node
     with the smallest ``det Σ_i``) for information only; ``succeeded`` is then false.
+
+    Other fields: ``object_index`` (the target's row in the belief), ``grasp_point`` (``x*``, ``None``
+    without one), ``epsilon`` (the localisation threshold ``ε``), ``status`` (:class:`PlanStatus`),
+    ``iterations``, ``nodes`` and ``expansions`` (search effort), ``time`` and ``time_to_first`` (s:
+    the whole call, and until the first informative node), ``seed``, ``stop_reason`` (why the search
+    stopped), ``tree`` (the search tree when kept, for plots), ``source`` (``"tree"`` or
+    ``"refined"``), ``refinement_info`` / ``refinement`` (what the refinement did), ``bound_reason``
+    and ``bound_time`` (what the lower-bound computation reported and its time, s).
     """
 
     object_id: str

@@ -44,7 +44,9 @@ class InformativeTreePlanner:
 
     ``workspace`` gives the boundary and the known obstacles; ``sensed_obstacles`` are the obstacles
     discovered so far (the planning map is known + sensed); ``robot_radius`` is ``r``;
-    ``object_radii`` maps each object name to ``ρ_j``.
+    ``object_radii`` maps each object name to ``ρ_j``; ``camera`` is the camera model the offline
+    Riccati map uses; ``params`` the tree's parameters (:class:`rip_opt.TreePlannerParams`, defaults
+    when omitted).
     """
 
     def __init__(

@@ -193,7 +193,18 @@ class Trace:
 
 @dataclass(frozen=True, eq=False)
 class MissionResult:
-    """Outcome of :func:`rip_opt.run_mission`."""
+    """Outcome of :func:`rip_opt.run_mission`.
+
+    Fields: ``scenario`` and ``seed`` (what ran), ``success``, ``status`` and ``reason`` (how it
+    ended, and why), ``actions`` (the action log, Fix-mode actions included, each with its replanning
+    events and planner calls), ``replans`` and ``fixes`` (all replanning and Fix events in time
+    order), ``min_clearance`` (smallest clearance to each obstacle and object, m), ``path_length``
+    (m), ``sim_time`` and ``wall_time`` (s), ``trace`` (the sampled trajectory, see :class:`Trace`),
+    ``filter_interventions`` and ``filter_failures`` (safety-filter statistics), ``notes`` (remarks of
+    the run), ``word`` (the executed word, one letter per finished action), ``collision`` (the first
+    negative clearance, if any), ``brakes`` (refused filter answers) and ``causes`` (kinds of the
+    failures met).
+    """
 
     scenario: str
     seed: int
