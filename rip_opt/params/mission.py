@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from rip_opt.errors import ParameterError
+
+DT_FRACTION = 0.25
+"""The integration step is bounded by ``dt ≤ DT_FRACTION · r / v_max``: in one step the robot moves at
+most a quarter of its radius, so the safety filter, which acts once per step, sees every contact
+coming (checked by :func:`check_step_bound` once the robot is known)."""
+MAX_STEPS = 2_000_000
+"""At most ``time_limit / dt`` integration steps per mission (a bound on the run's length)."""
 
 
 @dataclass(frozen=True)
@@ -62,3 +70,18 @@ class MissionParams:
             raise ParameterError("grasp_tolerance must be positive")
         if not self.released_floor > 0:
             raise ParameterError("released_floor must be positive")
+        if not (math.isfinite(self.dt) and math.isfinite(self.time_limit)):
+            raise ParameterError("dt and time_limit must be finite")
+        if self.time_limit / self.dt > MAX_STEPS:
+            raise ParameterError(f"time_limit / dt = {self.time_limit / self.dt:.3g} steps is more than {MAX_STEPS:,}; "
+                                 f"raise dt (now {self.dt:g} s) or lower time_limit (now {self.time_limit:g} s)")
+
+
+def check_step_bound(params: MissionParams, radius: float, v_max: float) -> None:
+    """Raise :class:`ParameterError` unless ``dt ≤ DT_FRACTION · radius / v_max`` (see :data:`DT_FRACTION`)."""
+    bound = DT_FRACTION * float(radius) / float(v_max)
+    if not params.dt <= bound:
+        raise ParameterError(f"mission dt = {params.dt:g} s is too large for this robot: the step must be at most "
+                             f"{DT_FRACTION:g} · radius / v_max = {bound:.3g} s (radius {float(radius):g} m, "
+                             f"v_max {float(v_max):g} m/s), so the robot moves at most {DT_FRACTION:g} of its "
+                             "radius per step; lower [mission] dt")

@@ -22,6 +22,7 @@ class ActionLog:
         self.word: list[WordLetter] = []
         self.causes: list[FailureKind] = []
         self.current = -1
+        self.last_index = -1
 
     def begin(self) -> int:
         """Reserve the slot of an action that starts now; the trace points at it while it runs."""
@@ -33,6 +34,7 @@ class ActionLog:
     def end(self, index: int, record: ActionRecord) -> None:
         """Fill the slot of a finished action; the trace goes back to the action that contains it."""
         self._slots[index] = record
+        self.last_index = index
         enclosing = [k for k, a in enumerate(self._slots) if a is None]
         self.current = enclosing[-1] if enclosing else -1
 

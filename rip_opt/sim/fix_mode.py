@@ -5,20 +5,41 @@ Following the paper's rearrangement run, a Fix plan for the held object ``i`` bl
     put i down at x**  →  grasp(j)  →  put j down at x***  →  grasp(i),
 
 ``x**`` and ``x***`` free spots off the path of the blocked release (:mod:`rip_opt.sim.placement`).
-After a failed step the originally held object is grasped again, so the gripper state matches what the
-symbolic controller believes; when even that fails the mission is aborted.
+Every step is a letter of the task's word (DESIGN §7): ``grasp(o)`` is ``{grasp(o)}``, a put-down
+with the object's centre inside region ``r`` is ``{release(o, r)}``, outside every region ``∅``.  A Fix
+plan is run only if the symbolic controller admits its letters (the task stays satisfiable from the
+automaton states they lead to).  Put-down spots are chosen so their letter is certain: the object ends
+within ``r + arrive_tolerance`` of the spot the combined disk is driven to, so an ``∅`` spot keeps that
+distance from every region and a region spot lies in the region shrunk by it.
+
+Plans tried, in order (the first admissible one with free spots is run):
+
+1. the paper's plan, both put-downs outside every region (letters ``∅, {grasp(j)}, ∅, {grasp(i)}``);
+2. no Fix at all: release ``i`` at another free spot of the target region (same letter as planned);
+3. the blocker put down inside another region ``r'`` (``∅, {grasp(j)}, {release(j, r')}, {grasp(i)}``);
+4. the held object put down inside another region ``r''`` first, the blocker outside or in ``r'``.
+
+When no plan is admissible the release fails with :attr:`FailureKind.FIX_FORBIDDEN` and the reason
+names the constraint ("clearing l1 needs grasp(m2), which the task forbids: …").  After a failed step
+the originally held object is grasped again, so the gripper state matches what the symbolic controller
+believes; when even that fails the mission is aborted.  Steps done are always executed in the symbolic
+controller (a recovery put-down included), so the word it judges is the word the robot wrote.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import shapely
+from shapely.geometry import Point
 
 from rip_opt.errors import RipOptError
 from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.sim.placement import choose_out_of_way_spot
+from rip_opt.sim.placement import choose_out_of_way_spot, choose_spot_in_region
 from rip_opt.sim.result import ActionKind, ActionRecord, FixEvent
+from rip_opt.symbolic.controller import WordStep
 
 if TYPE_CHECKING:
     from rip_opt.sim.runner import MissionRunner
@@ -28,11 +49,55 @@ class MissionAborted(RipOptError):
     """The simulated robot ended in a state the symbolic controller cannot know (e.g. lost its object)."""
 
 
+@dataclass(frozen=True)
+class FixPlan:
+    """Where the two put-downs of a Fix plan go: inside a region (its name) or outside every region (None)."""
+
+    drop_region: str | None = None
+    away_region: str | None = None
+
+
+def release_letter(obj: str, region: str | None) -> frozenset[str]:
+    """``{release(obj, region)}``, or ``∅`` for a put-down outside every region."""
+    return frozenset() if region is None else frozenset({f"release({obj}, {region})"})
+
+
 class FixMode:
     """Fix mode of one runner (uses its primitives; holds no state of its own)."""
 
     def __init__(self, runner: MissionRunner) -> None:
         self.runner = runner
+        self.released_at: np.ndarray | None = None
+        """Set by :meth:`run` when plan 2 chose another release spot in the target region."""
+
+    # ------------------------------------------------------------------ letters
+    @property
+    def _spread(self) -> float:
+        """How far the put-down object's centre may end from the spot the combined disk is driven to."""
+        run = self.runner
+        return run.robot.radius + run.scenario.controller.arrive_tolerance + 0.02
+
+    def region_at(self, point: np.ndarray) -> str | None:
+        """The region whose polygon covers ``point`` (the first one), or None."""
+        p = Point(float(point[0]), float(point[1]))
+        for region in self.runner.scenario.workspace.regions:
+            if region.geometry.covers(p):
+                return region.name
+        return None
+
+    def plan_steps(self, obj: int, blocker: int, plan: FixPlan) -> list[WordStep]:
+        run = self.runner
+        i, j = run.names[obj], run.names[blocker]
+        return [WordStep(release_letter(i, plan.drop_region), None), WordStep(frozenset({f"grasp({j})"}), j),
+                WordStep(release_letter(j, plan.away_region), None), WordStep(frozenset({f"grasp({i})"}), i)]
+
+    def record_step(self, index: int, letter: frozenset[str], holding_after: str | None) -> None:
+        """Append a Fix step to the word and advance the symbolic controller by it (may raise
+        :class:`~rip_opt.errors.TaskInfeasible` when the step leaves the task unsatisfiable)."""
+        run = self.runner
+        run.log.letter(run.time, letter, index, fix=True)
+        if run.symbolic is not None:
+            run.symbolic.execute(WordStep(letter, holding_after))
 
     # ------------------------------------------------------------------ who blocks
     def blocker_at(self, obj: int, goal: np.ndarray) -> int | None:
@@ -63,18 +128,96 @@ class FixMode:
               exclude: int) -> np.ndarray | None:
         run = self.runner
         others = [j for j in range(len(run.names)) if j != exclude and j != run.holding]
-        keep = [r.centroid for r in run.scenario.workspace.regions]
-        return choose_out_of_way_spot(
-            run.grasp_free_space(), run.pose[:2], path_start, path_goal,
-            [run.belief.mean[j] for j in others], [float(run.radii[j]) for j in others], keep, disk_radius,
-            run.rng)
+        regions = run.scenario.workspace.regions
+        keep = [r.centroid for r in regions]
+        args = (run.grasp_free_space(), run.pose[:2], path_start, path_goal, [run.belief.mean[j] for j in others],
+                [float(run.radii[j]) for j in others], keep, disk_radius)
+        spot = choose_out_of_way_spot(*args, run.rng)
+        if spot is None or not regions:
+            return spot
+        # The put-down must read as the empty letter: if the object could end in a region, draw again
+        # among the spots at least the spread away from every region.
+        avoid = shapely.union_all([r.geometry for r in regions]).buffer(self._spread)
+        if not avoid.intersects(Point(float(spot[0]), float(spot[1]))):
+            return spot
+        return choose_out_of_way_spot(*args, run.rng, avoid=avoid)
 
-    def run(self, obj: int, blocker: int, goal: np.ndarray, reason: str) -> Outcome:
-        """Put ``obj`` down off the path, move ``blocker`` away, grasp ``obj`` again (module docstring)."""
+    def _candidates(self, target: str) -> list[FixPlan | None]:
+        """Fix plans in the order tried (module docstring); None stands for "release elsewhere in the target"."""
+        others = [r.name for r in self.runner.scenario.workspace.regions if r.name != target]
+        plans: list[FixPlan | None] = [FixPlan(), None]
+        plans += [FixPlan(None, r) for r in others]
+        plans += [FixPlan(d, a) for d in others for a in (None, *others)]
+        return plans
+
+    def run(self, obj: int, blocker: int, goal: np.ndarray, reason: str, target: str) -> Outcome:
+        """Clear the release of the held ``obj`` in region ``target`` blocked by ``blocker`` (module docstring).
+
+        Returns success when the release may go on (to ``goal``, or to the spot in
+        :attr:`released_at` when plan 2 released the object already).
+        """
+        run = self.runner
+        self.released_at = None
+        first_refusal = ""
+        no_spot = ""
+        symbolic = run.symbolic
+        for plan in self._candidates(target):
+            if plan is None:
+                spot = self._region_spot(obj, target)
+                if spot is None:
+                    continue
+                self.released_at = spot
+                return Outcome.success()
+            if symbolic is not None:
+                steps = self.plan_steps(obj, blocker, plan)
+                admission = symbolic.admits(steps)
+                if not admission.ok:
+                    first_refusal = first_refusal or self._refusal(steps, target, admission.reason)
+                    continue
+            outcome = self._run_plan(obj, blocker, goal, reason, plan)
+            if outcome.ok or outcome.cause is not FailureKind.FIX_NO_SPOT or run.holding != obj:
+                return outcome
+            no_spot = no_spot or outcome.reason
+        if first_refusal and not no_spot:
+            return Outcome.failure(FailureKind.FIX_FORBIDDEN,
+                                   f"{first_refusal}; no other Fix plan is admissible and no other free spot in "
+                                   f"{target} fits {run.names[obj]}")
+        return Outcome.failure(FailureKind.FIX_NO_SPOT, no_spot or f"no free spot to clear {target}")
+
+    def _refusal(self, steps: list[WordStep], target: str, reason: str) -> str:
+        """Name the constraint: the first step whose letter the task forbids, else the controller's reason."""
+        symbolic = self.runner.symbolic
+        assert symbolic is not None
+        for k in range(1, len(steps) + 1):
+            if not symbolic.admits(steps[:k]).ok:
+                letter = steps[k - 1].letter
+                what = ", ".join(sorted(letter)) if letter else "a put-down outside every region"
+                return f"clearing {target} needs {what}, which the task forbids ({reason})"
+        return f"clearing {target}: {reason}"
+
+    def _region_spot(self, obj: int, region: str, exclude: int | None = None) -> np.ndarray | None:
+        """A spot for the combined disk inside ``region`` from which the put-down object ends in it."""
+        run = self.runner
+        held = run.holding if exclude is None else exclude
+        others = [j for j in range(len(run.names)) if j != held]
+        inside = run.scenario.workspace.region(region).geometry.buffer(-self._spread)
+        return choose_spot_in_region(run.grasp_free_space(), inside, run.pose[:2],
+                                     [run.belief.mean[j] for j in others], [float(run.radii[j]) for j in others],
+                                     run.robot.radius + float(run.radii[held if held is not None else obj]),
+                                     run.rng)
+
+    def _place(self, obj: int, region: str | None, path_start: np.ndarray, goal: np.ndarray,
+               exclude: int) -> np.ndarray | None:
+        run = self.runner
+        disk = run.robot.radius + float(run.radii[obj])
+        if region is None:
+            return self._spot(disk, path_start, goal, exclude=exclude)
+        return self._region_spot(obj, region, exclude=exclude)
+
+    def _run_plan(self, obj: int, blocker: int, goal: np.ndarray, reason: str, plan: FixPlan) -> Outcome:
         run = self.runner
         atom = f"release({run.names[obj]}, ...)"
-        carried = run.robot.radius + float(run.radii[obj])
-        drop = self._spot(carried, run.pose[:2], goal, exclude=obj)
+        drop = self._place(obj, plan.drop_region, run.pose[:2], goal, exclude=obj)
         if drop is None:
             return Outcome.failure(FailureKind.FIX_NO_SPOT, "no free spot to put the held object down")
         ok = self._put_away(obj, drop, atom, reason)
@@ -83,22 +226,31 @@ class FixMode:
         grasped = self._grasp(blocker)
         if not grasped.ok:
             return self._recover(obj, grasped)
-        away = self._spot(run.robot.radius + float(run.radii[blocker]), run.true_positions[obj], goal,
-                          exclude=blocker)
+        away = self._place(blocker, plan.away_region, run.true_positions[obj], goal, exclude=blocker)
         if away is None:
-            return Outcome.failure(FailureKind.FIX_NO_SPOT, f"no free spot to move {run.names[blocker]} to")
+            return self._recover(obj, Outcome.failure(FailureKind.FIX_NO_SPOT,
+                                                      f"no free spot to move {run.names[blocker]} to"))
         moved = self._put_away(blocker, away, atom, reason)
         if not moved.ok:
             if run.holding is not None:
-                run.put_down()
+                self.put_down_here()
             return self._recover(obj, moved)
         return self._grasp(obj)
+
+    def put_down_here(self) -> None:
+        """Put the held object down where it is (a recovery step), as a letter of the word."""
+        run = self.runner
+        held = run.holding
+        assert held is not None
+        index = run.log.current
+        run.put_down()
+        self.record_step(index, release_letter(run.names[held], self.region_at(run.true_positions[held])), None)
 
     def _recover(self, obj: int, failure: Outcome) -> Outcome:
         """After a failed Fix step, grasp the originally held object again; a failure to do so aborts."""
         run = self.runner
         if run.holding is not None and run.holding != obj:
-            run.put_down()
+            self.put_down_here()
         if run.holding != obj:
             again = self._grasp(obj)
             if not again.ok:
@@ -116,6 +268,7 @@ class FixMode:
         outcome = run.drive_routed(destination)
         if outcome.ok:
             run.put_down()
+            self.record_step(index, release_letter(run.names[obj], self.region_at(run.true_positions[obj])), None)
         run.log.end(index, ActionRecord(index, f"disassemble({run.names[obj]}, x**)", ActionKind.DISASSEMBLE,
                                         run.names[obj], None, start_time, run.time, outcome.ok, outcome.reason,
                                         fix=True))
@@ -133,4 +286,6 @@ class FixMode:
         outcome = run.grasp(obj)
         run.log.end(index, run.log.grasp_record(index, f"grasp({run.names[obj]})", run.names[obj], start_time,
                                                 run.time, outcome, mark, fix=True))
+        if outcome.ok:
+            self.record_step(index, frozenset({f"grasp({run.names[obj]})"}), run.names[obj])
         return outcome

@@ -3,8 +3,11 @@
 Candidates are a seeded sample of the workspace; a candidate ``c`` for a carried disk of radius
 ``R = r + ρ`` is admissible when ``B(c, R)`` is in free space (known + sensed obstacles), keeps
 ``clearance`` from every other object's estimated disk, stays ``keep_out`` away from every region a
-release may need and from the segment ``start → goal`` of the blocked release.  Among admissible
-candidates the one nearest to the robot is chosen.
+release may need and from the segment ``start → goal`` of the blocked release, and (``avoid``) lies
+outside the given geometry (the regions grown by the distance the put-down object may end from the spot,
+so the put-down reads as the empty letter ``∅``).  Among admissible candidates the one nearest to the
+robot is chosen.  :func:`choose_spot_in_region` picks a spot *inside* a region instead (a put-down that
+reads as ``release(o, r)``).
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
 
 from rip_opt.world.geometry import as_points
 from rip_opt.world.workspace import FreeSpace
@@ -37,6 +42,7 @@ def choose_out_of_way_spot(
     keep_out: float = 0.9,
     clearance: float = 0.25,
     samples: int = 4000,
+    avoid: BaseGeometry | None = None,
 ) -> np.ndarray | None:
     """A free spot for the centre of a carried disk of radius ``disk_radius`` (module docstring)."""
     xmin, ymin, xmax, ymax = free_space.region.bounds if not free_space.is_empty else (0, 0, 0, 0)
@@ -55,6 +61,40 @@ def choose_out_of_way_spot(
         ok &= np.linalg.norm(cand - np.asarray(p), axis=1) >= keep_out + disk_radius
     path_gap = _distance_to_segment(cand, np.asarray(path_start, float), np.asarray(path_goal, float))
     ok &= path_gap >= keep_out + disk_radius
+    if avoid is not None and not avoid.is_empty:
+        ok &= ~shapely.intersects(avoid, shapely.points(cand))
+    if not np.any(ok):
+        return None
+    good = cand[ok]
+    return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
+
+
+def choose_spot_in_region(
+    free_space: FreeSpace,
+    inside: BaseGeometry,
+    robot_position: np.ndarray,
+    other_centers: Sequence[np.ndarray],
+    other_radii: Sequence[float],
+    disk_radius: float,
+    rng: np.random.Generator,
+    clearance: float = 0.1,
+    samples: int = 2000,
+) -> np.ndarray | None:
+    """A spot ``c`` in ``inside`` (a region shrunk so the put-down object surely ends in the region) with
+    ``B(c, disk_radius)`` free and ``clearance`` from every other object's estimated disk; the one
+    nearest to the robot, or None."""
+    if inside.is_empty or free_space.is_empty:
+        return None
+    xmin, ymin, xmax, ymax = inside.bounds
+    cand = np.column_stack([rng.uniform(xmin, xmax, samples), rng.uniform(ymin, ymax, samples)])
+    ok = shapely.contains(inside, shapely.points(cand))
+    ok &= free_space.contains(cand)
+    ok &= free_space.clearance(cand) >= max(disk_radius - free_space.radius, 0.0) + 0.05
+    if len(other_centers):
+        centers = as_points(np.asarray(other_centers))
+        radii = np.asarray(other_radii, dtype=float)
+        gaps = np.linalg.norm(cand[:, None, :] - centers[None], axis=2) - radii[None] - disk_radius
+        ok &= np.all(gaps >= clearance, axis=1)
     if not np.any(ok):
         return None
     good = cand[ok]

@@ -20,7 +20,8 @@ class MissionStatus(str, enum.Enum):
     the robot or the carried object had negative clearance (``MissionResult.collision`` says where and
     when); ``TIMEOUT``: the simulated-time limit; ``ABORTED``: the robot ended in a state the symbolic
     controller cannot know (e.g. it lost its object); ``INVALID_TASK`` / ``INVALID_SCENARIO``: bad
-    input; ``ERROR``: an internal error (logged).
+    input; ``WORD_REJECTED``: the controller's plan is done but its automaton does not accept the
+    executed word (a guard against bookkeeping errors: never expected); ``ERROR``: an internal error.
     """
 
     SUCCESS = "success"
@@ -30,6 +31,7 @@ class MissionStatus(str, enum.Enum):
     ABORTED = "aborted"
     INVALID_TASK = "invalid_task"
     INVALID_SCENARIO = "invalid_scenario"
+    WORD_REJECTED = "word_rejected"
     ERROR = "error"
 
     def __str__(self) -> str:

@@ -37,7 +37,7 @@ from rip_opt.informative import InformativePlan, InformativeTreePlanner
 from rip_opt.informative.grasp import grasp_point
 from rip_opt.informative.plan import PlanStatus
 from rip_opt.informative.refine import refine
-from rip_opt.params.mission import MissionParams
+from rip_opt.params.mission import MissionParams, check_step_bound
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.reactive import ReactiveController, integrate_unicycle
 from rip_opt.reactive.gripping import gripped_disk, held_object_center
@@ -91,6 +91,7 @@ class MissionRunner:
         self.scenario = scenario
         self.seed = int(seed)
         self.params = params or scenario.mission
+        check_step_bound(self.params, scenario.robot.radius, scenario.robot.v_max)
         self.rng = np.random.default_rng(self.seed)
         robot = scenario.robot
         self.robot = robot
@@ -119,6 +120,7 @@ class MissionRunner:
         self.filter_interventions = 0
         self.filter_failures = 0
         self.fix = FixMode(self)
+        self.symbolic: SymbolicController | None = None
         self.recorder = TraceRecorder(self.names, self.radii, robot.radius, scenario.workspace.boundary_geometry,
                                       [o.name for o in scenario.all_obstacles],
                                       [o.geometry for o in scenario.all_obstacles])
@@ -437,6 +439,13 @@ class MissionRunner:
         goal = self.scenario.workspace.region(region).centroid
         fixes = 0
         while True:
+            if self.fix.released_at is not None:
+                goal, self.fix.released_at = self.fix.released_at, None
+                outcome = self.drive_routed(goal)
+                if not outcome.ok:
+                    return Outcome.failure(FailureKind.RELEASE_BLOCKED,
+                                           f"release of {self.names[obj]} in {region} failed: {outcome.reason}")
+                break
             blocker = self.fix.blocker_at(obj, goal)
             if blocker is None:
                 outcome = self.drive_routed(goal)
@@ -453,10 +462,16 @@ class MissionRunner:
             if fixes > self.params.max_fixes:
                 return Outcome.failure(FailureKind.FIX_EXHAUSTED,
                                        f"Fix mode could not clear the way for {self.names[obj]} to {region}")
-            fixed = self.fix.run(obj, blocker, goal, reason)
+            fixed = self.fix.run(obj, blocker, goal, reason, region)
             if not fixed.ok:
                 assert fixed.cause is not None
                 return Outcome.failure(fixed.cause, f"Fix mode failed: {fixed.reason}")
+        # The release is the letter {release(i, ℓ)} only if the object's centre really ends in ℓ.
+        centre = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
+        if self.fix.region_at(centre) != region:
+            return Outcome.failure(FailureKind.NOT_IN_REGION,
+                                   f"{self.names[obj]} would be released at ({centre[0]:.2f}, {centre[1]:.2f}), "
+                                   f"outside {region}")
         self.put_down()
         return Outcome.success()
 
@@ -468,6 +483,7 @@ class MissionRunner:
         failures: list[str] = []
         try:
             symbolic = SymbolicController(self.scenario.task, self.names, self.scenario.region_names)
+            self.symbolic = symbolic
         except TaskInfeasible as exc:
             return self._result(MissionStatus.INFEASIBLE, f"the task cannot be done: {exc}", wall0)
         except RipOptError as exc:
@@ -483,6 +499,7 @@ class MissionRunner:
                     break
                 outcome = self._execute(action)
                 if outcome.ok:
+                    self.log.letter(self.time, action.letter, self.log.last_index, fix=False)
                     symbolic.report_success(action)
                 else:
                     logger.info("action %s failed: %s", action.atom, outcome.reason)
@@ -499,6 +516,10 @@ class MissionRunner:
             status, reason = MissionStatus.ABORTED, str(exc)
         except RipOptError as exc:
             status, reason = MissionStatus.ERROR, f"{type(exc).__name__}: {exc}"
+        if status is MissionStatus.SUCCESS and not symbolic.word_accepted(self.params.n_cycles):
+            status = MissionStatus.WORD_REJECTED
+            reason = ("the controller's plan is done but the task's automaton does not accept the executed word "
+                      + " ".join(str(w) for w in self.log.word))
         return self._result(status, reason, wall0)
 
     def _execute(self, action: Action) -> Outcome:
