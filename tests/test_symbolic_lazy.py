@@ -135,7 +135,7 @@ def test_holding_an_object_whose_only_releases_are_forbidden_is_infeasible_with_
 
 def test_huge_tasks_give_a_task_error_not_a_recursion_error() -> None:
     objects = [f"m{i}" for i in range(1, 1501)]
-    with pytest.raises(TaskError, match="more than the 5000 supported"):
+    with pytest.raises(TaskError, match="more than the 1000 supported"):
         SymbolicController(pick_and_place(1500), objects, ["l1"] + [f"l{i}" for i in range(2, 1501)])
     with pytest.raises(TaskError, match="nests"):
         SymbolicController("!" * 300 + "F grasp(m1)", ["m1"], ["l1"])
@@ -144,8 +144,8 @@ def test_huge_tasks_give_a_task_error_not_a_recursion_error() -> None:
 
 
 def test_many_short_conjuncts_are_planned_lazily() -> None:
-    # 400 conjuncts (2,400 nodes), all on one object: one component, planned at once
-    task = " & ".join(["F(grasp(m1) & F release(m1, l1))"] * 400)
+    # 150 conjuncts (899 nodes), all on one object: one component, planned at once
+    task = " & ".join(["F(grasp(m1) & F release(m1, l1))"] * 150)
     controller = SymbolicController(task, ["m1"], ["l1"])
     assert controller.plan().prefix == (Action("grasp", "m1"), Action("release", "m1", "l1"))  # noqa: F405
 

@@ -35,17 +35,19 @@ action aimed at, then any other plan; when nothing is left it raises
 
 from __future__ import annotations
 
+import enum
 import heapq
 import logging
 import re
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from rip_opt.errors import TaskError, TaskInfeasible
-from rip_opt.symbolic.ast import Formula, atoms_of, uses_next
+from rip_opt.symbolic.ast import Finally, Formula, Globally, Release, Until, atoms_of, uses_next
 from rip_opt.symbolic.buchi import BuchiAutomaton
+from rip_opt.symbolic.lazy import DEFAULT_NODE_LIMIT, LazyProduct, split_conjuncts
 from rip_opt.symbolic.parser import parse_ltl
 from rip_opt.symbolic.sccs import nontrivial_components, strongly_connected_components
 from rip_opt.symbolic.translation import translate
@@ -56,8 +58,9 @@ _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _GRASP = re.compile(r"^grasp\(([A-Za-z_][A-Za-z0-9_]*)\)$")
 _RELEASE = re.compile(r"^release\(([A-Za-z_][A-Za-z0-9_]*), ([A-Za-z_][A-Za-z0-9_]*)\)$")
 
-Node = tuple[int, str | None]
-"""A product state: (automaton state, held object or None)."""
+Node = tuple[Any, str | None]
+"""A product state: (automaton state, held object or None); the state is an int (explicit) or a
+tuple of configurations (lazy)."""
 
 
 @dataclass(frozen=True, order=True)
@@ -163,88 +166,56 @@ def _gripper_step(holding: str | None, action: Action) -> tuple[bool, str | None
     return holding == action.obj, None
 
 
-class SymbolicController:
-    """Chooses the next manipulation action for an LTL task over grasp/release predicates.
+class AutomatonMethod(str, enum.Enum):
+    """How the controller builds the task automaton: ``explicit`` (whole Büchi automaton and product
+    up front), ``lazy`` (:mod:`rip_opt.symbolic.lazy`, built as the search reaches it) or ``auto``."""
 
-    ``task`` is an LTL formula over the atoms ``grasp(o)`` and ``release(o, r)`` with ``o`` in
-    ``objects`` and ``r`` in ``regions``; ``X`` is not allowed (DESIGN §4), negation is.  Raises
-    :class:`~rip_opt.errors.TaskError` for an inadmissible task and
-    :class:`~rip_opt.errors.TaskInfeasible` when no action sequence satisfies it.
+    AUTO = "auto"
+    EXPLICIT = "explicit"
+    LAZY = "lazy"
 
-    Loop: ``a = next_action()``; execute; ``report_success(a)`` or ``report_failure(a)``; stop when
-    ``is_satisfied(n_cycles)`` or when :class:`TaskInfeasible` is raised.  ``next_action()`` returns
-    ``None`` once the task is satisfied by idling.
+
+MAX_TASK_SIZE = 1_000
+"""Most operators and atoms a task may have (counted in its syntax tree; pick-and-place of 166 objects)."""
+MAX_CONJUNCT_DEPTH = 100
+"""Deepest nesting allowed inside one top-level conjunct of a task."""
+EXPLICIT_MAX_TEMPORAL = 6
+"""``auto`` takes the explicit automaton for tasks with at most this many temporal operators."""
+
+
+def _tree_stats(formula: Formula) -> tuple[int, int, int]:
+    """(nodes, depth, temporal operators) of a syntax tree, without recursion."""
+    nodes = depth = temporal = 0
+    stack = [(formula, 0)]
+    while stack:
+        node, d = stack.pop()
+        nodes += 1
+        depth = max(depth, d)
+        temporal += isinstance(node, (Finally, Globally, Until, Release))
+        stack.extend((kid, d + 1) for kid in node.children())
+    return nodes, depth, temporal
+
+
+class _ExplicitProduct:
+    """The whole Büchi automaton's product with the gripper, with cost-to-go of every node.
+
+    ``banned`` is the controller's set of ``(state, held, action)`` triples; :meth:`refresh`
+    recomputes the costs after it changed.
     """
 
-    def __init__(self, task: str, objects: Sequence[str], regions: Sequence[str]) -> None:
-        self.objects = self._names(objects, "objects")
-        self.regions = self._names(regions, "regions")
-        self.task = task
-        self.formula = self._admissible(parse_ltl(task) if isinstance(task, str) else self._not_text(task))
-        self.automaton: BuchiAutomaton = translate(self.formula)
-        self.actions: tuple[Action, ...] = tuple(
-            [Action("grasp", o) for o in self.objects]
-            + [Action("release", o, r) for o in self.objects for r in self.regions]
-        )
+    def __init__(self, automaton: BuchiAutomaton, actions: tuple[Action, ...], objects: tuple[str, ...],
+                 banned: set[tuple[Any, str | None, Action]]) -> None:
+        self.automaton = automaton
+        self.actions = actions
+        self.objects = objects
+        self.banned = banned
+        self.initial: frozenset[Any] = frozenset({automaton.initial})
         self._moves, self.pruned_edges = self._feasible_moves()
         self._idle_states = self._idle_accepting_states()
-        self._banned: set[tuple[int, str | None, Action]] = set()
-        self.failures: list[Failure] = []
-        self.states: frozenset[int] = frozenset({self.automaton.initial})
-        self.holding: str | None = None
-        self.history: list[Action] = []
-        self._word: list[frozenset[str]] = []
-        self._cycle_start: int | None = None  # word index where the current pass through the cycle began
-        self._last_cycle: tuple[int, int] | None = None  # word slice of the last completed cycle
-        self.completed_cycles = 0
         self._cost: dict[Node, int] = {}
         self._goal_cost: dict[Node, int] = {}
-        self._path: list[tuple[Node, Action]] = []  # planned steps (from node, action)
-        self._prefix_length = 0
-        self._step = 0
-        self._goal: Node | None = None
-        self._recompute_costs()
-        self._replan()
+        self.refresh()
 
-    # ----------------------------------------------------------------- validation
-    @staticmethod
-    def _not_text(task: object) -> Formula:
-        raise TaskError(f"the task must be an LTL formula string, got {type(task).__name__}")
-
-    @staticmethod
-    def _names(names: Sequence[str], what: str) -> tuple[str, ...]:
-        if isinstance(names, str) or not all(isinstance(n, str) for n in names):
-            raise TaskError(f"{what} must be a sequence of name strings, got {names!r}")
-        bad = [n for n in names if not _IDENT.match(n)]
-        if bad:
-            raise TaskError(f"{what} names must be identifiers (letters, digits, _): {bad}")
-        if len(set(names)) != len(names):
-            raise TaskError(f"{what} names must be unique: {list(names)}")
-        return tuple(names)
-
-    def _admissible(self, formula: Formula) -> Formula:
-        if uses_next(formula):
-            raise TaskError(
-                f"task {self.task!r} uses the next operator X, which tasks exclude (DESIGN §4); "
-                "rewrite it with F, G, U or R"
-            )
-        problems = []
-        for atom in sorted(atoms_of(formula)):
-            action = Action.from_atom(atom)
-            if action is None:
-                problems.append(f"{atom!r} is not an action predicate (use grasp(object) or release(object, region))")
-                continue
-            if action.obj not in self.objects:
-                problems.append(f"{atom!r} names unknown object {action.obj!r} (objects: {', '.join(self.objects)})")
-            if action.region is not None and action.region not in self.regions:
-                problems.append(
-                    f"{atom!r} names unknown region {action.region!r} (regions: {', '.join(self.regions)})"
-                )
-        if problems:
-            raise TaskError(f"task {self.task!r} is not admissible: " + "; ".join(problems))
-        return formula
-
-    # ----------------------------------------------------------------- automaton preprocessing
     def _feasible_moves(self) -> tuple[dict[int, list[tuple[Action, int]]], list[tuple[int, int]]]:
         """Per state, the (action, next state) pairs of feasible edges; and the pruned edges."""
         graph = self.automaton.graph
@@ -284,13 +255,12 @@ class SymbolicController:
                     changed = True
         return frozenset(nodes[i] for i in reach)
 
-    # ----------------------------------------------------------------- product search
     def _edges(self, node: Node) -> list[tuple[Action, Node]]:
         q, holding = node
         out = []
         for action, target in self._moves[q]:
             allowed, held = _gripper_step(holding, action)
-            if allowed and (q, holding, action) not in self._banned:
+            if allowed and (q, holding, action) not in self.banned:
                 out.append((action, (target, held)))
         return out
 
@@ -323,7 +293,7 @@ class SymbolicController:
                     queue.append(nxt)
         return None
 
-    def _recompute_costs(self) -> None:
+    def refresh(self) -> None:
         """Goal costs and cost-to-go of every product node (Dijkstra backwards from the goals)."""
         nodes = self._all_nodes()
         preds: dict[Node, list[Node]] = {n: [] for n in nodes}
@@ -364,6 +334,235 @@ class SymbolicController:
             node = nxt
         return steps, node
 
+    def plan(self, starts: list[Node], aim: Any = None) -> tuple[list[tuple[Node, Action]], int, Node] | None:
+        """(prefix + cycle steps, prefix length, goal) of the cheapest plan; first into ``aim`` if possible."""
+        first: tuple[Node, Action, Node] | None = None
+        if aim is not None:
+            options = [
+                (node, action, nxt)
+                for node in starts
+                for action, nxt in self._edges(node)
+                if nxt[0] == aim and nxt in self._cost
+            ]
+            if options:
+                first = min(options, key=lambda o: (self._cost[o[2]], o[1], o[0][0]))
+        if first is not None:
+            rest, goal = self._path_from(first[2])
+            prefix = [(first[0], first[1]), *rest]
+        else:
+            reachable = [n for n in starts if n in self._cost]
+            if not reachable:
+                return None
+            start = min(reachable, key=lambda n: (self._cost[n], n[0]))
+            prefix, goal = self._path_from(start)
+        cycle = [] if goal[0] in self._idle_states else (self._shortest_cycle(goal) or [])
+        return prefix + cycle, len(prefix), goal
+
+    def post(self, states: frozenset[Any], letter: frozenset[str]) -> frozenset[Any]:
+        """``{q' | q ∈ states, q →letter q'}``."""
+        return frozenset(t for q in states for t in self.automaton.successors(q, letter))
+
+    def viable(self, states: frozenset[Any], holding: str | None) -> bool:
+        """Whether some product node ``(q, holding)``, ``q ∈ states``, still reaches a goal."""
+        return any((q, holding) in self._cost for q in states)
+
+    def accepts(self, prefix: Sequence[frozenset[str]], cycle: Sequence[frozenset[str]]) -> bool:
+        """Whether the lasso ``prefix · cycle^ω`` is accepted."""
+        return self.automaton.accepts(prefix, cycle)
+
+    def why_unsatisfiable(self) -> str:
+        """Why no plan exists from the start (appended to "task … cannot be satisfied")."""
+        if not self.automaton.accepting:
+            return ": the formula is unsatisfiable (its Büchi automaton accepts no word)"
+        if self.pruned_edges:
+            guards = sorted({str(self.automaton.guard(s, t)) for s, t in self.pruned_edges})
+            return (
+                " by one action at a time: the automaton edges it needs require several "
+                f"actions at once (pruned guards: {', '.join(guards)})"
+            )
+        return (
+            ": no sequence of single actions the gripper allows (grasp only when empty, release "
+            "only the held object) is accepted"
+        )
+
+
+class _LazyEngine:
+    """:class:`~rip_opt.symbolic.lazy.LazyProduct` behind the interface of :class:`_ExplicitProduct`."""
+
+    def __init__(self, formula: Formula, actions: tuple[Action, ...],
+                 banned: set[tuple[Any, str | None, Action]], node_limit: int) -> None:
+        self.product = LazyProduct(formula, actions, banned, node_limit)
+        self.initial: frozenset[Any] = self.product.initial
+        self.pruned_edges: list[tuple[int, int]] = []
+
+    def refresh(self) -> None:
+        """Nothing to recompute: bans are read during every search."""
+
+    def _plan_from(self, starts: list[Node]) -> tuple[list[tuple[Node, Action]], int, Node] | None:
+        found = self.product.search_idle(starts)
+        if found is not None:
+            steps, goal = found
+            return steps, len(steps), goal
+        return self.product.search_lasso(starts)
+
+    def plan(self, starts: list[Node], aim: Any = None) -> tuple[list[tuple[Node, Action]], int, Node] | None:
+        """Plan that ends by idling (A*) if any, else the cheapest prefix–cycle plan; first into ``aim``."""
+        if aim is not None:
+            best: tuple[int, Action, tuple[list[tuple[Node, Action]], int, Node]] | None = None
+            for node in starts:
+                for action, nxt, _ in self.product._edges(node):
+                    if nxt[0] != aim:
+                        continue
+                    found = self._plan_from([nxt])
+                    if found is not None and (best is None or (len(found[0]), action) < best[:2]):
+                        steps, length, goal = found
+                        best = (len(steps), action, ([(node, action), *steps], length + 1, goal))
+            if best is not None:
+                return best[2]
+        return self._plan_from(starts)
+
+    def post(self, states: frozenset[Any], letter: frozenset[str]) -> frozenset[Any]:
+        return self.product.post(states, letter)
+
+    def viable(self, states: frozenset[Any], holding: str | None) -> bool:
+        return bool(states) and self._plan_from([(s, holding) for s in sorted(states)]) is not None
+
+    def accepts(self, prefix: Sequence[frozenset[str]], cycle: Sequence[frozenset[str]]) -> bool:
+        return self.product.accepts(prefix, cycle)
+
+    def why_unsatisfiable(self) -> str:
+        reason = self.product.why_unsatisfiable()
+        return (" " if reason.startswith("by ") else ": ") + reason
+
+
+class SymbolicController:
+    """Chooses the next manipulation action for an LTL task over grasp/release predicates.
+
+    ``task`` is an LTL formula over the atoms ``grasp(o)`` and ``release(o, r)`` with ``o`` in
+    ``objects`` and ``r`` in ``regions``; ``X`` is not allowed (DESIGN §4), negation is.  Raises
+    :class:`~rip_opt.errors.TaskError` for an inadmissible task (also one larger than
+    :data:`MAX_TASK_SIZE` operators and atoms, or nesting deeper than :data:`MAX_CONJUNCT_DEPTH`
+    inside a top-level conjunct) and :class:`~rip_opt.errors.TaskInfeasible` when no action
+    sequence satisfies it.
+
+    ``method`` chooses the automaton: ``explicit`` translates the whole Büchi automaton and plans on
+    its whole product (the plan minimises ``|prefix| + |cycle|``); ``lazy`` builds automaton and
+    product as the search reaches them (:mod:`rip_opt.symbolic.lazy`; the plan is a shortest one
+    that ends by idling when one exists, else the least ``|prefix| + |cycle|``); ``auto`` takes
+    ``explicit`` for tasks with at most :data:`EXPLICIT_MAX_TEMPORAL` temporal operators, else
+    ``lazy``.  Both read the same language.  ``node_limit`` bounds the lazy searches.
+
+    Loop: ``a = next_action()``; execute; ``report_success(a)`` or ``report_failure(a)``; stop when
+    ``is_satisfied(n_cycles)`` or when :class:`TaskInfeasible` is raised.  ``next_action()`` returns
+    ``None`` once the task is satisfied by idling.
+    """
+
+    def __init__(self, task: str, objects: Sequence[str], regions: Sequence[str],
+                 method: AutomatonMethod | str = AutomatonMethod.AUTO,
+                 node_limit: int = DEFAULT_NODE_LIMIT) -> None:
+        self.objects = self._names(objects, "objects")
+        self.regions = self._names(regions, "regions")
+        self.task = task
+        self.formula = self._admissible(self._parse(task))
+        self.method = self._choose(method)
+        self.actions: tuple[Action, ...] = tuple(
+            [Action("grasp", o) for o in self.objects]
+            + [Action("release", o, r) for o in self.objects for r in self.regions]
+        )
+        self._banned: set[tuple[Any, str | None, Action]] = set()
+        self.automaton: BuchiAutomaton | None = None
+        self._engine: _ExplicitProduct | _LazyEngine
+        if self.method is AutomatonMethod.EXPLICIT:
+            self.automaton = translate(self.formula)
+            self._engine = _ExplicitProduct(self.automaton, self.actions, self.objects, self._banned)
+        else:
+            self._engine = _LazyEngine(self.formula, self.actions, self._banned, node_limit)
+        self.pruned_edges = self._engine.pruned_edges
+        self.failures: list[Failure] = []
+        self.states: frozenset[Any] = self._engine.initial
+        self.holding: str | None = None
+        self.history: list[Action] = []
+        self._word: list[frozenset[str]] = []
+        self._cycle_start: int | None = None  # word index where the current pass through the cycle began
+        self._last_cycle: tuple[int, int] | None = None  # word slice of the last completed cycle
+        self.completed_cycles = 0
+        self._path: list[tuple[Node, Action]] = []  # planned steps (from node, action)
+        self._prefix_length = 0
+        self._step = 0
+        self._goal: Node | None = None
+        self._replan()
+
+    # ----------------------------------------------------------------- validation
+    def _parse(self, task: object) -> Formula:
+        if not isinstance(task, str):
+            raise TaskError(f"the task must be an LTL formula string, got {type(task).__name__}")
+        try:
+            formula = parse_ltl(task)
+        except RecursionError:
+            raise TaskError(
+                f"the task nests too deeply to be read (at most {MAX_CONJUNCT_DEPTH} levels inside a conjunct)"
+            ) from None
+        nodes, _, _ = _tree_stats(formula)
+        if nodes > MAX_TASK_SIZE:
+            raise TaskError(
+                f"the task has {nodes} operators and atoms, more than the {MAX_TASK_SIZE} supported; "
+                "split it into several smaller tasks"
+            )
+        deepest = max(_tree_stats(part)[1] for part in split_conjuncts(formula))
+        if deepest > MAX_CONJUNCT_DEPTH:
+            raise TaskError(
+                f"the task nests {deepest} levels deep inside one conjunct, more than the {MAX_CONJUNCT_DEPTH} "
+                "supported; flatten it"
+            )
+        return formula
+
+    def _choose(self, method: AutomatonMethod | str) -> AutomatonMethod:
+        try:
+            chosen = AutomatonMethod(method)
+        except ValueError:
+            raise TaskError(
+                f"method must be one of {[m.value for m in AutomatonMethod]}, got {method!r}"
+            ) from None
+        if chosen is not AutomatonMethod.AUTO:
+            return chosen
+        _, depth, temporal = _tree_stats(self.formula)
+        small = temporal <= EXPLICIT_MAX_TEMPORAL and depth <= 2 * MAX_CONJUNCT_DEPTH
+        return AutomatonMethod.EXPLICIT if small else AutomatonMethod.LAZY
+
+    @staticmethod
+    def _names(names: Sequence[str], what: str) -> tuple[str, ...]:
+        if isinstance(names, str) or not all(isinstance(n, str) for n in names):
+            raise TaskError(f"{what} must be a sequence of name strings, got {names!r}")
+        bad = [n for n in names if not _IDENT.match(n)]
+        if bad:
+            raise TaskError(f"{what} names must be identifiers (letters, digits, _): {bad}")
+        if len(set(names)) != len(names):
+            raise TaskError(f"{what} names must be unique: {list(names)}")
+        return tuple(names)
+
+    def _admissible(self, formula: Formula) -> Formula:
+        if uses_next(formula):
+            raise TaskError(
+                f"task {self.task!r} uses the next operator X, which tasks exclude (DESIGN §4); "
+                "rewrite it with F, G, U or R"
+            )
+        problems = []
+        for atom in sorted(atoms_of(formula)):
+            action = Action.from_atom(atom)
+            if action is None:
+                problems.append(f"{atom!r} is not an action predicate (use grasp(object) or release(object, region))")
+                continue
+            if action.obj not in self.objects:
+                problems.append(f"{atom!r} names unknown object {action.obj!r} (objects: {', '.join(self.objects)})")
+            if action.region is not None and action.region not in self.regions:
+                problems.append(
+                    f"{atom!r} names unknown region {action.region!r} (regions: {', '.join(self.regions)})"
+                )
+        if problems:
+            raise TaskError(f"task {self.task!r} is not admissible: " + "; ".join(problems))
+        return formula
+
+    # ----------------------------------------------------------------- planning
     def _target_of(self, index: int) -> Node:
         """The product node planned step ``index`` leads to (the cycle wraps to its start)."""
         if index + 1 < len(self._path):
@@ -376,32 +575,14 @@ class SymbolicController:
     def _current_nodes(self) -> list[Node]:
         return [(q, self.holding) for q in sorted(self.states)]
 
-    def _replan(self, aim: int | None = None) -> None:
+    def _replan(self, aim: Any = None) -> None:
         """Choose the plan from the current state; prefer first steps into automaton state ``aim``."""
-        first: tuple[Node, Action, Node] | None = None
-        if aim is not None:
-            options = [
-                (node, action, nxt)
-                for node in self._current_nodes()
-                for action, nxt in self._edges(node)
-                if nxt[0] == aim and nxt in self._cost
-            ]
-            if options:
-                first = min(options, key=lambda o: (self._cost[o[2]], o[1], o[0][0]))
-        if first is not None:
-            rest, goal = self._path_from(first[2])
-            prefix = [(first[0], first[1]), *rest]
-        else:
-            reachable = [n for n in self._current_nodes() if n in self._cost]
-            if not reachable:
-                raise TaskInfeasible(self._why_infeasible())
-            start = min(reachable, key=lambda n: (self._cost[n], n[0]))
-            prefix, goal = self._path_from(start)
-        cycle = [] if goal[0] in self._idle_states else (self._shortest_cycle(goal) or [])
-        self._path = prefix + cycle
-        self._prefix_length = len(prefix)
+        found = self._engine.plan(self._current_nodes(), aim)
+        if found is None:
+            raise TaskInfeasible(self._why_infeasible())
+        self._path, self._prefix_length, self._goal = found
         self._step = 0
-        self._goal = goal
+        prefix, cycle = self._path[: self._prefix_length], self._path[self._prefix_length :]
         self._cycle_start = len(self._word) if cycle and not prefix else None
         logger.debug("plan: prefix %s, cycle %s", [str(a) for _, a in prefix], [str(a) for _, a in cycle])
 
@@ -415,18 +596,7 @@ class SymbolicController:
                 f"{head} any more: {reasons}; from automaton state(s) {{{states}}} holding {held} "
                 "no remaining action sequence reaches an accepting cycle or an idle-accepting state"
             )
-        if not self.automaton.accepting:
-            return f"{head}: the formula is unsatisfiable (its Büchi automaton accepts no word)"
-        if self.pruned_edges:
-            guards = sorted({str(self.automaton.guard(s, t)) for s, t in self.pruned_edges})
-            return (
-                f"{head} by one action at a time: the automaton edges it needs require several "
-                f"actions at once (pruned guards: {', '.join(guards)})"
-            )
-        return (
-            f"{head}: no sequence of single actions the gripper allows (grasp only when empty, release "
-            "only the held object) is accepted"
-        )
+        return head + self._engine.why_unsatisfiable()
 
     # ----------------------------------------------------------------- public interface
     def plan(self) -> Plan:
@@ -459,13 +629,7 @@ class SymbolicController:
         if not allowed:
             holding = "nothing" if self.holding is None else self.holding
             raise TaskError(f"{action} cannot have succeeded while the gripper holds {holding}")
-        graph = self.automaton.graph
-        new_states = frozenset(
-            t
-            for q in self.states
-            for t in graph.successors(q)
-            if graph.edges[q, t]["guard"].satisfied_by(action.letter)
-        )
+        new_states = self._engine.post(self.states, action.letter)
         planned = self.next_action()
         self.history.append(action)
         self._word.append(action.letter)
@@ -502,7 +666,7 @@ class SymbolicController:
         self.failures.append(Failure(action, self.states, self.holding))
         for q in self.states:
             self._banned.add((q, self.holding, action))
-        self._recompute_costs()
+        self._engine.refresh()
         try:
             self._replan(aim)
         except TaskInfeasible:
@@ -529,13 +693,13 @@ class SymbolicController:
         """Every executed letter in order: planned actions and steps done outside the plan (Fix)."""
         return tuple(self._word)
 
-    def _post(self, states: frozenset[int], letter: frozenset[str]) -> frozenset[int]:
+    def _post(self, states: frozenset[Any], letter: frozenset[str]) -> frozenset[Any]:
         """``{q' | q ∈ states, q →letter q'}``."""
-        return frozenset(t for q in states for t in self.automaton.successors(q, letter))
+        return self._engine.post(states, letter)
 
-    def _viable(self, states: frozenset[int], holding: str | None) -> bool:
+    def _viable(self, states: frozenset[Any], holding: str | None) -> bool:
         """Whether some product node ``(q, holding)``, ``q ∈ states``, still reaches a goal."""
-        return any((q, holding) in self._cost for q in states)
+        return self._engine.viable(states, holding)
 
     def _step_gripper(self, step: WordStep, holding: str | None) -> None:
         """Check that ``step`` is something the gripper can do while holding ``holding``."""
@@ -616,7 +780,7 @@ class SymbolicController:
         self._replan()
 
     def _accepts(self, prefix: Sequence[frozenset[str]], cycle: Sequence[frozenset[str]]) -> bool:
-        return self.automaton.accepts(prefix, cycle)
+        return self._engine.accepts(prefix, cycle)
 
     def word_accepted(self, n_cycles: int = 1) -> bool:
         """Whether the task's automaton accepts the executed word (:attr:`executed_word`) read as a robot run.

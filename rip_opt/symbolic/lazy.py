@@ -374,33 +374,63 @@ class LazyProduct:
         for a in self.actions:
             if a.kind == "release":
                 self._moves.setdefault(a.obj, []).append(a)
-        self._succ: dict[tuple[State, Letter], tuple[tuple[State, int], ...]] = {}
+        self._still: dict[State, tuple[tuple[int, ...], int]] = {}
+        self._owner = {atom: i for i, c in enumerate(self.components) for atom in c.atoms}
         self._h: dict[State, float] = {}
         logger.debug("lazy product of %d component(s), %d acceptance sets", len(self.components), total)
 
     # ------------------------------------------------------------- automaton
-    def successors(self, state: State, letter: Letter) -> tuple[tuple[State, int], ...]:
-        """``(successor tuple, marks)`` pairs of ``state`` on ``letter`` (memoised)."""
-        key = (state, letter)
-        cached = self._succ.get(key)
-        if cached is not None:
-            return cached
+    def _moving(self, state: State) -> tuple[tuple[int, ...], int]:
+        """Components whose configuration changes (or branches) on ``∅``, and the marks of the others."""
+        cached = self._still.get(state)
+        if cached is None:
+            moving = []
+            marks = 0
+            for i, (component, conf) in enumerate(zip(self.components, state, strict=True)):
+                opts = component.post(conf, 0)
+                if len(opts) == 1 and opts[0][0] == conf:
+                    marks |= opts[0][1] << self.offsets[i]
+                else:
+                    moving.append(i)
+            cached = (tuple(moving), marks)
+            self._still[state] = cached
+        return cached
+
+    def successors(self, state: State, letter: Letter) -> list[tuple[State, int]]:
+        """``(successor tuple, marks)`` pairs of ``state`` on ``letter``.
+
+        Only the components that read an atom of the letter, or that move on ``∅``, are visited;
+        the others keep their configuration (and their ``∅`` marks).  The lower bound of each
+        successor is derived from the one of ``state`` and kept.
+        """
+        moving, marks = self._moving(state)
+        touched = sorted({*moving, *(self._owner[a] for a in letter if a in self._owner)})
         options = []
-        for component, conf in zip(self.components, state, strict=True):
-            opts = component.post(conf, component.mask(letter))
+        for i in touched:
+            component = self.components[i]
+            opts = component.post(state[i], component.mask(letter))
             if not opts:
-                self._succ[key] = ()
-                return ()
+                return []
             options.append(opts)
+        if len(touched) != len(moving):  # some touched component was still: its ∅ marks do not apply
+            for i in touched:
+                if i not in moving:
+                    marks &= ~(self.components[i].full << self.offsets[i])
+        h = self._h.get(state)
         out = []
         for combo in itertools.product(*options):
-            marks = 0
-            for offset, (_, m) in zip(self.offsets, combo, strict=True):
-                marks |= m << offset
-            out.append((tuple(c for c, _ in combo), marks))
-        result = tuple(out)
-        self._succ[key] = result
-        return result
+            after = list(state)
+            m = marks
+            for i, (conf, cm) in zip(touched, combo, strict=True):
+                after[i] = conf
+                m |= cm << self.offsets[i]
+            target = tuple(after)
+            if h is not None and target not in self._h:
+                self._h[target] = h + sum(
+                    self.components[i].distance(target[i]) - self.components[i].distance(state[i]) for i in touched
+                )
+            out.append((target, m))
+        return out
 
     def post(self, states: frozenset[State], letter: Letter) -> frozenset[State]:
         """The minimal tuples of ``{s' | s ∈ states, s →letter s'}``.
