@@ -62,6 +62,7 @@ This module imports only numpy and casadi (it is ``rip_opt.formulations.info_ref
 
 from __future__ import annotations
 
+import enum
 import logging
 import math
 import time
@@ -78,8 +79,60 @@ logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
-#: IPOPT return statuses that count as a solved NLP (the point is also checked for feasibility).
-SUCCESS_STATUSES: frozenset[str] = frozenset({"Solve_Succeeded", "Solved_To_Acceptable_Level"})
+
+
+class IpoptStatus(str, enum.Enum):
+    """IPOPT's ``return_status`` as CasADi reports it, plus ``casadi_error`` (CasADi raised during the
+    solve) and ``unknown`` (a status this list does not know; the raw text goes to the message).
+
+    A ``str`` enum: members compare equal to IPOPT's strings and print as them.
+    """
+
+    SOLVE_SUCCEEDED = "Solve_Succeeded"
+    SOLVED_TO_ACCEPTABLE_LEVEL = "Solved_To_Acceptable_Level"
+    INFEASIBLE_PROBLEM_DETECTED = "Infeasible_Problem_Detected"
+    SEARCH_DIRECTION_BECOMES_TOO_SMALL = "Search_Direction_Becomes_Too_Small"
+    DIVERGING_ITERATES = "Diverging_Iterates"
+    USER_REQUESTED_STOP = "User_Requested_Stop"
+    FEASIBLE_POINT_FOUND = "Feasible_Point_Found"
+    MAXIMUM_ITERATIONS_EXCEEDED = "Maximum_Iterations_Exceeded"
+    RESTORATION_FAILED = "Restoration_Failed"
+    ERROR_IN_STEP_COMPUTATION = "Error_In_Step_Computation"
+    MAXIMUM_CPUTIME_EXCEEDED = "Maximum_CpuTime_Exceeded"
+    MAXIMUM_WALLTIME_EXCEEDED = "Maximum_WallTime_Exceeded"
+    NOT_ENOUGH_DEGREES_OF_FREEDOM = "Not_Enough_Degrees_Of_Freedom"
+    INVALID_PROBLEM_DEFINITION = "Invalid_Problem_Definition"
+    INVALID_OPTION = "Invalid_Option"
+    INVALID_NUMBER_DETECTED = "Invalid_Number_Detected"
+    UNRECOVERABLE_EXCEPTION = "Unrecoverable_Exception"
+    NONIPOPT_EXCEPTION_THROWN = "NonIpopt_Exception_Thrown"
+    INSUFFICIENT_MEMORY = "Insufficient_Memory"
+    INTERNAL_ERROR = "Internal_Error"
+    CASADI_ERROR = "casadi_error"
+    UNKNOWN = "unknown"
+
+    def __str__(self) -> str:
+        return self.value
+
+    @property
+    def converged(self) -> bool:
+        """Whether IPOPT reports a solved NLP (:data:`SUCCESS_STATUSES`)."""
+        return self in SUCCESS_STATUSES
+
+    @classmethod
+    def parse(cls, text: object) -> IpoptStatus:
+        """The member of ``text`` (IPOPT's status string), ``UNKNOWN`` for one not listed."""
+        try:
+            return cls(str(text))
+        except ValueError:
+            return cls.UNKNOWN
+
+
+SUCCESS_STATUSES: frozenset[IpoptStatus] = frozenset(
+    {IpoptStatus.SOLVE_SUCCEEDED, IpoptStatus.SOLVED_TO_ACCEPTABLE_LEVEL})
+"""The IPOPT statuses that count as a solved NLP (the point is also checked for feasibility); the
+one success set of the project (the refinement, its benchmark study and the solver probe use it).
+Members are ``str``, so ``"Solve_Succeeded" in SUCCESS_STATUSES`` holds."""
 
 #: Linear solvers IPOPT may be asked for (only MUMPS ships with the CasADi wheels).
 KNOWN_LINEAR_SOLVERS: frozenset[str] = frozenset({"mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "spral"})
@@ -381,8 +434,8 @@ class InfoRefineShape:
 class InfoRefineResult:
     """Outcome of :func:`solve_info_refine`.
 
-    ``status`` is IPOPT's ``return_status`` (or ``"casadi_error"`` when CasADi raised during the
-    solve); ``success`` is true iff the status is in :data:`SUCCESS_STATUSES`, the point is finite and
+    ``status`` is IPOPT's ``return_status`` (:class:`IpoptStatus`; ``CASADI_ERROR`` when CasADi raised
+    during the solve); ``success`` is true iff the status is in :data:`SUCCESS_STATUSES`, the point is finite and
     its largest constraint violation ``max_violation`` is at most ``feasibility_tol``.  ``waypoints``
     (F, 2) is IPOPT's last iterate ``w(1..F)``; ``objective`` the smoothed ``Σ_k log det Σ_i(k+1)``
     and ``log_det_terminal`` the smoothed ``log det Σ_i(F+1)`` there; ``solve_time`` the wall time of
@@ -390,7 +443,7 @@ class InfoRefineResult:
     ``solver_reused`` whether the solver came from the cache.
     """
 
-    status: str
+    status: IpoptStatus
     success: bool
     waypoints: FloatArray
     objective: float
@@ -722,11 +775,14 @@ def solve_info_refine(
     try:
         out = built.solver(x0=x_init, p=p, lbg=-np.inf * np.ones(n_g), ubg=np.zeros(n_g))
         stats = built.solver.stats()
-        status = str(stats.get("return_status", "unknown"))
+        raw = stats.get("return_status", "unknown")
+        status = IpoptStatus.parse(raw)
+        if status is IpoptStatus.UNKNOWN:
+            message = f"IPOPT returned the status {raw!r}"
         iterations = int(stats.get("iter_count", -1))
         w = np.asarray(out["x"], dtype=np.float64).reshape(problem.horizon, 2)
     except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
-        status, iterations, w = "casadi_error", -1, np.full((problem.horizon, 2), np.nan)
+        status, iterations, w = IpoptStatus.CASADI_ERROR, -1, np.full((problem.horizon, 2), np.nan)
         message = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
     solve_time = time.perf_counter() - start
 
@@ -775,6 +831,7 @@ __all__ = [
     "InfoRefineResult",
     "InfoRefineShape",
     "InfoRefineSolverCache",
+    "IpoptStatus",
     "constraint_violation",
     "evaluate_objective",
     "information_gains",

@@ -168,3 +168,28 @@ def test_disabled_failed_plans_and_bad_input() -> None:
         RefineParams(linear_solver="lapack")
     with pytest.raises(PlanningError, match="no refinement record"):
         RefinementRecord.of(plan)
+
+
+def test_planner_refine_passes_the_planners_context_and_stores_the_typed_record() -> None:
+    """``planner.refine(plan, belief)`` = ``refine`` with the planner's map, camera and radii spelled out;
+    the plan carries the record object (enum statuses), the old mapping view stays plain strings."""
+    from rip_opt.formulations.info_refine import IpoptStatus
+
+    instance = random_instance(3, 10)
+    planner = InformativeTreePlanner(instance.workspace, instance.camera, TreePlannerParams(max_iterations=300,
+                                     seed=3), robot_radius=instance.robot_radius, object_radii=instance.object_radii)
+    tree = planner.plan(instance.start, instance.belief, instance.object_id)
+    assert tree.refinement is None and tree.refinement_info is None
+    via_planner = planner.refine(tree, instance.belief)
+    spelled_out = run_refine(tree, instance)
+    record = via_planner.refinement
+    assert isinstance(record, RefinementRecord) and RefinementRecord.of(via_planner) is record
+    assert record.outcome is RefineOutcome.ACCEPTED and isinstance(record.ipopt_status, IpoptStatus)
+    assert record.ipopt_converged and record.ipopt_status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert via_planner.cost == spelled_out.cost and np.array_equal(via_planner.waypoints, spelled_out.waypoints)
+    # the exact cost of the returned path, recomputed by an independent Kalman filter
+    assert math.isclose(via_planner.cost, float(np.sum(kalman_dets(via_planner.waypoints, instance)[1:])),
+                        rel_tol=1e-9)
+    info = via_planner.refinement_info
+    assert info is not None and info["outcome"] == "accepted" and type(info["ipopt_status"]) is str
+    assert info["ipopt_status"] == record.ipopt_status.value and str(record.ipopt_status) == info["ipopt_status"]

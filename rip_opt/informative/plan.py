@@ -15,8 +15,12 @@ import enum
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rip_opt.informative.refine import RefinementRecord
 
 
 class PlanStatus(str, enum.Enum):
@@ -117,7 +121,8 @@ class InformativePlan:
     history: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     tree: PlannerTree | None = None
     source: str = "tree"
-    refinement_info: Mapping[str, object] | None = None
+    refinement: RefinementRecord | None = None
+    """What the refinement did with this plan (:func:`rip_opt.refine`; ``None`` before it)."""
 
     def __post_init__(self) -> None:
         w = _frozen_array(self.waypoints).reshape(-1, 2)
@@ -144,8 +149,11 @@ class InformativePlan:
             raise ValueError("InformativePlan.offline_covariances must be (F+2, 2N, 2N) for the N objects of the means")
         object.__setattr__(self, "history", _frozen_array(self.history).reshape(-1, 3))
         object.__setattr__(self, "status", PlanStatus(self.status))
-        if self.refinement_info is not None:
-            object.__setattr__(self, "refinement_info", dict(self.refinement_info))
+
+    @property
+    def refinement_info(self) -> Mapping[str, object] | None:
+        """The refinement record as a plain mapping (read :attr:`refinement` instead; kept for old callers)."""
+        return None if self.refinement is None else self.refinement.as_mapping()
 
     @property
     def succeeded(self) -> bool:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +36,10 @@ from rip_opt.params.planner import TreePlannerParams
 from rip_opt.world.scenario import Scenario
 from rip_opt.world.shapes import Obstacle
 from rip_opt.world.workspace import Workspace
+
+if TYPE_CHECKING:
+    from rip_opt.formulations.info_refine import InfoRefineSolverCache
+    from rip_opt.params.refine import RefineParams
 
 logger = logging.getLogger(__name__)
 
@@ -101,6 +106,14 @@ class InformativeTreePlanner:
         """The same planner with the sensed-obstacle map replaced (for replanning)."""
         return InformativeTreePlanner(self.workspace, self.camera, self.params, robot_radius=self.robot_radius,
                                       object_radii=self.object_radii, sensed_obstacles=tuple(sensed_obstacles))
+
+    def refine(self, plan: InformativePlan, belief: Belief, *, params: RefineParams | None = None,
+               cache: InfoRefineSolverCache | None = None) -> InformativePlan:
+        """Refine ``plan`` (grown by this planner from ``belief``) by trajectory optimisation (DESIGN §6):
+        :func:`rip_opt.informative.refine.refine_with_planner` (CasADi loads on first use)."""
+        from rip_opt.informative.refine import refine_with_planner
+
+        return refine_with_planner(self, plan, belief, params=params, cache=cache)
 
     def plan(
         self,

@@ -34,10 +34,15 @@
    first that does not improve, or once ``F'`` would fall below the bound ``⌈(‖x0 − μ_i‖ − range)/δ⌉``
    (:func:`steps_lower_bound`) that no path can beat.
 
-Either way the returned plan carries a :class:`RefinementRecord` (as ``plan.refinement_info``, a
-mapping; read it back with :meth:`RefinementRecord.of`): both costs of both paths, IPOPT's status,
-iterations and time (summed over every solve).  Solver failures never raise; bad inputs raise
+Either way the returned plan carries a :class:`RefinementRecord` as ``plan.refinement``: both costs
+of both paths, the outcome (:class:`RefineOutcome`), IPOPT's status (:class:`IpoptStatus`),
+iterations and time (summed over every solve).  ``plan.refinement_info`` (a plain mapping) and
+:meth:`RefinementRecord.of` remain for old callers.  Solver failures never raise; bad inputs raise
 :class:`PlanningError` or :class:`ParameterError`.
+
+The planner that grew the tree holds the map, camera, radii and the objects-as-obstacles choice the
+refinement needs: ``planner.refine(plan, belief)`` (:func:`refine_with_planner`) passes them;
+:func:`refine` takes them one by one.
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -58,6 +64,7 @@ from shapely.geometry.base import BaseGeometry
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import ParameterError, PlanningError
 from rip_opt.formulations import info_refine as ir
+from rip_opt.formulations.info_refine import IpoptStatus
 from rip_opt.informative.cells import Cell, CellFailure, grow_cell
 from rip_opt.informative.evaluation import PathScore, evaluate_path, log_det_cost, path_is_free
 from rip_opt.informative.grasp import grasp_point
@@ -68,6 +75,9 @@ from rip_opt.params.refine import RefineParams
 from rip_opt.world.geometry import segments
 from rip_opt.world.shapes import Obstacle
 from rip_opt.world.workspace import BUFFER_INFLATION, FreeSpace, Workspace
+
+if TYPE_CHECKING:
+    from rip_opt.informative.planner import InformativeTreePlanner
 
 logger = logging.getLogger(__name__)
 
@@ -89,7 +99,7 @@ class RefineOutcome(str, enum.Enum):
 
 @dataclass(frozen=True, eq=False)
 class RefinementRecord:
-    """The record of one refinement (stored in ``InformativePlan.refinement_info``).
+    """The record of one refinement (stored as ``InformativePlan.refinement``).
 
     Costs of the tree path and of the refined candidate on the exact model: ``*_cost`` is the
     paper's ``J = Σ_{k=0}^{F} det Σ_i(k+1)``, ``*_log_det_cost`` is ``Σ log det Σ_i(k+1)`` (the NLP's
@@ -115,7 +125,8 @@ class RefinementRecord:
     candidate_horizon: int = -1
     candidate_final_det: float = math.nan
     candidate_waypoints: np.ndarray | None = None
-    ipopt_status: str = ""
+    ipopt_status: IpoptStatus | None = None
+    """IPOPT's status of the accepted (else first) solve; ``None`` when no NLP was solved."""
     ipopt_iterations: int = 0
     ipopt_time: float = 0.0
     build_time: float = 0.0
@@ -133,23 +144,31 @@ class RefinementRecord:
     def accepted(self) -> bool:
         return self.outcome is RefineOutcome.ACCEPTED
 
+    @property
+    def ipopt_converged(self) -> bool:
+        """Whether IPOPT reported a solved NLP (:data:`rip_opt.formulations.info_refine.SUCCESS_STATUSES`)."""
+        return self.ipopt_status is not None and self.ipopt_status.converged
+
+    @property
+    def status_text(self) -> str:
+        """IPOPT's status as text, else the outcome's (what a log line or a CSV cell shows)."""
+        return self.ipopt_status.value if self.ipopt_status is not None else self.outcome.value
+
     def as_mapping(self) -> dict[str, object]:
-        """The record as a plain mapping (``outcome`` as its string value)."""
+        """The record as a plain mapping of strings and numbers (enums as their values, no status as ``""``)."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["outcome"] = self.outcome.value
+        out["ipopt_status"] = "" if self.ipopt_status is None else self.ipopt_status.value
         out["accepted"] = self.accepted
         return out
 
     @classmethod
     def of(cls, plan: InformativePlan) -> RefinementRecord:
-        """The record a refined (or kept) plan carries; raises if the plan never went through refine."""
-        info = plan.refinement_info
-        if info is None:
+        """``plan.refinement``; raises if the plan never went through refine."""
+        record = plan.refinement
+        if record is None:
             raise PlanningError("this plan carries no refinement record; pass it through rip_opt.refine first")
-        names = {f.name for f in dataclasses.fields(cls)}
-        values = {k: v for k, v in info.items() if k in names}
-        values["outcome"] = RefineOutcome(values["outcome"])
-        return cls(**values)  # type: ignore[arg-type]
+        return record
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,7 +263,7 @@ def _options(params: RefineParams, rows: int) -> ir.InfoRefineOptions:
 
 def _kept(plan: InformativePlan, record: RefinementRecord) -> InformativePlan:
     logger.info("refinement kept the tree plan: %s (%s)", record.outcome.value, record.reason)
-    return dataclasses.replace(plan, source="tree", refinement_info=record.as_mapping())
+    return dataclasses.replace(plan, source="tree", refinement=record)
 
 
 def refine(
@@ -358,6 +377,25 @@ def refine(
     logger.info("refinement accepted: %s", record.reason)
     assert best.candidate is not None and best.score is not None and best.grasp is not None
     return _refined_plan(plan, best.candidate, best.grasp, best.score, belief, target, record)
+
+
+def refine_with_planner(
+    planner: InformativeTreePlanner,
+    plan: InformativePlan,
+    belief: Belief,
+    *,
+    params: RefineParams | None = None,
+    cache: ir.InfoRefineSolverCache | None = None,
+) -> InformativePlan:
+    """:func:`refine` with what ``planner`` (the planner that grew ``plan``) holds: its workspace,
+    camera, robot and object radii, sensed obstacles and ``params.objects_as_obstacles``.
+
+    What ``InformativeTreePlanner.refine(plan, belief, …)`` runs; ``belief`` is the one the tree
+    planned with.
+    """
+    return refine(plan, planner.workspace, planner.camera, belief, robot_radius=planner.robot_radius,
+                  object_radii=planner.object_radii, sensed_obstacles=planner.sensed_obstacles,
+                  objects_as_obstacles=planner.params.objects_as_obstacles, params=params, cache=cache)
 
 
 @dataclass(frozen=True, eq=False)
@@ -569,9 +607,9 @@ def _refined_plan(plan: InformativePlan, waypoints: np.ndarray, grasp: np.ndarra
         cost=score.cost,
         log_det_cost=float(log_det_cost(score.dets)),
         source="refined",
-        refinement_info=record.as_mapping(),
+        refinement=record,
     )
 
 
-__all__ = ["RefineCells", "RefineOutcome", "RefinementRecord", "build_cells", "refine", "resample_path",
-           "shortcut_path", "steps_lower_bound"]
+__all__ = ["IpoptStatus", "RefineCells", "RefineOutcome", "RefinementRecord", "build_cells", "refine",
+           "refine_with_planner", "resample_path", "shortcut_path", "steps_lower_bound"]

@@ -3,13 +3,13 @@
 One trial (kind ``refine``) = one seeded corridor instance
 (:func:`rip_opt.informative.refine_instances.random_instance`; the object starts about
 ``range + 0.8 · step · F`` away at nominal horizon ``F``): the tree planner plans (seed = instance
-seed), then :func:`rip_opt.informative.refine.refine` refines with the ``refine`` settings (keys of
-:class:`rip_opt.params.refine.RefineParams`).  Its row holds the tree's and the returned plan's exact
-paper cost ``J = Σ det Σ_i(k+1)``, ``Σ log det Σ_i(k+1)``, horizon and final det, the refined
-candidate's ``Σ log det`` at the tree's horizon (before trailing waypoints are dropped, term for
-term comparable with the tree's), the outcome, IPOPT's status, iterations and time (all
-continuation stages), the refine and tree times, and the straight-run bound
-``⌈(‖x0 − μ‖ − range)/δ⌉`` (:func:`rip_opt.informative.refine.steps_lower_bound`).
+seed), then ``planner.refine`` (:func:`rip_opt.informative.refine.refine_with_planner`) refines
+with the ``refine`` settings (keys of :class:`rip_opt.params.refine.RefineParams`).  Its row holds
+the tree's and the returned plan's exact paper cost ``J = Σ det Σ_i(k+1)``, ``Σ log det Σ_i(k+1)``,
+horizon and final det, the refined candidate's ``Σ log det`` at the tree's horizon (before trailing
+waypoints are dropped, term for term comparable with the tree's), the outcome, IPOPT's status,
+iterations and time (all continuation stages), the refine and tree times, and the straight-run
+bound ``⌈(‖x0 − μ‖ − range)/δ⌉`` (:func:`rip_opt.informative.refine.steps_lower_bound`).
 
 Config groups:
 
@@ -61,7 +61,7 @@ TARGET_IPOPT_F20_S = 0.2
 def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
     """Tree plan of a seeded corridor instance, refined with the given settings (module docstring)."""
     from rip_opt.informative.planner import InformativeTreePlanner
-    from rip_opt.informative.refine import RefinementRecord, refine, steps_lower_bound
+    from rip_opt.informative.refine import steps_lower_bound
     from rip_opt.informative.refine_instances import random_instance
     from rip_opt.params import from_table
     from rip_opt.params.planner import TreePlannerParams
@@ -75,10 +75,10 @@ def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
                                      robot_radius=instance.robot_radius, object_radii=instance.object_radii)
     tree = planner.plan(instance.start, instance.belief, instance.object_id)
     start = time.perf_counter()
-    out = refine(tree, instance.workspace, instance.camera, instance.belief, robot_radius=instance.robot_radius,
-                 object_radii=instance.object_radii, params=settings)
+    out = planner.refine(tree, instance.belief, params=settings)
     refine_time = time.perf_counter() - start
-    record = RefinementRecord.of(out)
+    record = out.refinement
+    assert record is not None  # refine always records what it did
     bound = steps_lower_bound(instance.start, instance.belief.mean[0], instance.camera.sensing_range,
                               tree_params.step)
     return Measured(values={"instance": instance.name, "tree_status": tree.status.value,
@@ -89,7 +89,8 @@ def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "returned_horizon": int(out.horizon), "returned_final_det": float(out.final_det),
                             "log_det_cost_same_horizon": float(record.candidate_log_det_cost_full
                                                                if record.accepted else tree.log_det_cost),
-                            "outcome": record.outcome.value, "ipopt_status": record.ipopt_status,
+                            "outcome": record.outcome.value,
+                            "ipopt_status": "" if record.ipopt_status is None else record.ipopt_status.value,
                             "ipopt_iterations": int(record.ipopt_iterations)},
                     timings={"ipopt_s": float(record.ipopt_time), "refine_s": refine_time,
                              "tree_s": float(tree.time)})
@@ -97,11 +98,12 @@ def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
 
 _PROBE = """
 import sys, casadi
+from rip_opt.formulations.info_refine import SUCCESS_STATUSES
 x = casadi.MX.sym("x")
 solver = casadi.nlpsol("probe", "ipopt", {"x": x, "f": (x - 1) ** 2}, {"ipopt.linear_solver": sys.argv[1],
                        "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False})
 solver(x0=0.0)
-sys.exit(0 if solver.stats().get("return_status") in ("Solve_Succeeded", "Solved_To_Acceptable_Level") else 3)
+sys.exit(0 if solver.stats().get("return_status") in SUCCESS_STATUSES else 3)
 """
 
 
