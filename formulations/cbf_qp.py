@@ -31,15 +31,31 @@ cvxpy re-uses its canonicalisation between solves.  Unused slots hold the inacti
 ``b_j = −1`` (``0 ≥ −1 − s``).  When more barriers than slots are given, the ``n_slots`` most critical
 ones (smallest ``h_j``) are kept and a warning is logged.
 
-Solvers.  :class:`CbfQpFilter` solves the cvxpy problem with any installed cvxpy solver that accepts
-it (validated at construction).  :class:`CbfQpFastPath` skips cvxpy at solve time: the problem has
-three variables, so it writes Clarabel's standard form ``min ½xᵀPx + qᵀx, Gx + z = g, z ≥ 0`` with
-``x = (v, ω, s)`` directly (fixed sparsity, explicit zeros kept) and calls ``clarabel.DefaultSolver``.
-That was measured faster than updating cvxpy's compiled ``ParamConeProg`` through
-``apply_parameters`` (about 0.4 ms for the parameter map alone, against about 0.1 ms for the whole
-direct solve); tests check it against ``problem.solve(solver="CLARABEL")`` and an active-set brute
-force.  :func:`solve_single_barrier_closed_form` gives the exact solution for at most one barrier when
-the input bounds do not bind.
+Solvers.  :class:`CbfQpFastPath` (the controller's default) calls DAQP, a dual active-set solver for
+small dense QPs, in two phases.  Phase 1 solves the hard problem in ``u`` alone,
+
+    minimise (u − u_nom)ᵀ W (u − u_nom)   s.t.  A u ≥ b,  |v| ≤ v_max,  |ω| ≤ ω_max,
+
+whose Hessian ``2W`` is positive definite, so the active-set answer is exact up to rounding.  If it is
+feasible and its barrier multipliers satisfy ``Σ_j λ_j ≤ ρ``, then ``(u, s = 0)`` satisfies the KKT
+conditions of the penalised problem (stationarity in ``s`` reads ``ρ − Σ_j λ_j − μ_s = 0`` with
+``μ_s ≥ 0``), hence is its optimum.  Otherwise (infeasible, or multipliers above ρ) the slack is
+positive and phase 2 solves the three-variable problem (singular Hessian: DAQP's proximal
+iterations) and polishes the answer on the active set it reports by one exact KKT solve.  Any DAQP
+failure, or an answer that fails the command check below, falls back to Clarabel
+(:class:`CbfQpClarabel`: the same QP in Clarabel's standard form ``min ½xᵀPx + qᵀx, Gx + z = g,
+z ≥ 0`` with ``x = (v, ω, s)`` written directly, fixed sparsity).  :class:`CbfQpFilter` is the
+reference formulation: one DPP cvxpy problem solved by any installed cvxpy solver that accepts it
+(tests and benchmarks; cvxpy is imported only when it is built).
+:func:`solve_single_barrier_closed_form` gives the exact solution for at most one barrier when the
+input bounds do not bind.
+
+Command check.  No answer is trusted because a solver says "solved": :func:`command_violation`
+checks that ``u`` and ``s`` are finite, ``|v| ≤ v_max + τ``, ``|ω| ≤ ω_max + τ``, ``s ≥ −τ``,
+``A_j u − b_j + s ≥ −τ`` for every kept barrier and that the objective is no worse than braking's
+(``J(u, s) ≤ J(0, s₀) + τ (1 + |J(0, s₀)|)`` with ``s₀ = max(0, max_j b_j)``; this bounds the slack
+a solver may claim), with ``τ = residual_tolerance``.  An answer that fails it is replaced by the
+brake command and recorded with status :attr:`FilterStatus.REJECTED` and the reason.
 
 Failure handling.  A solver that raises or ends with a non-optimal status never propagates: the
 result carries status ``"solver_failed"``, the reason, and the brake command ``u = (0, 0)``
@@ -50,36 +66,68 @@ Bad options and bad inputs raise :class:`CbfQpSpecError`, :class:`CbfQpSolverNam
 
 from __future__ import annotations
 
+import enum
+import itertools
 import logging
 import math
 import time
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Final
+from typing import TYPE_CHECKING, Any, Final
 
-import clarabel
-import cvxpy as cp
+import daqp
 import numpy as np
-import scipy.sparse as sp
+
+if TYPE_CHECKING:  # cvxpy is imported only when the reference formulation is built
+    import cvxpy as cp
 
 logger = logging.getLogger(__name__)
 
-STATUS_OPTIMAL: Final = "optimal"
-STATUS_OPTIMAL_INACCURATE: Final = "optimal_inaccurate"
-STATUS_SOLVER_FAILED: Final = "solver_failed"
-STATUS_NOT_APPLICABLE: Final = "not_applicable"
-SUCCESS_STATUSES: Final = frozenset({STATUS_OPTIMAL, STATUS_OPTIMAL_INACCURATE})
 
-FAST_PATH_SOLVER_NAME: Final = "CLARABEL-direct"
+class FilterStatus(str, enum.Enum):
+    """Outcome of one filter call (compares equal to its string value).
+
+    ``OPTIMAL`` / ``OPTIMAL_INACCURATE``: the solver's answer passed the command check and is applied;
+    ``SOLVER_FAILED``: the solver raised, ended with a non-optimal status or returned no finite answer
+    (brake); ``REJECTED``: the solver claimed success but the command failed :func:`command_violation`
+    (brake); ``NOT_APPLICABLE``: the closed form cannot solve this instance (brake); ``OFF``: the
+    controller's filter is disabled (the nominal input is applied).
+    """
+
+    OPTIMAL = "optimal"
+    OPTIMAL_INACCURATE = "optimal_inaccurate"
+    SOLVER_FAILED = "solver_failed"
+    REJECTED = "rejected"
+    NOT_APPLICABLE = "not_applicable"
+    OFF = "off"
+
+    def __str__(self) -> str:
+        return str(self.value)
+
+
+STATUS_OPTIMAL: Final = FilterStatus.OPTIMAL
+STATUS_OPTIMAL_INACCURATE: Final = FilterStatus.OPTIMAL_INACCURATE
+STATUS_SOLVER_FAILED: Final = FilterStatus.SOLVER_FAILED
+STATUS_REJECTED: Final = FilterStatus.REJECTED
+STATUS_NOT_APPLICABLE: Final = FilterStatus.NOT_APPLICABLE
+SUCCESS_STATUSES: Final = frozenset({FilterStatus.OPTIMAL, FilterStatus.OPTIMAL_INACCURATE})
+BRAKE_STATUSES: Final = frozenset({FilterStatus.SOLVER_FAILED, FilterStatus.REJECTED, FilterStatus.NOT_APPLICABLE})
+
+FAST_PATH_SOLVER_NAME: Final = "DAQP"
+CLARABEL_SOLVER_NAME: Final = "CLARABEL-direct"
 CLOSED_FORM_SOLVER_NAME: Final = "closed-form"
 
 _INACTIVE_ROW_RHS: Final = -1.0
+_DAQP_INF: Final = 1e30
+DAQP_SETTINGS: Final[Mapping[str, float]] = {"primal_tol": 1e-12}
+"""DAQP settings of the fast path: DAQP's default primal tolerance (1e-6) lets an inactive barrier be
+violated by up to that much before it enters the active set; 1e-12 keeps the answer exact."""
 
 CLARABEL_SETTINGS: Final[Mapping[str, float]] = {
     "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-9,
 }
-"""Clarabel tolerances used by both the cvxpy path and the fast path.
+"""Clarabel tolerances used by both the cvxpy path and the direct Clarabel path.
 
 Clarabel's defaults (1e-8) leave ``u`` up to ~1e-5 off the optimum on nearly degenerate instances
 (a bound or barrier that barely binds, a weak weight); these cost about two more interior-point
@@ -115,7 +163,8 @@ class CbfQpSpec:
     round an obstacle rather than stopping when both work).  ``active_tolerance`` decides when the
     result counts as "active": the input moved by more than it (∞-norm) or a barrier row is within it
     of binding.  Interior-point solvers return an unconstrained optimum only to about 1e-10 … 1e-9, so
-    the default 1e-7 keeps solver noise from flagging an idle filter.
+    the default 1e-7 keeps solver noise from flagging an idle filter.  ``residual_tolerance = τ`` is
+    the slack the command check (:func:`command_violation`) allows on bounds and barrier rows.
     """
 
     n_slots: int
@@ -127,6 +176,7 @@ class CbfQpSpec:
     weight_v: float = 1.0
     weight_omega: float = 0.1
     active_tolerance: float = 1e-7
+    residual_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
         if isinstance(self.n_slots, bool) or not isinstance(self.n_slots, (int, np.integer)):
@@ -134,7 +184,7 @@ class CbfQpSpec:
         if self.n_slots < 1:
             raise CbfQpSpecError(f"n_slots must be at least 1, got {self.n_slots}")
         for name in ("v_max", "omega_max", "lookahead", "alpha", "slack_penalty", "weight_v",
-                     "weight_omega", "active_tolerance"):
+                     "weight_omega", "active_tolerance", "residual_tolerance"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise CbfQpSpecError(f"{name} must be a positive finite number, got {value!r}")
@@ -199,28 +249,52 @@ def _as_finite_array(value: Any, name: str, shape: tuple[int | None, ...]) -> np
     return array
 
 
+def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """``(u_nom (2,), ψ, h (k,), ∇h (k, 2))`` as float arrays; :class:`CbfQpInputError` naming the bad one.
+
+    Fast when the inputs are well formed (one finiteness test of their sum); the itemised checks run
+    only when that test or a shape test fails, to say which argument is wrong.
+    """
+    try:
+        u_arr = np.asarray(u_nom, dtype=float)
+        h_arr = np.asarray(h, dtype=float)
+        g_arr = np.asarray(grad_h, dtype=float)
+        psi_val = float(psi) if isinstance(psi, (float, int, np.floating, np.integer)) else math.nan
+    except (TypeError, ValueError):
+        psi_val = math.nan
+    else:
+        if (u_arr.shape == (2,) and h_arr.ndim == 1 and g_arr.shape == (h_arr.shape[0], 2)
+                and math.isfinite(psi_val + float(u_arr.sum()) + float(h_arr.sum()) + float(g_arr.sum()))):
+            return u_arr, psi_val, h_arr, g_arr
+    u_arr = _as_finite_array(u_nom, "u_nom", (2,))
+    psi_val = float(_as_finite_array(psi, "psi", ()))
+    h_arr = _as_finite_array(h, "h", (None,))
+    g_arr = _as_finite_array(grad_h, "grad_h", (h_arr.shape[0], 2))
+    return u_arr, psi_val, h_arr, g_arr
+
+
+def _most_critical(spec: CbfQpSpec, h_arr: np.ndarray) -> np.ndarray:
+    """Indices of the ``n_slots`` smallest ``h`` (in their original order); logs what is dropped."""
+    kept = np.sort(np.argsort(h_arr, kind="stable")[: spec.n_slots])
+    logger.warning(
+        "%d barriers given for %d slots: keeping the %d most critical (smallest h), dropping %d "
+        "with h >= %.4g; raise n_slots to keep them all",
+        h_arr.shape[0], spec.n_slots, spec.n_slots, h_arr.shape[0] - spec.n_slots,
+        float(np.min(np.delete(h_arr, kept))),
+    )
+    return kept
+
+
 def assemble_rows(spec: CbfQpSpec, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpRows:
     """Validate the inputs and fill the slots: ``A_j = ∇h_jᵀ J(ψ)``, ``b_j = −α h_j``.
 
     ``u_nom`` has shape (2,), ``psi`` is a finite scalar, ``h`` shape (k,), ``grad_h`` shape (k, 2).
     With ``k > n_slots`` the ``n_slots`` barriers of smallest ``h`` are kept (a warning is logged).
     """
-    u_nom_arr = _as_finite_array(u_nom, "u_nom", (2,))
-    psi_arr = _as_finite_array(psi, "psi", ())
-    h_arr = _as_finite_array(h, "h", (None,))
-    grad_arr = _as_finite_array(grad_h, "grad_h", (h_arr.shape[0], 2))
+    u_nom_arr, psi_val, h_arr, grad_arr = _checked_inputs(u_nom, psi, h, grad_h)
     k = h_arr.shape[0]
-    if k > spec.n_slots:
-        kept = np.sort(np.argsort(h_arr, kind="stable")[: spec.n_slots])
-        logger.warning(
-            "%d barriers given for %d slots: keeping the %d most critical (smallest h), dropping %d "
-            "with h >= %.4g; raise n_slots to keep them all",
-            k, spec.n_slots, spec.n_slots, k - spec.n_slots,
-            float(np.min(np.delete(h_arr, kept))),
-        )
-    else:
-        kept = np.arange(k)
-    jac = lookahead_jacobian(float(psi_arr), spec.lookahead)
+    kept = _most_critical(spec, h_arr) if k > spec.n_slots else np.arange(k)
+    jac = lookahead_jacobian(psi_val, spec.lookahead)
     A = np.zeros((spec.n_slots, 2))
     b = np.full(spec.n_slots, _INACTIVE_ROW_RHS)
     n_used = kept.shape[0]
@@ -234,17 +308,19 @@ def assemble_rows(spec: CbfQpSpec, u_nom: Any, psi: Any, h: Any, grad_h: Any) ->
 class CbfQpResult:
     """Outcome of one filter solve.
 
-    ``status`` is ``"optimal"``, ``"optimal_inaccurate"``, ``"solver_failed"`` (then ``u`` is the
-    brake command (0, 0), ``slack`` 0 and ``reason`` says why) or, for the closed form only,
-    ``"not_applicable"`` (more than one barrier or a binding input bound; ``u`` is then (0, 0) too).
-    ``u = (v, ω)``; ``slack`` the shared slack ``s``; ``active`` whether the input changed or a
-    barrier binds (see :attr:`CbfQpSpec.active_tolerance`); ``solve_time`` wall-clock seconds of the
-    whole call; ``solver`` the solver's name; ``barrier_values`` the kept ``h_j``; ``cbf_margins`` the
-    achieved ``∇h_jᵀ J u + α h_j`` of the kept barriers (≥ −slack up to solver accuracy);
-    ``n_dropped`` barriers that did not fit into the slots; ``iterations`` when the solver reports it.
+    ``status`` a :class:`FilterStatus`: ``"optimal"``, ``"optimal_inaccurate"``, ``"solver_failed"``
+    or ``"rejected"`` (then ``u`` is the brake command (0, 0), ``slack`` 0 and ``reason`` says why)
+    or, for the closed form only, ``"not_applicable"`` (more than one barrier or a binding input bound;
+    ``u`` is then (0, 0) too).  ``u = (v, ω)``; ``slack`` the shared slack ``s``; ``active`` whether
+    the input changed or a barrier binds (see :attr:`CbfQpSpec.active_tolerance`); ``solve_time``
+    wall-clock seconds of the whole call; ``solver`` the solver whose answer was used; ``barrier_values``
+    the kept ``h_j``; ``cbf_margins`` the achieved ``∇h_jᵀ J u + α h_j`` of the kept barriers
+    (≥ −slack up to solver accuracy); ``n_dropped`` barriers that did not fit into the slots;
+    ``iterations`` when the solver reports it; ``reason`` why the result is a brake or why the fast
+    path fell back to Clarabel.
     """
 
-    status: str
+    status: FilterStatus
     u: np.ndarray
     slack: float
     active: bool
@@ -258,15 +334,69 @@ class CbfQpResult:
 
     @property
     def ok(self) -> bool:
-        """True when the solver reported an (possibly inaccurate) optimum."""
+        """True when the solver reported an (possibly inaccurate) optimum that passed the command check."""
         return self.status in SUCCESS_STATUSES
+
+    @property
+    def braked(self) -> bool:
+        """True when ``u`` is the brake command because no usable answer was found."""
+        return self.status in BRAKE_STATUSES
+
+
+def command_violation(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: np.ndarray, u: np.ndarray,
+                      slack: float) -> str:
+    """Why ``(u, s)`` must not be applied, or ``""`` when it passes the command check.
+
+    With ``τ = spec.residual_tolerance``: ``u``, ``s`` finite; ``|v| ≤ v_max + τ``, ``|ω| ≤ ω_max + τ``;
+    ``s ≥ −τ``; ``A_j u − b_j + s ≥ −τ`` for every row; and ``J(u, s) ≤ J(0, s₀) + τ (1 + |J(0, s₀)|)``
+    where ``J(u, s) = (u − u_nom)ᵀ W (u − u_nom) + ρ s`` and ``s₀ = max(0, max_j b_j)`` (braking is
+    always admissible, so no optimum is worse; this bounds the slack an answer may claim).
+    """
+    u_arr = np.asarray(u, dtype=float).reshape(-1)
+    if u_arr.shape != (2,):
+        return f"command of shape {u_arr.shape} instead of (v, omega)"
+    with np.errstate(invalid="ignore", over="ignore"):
+        margins = np.asarray(A, dtype=float).reshape(-1, 2) @ u_arr - np.asarray(b, dtype=float)
+    return _violation(spec, float(u_arr[0]), float(u_arr[1]), float(slack), margins, b, u_nom)[0]
+
+
+def _violation(spec: CbfQpSpec, v: float, w: float, s: float, margins: np.ndarray, b: np.ndarray,
+               u_nom: np.ndarray) -> tuple[str, float]:
+    """:func:`command_violation` with the row margins ``A u − b`` already computed; also returns
+    ``min_j (A u − b)_j + s`` (``inf`` without rows)."""
+    tol = spec.residual_tolerance
+    worst = math.inf
+    if not (math.isfinite(v) and math.isfinite(w) and math.isfinite(s)):
+        return f"non-finite command (v, omega, s) = ({v!r}, {w!r}, {s!r})", worst
+    if abs(v) > spec.v_max + tol or abs(w) > spec.omega_max + tol:
+        return (f"command (v, omega) = ({v:.6g}, {w:.6g}) outside the input bounds "
+                f"|v| <= {spec.v_max:g}, |omega| <= {spec.omega_max:g}"), worst
+    if s < -tol:
+        return f"negative slack {s:.6g}", worst
+    if margins.shape[0]:
+        worst = float(margins.min()) + s
+        if not worst >= -tol:
+            return f"a barrier row is violated by {-worst:.3g} (A u - b + s >= 0 required)", worst
+    v0, w0 = float(u_nom[0]), float(u_nom[1])
+    wv, ww = spec.weight_v, spec.weight_omega
+    cost = wv * (v - v0) ** 2 + ww * (w - w0) ** 2 + spec.slack_penalty * max(s, 0.0)
+    brake_cost = wv * v0 * v0 + ww * w0 * w0
+    if cost > brake_cost + tol * (1.0 + brake_cost) and b.shape[0]:  # s₀ > 0 only raises braking's cost
+        brake_cost += spec.slack_penalty * max(0.0, float(b.max()))
+    if cost > brake_cost + tol * (1.0 + abs(brake_cost)):
+        return f"objective {cost:.6g} is worse than braking's {brake_cost:.6g}", worst
+    return "", worst
 
 
 def _result_from_solution(
-    spec: CbfQpSpec, rows: CbfQpRows, u: np.ndarray, slack: float, status: str, solver: str,
-    started: float, iterations: int = -1,
+    spec: CbfQpSpec, rows: CbfQpRows, u: np.ndarray, slack: float, status: FilterStatus, solver: str,
+    started: float, iterations: int = -1, reason: str = "",
 ) -> CbfQpResult:
+    """The result for a solver's answer: checked by :func:`command_violation` (rejected → brake)."""
     n = rows.n_used
+    violation = command_violation(spec, rows.A[:n], rows.b[:n], rows.u_nom, u, slack)
+    if violation:
+        return _brake_result(rows, solver, violation, started, FilterStatus.REJECTED)
     margins = rows.A[:n] @ u - rows.b[:n]
     tol = spec.active_tolerance
     changed = bool(np.max(np.abs(u - rows.u_nom)) > tol)
@@ -274,15 +404,15 @@ def _result_from_solution(
     return CbfQpResult(
         status=status, u=_frozen(u), slack=float(max(slack, 0.0)), active=changed or binding,
         solve_time=time.perf_counter() - started, solver=solver, barrier_values=rows.barrier_values,
-        cbf_margins=_frozen(margins), n_dropped=rows.n_dropped, iterations=iterations,
+        cbf_margins=_frozen(margins), n_dropped=rows.n_dropped, iterations=iterations, reason=reason,
     )
 
 
 def _brake_result(rows: CbfQpRows, solver: str, reason: str, started: float,
-                  status: str = STATUS_SOLVER_FAILED) -> CbfQpResult:
+                  status: FilterStatus = FilterStatus.SOLVER_FAILED) -> CbfQpResult:
     n = rows.n_used
-    level = logging.WARNING if status == STATUS_SOLVER_FAILED else logging.DEBUG
-    logger.log(level, "CBF-QP %s (%s): %s; returning v = 0, omega = 0", status, solver, reason)
+    level = logging.DEBUG if status == FilterStatus.NOT_APPLICABLE else logging.WARNING
+    logger.log(level, "CBF-QP %s (%s): %s; returning v = 0, omega = 0", status.value, solver, reason)
     return CbfQpResult(
         status=status, u=_frozen(np.zeros(2)), slack=0.0, active=True,
         solve_time=time.perf_counter() - started, solver=solver, barrier_values=rows.barrier_values,
@@ -300,8 +430,13 @@ def _usable_solution(u: Any, slack: Any) -> tuple[np.ndarray, float] | None:
     return u_arr, slack_val
 
 
+# ------------------------------------------------------------------------- cvxpy reference formulation
+
+
 def qp_capable_solvers(spec: CbfQpSpec | None = None) -> list[str]:
     """Installed cvxpy solvers that accept the filter's QP (checked by compiling it for each)."""
+    import cvxpy as cp
+
     problem = _build_problem(spec or CbfQpSpec(n_slots=1, v_max=1.0, omega_max=1.0, lookahead=0.1,
                                                alpha=1.0, slack_penalty=1e3))[0]
     usable = []
@@ -324,6 +459,8 @@ class _ProblemParts:
 
 
 def _build_problem(spec: CbfQpSpec) -> tuple[cp.Problem, _ProblemParts]:
+    import cvxpy as cp
+
     A = cp.Parameter((spec.n_slots, 2), name="A")
     b = cp.Parameter(spec.n_slots, name="b")
     u_nom = cp.Parameter(2, name="u_nom")
@@ -340,15 +477,18 @@ def _build_problem(spec: CbfQpSpec) -> tuple[cp.Problem, _ProblemParts]:
 class CbfQpFilter:
     """The CBF-QP filter as one DPP cvxpy problem, solved with a cvxpy solver chosen by name.
 
-    ``solver`` is any installed cvxpy solver that accepts the QP (``"CLARABEL"`` by default; the
-    name is case-insensitive); ``solver_options`` are passed to ``problem.solve`` (for Clarabel they
-    override :data:`CLARABEL_SETTINGS`; other solvers run with cvxpy's defaults).  ``solve`` returns
-    a :class:`CbfQpResult` and never raises for a solver failure (it brakes instead);
-    ``solve_fast`` gives the same result through :class:`CbfQpFastPath`.
+    The reference formulation (tests, benchmarks, other cvxpy solvers).  ``solver`` is any installed
+    cvxpy solver that accepts the QP (``"CLARABEL"`` by default; the name is case-insensitive);
+    ``solver_options`` are passed to ``problem.solve`` (for Clarabel they override
+    :data:`CLARABEL_SETTINGS`; other solvers run with cvxpy's defaults).  ``solve`` returns a
+    :class:`CbfQpResult` and never raises for a solver failure (it brakes instead); ``solve_fast``
+    gives the same result through :class:`CbfQpFastPath`.
     """
 
     def __init__(self, spec: CbfQpSpec, solver: str = "CLARABEL",
                  solver_options: Mapping[str, Any] | None = None) -> None:
+        import cvxpy as cp
+
         if not isinstance(spec, CbfQpSpec):
             raise CbfQpSpecError(f"spec must be a CbfQpSpec, got {type(spec).__name__}")
         if not isinstance(solver, str):
@@ -391,6 +531,8 @@ class CbfQpFilter:
 
     def solve_rows(self, rows: CbfQpRows, started: float | None = None) -> CbfQpResult:
         """Solve already assembled slot data with the cvxpy problem."""
+        import cvxpy as cp
+
         started = time.perf_counter() if started is None else started
         parts = self._parts
         parts.A.value = rows.A
@@ -410,7 +552,7 @@ class CbfQpFilter:
         solution = _usable_solution(parts.u.value, parts.slack.value)
         if solution is None:
             return _brake_result(rows, self.solver, "solver returned no finite solution", started)
-        mapped = STATUS_OPTIMAL if status == cp.OPTIMAL else STATUS_OPTIMAL_INACCURATE
+        mapped = FilterStatus.OPTIMAL if status == cp.OPTIMAL else FilterStatus.OPTIMAL_INACCURATE
         iterations = -1
         stats = self.problem.solver_stats
         if stats is not None and stats.num_iters is not None:
@@ -419,10 +561,13 @@ class CbfQpFilter:
                                      started, iterations)
 
     def solve_fast(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
-        """Same problem through :class:`CbfQpFastPath` (Clarabel called directly)."""
+        """Same problem through :class:`CbfQpFastPath`."""
         if self._fast is None:
             self._fast = CbfQpFastPath(self.spec)
         return self._fast.solve(u_nom, psi, h, grad_h)
+
+
+# ------------------------------------------------------------------------------- direct Clarabel path
 
 
 @dataclass
@@ -452,20 +597,25 @@ class _ClarabelLayout:
         return self.n_slots + 5
 
 
-class CbfQpFastPath:
+class CbfQpClarabel:
     """The same QP written in Clarabel's standard form and solved with ``clarabel.DefaultSolver``.
 
     Variables ``x = (v, ω, s)``; ``P = diag(2 w_v, 2 w_ω, 0)`` (upper triangle), ``q = (−2 w_v v_nom,
     −2 w_ω ω_nom, ρ)``; rows of ``G x ≤ g``: ``−A_j u − s ≤ −b_j`` for every slot, ``−s ≤ 0``,
     ``±v ≤ v_max``, ``±ω ≤ ω_max``.  The sparsity of ``G`` is fixed (explicit zeros are kept), only
     its values change between solves.  ``settings`` overrides Clarabel settings by attribute name
-    (on top of :data:`CLARABEL_SETTINGS`).
+    (on top of :data:`CLARABEL_SETTINGS`).  The fast path's fallback.
     """
 
     def __init__(self, spec: CbfQpSpec, settings: Mapping[str, Any] | None = None) -> None:
+        import clarabel
+        import scipy.sparse as sp
+
         if not isinstance(spec, CbfQpSpec):
             raise CbfQpSpecError(f"spec must be a CbfQpSpec, got {type(spec).__name__}")
         self.spec = spec
+        self._clarabel = clarabel
+        self._csc = sp.csc_matrix
         self._layout = _ClarabelLayout(spec.n_slots)
         weights = spec.weights
         self._P = sp.csc_matrix((2.0 * weights, np.array([0, 1]), np.array([0, 1, 2, 2])), shape=(3, 3))
@@ -486,8 +636,9 @@ class CbfQpFastPath:
         rows = assemble_rows(self.spec, u_nom, psi, h, grad_h)
         return self.solve_rows(rows, started)
 
-    def solve_rows(self, rows: CbfQpRows, started: float | None = None) -> CbfQpResult:
-        """Solve already assembled slot data."""
+    def solve_rows(self, rows: CbfQpRows, started: float | None = None, reason: str = "") -> CbfQpResult:
+        """Solve already assembled slot data (``reason`` is carried into the result)."""
+        clarabel = self._clarabel
         started = time.perf_counter() if started is None else started
         spec, layout = self.spec, self._layout
         n = spec.n_slots
@@ -496,28 +647,218 @@ class CbfQpFastPath:
         data[n + 2: 2 * n + 2] = -rows.A[:, 1]
         rhs = layout.rhs.copy()
         rhs[:n] = -rows.b
-        G = sp.csc_matrix((data, layout.indices, layout.indptr), shape=(layout.n_rows, 3))
+        G = self._csc((data, layout.indices, layout.indptr), shape=(layout.n_rows, 3))
         weights = spec.weights
         q = np.array([-2.0 * weights[0] * rows.u_nom[0], -2.0 * weights[1] * rows.u_nom[1],
                       spec.slack_penalty])
+        prefix = f"{reason}; " if reason else ""
         try:
             solution = clarabel.DefaultSolver(self._P, q, G, rhs, self._cones, self._settings).solve()
         except Exception as exc:  # any solver error must brake, never propagate (DESIGN §7)
-            return _brake_result(rows, FAST_PATH_SOLVER_NAME, f"{type(exc).__name__}: {exc}", started)
+            return _brake_result(rows, CLARABEL_SOLVER_NAME, f"{prefix}{type(exc).__name__}: {exc}", started)
         status = solution.status
         if status == clarabel.SolverStatus.Solved:
-            mapped = STATUS_OPTIMAL
+            mapped = FilterStatus.OPTIMAL
         elif status == clarabel.SolverStatus.AlmostSolved:
-            mapped = STATUS_OPTIMAL_INACCURATE
+            mapped = FilterStatus.OPTIMAL_INACCURATE
         else:
-            return _brake_result(rows, FAST_PATH_SOLVER_NAME, f"Clarabel status {status}", started)
+            return _brake_result(rows, CLARABEL_SOLVER_NAME, f"{prefix}Clarabel status {status}", started)
         x = np.asarray(solution.x, dtype=float)
         usable = _usable_solution(x[:2], x[2:3]) if x.shape == (3,) else None
         if usable is None:
-            return _brake_result(rows, FAST_PATH_SOLVER_NAME, "Clarabel returned no finite solution",
+            return _brake_result(rows, CLARABEL_SOLVER_NAME, f"{prefix}Clarabel returned no finite solution",
                                  started)
-        return _result_from_solution(spec, rows, usable[0], usable[1], mapped, FAST_PATH_SOLVER_NAME,
-                                     started, int(solution.iterations))
+        return _result_from_solution(spec, rows, usable[0], usable[1], mapped, CLARABEL_SOLVER_NAME,
+                                     started, int(solution.iterations), reason)
+
+
+# ------------------------------------------------------------------------------------ DAQP fast path
+
+
+class CbfQpFastPath:
+    """The filter QP on DAQP in two phases, Clarabel as fallback (see the module docstring).
+
+    Only the ``k ≤ n_slots`` real barrier rows are passed to DAQP.  With no barrier the optimum is the
+    box projection ``u = clip(u_nom)``, ``s = 0`` (the objective is separable).  ``settings``
+    overrides :data:`DAQP_SETTINGS`; ``clarabel_settings`` those of the fallback.
+    """
+
+    def __init__(self, spec: CbfQpSpec, settings: Mapping[str, Any] | None = None,
+                 clarabel_settings: Mapping[str, Any] | None = None) -> None:
+        if not isinstance(spec, CbfQpSpec):
+            raise CbfQpSpecError(f"spec must be a CbfQpSpec, got {type(spec).__name__}")
+        self.spec = spec
+        self.settings: dict[str, Any] = {**DAQP_SETTINGS, **(settings or {})}
+        self._clarabel_settings = clarabel_settings
+        self._fallback: CbfQpClarabel | None = None
+        w = spec.weights
+        self._H2 = np.diag(2.0 * w)
+        self._H3 = np.diag([2.0 * w[0], 2.0 * w[1], 0.0])
+        self._buffers: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def fallback(self) -> CbfQpClarabel:
+        """The Clarabel solver used when DAQP fails (built on first use)."""
+        if self._fallback is None:
+            self._fallback = CbfQpClarabel(self.spec, self._clarabel_settings)
+        return self._fallback
+
+    def _buffers_for(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        buf = self._buffers.get(k)
+        if buf is None:
+            spec = self.spec
+            bu2 = np.concatenate([[spec.v_max, spec.omega_max], np.full(k, _DAQP_INF)])
+            bl2 = np.concatenate([[-spec.v_max, -spec.omega_max], np.zeros(k)])
+            bu3 = np.concatenate([[spec.v_max, spec.omega_max, _DAQP_INF], np.full(k, _DAQP_INF)])
+            bl3 = np.concatenate([[-spec.v_max, -spec.omega_max, 0.0], np.zeros(k)])
+            buf = (bu2, bl2, np.zeros(k + 2, dtype=np.int32), bu3, bl3, np.zeros(k + 3, dtype=np.int32))
+            self._buffers[k] = buf
+        return buf
+
+    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
+        """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`)."""
+        started = time.perf_counter()
+        spec = self.spec
+        u0, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
+        k = h_arr.shape[0]
+        n_dropped = 0
+        if k > spec.n_slots:
+            kept = _most_critical(spec, h_arr)
+            h_arr, g_arr, n_dropped, k = h_arr[kept], g_arr[kept], k - spec.n_slots, spec.n_slots
+        c, s = math.cos(psi_val), math.sin(psi_val)
+        d = spec.lookahead
+        A = g_arr @ np.array([[c, -d * s], [s, d * c]])
+        b = -spec.alpha * h_arr
+        u, slack, status, iterations, note = self._daqp(A, b, u0, k)
+        if note:
+            return self.fallback().solve_rows(self._rows(A, b, u0, h_arr, n_dropped), started,
+                                              f"DAQP {note}; answer from Clarabel")
+        v, w = float(u[0]), float(u[1])
+        margins = A @ u - b
+        violation, worst = _violation(spec, v, w, slack, margins, b, u0)
+        if violation:
+            return self.fallback().solve_rows(self._rows(A, b, u0, h_arr, n_dropped), started,
+                                              f"DAQP answer rejected ({violation}); answer from Clarabel")
+        tol = spec.active_tolerance
+        active = abs(v - float(u0[0])) > tol or abs(w - float(u0[1])) > tol or worst <= tol
+        u.setflags(write=False)
+        margins.setflags(write=False)
+        h_arr = h_arr.copy()
+        h_arr.setflags(write=False)
+        return CbfQpResult(status=status, u=u, slack=slack, active=active,
+                           solve_time=time.perf_counter() - started, solver=FAST_PATH_SOLVER_NAME,
+                           barrier_values=h_arr, cbf_margins=margins, n_dropped=n_dropped, iterations=iterations)
+
+    def _rows(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray, h_arr: np.ndarray, n_dropped: int) -> CbfQpRows:
+        n = self.spec.n_slots
+        k = A.shape[0]
+        A_full = np.zeros((n, 2))
+        b_full = np.full(n, _INACTIVE_ROW_RHS)
+        A_full[:k] = A
+        b_full[:k] = b
+        return CbfQpRows(A=A_full, b=b_full, u_nom=u0, barrier_values=_frozen(h_arr), kept_indices=np.arange(k),
+                         n_dropped=n_dropped)
+
+    def _daqp(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray,
+              k: int) -> tuple[np.ndarray, float, FilterStatus, int, str]:
+        """``(u, s, status, iterations, failure note)``; the note is ``""`` on success."""
+        spec = self.spec
+        if k == 0:
+            u = np.array([min(max(float(u0[0]), -spec.v_max), spec.v_max),
+                          min(max(float(u0[1]), -spec.omega_max), spec.omega_max)])
+            return u, 0.0, FilterStatus.OPTIMAL, 0, ""
+        bu2, bl2, sense2, bu3, bl3, sense3 = self._buffers_for(k)
+        bl2[2:] = b
+        f2 = np.array([-2.0 * spec.weight_v * u0[0], -2.0 * spec.weight_omega * u0[1]])
+        try:
+            x, _, flag, info = daqp.solve(self._H2, f2, A, bu2, bl2, sense2, **self.settings)
+        except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
+            return np.zeros(2), 0.0, FilterStatus.SOLVER_FAILED, -1, f"raised {type(exc).__name__}: {exc}"
+        iterations = int(info["iterations"])
+        if flag == 1 and -float(info["lam"][2:].sum()) <= spec.slack_penalty:
+            return np.asarray(x, dtype=float), 0.0, FilterStatus.OPTIMAL, iterations, ""
+        # Phase 2: the slack is positive.  DAQP's proximal iterations handle the singular Hessian; the
+        # answer is then polished by the KKT system of the active set DAQP reports.
+        bl3[3:] = b
+        C = np.empty((k, 3))
+        C[:, :2] = A
+        C[:, 2] = 1.0
+        f3 = np.array([f2[0], f2[1], spec.slack_penalty])
+        try:
+            x, _, flag, info = daqp.solve(self._H3, f3, C, bu3, bl3, sense3, **self.settings)
+        except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
+            return np.zeros(2), 0.0, FilterStatus.SOLVER_FAILED, -1, f"raised {type(exc).__name__}: {exc}"
+        iterations += int(info["iterations"])
+        if flag != 1:
+            return np.zeros(2), 0.0, FilterStatus.SOLVER_FAILED, iterations, f"exit flag {flag}"
+        x = np.asarray(x, dtype=float)
+        polished = self._polish(C, bu3, bl3, f3, np.asarray(info["lam"], dtype=float), x)
+        if polished is not None:
+            return polished[:2].copy(), float(polished[2]), FilterStatus.OPTIMAL, iterations, ""
+        return x[:2].copy(), float(x[2]), FilterStatus.OPTIMAL_INACCURATE, iterations, ""
+
+    def _polish(self, C: np.ndarray, bu: np.ndarray, bl: np.ndarray, f: np.ndarray, lam: np.ndarray,
+                x_daqp: np.ndarray) -> np.ndarray | None:
+        """Exact KKT solution on the active set DAQP reports, or ``None`` if none certifies.
+
+        First the constraints with ``λ_i ≠ 0`` (upper bound where ``λ_i > 0``), by decreasing ``|λ_i|``
+        while linearly independent (repeated barrier rows are skipped).  At a degenerate vertex those
+        may not be the right ones: then every subset of at most three of the constraints that are
+        active or nearly active (within 1e-6) at DAQP's answer is tried.  A candidate solves
+        ``[[H, G_aᵀ], [G_a, 0]] (x, μ) = (−f, g_a)`` and is kept only if it is primal feasible and its
+        multipliers have the right signs (``μ ≥ 0`` on upper bounds, ``≤ 0`` on lower ones): then it
+        is a KKT point of the convex QP, hence its optimum.
+        """
+        G = np.vstack([np.eye(3), C])
+        order = np.flatnonzero(lam != 0.0)
+        order = order[np.argsort(-np.abs(lam[order]), kind="stable")]
+        chosen: list[int] = []
+        for i in order:
+            if len(chosen) == 3:
+                break
+            if np.linalg.matrix_rank(G[[*chosen, i]], tol=1e-10) == len(chosen) + 1:
+                chosen.append(int(i))
+        x = self._certify(G, bu, bl, f, np.array(chosen, dtype=int), lam[chosen] > 0.0)
+        if x is not None:
+            return x
+        r = G @ x_daqp
+        near_upper = (bu - r <= 1e-6 * (1.0 + np.abs(bu))) | (lam > 0.0)
+        near_lower = (r - bl <= 1e-6 * (1.0 + np.abs(bl))) | (lam < 0.0)
+        candidates = [(int(i), True) for i in np.flatnonzero(near_upper)]
+        candidates += [(int(i), False) for i in np.flatnonzero(near_lower & ~near_upper)]
+        for size in range(1, 4):
+            for subset in itertools.combinations(candidates, size):
+                active = np.array([i for i, _ in subset], dtype=int)
+                if np.linalg.matrix_rank(G[active], tol=1e-10) < size:
+                    continue
+                x = self._certify(G, bu, bl, f, active, np.array([up for _, up in subset], dtype=bool))
+                if x is not None:
+                    return x
+        return None
+
+    def _certify(self, G: np.ndarray, bu: np.ndarray, bl: np.ndarray, f: np.ndarray, active: np.ndarray,
+                 upper: np.ndarray) -> np.ndarray | None:
+        """``x`` of the KKT system of ``active`` (upper bounds where ``upper``) if it is a KKT point."""
+        m = active.shape[0]
+        K = np.zeros((3 + m, 3 + m))
+        K[:3, :3] = self._H3
+        K[:3, 3:] = G[active].T
+        K[3:, :3] = G[active]
+        rhs = np.concatenate([-f, np.where(upper, bu[active], bl[active])])
+        try:
+            sol = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        x, mu = sol[:3], sol[3:]
+        r = G @ x
+        scale = 1e-9 * (1.0 + np.abs(bl))  # rounding of the KKT solve, far below the command check's τ
+        dual_tol = 1e-9 * (1.0 + float(np.max(np.abs(f))))
+        if not (np.all(np.isfinite(sol)) and np.all(r >= bl - scale) and np.all(r <= bu + scale)
+                and np.all(np.where(upper, mu, -mu) >= -dual_tol)):
+            return None
+        return x
+
+
+# ------------------------------------------------------------------------------------------ closed form
 
 
 def solve_single_barrier_closed_form(
@@ -533,23 +874,19 @@ def solve_single_barrier_closed_form(
     it does not, or more than one barrier is given, the status is ``"not_applicable"``.
     """
     started = time.perf_counter()
-    one_slot = CbfQpSpec(n_slots=1, v_max=spec.v_max, omega_max=spec.omega_max,
-                         lookahead=spec.lookahead, alpha=spec.alpha, slack_penalty=spec.slack_penalty,
-                         weight_v=spec.weight_v, weight_omega=spec.weight_omega,
-                         active_tolerance=spec.active_tolerance)
-    h_arr = _as_finite_array(h, "h", (None,))
-    if h_arr.shape[0] > 1:
-        rows = assemble_rows(spec, u_nom, psi, h, grad_h)
-        return _brake_result(rows, CLOSED_FORM_SOLVER_NAME,
-                             f"{h_arr.shape[0]} barriers; the closed form handles at most one", started,
-                             STATUS_NOT_APPLICABLE)
-    rows = assemble_rows(one_slot, u_nom, psi, h, grad_h)
-    u0 = rows.u_nom
+    u0, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
+    k = h_arr.shape[0]
+    A = g_arr @ lookahead_jacobian(psi_val, spec.lookahead)
+    b = -spec.alpha * h_arr
+    rows = CbfQpRows(A=A, b=b, u_nom=u0, barrier_values=_frozen(h_arr), kept_indices=np.arange(k), n_dropped=0)
+    if k > 1:
+        return _brake_result(rows, CLOSED_FORM_SOLVER_NAME, f"{k} barriers; the closed form handles at most one",
+                             started, FilterStatus.NOT_APPLICABLE)
     inv_w = 1.0 / spec.weights
     u, slack = u0.copy(), 0.0
-    if rows.n_used == 1:
-        a, b = rows.A[0], float(rows.b[0])
-        deficit = b - float(a @ u0)
+    if k == 1:
+        a, b0 = A[0], float(b[0])
+        deficit = b0 - float(a @ u0)
         curvature = float(a @ (inv_w * a))
         if deficit > 0.0:
             if curvature <= 0.0:
@@ -557,9 +894,8 @@ def solve_single_barrier_closed_form(
             else:
                 multiplier = min(2.0 * deficit / curvature, spec.slack_penalty)
                 u = u0 + 0.5 * multiplier * inv_w * a
-                slack = max(b - float(a @ u), 0.0)
-    if np.any(np.abs(u) > spec.input_bounds):
-        return _brake_result(rows, CLOSED_FORM_SOLVER_NAME,
-                             "an input bound binds; the closed form ignores bounds", started,
-                             STATUS_NOT_APPLICABLE)
-    return _result_from_solution(spec, rows, u, slack, STATUS_OPTIMAL, CLOSED_FORM_SOLVER_NAME, started)
+                slack = max(b0 - float(a @ u), 0.0)
+    if abs(u[0]) > spec.v_max or abs(u[1]) > spec.omega_max:
+        return _brake_result(rows, CLOSED_FORM_SOLVER_NAME, "an input bound binds; the closed form ignores bounds",
+                             started, FilterStatus.NOT_APPLICABLE)
+    return _result_from_solution(spec, rows, u, slack, FilterStatus.OPTIMAL, CLOSED_FORM_SOLVER_NAME, started)

@@ -14,6 +14,7 @@ import math
 import warnings
 
 import cvxpy as cp
+import hypothesis
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -33,6 +34,8 @@ from rip_opt.formulations.cbf_qp import (
 # Interior-point accuracy: ~1e-8 on u at strictly complementary optima, but ~sqrt(tolerance) ≈ 1e-6 when a
 # constraint binds with a zero multiplier (e.g. h = 0 with u_nom on the boundary), which hypothesis finds.
 DEGENERATE_ATOL = 5e-6
+# The DAQP fast path is an active-set method: exact up to rounding.
+EXACT_ATOL = 1e-9
 
 SPEC = CbfQpSpec(n_slots=4, v_max=1.0, omega_max=2.0, lookahead=0.1, alpha=2.0, slack_penalty=1e4)
 
@@ -77,7 +80,7 @@ def active_set_reference(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: n
                 continue
             sol = np.linalg.solve(K, np.concatenate([-q, g_arr[rows]]))
             x, lam = sol[:3], sol[3:]
-            if np.all(G_arr @ x <= g_arr + 1e-10 * scale) and np.all(lam >= -1e-9):
+            if np.all(G_arr @ x <= g_arr + 1e-12 * scale) and np.all(lam >= -1e-9):
                 objective = 0.5 * x @ P @ x + q @ x
                 if best is None or objective < best[0]:
                     best = (objective, x)
@@ -136,19 +139,33 @@ def test_unused_slots_are_inactive_rows():
 # --------------------------------------------------------------------------- optimality
 
 
+def _judge_against_reference(result, reference) -> None:
+    """Any status of a cvxpy-path result is judged against the exact reference: an optimum must be
+    it (within interior-point accuracy), anything else must be a recorded brake."""
+    if result.status == "optimal":
+        np.testing.assert_allclose(result.u, reference[:2], atol=DEGENERATE_ATOL)
+        assert result.slack == pytest.approx(reference[2], abs=DEGENERATE_ATOL)
+        assert np.all(np.abs(result.u) <= SPEC.input_bounds + 1e-9)
+        assert np.all(result.cbf_margins >= -result.slack - 1e-7)
+    elif result.status == "optimal_inaccurate":  # stopped short on a degenerate instance
+        np.testing.assert_allclose(result.u, reference[:2], atol=1e-3)
+    else:  # any other solver outcome (e.g. cvxpy's "user_limit") must be a recorded brake
+        assert result.braked and result.reason
+        np.testing.assert_array_equal(result.u, [0.0, 0.0])
+
+
 @settings(max_examples=60, deadline=None)
 @given(filter_instances())
 def test_cvxpy_and_fast_path_match_active_set_reference(instance):
     u_nom, psi, h, grad = instance
     reference = _reference_for(SPEC, u_nom, psi, h, grad)
-    plain = _filter().solve(u_nom, psi, h, grad)
     fast = _filter().solve_fast(u_nom, psi, h, grad)
-    for result in (plain, fast):
-        assert result.status == "optimal", result.reason
-        np.testing.assert_allclose(result.u, reference[:2], atol=DEGENERATE_ATOL)
-        assert result.slack == pytest.approx(reference[2], abs=DEGENERATE_ATOL)
-        assert np.all(np.abs(result.u) <= SPEC.input_bounds + 1e-9)
-        assert np.all(result.cbf_margins >= -result.slack - 1e-7)
+    assert fast.status == "optimal", fast.reason
+    np.testing.assert_allclose(fast.u, reference[:2], atol=EXACT_ATOL)
+    assert fast.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert np.all(np.abs(fast.u) <= SPEC.input_bounds + 1e-12)
+    assert np.all(fast.cbf_margins >= -fast.slack - 1e-9)
+    _judge_against_reference(_filter().solve(u_nom, psi, h, grad), reference)
 
 
 def _plain_cvxpy_clarabel(filt: CbfQpFilter, u_nom, psi, h, grad) -> tuple[np.ndarray, float]:
@@ -182,26 +199,98 @@ def test_fast_path_agrees_with_plain_cvxpy_clarabel_on_random_instances():
 @settings(max_examples=60, deadline=None)
 @given(filter_instances(max_barriers=SPEC.n_slots + 2))
 def test_fast_path_agrees_with_plain_cvxpy_clarabel(instance):
+    """Both paths judged against the exact reference, whatever status cvxpy's solve ends with."""
     u_nom, psi, h, grad = instance
-    filt = _filter()
-    fast = filt.solve_fast(u_nom, psi, h, grad)
-    rows = assemble_rows(SPEC, u_nom, psi, h, grad)
-    filt.parameters["A"].value = rows.A
-    filt.parameters["b"].value = rows.b
-    filt.parameters["u_nom"].value = rows.u_nom
-    filt.problem.solve(solver=cp.CLARABEL, **cbf_qp.CLARABEL_SETTINGS)
-    assert filt.problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
-    u_plain = np.asarray(filt.variables["u"].value)
-    slack_plain = float(filt.variables["slack"].value)
-    if filt.problem.status == cp.OPTIMAL:
-        np.testing.assert_allclose(fast.u, u_plain, atol=DEGENERATE_ATOL)
-        assert fast.slack == pytest.approx(slack_plain, abs=DEGENERATE_ATOL)
-    else:
-        # cvxpy's own solve stopped short on a degenerate instance (a binding row with a zero
-        # multiplier): judge both against the exact active-set reference instead.
-        reference = _reference_for(SPEC, u_nom, psi, h, grad)
-        np.testing.assert_allclose(fast.u, reference[:2], atol=DEGENERATE_ATOL)
-        np.testing.assert_allclose(u_plain, reference[:2], atol=1e-3)
+    reference = _reference_for(SPEC, u_nom, psi, h, grad)
+    fast = _filter().solve_fast(u_nom, psi, h, grad)
+    assert fast.status == "optimal", fast.reason
+    np.testing.assert_allclose(fast.u, reference[:2], atol=EXACT_ATOL)
+    assert fast.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    _judge_against_reference(_filter().solve(u_nom, psi, h, grad), reference)
+
+
+# --------------------------------------------------------------------------- DAQP fast path, exact
+
+SPEC12 = CbfQpSpec(n_slots=12, v_max=0.5, omega_max=2.0, lookahead=0.05, alpha=2.0, slack_penalty=1e4)
+
+
+@functools.cache
+def _fast12() -> CbfQpFastPath:
+    return CbfQpFastPath(SPEC12)
+
+
+def _jacobian(psi: float, d: float) -> np.ndarray:
+    return np.array([[math.cos(psi), -d * math.sin(psi)], [math.sin(psi), d * math.cos(psi)]])
+
+
+@st.composite
+def infeasible_instances(draw):
+    """Barrier ``j`` asks for ``a_j·u ≥ b_j`` with ``b_j`` above ``max_{|u| ≤ bounds} a_j·u`` by ``δ``:
+    no input in the box satisfies it, so the optimal slack is at least ``δ``."""
+    k = draw(st.integers(1, SPEC12.n_slots))
+    psi = draw(st.floats(-math.pi, math.pi))
+    u_nom = np.array([draw(st.floats(-0.6, 0.6)), draw(st.floats(-2.5, 2.5))])
+    angles = np.array([draw(st.floats(-math.pi, math.pi)) for _ in range(k)])
+    scales = np.array([draw(st.floats(0.2, 3.0)) for _ in range(k)])
+    grad = scales[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
+    h = np.array([draw(st.floats(-0.5, 1.5)) for _ in range(k)])
+    a = grad @ _jacobian(psi, SPEC12.lookahead)
+    reach = np.abs(a[:, 0]) * SPEC12.v_max + np.abs(a[:, 1]) * SPEC12.omega_max
+    j = draw(st.integers(0, k - 1))
+    delta = draw(st.floats(1e-3, 1.0))
+    h[j] = -(reach[j] + delta) / SPEC12.alpha
+    return u_nom, psi, h, grad, delta
+
+
+@settings(max_examples=60, deadline=None)
+@given(filter_instances(max_barriers=SPEC12.n_slots))
+def test_daqp_fast_path_is_exact_on_random_instances(instance):
+    u_nom, psi, h, grad = instance
+    reference = _reference_for(SPEC12, u_nom * [0.5, 1.0], psi, h, grad)
+    result = _fast12().solve(u_nom * [0.5, 1.0], psi, h, grad)
+    assert result.status == "optimal" and result.solver == "DAQP", result.reason
+    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
+    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+
+
+@settings(max_examples=60, deadline=None)
+@given(infeasible_instances())
+def test_daqp_fast_path_is_exact_when_the_barriers_are_infeasible(instance):
+    u_nom, psi, h, grad, delta = instance
+    reference = _reference_for(SPEC12, u_nom, psi, h, grad)
+    assert reference[2] >= delta - 1e-9  # the slack must be positive
+    result = _fast12().solve(u_nom, psi, h, grad)
+    assert result.status == "optimal" and result.solver == "DAQP", result.reason
+    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
+    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert result.slack > 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(filter_instances(max_barriers=4), st.floats(1.05, 3.0), st.floats(1.05, 3.0), st.booleans())
+def test_daqp_fast_path_is_exact_when_input_bounds_bind(instance, over_v, over_w, flip):
+    u_nom, psi, h, grad = instance
+    u_nom = np.array([SPEC12.v_max * over_v, SPEC12.omega_max * over_w]) * np.sign(u_nom + 1e-3)
+    u_nom = u_nom * ([1.0, 0.3] if flip else [0.3, 1.0])  # one or both coordinates beyond the box
+    reference = _reference_for(SPEC12, u_nom, psi, h, grad)
+    hypothesis.assume(np.any(np.abs(np.abs(reference[:2]) - SPEC12.input_bounds) < 1e-12))
+    result = _fast12().solve(u_nom, psi, h, grad)
+    assert result.status == "optimal" and result.solver == "DAQP", result.reason
+    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
+    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+
+
+def test_daqp_fast_path_matches_the_cvxpy_reference_formulation():
+    rng = np.random.default_rng(7)
+    reference_filter = CbfQpFilter(SPEC12)
+    for _ in range(40):
+        k = int(rng.integers(0, SPEC12.n_slots + 1))
+        angles = rng.uniform(-math.pi, math.pi, size=k)
+        args = ([rng.uniform(0.1, 0.5), rng.uniform(-1.0, 1.0)], float(rng.uniform(-math.pi, math.pi)),
+                rng.uniform(-0.05, 0.4, size=k), np.column_stack([np.cos(angles), np.sin(angles)]))
+        fast, plain = _fast12().solve(*args), reference_filter.solve(*args)
+        assert fast.ok and plain.ok
+        np.testing.assert_allclose(fast.u, plain.u, atol=1e-6)
 
 
 @settings(max_examples=80, deadline=None)
@@ -328,25 +417,105 @@ def test_solver_exception_brakes_and_records(monkeypatch):
     assert np.all(np.isfinite(result.cbf_margins)) and math.isfinite(result.slack)
 
 
-def test_fast_path_exception_brakes(monkeypatch):
+def _lying_daqp(command):
+    """A stand-in for ``daqp.solve`` that claims an optimum (exit flag 1) for ``command``."""
+
+    def solve(H, f, A, bupper, blower, sense, **settings):
+        x = np.zeros(H.shape[0])
+        x[:2] = command
+        return x, 0.0, 1, {"iterations": 1, "nodes": 1, "lam": np.zeros(len(bupper))}
+
+    return solve
+
+
+class _LyingClarabel:
+    """A stand-in for ``clarabel.DefaultSolver`` that reports ``Solved`` with a fixed ``x``."""
+
+    command = (5.0, 0.0)
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def solve(self):
+        import clarabel
+
+        class Solution:
+            status = clarabel.SolverStatus.Solved
+            x = [*self.command, 0.0]
+            iterations = 1
+
+        return Solution()
+
+
+def test_daqp_exception_falls_back_to_clarabel(monkeypatch):
+    def broken(*args, **kwargs):
+        raise RuntimeError("factorisation failed")
+
+    monkeypatch.setattr(cbf_qp.daqp, "solve", broken)
+    args = ([0.7, 0.3], 0.0, [0.1], [[-1.0, 0.0]])
+    result = CbfQpFastPath(SPEC).solve(*args)
+    assert result.ok and result.solver == "CLARABEL-direct"
+    assert "factorisation failed" in result.reason
+    np.testing.assert_allclose(result.u, _reference_for(SPEC, *args)[:2], atol=1e-6)
+
+
+def test_fast_path_exception_in_both_solvers_brakes(monkeypatch):
+    import clarabel
+
     class Exploding:
         def __init__(self, *args, **kwargs):
             raise RuntimeError("KKT solve failed")
 
-    monkeypatch.setattr(cbf_qp.clarabel, "DefaultSolver", Exploding)
+    monkeypatch.setattr(cbf_qp.daqp, "solve", _lying_daqp([math.nan, 0.0]))
+    monkeypatch.setattr(clarabel, "DefaultSolver", Exploding)
     result = CbfQpFastPath(SPEC).solve([0.7, 0.3], 0.0, [0.1], [[-1.0, 0.0]])
     assert result.status == "solver_failed" and "KKT solve failed" in result.reason
+    assert "non-finite" in result.reason  # the DAQP answer's fault is recorded too
     np.testing.assert_array_equal(result.u, [0.0, 0.0])
 
 
-@pytest.mark.parametrize("path", ["cvxpy", "fast"])
+def test_solved_answer_out_of_bounds_is_rejected_and_falls_back(monkeypatch):
+    """A solver that says "solved" with 10× v_max is not applied: the fast path asks Clarabel."""
+    monkeypatch.setattr(cbf_qp.daqp, "solve", _lying_daqp([10 * SPEC.v_max, 0.0]))
+    args = ([0.7, 0.3], 0.0, [0.5], [[-1.0, 0.0]])
+    result = CbfQpFastPath(SPEC).solve(*args)
+    assert result.ok and result.solver == "CLARABEL-direct"
+    assert "rejected" in result.reason and "input bounds" in result.reason
+    np.testing.assert_allclose(result.u, _reference_for(SPEC, *args)[:2], atol=1e-6)
+
+
+@pytest.mark.parametrize(("command", "what"), [((10.0, 0.0), "input bounds"), ((0.9, 0.0), "barrier row"),
+                                               ((-0.9, 1.9), "worse than braking")])
+def test_lying_solvers_brake_with_status_rejected(monkeypatch, command, what, caplog):
+    """Both solvers claim success with a bad command: brake, status ``rejected``, reason recorded.
+
+    The instance: obstacle straight ahead at h = 0.1, so ``v ≤ α h = 0.2`` (0.9 breaks the barrier); a
+    full reverse turn is admissible but costs more than braking.
+    """
+    import clarabel
+
+    monkeypatch.setattr(cbf_qp.daqp, "solve", _lying_daqp(command))
+    monkeypatch.setattr(_LyingClarabel, "command", command)
+    monkeypatch.setattr(clarabel, "DefaultSolver", _LyingClarabel)
+    with caplog.at_level(logging.WARNING, logger=cbf_qp.__name__):
+        result = CbfQpFastPath(SPEC).solve([0.1, 0.0], 0.0, [0.1], [[-1.0, 0.0]])
+    assert result.status == cbf_qp.FilterStatus.REJECTED == "rejected"
+    assert result.braked and not result.ok
+    assert what in result.reason
+    np.testing.assert_array_equal(result.u, [0.0, 0.0])
+    assert "rejected" in caplog.text
+
+
+@pytest.mark.parametrize("path", ["cvxpy", "clarabel", "fast"])
 def test_iteration_limit_is_a_recorded_failure(path, caplog):
     args = ([0.9, 0.3], 0.0, [0.1], [[-1.0, 0.0]])
     with caplog.at_level(logging.WARNING, logger=cbf_qp.__name__):
         if path == "cvxpy":
             result = CbfQpFilter(SPEC, solver_options={"max_iter": 1}).solve(*args)
+        elif path == "clarabel":
+            result = cbf_qp.CbfQpClarabel(SPEC, settings={"max_iter": 1}).solve(*args)
         else:
-            result = CbfQpFastPath(SPEC, settings={"max_iter": 1}).solve(*args)
+            result = CbfQpFastPath(SPEC, settings={"iter_limit": 1}, clarabel_settings={"max_iter": 1}).solve(*args)
     assert result.status == "solver_failed"
     assert result.reason
     np.testing.assert_array_equal(result.u, [0.0, 0.0])
@@ -378,7 +547,7 @@ def test_unknown_solver_lists_installed_ones():
 
 def test_unknown_clarabel_setting_raises():
     with pytest.raises(CbfQpSpecError, match="no_such_setting"):
-        CbfQpFastPath(SPEC, settings={"no_such_setting": 1})
+        cbf_qp.CbfQpClarabel(SPEC, settings={"no_such_setting": 1})
 
 
 @pytest.mark.parametrize(
