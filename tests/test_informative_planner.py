@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -108,7 +109,7 @@ def test_evaluate_path_joint_belief_matches_filter_and_batch():
 
 def test_same_seed_same_plan_and_seed_recorded():
     scenario = load_scenario("front")
-    params = dataclasses.replace(scenario.planner, max_iterations=400, time_budget=30.0)
+    params = dataclasses.replace(scenario.planner, max_iterations=400, escalation_rounds=0, prune_bound=False)
     planner = InformativeTreePlanner.for_scenario(scenario, params)
     belief = Belief.from_objects(scenario.objects)
     a = planner.plan(scenario.robot.start_pose, belief, "m1", seed=7)
@@ -143,15 +144,27 @@ def _room_world():
     return Workspace(((0, 0), (10, 0), (10, 8), (0, 8)), walls)
 
 
-def test_invisible_object_gives_no_path_within_budget():
+def test_invisible_object_is_provably_not_localisable():
+    """The object sits in a closed room the robot is outside of: the lower bound is infinite, no search runs."""
     ws = _room_world()
     belief = Belief.from_priors(["m"], [[7.0, 4.0]], [np.eye(2) * 0.2])
-    params = TreePlannerParams(time_budget=0.5, max_iterations=10**7)
+    params = TreePlannerParams(max_iterations=10**7)
     planner = InformativeTreePlanner(ws, Camera(3.0), params, robot_radius=0.25, object_radii={"m": 0.2})
     plan = planner.plan((1.0, 1.0), belief, "m")
-    assert plan.status is PlanStatus.NO_INFORMATIVE_PATH and not plan.succeeded
-    assert plan.time <= 0.5 + 0.5
+    assert plan.status is PlanStatus.NOT_LOCALISABLE and not plan.succeeded
+    assert plan.status.provably_impossible and plan.iterations == 0
     assert plan.final_det == pytest.approx(belief.marginal_det("m"))
+    assert math.isinf(plan.lower_bound)
+
+
+def test_small_budget_is_not_reported_as_impossible():
+    """One iteration without escalation finds nothing on front: 'none within the budget', not a proof."""
+    scenario = load_scenario("front")
+    params = dataclasses.replace(scenario.planner, max_iterations=1, escalation_rounds=0)
+    plan = InformativeTreePlanner.for_scenario(scenario, params).plan(
+        scenario.robot.start_pose, Belief.from_objects(scenario.objects), "m1")
+    assert plan.status is PlanStatus.NO_INFORMATIVE_PATH and not plan.status.provably_impossible
+    assert plan.stop_reason == "iterations" and math.isfinite(plan.lower_bound) and plan.lower_bound > 0
 
 
 def test_unreachable_object_gives_no_path_when_the_search_is_exhausted():
@@ -162,8 +175,8 @@ def test_unreachable_object_gives_no_path_when_the_search_is_exhausted():
     planner = InformativeTreePlanner(ws, Camera(3.0), TreePlannerParams(time_budget=5.0, max_iterations=10**7),
                                      robot_radius=0.25, object_radii={"m": 0.2})
     plan = planner.plan((1.5, 1.5), belief, "m")
-    assert plan.status is PlanStatus.NO_INFORMATIVE_PATH
-    assert plan.stop_reason == "exhausted" and plan.time < 5.0
+    assert plan.status is PlanStatus.NOT_LOCALISABLE and plan.status.provably_impossible
+    assert plan.stop_reason == "lower_bound_infinite" and plan.time < 5.0
 
 
 def test_grasp_point_is_on_the_circle_free_and_nearest():
@@ -242,7 +255,7 @@ def test_already_localised_object_gives_the_start_only():
     belief = Belief.from_priors(["m"], [[3.0, 1.0]], [np.eye(2) * 1e-4])
     planner = InformativeTreePlanner(ws, Camera(3.0), robot_radius=0.25, object_radii={"m": 0.2})
     plan = planner.plan((1.0, 1.0), belief, "m")
-    assert plan.succeeded and plan.horizon == 0 and plan.stop_reason == "exhausted"
+    assert plan.succeeded and plan.horizon == 0 and plan.stop_reason in ("exhausted", "within_bound")
     assert plan.cost == pytest.approx(plan.dets[1])
 
 

@@ -16,15 +16,18 @@ from rip_opt.informative.evaluation import (
 )
 from rip_opt.informative.grasp import GraspCircle, grasp_point
 from rip_opt.informative.inputs import input_set
+from rip_opt.informative.lower_bound import BoundStatus, LowerBound, lower_bound
 from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus
 from rip_opt.informative.planner import InformativeTreePlanner
 
 _LAZY = {"refine": "rip_opt.informative.refine", "RefinementRecord": "rip_opt.informative.refine"}
 
 __all__ = [
+    "BoundStatus",
     "GraspCircle",
     "InformativePlan",
     "InformativeTreePlanner",
+    "LowerBound",
     "PathScore",
     "PlanStatus",
     "PlannerTree",
@@ -34,6 +37,7 @@ __all__ = [
     "grasp_point",
     "input_set",
     "log_det_cost",
+    "lower_bound",
     "path_cost",
     "path_is_free",
     "refine",

@@ -29,9 +29,17 @@ class PlanStatus(str, enum.Enum):
     SUCCESS = "success"
     """A path with ``det Σ_i(F+1) ≤ ε`` and a collision-free grasp point."""
     NO_INFORMATIVE_PATH = "no_informative_path"
-    """No node of the tree reached ``det Σ_i ≤ ε`` within the budget."""
+    """No node of the tree reached ``det Σ_i ≤ ε`` within the budget (after escalation): not a proof."""
     NO_GRASP_POINT = "no_grasp_point"
-    """An informative path exists, but no point of the grasp circle ``r + ρ_i`` around ``μ_i`` is free."""
+    """No point of the grasp circle ``r + ρ_i`` around ``μ_i`` is free (sampled circle): provably impossible."""
+    NOT_LOCALISABLE = "not_localisable"
+    """The certified lower bound is infinite: no path of any horizon (or within ``max_depth``) reaches
+    ``det Σ_i ≤ ε`` (:mod:`rip_opt.informative.lower_bound`): provably impossible."""
+
+    @property
+    def provably_impossible(self) -> bool:
+        """True for the statuses that are proofs (no grasp point, infinite lower bound)."""
+        return self in (PlanStatus.NO_GRASP_POINT, PlanStatus.NOT_LOCALISABLE)
 
 
 def _frozen_array(value: object, dtype: type = float) -> np.ndarray:
@@ -86,7 +94,10 @@ class InformativePlan:
     * ``history`` ``(h, 3)``: rows ``(iteration, seconds, cost)`` each time the best cost improved
       (the anytime curve).
 
-    ``cost = Σ_{k=0}^{F} det Σ_i(k+1)``, ``log_det_cost = Σ_{k=0}^{F} log det Σ_i(k+1)``.  When the
+    ``cost = Σ_{k=0}^{F} det Σ_i(k+1)``, ``log_det_cost = Σ_{k=0}^{F} log det Σ_i(k+1)``.
+    ``lower_bound`` is the certified ``LB ≤ J*`` (``inf`` when no path can localise the target),
+    ``min_horizon`` the certified minimum number of moves, ``certified_gap = J / LB``;
+    ``escalations`` counts the budget escalations the run took.  When the
     status is ``NO_INFORMATIVE_PATH`` the waypoints are the tree's most informative branch (the node
     with the smallest ``det Σ_i``) for information only; ``succeeded`` is then false.
 
@@ -123,6 +134,11 @@ class InformativePlan:
     source: str = "tree"
     refinement: RefinementRecord | None = None
     """What the refinement did with this plan (:func:`rip_opt.refine`; ``None`` before it)."""
+    lower_bound: float = 0.0
+    min_horizon: int | None = None
+    bound_reason: str = ""
+    bound_time: float = 0.0
+    escalations: int = 0
 
     def __post_init__(self) -> None:
         w = _frozen_array(self.waypoints).reshape(-1, 2)
@@ -161,6 +177,15 @@ class InformativePlan:
         return self.status is PlanStatus.SUCCESS
 
     @property
+    def certified_gap(self) -> float:
+        """``J / LB`` (≥ 1 for a feasible plan; ``inf`` without a positive finite bound, nan when not localised)."""
+        if not self.localised or not math.isfinite(self.cost):
+            return math.nan
+        if not (math.isfinite(self.lower_bound) and self.lower_bound > 0):
+            return math.inf
+        return float(self.cost / self.lower_bound)
+
+    @property
     def horizon(self) -> int:
         """``F``: the number of moves (waypoints minus one)."""
         return int(self.waypoints.shape[0] - 1)
@@ -194,6 +219,8 @@ class InformativePlan:
         """One line: status, horizon, cost, final det, timing."""
         first = "n/a" if self.time_to_first is None else f"{self.time_to_first:.3f} s"
         cost = f"{self.cost:.6g}" if math.isfinite(self.cost) else "inf"
-        return (f"{self.status.value}: object {self.object_id}, F = {self.horizon}, cost J = {cost}, "
+        gap = self.certified_gap
+        cert = f", within {100 * (gap - 1):.1f} % of optimal (certified)" if math.isfinite(gap) else ""
+        return (f"{self.status.value}: object {self.object_id}, F = {self.horizon}, cost J = {cost}{cert}, "
                 f"det Σ_i(F+1) = {self.final_det:.3e} (ε = {self.epsilon:.1e}), {self.iterations} iterations, "
                 f"{self.nodes} nodes, {self.time:.3f} s (first feasible {first}), seed {self.seed}")

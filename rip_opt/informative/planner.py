@@ -12,7 +12,19 @@ feasible node found within the budget), followed by the grasp point ``x*`` of
 :mod:`rip_opt.informative.grasp`.  The chosen path is re-scored on the exact model with
 :func:`rip_opt.informative.evaluation.evaluate_path`, which gives the joint offline covariances.
 
-Deterministic for a given seed whenever the iteration budget (not the clock) ends the run.
+Certificate: before the search the planner computes the lower bound ``LB`` of
+:mod:`rip_opt.informative.lower_bound`.  ``LB = ∞`` proves that no path localises the target
+(status ``NOT_LOCALISABLE``, no search); otherwise the search stops early once ``J ≤ (1 + tol) LB``,
+prunes nodes by their cost-to-go bound, and every plan carries ``lower_bound`` and ``certified_gap``.
+
+Not found is not impossible: a budget that ends with no feasible node (or a certified gap above
+``escalate_gap``) is multiplied by ``escalation_factor``, up to ``escalation_rounds`` times, before the
+plan reports ``NO_INFORMATIVE_PATH`` ("none within the budget", never a proof).  The provable failures
+have their own statuses: ``NOT_LOCALISABLE`` (``LB = ∞``: no reachable viewpoint suffices, or the
+target's viewpoints are cut off from the start) and ``NO_GRASP_POINT`` (no free point on the grasp
+circle).
+
+Deterministic for a given seed: the default budgets are iteration counts (``time_budget`` is off).
 """
 
 from __future__ import annotations
@@ -29,7 +41,8 @@ from rip_opt.errors import PlanningError
 from rip_opt.informative.evaluation import evaluate_path, log_det_cost
 from rip_opt.informative.grasp import GraspCircle
 from rip_opt.informative.inputs import input_set
-from rip_opt.informative.model import build_world
+from rip_opt.informative.lower_bound import BoundModel, BoundStatus, LowerBound
+from rip_opt.informative.model import GoalField, build_world
 from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus
 from rip_opt.informative.search import TreeSearch
 from rip_opt.params.planner import TreePlannerParams
@@ -150,15 +163,49 @@ class InformativeTreePlanner:
         grasp = GraspCircle(belief.mean[target], contact, world.grasp_space, params.grasp_samples)
         joint = not belief.is_block_diagonal
         covariance = belief.covariance if joint else belief.marginal_cov(target)
+        step = float(np.max(np.linalg.norm(np.asarray(self.inputs), axis=1)))
+        model: BoundModel | None = None
+        if step > 0:
+            model = BoundModel(world, self.workspace.boundary_geometry, x0, belief, target, self.camera, step)
+            bound = model.bound(params.epsilon, max_depth=params.max_depth)
+        else:
+            bound = LowerBound(0.0, 0, BoundStatus.FINITE, reason="no move in the input set: trivial bound")
+        field = None
+        if params.goal_field and bound.finite:
+            field = GoalField(world.tree_space, belief.mean[target], contact, params.cell_size)
         search = TreeSearch(x0, covariance, np.asarray(belief.mean), target, joint, self.camera, world, params,
-                            np.asarray(self.inputs), self.stay_index, grasp, np.random.default_rng(run_seed), t0)
-        outcome = search.run()
+                            np.asarray(self.inputs), self.stay_index, grasp, np.random.default_rng(run_seed), t0,
+                            bound=model if bound.finite else None, lower=bound.value if bound.finite else 0.0,
+                            field=field)
+        escalations = 0
+        if not grasp.has_free_point:
+            outcome = search.outcome
+            outcome.stop_reason = "no_grasp_point"
+        elif not bound.finite:
+            outcome = search.outcome
+            outcome.stop_reason = "lower_bound_infinite"
+        else:
+            budget = params.max_iterations
+            outcome = search.run(budget)
+            while (escalations < params.escalation_rounds and outcome.stop_reason in ("iterations", "time")
+                   and (outcome.best < 0 or search.best_cost > params.escalate_gap * bound.value)):
+                budget *= params.escalation_factor
+                escalations += 1
+                logger.info("escalating the tree budget to %d iterations (%s)", budget,
+                            "nothing feasible yet" if outcome.best < 0 else
+                            f"certified gap {search.best_cost / bound.value:.3f}")
+                outcome = search.run(budget)
         if outcome.best >= 0:
             node = outcome.best
             status = PlanStatus.SUCCESS
         else:
             node = search.most_informative()
-            status = PlanStatus.NO_INFORMATIVE_PATH
+            if not grasp.has_free_point:
+                status = PlanStatus.NO_GRASP_POINT
+            elif not bound.finite:
+                status = PlanStatus.NOT_LOCALISABLE
+            else:
+                status = PlanStatus.NO_INFORMATIVE_PATH
         branch = search.branch(node)
         waypoints = search.pos[branch]
         score = evaluate_path(waypoints, belief, target, self.camera, world.sight)
@@ -195,6 +242,11 @@ class InformativeTreePlanner:
             stop_reason=outcome.stop_reason,
             history=np.array(outcome.history, dtype=float).reshape(-1, 3),
             tree=tree,
+            lower_bound=bound.value,
+            min_horizon=bound.horizon,
+            bound_reason=bound.reason,
+            bound_time=bound.time,
+            escalations=escalations,
         )
         logger.info("%s", plan.summary())
         return plan

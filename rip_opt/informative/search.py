@@ -8,8 +8,11 @@ see :mod:`rip_opt.informative.evaluation`).  The nodes whose positions fall in t
 1. sample a set with ``f_V``: with probability ``p_V`` uniformly among the open sets that hold a node
    of maximal depth, otherwise uniformly among all open sets;
 2. sample an input with ``f_U``: with probability ``p_U`` the input ``δ ∈ U`` that brings the set's
-   representative position (its first node) closest to the target — the object's mean ``μ_i`` until
-   the object is visible from there, then the grasp point ``x*`` nearest to it — otherwise uniformly;
+   representative position (its first node) closest to the target — by default in the grid geodesic
+   distance to the target's grasp circle through free space (:class:`rip_opt.informative.model.GoalField`,
+   so walls are gone around rather than run into); with ``goal_field = false`` in straight-line
+   distance to the object's mean ``μ_i`` until the object is visible from there, then to the grasp
+   point ``x*`` nearest to it — otherwise uniformly;
    both over the inputs that some node of the set has not applied yet (the uniform draw also when
    the biased input has been used up);
 3. apply it to every node of the set at once (and, for speed, the draws of ``params.batch_size``
@@ -25,12 +28,18 @@ Bookkeeping that changes no result of the sampling scheme, only its waste:
 
 * a node applies each input at most once (a repeated ``(node, δ)`` would recreate an identical child);
 * nodes with ``det Σ_i ≤ ε`` are never extended (any extension only adds positive cost), nor nodes at
-  the depth cap, nor nodes whose cost is already ≥ the best feasible cost (costs only grow);
+  the depth cap, nor nodes whose cost plus a lower bound on their cost-to-go
+  (:meth:`rip_opt.informative.lower_bound.BoundModel.cost_to_go`, computed once an incumbent exists)
+  is already ≥ the best feasible cost — exact branch and bound: no completion of such a node can win;
+* the run stops as soon as the best cost is within ``gap_tolerance`` of the certified lower bound;
 * dominance within a set (``params.prune_dominated``): a node is not extended while another node of
-  its set has no larger cost, no larger ``det Σ_i`` and (with a depth cap) no larger depth — the
-  Pareto front of each cell is kept.  At coincident positions this is exact (the Riccati map and the
-  determinant are monotone in the Loewner order); across a cell it trades the exponential growth of
-  the sets for resolution completeness at the scale of the cell;
+  its set has no larger cost, a covariance no larger in the Loewner order and (with a depth cap) no
+  larger depth — the Pareto front of each cell is kept.  The covariance compared is what the future
+  cost depends on: the target block for a block-diagonal belief (there the Loewner order is the order
+  of ``det Σ_i``), the whole joint covariance otherwise (correlated priors: the other objects' blocks
+  and cross terms shape every later ``Σ_i``).  At coincident positions this is exact (the Riccati map
+  and the determinant are monotone in the Loewner order); across a cell it trades the exponential
+  growth of the sets for resolution completeness at the scale of the cell;
 * a set is *open* while it holds a node with an input left to try; when no set is open the search space
   (under the depth cap) has been exhausted and the best node found is optimal.
 
@@ -55,7 +64,8 @@ import shapely
 
 from rip_opt.belief import Camera, block_dets, marginal_dets, riccati_map, riccati_map_blocks, update_blocks
 from rip_opt.informative.grasp import GraspCircle
-from rip_opt.informative.model import PlanningWorld
+from rip_opt.informative.lower_bound import BoundModel
+from rip_opt.informative.model import GoalField, PlanningWorld
 from rip_opt.params.planner import TreePlannerParams
 
 logger = logging.getLogger(__name__)
@@ -97,8 +107,15 @@ class TreeSearch:
         grasp: GraspCircle,
         rng: np.random.Generator,
         t0: float,
+        *,
+        bound: BoundModel | None = None,
+        lower: float = 0.0,
+        field: GoalField | None = None,
     ) -> None:
         self._t0 = t0
+        self.bound_model = bound if params.prune_bound else None
+        self.lower = float(lower)
+        self.field = field
         self.camera = camera
         self.world = world
         self.params = params
@@ -130,6 +147,8 @@ class TreeSearch:
         self._det: list[float] = []
         self._depth: list[int] = []
         self._tried: list[int] = []
+        # ``_bound[n]`` = J(n) + a lower bound on its cost-to-go (J(n) alone without a bound model)
+        self._bound: list[float] = []
         self._all_inputs = (1 << inputs.shape[0]) - 1
         # sets V_k: members (nodes with an input left), Pareto front, open flag, depth, biased input
         self._key_to_set: dict[int, int] = {}
@@ -189,14 +208,36 @@ class TreeSearch:
         self._depth.extend(depth.tolist())
         self._tried.extend([0] * m)
         feasible = det <= self.params.epsilon
+        bound = cost
+        if self.bound_model is not None and math.isfinite(self.best_cost) and not np.all(feasible):
+            bound = self._with_cost_to_go(pos, cov, cost, feasible)
+        self._bound.extend(bound.tolist())
         if np.any(feasible):
             j = int(np.argmin(np.where(feasible, cost, np.inf)))
             if cost[j] < self.best_cost:
+                first_incumbent = not math.isfinite(self.best_cost)
                 self._improve(first + j, float(cost[j]))
-        expandable = ~feasible & (depth < self.max_depth) & (cost < self.best_cost)
+                if first_incumbent and self.bound_model is not None:
+                    # the cost-to-go bounds matter only against an incumbent: compute them for every node now
+                    n = self.n
+                    every = self._with_cost_to_go(self.pos[:n], self.cov[:n], self.cost[:n],
+                                                  self.det[:n] <= self.params.epsilon)
+                    self._bound[:] = every.tolist()
+                    bound = every[first:]
+        expandable = ~feasible & (depth < self.max_depth) & (bound < self.best_cost)
         if np.any(expandable):
             rows = np.flatnonzero(expandable)
             self._assign(rows + first, None if seen is None else seen[rows])
+
+    def _with_cost_to_go(self, pos: np.ndarray, cov: np.ndarray, cost: np.ndarray,
+                         feasible: np.ndarray) -> np.ndarray:
+        """``J + `` the cost-to-go bound of the nodes not yet localised (``J`` for the others)."""
+        assert self.bound_model is not None
+        bound = np.array(cost, dtype=float)
+        rows = np.flatnonzero(~feasible)
+        if rows.size:
+            bound[rows] += self.bound_model.cost_to_go(pos[rows], cov[rows], self.joint, self.params.epsilon)
+        return bound
 
     def _improve(self, node: int, cost: float) -> None:
         elapsed = time.perf_counter() - self._t0
@@ -269,7 +310,7 @@ class TreeSearch:
         """
         if not self.params.prune_dominated:
             return pool
-        if self.params.dominance_radius is not None or len(pool) * (len(pool) - n_front) > 64:
+        if self.joint or self.params.dominance_radius is not None or len(pool) * (len(pool) - n_front) > 64:
             ids = np.array(pool, dtype=np.int64)
             return ids[~self._dominated(ids)].tolist()
         cost, det, depth = self._cost, self._det, self._depth
@@ -293,8 +334,9 @@ class TreeSearch:
         ``depth(a) ≤ depth(b)``, the positions being at most ``params.dominance_radius`` apart (the
         whole cell when None); ties keep the earlier node.  With a block-diagonal belief
         ``Σ_i = (Σ_i(0)⁻¹ + a I)⁻¹`` for a scalar information ``a`` (isotropic readings), so the
-        Loewner order is the order of the determinants; for a joint belief the determinant order is
-        used as the surrogate.
+        Loewner order is the order of the determinants; with a joint belief every future ``Σ_i``
+        depends on the whole joint covariance, so ``Σ(a) ⪯ Σ(b)`` is checked on all of it (the Riccati
+        map and the marginal determinant are monotone in that order).
         """
         if ids.size < 2:
             return np.zeros(ids.size, dtype=bool)
@@ -314,6 +356,14 @@ class TreeSearch:
         order = np.arange(ids.size)
         dom = le & (~eq | (order[:, None] < order[None, :]))
         np.fill_diagonal(dom, False)
+        if self.joint and np.any(dom):
+            # the whole joint covariance in the Loewner order: Σ(b) − Σ(a) ⪰ 0
+            a, b = np.nonzero(dom)
+            cov = self.cov[ids]
+            diff = cov[b] - cov[a]
+            scale = np.maximum(np.abs(cov[b]).max(axis=(1, 2)), 1e-300)
+            ok = np.linalg.eigvalsh(0.5 * (diff + np.swapaxes(diff, 1, 2)))[:, 0] >= -1e-12 * scale
+            dom[a[~ok], b[~ok]] = False
         return np.any(dom, axis=0)
 
     def _new_set(self, code: int, ids: list[int]) -> int:
@@ -360,6 +410,13 @@ class TreeSearch:
     def _greedy_inputs(self, x: np.ndarray, seen: np.ndarray | None = None) -> np.ndarray:
         """The inputs of ``f_U``'s bias from positions ``x`` ``(n, 2)``: toward ``μ_i`` until the object is
         visible from there (``seen``, computed when None), then toward the grasp point ``x*`` nearest to it."""
+        if self.field is not None:
+            reach = x[:, None, :] + self.inputs[None, :, :]
+            h = self.field.values(reach)
+            if np.all(np.isfinite(h.min(axis=1))):
+                gap = reach - self.mean_i[None, :, :]
+                # ties (e.g. "stay" at the goal) go to the input nearest to the mean
+                return np.argmin(h + 1e-9 * np.sqrt(np.einsum("nij,nij->ni", gap, gap)), axis=1)
         goal = np.repeat(self.mean_i, x.shape[0], axis=0)
         if self.grasp.has_free_point:
             if seen is None:
@@ -372,7 +429,7 @@ class TreeSearch:
         return np.argmin(np.einsum("nij,nij->ni", reach, reach), axis=1)
 
     # ------------------------------------------------------------------ growth
-    def run(self) -> SearchOutcome:
+    def run(self, max_iterations: int | None = None) -> SearchOutcome:
         """Grow the tree until the budget or the search space is exhausted (module docstring).
 
         Each iteration samples a set ``V_k`` from ``f_V`` (probability ``p_V`` spread over the sets holding
@@ -384,13 +441,18 @@ class TreeSearch:
         params = self.params
         rng = self.rng
         out = self.outcome
-        deadline = self._t0 + params.time_budget
+        budget = params.max_iterations if max_iterations is None else int(max_iterations)
+        deadline = math.inf if params.time_budget is None else self._t0 + params.time_budget
+        target = (1.0 + params.gap_tolerance) * self.lower if self.lower > 0 else -math.inf
         open_sorted, by_depth = self._open_sorted, self._by_depth
         while True:
             if params.stop_at_first and out.best >= 0:
                 out.stop_reason = "first_feasible"
                 break
-            if out.iterations >= params.max_iterations:
+            if self.best_cost <= target:
+                out.stop_reason = "within_bound"
+                break
+            if out.iterations >= budget:
                 out.stop_reason = "iterations"
                 break
             if time.perf_counter() >= deadline:
@@ -402,7 +464,7 @@ class TreeSearch:
             if not open_sorted:
                 out.stop_reason = "exhausted"
                 break
-            rounds = min(params.batch_size, params.max_iterations - out.iterations)
+            rounds = min(params.batch_size, budget - out.iterations)
             chosen_parents: list[int] = []
             chosen_inputs: list[int] = []
             for _ in range(rounds):
@@ -429,10 +491,10 @@ class TreeSearch:
         (−1 when the set had nothing left: it is closed).
         """
         ids = self._members[s]
-        cost, tried = self._cost, self._tried
+        bound, tried = self._bound, self._tried
         best = self.best_cost
-        if any(cost[node] >= best for node in ids):
-            ids = [node for node in ids if cost[node] < best]
+        if any(bound[node] >= best for node in ids):
+            ids = [node for node in ids if bound[node] < best]
         biased = self.rng.random() < self.params.p_u
         everything = self._all_inputs
         done = everything

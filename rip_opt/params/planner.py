@@ -21,9 +21,21 @@ class TreePlannerParams:
     probabilistic completeness rests on); ``grid`` is the cell size that groups nodes into the sets
     V_k (default ``step / 2``).
 
-    Budget: the run stops after ``max_iterations`` set expansions or ``time_budget`` seconds,
-    whichever comes first, or at the first feasible node when ``stop_at_first``, or when the tree
-    holds ``max_nodes`` nodes.  ``max_depth`` caps the horizon F (number of moves; ``None`` = no cap).
+    Budget: the run stops after ``max_iterations`` set expansions, or ``time_budget`` seconds when one
+    is given (default ``None``: no clock, so a seed gives the same plan on any machine), or at the first
+    feasible node when ``stop_at_first``, or when the tree holds ``max_nodes`` nodes, or as soon as the
+    best cost is within ``gap_tolerance`` of the certified lower bound
+    (:mod:`rip_opt.informative.lower_bound`: ``J ≤ (1 + gap_tolerance) LB``).  ``max_depth`` caps the
+    horizon F (number of moves; ``None`` = no cap).
+
+    Escalation: when the budget ends with no feasible node, or with a certified gap ``J / LB`` above
+    ``escalate_gap``, the same tree grows on with the budget multiplied by ``escalation_factor``, at
+    most ``escalation_rounds`` times (default ×4 twice: 2,000 → 8,000 → 32,000 iterations).
+
+    ``prune_bound`` stops extending a node whose cost plus the lower bound on its cost-to-go is no
+    less than the best feasible cost (:meth:`rip_opt.informative.lower_bound.BoundModel.cost_to_go`).
+    ``goal_field`` steers the biased input of ``f_U`` by the grid geodesic distance to the target
+    (cell ``step / 2``) instead of the straight-line distance.
 
     ``epsilon`` is the localisation threshold on ``det Σ_i``; ``seed`` seeds the sampling.
     ``objects_as_obstacles`` keeps the robot's waypoints and edges off the disks of the movable
@@ -45,7 +57,7 @@ class TreePlannerParams:
     p_v: float = 0.7
     p_u: float = 0.7
     max_iterations: int = 2000
-    time_budget: float = 2.0
+    time_budget: float | None = None
     epsilon: float = 1e-3
     seed: int = 0
     grid: float | None = None
@@ -58,6 +70,12 @@ class TreePlannerParams:
     prune_dominated: bool = True
     dominance_radius: float | None = None
     batch_size: int = 16
+    prune_bound: bool = True
+    gap_tolerance: float = 0.01
+    escalation_factor: int = 4
+    escalation_rounds: int = 2
+    escalate_gap: float = 1.10
+    goal_field: bool = True
 
     def __post_init__(self) -> None:
         if self.n_headings < 1:
@@ -70,8 +88,16 @@ class TreePlannerParams:
                 raise ParameterError(f"{name} must lie in [0, 1) (probabilistic completeness needs < 1)")
         if self.max_iterations < 1:
             raise ParameterError("max_iterations must be at least 1")
-        if not self.time_budget > 0:
-            raise ParameterError("time_budget must be positive (seconds)")
+        if self.time_budget is not None and not (self.time_budget > 0):
+            raise ParameterError("time_budget must be positive (seconds), or omitted for no clock limit")
+        if not (math.isfinite(self.gap_tolerance) and self.gap_tolerance >= 0):
+            raise ParameterError("gap_tolerance must be a non-negative fraction (0.01 = stop within 1 % of the bound)")
+        if self.escalation_factor < 1:
+            raise ParameterError("escalation_factor must be at least 1")
+        if self.escalation_rounds < 0:
+            raise ParameterError("escalation_rounds must be non-negative (0 = no escalation)")
+        if not self.escalate_gap >= 1.0:
+            raise ParameterError("escalate_gap must be at least 1 (a certified gap J / LB is never below 1)")
         if not self.epsilon > 0:
             raise ParameterError("epsilon must be positive")
         if self.grid is not None and not (math.isfinite(self.grid) and self.grid > 0):

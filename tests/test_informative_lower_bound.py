@@ -1,0 +1,252 @@
+"""The certified lower bound (issue 18) against brute force over U^F, random continuous paths and hand cases."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.ops import nearest_points
+
+from rip_opt.belief import Belief, Camera
+from rip_opt.informative import InformativeTreePlanner, PlanStatus, evaluate_paths, path_cost
+from rip_opt.informative.lower_bound import BoundStatus, lower_bound
+from rip_opt.informative.model import build_world
+from rip_opt.params.planner import TreePlannerParams
+from rip_opt.world import PolygonObstacle, Workspace
+
+STEP = 0.5
+MOVES = np.vstack([STEP * np.column_stack([np.cos(a), np.sin(a)]) for a in [np.pi * np.arange(8) / 4]]
+                  + [np.zeros((1, 2))])
+ROOM = ((0.0, 0.0), (4.5, 0.0), (4.5, 3.5), (0.0, 3.5))
+RADIUS = 0.2
+
+
+def _box(name: str, c: np.ndarray, w: float, h: float) -> PolygonObstacle:
+    x, y = float(c[0]), float(c[1])
+    return PolygonObstacle(name, ((x - w, y - h), (x + w, y - h), (x + w, y + h), (x - w, y + h)))
+
+
+def _prior(rng: np.random.Generator, n: int, correlated: bool) -> np.ndarray:
+    a = rng.normal(size=(2 * n, 2 * n))
+    if correlated:
+        cov = 0.05 * np.eye(2 * n) + 0.08 * a @ a.T
+    else:
+        cov = np.zeros((2 * n, 2 * n))
+        for j in range(n):
+            b = a[2 * j:2 * j + 2, 2 * j:2 * j + 2]
+            cov[2 * j:2 * j + 2, 2 * j:2 * j + 2] = 0.05 * np.eye(2) + 0.1 * b @ b.T
+    return 0.5 * (cov + cov.T)
+
+
+def _all_paths(start: np.ndarray, length: int) -> np.ndarray:
+    seqs = (np.array(list(itertools.product(range(MOVES.shape[0]), repeat=length)), dtype=int)
+            if length else np.zeros((1, 0), dtype=int))
+    return start + np.concatenate([np.zeros((seqs.shape[0], 1, 2)), np.cumsum(MOVES[seqs], axis=1)], axis=1)
+
+
+def _free_paths(paths: np.ndarray, free) -> np.ndarray:
+    if paths.shape[1] == 1:
+        return np.ones(paths.shape[0], dtype=bool)
+    a, b = paths[:, :-1].reshape(-1, 2), paths[:, 1:].reshape(-1, 2)
+    ok = np.ones(a.shape[0], dtype=bool)
+    moving = np.any(a != b, axis=1)
+    keys, inverse = np.unique(np.round(np.hstack([a[moving], b[moving]]), 9), axis=0, return_inverse=True)
+    ok[moving] = free.segments_free(keys[:, :2], keys[:, 2:])[inverse.reshape(-1)]
+    return np.all(ok.reshape(paths.shape[0], -1), axis=1)
+
+
+def _instance(seed: int, horizon: int = 4):
+    """A small world (walls on odd seeds, correlated priors on seeds ≡ 2, 3 mod 4), ε reachable in ≤ horizon moves;
+    returns everything plus J* and F* by brute force over U^{≤ horizon}."""
+    rng = np.random.default_rng([7, seed])
+    walls = seed % 2 == 1
+    correlated = seed % 4 >= 2
+    while True:
+        start = np.array([rng.uniform(0.5, 1.2), rng.uniform(0.5, 3.0)])
+        obstacles = ()
+        if walls:
+            count = int(rng.integers(1, 3))
+            obstacles = tuple(_box(f"w{k}", np.array([rng.uniform(1.6, 2.8), rng.uniform(0.6, 2.9)]),
+                                   rng.uniform(0.05, 0.15), rng.uniform(0.3, 0.9)) for k in range(count))
+        ws = Workspace(ROOM, obstacles)
+        n_obj = int(rng.integers(1, 4))
+        means = np.column_stack([rng.uniform(2.6, 4.2, n_obj), rng.uniform(0.4, 3.1, n_obj)])
+        belief = Belief(tuple(f"m{j}" for j in range(n_obj)), means, _prior(rng, n_obj, correlated))
+        camera = Camera(float(rng.uniform(1.2, 2.2)), float(rng.uniform(0.02, 0.06)), float(rng.uniform(0.05, 0.15)))
+        world = build_world(ws, (), RADIUS, belief, dict.fromkeys(belief.names, 0.1), 0, False)
+        free = world.tree_space
+        if not free.contains(start[None])[0]:
+            continue
+        levels = []
+        for length in range(horizon + 1):
+            paths = _all_paths(start, length)
+            paths = paths[_free_paths(paths, free)]
+            dets = evaluate_paths(paths, belief, 0, camera, world.sight)
+            levels.append((dets[:, -1], np.asarray(path_cost(dets))))
+        finals = [float(d.min()) for d, _ in levels]
+        if not finals[horizon] < 0.7 * finals[0]:
+            continue
+        eps = float(np.sqrt(finals[horizon] * min(finals[horizon - 1], finals[0])))
+        feasible = [(k, float(c[d <= eps].min())) for k, (d, c) in enumerate(levels) if np.any(d <= eps)]
+        j_star = min(c for _, c in feasible)
+        f_star = min(k for k, _ in feasible)
+        return ws, start, belief, camera, eps, j_star, f_star, world
+
+
+def _bound(ws, start, belief, camera, eps, step=STEP, objects_as_obstacles=False):
+    return lower_bound(start, belief, 0, workspace=ws, camera=camera, robot_radius=RADIUS,
+                       object_radii=dict.fromkeys(belief.names, 0.1), step=step, epsilon=eps,
+                       objects_as_obstacles=objects_as_obstacles)
+
+
+@pytest.mark.parametrize("block", range(6))
+def test_bound_below_brute_force_optimum(block: int) -> None:
+    """LB ≤ J* and F_min ≤ F* on 54 instances (with and without walls, block-diagonal and correlated priors)."""
+    for seed in range(9 * block, 9 * block + 9):
+        ws, start, belief, camera, eps, j_star, f_star, _ = _instance(seed)
+        lb = _bound(ws, start, belief, camera, eps)
+        assert lb.status is BoundStatus.FINITE, (seed, lb.reason)
+        assert lb.value <= j_star * (1 + 1e-9), (seed, lb.value, j_star)
+        assert lb.horizon is not None and lb.horizon <= f_star, (seed, lb.horizon, f_star)
+        assert lb.value > 0
+
+
+def _random_continuous_path(rng, start, free, steps):
+    """Moves of random direction and length ≤ STEP, collision-free (redrawn until free)."""
+    path = [start]
+    for _ in range(steps):
+        for _attempt in range(50):
+            angle, length = rng.uniform(0, 2 * np.pi), STEP * math.sqrt(rng.uniform())
+            nxt = path[-1] + length * np.array([math.cos(angle), math.sin(angle)])
+            if free.segments_free(path[-1][None], nxt[None])[0]:
+                path.append(nxt)
+                break
+        else:
+            path.append(path[-1])
+    return np.array(path)
+
+
+def test_per_step_bound_below_continuous_paths() -> None:
+    """det Σ_i(k+1) ≥ L_k along random continuous paths with moves ≤ step (the refinement's paths), and
+    LB ≤ J for feasible jittered copies of the brute-force optimum (moves shrunk to ≤ step)."""
+    rng = np.random.default_rng(3)
+    checked = 0
+    for seed in range(12):
+        ws, start, belief, camera, eps, _, f_star, world = _instance(seed)
+        lb = _bound(ws, start, belief, camera, eps)
+        free = world.tree_space
+        k = lb.horizon
+        paths = np.array([_random_continuous_path(rng, start, free, k) for _ in range(40)])
+        dets = evaluate_paths(paths, belief, 0, camera, world.sight)
+        assert np.all(dets[:, 1:] >= lb.per_step[None, :] * (1 - 1e-9)), seed
+        # jittered optimal lattice paths
+        best = None
+        for length in range(f_star, 5):
+            cand = _all_paths(start, length)
+            cand = cand[_free_paths(cand, free)]
+            d = evaluate_paths(cand, belief, 0, camera, world.sight)
+            c = np.asarray(path_cost(d))
+            ok = d[:, -1] <= eps
+            if np.any(ok):
+                row = int(np.argmin(np.where(ok, c, np.inf)))
+                best = cand[row] if best is None or c[row] < best[1] else best
+                break
+        assert best is not None
+        for _ in range(30):
+            jitter = best + np.vstack([np.zeros((1, 2)), rng.normal(scale=0.03, size=(best.shape[0] - 1, 2))])
+            moves = np.diff(jitter, axis=0)
+            norm = np.maximum(np.linalg.norm(moves, axis=1, keepdims=True) / STEP, 1.0)
+            jitter = start + np.vstack([np.zeros((1, 2)), np.cumsum(moves / norm, axis=0)])
+            if not (np.all(free.contains(jitter)) and np.all(free.segments_free(jitter[:-1], jitter[1:]))):
+                continue
+            d = evaluate_paths(jitter[None], belief, 0, camera, world.sight)[0]
+            if d[-1] <= eps:
+                assert float(path_cost(d)) >= lb.value * (1 - 1e-9)
+                checked += 1
+    assert checked >= 20
+
+
+def _planner(ws, camera, eps, **kw):
+    params = TreePlannerParams(epsilon=eps, objects_as_obstacles=kw.pop("objects_as_obstacles", False), **kw)
+    return InformativeTreePlanner(ws, camera, params, robot_radius=RADIUS, object_radii={"m0": 0.1, "m1": 0.1,
+                                                                                         "m2": 0.1})
+
+
+def test_planner_plans_never_beat_the_bound() -> None:
+    """Every plan the tree returns costs at least LB, and carries LB and J/LB ≥ 1."""
+    for seed in range(8):
+        ws, start, belief, camera, eps, j_star, _, _ = _instance(seed)
+        plan = _planner(ws, camera, eps, n_headings=8).plan(start, belief, "m0", seed=seed)
+        assert plan.succeeded
+        assert plan.cost >= plan.lower_bound * (1 - 1e-12)
+        assert plan.certified_gap >= 1 - 1e-12
+        assert plan.cost >= j_star * (1 - 1e-9)  # the brute force is the optimum over the same inputs
+        assert plan.min_horizon is not None and plan.horizon >= plan.min_horizon
+
+
+def test_open_room_bound_is_the_straight_path() -> None:
+    """No obstacles, target ahead along heading 0, always in range: the straight run is optimal and equals LB."""
+    ws = Workspace(((0.0, 0.0), (8.0, 0.0), (8.0, 4.0), (0.0, 4.0)))
+    start, mu, sigma2 = np.array([1.0, 2.0]), np.array([5.0, 2.0]), 0.4
+    camera = Camera(20.0, 0.05, 0.1)
+    belief = Belief(("m0",), mu[None, :], sigma2 * np.eye(2))
+    d = np.linalg.norm(mu - start) - STEP * np.arange(0, 4)
+    info = np.cumsum(1.0 / (camera.sigma0 + camera.kappa * d) ** 2)
+    dets = (1.0 / (1.0 / sigma2 + info)) ** 2
+    eps = float(np.sqrt(dets[3] * dets[2]))  # reached after 3 moves, not after 2
+    lb = _bound(ws, start, belief, camera, eps)
+    assert lb.horizon == 3
+    assert lb.value == pytest.approx(float(dets.sum()), rel=1e-9)
+    plan = _planner(ws, camera, eps).plan(start, belief, "m0")
+    assert plan.succeeded and plan.horizon == 3
+    assert plan.cost == pytest.approx(float(dets.sum()), rel=1e-9)
+    assert plan.certified_gap == pytest.approx(1.0, abs=1e-9)
+
+
+def test_start_at_the_best_viewpoint_closed_form() -> None:
+    """The start is the free point nearest to the target: staying is optimal, J* = Σ_k (σ²/(1 + (k+1) a σ²))²."""
+    ws = Workspace(((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)))
+    mu, sigma2 = np.array([3.0, 2.0]), 0.3
+    belief = Belief(("m0",), mu[None, :], sigma2 * np.eye(2))
+    camera = Camera(3.0, 0.05, 0.1)
+    world = build_world(ws, (), RADIUS, belief, {"m0": 0.1}, 0, True)
+    _, near = nearest_points(shapely.Point(*mu), world.tree_space.region.boundary)
+    start = np.array([near.x, near.y])
+    assert world.tree_space.contains(start[None])[0]
+    a = 1.0 / (camera.sigma0 + camera.kappa * np.linalg.norm(start - mu)) ** 2
+    k = np.arange(0, 60)
+    dets = (sigma2 / (1 + (k + 1) * a * sigma2)) ** 2
+    eps = float(np.sqrt(dets[4] * dets[5]))  # five stays: F = 5
+    closed = float(dets[:6].sum())
+    lb = _bound(ws, start, belief, camera, eps, objects_as_obstacles=True)
+    assert lb.horizon == 5
+    assert lb.value == pytest.approx(closed, rel=1e-9)
+    plan = _planner(ws, camera, eps, objects_as_obstacles=True).plan(start, belief, "m0")
+    assert plan.succeeded
+    assert plan.cost == pytest.approx(closed, rel=1e-9)
+    assert np.allclose(plan.waypoints, start)
+
+
+def test_closed_room_is_not_localisable() -> None:
+    """Walls close the robot's room and the target is outside: LB = ∞ and the planner says so without searching."""
+    walls = (PolygonObstacle("s", ((0.0, 0.0), (3.0, 0.0), (3.0, 0.1), (0.0, 0.1))),
+             PolygonObstacle("n", ((0.0, 2.9), (3.0, 2.9), (3.0, 3.0), (0.0, 3.0))),
+             PolygonObstacle("e", ((2.9, 0.0), (3.0, 0.0), (3.0, 3.0), (2.9, 3.0))))
+    ws = Workspace(((0.0, 0.0), (7.0, 0.0), (7.0, 3.0), (0.0, 3.0)), walls)
+    belief = Belief(("m0",), np.array([[5.0, 1.5]]), 0.3 * np.eye(2))
+    camera = Camera(4.0, 0.05, 0.1)
+    start = np.array([1.0, 1.5])
+    lb = _bound(ws, start, belief, camera, 1e-4)
+    assert lb.status is BoundStatus.INFEASIBLE and math.isinf(lb.value)
+    plan = _planner(ws, camera, 1e-4).plan(start, belief, "m0")
+    assert plan.status is PlanStatus.NOT_LOCALISABLE
+    assert plan.status.provably_impossible and not plan.succeeded
+    assert plan.iterations == 0
+    # the same room with a door in the east wall: localisable
+    door = (walls[0], walls[1], PolygonObstacle("e", ((2.9, 0.0), (3.0, 0.0), (3.0, 1.0), (2.9, 1.0))),
+            PolygonObstacle("e2", ((2.9, 2.0), (3.0, 2.0), (3.0, 3.0), (2.9, 3.0))))
+    lb_door = _bound(Workspace(ws.boundary, door), start, belief, camera, 1e-4)
+    assert lb_door.finite
