@@ -309,3 +309,309 @@ def make_release(left: Formula, right: Formula) -> Formula:
     if isinstance(left, FalseConst):
         return make_globally(right)
     return Release(left, right)
+
+
+# ---------------------------------------------------------------------------------------------
+# Simplification of formulas in negation normal form (language-preserving rewriting).
+#
+# ``implies(a, b)`` is a sound syntactic test of ``a ⇒ b`` (every word satisfying ``a`` satisfies
+# ``b``), by the rules of Somenzi & Bloem (CAV 2000) and Etessami & Holzmann (CONCUR 2000):
+#
+#     a ⇒ true,  false ⇒ b,  a ⇒ a,
+#     a ⇒ b1 ∧ b2  if a ⇒ b1 and a ⇒ b2;      a ⇒ b1 ∨ b2  if a ⇒ b1 or a ⇒ b2;
+#     a1 ∧ a2 ⇒ b  if a1 ⇒ b or a2 ⇒ b;       a1 ∨ a2 ⇒ b  if a1 ⇒ b and a2 ⇒ b;
+#     a ⇒ b1 U b2  if a ⇒ b2;                 a1 U a2 ⇒ b  if a1 ⇒ b and a2 ⇒ b;
+#     a1 R a2 ⇒ b  if a2 ⇒ b;                 a ⇒ b1 R b2  if a ⇒ b1 and a ⇒ b2;
+#     a1 U a2 ⇒ b1 U b2 and a1 R a2 ⇒ b1 R b2  if a1 ⇒ b1 and a2 ⇒ b2;    X a ⇒ X b  if a ⇒ b,
+#
+# with ``F a = true U a`` and ``G a = false R a``.  :func:`simplify_nnf` rewrites bottom-up with
+# equivalences that use it (``a`` ⇒ ``b`` gives ``a ∧ b = a``, ``a ∨ b = b``, ``a U b = b`` when
+# ``a ⇒ b``, ``a R b = b`` when ``b ⇒ a``; ``a ⇒ ¬b`` gives ``a ∧ b = false``; ``¬a ⇒ b`` gives
+# ``a ∨ b = true``) and the distributive laws
+#
+#     (a U c) ∧ (b U c) = (a ∧ b) U c      (a R b) ∧ (a R c) = a R (b ∧ c)
+#     (a U b) ∨ (a U c) = a U (b ∨ c)      (a R c) ∨ (b R c) = (a ∨ b) R c
+#     X a ∧ X b = X (a ∧ b)     X a ∨ X b = X (a ∨ b)     X a U X b = X (a U b)     X a R X b = X (a R b)
+#     F G a ∧ F G b = F G (a ∧ b)          G F a ∨ G F b = G F (a ∨ b)
+#
+# each of which holds on every infinite word (the lasso-semantics tests check them).
+# ---------------------------------------------------------------------------------------------
+
+_IMPLIES_SIZE_LIMIT = 120
+"""Implication tests are skipped (answer "unknown") on pairs larger than this many nodes in total."""
+
+
+def formula_size(node: Formula) -> int:
+    """Number of nodes of the syntax tree (computed without recursion)."""
+    return sum(1 for _ in subformulas(node))
+
+
+def formula_height(node: Formula) -> int:
+    """Height of the syntax tree (an atom has height 0), computed without recursion."""
+    height = 0
+    stack: list[tuple[Formula, int]] = [(node, 0)]
+    while stack:
+        current, level = stack.pop()
+        height = max(height, level)
+        stack.extend((kid, level + 1) for kid in current.children())
+    return height
+
+
+def negate_nnf(node: Formula) -> Formula:
+    """The negation normal form of ``!node``."""
+    return _nnf(node, negate=True)
+
+
+def _until_parts(node: Formula) -> tuple[Formula, Formula] | None:
+    if isinstance(node, Until):
+        return node.left, node.right
+    if isinstance(node, Finally):
+        return TRUE, node.operand
+    return None
+
+
+def _release_parts(node: Formula) -> tuple[Formula, Formula] | None:
+    if isinstance(node, Release):
+        return node.left, node.right
+    if isinstance(node, Globally):
+        return FALSE, node.operand
+    return None
+
+
+class _Simplifier:
+    """Bottom-up rewriting of one NNF formula; memoises implication tests and results."""
+
+    def __init__(self) -> None:
+        self._implies: dict[tuple[int, int], tuple[Formula, Formula, bool]] = {}
+        self._negated: dict[int, tuple[Formula, Formula]] = {}
+        # keyed by id() (hashing a deep node costs its size); the node is kept so no id is reused
+        self._done: dict[int, tuple[Formula, Formula]] = {}
+        self._size: dict[int, tuple[Formula, int]] = {}
+
+    def size(self, node: Formula) -> int:
+        """Number of nodes of ``node`` (memoised)."""
+        known = self._size.get(id(node))
+        if known is not None:
+            return known[1]
+        value = 1
+        for kid in node.children():
+            value += self.size(kid)
+        self._size[id(node)] = (node, value)
+        return value
+
+    def implies(self, a: Formula, b: Formula) -> bool:
+        """Sound test of ``a ⇒ b`` (False means "not shown")."""
+        if a == b or isinstance(b, TrueConst) or isinstance(a, FalseConst):
+            return True
+        if self.size(a) + self.size(b) > _IMPLIES_SIZE_LIMIT:
+            return False
+        key = (id(a), id(b))
+        known = self._implies.get(key)
+        if known is None:
+            self._implies[key] = (a, b, False)  # guards against cycles through the rules
+            value = self._implies_rules(a, b)
+            self._implies[key] = (a, b, value)
+            return value
+        return known[2]
+
+    def negate(self, node: Formula) -> Formula:
+        """``negate_nnf(node)``, memoised (one object per input, so implication memos hit)."""
+        known = self._negated.get(id(node))
+        if known is None:
+            known = (node, negate_nnf(node))
+            self._negated[id(node)] = known
+        return known[1]
+
+    def _implies_rules(self, a: Formula, b: Formula) -> bool:
+        if isinstance(b, And) and self.implies(a, b.left) and self.implies(a, b.right):
+            return True
+        if isinstance(b, Or) and (self.implies(a, b.left) or self.implies(a, b.right)):
+            return True
+        if isinstance(a, Or) and self.implies(a.left, b) and self.implies(a.right, b):
+            return True
+        if isinstance(a, And) and (self.implies(a.left, b) or self.implies(a.right, b)):
+            return True
+        b_until, a_until = _until_parts(b), _until_parts(a)
+        b_release, a_release = _release_parts(b), _release_parts(a)
+        if b_until is not None and self.implies(a, b_until[1]):
+            return True
+        if a_release is not None and self.implies(a_release[1], b):
+            return True
+        if a_until is not None and self.implies(a_until[0], b) and self.implies(a_until[1], b):
+            return True
+        if b_release is not None and self.implies(a, b_release[0]) and self.implies(a, b_release[1]):
+            return True
+        same_until = a_until is not None and b_until is not None
+        if same_until and self._pairwise(a_until, b_until):
+            return True
+        same_release = a_release is not None and b_release is not None
+        if same_release and self._pairwise(a_release, b_release):
+            return True
+        if isinstance(a, Next) and isinstance(b, Next):
+            return self.implies(a.operand, b.operand)
+        return False
+
+    def _pairwise(self, a: tuple[Formula, Formula] | None, b: tuple[Formula, Formula] | None) -> bool:
+        """``a1 ⇒ b1`` and ``a2 ⇒ b2`` (monotonicity of ``U`` and ``R`` in both arguments)."""
+        assert a is not None and b is not None
+        return self.implies(a[0], b[0]) and self.implies(a[1], b[1])
+
+    def contradicts(self, a: Formula, b: Formula) -> bool:
+        """Sound test that ``a ∧ b`` is unsatisfiable."""
+        if self.size(a) + self.size(b) > _IMPLIES_SIZE_LIMIT:
+            return False
+        return self.implies(a, self.negate(b)) or self.implies(b, self.negate(a))
+
+    def complements(self, a: Formula, b: Formula) -> bool:
+        """Sound test that ``a ∨ b`` is valid."""
+        if self.size(a) + self.size(b) > _IMPLIES_SIZE_LIMIT:
+            return False
+        return self.implies(self.negate(a), b) or self.implies(self.negate(b), a)
+
+    def run(self, node: Formula) -> Formula:
+        """The simplified form of ``node`` (children first, then the node's own rules)."""
+        order: list[Formula] = []
+        stack = [node]
+        while stack:  # post-order without recursion
+            current = stack.pop()
+            if id(current) in self._done:
+                continue
+            order.append(current)
+            stack.extend(current.children())
+        for current in reversed(order):
+            if id(current) not in self._done:
+                kids = [self._done[id(kid)][1] for kid in current.children()]
+                self._done[id(current)] = (current, self.rewrite(current, kids))
+        return self._done[id(node)][1]
+
+    def rewrite(self, node: Formula, kids: list[Formula]) -> Formula:
+        if isinstance(node, (TrueConst, FalseConst, Atom, Not)):
+            return node
+        if isinstance(node, Next):
+            return self.next(kids[0])
+        if isinstance(node, Finally):
+            return self.until(TRUE, kids[0])
+        if isinstance(node, Globally):
+            return self.release(FALSE, kids[0])
+        if isinstance(node, And):
+            return self.conj(kids[0], kids[1])
+        if isinstance(node, Or):
+            return self.disj(kids[0], kids[1])
+        if isinstance(node, Until):
+            return self.until(kids[0], kids[1])
+        if isinstance(node, Release):
+            return self.release(kids[0], kids[1])
+        raise TypeError(f"formula is not in negation normal form: {node!r}")
+
+    def next(self, operand: Formula) -> Formula:
+        # X G F a = G F a and X F G a = F G a (suffix-closed properties)
+        if isinstance(operand, Globally) and isinstance(operand.operand, Finally):
+            return operand
+        if isinstance(operand, Finally) and isinstance(operand.operand, Globally):
+            return operand
+        return make_next(operand)
+
+    def until(self, left: Formula, right: Formula) -> Formula:
+        if isinstance(right, (TrueConst, FalseConst)) or isinstance(left, FalseConst):
+            return right
+        if self.implies(left, right):
+            return right
+        inner = _until_parts(right)
+        if inner is not None and self.implies(left, inner[0]):  # a U (b U c) = b U c when a ⇒ b
+            return right
+        outer = _until_parts(left)
+        if outer is not None and outer[0] == right:  # (a U b) U a = b U a
+            return self.until(outer[1], right)
+        if isinstance(left, Next) and isinstance(right, Next):
+            return self.next(self.until(left.operand, right.operand))
+        if isinstance(left, TrueConst) and isinstance(right, Next):  # F X a = X F a
+            return self.next(self.until(TRUE, right.operand))
+        if not isinstance(left, TrueConst) and self.implies(self.negate(right), left):
+            return self.until(TRUE, right)  # a U b = F b when ¬b ⇒ a
+        return make_until(left, right)
+
+    def release(self, left: Formula, right: Formula) -> Formula:
+        if isinstance(right, (TrueConst, FalseConst)) or isinstance(left, TrueConst):
+            return right
+        if self.implies(right, left):
+            return right
+        inner = _release_parts(right)
+        if inner is not None and self.implies(inner[0], left):  # a R (b R c) = b R c when b ⇒ a
+            return right
+        if isinstance(left, FalseConst) and inner is not None:  # G (b R c) = G c
+            return self.release(FALSE, inner[1])
+        if isinstance(left, Next) and isinstance(right, Next):
+            return self.next(self.release(left.operand, right.operand))
+        if isinstance(left, FalseConst) and isinstance(right, Next):  # G X a = X G a
+            return self.next(self.release(FALSE, right.operand))
+        if not isinstance(left, FalseConst) and self.implies(left, self.negate(right)):
+            return self.release(FALSE, right)  # a R b = G b when a ⇒ ¬b
+        return make_release(left, right)
+
+    def conj(self, left: Formula, right: Formula) -> Formula:
+        if isinstance(left, FalseConst) or isinstance(right, FalseConst):
+            return FALSE
+        if self.implies(left, right):
+            return left
+        if self.implies(right, left):
+            return right
+        if self.contradicts(left, right):
+            return FALSE
+        lu, ru = _until_parts(left), _until_parts(right)
+        lr, rr = _release_parts(left), _release_parts(right)
+        if lu is not None and ru is not None and lu[1] == ru[1]:
+            return self.until(self.conj(lu[0], ru[0]), lu[1])
+        if lr is not None and rr is not None and lr[0] == rr[0]:
+            return self.release(lr[0], self.conj(lr[1], rr[1]))
+        if isinstance(left, Next) and isinstance(right, Next):
+            return self.next(self.conj(left.operand, right.operand))
+        if _is_fg(left) and _is_fg(right):
+            return self.until(TRUE, self.release(FALSE, self.conj(_fg_core(left), _fg_core(right))))
+        return make_and(left, right)
+
+    def disj(self, left: Formula, right: Formula) -> Formula:
+        if isinstance(left, TrueConst) or isinstance(right, TrueConst):
+            return TRUE
+        if self.implies(left, right):
+            return right
+        if self.implies(right, left):
+            return left
+        if self.complements(left, right):
+            return TRUE
+        lu, ru = _until_parts(left), _until_parts(right)
+        lr, rr = _release_parts(left), _release_parts(right)
+        if lu is not None and ru is not None and lu[0] == ru[0]:
+            return self.until(lu[0], self.disj(lu[1], ru[1]))
+        if lr is not None and rr is not None and lr[1] == rr[1]:
+            return self.release(self.disj(lr[0], rr[0]), lr[1])
+        if isinstance(left, Next) and isinstance(right, Next):
+            return self.next(self.disj(left.operand, right.operand))
+        if _is_gf(left) and _is_gf(right):
+            return self.release(FALSE, self.until(TRUE, self.disj(_gf_core(left), _gf_core(right))))
+        return make_or(left, right)
+
+
+def _is_fg(node: Formula) -> bool:
+    return isinstance(node, Finally) and isinstance(node.operand, Globally)
+
+
+def _fg_core(node: Formula) -> Formula:
+    assert isinstance(node, Finally) and isinstance(node.operand, Globally)
+    return node.operand.operand
+
+
+def _is_gf(node: Formula) -> bool:
+    return isinstance(node, Globally) and isinstance(node.operand, Finally)
+
+
+def _gf_core(node: Formula) -> Formula:
+    assert isinstance(node, Globally) and isinstance(node.operand, Finally)
+    return node.operand.operand
+
+
+def simplify_nnf(node: Formula) -> Formula:
+    """An equivalent, usually smaller NNF formula (rules in the comment above this function).
+
+    The input must be in negation normal form (:func:`to_nnf`); so is the output.
+    """
+    return _Simplifier().run(node)

@@ -6,6 +6,8 @@ transition with acceptance sets ``A`` from level ``i`` goes to level ``next(A, i
 ``i' = 0`` if ``i = k`` else ``i``, where ``next(A, j) = next(A, j + 1)`` while ``j < k`` and
 ``T_j ∈ A``, else ``j`` — so one step may pass several sets.  An extra initial state has the
 transitions of every initial TGBA state from level 0.  ``k = 0`` makes every state accepting.
+The sets may be taken in any order; :func:`smallest_buchi` tries the given order and its reverse
+(LTL2BA's, innermost eventuality first) on small automata and keeps the smaller result.
 
 Simplification (all language-preserving): a transition is dropped when another to the same target
 has a weaker cube; states that cannot reach an accepting cycle are removed; states with the same
@@ -56,12 +58,33 @@ def _prune_same_target(ts: Iterable[BTransition]) -> list[BTransition]:
     return out
 
 
-def degeneralise(tgba: TGBA) -> tuple[list[list[BTransition]], list[bool]]:
-    """Counter degeneralisation; state 0 is the initial state.  Returns (transitions, accepting)."""
+def degeneralise(
+    tgba: TGBA, order: Sequence[int] | None = None
+) -> tuple[list[list[BTransition]], list[bool]]:
+    """Counter degeneralisation; state 0 is the initial state.  Returns (transitions, accepting).
+
+    ``order`` lists the acceptance sets in the order the counter waits for them (default
+    ``0 … k-1``); every order gives the same language, but not the same number of states.
+    """
     k = tgba.n_sets
+    sets = list(range(k)) if order is None else list(order)
+    if sorted(sets) != list(range(k)):
+        raise ValueError(f"order must be a permutation of 0..{k - 1}, got {sets}")
+    identity = sets == list(range(k))
+    reordered: dict[int, int] = {}
+
+    def in_order(acc: int) -> int:
+        if identity:
+            return acc
+        value = reordered.get(acc)
+        if value is None:
+            value = sum(1 << position for position, j in enumerate(sets) if (acc >> j) & 1)
+            reordered[acc] = value
+        return value
 
     def level_after(acc: int, level: int) -> int:
         j = 0 if level == k else level
+        acc = in_order(acc)
         while j < k and (acc >> j) & 1:
             j += 1
         return j
@@ -237,6 +260,26 @@ def simplify_buchi(
         trans, accepting, twins = _merge_acyclic_twins(trans, accepting)
         if not twins:
             return trans, accepting
+
+
+SMALL_TGBA_TRANSITIONS = 2000
+"""TGBAs with at most this many transitions are degeneralised in two orders (the smaller kept)."""
+
+
+def smallest_buchi(tgba: TGBA) -> tuple[list[list[BTransition]], list[bool]]:
+    """Degeneralised and simplified Büchi automaton of ``tgba``, the smaller of two set orders.
+
+    With two or more acceptance sets and at most :data:`SMALL_TGBA_TRANSITIONS` transitions, both
+    ``0 … k-1`` and ``k-1 … 0`` are tried and the result with fewer states (then fewer
+    transitions) is kept; larger automata use the first order only.
+    """
+    trans, accepting = simplify_buchi(*degeneralise(tgba))
+    if tgba.n_sets < 2 or sum(len(ts) for ts in tgba.transitions) > SMALL_TGBA_TRANSITIONS:
+        return trans, accepting
+    other, other_accepting = simplify_buchi(*degeneralise(tgba, range(tgba.n_sets - 1, -1, -1)))
+    size = (len(trans), sum(len(ts) for ts in trans))
+    other_size = (len(other), sum(len(ts) for ts in other))
+    return (other, other_accepting) if other_size < size else (trans, accepting)
 
 
 class BuchiAutomaton:

@@ -1,7 +1,8 @@
 """LTL → Büchi translation by the LTL2BA pipeline (Gastin & Oddoux, CAV 2001), DESIGN §4.
 
-    formula ──NNF──► very weak alternating automaton ──► generalised Büchi (transition-based)
-            ──counter degeneralisation──► Büchi ──simplification──► BuchiAutomaton
+    formula ──NNF──► rewriting (simplify_nnf) ──► very weak alternating automaton
+            ──► generalised Büchi (transition-based) ──counter degeneralisation──► Büchi
+            ──simplification──► BuchiAutomaton
 
 Each stage applies the simplifications of its module; every one preserves the language.
 """
@@ -12,8 +13,8 @@ import logging
 
 from rip_opt.errors import LTLSyntaxError
 from rip_opt.symbolic.alternating import build_vwaa
-from rip_opt.symbolic.ast import Formula, atoms_of, format_formula, to_nnf
-from rip_opt.symbolic.buchi import BuchiAutomaton, degeneralise, simplify_buchi
+from rip_opt.symbolic.ast import Formula, atoms_of, format_formula, simplify_nnf, to_nnf
+from rip_opt.symbolic.buchi import BuchiAutomaton, smallest_buchi
 from rip_opt.symbolic.generalized import build_tgba
 from rip_opt.symbolic.parser import parse_ltl
 
@@ -51,11 +52,10 @@ def translate(formula: str | Formula) -> BuchiAutomaton:
             repr(formula),
             1,
         )
-    nnf = to_nnf(node)
+    nnf = simplify_nnf(to_nnf(node))
     vwaa = build_vwaa(nnf)
     tgba = build_tgba(vwaa)
-    trans, accepting = degeneralise(tgba)
-    trans, accepting = simplify_buchi(trans, accepting)
+    trans, accepting = smallest_buchi(tgba)
     automaton = BuchiAutomaton.from_masks(trans, accepting, vwaa.atoms, format_formula(node))
     automaton.atoms = frozenset(atoms_of(node))
     logger.debug(
