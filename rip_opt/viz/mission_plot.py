@@ -13,6 +13,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle, Polygon
 
+from rip_opt.errors import ScenarioError
 from rip_opt.sim.result import MissionResult
 from rip_opt.viz.style import (
     KNOWN_COLOR,
@@ -25,6 +26,7 @@ from rip_opt.viz.style import (
     draw_robot,
     new_axes,
 )
+from rip_opt.viz.timeline import MissionTimeline
 from rip_opt.world.scenario import Scenario
 
 ACTION_COLORS = {"grasp": "#1b9e77", "release": "#7570b3", "disassemble": "#e7298a", "idle": "#999999"}
@@ -54,7 +56,18 @@ def _action_kind(result: MissionResult, index: int) -> str:
     return "idle"
 
 
-def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | None = None) -> plt.Figure:
+def _axes(scenario: Scenario, ax: Axes | None, size: float = 7.0) -> tuple[plt.Figure, Axes]:
+    if ax is None:
+        return new_axes(scenario.workspace.bounds, size=size)
+    xmin, ymin, xmax, ymax = scenario.workspace.bounds
+    ax.set_xlim(xmin - 0.2, xmax + 0.2)
+    ax.set_ylim(ymin - 0.2, ymax + 0.2)
+    ax.set_aspect("equal")
+    return ax.figure, ax  # type: ignore[return-value]
+
+
+def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | None = None,
+                 ax: Axes | None = None) -> plt.Figure:
     """The whole run: path coloured by action, sensed obstacles, the prior and final belief ellipses, replanning.
 
     Parameters
@@ -65,13 +78,16 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
         The run.
     path : str or Path, optional
         When given, the figure is also written there (PNG).
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes (e.g. a panel of a larger figure) instead of a new figure.
 
     Returns
     -------
     matplotlib.figure.Figure
         The figure.
     """
-    fig, ax = new_axes(scenario.workspace.bounds)
+    own = ax is None
+    fig, ax = _axes(scenario, ax)
     _draw_world(ax, scenario, result)
     trace = result.trace
     if trace.poses.shape[0] > 1:
@@ -102,10 +118,11 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
     handles = [plt.Line2D([], [], color=c, lw=2, label=k) for k, c in ACTION_COLORS.items() if k != "idle"]
     handles.append(plt.Line2D([], [], marker="*", ls="", color="#d95f02", ms=10, label="replanning"))
     ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.8)
-    verdict = "success" if result.success else f"failed ({result.status})"
+    verdict = "success" if result.success else f"failed ({getattr(result.status, 'value', result.status)})"
     ax.set_title(textwrap.fill(f"{scenario.name}, seed {result.seed}: {verdict} — {len(result.actions)} actions, "
                                f"{len(result.replans)} replans, {len(result.fixes)} Fix moves", 90), fontsize=9)
-    fig.tight_layout()
+    if own:
+        fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig
@@ -160,3 +177,121 @@ def animate_mission(scenario: Scenario, result: MissionResult, path: str | Path,
     anim.save(out, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return out
+
+
+def _latest(times: np.ndarray, t: float) -> int:
+    """Index of the last entry of the sorted ``times`` at or before ``t`` (−1 when none)."""
+    return int(np.searchsorted(times, t + 1e-9, side="right")) - 1
+
+
+def plot_snapshot(scenario: Scenario, result: MissionResult, time: float, ax: Axes | None = None,
+                  timeline: MissionTimeline | None = None, n_sigma: float = 3.0) -> plt.Figure:
+    """The run as it was at ``time``: path so far, robot, objects, latest belief, sensed obstacles, plan.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario the mission ran on.
+    result : MissionResult
+        The run.
+    time : float
+        Simulated time (s); the last trace sample at or before it is drawn.
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes instead of a new figure.
+    timeline : MissionTimeline, optional
+        From :func:`rip_opt.viz.mission_timeline`: sensed obstacles are then drawn only once first
+        sensed (without it, the final sensed shapes are drawn at every time).
+    n_sigma : float
+        Size of the belief ellipses (``n_sigma``-σ of each object's 2×2 marginal).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ScenarioError
+        When the trace is empty.
+    """
+    trace = result.trace
+    if trace.times.size == 0:
+        raise ScenarioError(f"the result of {result.scenario!r} has an empty trace; there is nothing to draw")
+    own = ax is None
+    fig, ax = _axes(scenario, ax, size=5.0)
+    k = max(_latest(trace.times, time), 0)
+    t = float(trace.times[k])
+    draw_boundary(ax, scenario.workspace.boundary)
+    for region in scenario.workspace.regions:
+        draw_geometry(ax, region.geometry, facecolor=REGION_COLOR, alpha=0.45, edgecolor="none")
+        cx, cy = region.centroid
+        ax.text(float(cx), float(cy), region.name, ha="center", va="center", fontsize=8, weight="bold")
+    for obstacle in scenario.workspace.obstacles:
+        draw_geometry(ax, obstacle.geometry, facecolor=KNOWN_COLOR, edgecolor=KNOWN_COLOR)
+    for obstacle in scenario.unknown_obstacles:
+        draw_geometry(ax, obstacle.geometry, facecolor=UNKNOWN_COLOR, alpha=0.25, edgecolor="#777777", linestyle="--")
+    shapes = ([(s.name, s.vertices) for s in timeline.sensed if s.first_seen <= t + 1e-9] if timeline is not None
+              else list(trace.sensed_obstacles))
+    for _, vertices in shapes:
+        ax.add_patch(Polygon(vertices, closed=True, facecolor="#444444", alpha=0.75, edgecolor="black", lw=1))
+    plans = [w for when, w in trace.planned_paths if when <= t + 1e-9]
+    if plans:
+        ax.plot(plans[-1][:, 0], plans[-1][:, 1], "o--", ms=3, lw=1, color="#66a61e", zorder=4)
+    ax.plot(trace.poses[: k + 1, 0], trace.poses[: k + 1, 1], color="#1b9e77", lw=1.5, zorder=4)
+    s = _latest(trace.belief_times, t)
+    if s >= 0:
+        mean, cov = trace.belief_means[s], trace.belief_covariances[s]
+        for j in range(mean.shape[0]):
+            ax.add_patch(covariance_ellipse(mean[j], cov[2 * j:2 * j + 2, 2 * j:2 * j + 2], n_sigma, fill=False,
+                                            edgecolor="#e7298a", lw=1.2, zorder=6))
+    held = int(trace.holding[k])
+    for j, name in enumerate(trace.object_names):
+        centre = trace.object_positions[k, j]
+        ax.add_patch(Circle(tuple(centre), scenario.objects[j].radius, color=OBJECT_COLOR, zorder=5,
+                            ec="#d95f02" if j == held else OBJECT_COLOR, lw=2))
+        ax.text(centre[0], centre[1] + scenario.objects[j].radius + 0.08, name, ha="center", fontsize=7, zorder=7)
+    for ev in result.replans:
+        if ev.time <= t + 1e-9:
+            ax.plot(*ev.position, marker="*", ms=11, color="#d95f02", zorder=8)
+    draw_robot(ax, trace.poses[k], scenario.robot.radius)
+    index = int(trace.action_index[k])
+    doing = result.actions[index].atom if 0 <= index < len(result.actions) else "idle"
+    ax.set_title(f"t = {t:.1f} s: {doing}", fontsize=9)
+    if own:
+        fig.tight_layout()
+    return fig
+
+
+def plot_belief_dets(result: MissionResult, ax: Axes | None = None) -> plt.Figure:
+    """``det Σ_i`` of each object's belief over time (log scale), with replanning and Fix events marked.
+
+    Parameters
+    ----------
+    result : MissionResult
+        The run; its trace's belief snapshots are used.
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+    else:
+        fig = ax.figure  # type: ignore[assignment]
+    trace = result.trace
+    for j, name in enumerate(trace.object_names):
+        dets = [float(np.linalg.det(c[2 * j:2 * j + 2, 2 * j:2 * j + 2])) for c in trace.belief_covariances]
+        ax.semilogy(trace.belief_times, dets, "o-", ms=3, label=name)
+    for ev in result.replans:
+        ax.axvline(ev.time, color="#d95f02", ls="--", lw=0.8)
+    for fx in result.fixes:
+        ax.axvline(fx.time, color="#e7298a", ls=":", lw=1.2)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("det Σ_i")
+    ax.set_title("belief determinant per object (dashed: replanning, dotted: Fix)", fontsize=9)
+    if trace.object_names:
+        ax.legend(fontsize=8)
+    return fig
