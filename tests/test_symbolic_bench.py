@@ -24,10 +24,11 @@ def test_bench_ltl_quick(tmp_path: Path) -> None:
     assert int(translate_rows["pick-and-place-3"]["states"]) <= 40
     assert any(r["method"] == "controller_first_plan" for r in rows)
     scale = [r for r in rows if r["kind"] == "ltl_scale"]
-    assert {r["config_id"] for r in scale} >= {f"{f}-{n}-auto" for f in ("pick-and-place", "rotate", "mixed")
-                                               for n in (2, 4, 10, 20)}
-    for row in scale:  # every object needs exactly its grasp and its release
-        assert int(row["plan_actions"]) == 2 * int(row["config_id"].split("-")[-2]), row
+    assert {r["config_id"] for r in scale} >= {f"{f}-{n}-auto" for f in ("pick-and-place", "rotate", "mixed",
+                                                                          "coverage") for n in (2, 4, 10, 20)}
+    for row in scale:  # every object needs exactly its grasp and its release (no last release for coverage)
+        n = int(row["config_id"].split("-")[-2])
+        assert int(row["plan_actions"]) == (2 * n - 1 if row["config_id"].startswith("coverage") else 2 * n), row
     ten = [r for r in scale if r["config_id"].endswith("-10-auto")]
     assert ten and all(r["method"] == "lazy" and float(r["wall_first_action_s"]) <= 1.0
                        and float(r["peak_mb"]) <= 300 for r in ten)

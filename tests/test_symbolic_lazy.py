@@ -91,6 +91,16 @@ def run_to_idle(task: str, n: int) -> tuple[SymbolicController, list]:
     return controller, done
 
 
+@pytest.mark.parametrize("n", [3, 11, 14])
+def test_coverage_is_planned_with_the_releases_the_gripper_needs(n: int) -> None:
+    task = " & ".join(f"F grasp(m{i})" for i in range(1, n + 1))
+    controller = SymbolicController(task, [f"m{i}" for i in range(1, n + 1)], ["l1"])
+    plan = controller.plan()
+    assert len(plan.prefix) == 2 * n - 1 and plan.idles  # n grasps, a release between each two
+    assert gripper_allows(list(plan.prefix)) == plan.prefix[-1].obj
+    assert holds(parse_ltl(task), [a.letter for a in plan.prefix], [IDLE])
+
+
 @pytest.mark.parametrize(
     ("family", "n"),
     [(f, n) for f in (pick_and_place, rotate, mixed) for n in (1, 2, 5, 8, 12) if not (f is mixed and n == 1)],

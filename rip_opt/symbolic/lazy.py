@@ -34,12 +34,17 @@ component, and every component must end idle-accepting, so
 
     h(e_1 … e_k, held) = Σ_i d_i(e_i)
 
-never exceeds the actions still needed before idling; it is consistent (one action lowers it by
-at most one).  For pick-and-place each unfinished ``F(grasp(o) & F release(o, r))`` counts 2.
+never exceeds the actions still needed before idling (one action lowers it by at most one).  The
+gripper alternates grasps and releases, so with ``G = Σ_i g_i`` grasp letters and ``R = Σ_i r_i``
+release letters still needed (each counted alone, the other letters free) at least
+``G' + max(R, G' − 1)`` actions remain from an empty gripper, ``G' = max(G, R)`` (symmetrically
+when holding); the bound used is the larger of the two.  For pick-and-place each unfinished
+``F(grasp(o) & F release(o, r))`` counts 2; for ``F grasp(m1) & … & F grasp(mn)`` it is ``2n − 1``.
 
 Search.  Nodes are ``(tuple, held object)``; edges are the single actions the gripper allows
 (grasp only when empty, release only the held object), minus banned ones.  A* with ``f = g + h``
-(ties: deeper node first, then first generated) finds a shortest action sequence to an
+(ties: deeper node first, then first generated; a node reached more cheaply later is expanded
+again, so an admissible bound suffices) finds a shortest action sequence to an
 idle-accepting node.  When none is reachable (recurrences such as ``GF``), the reachable product
 is explored and degeneralised with the counter of :mod:`rip_opt.symbolic.buchi` (level ``0…K``,
 level ``K`` accepting), and the prefix–cycle plan minimising ``|prefix| + |cycle|`` is chosen as
@@ -178,7 +183,7 @@ class LazyComponent:
         self.initial: tuple[int, ...] = tuple(self.vwaa.initial)
         self._post: dict[tuple[int, int], tuple[tuple[int, int], ...]] = {}
         self._idle: dict[int, bool] = {}
-        self._dist: dict[int, float] = {}
+        self._dist: dict[int, tuple[float, float, float]] = {}
         self.bound_dropped = False
 
     def mask(self, letter: Letter) -> int:
@@ -273,10 +278,11 @@ class LazyComponent:
         """The letters one action can make for this component: ``∅`` and each ``{a}``."""
         return [0] + [1 << i for i in range(len(self.atoms))]
 
-    def distance(self, conf: int) -> float:
-        """``d_i(conf)``: least non-empty single letters to an idle-accepting configuration (lower bound)."""
+    def distance(self, conf: int) -> tuple[float, float, float]:
+        """``(d_i, g_i, r_i)`` at ``conf``: least non-empty single letters, least grasp letters and least
+        release letters to an idle-accepting configuration (each a lower bound; 0 when dropped)."""
         if self.bound_dropped:
-            return 0.0
+            return (0.0, 0.0, 0.0)
         known = self._dist.get(conf)
         if known is not None:
             return known
@@ -284,29 +290,35 @@ class LazyComponent:
         if explored is None:
             logger.info("lower bound dropped for the conjunct %s (over %d configurations)", self.text, COMPONENT_LIMIT)
             self.bound_dropped = True
-            return 0.0
+            return (0.0, 0.0, 0.0)
         nodes, rows = explored
-        pred: list[list[tuple[int, int]]] = [[] for _ in nodes]
-        for i, row in enumerate(rows):
-            for j, _, letter in row:
-                pred[j].append((i, 0 if letter == 0 else 1))
-        dist = [INF] * len(nodes)
-        queue: deque[int] = deque()
-        for i, c in enumerate(nodes):
-            if self.idle_accepting(c):
-                dist[i] = 0.0
-                queue.append(i)
-        while queue:  # 0-1 BFS backwards
-            j = queue.popleft()
-            for i, w in pred[j]:
-                if dist[j] + w < dist[i]:
-                    dist[i] = dist[j] + w
-                    if w == 0:
-                        queue.appendleft(i)
-                    else:
-                        queue.append(i)
-        for c, d in zip(nodes, dist, strict=True):
-            self._dist[c] = d
+        grasps = sum(1 << i for i, atom in enumerate(self.atoms) if atom.startswith("grasp("))
+        weights = (lambda x: 0 if x == 0 else 1, lambda x: 1 if x & grasps else 0,
+                   lambda x: 1 if x and not x & grasps else 0)
+        tables = []
+        for weight in weights:
+            pred: list[list[tuple[int, int]]] = [[] for _ in nodes]
+            for i, row in enumerate(rows):
+                for j, _, letter in row:
+                    pred[j].append((i, weight(letter)))
+            dist = [INF] * len(nodes)
+            queue: deque[int] = deque()
+            for i, c in enumerate(nodes):
+                if self.idle_accepting(c):
+                    dist[i] = 0.0
+                    queue.append(i)
+            while queue:  # 0-1 BFS backwards
+                j = queue.popleft()
+                for i, w in pred[j]:
+                    if dist[j] + w < dist[i]:
+                        dist[i] = dist[j] + w
+                        if w == 0:
+                            queue.appendleft(i)
+                        else:
+                            queue.append(i)
+            tables.append(dist)
+        for k, c in enumerate(nodes):
+            self._dist[c] = (tables[0][k], tables[1][k], tables[2][k])
         return self._dist[conf]
 
     def accepts(self, prefix: Sequence[Letter], cycle: Sequence[Letter]) -> bool:
@@ -376,7 +388,7 @@ class LazyProduct:
                 self._moves.setdefault(a.obj, []).append(a)
         self._still: dict[State, tuple[tuple[int, ...], int]] = {}
         self._owner = {atom: i for i, c in enumerate(self.components) for atom in c.atoms}
-        self._h: dict[State, float] = {}
+        self._h: dict[State, tuple[float, float, float]] = {}
         logger.debug("lazy product of %d component(s), %d acceptance sets", len(self.components), total)
 
     # ------------------------------------------------------------- automaton
@@ -426,9 +438,12 @@ class LazyProduct:
                 m |= cm << self.offsets[i]
             target = tuple(after)
             if h is not None and target not in self._h:
-                self._h[target] = h + sum(
-                    self.components[i].distance(target[i]) - self.components[i].distance(state[i]) for i in touched
-                )
+                new = list(h)
+                for i in touched:
+                    before, after_i = self.components[i].distance(state[i]), self.components[i].distance(target[i])
+                    for k in range(3):
+                        new[k] += after_i[k] - before[k]
+                self._h[target] = (new[0], new[1], new[2])
             out.append((target, m))
         return out
 
@@ -445,13 +460,29 @@ class LazyProduct:
         """Whether every configuration of the tuple accepts ``∅^ω``."""
         return all(c.idle_accepting(conf) for c, conf in zip(self.components, state, strict=True))
 
-    def bound(self, state: State) -> float:
-        """``h = Σ_i d_i(e_i)``, the admissible lower bound on actions before idling."""
-        h = self._h.get(state)
-        if h is None:
-            h = float(sum(c.distance(conf) for c, conf in zip(self.components, state, strict=True)))
-            self._h[state] = h
-        return h
+    def bound(self, node: PNode) -> float:
+        """The admissible lower bound on the actions before idling from ``node = (tuple, held)``.
+
+        ``max(D, alternation)`` with ``D = Σ_i d_i``, ``G = Σ_i g_i``, ``R = Σ_i r_i`` (grasp and
+        release letters the components still need) and, since the gripper alternates grasps and
+        releases, at least ``G' = max(G, R)`` grasps then ``max(R, G' - 1)`` releases from an empty
+        gripper, or ``R' = max(G, R)`` releases and ``max(G, R' - 1)`` grasps when holding.
+        """
+        state, held = node
+        sums = self._h.get(state)
+        if sums is None:
+            totals = [0.0, 0.0, 0.0]
+            for c, conf in zip(self.components, state, strict=True):
+                for k, v in enumerate(c.distance(conf)):
+                    totals[k] += v
+            sums = (totals[0], totals[1], totals[2])
+            self._h[state] = sums
+        total, grasps, releases = sums
+        if total == INF or grasps == INF or releases == INF:
+            return INF
+        first = max(grasps, releases)
+        alternation = first + (max(releases, first - 1) if held is None else max(grasps, first - 1))
+        return max(total, alternation if first > 0 else 0.0)
 
     def accepts(self, prefix: Sequence[Letter], cycle: Sequence[Letter]) -> bool:
         """Whether the lasso ``prefix · cycle^ω`` is accepted: by every component (disjoint atoms)."""
@@ -484,7 +515,7 @@ class LazyProduct:
         best: dict[PNode, int] = {}
         parent: dict[PNode, tuple[PNode, Any] | None] = {}
         for node in starts:
-            h = self.bound(node[0])
+            h = self.bound(node)
             if h < INF and node not in best:
                 best[node] = 0
                 parent[node] = None
@@ -492,8 +523,8 @@ class LazyProduct:
         closed: set[PNode] = set()
         while heap:
             _, neg_g, _, node = heapq.heappop(heap)
-            if node in closed or -neg_g != best[node]:
-                continue
+            if -neg_g != best[node]:
+                continue  # stale entry: the node was reached more cheaply since
             closed.add(node)
             if self.idle_accepting(node[0]):
                 steps: list[tuple[PNode, Any]] = []
@@ -506,9 +537,9 @@ class LazyProduct:
                 raise self._too_large("search for a plan that ends by idling")
             g = best[node] + 1
             for action, nxt, _ in self._edges(node):
-                if nxt in closed or best.get(nxt, g + 1) <= g:
+                if best.get(nxt, g + 1) <= g:
                     continue
-                h = self.bound(nxt[0])
+                h = self.bound(nxt)
                 if h == INF:
                     continue
                 best[nxt] = g

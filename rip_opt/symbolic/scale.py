@@ -4,7 +4,8 @@ Families over ``n`` objects ``m1…mn`` and ``n`` regions ``l1…ln``:
 
 * ``pick-and-place``: ``∧_i F(grasp(mi) & F release(mi, li))``;
 * ``rotate``: ``∧_i F(grasp(mi) & F release(mi, l(i mod n + 1)))`` (object ``i`` to region ``i + 1``);
-* ``mixed``: pick-and-place with a safety part ``∧_i G !release(mi, l(i mod n + 1))`` (``n ≥ 2``).
+* ``mixed``: pick-and-place with a safety part ``∧_i G !release(mi, l(i mod n + 1))`` (``n ≥ 2``);
+* ``coverage``: ``∧_i F grasp(mi)`` (every object picked up once; ``2n − 1`` actions).
 
 :func:`first_action_figures` measures the time from the controller's construction to its first
 ``next_action()`` and, in a second run under :mod:`tracemalloc`, the peak memory allocated by it.
@@ -18,7 +19,7 @@ from typing import Any
 
 from rip_opt.errors import TaskError
 
-SCALE_FAMILIES = ("pick-and-place", "rotate", "mixed")
+SCALE_FAMILIES = ("pick-and-place", "rotate", "mixed", "coverage")
 
 
 def scale_task(family: str, n: int) -> tuple[str, list[str], list[str]]:
@@ -30,6 +31,8 @@ def scale_task(family: str, n: int) -> tuple[str, list[str], list[str]]:
     regions = [f"l{i}" for i in range(1, n + 1)]
     target = (lambda i: i % n + 1) if family == "rotate" else (lambda i: i)
     parts = [f"F(grasp(m{i}) & F release(m{i}, l{target(i)}))" for i in range(1, n + 1)]
+    if family == "coverage":
+        parts = [f"F grasp(m{i})" for i in range(1, n + 1)]
     if family == "mixed":
         parts += [f"G !release(m{i}, l{i % n + 1})" for i in range(1, n + 1)]
     return " & ".join(parts), objects, regions
