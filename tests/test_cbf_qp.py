@@ -441,7 +441,7 @@ class _LyingClarabel:
 
         class Solution:
             status = clarabel.SolverStatus.Solved
-            x = [*self.command, 0.0]
+            x = (*self.command, 0.0)
             iterations = 1
 
         return Solution()

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from rip_opt.formulations.cbf_qp import CbfQpFastPath
+from rip_opt.formulations import cbf_qp
+from rip_opt.formulations.cbf_qp import CbfQpResult, FilterStatus
 from shapely.geometry import LineString, Point, box
 
 from rip_opt.belief import Belief
@@ -32,12 +33,78 @@ def _controller(**kw):
 
 
 def test_forced_solver_failure_brakes_the_robot():
-    ctl = _controller(filter_factory=lambda spec: CbfQpFastPath(spec, settings={"max_iter": 0}))
+    ctl = _controller(filter_factory=lambda spec: cbf_qp.CbfQpClarabel(spec, settings={"max_iter": 0}))
     sensed = SensedWorld(mapped_polygons=(box(4, 4, 5, 5),), convex_obstacles=(Point(2, 8).buffer(0.5),))
     step = ctl.step([1.0, 1.0, 0.3], sensed, [8.0, 8.0])
     assert np.linalg.norm(step.nominal) > 0.1
     assert step.braked and step.filter_status == "solver_failed"
     assert np.array_equal(step.command, np.zeros(2))
+
+
+class _LyingFilter:
+    """A safety filter that says "optimal" (or "optimal_inaccurate") and returns ``command``."""
+
+    def __init__(self, command, status="optimal", slack=0.0):
+        self.command, self.status, self.slack = np.asarray(command, float), status, slack
+
+    def solve(self, u_nom, psi, h, grad_h):
+        return CbfQpResult(status=self.status, u=self.command, slack=self.slack, active=False, solve_time=0.0,
+                           solver="liar", barrier_values=np.asarray(h), cbf_margins=np.zeros(len(h)))
+
+
+@pytest.mark.parametrize("status", ["optimal", "optimal_inaccurate"])
+def test_solved_answer_ten_times_v_max_makes_the_controller_brake(status):
+    """Issue: a "solved" answer of 10 v_max drove the robot out of the workspace.  It is refused."""
+    ctl = _controller(filter_factory=lambda spec: _LyingFilter([10 * spec.v_max, 0.0], status))
+    sensed = SensedWorld(mapped_polygons=(box(4, 4, 5, 5),))
+    step = ctl.step([1.0, 1.0, 0.3], sensed, [8.0, 8.0])
+    assert step.braked and step.filter_status == FilterStatus.REJECTED == "rejected"
+    assert np.array_equal(step.command, np.zeros(2))
+
+
+def test_answer_that_breaks_a_barrier_or_claims_a_huge_slack_is_refused():
+    # Heading at the right wall, h = 0.1 so v <= alpha h = 0.2: v_max is within bounds but breaks the barrier.
+    pose = [9.6, 5.0, 0.0]
+    for liar in (_LyingFilter([0.5, 0.0]), _LyingFilter([0.5, 0.0], slack=1e3)):
+        step = _controller(filter_factory=lambda spec, liar=liar: liar).step(pose, SensedWorld(), [9.9, 5.0],
+                                                                             law="direct")
+        assert step.filter_status == "rejected" and np.array_equal(step.command, np.zeros(2))
+
+
+def test_lying_solvers_never_drive_the_robot_out_of_the_workspace(monkeypatch):
+    """Both solvers of the default filter claim success with 10 v_max at every call: the robot brakes
+    at every step and stays where it was (inside the workspace) instead of leaving it."""
+
+    def lying_daqp(H, f, A, bupper, blower, sense, **settings):
+        x = np.zeros(H.shape[0])
+        x[0] = 5.0
+        return x, 0.0, 1, {"iterations": 1, "nodes": 1, "lam": np.zeros(len(bupper))}
+
+    class LyingClarabel:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def solve(self):
+            import clarabel
+
+            class Solution:
+                status = clarabel.SolverStatus.Solved
+                x = (5.0, 0.0, 0.0)
+                iterations = 1
+
+            return Solution()
+
+    import clarabel
+
+    monkeypatch.setattr(cbf_qp.daqp, "solve", lying_daqp)
+    monkeypatch.setattr(clarabel, "DefaultSolver", LyingClarabel)
+    ctl = _controller()
+    pose = np.array([9.0, 5.0, 0.0])
+    for _ in range(50):
+        step = ctl.step(pose, SensedWorld(), [20.0, 5.0], law="direct")
+        assert step.braked and step.filter_status == "rejected"
+        pose = integrate_unicycle(pose, step.command, 0.05)
+    assert WS.contains(Point(pose[:2])) and np.allclose(pose, [9.0, 5.0, 0.0])
 
 
 def test_filter_passes_a_safe_nominal_and_barriers_match_shapely():

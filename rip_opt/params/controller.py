@@ -70,7 +70,7 @@ class ControllerParams:
     margin: float = 0.02
     n_slots: int = 12
     slack_penalty: float = 1e4
-    qp_solver: str = "CLARABEL"
+    qp_solver: str = "DAQP"
     use_filter: bool = True
     eps_sigma: float = 1e-3
     eps_mu: float = 0.3

@@ -11,8 +11,10 @@ One :meth:`ReactiveController.step`:
 4. nominal input: the unicycle law pulled back through h (free robot) or the fully actuated law for
    the gripped disk mapped through ``T(ψ)⁻¹`` (holding);
 5. the CBF-QP filter keeps the look-ahead disk clear of every sensed obstacle, movable object and
-   the workspace boundary (signed distances, the ``n_slots`` most critical barriers); if the solver
-   fails the robot brakes (``v = ω = 0``) and the step says so.
+   the workspace boundary (signed distances, the ``n_slots`` most critical barriers); its answer is
+   checked again before it is applied (finite, input bounds, barrier residuals, objective no worse than
+   braking's); if the solver fails or its answer fails the check the robot brakes (``v = ω = 0``) and
+   the step says so (``filter_status`` ``"solver_failed"`` or ``"rejected"``).
 """
 
 from __future__ import annotations
@@ -29,7 +31,17 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError, ParameterError
-from rip_opt.formulations.cbf_qp import CbfQpError, CbfQpFastPath, CbfQpFilter, CbfQpResult, CbfQpSpec
+from rip_opt.formulations.cbf_qp import (
+    BRAKE_STATUSES,
+    CbfQpClarabel,
+    CbfQpError,
+    CbfQpFastPath,
+    CbfQpFilter,
+    CbfQpResult,
+    CbfQpSpec,
+    FilterStatus,
+    command_violation,
+)
 from rip_opt.params.controller import ControllerParams
 from rip_opt.reactive.convex import inward_normals
 from rip_opt.reactive.diffeomorphism import Diffeomorphism, DiffeomorphismCache
@@ -64,7 +76,8 @@ class ControlStep:
 
     ``command`` = the ``(v, ω)`` to apply; ``nominal`` = the field's input; ``filtered`` = the
     filter's output (equal to ``nominal`` when the filter is off); ``filter_active``,
-    ``filter_status`` (``"off"`` when disabled); ``barrier_values`` of the slots passed to the filter;
+    ``filter_status`` (a :class:`~rip_opt.formulations.cbf_qp.FilterStatus`; ``"off"`` when disabled,
+    ``"solver_failed"`` or ``"rejected"`` when the robot braked); ``barrier_values`` of the slots passed to the filter;
     ``model_position`` ``h(x)``; ``target`` the point tracked now, ``waypoint_index`` its index,
     ``arrived`` whether the last target is reached; ``local_free_space`` the LF polygon (model space);
     ``field_time``/``filter_time`` in seconds.
@@ -74,7 +87,7 @@ class ControlStep:
     nominal: np.ndarray
     filtered: np.ndarray
     filter_active: bool
-    filter_status: str
+    filter_status: FilterStatus
     barrier_values: np.ndarray
     model_position: np.ndarray
     target: np.ndarray
@@ -86,13 +99,18 @@ class ControlStep:
 
     @property
     def braked(self) -> bool:
-        """True when the filter failed and the robot was stopped."""
-        return self.filter_status == "solver_failed"
+        """True when the filter gave no usable command (failed or rejected) and the robot was stopped."""
+        return self.filter_status in BRAKE_STATUSES
 
 
 def _default_factory(solver: str) -> FilterFactory:
-    if solver.upper() == "CLARABEL":
+    """``"DAQP"``: :class:`CbfQpFastPath` (DAQP, Clarabel as fallback); ``"CLARABEL"``: Clarabel called
+    directly; any other name: the cvxpy reference formulation with that cvxpy solver."""
+    name = solver.upper()
+    if name == "DAQP":
         return lambda spec: CbfQpFastPath(spec)
+    if name == "CLARABEL":
+        return lambda spec: CbfQpClarabel(spec)
     return lambda spec: CbfQpFilter(spec, solver)
 
 
@@ -162,6 +180,7 @@ class ReactiveController:
         self.params = params or ControllerParams()
         self._factory = filter_factory or _default_factory(self.params.qp_solver)
         self._filters: dict[float, SafetyFilter] = {}
+        self._specs: dict[float, CbfQpSpec] = {}
         self.cache = DiffeomorphismCache()
         self._ids: dict[tuple[int, ...], tuple[tuple[object, ...], object]] = {}
         self._boundary_edges = EdgeSet.from_vertices([exterior_vertices(ws)])
@@ -207,6 +226,7 @@ class ReactiveController:
             )
             f = self._factory(spec)
             self._filters[lookahead] = f
+            self._specs[lookahead] = spec
         return f
 
     # ---------------------------------------------------------------------------------- targets
@@ -291,6 +311,43 @@ class ReactiveController:
             v, omega = (float(c) for c in gripping_inputs(self.params.k_linear * d, psi, rho))
         return np.array(saturate_jointly(v, omega, v_lim, w_lim))
 
+    def _filtered(self, lookahead: float, nominal: np.ndarray, psi: float, h: np.ndarray,
+                  grad: np.ndarray) -> tuple[np.ndarray, FilterStatus, bool]:
+        """The safety filter's command, checked again here before it is applied.
+
+        Whatever the filter (the default fast path, a cvxpy solver, a user's factory), its answer is
+        applied only if it passes :func:`~rip_opt.formulations.cbf_qp.command_violation` against the
+        barriers of this step (finite, within the input bounds, barrier rows met up to the slack, an
+        objective no worse than braking's); otherwise the robot brakes (``v = ω = 0``) and the status
+        is ``rejected`` (or ``solver_failed`` when the filter raised on its input).
+        """
+        filt = self.safety_filter(lookahead)
+        try:
+            result = filt.solve(nominal, psi, h, grad)
+        except CbfQpError as exc:  # malformed barrier data: brake rather than move unfiltered
+            logger.warning("safety filter rejected its input (%s); braking", exc)
+            return np.zeros(2), FilterStatus.SOLVER_FAILED, True
+        try:
+            status = FilterStatus(result.status)
+        except ValueError:
+            status = FilterStatus.REJECTED
+        if status not in (FilterStatus.OPTIMAL, FilterStatus.OPTIMAL_INACCURATE):
+            return np.zeros(2), status if status in BRAKE_STATUSES else FilterStatus.REJECTED, True
+        spec = self._specs[lookahead]
+        c, s = math.cos(psi), math.sin(psi)
+        A = grad @ np.array([[c, -lookahead * s], [s, lookahead * c]])
+        u = np.asarray(result.u, dtype=float).reshape(-1)
+        try:
+            slack = float(result.slack)
+        except (TypeError, ValueError):
+            slack = math.nan
+        violation = command_violation(spec, A, -spec.alpha * h, nominal, u, slack)
+        if violation:
+            logger.warning("safety filter answer (%s, solver %s) rejected: %s; braking", status.value,
+                           getattr(result, "solver", "?"), violation)
+            return np.zeros(2), FilterStatus.REJECTED, True
+        return u.copy(), status, bool(result.active)
+
     def step(self, pose: object, sensed: SensedWorld, target_or_waypoints: object,
              holding: object = None, law: str = "field") -> ControlStep:
         """One control step from ``pose = (x, y, ψ)`` (see the module docstring).
@@ -369,18 +426,9 @@ class ReactiveController:
             keep = np.argsort(h, kind="stable")[: self.params.n_slots]
             h, grad = h[keep], grad[keep]
         if self.params.use_filter:
-            try:
-                result = self.safety_filter(lookahead).solve(nominal, psi, h, grad)
-            except CbfQpError as exc:  # malformed barrier data: brake rather than move unfiltered
-                logger.warning("safety filter rejected its input (%s); braking", exc)
-                filtered, status, active = np.zeros(2), "solver_failed", True
-            else:
-                filtered = np.asarray(result.u, dtype=float) if result.ok else np.zeros(2)
-                status, active = result.status, bool(result.active)
+            filtered, status, active = self._filtered(lookahead, nominal, psi, h, grad)
         else:
-            filtered, status, active = nominal.copy(), "off", False
-        if not np.all(np.isfinite(filtered)):
-            filtered, status, active = np.zeros(2), "solver_failed", True
+            filtered, status, active = nominal.copy(), FilterStatus.OFF, False
         t2 = time.perf_counter()
         return ControlStep(
             command=filtered.copy(), nominal=nominal, filtered=filtered, filter_active=active,
