@@ -74,6 +74,7 @@ def test_site_has_a_page_and_figure_per_scenario(site: Path) -> None:
 def test_api_reference_renders_parameters(site: Path) -> None:
     html = (site / "api" / "sim" / "index.html").read_text(encoding="utf-8")
     assert "run_mission" in html and "overrides" in html and "Returns" in html
+    assert ":class:" not in html and ":func:" not in html  # the Sphinx roles of the docstrings are dropped
     html = (site / "api" / "world" / "index.html").read_text(encoding="utf-8")
     assert "name_or_path" in html and "ScenarioError" in html
 

@@ -1,4 +1,5 @@
-"""The user notebooks execute top to bottom from a clean kernel in quick mode and are stored without outputs."""
+"""The user notebooks execute top to bottom from a clean kernel in quick mode, are stored without outputs, open
+with what they teach and import rip_opt and rip_opt.viz only (study internals listed where no public name exists)."""
 
 from __future__ import annotations
 
@@ -44,3 +45,31 @@ def test_notebook_executes_in_quick_mode(name: str, tmp_path: Path) -> None:
     images, tables, errors = (int(n) for n in completed.stdout.strip().splitlines()[-1].split())
     assert errors == 0
     assert (images, tables) == EXPECTED[name]
+
+
+ALL_NOTEBOOKS = sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))
+# Deep imports a notebook may keep because the public API has no equivalent (study internals).
+ALLOWED_DEEP = {
+    "tree_vs_refined.ipynb": {"rip_opt.formulations.info_refine", "rip_opt.informative.refine",
+                              "rip_opt.informative.refine_instances"},
+    "solver_benchmarks.ipynb": {"rip_opt.sweep.suites"},
+}
+
+
+@pytest.mark.parametrize("name", ALL_NOTEBOOKS)
+def test_notebook_opens_with_what_it_teaches(name: str) -> None:
+    cells = json.loads((NOTEBOOKS / name).read_text(encoding="utf-8"))["cells"]
+    first = "".join(cells[0]["source"])
+    assert cells[0]["cell_type"] == "markdown" and first.startswith("# ")
+    assert "**What this notebook teaches.**" in first.split("\n\n", 2)[1]
+
+
+@pytest.mark.parametrize("name", ALL_NOTEBOOKS)
+def test_notebook_uses_the_public_api(name: str) -> None:
+    import re
+
+    code = "\n".join("".join(c["source"]) for c in json.loads((NOTEBOOKS / name).read_text(encoding="utf-8"))["cells"]
+                     if c["cell_type"] == "code")
+    modules = set(re.findall(r"^\s*(?:from|import) (rip_opt[\w.]*)", code, re.M))
+    deep = {m for m in modules if m not in ("rip_opt", "rip_opt.viz")}
+    assert deep <= ALLOWED_DEEP.get(name, set()), f"{name} imports {sorted(deep)} instead of rip_opt / rip_opt.viz"

@@ -3,13 +3,15 @@
 ``on_config`` lists every built-in scenario (``rip_opt.builtin_scenarios()``) under "Scenarios" in the
 navigation; ``on_files`` draws ``scenarios/<name>.png`` with :func:`rip_opt.viz.plot_scenario` and, for a
 scenario without a hand-written ``scenarios/<name>.md``, generates a page from the scenario's own
-description, so a new built-in scenario can never be left without a page.
+description, so a new built-in scenario can never be left without a page; ``on_page_content`` drops
+the Sphinx roles of the docstrings from the rendered reference.
 """
 
 from __future__ import annotations
 
 import io
 import os
+import re
 from typing import Any
 
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -62,3 +64,11 @@ def on_files(files: Any, config: Any) -> Any:
         if files.get_file_from_path(f"scenarios/{name}.md") is None:
             files.append(File.generated(config, f"scenarios/{name}.md", content=_generated_page(name)))
     return files
+
+
+_ROLE = re.compile(r":(?:class|func|meth|mod|data|attr|exc|obj):(?=<code>)")
+
+
+def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
+    """Drop the Sphinx roles (``:class:``, ``:func:``…) the docstrings use; the name stays as code."""
+    return _ROLE.sub("", html)
