@@ -370,9 +370,19 @@ class _ExplicitProduct:
         """Whether the lasso ``prefix · cycle^ω`` is accepted."""
         return self.automaton.accepts(prefix, cycle)
 
+    def _language_empty(self) -> bool:
+        """Whether no accepting state lies on a cycle (every state is reachable after simplification)."""
+        graph = self.automaton.graph
+        nodes = sorted(graph.nodes)
+        index = {q: i for i, q in enumerate(nodes)}
+        succ = [[index[t] for t in graph.successors(q)] for q in nodes]
+        component = strongly_connected_components(succ)
+        cyclic = nontrivial_components(succ, component)
+        return not any(q in self.automaton.accepting and component[index[q]] in cyclic for q in nodes)
+
     def why_unsatisfiable(self) -> str:
         """Why no plan exists from the start (appended to "task … cannot be satisfied")."""
-        if not self.automaton.accepting:
+        if self._language_empty():
             return ": the formula is unsatisfiable (its Büchi automaton accepts no word)"
         if self.pruned_edges:
             guards = sorted({str(self.automaton.guard(s, t)) for s, t in self.pruned_edges})
