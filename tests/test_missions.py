@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from test_symbolic_oracle import holds
 
 from rip_opt.sim import MissionResult, run_mission
+from rip_opt.symbolic.parser import parse_ltl
 from rip_opt.world import load_scenario
 
 SEEDS = (0, 1)
@@ -62,6 +64,7 @@ def trace_clearance(name: str, result: MissionResult) -> float:
     return worst
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", SUCCESSFUL)
 def test_scenario_succeeds_safely(missions: dict, name: str, seed: int) -> None:
@@ -70,6 +73,8 @@ def test_scenario_succeeds_safely(missions: dict, name: str, seed: int) -> None:
     assert trace_clearance(name, result) >= 0.0, result.summary()
     assert result.min_clearance_overall == pytest.approx(trace_clearance(name, result), abs=0.02)
     scenario = load_scenario(name)
+    # Success is checked on the executed word (Fix steps included) by the lasso semantics.
+    assert holds(parse_ltl(scenario.task), list(result.letters), [frozenset()]), result.summary()
     # Every released object ends inside the region the task names for it.
     for action in result.actions:
         if action.kind == "release" and action.success:
@@ -85,6 +90,7 @@ def _point(xy: np.ndarray) -> object:
     return Point(float(xy[0]), float(xy[1]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_rearrangement_uses_fix_mode_and_rotates_the_objects(missions: dict, seed: int) -> None:
     result = missions[("rearrangement", seed)]
@@ -96,6 +102,7 @@ def test_rearrangement_uses_fix_mode_and_rotates_the_objects(missions: dict, see
         assert np.linalg.norm(final[obj] - start[goes_to]) < 0.6, (obj, final[obj], start[goes_to])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name", sorted(CONDITION))
 def test_named_replanning_condition_fires(missions: dict, name: str, seed: int) -> None:
@@ -104,6 +111,7 @@ def test_named_replanning_condition_fires(missions: dict, name: str, seed: int) 
     assert CONDITION[name] in fired, (fired, result.summary())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_small_range_fails_with_a_reason_and_large_range_succeeds(missions: dict, seed: int) -> None:
     small = missions[("failure_small_range", seed)]
@@ -114,6 +122,7 @@ def test_small_range_fails_with_a_reason_and_large_range_succeeds(missions: dict
     assert missions[("success_large_range", seed)].success
 
 
+@pytest.mark.slow
 def test_online_belief_is_honest_at_every_grasp(missions: dict) -> None:
     """From the trace: at each grasp the true centre lies in the 3-σ ellipse of the belief the robot had."""
     eps = load_scenario("front").planner.epsilon
@@ -154,6 +163,7 @@ def test_bad_tasks_end_with_a_reason(task: str, status: str, fragment: str) -> N
     assert fragment in result.reason
 
 
+@pytest.mark.slow
 def test_unreachable_region_ends_with_a_reason(tmp_path) -> None:
     from importlib import resources
 
