@@ -3,12 +3,43 @@
 A scenario file has the tables ``[workspace]`` (``boundary``, ``[[workspace.obstacles]]`` = the known
 map), ``[[unknown_obstacles]]`` (truth only), ``[[regions]]``, ``[[objects]]``, ``[robot]``,
 ``[task]`` and the optional parameter tables ``[planner]``, ``[refine]``, ``[controller]`` and
-``[mission]``.  Every error names the entry at fault, e.g. ``objects[0].prior_cov``.
+``[mission]``.  Every error names the entry at fault, e.g. ``objects[0].prior_cov``, and is a
+:class:`~rip_opt.errors.ScenarioError`; nothing else escapes :func:`load_scenario`.
+
+Limits.  Sizes and magnitudes are bounded so that a mistyped or hostile file is refused with a
+message instead of overflowing, hanging a solver or a figure:
+
+==========================================  ====================================================
+quantity                                    limit
+==========================================  ====================================================
+file size                                   ``MAX_FILE_BYTES`` = 2,000,000 bytes, UTF-8 text
+every coordinate ``|x|``, ``|y|``           ``MAX_COORDINATE`` = 1,000 m
+workspace bounding box, each side           ``MAX_WORKSPACE_SIZE`` = 100 m
+any other number (radius, range, angle …)   ``|value| ≤ MAX_MAGNITUDE`` = 1e6
+prior covariance eigenvalues                ``MIN_VARIANCE`` = 1e-12 m² … ``MAX_VARIANCE`` = 1e4 m²
+vertices of one polygon                     ``MAX_VERTICES`` = 1,000
+vertices of all polygons together           ``MAX_TOTAL_VERTICES`` = 5,000
+known obstacles / unknown obstacles         ``MAX_OBSTACLES`` = 100 each
+objects / regions                           ``MAX_OBJECTS`` = 20 / ``MAX_REGIONS`` = 50
+scenario name                               ``MAX_SCENARIO_NAME`` = 100 characters
+names of obstacles, regions and objects     ``MAX_NAME`` = 64 characters
+description                                 ``MAX_DESCRIPTION`` = 10,000 characters
+task formula ``task.ltl``                   ``MAX_TASK_LENGTH`` = 10,000 characters (the symbolic
+                                            controller then bounds its size and nesting)
+integration step ``mission.dt``             ``dt ≤ DT_FRACTION · radius / v_max`` (a quarter of the
+                                            radius per step) and ``time_limit / dt ≤ MAX_STEPS`` =
+                                            2,000,000 steps (:mod:`rip_opt.params.mission`)
+==========================================  ====================================================
+
+Known and unknown obstacles must overlap the workspace (one lying entirely outside is a typo), objects
+and the robot's start disk must lie inside it and in free space.  Numbers are plain floats in every
+message.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -16,12 +47,13 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from shapely.geometry import Point
 
 from rip_opt.errors import GeometryError, ParameterError, ScenarioError
 from rip_opt.params import from_table
 from rip_opt.params.controller import ControllerParams
-from rip_opt.params.mission import MissionParams
+from rip_opt.params.mission import MissionParams, check_step_bound
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.params.refine import RefineParams
 from rip_opt.world.shapes import (
@@ -39,10 +71,40 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+#: Largest scenario file read (bytes).
+MAX_FILE_BYTES = 2_000_000
+#: Largest ``|x|`` or ``|y|`` of any point (m).
+MAX_COORDINATE = 1_000.0
+#: Largest side of the workspace's bounding box (m).
+MAX_WORKSPACE_SIZE = 100.0
+#: Largest magnitude of any other number of a scenario.
+MAX_MAGNITUDE = 1e6
+#: Smallest and largest eigenvalue of a prior covariance (m²).
+MIN_VARIANCE = 1e-12
+MAX_VARIANCE = 1e4
+#: Most vertices in one polygon, and in all polygons of a scenario together.
+MAX_VERTICES = 1_000
+MAX_TOTAL_VERTICES = 5_000
+#: Most known obstacles, and most unknown obstacles.
+MAX_OBSTACLES = 100
+#: Most movable objects; most regions.
+MAX_OBJECTS = 20
+MAX_REGIONS = 50
+#: Longest scenario name; longest name of an obstacle, region or object; longest description (characters).
+MAX_SCENARIO_NAME = 100
+MAX_NAME = 64
+MAX_DESCRIPTION = 10_000
+#: Longest task formula (characters).
+MAX_TASK_LENGTH = 10_000
+
 
 @dataclass(frozen=True)
 class RobotSpec:
     """The robot: start pose ``(x, y, ψ)``, disk radius, input limits and camera parameters.
+
+    Every field is checked on construction (also through :func:`dataclasses.replace`): numbers must be
+    real and finite, ``|value| ≤`` :data:`MAX_MAGNITUDE` (coordinates ``≤`` :data:`MAX_COORDINATE`),
+    all but ``kappa`` positive; they are stored as plain floats.
 
     Parameters
     ----------
@@ -60,7 +122,8 @@ class RobotSpec:
     Raises
     ------
     ScenarioError
-        For non-positive or non-finite values.
+        For values that are not real numbers, not finite, too large, or not positive (``kappa``:
+        negative).
     """
 
     start_pose: tuple[float, float, float]
@@ -72,12 +135,19 @@ class RobotSpec:
     kappa: float = 0.05
 
     def __post_init__(self) -> None:
+        pose = self.start_pose
+        if isinstance(pose, (str, bytes)) or not isinstance(pose, (list, tuple, np.ndarray)) or len(pose) != 3:
+            raise ScenarioError(f"robot.start: expected a list of 3 numbers [x, y, heading], got {_show(pose)}")
+        x, y, heading = (_number(v, f"robot.start[{k}]") for k, v in enumerate(pose))
+        _coordinate(x, "robot.start[0]")
+        _coordinate(y, "robot.start[1]")
+        object.__setattr__(self, "start_pose", (x, y, heading))
         for name in ("radius", "v_max", "omega_max", "sensing_range", "sigma0"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ScenarioError(f"robot.{name} must be positive and finite, got {value}")
-        if not (math.isfinite(self.kappa) and self.kappa >= 0):
-            raise ScenarioError(f"robot.kappa must be non-negative and finite, got {self.kappa}")
+            object.__setattr__(self, name, _number(getattr(self, name), f"robot.{name}", positive=True))
+        kappa = _number(self.kappa, "robot.kappa")
+        if kappa < 0:
+            raise ScenarioError(f"robot.kappa: must be non-negative, got {kappa}")
+        object.__setattr__(self, "kappa", kappa)
 
 
 @dataclass(frozen=True)
@@ -143,6 +213,17 @@ _TOP_KEYS = {"name", "description", "workspace", "unknown_obstacles", "regions",
 _TOP_REQUIRED = {"workspace", "objects", "robot", "task"}
 
 
+def _show(value: Any, limit: int = 80) -> str:
+    """A short plain rendering of a value for an error message (numpy scalars as plain numbers)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return _clip(repr(value), limit)
+
+
+def _clip(text: str, limit: int = 80) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _table(value: Any, where: str) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
         raise ScenarioError(f"{where}: expected a table, got {type(value).__name__}")
@@ -150,41 +231,67 @@ def _table(value: Any, where: str) -> Mapping[str, Any]:
 
 
 def _keys(table: Mapping[str, Any], where: str, required: set[str], optional: set[str]) -> None:
-    unknown = sorted(set(table) - required - optional)
+    unknown = sorted(str(k) for k in set(table) - required - optional)
     if unknown:
-        raise ScenarioError(
-            f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(required | optional))}")
+        allowed = ", ".join(sorted(required | optional))
+        raise ScenarioError(f"{where}: unknown key(s) {_clip(', '.join(unknown), 200)}; allowed: {allowed}")
     missing = sorted(required - set(table))
     if missing:
         raise ScenarioError(f"{where}: missing required key(s) {', '.join(missing)}")
 
 
-def _number(value: Any, where: str, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where}: expected a number, got {value!r}")
-    out = float(value)
+def _number(value: Any, where: str, positive: bool = False, limit: float = MAX_MAGNITUDE) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ScenarioError(f"{where}: expected a number, got {_show(value)}")
+    try:
+        out = float(value)
+    except OverflowError:
+        raise ScenarioError(f"{where}: {len(str(abs(int(value))))}-digit integer is too large "
+                            f"(at most {limit:g} in magnitude)") from None
     if not math.isfinite(out):
-        raise ScenarioError(f"{where}: must be finite, got {value!r}")
+        raise ScenarioError(f"{where}: must be finite, got {_show(value)}")
+    if abs(out) > limit:
+        raise ScenarioError(f"{where}: {out:g} is too large (at most {limit:g} in magnitude)")
     if positive and out <= 0:
-        raise ScenarioError(f"{where}: must be positive, got {value!r}")
+        raise ScenarioError(f"{where}: must be positive, got {out}")
     return out
 
 
-def _vector(value: Any, where: str, length: int) -> tuple[float, ...]:
+def _coordinate(value: float, where: str) -> float:
+    if abs(value) > MAX_COORDINATE:
+        raise ScenarioError(
+            f"{where}: coordinate {value:g} is too large (at most {MAX_COORDINATE:g} m from the origin)")
+    return value
+
+
+def _vector(value: Any, where: str, length: int, coordinates: bool = False) -> tuple[float, ...]:
     if not isinstance(value, list) or len(value) != length:
-        raise ScenarioError(f"{where}: expected a list of {length} numbers, got {value!r}")
-    return tuple(_number(v, f"{where}[{k}]") for k, v in enumerate(value))
+        raise ScenarioError(f"{where}: expected a list of {length} numbers, got {_show(value)}")
+    out = tuple(_number(v, f"{where}[{k}]") for k, v in enumerate(value))
+    if coordinates:
+        for k, v in enumerate(out):
+            _coordinate(v, f"{where}[{k}]")
+    return out
 
 
 def _points(value: Any, where: str) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, list) or len(value) < 3:
         raise ScenarioError(f"{where}: expected a list of at least 3 [x, y] points")
-    return tuple(_vector(p, f"{where}[{k}]", 2) for k, p in enumerate(value))  # type: ignore[misc]
+    if len(value) > MAX_VERTICES:
+        raise ScenarioError(f"{where}: {len(value)} vertices, at most {MAX_VERTICES} allowed; simplify the polygon")
+    return tuple(_vector(p, f"{where}[{k}]", 2, coordinates=True) for k, p in enumerate(value))  # type: ignore[misc]
 
 
-def _string(value: Any, where: str) -> str:
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def _string(value: Any, where: str, max_length: int = MAX_NAME, single_line: bool = True) -> str:
     if not isinstance(value, str) or not value.strip():
-        raise ScenarioError(f"{where}: expected a non-empty string, got {value!r}")
+        raise ScenarioError(f"{where}: expected a non-empty string, got {_show(value)}")
+    if len(value) > max_length:
+        raise ScenarioError(f"{where}: {len(value)} characters, at most {max_length} allowed")
+    if single_line and _CONTROL.search(value):
+        raise ScenarioError(f"{where}: control characters (newline, tab, ...) are not allowed, got {_show(value)}")
     return value
 
 
@@ -206,12 +313,12 @@ def _obstacle(entry: Any, where: str, default_familiar: bool) -> Obstacle:
         if kind == "circle":
             _keys(entry, where, {"name", "center", "radius"}, {"type"})
             return CircleObstacle(_string(entry["name"], f"{where}.name"),
-                                  _vector(entry["center"], f"{where}.center", 2),  # type: ignore[arg-type]
+                                  _vector(entry["center"], f"{where}.center", 2, coordinates=True),  # type: ignore[arg-type]
                                   _number(entry["radius"], f"{where}.radius", positive=True))
         if kind == "ellipse":
             _keys(entry, where, {"name", "center", "semi_axes"}, {"type", "angle"})
             return EllipseObstacle(_string(entry["name"], f"{where}.name"),
-                                   _vector(entry["center"], f"{where}.center", 2),  # type: ignore[arg-type]
+                                   _vector(entry["center"], f"{where}.center", 2, coordinates=True),  # type: ignore[arg-type]
                                    _vector(entry["semi_axes"], f"{where}.semi_axes", 2),  # type: ignore[arg-type]
                                    _number(entry.get("angle", 0.0), f"{where}.angle"))
     except GeometryError as exc:
@@ -219,9 +326,11 @@ def _obstacle(entry: Any, where: str, default_familiar: bool) -> Obstacle:
     raise ScenarioError(f"{where}.type: expected 'polygon', 'circle' or 'ellipse', got {kind!r}")
 
 
-def _list_of_tables(value: Any, where: str) -> list[Any]:
+def _list_of_tables(value: Any, where: str, limit: int) -> list[Any]:
     if not isinstance(value, list):
         raise ScenarioError(f"{where}: expected an array of tables ([[{where}]])")
+    if len(value) > limit:
+        raise ScenarioError(f"{where}: {len(value)} entries, at most {limit} allowed")
     return value
 
 
@@ -235,21 +344,25 @@ def _params(cls: type, data: Mapping[str, Any], key: str) -> Any:
 def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> Scenario:
     """Build and validate a :class:`Scenario` from a parsed TOML document."""
     _keys(data, "scenario", _TOP_REQUIRED, _TOP_KEYS - _TOP_REQUIRED)
-    name = _string(data.get("name", default_name), "name")
+    name = _string(data.get("name", default_name), "name", MAX_SCENARIO_NAME)
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ScenarioError("description: expected a string")
+    if len(description) > MAX_DESCRIPTION:
+        raise ScenarioError(f"description: {len(description)} characters, at most {MAX_DESCRIPTION} allowed")
 
     ws_table = _table(data["workspace"], "workspace")
     _keys(ws_table, "workspace", {"boundary"}, {"obstacles"})
     boundary = _points(ws_table["boundary"], "workspace.boundary")
     known = tuple(_obstacle(o, f"workspace.obstacles[{k}]", True)
-                  for k, o in enumerate(_list_of_tables(ws_table.get("obstacles", []), "workspace.obstacles")))
+                  for k, o in enumerate(_list_of_tables(ws_table.get("obstacles", []), "workspace.obstacles",
+                                                 MAX_OBSTACLES)))
     unknown = tuple(_obstacle(o, f"unknown_obstacles[{k}]", True)
-                    for k, o in enumerate(_list_of_tables(data.get("unknown_obstacles", []), "unknown_obstacles")))
+                    for k, o in enumerate(_list_of_tables(data.get("unknown_obstacles", []), "unknown_obstacles",
+                                                   MAX_OBSTACLES)))
 
     regions = []
-    for k, entry in enumerate(_list_of_tables(data.get("regions", []), "regions")):
+    for k, entry in enumerate(_list_of_tables(data.get("regions", []), "regions", MAX_REGIONS)):
         where = f"regions[{k}]"
         entry = _table(entry, where)
         _keys(entry, where, {"name", "vertices"}, set())
@@ -264,7 +377,7 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
         raise ScenarioError(f"workspace: {exc}") from exc
 
     objects = []
-    for k, entry in enumerate(_list_of_tables(data["objects"], "objects")):
+    for k, entry in enumerate(_list_of_tables(data["objects"], "objects", MAX_OBJECTS)):
         where = f"objects[{k}]"
         entry = _table(entry, where)
         _keys(entry, where, {"name", "radius", "position", "prior_mean", "prior_cov"}, set())
@@ -276,8 +389,8 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
             obj = MovableObject(
                 _string(entry["name"], f"{where}.name"),
                 _number(entry["radius"], f"{where}.radius", positive=True),
-                _vector(entry["position"], f"{where}.position", 2),  # type: ignore[arg-type]
-                _vector(entry["prior_mean"], f"{where}.prior_mean", 2),  # type: ignore[arg-type]
+                _vector(entry["position"], f"{where}.position", 2, coordinates=True),  # type: ignore[arg-type]
+                _vector(entry["prior_mean"], f"{where}.prior_mean", 2, coordinates=True),  # type: ignore[arg-type]
                 cov_rows,  # type: ignore[arg-type]
             )
         except GeometryError as exc:
@@ -287,19 +400,22 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
 
     robot_table = _table(data["robot"], "robot")
     _keys(robot_table, "robot", {"start", "radius", "v_max", "omega_max", "sensing_range"}, {"sigma0", "kappa"})
+    if not isinstance(robot_table["start"], list):
+        raise ScenarioError(
+            f"robot.start: expected a list of 3 numbers [x, y, heading], got {_show(robot_table['start'])}")
     robot = RobotSpec(
-        start_pose=_vector(robot_table["start"], "robot.start", 3),  # type: ignore[arg-type]
-        radius=_number(robot_table["radius"], "robot.radius", positive=True),
-        v_max=_number(robot_table["v_max"], "robot.v_max", positive=True),
-        omega_max=_number(robot_table["omega_max"], "robot.omega_max", positive=True),
-        sensing_range=_number(robot_table["sensing_range"], "robot.sensing_range", positive=True),
-        sigma0=_number(robot_table.get("sigma0", 0.01), "robot.sigma0", positive=True),
-        kappa=_number(robot_table.get("kappa", 0.05), "robot.kappa"),
+        start_pose=tuple(robot_table["start"]),  # type: ignore[arg-type]
+        radius=robot_table["radius"],
+        v_max=robot_table["v_max"],
+        omega_max=robot_table["omega_max"],
+        sensing_range=robot_table["sensing_range"],
+        sigma0=robot_table.get("sigma0", 0.01),
+        kappa=robot_table.get("kappa", 0.05),
     )
 
     task_table = _table(data["task"], "task")
     _keys(task_table, "task", {"ltl"}, set())
-    task = _string(task_table["ltl"], "task.ltl")
+    task = _string(task_table["ltl"], "task.ltl", MAX_TASK_LENGTH, single_line=False)
 
     scenario = Scenario(
         name=name,
@@ -319,15 +435,79 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
 
 
 def _check_spd(cov: tuple[tuple[float, float], tuple[float, float]], where: str) -> None:
-    (a, b), (c, d) = cov
+    """Symmetric, eigenvalues in ``[MIN_VARIANCE, MAX_VARIANCE]`` (computed without forming the determinant)."""
+    (a, b), (c, d) = ((float(v) for v in row) for row in cov)
+    shown = f"[[{a:g}, {b:g}], [{c:g}, {d:g}]]"
     if abs(b - c) > 1e-12 * max(1.0, abs(b), abs(c)):
-        raise ScenarioError(f"{where}: prior covariance must be symmetric, got off-diagonals {b} and {c}")
-    if not (a > 0 and a * d - b * c > 0):
-        raise ScenarioError(f"{where}: prior covariance must be positive definite, got {[list(cov[0]), list(cov[1])]}")
+        raise ScenarioError(f"{where}: prior covariance must be symmetric, got off-diagonals {b:g} and {c:g}")
+    # Eigenvalues of [[a, b], [b, d]]: m ± r with m = (a + d)/2, r = hypot((a − d)/2, b) (no overflow: |entries| ≤ 1e6).
+    m, r = 0.5 * (a + d), math.hypot(0.5 * (a - d), b)
+    low, high = m - r, m + r
+    if not low > 0:
+        raise ScenarioError(f"{where}: prior covariance must be positive definite, got {shown} "
+                            f"(smallest eigenvalue {low:g})")
+    if low < MIN_VARIANCE or high > MAX_VARIANCE:
+        raise ScenarioError(f"{where}: prior covariance {shown} has eigenvalues {low:g} and {high:g} m²; "
+                            f"they must lie in [{MIN_VARIANCE:g}, {MAX_VARIANCE:g}] m²")
+
+
+def _polygon_vertices(scenario: Scenario) -> int:
+    shapes = (*scenario.all_obstacles, *scenario.workspace.regions)
+    return len(scenario.workspace.boundary) + sum(len(getattr(s, "vertices", ())) for s in shapes)
+
+
+def _check_sizes(scenario: Scenario) -> None:
+    """Counts, magnitudes and the integration step (module docstring, *Limits*)."""
+    ws = scenario.workspace
+    for label, count, limit in (("workspace.obstacles", len(ws.obstacles), MAX_OBSTACLES),
+                                ("unknown_obstacles", len(scenario.unknown_obstacles), MAX_OBSTACLES),
+                                ("regions", len(ws.regions), MAX_REGIONS),
+                                ("objects", len(scenario.objects), MAX_OBJECTS)):
+        if count > limit:
+            raise ScenarioError(f"{label}: {count} entries, at most {limit} allowed")
+    total = _polygon_vertices(scenario)
+    if total > MAX_TOTAL_VERTICES:
+        raise ScenarioError(f"the polygons have {total} vertices together, at most {MAX_TOTAL_VERTICES} allowed; "
+                            "simplify them")
+    if len(scenario.name) > MAX_SCENARIO_NAME or not scenario.name.strip():
+        raise ScenarioError(f"name: must be 1 to {MAX_SCENARIO_NAME} characters, got {len(scenario.name)}")
+    xmin, ymin, xmax, ymax = ws.bounds
+    if max(abs(xmin), abs(ymin), abs(xmax), abs(ymax)) > MAX_COORDINATE:
+        raise ScenarioError(f"workspace.boundary: coordinates must be at most {MAX_COORDINATE:g} m from the origin")
+    if max(xmax - xmin, ymax - ymin) > MAX_WORKSPACE_SIZE:
+        raise ScenarioError(f"workspace.boundary: the workspace is {xmax - xmin:g} m x {ymax - ymin:g} m; each side "
+                            f"may be at most {MAX_WORKSPACE_SIZE:g} m")
+    if len(scenario.task) > MAX_TASK_LENGTH:
+        raise ScenarioError(f"task.ltl: {len(scenario.task)} characters, at most {MAX_TASK_LENGTH} allowed")
+    try:
+        check_step_bound(scenario.mission, scenario.robot.radius, scenario.robot.v_max)
+    except ParameterError as exc:
+        raise ScenarioError(f"mission.dt: {exc}") from exc
+
+
+def _bounds_text(geometry: Any) -> str:
+    xmin, ymin, xmax, ymax = (float(v) for v in geometry.bounds)
+    return f"[{xmin:g}, {xmax:g}] x [{ymin:g}, {ymax:g}]"
 
 
 def validate_scenario(scenario: Scenario) -> None:
-    """Consistency checks across entries: unique names, nothing starting inside an obstacle, etc."""
+    """Consistency checks across entries: limits, unique names, nothing starting inside an obstacle, etc.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario to check (also one built in code or changed by overrides).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the entry at fault: a limit of the module docstring exceeded, a duplicate name, an
+        obstacle entirely outside the workspace, an object or the robot outside the workspace or
+        overlapping an obstacle or another object, or an integration step too large for the robot.
+    """
+    if not isinstance(scenario, Scenario):
+        raise ScenarioError(f"expected a Scenario, got {type(scenario).__name__}")
+    _check_sizes(scenario)
     outline = scenario.workspace.boundary_geometry
     names: dict[str, str] = {}
     entries: list[tuple[str, str]] = [
@@ -340,6 +520,12 @@ def validate_scenario(scenario: Scenario) -> None:
             raise ScenarioError(f"duplicate name {name!r}: used by {names[name]} and {what}")
         names[name] = what
     obstacles = scenario.all_obstacles
+    for label, group in (("workspace.obstacles", scenario.workspace.obstacles),
+                         ("unknown_obstacles", scenario.unknown_obstacles)):
+        for k, obstacle in enumerate(group):
+            if not outline.intersection(obstacle.geometry).area > 0:
+                raise ScenarioError(f"{label}[{k}] ({obstacle.name!r}) lies entirely outside the workspace "
+                                    f"boundary {_bounds_text(outline)}; move it inside or remove it")
     for k, obj in enumerate(scenario.objects):
         disk = obj.geometry
         if not outline.contains(disk):
@@ -388,12 +574,56 @@ def builtin_scenarios() -> dict[str, str]:
 
 
 def loads_scenario(text: str, name: str = "scenario") -> Scenario:
-    """Parse a scenario from TOML text."""
+    """Parse a scenario from TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    name : str
+        The scenario's name when the document has no ``name`` key (and the prefix of TOML errors).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        For invalid TOML and every invalid entry or exceeded limit (the message names the entry).
+    """
+    if not isinstance(text, str):
+        raise ScenarioError(f"{name}: expected TOML text (str), got {type(text).__name__}")
+    if len(text) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{name}: {len(text)} characters of TOML, at most {MAX_FILE_BYTES} allowed")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{name}: not valid TOML: {exc}") from exc
+    except (RecursionError, ValueError) as exc:  # arrays nested thousands deep, integers of >4300 digits
+        raise ScenarioError(f"{name}: not valid TOML: {type(exc).__name__}: {_show(str(exc))}") from None
     return parse_scenario(data, default_name=name)
+
+
+_BUILTIN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+
+
+def _read_file(path: Path) -> str:
+    try:
+        if not path.is_file():
+            raise ScenarioError(f"scenario file {_show(str(path))} does not exist")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(f"scenario file {_show(str(path))} has {size} bytes, at most {MAX_FILE_BYTES} allowed")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"scenario file {_show(str(path))} cannot be read: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"scenario file {_show(str(path))} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
+                            f"position {exc.start}); save it as UTF-8 TOML") from None
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -412,18 +642,23 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     Raises
     ------
     ScenarioError
-        For an unknown name, a missing file, or a file that is not a valid scenario (the message
-        names the entry).
+        For an unknown name; a missing, unreadable, oversized or non-UTF-8 file; invalid TOML; and
+        every invalid entry or exceeded limit (module docstring; the message names the entry).
     """
     if not isinstance(name_or_path, (str, Path)):
         raise ScenarioError(f"a scenario is a built-in name or a .toml path, got {type(name_or_path).__name__}")
+    text = str(name_or_path)
+    if not text.strip() or "\x00" in text:
+        raise ScenarioError(f"a scenario is a built-in name or a .toml path, got {_show(text)}")
     path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ScenarioError(f"scenario file {str(path)!r} does not exist")
-        return loads_scenario(path.read_text(encoding="utf-8"), name=path.stem)
-    resource = resources.files(SCENARIO_PACKAGE).joinpath(f"{name_or_path}.toml")
-    if not resource.is_file():
+    try:
+        is_path = path.suffix == ".toml" or path.exists() or not _BUILTIN_NAME.fullmatch(text)
+    except OSError:  # e.g. a name longer than the file system allows
+        is_path = True
+    if is_path:
+        return loads_scenario(_read_file(path), name=path.stem[:MAX_SCENARIO_NAME] or "scenario")
+    resource = resources.files(SCENARIO_PACKAGE).joinpath(f"{text}.toml")
+    if len(text) > MAX_SCENARIO_NAME or not resource.is_file():
         known = ", ".join(builtin_scenarios())
-        raise ScenarioError(f"unknown scenario {str(name_or_path)!r}: give a .toml path or one of: {known}")
-    return loads_scenario(resource.read_text(encoding="utf-8"), name=str(name_or_path))
+        raise ScenarioError(f"unknown scenario {_show(text)}: give a .toml path or one of: {known}")
+    return loads_scenario(resource.read_text(encoding="utf-8"), name=text)

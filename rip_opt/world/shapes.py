@@ -227,7 +227,8 @@ class MovableObject:
         cov = np.asarray(self.prior_cov, dtype=float)
         if cov.shape != (2, 2) or not np.all(np.isfinite(cov)):
             raise GeometryError(f"object {self.name!r}: prior_cov must be a finite 2x2 matrix")
-        object.__setattr__(self, "prior_cov", ((cov[0, 0], cov[0, 1]), (cov[1, 0], cov[1, 1])))
+        object.__setattr__(self, "prior_cov", ((float(cov[0, 0]), float(cov[0, 1])),
+                                               (float(cov[1, 0]), float(cov[1, 1]))))
 
     @cached_property
     def geometry(self) -> BaseGeometry:
