@@ -9,7 +9,7 @@ from rip_opt.reactive.diffeomorphism import (
     build_diffeomorphism,
 )
 from rip_opt.reactive.gripping import gripped_disk, gripping_inputs, gripping_jacobian, held_object_center
-from rip_opt.reactive.range_sensor import RangeScan, simulate_range_scan
+from rip_opt.reactive.range_sensor import RangeScan, RangeSensor, simulate_range_scan
 from rip_opt.reactive.replanning import ReplanDecision, check_replanning
 from rip_opt.reactive.sensed import SensedWorld, SensingResult, clearance, sense
 
@@ -19,6 +19,7 @@ __all__ = [
     "Diffeomorphism",
     "DiffeomorphismCache",
     "RangeScan",
+    "RangeSensor",
     "ReactiveController",
     "ReplanDecision",
     "SensedWorld",

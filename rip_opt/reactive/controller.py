@@ -183,7 +183,7 @@ class ReactiveController:
         self._specs: dict[float, CbfQpSpec] = {}
         self.cache = DiffeomorphismCache()
         self._ids: dict[tuple[int, ...], tuple[tuple[object, ...], object]] = {}
-        self._boundary_edges = EdgeSet.from_vertices([exterior_vertices(ws)])
+        self._boundary_vertices = exterior_vertices(ws)
         self._route: bytes | None = None
         self._index = 0
 
@@ -261,7 +261,7 @@ class ReactiveController:
             dist = np.linalg.norm(gap, axis=1)
             pts.append(centers + radii[:, None] * gap / np.where(dist > 0, dist, 1.0)[:, None])
         ws = diffeo.free_workspace
-        wn = inward_normals(ws)
+        wn = self._memo((diffeo,), "normals", lambda: inward_normals(ws))
         s = np.einsum("ij,ij->i", y - ws, wn)
         pts.append(y - s[:, None] * wn)
         if sensed.convex_obstacles:
@@ -278,15 +278,13 @@ class ReactiveController:
     def barriers(self, point: np.ndarray, sensed: SensedWorld, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """``h_j = sd_j(point) − radius`` and ``∇h_j`` for every sensed obstacle, movable disk and the
         workspace boundary."""
-        hs, gs = [], []
-        sd, grad, _ = self._boundary_edges.signed_distance(point)
-        hs.append(-sd - radius)
-        gs.append(-grad)
         geoms = (*sensed.mapped_polygons, *sensed.convex_obstacles)
-        if geoms:
-            sd, grad, _ = self._edges(geoms, "all").signed_distance(point)
-            hs.append(sd - radius)
-            gs.append(grad)
+        # The workspace boundary (first polygon; its barrier is −sd) and every obstacle in one query.
+        edges = self._memo(geoms, "barriers", lambda: EdgeSet.from_vertices(
+            [self._boundary_vertices, *(exterior_vertices(g) for g in geoms)]))
+        sd, grad, _ = edges.signed_distance(point)
+        sd[0], grad[0] = -sd[0], -grad[0]
+        hs, gs = [sd - radius], [grad]
         if len(sensed.movable_radii):
             gap = point - sensed.movable_centers
             dist = np.linalg.norm(gap, axis=1)

@@ -11,32 +11,37 @@ import numpy as np
 
 def inward_normals(vertices: np.ndarray) -> np.ndarray:
     """Unit inward normals ``(m, 2)`` of the edges ``vᵢ → vᵢ₊₁`` of a CCW polygon (left normals)."""
-    t = np.roll(vertices, -1, axis=0) - vertices
+    t = np.concatenate([vertices[1:], vertices[:1]]) - vertices
     n = np.stack([-t[:, 1], t[:, 0]], axis=1)
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return n / np.where(length > 0, length, 1.0)
 
 
 def clip_halfplane(vertices: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """Sutherland–Hodgman clip of a convex polygon by ``{z : normal·(z − point) ≥ 0}``."""
+    """Sutherland–Hodgman clip of a convex polygon by ``{z : normal·(z − point) ≥ 0}``.
+
+    With ``s_k = normal·(v_k − point)``, edge ``k → k+1`` emits ``v_k`` when ``s_k ≥ 0`` and then the
+    crossing ``v_k + t (v_{k+1} − v_k)``, ``t = s_k / (s_k − s_{k+1})``, when the signs differ; all
+    edges at once (the same sequence and arithmetic as the edge-by-edge loop).
+    """
     if len(vertices) == 0:
         return vertices
     s = (vertices - point) @ normal
-    if np.all(s >= 0):
+    keep = s >= 0
+    if keep.all():
         return vertices
     if np.all(s <= 0):
         return np.empty((0, 2))
-    out = []
+    nxt = np.concatenate([vertices[1:], vertices[:1]])
+    s_next = np.concatenate([s[1:], s[:1]])
+    cross = keep != (s_next >= 0)
     m = len(vertices)
-    for k in range(m):
-        j = (k + 1) % m
-        sk, sj = s[k], s[j]
-        if sk >= 0:
-            out.append(vertices[k])
-        if (sk >= 0) != (sj >= 0):
-            t = sk / (sk - sj)
-            out.append(vertices[k] + t * (vertices[j] - vertices[k]))
-    res = np.asarray(out)
+    slots = np.empty((m, 2, 2))
+    slots[:, 0] = vertices
+    with np.errstate(divide="ignore", invalid="ignore"):  # t is used only where the signs differ
+        t = s / (s - s_next)
+        slots[:, 1] = vertices + t[:, None] * (nxt - vertices)
+    res = slots.reshape(2 * m, 2)[np.column_stack([keep, cross]).reshape(-1)]
     if len(res) < 3:
         return np.empty((0, 2))
     return res

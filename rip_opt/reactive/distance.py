@@ -8,7 +8,7 @@ distance is negative inside, its gradient is the unit vector away from the neare
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -30,11 +30,32 @@ def exterior_vertices(geometry: BaseGeometry) -> np.ndarray:
 
 @dataclass(frozen=True)
 class EdgeSet:
-    """Edges of ``k`` polygons stacked: starts ``a``, ends ``b``, and where each polygon begins."""
+    """Edges of ``k`` polygons stacked: starts ``a``, ends ``b``, and where each polygon begins.
+
+    What a query needs that does not depend on the query point (edge vectors ``b − a``, their squared
+    lengths, which polygon each edge belongs to) is computed once, at construction.
+    """
 
     a: np.ndarray
     b: np.ndarray
     starts: np.ndarray
+    _ab: np.ndarray = field(init=False, repr=False, compare=False)
+    _denom: np.ndarray = field(init=False, repr=False, compare=False)
+    _dy: np.ndarray = field(init=False, repr=False, compare=False)
+    _owner: np.ndarray = field(init=False, repr=False, compare=False)
+    _position: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        ab = self.b - self.a
+        denom = np.einsum("ij,ij->i", ab, ab)
+        object.__setattr__(self, "_ab", ab)
+        object.__setattr__(self, "_denom", np.where(denom > 0, denom, 1.0))
+        object.__setattr__(self, "_dy", np.where(ab[:, 1] != 0, ab[:, 1], 1.0))
+        owner = np.zeros(len(self.a), dtype=int)
+        if len(self.starts) > 1:
+            owner[self.starts[1:]] = 1
+        object.__setattr__(self, "_owner", np.cumsum(owner))
+        object.__setattr__(self, "_position", np.arange(len(self.a)))
 
     @property
     def count(self) -> int:
@@ -54,29 +75,34 @@ class EdgeSet:
         return cls(a, b, starts.astype(int))
 
     def signed_distance(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Signed distances ``(k,)``, gradients ``(k, 2)`` and nearest boundary points ``(k, 2)``."""
+        """Signed distances ``(k,)``, gradients ``(k, 2)`` and nearest boundary points ``(k, 2)``.
+
+        Per edge ``t = clip((p − a)·(b − a) / ‖b − a‖², 0, 1)`` and the nearest point ``a + t (b − a)``;
+        per polygon the edge of least distance (the first such edge on ties), found for all polygons
+        at once by segment reductions; inside when the ray ``p + (s, 0)``, ``s > 0``, crosses the
+        boundary an odd number of times.
+        """
         if self.count == 0:
             return np.empty(0), np.empty((0, 2)), np.empty((0, 2))
         p = np.asarray(point, dtype=float)
-        ab = self.b - self.a
+        ab = self._ab
         ap = p - self.a
-        denom = np.einsum("ij,ij->i", ab, ab)
-        t = np.clip(np.einsum("ij,ij->i", ap, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+        t = np.clip(np.einsum("ij,ij->i", ap, ab) / self._denom, 0.0, 1.0)
         near = self.a + t[:, None] * ab
         diff = p - near
         d2 = np.einsum("ij,ij->i", diff, diff)
-        # per polygon: the edge with the smallest distance
-        idx = np.empty(self.count, dtype=int)
-        ends = np.append(self.starts[1:], len(d2))
-        for k in range(self.count):
-            s, e = self.starts[k], ends[k]
-            idx[k] = s + int(np.argmin(d2[s:e]))
+        # per polygon: the first edge with the smallest distance
+        if self.count == 1:
+            idx = np.array([int(np.argmin(d2))])
+        else:
+            seg_min = np.minimum.reduceat(d2, self.starts)
+            first = np.where(d2 == seg_min[self._owner], -self._position, -len(d2))
+            idx = -np.maximum.reduceat(first, self.starts)
         dist = np.sqrt(d2[idx])
         nearest = near[idx]
         ay, by = self.a[:, 1], self.b[:, 1]
         straddle = (ay > p[1]) != (by > p[1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xcross = self.a[:, 0] + (p[1] - ay) * ab[:, 0] / np.where(ab[:, 1] != 0, ab[:, 1], 1.0)
+        xcross = self.a[:, 0] + (p[1] - ay) * ab[:, 0] / self._dy
         crossings = np.add.reduceat((straddle & (p[0] < xcross)).astype(int), self.starts)
         inside = crossings % 2 == 1
         safe = np.where(dist > 0, dist, 1.0)

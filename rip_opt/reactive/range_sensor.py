@@ -1,9 +1,16 @@
-"""A simulated planar range sensor (N rays, limited range) against polygonal geometries.
+"""A simulated planar range sensor (N rays, limited range) against polygons and disks.
 
 Ray ``k`` leaves the robot at world angle ``ψ + θ_k`` with ``θ_k = 2πk/N``; its range is the distance
-to the first crossing with any obstacle edge, or ``max_range`` when nothing is hit.  All rays and all
-edges are intersected in one vectorised pass (ray ``x + t u``, segment ``a + s (b − a)``,
-``0 ≤ s ≤ 1``, ``t ≥ 0``).
+to the first crossing with any obstacle edge or circle, or ``max_range`` when nothing is hit.
+
+* Polygon edges: all rays and all edges in one vectorised pass (ray ``x + t u``, segment
+  ``a + s (b − a)``, ``0 ≤ s ≤ 1``, ``t ≥ 0``).  Static polygons are stacked into an
+  :class:`~rip_opt.reactive.distance.EdgeSet` once (:class:`RangeSensor`), not at every scan.
+* Disks (movable objects) analytically: with ``w = x − c``, ``|x + t u − c| = r`` reads
+  ``t² + 2 (u·w) t + |w|² − r² = 0``; the ray hits at the smaller root ``t = −u·w − √Δ`` when it is
+  ``≥ 0``, at the larger one when the sensor is inside the disk, and misses when ``Δ < 0``.
+
+The index of the hit geometry counts the polygons first, then the disks, in the order given.
 """
 
 from __future__ import annotations
@@ -37,10 +44,7 @@ class RangeScan:
         return tuple(int(i) for i in np.unique(self.hit_index[self.hit_index >= 0]))
 
 
-def simulate_range_scan(
-    pose: object, geometries: Sequence[BaseGeometry] | EdgeSet, n_rays: int, max_range: float
-) -> RangeScan:
-    """Range readings from ``pose = (x, y, ψ)`` against ``geometries`` (polygons or an EdgeSet)."""
+def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
     q = np.asarray(pose, dtype=float).reshape(-1)
     if q.shape != (3,) or not np.all(np.isfinite(q)):
         raise GeometryError(f"pose must be a finite (x, y, psi), got {pose!r}")
@@ -48,27 +52,85 @@ def simulate_range_scan(
         raise GeometryError(f"n_rays must be a positive integer, got {n_rays!r}")
     if not (math.isfinite(max_range) and max_range > 0):
         raise GeometryError(f"max_range must be positive, got {max_range!r}")
-    edges = geometries if isinstance(geometries, EdgeSet) else EdgeSet.from_geometries(list(geometries))
-    angles = q[2] + 2.0 * np.pi * np.arange(n_rays) / n_rays
-    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    origin = q[:2]
-    ranges = np.full(n_rays, float(max_range))
-    hit_index = np.full(n_rays, -1, dtype=int)
-    if edges.count > 0:
-        e = edges.b - edges.a  # (m, 2)
-        w = edges.a - origin  # (m, 2)
-        # solve origin + t u = a + s e  ->  t u − s e = w
-        den = u[:, None, 0] * (-e[None, :, 1]) - u[:, None, 1] * (-e[None, :, 0])  # (n, m)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (w[None, :, 0] * (-e[None, :, 1]) - w[None, :, 1] * (-e[None, :, 0])) / den
-            s = (u[:, None, 0] * w[None, :, 1] - u[:, None, 1] * w[None, :, 0]) / den
-        valid = (np.abs(den) > 1e-15) & (t >= 0) & (s >= 0) & (s <= 1) & (t <= max_range)
-        t = np.where(valid, t, np.inf)
-        best = np.argmin(t, axis=1)
-        tb = t[np.arange(n_rays), best]
+    return q
+
+
+def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per ray the least hit distance over ``edges`` (``inf`` for none) and the polygon it belongs to."""
+    n_rays = u.shape[0]
+    if edges.count == 0:
+        return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
+    e = edges.b - edges.a  # (m, 2)
+    w = edges.a - origin  # (m, 2)
+    # solve origin + t u = a + s e  ->  t u − s e = w
+    den = u[:, None, 0] * (-e[None, :, 1]) - u[:, None, 1] * (-e[None, :, 0])  # (n, m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[None, :, 0] * (-e[None, :, 1]) - w[None, :, 1] * (-e[None, :, 0])) / den
+        s = (u[:, None, 0] * w[None, :, 1] - u[:, None, 1] * w[None, :, 0]) / den
+    valid = (np.abs(den) > 1e-15) & (t >= 0) & (s >= 0) & (s <= 1) & (t <= max_range)
+    t = np.where(valid, t, np.inf)
+    best = np.argmin(t, axis=1)
+    tb = t[np.arange(n_rays), best]
+    owner = np.searchsorted(edges.starts, best, side="right") - 1
+    return tb, owner
+
+
+def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,
+               max_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per ray the least hit distance over the disks (``inf`` for none) and the disk's index."""
+    n_rays = u.shape[0]
+    if radii.shape[0] == 0:
+        return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
+    w = origin - centers  # (k, 2)
+    uw = u @ w.T  # (n, k)
+    c = np.einsum("ij,ij->i", w, w) - radii * radii  # (k,), < 0 when the sensor is inside
+    disc = uw * uw - c[None, :]
+    root = np.sqrt(np.maximum(disc, 0.0))
+    t = np.where(c[None, :] < 0.0, -uw + root, -uw - root)
+    valid = (disc >= 0.0) & (t >= 0.0) & (t <= max_range)
+    t = np.where(valid, t, np.inf)
+    best = np.argmin(t, axis=1)
+    return t[np.arange(n_rays), best], best
+
+
+class RangeSensor:
+    """A range sensor against fixed polygons (edges stacked once) and disks given at each scan."""
+
+    def __init__(self, polygons: Sequence[BaseGeometry] | EdgeSet) -> None:
+        self.edges = polygons if isinstance(polygons, EdgeSet) else EdgeSet.from_geometries(list(polygons))
+
+    @property
+    def n_polygons(self) -> int:
+        return self.edges.count
+
+    def scan(self, pose: object, n_rays: int, max_range: float, disk_centers: object = None,
+             disk_radii: object = None) -> RangeScan:
+        """Readings from ``pose = (x, y, ψ)``; disk ``j`` has index ``n_polygons + j`` in ``hit_index``."""
+        q = _check_scan_args(pose, n_rays, max_range)
+        centers = np.empty((0, 2)) if disk_centers is None else np.asarray(disk_centers, dtype=float).reshape(-1, 2)
+        radii = np.empty(0) if disk_radii is None else np.asarray(disk_radii, dtype=float).reshape(-1)
+        if centers.shape[0] != radii.shape[0]:
+            raise GeometryError(f"{centers.shape[0]} disk centres but {radii.shape[0]} radii")
+        angles = q[2] + 2.0 * np.pi * np.arange(n_rays) / n_rays
+        u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        origin = q[:2]
+        t_edge, owner = _edge_hits(self.edges, origin, u, max_range)
+        t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
+        use_disk = t_disk < t_edge  # on a tie the polygon (listed first) wins
+        tb = np.where(use_disk, t_disk, t_edge)
         got = np.isfinite(tb)
-        ranges[got] = tb[got]
-        owner = np.searchsorted(edges.starts, best, side="right") - 1
-        hit_index[got] = owner[got]
-    points = origin + ranges[:, None] * u
-    return RangeScan(angles, ranges, points, hit_index >= 0, hit_index, float(max_range))
+        ranges = np.where(got, tb, float(max_range))
+        hit_index = np.where(use_disk, self.edges.count + disk, owner)
+        hit_index = np.where(got, hit_index, -1)
+        points = origin + ranges[:, None] * u
+        return RangeScan(angles, ranges, points, got, hit_index, float(max_range))
+
+
+def simulate_range_scan(
+    pose: object, geometries: Sequence[BaseGeometry] | EdgeSet, n_rays: int, max_range: float,
+    disk_centers: object = None, disk_radii: object = None,
+) -> RangeScan:
+    """Range readings from ``pose = (x, y, ψ)`` against ``geometries`` (polygons or an EdgeSet) and
+    optional exact disks (``disk_centers`` ``(k, 2)``, ``disk_radii`` ``(k,)``)."""
+    _check_scan_args(pose, n_rays, max_range)
+    return RangeSensor(geometries).scan(pose, n_rays, max_range, disk_centers, disk_radii)

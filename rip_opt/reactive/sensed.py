@@ -3,7 +3,8 @@
 ``mapped_polygons``: the known polygons and the familiar polygons sensed so far (undilated; they
 go into the diffeomorphism); ``convex_obstacles``: the unknown strongly convex obstacles the range
 sensor currently hits; movable objects that are not held, as disks.  :func:`sense` builds one from
-the true world with :func:`simulate_range_scan`, for simulators and tests.
+the true world with a :class:`~rip_opt.reactive.range_sensor.RangeSensor` (polygons as edges, the
+movable disks exactly), for simulators and tests.
 """
 
 from __future__ import annotations
@@ -13,11 +14,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
-from rip_opt.reactive.range_sensor import RangeScan, simulate_range_scan
+from rip_opt.reactive.range_sensor import RangeScan, RangeSensor
 from rip_opt.world.geometry import disk_clearances
 
 
@@ -75,27 +75,36 @@ def sense(
     n_rays: int,
     max_range: float,
     already_identified: Sequence[int] = (),
+    sensor: RangeSensor | None = None,
 ) -> SensingResult:
     """Scan the true world from ``pose`` and report what the controller may use.
 
     Familiar polygons join the map once any ray hits them (or when listed in
     ``already_identified``); convex obstacles and movable disks are reported while a ray hits them.
+    ``sensor``: a :class:`RangeSensor` already built for ``[*known, *familiar, *convex]`` (in that
+    order), so a caller that scans the same static world at every step stacks its edges only once;
+    the movable objects are exact disks.
     """
     known = [_geometry(g, "known polygon") for g in known_polygons]
     fam = [_geometry(g, "unknown familiar polygon") for g in unknown_familiar]
     conv = [_geometry(g, "unknown convex obstacle") for g in unknown_convex]
     centers = np.asarray(movable_centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(movable_radii, dtype=float).reshape(-1)
-    disks = [Point(c).buffer(r, quad_segs=16) for c, r in zip(centers, radii, strict=True)]
-    everything = [*known, *fam, *conv, *disks]
-    scan = simulate_range_scan(pose, everything, n_rays, max_range)
+    if centers.shape[0] != radii.shape[0]:
+        raise GeometryError(f"{centers.shape[0]} movable centres but {radii.shape[0]} radii")
+    n_static = len(known) + len(fam) + len(conv)
+    if sensor is None:
+        sensor = RangeSensor([*known, *fam, *conv])
+    elif sensor.n_polygons != n_static:
+        raise GeometryError(f"the sensor was built for {sensor.n_polygons} polygons, but {n_static} are given")
+    scan = sensor.scan(pose, n_rays, max_range, centers, radii)
     hit = set(scan.hit_geometries)
     off_f = len(known)
     off_c = off_f + len(fam)
     off_m = off_c + len(conv)
     identified = sorted({k for k in range(len(fam)) if (off_f + k) in hit} | set(already_identified))
     convex_seen = [conv[k] for k in range(len(conv)) if (off_c + k) in hit]
-    movable_seen = [k for k in range(len(disks)) if (off_m + k) in hit]
+    movable_seen = [k for k in range(len(radii)) if (off_m + k) in hit]
     world = SensedWorld(
         mapped_polygons=(*known, *(fam[k] for k in identified)),
         convex_obstacles=tuple(convex_seen),

@@ -1,6 +1,8 @@
 """What the robot has learnt of the unknown obstacles, from its range sensor (DESIGN §3, §7).
 
-Familiar polygons are identified and localised whole the moment any ray hits them.  Strongly convex
+The true static world (known, familiar and convex obstacles) is stacked into one range sensor once per
+run; movable objects are scanned as exact disks.  Familiar polygons are identified and localised whole
+the moment any ray hits them.  Strongly convex
 obstacles are known only through range readings: the planner's map holds the convex hull of every
 point the rays hit on them (buffered by ``hull_margin``), which grows as the robot sees more of them.
 """
@@ -11,6 +13,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPoint
 
+from rip_opt.reactive.range_sensor import RangeSensor
 from rip_opt.reactive.sensed import SensedWorld, sense
 from rip_opt.world.scenario import Scenario
 from rip_opt.world.shapes import Obstacle, PolygonObstacle
@@ -27,6 +30,11 @@ class SensorMemory:
         self.known = [o.geometry for o in scenario.workspace.obstacles]
         self.familiar = [o for o in scenario.unknown_obstacles if o.familiar]
         self.convex = [o for o in scenario.unknown_obstacles if not o.familiar]
+        self._known_geoms = list(self.known)
+        self._familiar_geoms = [o.geometry for o in self.familiar]
+        self._convex_geoms = [o.geometry for o in self.convex]
+        # The true static world never changes: its edges are stacked once for every scan.
+        self._sensor = RangeSensor([*self._known_geoms, *self._familiar_geoms, *self._convex_geoms])
         self.identified: set[int] = set()
         self.convex_points: list[list[np.ndarray]] = [[] for _ in self.convex]
         self._map_version = 0
@@ -41,14 +49,15 @@ class SensorMemory:
         """One scan from ``pose``; updates the memory and returns what the controller may use now."""
         result = sense(
             pose,
-            self.known,
-            [o.geometry for o in self.familiar],
-            [o.geometry for o in self.convex],
+            self._known_geoms,
+            self._familiar_geoms,
+            self._convex_geoms,
             movable_centers,
             movable_radii,
             self.n_rays,
             self.max_range,
             already_identified=sorted(self.identified),
+            sensor=self._sensor,
         )
         if set(result.identified) != self.identified:
             self.identified = set(result.identified)

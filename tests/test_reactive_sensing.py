@@ -1,0 +1,222 @@
+"""Range sensor and sensing against the implementations they replaced, and against exact geometry.
+
+The references below are the earlier implementations, kept here verbatim in behaviour: every scan
+stacked the edges of all geometries anew and drew each movable object as a shapely ``buffer`` polygon
+(64 sides); the signed distance reduced per polygon in a Python loop; the half-plane clip went edge by
+edge.  Polygon scans, distances and clips must be bit-identical; disks are now exact circles, so a
+ray's range may differ from the 64-gon's by at most the polygon's sagitta ``r (1 − cos(π/64))``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, Point
+
+from rip_opt.reactive.convex import clip_halfplane
+from rip_opt.reactive.distance import EdgeSet
+from rip_opt.reactive.random_worlds import random_world
+from rip_opt.reactive.range_sensor import RangeSensor, simulate_range_scan
+from rip_opt.reactive.sensed import sense
+
+N_RAYS, MAX_RANGE = 90, 3.0
+SAGITTA = 1.0 - math.cos(math.pi / 64)  # per unit radius, for quad_segs = 16
+
+
+def old_scan(pose, geometries, n_rays, max_range):
+    """The earlier ``simulate_range_scan``: edges of every geometry stacked at each call."""
+    q = np.asarray(pose, dtype=float)
+    edges = EdgeSet.from_geometries(list(geometries))
+    angles = q[2] + 2.0 * np.pi * np.arange(n_rays) / n_rays
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    origin = q[:2]
+    ranges = np.full(n_rays, float(max_range))
+    hit_index = np.full(n_rays, -1, dtype=int)
+    if edges.count > 0:
+        e = edges.b - edges.a
+        w = edges.a - origin
+        den = u[:, None, 0] * (-e[None, :, 1]) - u[:, None, 1] * (-e[None, :, 0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[None, :, 0] * (-e[None, :, 1]) - w[None, :, 1] * (-e[None, :, 0])) / den
+            s = (u[:, None, 0] * w[None, :, 1] - u[:, None, 1] * w[None, :, 0]) / den
+        valid = (np.abs(den) > 1e-15) & (t >= 0) & (s >= 0) & (s <= 1) & (t <= max_range)
+        t = np.where(valid, t, np.inf)
+        best = np.argmin(t, axis=1)
+        tb = t[np.arange(n_rays), best]
+        got = np.isfinite(tb)
+        ranges[got] = tb[got]
+        owner = np.searchsorted(edges.starts, best, side="right") - 1
+        hit_index[got] = owner[got]
+    return ranges, hit_index
+
+
+def old_signed_distance(edges: EdgeSet, p: np.ndarray):
+    """The earlier per-polygon loop."""
+    ab = edges.b - edges.a
+    ap = p - edges.a
+    denom = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", ap, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    near = edges.a + t[:, None] * ab
+    diff = p - near
+    d2 = np.einsum("ij,ij->i", diff, diff)
+    idx = np.empty(edges.count, dtype=int)
+    ends = np.append(edges.starts[1:], len(d2))
+    for k in range(edges.count):
+        s, e = edges.starts[k], ends[k]
+        idx[k] = s + int(np.argmin(d2[s:e]))
+    dist = np.sqrt(d2[idx])
+    nearest = near[idx]
+    ay, by = edges.a[:, 1], edges.b[:, 1]
+    straddle = (ay > p[1]) != (by > p[1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xcross = edges.a[:, 0] + (p[1] - ay) * ab[:, 0] / np.where(ab[:, 1] != 0, ab[:, 1], 1.0)
+    crossings = np.add.reduceat((straddle & (p[0] < xcross)).astype(int), edges.starts)
+    inside = crossings % 2 == 1
+    safe = np.where(dist > 0, dist, 1.0)
+    grad = (p - nearest) / safe[:, None]
+    grad[dist == 0] = 0.0
+    return np.where(inside, -dist, dist), np.where(inside[:, None], -grad, grad), nearest
+
+
+def old_clip(vertices, point, normal):
+    """The earlier edge-by-edge Sutherland–Hodgman clip."""
+    s = (vertices - point) @ normal
+    if np.all(s >= 0):
+        return vertices
+    if np.all(s <= 0):
+        return np.empty((0, 2))
+    out = []
+    m = len(vertices)
+    for k in range(m):
+        j = (k + 1) % m
+        if s[k] >= 0:
+            out.append(vertices[k])
+        if (s[k] >= 0) != (s[j] >= 0):
+            out.append(vertices[k] + s[k] / (s[k] - s[j]) * (vertices[j] - vertices[k]))
+    res = np.asarray(out)
+    return res if len(res) >= 3 else np.empty((0, 2))
+
+
+def _worlds_and_poses(n_poses: int, seed: int = 0):
+    """Random worlds (polygons, convex obstacles, 3 movable disks) and free poses in them."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for w in range(6):
+        world = random_world(100 + w, n_polygons=4, n_convex=2)
+        centers = rng.uniform(1.0, 9.0, size=(3, 2))
+        radii = rng.uniform(0.15, 0.4, size=3)
+        disks = [Point(c).buffer(r, quad_segs=16) for c, r in zip(centers, radii, strict=True)]
+        blocked = shapely.unary_union([*world.obstacles, *disks])
+        poses = []
+        while len(poses) < n_poses // 6 + 1:
+            q = rng.uniform(0.3, 9.7, 2)
+            if not blocked.contains(Point(q)):
+                poses.append(np.array([*q, rng.uniform(-math.pi, math.pi)]))
+        out.append((world, centers, radii, disks, poses))
+    return out
+
+
+def test_polygon_scans_are_bit_identical_to_the_old_sensor_on_300_poses():
+    count = 0
+    for world, _c, _r, _d, poses in _worlds_and_poses(300):
+        sensor = RangeSensor(world.obstacles)  # edges stacked once, reused for every pose
+        for pose in poses:
+            new = sensor.scan(pose, N_RAYS, MAX_RANGE)
+            ranges, hit_index = old_scan(pose, world.obstacles, N_RAYS, MAX_RANGE)
+            np.testing.assert_array_equal(new.ranges, ranges)
+            np.testing.assert_array_equal(new.hit_index, hit_index)
+            count += 1
+    assert count >= 300
+
+
+def test_scans_with_exact_disks_agree_with_the_old_polygon_disks_on_300_poses():
+    count = grazing = 0
+    for world, centers, radii, disks, poses in _worlds_and_poses(300, seed=1):
+        sensor = RangeSensor(world.obstacles)
+        n_static = len(world.obstacles)
+        for pose in poses:
+            new = sensor.scan(pose, N_RAYS, MAX_RANGE, centers, radii)
+            ranges, hit_index = old_scan(pose, [*world.obstacles, *disks], N_RAYS, MAX_RANGE)
+            # A ray passing within a sagitta of a circle may hit the circle and miss the 64-gon (or the
+            # reverse); every other ray hits the same geometry at a range within one sagitta.
+            u = np.column_stack([np.cos(new.angles), np.sin(new.angles)])
+            w = centers - pose[:2]
+            along = u @ w.T
+            miss = np.abs(u[:, 0:1] * w[None, :, 1] - u[:, 1:2] * w[None, :, 0])  # distance ray–centre
+            near_edge = ((np.abs(miss - radii) <= SAGITTA * radii + 1e-9) & (along > 0)).any(axis=1)
+            same = ~near_edge
+            grazing += int(near_edge.sum())
+            np.testing.assert_array_equal(new.hit_index[same], hit_index[same])
+            on_disk = same & (new.hit_index >= n_static)
+            on_poly = same & (new.hit_index < n_static)
+            np.testing.assert_array_equal(new.ranges[on_poly], ranges[on_poly])
+            # Same disk: the new end point is on the circle, the old one on the inscribed 64-gon (between
+            # radius r cos(π/64) and r from the centre), and the circle is met first.
+            j = new.hit_index[on_disk] - n_static
+            old_points = pose[:2] + ranges[on_disk, None] * u[on_disk]
+            np.testing.assert_allclose(np.linalg.norm(new.points[on_disk] - centers[j], axis=1), radii[j],
+                                       atol=1e-9)
+            old_r = np.linalg.norm(old_points - centers[j], axis=1)
+            assert np.all((old_r >= radii[j] * (1 - SAGITTA) - 1e-9) & (old_r <= radii[j] + 1e-9))
+            assert np.all(new.ranges[on_disk] <= ranges[on_disk] + 1e-12)
+            count += 1
+    assert count >= 300
+    assert grazing < 0.05 * count * N_RAYS
+
+
+def test_disk_ranges_are_exact_against_shapely_rays():
+    centers = np.array([[3.0, 3.0], [2.0, 6.0], [3.4, 4.6]])
+    radii = np.array([0.7, 0.5, 0.3])
+    pose = np.array([3.5, 4.5, 0.3])  # inside the third disk: the ray leaves it
+    scan = simulate_range_scan(pose, [], 64, 4.0, centers, radii)
+    circles = [LineString(np.column_stack([c[0] + r * np.cos(np.linspace(0, 2 * np.pi, 20001)),
+                                           c[1] + r * np.sin(np.linspace(0, 2 * np.pi, 20001))]))
+               for c, r in zip(centers, radii, strict=True)]
+    union = shapely.unary_union(circles)
+    for ang, got in zip(scan.angles, scan.ranges, strict=True):
+        far = pose[:2] + 4.0 * np.array([np.cos(ang), np.sin(ang)])
+        hit = LineString([pose[:2], far]).intersection(union)
+        ref = 4.0 if hit.is_empty else Point(pose[:2]).distance(hit)
+        assert got == pytest.approx(ref, abs=1e-6)  # the reference circle is a 20000-gon
+    assert set(scan.hit_geometries) <= {0, 1, 2} and 2 in scan.hit_geometries
+
+
+def test_sense_with_a_prebuilt_sensor_equals_sense_without_it():
+    world, centers, radii, _d, poses = _worlds_and_poses(12, seed=2)[0]
+    sensor = RangeSensor([*world.familiar, *world.convex])
+    for pose in poses:
+        a = sense(pose, world.familiar, (), world.convex, centers, radii, N_RAYS, MAX_RANGE, sensor=sensor)
+        b = sense(pose, world.familiar, (), world.convex, centers, radii, N_RAYS, MAX_RANGE)
+        np.testing.assert_array_equal(a.world.scan.ranges, b.world.scan.ranges)
+        np.testing.assert_array_equal(a.world.movable_centers, b.world.movable_centers)
+        assert a.world.convex_obstacles == b.world.convex_obstacles
+
+
+def test_signed_distance_is_bit_identical_to_the_per_polygon_loop():
+    rng = np.random.default_rng(5)
+    for w in range(5):
+        world = random_world(200 + w, n_polygons=5, n_convex=2, max_tries=20000)
+        edges = EdgeSet.from_geometries(list(world.obstacles))
+        for _ in range(200):
+            p = rng.uniform(-1.0, 11.0, 2)
+            for new, old in zip(edges.signed_distance(p), old_signed_distance(edges, p), strict=True):
+                np.testing.assert_array_equal(new, old)
+
+
+def test_halfplane_clip_is_bit_identical_to_the_edge_loop():
+    rng = np.random.default_rng(6)
+    for i in range(3000):
+        m = int(rng.integers(3, 40))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, m))
+        v = np.column_stack([np.cos(ang), np.sin(ang)]) * rng.uniform(0.5, 2.0)
+        if i % 3 == 0:
+            v = np.round(v, 1)  # repeated and collinear vertices, zero crossings
+        point = v[rng.integers(m)] if i % 5 == 0 else rng.uniform(-1.0, 1.0, 2)
+        th = rng.uniform(0, 2 * np.pi)
+        normal = np.array([np.cos(th), np.sin(th)])
+        new, old = clip_halfplane(v, point, normal), old_clip(v, point, normal)
+        assert new.shape == old.shape
+        np.testing.assert_array_equal(new, old)
