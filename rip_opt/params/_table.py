@@ -13,6 +13,18 @@ from rip_opt.errors import ParameterError
 
 T = TypeVar("T")
 
+#: Largest magnitude of an integer parameter (iteration budgets, counts, seeds): 2³¹ − 1.
+MAX_INT = 2**31 - 1
+
+
+def _show(value: Any, limit: int = 80) -> str:
+    """A short plain rendering of ``value`` for a message (numpy scalars as plain numbers)."""
+    item = getattr(value, "item", None)
+    if callable(item) and getattr(value, "shape", None) == ():
+        value = item()
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
 
 def table_keys(cls: type) -> tuple[str, ...]:
     """Names of the fields a parameter dataclass accepts."""
@@ -23,22 +35,27 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
     origin = typing.get_origin(annotation)
     if annotation is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"{where}: expected a number, got {value!r}")
-        out = float(value)
+            raise ParameterError(f"{where}: expected a number, got {_show(value)}")
+        try:
+            out = float(value)
+        except OverflowError:
+            raise ParameterError(f"{where}: a {len(str(abs(int(value))))}-digit integer is too large") from None
         if not math.isfinite(out):
-            raise ParameterError(f"{where}: must be finite, got {value!r}")
+            raise ParameterError(f"{where}: must be finite, got {_show(value)}")
         return out
     if annotation is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ParameterError(f"{where}: expected an integer, got {value!r}")
-        return value
+            raise ParameterError(f"{where}: expected an integer, got {_show(value)}")
+        if abs(value) > MAX_INT:
+            raise ParameterError(f"{where}: {_show(value)} is too large (at most {MAX_INT:,} in magnitude)")
+        return int(value)
     if annotation is bool:
         if not isinstance(value, bool):
-            raise ParameterError(f"{where}: expected true or false, got {value!r}")
+            raise ParameterError(f"{where}: expected true or false, got {_show(value)}")
         return value
     if annotation is str:
         if not isinstance(value, str):
-            raise ParameterError(f"{where}: expected a string, got {value!r}")
+            raise ParameterError(f"{where}: expected a string, got {_show(value)}")
         return value
     if origin in (typing.Union, types.UnionType):
         args = typing.get_args(annotation)
@@ -52,11 +69,11 @@ def _coerce(value: Any, annotation: Any, where: str) -> Any:
                 return _coerce(value, arg, where)
             except ParameterError as exc:
                 errors.append(str(exc))
-        raise ParameterError(errors[0] if errors else f"{where}: invalid value {value!r}")
+        raise ParameterError(errors[0] if errors else f"{where}: invalid value {_show(value)}")
     if origin is tuple:
         args = typing.get_args(annotation)
         if not isinstance(value, (list, tuple)):
-            raise ParameterError(f"{where}: expected a list, got {value!r}")
+            raise ParameterError(f"{where}: expected a list, got {_show(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_coerce(v, args[0], f"{where}[{k}]") for k, v in enumerate(value))
         if len(args) != len(value):
@@ -72,16 +89,19 @@ def from_table(cls: type[T], table: Mapping[str, Any] | None, where: str) -> T:
     that are absent take the dataclass default.  The dataclass's own ``__post_init__`` validates
     ranges.
     """
+    if table is not None and not isinstance(table, Mapping):
+        raise ParameterError(f"{where}: expected a table of {where} keys, got {_show(table)}")
     table = dict(table or {})
     hints = typing.get_type_hints(cls)
     known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(table) - known)
+    unknown = sorted(str(k) for k in set(table) - known)
     if unknown:
-        raise ParameterError(
-            f"{where}: unknown key(s) {', '.join(unknown)}; allowed keys are {', '.join(sorted(known))}"
-        )
+        names = _show(", ".join(unknown), 200).strip("'\"")
+        raise ParameterError(f"{where}: unknown key(s) {names}; allowed keys are {', '.join(sorted(known))}")
     kwargs = {key: _coerce(value, hints[key], f"{where}.{key}") for key, value in table.items()}
     try:
         return cls(**kwargs)
     except ParameterError as exc:
         raise ParameterError(f"{where}: {exc}") from exc
+    except ArithmeticError as exc:  # e.g. a product of two huge values overflowing in a range check
+        raise ParameterError(f"{where}: values out of range ({exc})") from None
