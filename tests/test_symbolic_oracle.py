@@ -132,7 +132,8 @@ def random_formulas(
 
 
 A, B = Atom("a"), Atom("b")
-ON, OFF = frozenset({"a"}), frozenset()
+ON: frozenset[str] = frozenset({"a"})
+OFF: frozenset[str] = frozenset()
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,8 @@
-"""Recursive-descent parser of the LTL syntax of DESIGN §4.
+"""Parser of the LTL syntax of DESIGN §4 (precedence climbing, no deep recursion).
 
 Grammar (lowest precedence first; ``->`` and the binary temporal operators associate to the right,
-``<->``, ``|`` and ``&`` to the left)::
+``<->`` to the left; ``|`` and ``&`` are associative and a chain of them is stored as a balanced
+tree, which keeps long conjunctions shallow)::
 
     iff      := implies ( "<->" implies )*
     implies  := or ( "->" implies )?
@@ -16,6 +17,10 @@ A word made only of the letters ``X``, ``F``, ``G`` (``GF``, ``FG``, ``XX``) is 
 unary operators.  The atom string of an action is canonical: ``release(m1, l1)`` with one space after the comma,
 whatever spacing the input had.  Errors raise :class:`rip_opt.errors.LTLSyntaxError` with the
 1-based column of the offending token and what was expected there.
+
+Limits (checked before the formula is built, so nothing later in the pipeline recurses deeply):
+at most :data:`MAX_FORMULA_SIZE` atoms and operators, nesting at most :data:`MAX_FORMULA_DEPTH`
+deep, and at most :data:`MAX_FORMULA_TEXT` characters.
 """
 
 from __future__ import annotations
@@ -42,6 +47,9 @@ from rip_opt.symbolic.ast import (
 
 ACTION_ARITY: dict[str, int] = {"grasp": 1, "release": 2}
 """Action predicates and their number of arguments (object, then region for ``release``)."""
+
+MAX_FORMULA_TEXT = 100_000
+"""Longest formula text accepted (characters), checked before tokenising."""
 
 _KEYWORDS = {"true", "false", "X", "F", "G", "U", "R", "V"}
 _UNARY_LETTERS = {"X", "F", "G"}
@@ -95,14 +103,65 @@ def tokenize(text: str) -> list[Token]:
 
 _NORMALISE = {"&&": "&", "||": "|", "<>": "F", "[]": "G", "V": "R"}
 
+# Binary operators: precedence (higher binds tighter) and whether they associate to the right.
+_BINARY: dict[str, tuple[int, bool]] = {
+    "<->": (0, False),
+    "->": (1, True),
+    "|": (2, False),
+    "&": (3, False),
+    "U": (4, True),
+    "R": (4, True),
+}
+_UNARY: dict[str, type[Formula]] = {"!": Not, "X": Next, "F": Finally, "G": Globally}
+
+MAX_FORMULA_DEPTH = 100
+"""Deepest nesting a formula may have: parentheses, unary operators (``! X F G``) and right-nested
+``->``, ``U``, ``R`` count one level each (a chain ``a & b & …`` or ``a | b | …`` is stored as a
+balanced tree and counts its height, about log2 of its length).  Deeper formulas are rejected
+with :class:`rip_opt.errors.LTLSyntaxError` before any translation."""
+
+MAX_FORMULA_SIZE = 2000
+"""Most atoms, constants and operators a formula may hold (an action atom counts one).  Larger
+formulas are rejected with :class:`rip_opt.errors.LTLSyntaxError` before parsing them."""
+
+
+def _limit_error(message: str, text: str, column: int) -> LTLSyntaxError:
+    """An :class:`LTLSyntaxError` for a formula beyond a limit, quoting at most 80 characters of it.
+
+    The message points into the quoted excerpt; ``formula`` and ``column`` of the error are those
+    of the whole text.
+    """
+    if len(text) <= 80:
+        return LTLSyntaxError(message, text, column)
+    start = max(0, column - 41)
+    excerpt = ("…" if start else "") + text[start : start + 80] + ("…" if start + 80 < len(text) else "")
+    error = LTLSyntaxError(
+        f"{message} (character {column} of {len(text)})", excerpt, column - start + (1 if start else 0)
+    )
+    error.formula, error.column = text, column
+    return error
+
+
+def _balanced(kind: type[Formula], operands: list[Formula]) -> Formula:
+    """``o1 op o2 op … op on`` of an associative operator as a balanced tree (left half first)."""
+    if len(operands) == 1:
+        return operands[0]
+    middle = (len(operands) + 1) // 2
+    return kind(_balanced(kind, operands[:middle]), _balanced(kind, operands[middle:]))  # type: ignore[call-arg]
+
 
 class _Parser:
-    """Precedence-climbing parser over the token list of one formula."""
+    """Precedence-climbing parser over the token list of one formula.
+
+    Recursion happens only at parentheses and right-associative operators, each bounded by
+    :data:`MAX_FORMULA_DEPTH`; prefix operators and ``&``/``|`` chains are read in loops.
+    """
 
     def __init__(self, text: str) -> None:
         self.text = text
         self.tokens = tokenize(text)
         self.pos = 0
+        self.depth = 0
 
     def peek(self) -> Token:
         return self.tokens[self.pos]
@@ -126,68 +185,94 @@ class _Parser:
             raise self.fail(expected)
         return self.advance()
 
+    def enter(self, token: Token) -> None:
+        """One nesting level deeper at ``token``; past :data:`MAX_FORMULA_DEPTH` the formula is refused."""
+        self.depth += 1
+        if self.depth > MAX_FORMULA_DEPTH:
+            raise _limit_error(
+                f"the formula nests deeper than {MAX_FORMULA_DEPTH} levels here (parentheses, ! X F G "
+                "and right-nested -> U R count one level each); write it with less nesting, e.g. split "
+                "the task into conjuncts",
+                self.text,
+                token.column,
+            )
+
+    def check_size(self) -> None:
+        """Refuse formulas with more than :data:`MAX_FORMULA_SIZE` atoms, constants and operators."""
+        count, column = 0, 0
+        index = 0
+        while index < len(self.tokens):
+            token = self.tokens[index]
+            index += 1
+            if token.kind in ("(", ")", ",", "end"):
+                continue
+            if token.kind == "ident" and token.text in ACTION_ARITY and self.tokens[index].kind == "(":
+                while self.tokens[index].kind not in (")", "end"):
+                    index += 1  # the arguments of an action belong to its one atom
+                index += 1
+            count += 1
+            if count == MAX_FORMULA_SIZE + 1:
+                column = token.column
+        if count > MAX_FORMULA_SIZE:
+            raise _limit_error(
+                f"the formula has {count} atoms and operators, more than {MAX_FORMULA_SIZE} (the limit is "
+                "reached here); split the task into smaller ones",
+                self.text,
+                column,
+            )
+
     def parse(self) -> Formula:
         if self.peek().kind == "end":
             raise self.fail("a formula")
-        node = self.iff()
+        self.check_size()
+        node = self.expression(0)
         if self.peek().kind != "end":
             raise self.fail("a binary operator (& | -> <-> U R) or the end of the formula")
         return node
 
-    def iff(self) -> Formula:
-        node = self.implies()
-        while self.kind() == "<->":
-            self.advance()
-            node = Iff(node, self.implies())
-        return node
-
-    def implies(self) -> Formula:
-        node = self.disjunction()
-        if self.kind() == "->":
-            self.advance()
-            return Implies(node, self.implies())
-        return node
-
-    def disjunction(self) -> Formula:
-        node = self.conjunction()
-        while self.kind() == "|":
-            self.advance()
-            node = Or(node, self.conjunction())
-        return node
-
-    def conjunction(self) -> Formula:
-        node = self.temporal()
-        while self.kind() == "&":
-            self.advance()
-            node = And(node, self.temporal())
-        return node
-
-    def temporal(self) -> Formula:
+    def expression(self, min_precedence: int) -> Formula:
+        """Operators of precedence ≥ ``min_precedence`` around unary operands (precedence climbing)."""
         node = self.unary()
-        kind = self.kind()
-        if kind == "U":
-            self.advance()
-            return Until(node, self.temporal())
-        if kind == "R":
-            self.advance()
-            return Release(node, self.temporal())
-        return node
+        while True:
+            kind = self.kind()
+            entry = _BINARY.get(kind)
+            if entry is None or entry[0] < min_precedence:
+                return node
+            precedence, right_assoc = entry
+            if kind in ("&", "|"):  # an associative chain, read in a loop and stored balanced
+                operands = [node]
+                while self.kind() == kind:
+                    self.advance()
+                    operands.append(self.expression(precedence + 1))
+                node = _balanced(And if kind == "&" else Or, operands)
+                continue
+            token = self.advance()
+            if right_assoc:
+                self.enter(token)
+                right = self.expression(precedence)
+                self.depth -= 1
+            else:
+                right = self.expression(precedence + 1)
+            if kind == "<->":
+                node = Iff(node, right)
+            elif kind == "->":
+                node = Implies(node, right)
+            elif kind == "U":
+                node = Until(node, right)
+            else:
+                node = Release(node, right)
 
     def unary(self) -> Formula:
-        kind = self.kind()
-        if kind == "!":
-            self.advance()
-            return Not(self.unary())
-        if kind == "X":
-            self.advance()
-            return Next(self.unary())
-        if kind == "F":
-            self.advance()
-            return Finally(self.unary())
-        if kind == "G":
-            self.advance()
-            return Globally(self.unary())
-        return self.primary()
+        prefix: list[type[Formula]] = []
+        while self.kind() in _UNARY:
+            token = self.advance()
+            self.enter(token)
+            prefix.append(_UNARY[_NORMALISE.get(token.kind, token.kind)])
+        node = self.primary()
+        for operator in reversed(prefix):
+            node = operator(node)  # type: ignore[call-arg]
+        self.depth -= len(prefix)
+        return node
 
     def primary(self) -> Formula:
         token = self.peek()
@@ -201,8 +286,10 @@ class _Parser:
             self.advance()
             if self.peek().kind == "end":
                 raise self.fail("a formula after '('")
-            node = self.iff()
+            self.enter(token)
+            node = self.expression(0)
             self.expect(")", "')' to close the parenthesis opened at column " + str(token.column))
+            self.depth -= 1
             return node
         if token.kind == "ident":
             self.advance()
@@ -239,7 +326,8 @@ def parse_ltl(text: str) -> Formula:
     """Parse an LTL formula (DESIGN §4 syntax) into its frozen syntax tree.
 
     Raises :class:`rip_opt.errors.LTLSyntaxError` (with the column and what was expected) on bad
-    input, including input that is not a string.
+    input, including input that is not a string, and on formulas beyond the documented limits
+    (:data:`MAX_FORMULA_DEPTH`, :data:`MAX_FORMULA_SIZE`, :data:`MAX_FORMULA_TEXT`).
 
     Parameters
     ----------
@@ -258,7 +346,45 @@ def parse_ltl(text: str) -> Formula:
     """
     if not isinstance(text, str):
         raise LTLSyntaxError(f"an LTL formula must be a string, got {type(text).__name__}", repr(text), 1)
+    if len(text) > MAX_FORMULA_TEXT:
+        raise _limit_error(
+            f"the formula text is {len(text)} characters long, more than {MAX_FORMULA_TEXT}; "
+            "split the task into smaller ones",
+            text,
+            1,
+        )
     try:
         return _Parser(text).parse()
-    except RecursionError:
+    except RecursionError:  # not expected within the limits; kept as a last guard
         raise LTLSyntaxError("the formula is nested too deeply to parse; simplify or split it", text, 1) from None
+
+
+def check_formula_limits(node: Formula) -> None:
+    """Refuse a parsed formula beyond :data:`MAX_FORMULA_SIZE` nodes or :data:`MAX_FORMULA_DEPTH` height.
+
+    For formulas built in code rather than parsed; walks the tree without recursion.  Raises
+    :class:`rip_opt.errors.LTLSyntaxError` saying which limit was passed.
+    """
+    size = 0
+    height = 0
+    stack: list[tuple[Formula, int]] = [(node, 0)]
+    while stack:
+        current, level = stack.pop()
+        size += 1
+        height = max(height, level)
+        if size > MAX_FORMULA_SIZE or height > MAX_FORMULA_DEPTH:
+            break
+        stack.extend((kid, level + 1) for kid in current.children())
+    if size > MAX_FORMULA_SIZE:
+        raise LTLSyntaxError(
+            f"the formula has more than {MAX_FORMULA_SIZE} atoms and operators; split the task into smaller ones",
+            f"<formula of more than {MAX_FORMULA_SIZE} nodes>",
+            1,
+        )
+    if height > MAX_FORMULA_DEPTH:
+        raise LTLSyntaxError(
+            f"the formula nests deeper than {MAX_FORMULA_DEPTH} levels; write it with less nesting, "
+            "e.g. split the task into conjuncts",
+            f"<formula nested more than {MAX_FORMULA_DEPTH} deep>",
+            1,
+        )

@@ -16,7 +16,7 @@ from rip_opt.symbolic.alternating import build_vwaa
 from rip_opt.symbolic.ast import Formula, atoms_of, format_formula, simplify_nnf, to_nnf
 from rip_opt.symbolic.buchi import BuchiAutomaton, smallest_buchi
 from rip_opt.symbolic.generalized import build_tgba
-from rip_opt.symbolic.parser import parse_ltl
+from rip_opt.symbolic.parser import check_formula_limits, parse_ltl
 
 logger = logging.getLogger(__name__)
 
@@ -40,11 +40,14 @@ def translate(formula: str | Formula) -> BuchiAutomaton:
     Raises
     ------
     LTLSyntaxError
-        When the text does not parse.
+        When the text does not parse, or the formula is larger or deeper than the limits of
+        :mod:`rip_opt.symbolic.parser` (``MAX_FORMULA_SIZE``, ``MAX_FORMULA_DEPTH``), checked
+        before any translation.
     """
     if isinstance(formula, str):
         node = parse_ltl(formula)
     elif isinstance(formula, Formula):
+        check_formula_limits(formula)
         node = formula
     else:
         raise LTLSyntaxError(
