@@ -67,13 +67,16 @@ import logging
 import math
 import time
 from collections import OrderedDict
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 import casadi as ca
 import numpy as np
+from casadi.tools import entry as _casadi_entry
+from casadi.tools import struct_symSX
 from numpy.typing import NDArray
+from rip_opt.formulations._validation import finite_array, integer, positive, readonly
 
 logger = logging.getLogger(__name__)
 
@@ -163,34 +166,12 @@ class InfoRefineOptionsError(InfoRefineError):
 # --------------------------------------------------------------------------------------------------
 
 
-def _readonly(array: FloatArray) -> FloatArray:
-    array.setflags(write=False)
-    return array
-
-
 def _float_array(value: Any, name: str, shape: tuple[int | None, ...], hint: str) -> FloatArray:
-    """``value`` as a finite float array of ``shape`` (``None`` = any length), else a clear error."""
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InfoRefineProblemError(f"{name} must be a numeric array {hint}; got {value!r}") from exc
-    if array.ndim != len(shape) or any(
-        want is not None and got != want for got, want in zip(array.shape, shape, strict=False)
-    ):
-        raise InfoRefineProblemError(f"{name} must have shape {hint}; got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise InfoRefineProblemError(f"{name} must be finite; it holds NaN or inf: {array!r}")
-    return array
+    return finite_array(value, name, shape, InfoRefineProblemError, hint)
 
 
 def _positive(value: Any, name: str, *, allow_zero: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InfoRefineProblemError(f"{name} must be a real number; got {value!r}")
-    out = float(value)
-    if not math.isfinite(out) or out < 0.0 or (out == 0.0 and not allow_zero):
-        need = "non-negative" if allow_zero else "positive"
-        raise InfoRefineProblemError(f"{name} must be finite and {need}; got {value!r}")
-    return out
+    return positive(value, name, InfoRefineProblemError, allow_zero=allow_zero)
 
 
 def _normalised_cell(cell: Any, k: int) -> tuple[FloatArray, FloatArray]:
@@ -216,7 +197,7 @@ def _normalised_cell(cell: Any, k: int) -> tuple[FloatArray, FloatArray]:
     safe = np.where(zero, 1.0, norms)
     a_n = np.where(zero[:, None], 0.0, a / safe[:, None])
     b_n = np.where(zero, 1.0, b / safe)
-    return _readonly(a_n), _readonly(b_n)
+    return readonly(a_n), readonly(b_n)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -256,11 +237,11 @@ class InfoRefineProblem:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "x0", _readonly(_float_array(self.x0, "x0", (2,), "(2,)")))
+        set_(self, "x0", readonly(_float_array(self.x0, "x0", (2,), "(2,)")))
         wps = _float_array(self.waypoints_init, "waypoints_init", (None, 2), "(F, 2) with F >= 1")
         if wps.shape[0] < 1:
             raise InfoRefineProblemError("waypoints_init must hold at least one waypoint (F >= 1); got 0")
-        set_(self, "waypoints_init", _readonly(wps))
+        set_(self, "waypoints_init", readonly(wps))
         horizon = wps.shape[0]
 
         cov = _float_array(self.prior_cov, "prior_cov", (2, 2), "(2, 2)")
@@ -271,8 +252,8 @@ class InfoRefineProblem:
             raise InfoRefineProblemError(
                 f"prior_cov must be positive definite (det > 0, diagonal > 0); got {cov.tolist()}"
             )
-        set_(self, "prior_cov", _readonly(cov))
-        set_(self, "mean", _readonly(_float_array(self.mean, "mean", (2,), "(2,)")))
+        set_(self, "prior_cov", readonly(cov))
+        set_(self, "mean", readonly(_float_array(self.mean, "mean", (2,), "(2,)")))
 
         if isinstance(self.cells, np.ndarray) or not isinstance(self.cells, Sequence):
             raise InfoRefineProblemError(
@@ -289,7 +270,7 @@ class InfoRefineProblem:
         vis = _float_array(self.vis, "vis", (horizon + 1,), f"({horizon + 1},) = (F+1,), one per w(0..F)")
         if not np.all((vis == 0.0) | (vis == 1.0)):
             raise InfoRefineProblemError(f"vis must hold only 0 or 1 (line of sight per waypoint); got {vis}")
-        set_(self, "vis", _readonly(vis))
+        set_(self, "vis", readonly(vis))
 
         for name in ("sensing_range", "sigma0", "tau", "step_max", "epsilon", "distance_smoothing"):
             set_(self, name, _positive(getattr(self, name), name))
@@ -348,30 +329,16 @@ class InfoRefineOptions:
     cell_rows: int | None = None
 
     def __post_init__(self) -> None:
-        def integer(name: str, low: int, high: int | None = None) -> None:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise InfoRefineOptionsError(f"option {name} must be an integer; got {value!r}")
-            if value < low or (high is not None and value > high):
-                span = f">= {low}" if high is None else f"in {low}..{high}"
-                raise InfoRefineOptionsError(f"option {name} must be {span}; got {value}")
-            object.__setattr__(self, name, int(value))
-
-        def positive(name: str) -> None:
-            value = getattr(self, name)
-            ok = not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
-            if not ok or not math.isfinite(float(value)) or float(value) <= 0.0:
-                raise InfoRefineOptionsError(f"option {name} must be a finite positive number; got {value!r}")
-            object.__setattr__(self, name, float(value))
-
-        integer("max_iter", 1)
-        integer("print_level", 0, 12)
+        error = InfoRefineOptionsError
+        set_ = object.__setattr__
+        set_(self, "max_iter", integer(self.max_iter, "option max_iter", error, 1))
+        set_(self, "print_level", integer(self.print_level, "option print_level", error, 0, 12))
         for name in ("max_cpu_time", "tol", "feasibility_tol"):
-            positive(name)
+            set_(self, name, positive(getattr(self, name), f"option {name}", error))
         if self.max_wall_time is not None:
-            positive("max_wall_time")
+            set_(self, "max_wall_time", positive(self.max_wall_time, "option max_wall_time", error))
         if self.cell_rows is not None:
-            integer("cell_rows", 1)
+            set_(self, "cell_rows", integer(self.cell_rows, "option cell_rows", error, 1))
         if not isinstance(self.warm_start, bool):
             raise InfoRefineOptionsError(f"option warm_start must be true or false; got {self.warm_start!r}")
         if not isinstance(self.linear_solver, str) or self.linear_solver not in KNOWN_LINEAR_SOLVERS:
@@ -505,7 +472,7 @@ def evaluate_objective(problem: InfoRefineProblem, waypoints: Any, *, smooth: bo
     (a, b), (_, c) = problem.prior_information
     log_det = -np.log((a + cumulative) * (c + cumulative) - b * b)
     return InfoObjectiveEvaluation(
-        log_det=_readonly(log_det), objective=float(np.sum(log_det)), log_det_terminal=float(log_det[-1])
+        log_det=readonly(log_det), objective=float(np.sum(log_det)), log_det_terminal=float(log_det[-1])
     )
 
 
@@ -530,68 +497,62 @@ def constraint_violation(problem: InfoRefineProblem, waypoints: Any) -> float:
 # --------------------------------------------------------------------------------------------------
 
 
+_entry: Callable[..., Any] = _casadi_entry
+"""``casadi.tools.entry`` (a named entry of a structure: ``shape``, ``repeat``), typed loosely."""
+
+
 @dataclass(frozen=True)
 class _ParameterLayout:
-    """Offsets of each problem number in the flat parameter vector ``p`` of shape ``(F, M)``."""
+    """The NLP's parameter vector ``p`` as named entries (a ``casadi.tools`` structure).
+
+    Entries: ``info_a, info_b, info_c`` (the prior information ``Ω(0) = [[a, b], [b, c]]``), ``mean``
+    (2) and ``x0`` (2), the scalars ``sensing_range, sigma0, kappa, tau, step_max, log_epsilon, eta``,
+    ``vis`` (F+1), and per segment ``k = 0..F−1`` the cell ``cell_a[k]`` (M, 2) and ``cell_b[k]`` (M,).
+    """
 
     horizon: int
     cell_rows: int
 
-    # scalar block: prior information a, b, c; mean (2); x0 (2); range, sigma0, kappa, tau,
-    # step_max, log_epsilon, eta
-    @property
-    def n_scalar(self) -> int:
-        return 14
-
-    @property
-    def vis_start(self) -> int:
-        return self.n_scalar
-
-    @property
-    def a_start(self) -> int:
-        return self.vis_start + self.horizon + 1
-
-    @property
-    def b_start(self) -> int:
-        return self.a_start + 2 * self.horizon * self.cell_rows
-
-    @property
-    def size(self) -> int:
-        return self.b_start + self.horizon * self.cell_rows
+    def symbols(self) -> Any:
+        """A fresh symbolic structure (``struct_symSX``) of this layout; ``.cat`` is ``p``."""
+        f, m = self.horizon, self.cell_rows
+        return struct_symSX([
+            _entry("info_a"), _entry("info_b"), _entry("info_c"), _entry("mean", shape=2), _entry("x0", shape=2),
+            *(_entry(name) for name in _SCALAR_PARAMETERS),
+            _entry("vis", shape=f + 1),
+            _entry("cell_a", shape=(m, 2), repeat=f), _entry("cell_b", shape=m, repeat=f),
+        ])
 
 
-def _pack_parameters(problem: InfoRefineProblem, layout: _ParameterLayout) -> FloatArray:
-    """The numeric parameter vector of ``problem`` for a solver of ``layout``'s shape."""
-    f, m = layout.horizon, layout.cell_rows
+_SCALAR_PARAMETERS = ("sensing_range", "sigma0", "kappa", "tau", "step_max", "log_epsilon", "eta")
+
+
+def _pack_parameters(problem: InfoRefineProblem, symbols: Any) -> FloatArray:
+    """The numeric ``p`` of ``problem`` for a solver whose parameter structure is ``symbols``.
+
+    Cells with fewer rows than the structure's are padded with the inactive row ``0·w ≤ 1``.
+    """
+    values = symbols(0)
     info = problem.prior_information
-    a_all = np.zeros((f, m, 2))
-    b_all = np.ones((f, m))  # padding rows 0·w <= 1
+    values["info_a"], values["info_b"], values["info_c"] = info[0, 0], info[0, 1], info[1, 1]
+    values["mean"], values["x0"] = problem.mean, problem.x0
+    scalars = (problem.sensing_range, problem.sigma0, problem.kappa, problem.tau, problem.step_max,
+               math.log(problem.epsilon), problem.distance_smoothing)
+    for name, value in zip(_SCALAR_PARAMETERS, scalars, strict=True):
+        values[name] = value
+    values["vis"] = problem.vis
+    m = symbols["cell_b", 0].shape[0]
     for k, (a, b) in enumerate(problem.cells):
-        a_all[k, : a.shape[0]] = a
-        b_all[k, : b.shape[0]] = b
-    scalars = [
-        info[0, 0],
-        info[0, 1],
-        info[1, 1],
-        *problem.mean,
-        *problem.x0,
-        problem.sensing_range,
-        problem.sigma0,
-        problem.kappa,
-        problem.tau,
-        problem.step_max,
-        math.log(problem.epsilon),
-        problem.distance_smoothing,
-    ]
-    p = np.concatenate([np.asarray(scalars), problem.vis, a_all.ravel(), b_all.ravel()])
-    assert p.shape == (layout.size,)
-    return p
+        a_full, b_full = np.zeros((m, 2)), np.ones(m)
+        a_full[: a.shape[0]], b_full[: b.shape[0]] = a, b
+        values["cell_a", k], values["cell_b", k] = a_full, b_full
+    return np.asarray(values.cat, dtype=np.float64).ravel()
 
 
 @dataclass(frozen=True)
 class _SymbolicNLP:
     x: Any  # SX (2F,): w(1..F) row-major
-    p: Any  # SX (layout.size,)
+    p: Any  # the parameter structure (struct_symSX); p.cat is the SX vector
     f: Any  # SX scalar objective
     g: Any  # SX constraints, all <= 0
     layout: _ParameterLayout
@@ -599,23 +560,18 @@ class _SymbolicNLP:
 
 def _symbolic_nlp(layout: _ParameterLayout) -> _SymbolicNLP:
     """The SX graph of the NLP (objective, constraints ``g ≤ 0``) for one shape."""
-    f_h, m = layout.horizon, layout.cell_rows
+    f_h = layout.horizon
     x = ca.SX.sym("w", 2 * f_h)
-    p = ca.SX.sym("p", layout.size)
-    info_a, info_b, info_c = p[0], p[1], p[2]
-    mean = p[3:5]
-    x0 = p[5:7]
-    sensing_range, sigma0, kappa, tau, step_max, log_eps, eta = (p[7 + j] for j in range(7))
-    vis = p[layout.vis_start : layout.vis_start + f_h + 1]
+    p = layout.symbols()
+    info_a, info_b, info_c, mean, x0 = p["info_a"], p["info_b"], p["info_c"], p["mean"], p["x0"]
+    sensing_range, sigma0, kappa, tau, step_max, log_eps, eta = (p[name] for name in _SCALAR_PARAMETERS)
+    vis = p["vis"]
 
     def waypoint(k: int) -> Any:
         return x0 if k == 0 else x[2 * (k - 1) : 2 * k]
 
     def cell(k: int) -> tuple[Any, Any]:
-        a_flat = p[layout.a_start + 2 * m * k : layout.a_start + 2 * m * (k + 1)]
-        a = ca.reshape(a_flat, 2, m).T  # rows were stored row-major as (m, 2)
-        b = p[layout.b_start + m * k : layout.b_start + m * (k + 1)]
-        return a, b
+        return p["cell_a", k], p["cell_b", k]
 
     objective: Any = 0
     cumulative: Any = 0
@@ -655,6 +611,7 @@ def _n_constraints(layout: _ParameterLayout) -> int:
 class _BuiltSolver:
     solver: Any  # casadi Function (nlpsol)
     layout: _ParameterLayout
+    parameters: Any  # the parameter structure the solver was built with
     build_time: float
 
 
@@ -700,10 +657,10 @@ class InfoRefineSolverCache:
         solver = ca.nlpsol(
             f"info_refine_F{shape.horizon}_M{shape.cell_rows}",
             "ipopt",
-            {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g},
+            {"x": nlp.x, "p": nlp.p.cat, "f": nlp.f, "g": nlp.g},
             options.ipopt_options(),
         )
-        built = _BuiltSolver(solver=solver, layout=layout, build_time=time.perf_counter() - start)
+        built = _BuiltSolver(solver=solver, layout=layout, parameters=nlp.p, build_time=time.perf_counter() - start)
         logger.debug("built info_refine solver %s in %.3f s", key[:2], built.build_time)
         self._solvers[key] = built
         while len(self._solvers) > self.max_entries:
@@ -743,8 +700,8 @@ def objective_and_gradient(problem: InfoRefineProblem, waypoints: Any) -> tuple[
     w = _checked_waypoints(problem, waypoints)
     layout = _ParameterLayout(problem.horizon, problem.cell_rows)
     nlp = _symbolic_nlp(layout)
-    fun = ca.Function("info_refine_objective", [nlp.x, nlp.p], [nlp.f, ca.gradient(nlp.f, nlp.x)])
-    value, grad = fun(w.ravel(), _pack_parameters(problem, layout))
+    fun = ca.Function("info_refine_objective", [nlp.x, nlp.p.cat], [nlp.f, ca.gradient(nlp.f, nlp.x)])
+    value, grad = fun(w.ravel(), _pack_parameters(problem, nlp.p))
     return float(value), np.asarray(grad, dtype=np.float64).reshape(problem.horizon, 2)
 
 
@@ -766,7 +723,7 @@ def solve_info_refine(
     shape = problem_shape(problem, options)
     built, reused = cache.solver_for(shape, options)
 
-    p = _pack_parameters(problem, built.layout)
+    p = _pack_parameters(problem, built.parameters)
     x_init = problem.waypoints_init.ravel() if options.warm_start else np.tile(problem.x0, problem.horizon)
     n_g = _n_constraints(built.layout)
 
@@ -807,7 +764,7 @@ def solve_info_refine(
     return InfoRefineResult(
         status=status,
         success=bool(success),
-        waypoints=_readonly(w),
+        waypoints=readonly(w),
         objective=float(objective),
         log_det_terminal=float(terminal),
         max_violation=float(violation),

@@ -51,7 +51,7 @@ _EXPORTS: dict[str, str] = {
     # informative
     "InformativeTreePlanner": "rip_opt.informative",
     "InformativePlan": "rip_opt.informative",
-    "refine": "rip_opt.informative",
+    "refine": "rip_opt.informative.refine",  # the function (the package attribute may be the submodule)
     "PlanStatus": "rip_opt.informative",
     "evaluate_path": "rip_opt.informative",
     "path_cost": "rip_opt.informative",

@@ -335,11 +335,11 @@ def test_warm_start_off_starts_from_x0_and_still_solves() -> None:
         ({"cells": [(BOX, np.array([-1.0, 2.0, 1.0, 1.0]))] * 3}, "outside cells[0]"),
         ({"vis": np.ones(3)}, "(4,) = (F+1,)"),
         ({"vis": np.array([1.0, 2.0, 0.0, 1.0])}, "only 0 or 1"),
-        ({"sigma0": 0.0}, "sigma0 must be finite and positive"),
-        ({"kappa": -0.1}, "kappa must be finite and non-negative"),
-        ({"tau": math.inf}, "tau must be finite"),
+        ({"sigma0": 0.0}, "sigma0 must be a finite positive number"),
+        ({"kappa": -0.1}, "kappa must be a finite non-negative number"),
+        ({"tau": math.inf}, "tau must be a finite positive number"),
         ({"step_max": True}, "step_max must be a real number"),
-        ({"epsilon": -1e-3}, "epsilon must be finite and positive"),
+        ({"epsilon": -1e-3}, "epsilon must be a finite positive number"),
     ],
 )
 def test_bad_problems_raise_clear_errors(overrides: dict[str, object], needle: str) -> None:
@@ -380,3 +380,46 @@ def test_problem_arrays_are_read_only_and_rows_normalised() -> None:
     a, b = problem.cells[0]
     np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0)
     np.testing.assert_allclose(b, 50.0)
+
+
+def test_shared_validation_helpers_raise_the_callers_error_type() -> None:
+    from rip_opt.formulations import _validation as v
+
+    class Mine(ValueError):
+        pass
+
+    assert v.finite_array([[1, 2]], "a", (None, 2), Mine).dtype == np.float64
+    for bad, needle in [(lambda: v.finite_array([1.0, np.inf], "a", (2,), Mine), "a must be finite"),
+                        (lambda: v.finite_array(np.zeros(3), "a", (2,), Mine), "a must have shape (2,)"),
+                        (lambda: v.finite_array("x", "a", (2,), Mine), "a must be a numeric array"),
+                        (lambda: v.positive(True, "t", Mine), "t must be a real number"),
+                        (lambda: v.positive(0.0, "t", Mine), "t must be a finite positive number"),
+                        (lambda: v.positive(-1.0, "t", Mine, allow_zero=True), "finite non-negative"),
+                        (lambda: v.integer(2.0, "n", Mine, 1), "n must be an integer"),
+                        (lambda: v.integer(13, "n", Mine, 0, 12), "n must be in 0..12")]:
+        with pytest.raises(Mine) as info:
+            bad()
+        assert needle in str(info.value)
+    frozen = v.frozen_copy([1.0, 2.0])
+    assert not frozen.flags.writeable and v.positive(0.0, "t", Mine, allow_zero=True) == 0.0
+
+
+def test_nlp_parameters_are_named_entries_that_hold_the_problem() -> None:
+    """The packed parameter vector, read back by name, holds the problem's numbers (cells padded)."""
+    problem = make_problem()
+    layout = ir._ParameterLayout(problem.horizon, problem.cell_rows + 2)
+    symbols = layout.symbols()
+    values = symbols(ir._pack_parameters(problem, symbols))
+    np.testing.assert_array_equal(np.asarray(values["mean"]).ravel(), problem.mean)
+    np.testing.assert_array_equal(np.asarray(values["x0"]).ravel(), problem.x0)
+    np.testing.assert_array_equal(np.asarray(values["vis"]).ravel(), problem.vis)
+    assert float(values["log_epsilon"]) == math.log(problem.epsilon)
+    assert float(values["eta"]) == problem.distance_smoothing
+    info = np.linalg.inv(problem.prior_cov)
+    np.testing.assert_allclose([float(values["info_a"]), float(values["info_b"]), float(values["info_c"])],
+                               [info[0, 0], info[0, 1], info[1, 1]], rtol=1e-12)
+    for k, (a, b) in enumerate(problem.cells):
+        cell_a, cell_b = np.asarray(values["cell_a", k]), np.asarray(values["cell_b", k]).ravel()
+        np.testing.assert_array_equal(cell_a[: a.shape[0]], a)
+        np.testing.assert_array_equal(cell_b[: b.shape[0]], b)
+        assert np.all(cell_a[a.shape[0]:] == 0.0) and np.all(cell_b[b.shape[0]:] == 1.0)  # inactive 0·w <= 1

@@ -23,6 +23,7 @@ from rip_opt.errors import ParameterError
 from rip_opt.informative.refine import RefinementRecord, RefineOutcome, resample_path, shortcut_path, steps_lower_bound
 from rip_opt.informative.refine_instances import PlanningInstance
 from rip_opt.params.refine import RefineParams
+from rip_opt.sim.routing import shortcut as route_shortcut
 from rip_opt.world.workspace import FreeSpace, Workspace
 
 
@@ -72,6 +73,9 @@ def test_shortcut_matches_brute_force_greedy_and_is_free_and_no_longer() -> None
         short = shortcut_path(path, free, 1e-9)
         kept = brute_shortcut(path, boundary, obstacles)
         np.testing.assert_array_equal(short, path[kept])
+        # without a clearance (the simulator's routes) the same greedy choice, and the route drops the start
+        np.testing.assert_array_equal(shortcut_path(path, free), path[kept])
+        np.testing.assert_array_equal(route_shortcut(free, path), path[kept[1:]])
         for a, b in itertools.pairwise(short):
             assert swept_free(a, b, boundary, obstacles)
         length = lambda p: float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))  # noqa: E731

@@ -193,3 +193,19 @@ def test_planner_refine_passes_the_planners_context_and_stores_the_typed_record(
     info = via_planner.refinement_info
     assert info is not None and info["outcome"] == "accepted" and type(info["ipopt_status"]) is str
     assert info["ipopt_status"] == record.ipopt_status.value and str(record.ipopt_status) == info["ipopt_status"]
+
+
+def test_refine_is_exported_lazily_and_the_tree_planner_stays_light() -> None:
+    import subprocess
+    import sys
+
+    import rip_opt
+    import rip_opt.informative as informative
+
+    # the public name is the function even after the submodule of the same name was imported
+    assert rip_opt.refine is refine and "refine" in dir(informative)
+    code = "import sys, rip_opt.informative; assert 'casadi' not in sys.modules; rip_opt.informative.refine; " \
+           "assert 'casadi' in sys.modules"
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+    with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
+        _ = informative.nothing  # type: ignore[attr-defined]

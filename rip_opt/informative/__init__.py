@@ -4,8 +4,7 @@ The refinement (DESIGN §6, :mod:`rip_opt.informative.refine`, CasADi) loads on 
 ``refine`` / ``RefinementRecord`` so importing the tree planner stays light.
 """
 
-from typing import Any
-
+from rip_opt._lazy import lazy_exports
 from rip_opt.informative.evaluation import (
     PathScore,
     evaluate_path,
@@ -44,10 +43,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rip_opt.informative' has no attribute {name!r}")
-    import importlib
-
-    return getattr(importlib.import_module(module), name)
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY)

@@ -57,7 +57,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import shapely
 from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 
@@ -70,11 +69,11 @@ from rip_opt.informative.evaluation import PathScore, evaluate_path, log_det_cos
 from rip_opt.informative.grasp import grasp_point
 from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.informative.plan import InformativePlan, PlanStatus
+from rip_opt.informative.shortcut import shortcut_path
 from rip_opt.informative.visibility import shadow_region
 from rip_opt.params.refine import RefineParams
-from rip_opt.world.geometry import segments
 from rip_opt.world.shapes import Obstacle
-from rip_opt.world.workspace import BUFFER_INFLATION, FreeSpace, Workspace
+from rip_opt.world.workspace import BUFFER_INFLATION, Workspace
 
 if TYPE_CHECKING:
     from rip_opt.informative.planner import InformativeTreePlanner
@@ -548,29 +547,6 @@ def steps_lower_bound(start: np.ndarray, mean: np.ndarray, sensing_range: float,
     """
     gap = float(np.hypot(*(np.asarray(start, dtype=float) - np.asarray(mean, dtype=float)))) - sensing_range
     return max(0, math.ceil(gap / step - 1e-9))
-
-
-def shortcut_path(path: np.ndarray, free_space: FreeSpace, clearance: float) -> np.ndarray:
-    """The greedy shortcut of ``path`` (n, 2): from each kept vertex, jump to the farthest later vertex in reach.
-
-    ``w(i) → w(j)`` is in reach when the swept disk stays in free space and the segment keeps
-    ``clearance`` from the free space's boundary (so a cell can be grown around it).  Keeps the first
-    and last vertices; never longer than ``path`` (each jump replaces a sub-path by its chord).
-    """
-    w = np.asarray(path, dtype=float)
-    boundary = free_space.region.boundary
-    shapely.prepare(boundary)
-    kept = [0]
-    i, last = 0, w.shape[0] - 1
-    while i < last:
-        later = np.arange(last, i, -1)
-        ends = w[later]
-        starts = np.repeat(w[i:i + 1], later.size, axis=0)
-        lines = segments(starts, ends)
-        ok = free_space.segments_free(starts, ends) & (shapely.distance(boundary, lines) > clearance)
-        i = int(later[np.flatnonzero(ok)[0]]) if ok.any() else i + 1
-        kept.append(i)
-    return w[kept]
 
 
 def resample_path(polyline: np.ndarray, steps: int, step: float) -> np.ndarray:

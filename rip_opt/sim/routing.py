@@ -16,6 +16,7 @@ import math
 import networkx as nx
 import numpy as np
 
+from rip_opt.informative.shortcut import shortcut_path
 from rip_opt.world.workspace import FreeSpace
 
 
@@ -75,13 +76,6 @@ def grid_route(free: FreeSpace, start: np.ndarray, goal: np.ndarray, resolution:
 
 
 def shortcut(free: FreeSpace, route: np.ndarray) -> np.ndarray:
-    """Greedy shortcutting: from each kept waypoint jump to the farthest one a free segment reaches."""
-    kept = [0]
-    i = 0
-    while i < route.shape[0] - 1:
-        later = route[i + 1:]
-        clear = free.segments_free(np.repeat(route[i][None], later.shape[0], axis=0), later)
-        j = i + 1 + (int(np.flatnonzero(clear)[-1]) if np.any(clear) else 0)
-        kept.append(j)
-        i = j
-    return route[kept[1:]] if len(kept) > 1 else route[-1:]
+    """Greedy shortcutting (:func:`rip_opt.informative.shortcut.shortcut_path`), without the first waypoint."""
+    kept = shortcut_path(route, free)
+    return kept[1:] if kept.shape[0] > 1 else route[-1:]

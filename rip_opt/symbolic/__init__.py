@@ -1,12 +1,12 @@
 """Symbolic layer: LTL parser, LTL → Büchi translation (LTL2BA pipeline), SymbolicController.
 
-Stands alone (imports nothing else of rip_opt but :mod:`rip_opt.errors`).  See DESIGN §4.
+Stands alone (imports nothing else of rip_opt but :mod:`rip_opt.errors` and the stdlib-only
+:mod:`rip_opt._lazy`).  See DESIGN §4.
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from rip_opt._lazy import lazy_exports
 
 _EXPORTS: dict[str, str] = {
     "parse_ltl": "rip_opt.symbolic.parser",
@@ -42,14 +42,4 @@ _EXPORTS: dict[str, str] = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module_name = _EXPORTS.get(name)
-    if module_name is None:
-        raise AttributeError(f"module 'rip_opt.symbolic' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module_name), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
