@@ -8,6 +8,7 @@ study          module                                      thin script / command
 ``planner``    :mod:`rip_opt.sweep.studies.planner`        benchmarks/bench_planner.py
 ``ltl``        :mod:`rip_opt.sweep.studies.ltl`            benchmarks/bench_ltl.py
 ``missions``   :mod:`rip_opt.sweep.studies.missions`       benchmarks/bench_missions.py
+``soundness``  :mod:`rip_opt.sweep.studies.soundness`      benchmarks/bench_soundness.py
 =============  ==========================================  =====================================
 
 Every study runs as ``rip-opt bench <study>`` and as ``python benchmarks/bench_<study>.py`` through
@@ -26,12 +27,12 @@ from collections.abc import Mapping
 from types import MappingProxyType
 
 from rip_opt.sweep.errors import SweepError
-from rip_opt.sweep.studies import cbf_qp, ltl, missions, planner, refine
+from rip_opt.sweep.studies import cbf_qp, ltl, missions, planner, refine, soundness
 from rip_opt.sweep.studies._base import Study, StudyOption, StudyPlan, StudyReport, StudySettings
 from rip_opt.sweep.trial import TrialFunction
 
 STUDIES: Mapping[str, Study] = MappingProxyType(
-    {s.name: s for s in (cbf_qp.STUDY, refine.STUDY, planner.STUDY, ltl.STUDY, missions.STUDY)})
+    {s.name: s for s in (cbf_qp.STUDY, refine.STUDY, planner.STUDY, ltl.STUDY, missions.STUDY, soundness.STUDY)})
 """Read-only registry of the studies by name."""
 
 

@@ -1,12 +1,16 @@
 """Monte Carlo study of whole missions (issues 7 and 8): ``rip-opt bench missions``, benchmarks/bench_missions.py.
 
-For every family (default: front, replan_occluded, replan_mean_shift, replan_invalid_waypoint) and
-seed (default 200 seeds), one ``mission`` trial runs :func:`rip_opt.run_mission` on the seeded
-random variant of the family's scenario (:func:`rip_opt.sweep.random_scenarios.random_scenario`:
+For every family (default: front, replan_occluded, replan_mean_shift, replan_invalid_waypoint,
+rearrangement) and seed (default 200 seeds, so 1,000 missions), one ``mission`` trial runs
+:func:`rip_opt.run_mission` on the seeded random variant of the family's scenario
+(:func:`rip_opt.sweep.random_scenarios.random_scenario`:
 2–4 random unknown obstacles, prior mean drawn from the prior), or on the built-in scenario itself
 without ``random``.  Per family the report gives the success rate, actions, replans by condition,
 Fix actions, minimum and median clearance, median path length, simulated and wall time, and the
-fraction of grasps whose true object lay in the 3-σ ellipse.  ``quick``: two seeds of front with
+fraction of grasps whose true object lay in the 3-σ ellipse; over all missions (issue 14) the
+collisions (status ``collision`` or negative clearance recomputed from the trace with shapely,
+:func:`rip_opt.sim.audit.trace_clearance`), false successes (:func:`rip_opt.sim.audit.is_false_success`),
+trials that raised, and the worst recomputed clearance — targets 0, 0, 0.  ``quick``: two seeds of front with
 a 0.5 s planner budget.
 """
 
@@ -33,12 +37,13 @@ from rip_opt.sweep.studies._base import (
 )
 from rip_opt.sweep.trial import Measured, TrialConfig
 
-MISSION_FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint")
+MISSION_FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint", "rearrangement")
 REPLAN_CONDITIONS = ("uncertainty", "mean_shift", "invalid_waypoint")
 
 
 def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
     """One mission; with ``random`` the scenario is the seeded random variant of ``scenario``."""
+    from rip_opt.sim.audit import is_false_success, trace_clearance
     from rip_opt.sim.mission import run_mission
     from rip_opt.sweep.random_scenarios import random_scenario
     from rip_opt.world import load_scenario
@@ -51,6 +56,8 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
     grasps = [a for a in result.actions if a.kind == "grasp" and a.success]
     in_ellipse = [a.truth_in_3sigma for a in grasps if a.truth_in_3sigma is not None]
     counts = {c: sum(1 for r in result.replans if r.condition == c) for c in REPLAN_CONDITIONS}
+    clearance = trace_clearance(scenario, result)
+    status = str(getattr(result.status, "value", result.status))
     return Measured(values={"scenario": result.scenario, "success": bool(result.success),
                             "mission_status": str(getattr(result.status, "value", result.status)),
                             "reason": result.reason, "actions": len(result.actions),
@@ -62,7 +69,10 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "grasps_checked": len(in_ellipse),
                             "min_clearance": float(result.min_clearance_overall),
                             "path_length": float(result.path_length), "sim_time": float(result.sim_time),
-                            "filter_interventions": int(result.filter_interventions)},
+                            "filter_interventions": int(result.filter_interventions),
+                            "collision": bool(status == "collision" or clearance < 0.0),
+                            "false_success": bool(is_false_success(scenario, result)),
+                            "trace_clearance": float(clearance), "brakes": len(result.brakes)},
                     timings={"mission_s": float(result.wall_time)})
 
 
@@ -118,11 +128,26 @@ MISSION_COLUMNS = ("family", "n", "success rate", "actions", "replans", "(i) unc
                    "median path (m)", "median sim time (s)", "median wall (s)", "grasps in 3σ", "failures")
 
 
+def safety_line(rows: Sequence[Row]) -> tuple[str, bool]:
+    """Issue 14's figures: collisions, false successes, trials that raised, worst clearance from the trace."""
+    ran = ok_rows(rows)
+    collisions = sum(as_bool(r.get("collision", "False")) for r in ran)
+    false = sum(as_bool(r.get("false_success", "False")) for r in ran)
+    raised = len(rows) - len(ran)
+    worst = min((as_float(r["trace_clearance"]) for r in ran if r.get("trace_clearance", "") != ""),
+                default=math.nan)
+    ok = collisions == 0 and false == 0 and raised == 0
+    return (f"Over {len(rows)} missions: collisions {collisions} (target 0), false successes {false} (target 0), "
+            f"trials that raised {raised} (target 0), worst clearance recomputed from the traces {worst:.4f} m — "
+            f"{'met' if ok else 'NOT met'}."), ok
+
+
 def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
-    """The per-family table."""
+    """The per-family table and the safety line."""
+    line, ok = safety_line(rows)
     return StudyReport(("Means per mission unless marked median; clearance in m; 'grasps in 3σ' = fraction of "
                         "successful grasps whose true object lay in the belief's 3-σ ellipse.",
-                        markdown_table(list(MISSION_COLUMNS), mission_stats(rows))))
+                        markdown_table(list(MISSION_COLUMNS), mission_stats(rows)), line), targets_met=ok)
 
 
 STUDY = Study(

@@ -1,0 +1,97 @@
+"""Soundness of whole missions on users' own tasks (issue 11): ``rip-opt bench soundness``,
+benchmarks/bench_soundness.py.
+
+Each trial is a seeded random mission with a random task (:func:`rip_opt.sim.random_tasks
+.soundness_mission`: a random variant of a family's scenario, a second object in the one-object
+families — half the time lying in the region another object must enter — and a task drawn from
+sequencing, disjunction, ordering, ``G !grasp(o)`` and ``G !release(o, r)`` templates).  A run is a
+*false success* when it reports success but the independent lasso semantics reject its executed word
+(:func:`rip_opt.sim.audit.word_satisfies`, ``w · ∅^ω``) or its trace has negative clearance
+(:func:`rip_opt.sim.audit.trace_clearance`); *infeasible with reason* when it ends ``infeasible`` with
+the failed actions' typed causes; *unexpected* when it ends in any other failed status (timeout,
+aborted, collision, error, word_rejected).  Targets: 0 false successes.  Full: 40 seeds × 5 families
+= 200 missions; ``quick``: 2 seeds of front.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from rip_opt.sweep.report import as_bool, as_float, markdown_table
+from rip_opt.sweep.studies._base import Row, Study, StudyPlan, StudyReport, StudySettings, ok_rows, take, verdict
+from rip_opt.sweep.trial import Measured, TrialConfig
+
+UNEXPECTED = ("timeout", "aborted", "collision", "error", "word_rejected", "invalid_task", "invalid_scenario")
+
+
+def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """One random mission with a random task, judged by the independent checks (module docstring)."""
+    from rip_opt.sim.audit import trace_clearance, word_satisfies
+    from rip_opt.sim.mission import run_mission
+    from rip_opt.sim.random_tasks import soundness_mission
+
+    p = take(params, {"family", "overrides"}, "soundness")
+    mission = soundness_mission(str(p.get("family", "front")), seed)
+    scenario = mission.scenario
+    result = run_mission(scenario, seed=seed, **dict(p.get("overrides", {})))
+    accepted = word_satisfies(scenario.task, result.letters)
+    clearance = trace_clearance(scenario, result)
+    status = str(getattr(result.status, "value", result.status))
+    return Measured(values={
+        "task": scenario.task, "template": mission.template, "m2_in_region": mission.m2_in_region,
+        "success": bool(result.success), "mission_status": status, "reason": result.reason,
+        "word": " ".join(str(w) for w in result.word), "word_accepted": bool(accepted),
+        "false_success": bool(result.success and (not accepted or clearance < 0.0)),
+        "infeasible_with_reason": bool(status == "infeasible" and bool(result.reason)),
+        "unexpected": status in UNEXPECTED, "causes": ",".join(str(c) for c in result.causes),
+        "trace_clearance": float(clearance), "fix_actions": sum(1 for a in result.actions if a.fix)},
+        timings={"mission_s": float(result.wall_time)})
+
+
+FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint", "rearrangement")
+
+
+def plan(settings: StudySettings) -> StudyPlan:
+    """One config per family (quick: front only)."""
+    chosen = ("front",) if settings.quick else FAMILIES
+    configs = [TrialConfig.of("soundness", f"{f}/random-task", family=f) for f in chosen]
+    seeds = settings.seed_range(2, 40)
+    return StudyPlan.product(configs, seeds, f"{len(seeds)} seeds per family, each a random scenario variant with "
+                             "a random task (module docstring of rip_opt.sweep.studies.soundness).")
+
+
+def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
+    """Per family and in all: missions, successes, false successes, infeasible with reason, unexpected."""
+    ran = ok_rows(rows)
+    table: list[list[object]] = []
+    groups = [*dict.fromkeys(r["config_id"] for r in ran), "all"]
+    for cid in groups:
+        mine = ran if cid == "all" else [r for r in ran if r["config_id"] == cid]
+        if not mine:
+            continue
+        statuses = Counter(r["mission_status"] for r in mine if r["mission_status"] != "success")
+        table.append([cid, len(mine), sum(as_bool(r["success"]) for r in mine),
+                      sum(as_bool(r["false_success"]) for r in mine),
+                      sum(as_bool(r["infeasible_with_reason"]) for r in mine),
+                      sum(as_bool(r["unexpected"]) for r in mine),
+                      min(as_float(r["trace_clearance"]) for r in mine),
+                      ", ".join(f"{k}: {v}" for k, v in statuses.most_common())])
+    false = sum(as_bool(r["false_success"]) for r in ran)
+    raised = len(rows) - len(ran)
+    met = false == 0 and raised == 0
+    blocks = (markdown_table(["family", "missions", "successes", "false successes", "infeasible with reason",
+                              "unexpected failures", "worst trace clearance (m)", "failed statuses"], table),
+              f"False successes: {false} (target 0) {verdict(false == 0)}; trials that raised: {raised} "
+              f"{verdict(raised == 0)}.  The informative half of issue 11 (24 hard instances) is not part of "
+              "this study yet.")
+    return StudyReport(blocks, targets_met=met)
+
+
+STUDY = Study(
+    name="soundness", title="Sound execution on random tasks", kinds={"soundness": soundness_trial}, plan=plan,
+    report=report, packages=("numpy", "scipy", "casadi", "cvxpy", "clarabel", "shapely", "networkx"),
+)
+
+__all__ = ["STUDY"]

@@ -1,0 +1,71 @@
+"""Quick modes of the mission benchmarks (issues 11 and 14): the scripts run, and their headline figures
+agree with a recomputation from the CSV rows and, for soundness, with the lasso semantics of the test
+oracle applied to each row's word."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+from test_symbolic_oracle import holds
+
+from rip_opt.symbolic.parser import parse_ltl
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def _main(name: str):  # type: ignore[no-untyped-def]
+    sys.path.insert(0, str(BENCH))
+    try:
+        spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(BENCH))
+    return module.main
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _letters(word: str) -> list[frozenset[str]]:
+    """Parse the CSV's word (``{grasp(m1)} ∅ {release(m1, l1)}``) back into letters."""
+    letters: list[frozenset[str]] = []
+    rest = word.strip()
+    while rest:
+        if rest.startswith("∅"):
+            letters.append(frozenset())
+            rest = rest[1:].strip()
+            continue
+        end = rest.index("}")
+        letters.append(frozenset({rest[1:end]}))
+        rest = rest[end + 1:].strip()
+    return letters
+
+
+@pytest.mark.slow
+def test_bench_missions_quick(tmp_path: Path) -> None:
+    assert _main("bench_missions")(["--quick", "--out-dir", str(tmp_path)]) == 0
+    rows = [r for r in _rows(tmp_path / "sweep_missions_quick.csv") if r["status"] == "ok"]
+    assert rows
+    assert not any(r["collision"] == "True" for r in rows)
+    assert not any(r["false_success"] == "True" for r in rows)
+    assert all(float(r["trace_clearance"]) >= 0.0 for r in rows)
+    assert "collisions 0" in (tmp_path / "sweep_missions_quick.md").read_text(encoding="utf-8")
+
+
+@pytest.mark.slow
+def test_bench_soundness_quick(tmp_path: Path) -> None:
+    assert _main("bench_soundness")(["--quick", "--out-dir", str(tmp_path)]) == 0
+    rows = _rows(tmp_path / "sweep_soundness_quick.csv")
+    assert rows and all(r["status"] == "ok" for r in rows)
+    for r in rows:
+        if r["success"] == "True":
+            assert holds(parse_ltl(r["task"]), _letters(r["word"]), [frozenset()]), r
+        assert r["false_success"] == "False"
