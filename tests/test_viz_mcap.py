@@ -165,5 +165,9 @@ def test_log_messages_for_actions_replans_and_fixes(log: dict) -> None:
     assert starts == [f"start {a.atom}" + (" [Fix]" if a.fix else "") for a in result.actions]
     automaton = log["messages"]["/automaton"]
     assert "after start" in automaton[0][1]["message"]
-    assert len(automaton) == 1 + sum(1 for a in result.actions if not a.fix)
+    word = tuple(getattr(result, "word", ()) or ())
+    failed = sum(1 for a in result.actions if not a.success and not a.fix)
+    expected = 1 + (len(word) + failed if word else sum(1 for a in result.actions if not a.fix))
+    assert len(automaton) == expected
+    assert [t for t, _ in automaton] == sorted(t for t, _ in automaton)
     assert log["metadata"]["rip_opt.mission"]["scenario"] == "front"

@@ -288,7 +288,7 @@ _SCRIPT = r"""
   });
   const slider = document.getElementById("slider");
   slider.max = String(N - 1);
-  let frame = 0;
+  let frame = 0, lastShown = null;
   function show(i) {
     frame = Math.max(0, Math.min(N - 1, i | 0));
     const t = F.t[frame], x = F.x[frame], y = F.y[frame], psi = F.psi[frame];
@@ -334,6 +334,10 @@ _SCRIPT = r"""
       const past = it.t <= t + 1e-9; it.li.classList.toggle("past", past); if (past) last = it;
     }
     document.getElementById("lastevent").textContent = last ? last.li.textContent : "-";
+    if (last !== lastShown) {  // keep the newest past event in view in the list
+      lastShown = last;
+      list.scrollTop = last ? Math.max(0, last.li.offsetTop - list.offsetTop - list.clientHeight / 2) : 0;
+    }
     document.getElementById("clock").textContent = "t = " + t.toFixed(1) + " s";
     cursor.setAttribute("x1", tx(t)); cursor.setAttribute("x2", tx(t));
     slider.value = String(frame);

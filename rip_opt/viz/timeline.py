@@ -9,8 +9,9 @@ what the trace does not store itself:
 * **when each sensed obstacle appeared** — the first trace time at which a ray of that scan hits the
   obstacle's true geometry (the trace keeps only the final shape the robot built of it);
 * **the automaton state over time** — the task's :class:`~rip_opt.symbolic.SymbolicController`
-  replayed on the executed action log (``report_success`` / ``report_failure`` of each symbolic
-  action, Fix-mode actions skipped), giving the set of Büchi states after each action.
+  replayed on the executed word (``report_success`` for the symbolic actions, ``execute`` for the
+  Fix-mode steps, ``report_failure`` for the failed actions), giving the set of Büchi states after
+  each step; a result without an executed word replays its symbolic actions and skips Fix mode.
 """
 
 from __future__ import annotations
@@ -56,10 +57,10 @@ class SensedShape:
 
 @dataclass(frozen=True)
 class AutomatonStep:
-    """The automaton states (sorted) and the gripper from ``time`` on, after the action ``after``."""
+    """The automaton states (sorted labels) and the gripper from ``time`` on, after the step ``after``."""
 
     time: float
-    states: tuple[int, ...]
+    states: tuple[str, ...]
     holding: str | None
     after: str
 
@@ -180,29 +181,69 @@ def _sensed(scenario: Scenario, result: MissionResult, scans: tuple[Scan, ...]) 
                  for name, vertices in result.trace.sensed_obstacles)
 
 
+def _state_labels(states: object) -> tuple[str, ...]:
+    """Sorted labels of a set of automaton states (ints when explicit, structured when built lazily)."""
+    items = list(states)  # type: ignore[call-overload]
+    try:
+        items.sort()
+    except TypeError:
+        items.sort(key=str)
+    return tuple(str(q) for q in items)
+
+
+def _replay_steps(result: MissionResult) -> list[tuple[float, str, frozenset[str] | None, bool, bool]]:
+    """``(time, label, letter, fix, success)`` in execution order.
+
+    With an executed word in the result, its letters (Fix steps included) are the successful steps
+    and the failed symbolic actions are added at their end times; without one, the symbolic actions
+    of the action log are replayed and Fix-mode actions are skipped.
+    """
+    word = tuple(getattr(result, "word", ()) or ())
+    steps: list[tuple[float, str, frozenset[str] | None, bool, bool]] = []
+    if word:
+        for w in word:
+            letter = frozenset(w.letter)
+            label = ", ".join(sorted(letter)) or "∅"
+            steps.append((float(w.time), label + (" [Fix]" if w.fix else ""), letter, bool(w.fix), True))
+        steps += [(a.end_time, a.atom, None, False, False) for a in result.actions if not a.success and not a.fix]
+    else:
+        steps += [(a.end_time, a.atom, None, False, a.success) for a in result.actions if not a.fix]
+    steps.sort(key=lambda step: step[0])
+    return steps
+
+
 def _automaton(scenario: Scenario, result: MissionResult) -> tuple[AutomatonStep, ...]:
     from rip_opt.symbolic import Action, SymbolicController
+    from rip_opt.symbolic import controller as controller_module
 
     try:
         controller = SymbolicController(scenario.task, scenario.object_names, scenario.region_names)
     except RipOptError as exc:
         logger.info("no automaton replay: %s", exc)
         return ()
-    steps = [AutomatonStep(0.0, tuple(sorted(controller.states)), controller.holding, "start")]
-    for record in result.actions:
-        action = Action.from_atom(record.atom)
-        if record.fix or action is None:
-            continue
+    word_step = getattr(controller_module, "WordStep", None)
+    execute = getattr(controller, "execute", None)
+    steps = [AutomatonStep(0.0, _state_labels(controller.states), controller.holding, "start")]
+    for time, label, letter, fix, success in _replay_steps(result):
+        atom = next(iter(letter)) if letter else label
+        action = Action.from_atom(atom)
         try:
-            if record.success:
+            if fix or (letter is not None and action is None):
+                if execute is None or word_step is None:
+                    continue  # a controller without Fix-step tracking: the step cannot be replayed
+                held = action.obj if action is not None and action.kind == "grasp" else None
+                execute(word_step(letter, held))
+            elif action is None:
+                continue
+            elif success:
                 controller.report_success(action)
             else:
                 controller.report_failure(action)
         except RipOptError as exc:
-            logger.info("automaton replay stopped at %s: %s", record.atom, exc)
+            logger.info("automaton replay stopped at %s: %s", label, exc)
             break
-        steps.append(AutomatonStep(record.end_time, tuple(sorted(controller.states)), controller.holding,
-                                   record.atom))
+        steps.append(AutomatonStep(time, _state_labels(controller.states), controller.holding,
+                                   label if success else f"{label} (failed)"))
     return tuple(steps)
 
 
