@@ -154,22 +154,60 @@ def _useful_states(trans: list[list[BTransition]], accepting: list[bool]) -> lis
 def _merge_bisimilar(
     trans: list[list[BTransition]], accepting: list[bool]
 ) -> tuple[list[list[BTransition]], list[bool], bool]:
-    """Quotient by the coarsest partition respecting acceptance and transitions (state 0 stays 0)."""
+    """Quotient by the coarsest partition respecting acceptance and transitions (state 0 stays 0).
+
+    The signature of a state is its set of transitions with targets replaced by their blocks (and
+    dominated ones dropped); blocks are split until every member of a block has the same
+    signature.  After the first round only the predecessors of states that changed block are
+    re-examined (the others' signatures cannot have changed).
+    """
     n = len(trans)
     block = [1 if accepting[s] else 0 for s in range(n)]
-    n_blocks = len(set(block))
-    while True:
-        signatures: dict[tuple[bool, frozenset[BTransition]], int] = {}
-        new_block = []
-        for s in range(n):
-            mapped = [(p, ng, block[q]) for p, ng, q in trans[s]]
-            if len({t[2] for t in mapped}) < len(mapped):  # two targets fell into one block
-                mapped = _prune_same_target(mapped)
-            new_block.append(signatures.setdefault((accepting[s], frozenset(mapped)), len(signatures)))
-        stable = len(signatures) == n_blocks
-        block, n_blocks = new_block, len(signatures)
-        if stable:
-            break
+    members: dict[int, list[int]] = {}
+    for s in range(n):
+        members.setdefault(block[s], []).append(s)
+    pred: list[list[int]] = [[] for _ in range(n)]
+    for s, ts in enumerate(trans):
+        for _, _, q in ts:
+            pred[q].append(s)
+    # a transition (p, n, block) is packed into one int (p | n << k | block << 2k) to keep the
+    # signatures cheap to build and compare
+    shift = max((max(p, ng).bit_length() for ts in trans for p, ng, _ in ts), default=0)
+    signature: list[frozenset[int]] = [frozenset()] * n
+    dirty = set(range(n))
+    next_id = 2
+    while dirty:
+        for s in dirty:
+            row = trans[s]
+            targets = {block[q] for _, _, q in row}
+            if len(targets) == len(row):
+                signature[s] = frozenset(p | ng << shift | block[q] << 2 * shift for p, ng, q in row)
+                continue
+            # two targets fell into one block: keep the weakest cubes into each block
+            by_block: dict[int, set[MaskCube]] = {}
+            for p, ng, q in row:
+                by_block.setdefault(block[q], set()).add((p, ng))
+            codes = []
+            for b, cubes in by_block.items():
+                weakest = cubes if len(cubes) == 1 else minimal_mask_cubes(cubes)
+                codes.extend(p | ng << shift | b << 2 * shift for p, ng in weakest)
+            signature[s] = frozenset(codes)
+        moved: list[int] = []
+        for b in sorted({block[s] for s in dirty}):
+            groups: dict[frozenset[int], list[int]] = {}
+            for s in members[b]:
+                groups.setdefault(signature[s], []).append(s)
+            if len(groups) == 1:
+                continue
+            parts = sorted(groups.values(), key=lambda part: (-len(part), part[0]))
+            members[b] = parts[0]
+            for part in parts[1:]:
+                members[next_id] = part
+                for s in part:
+                    block[s] = next_id
+                moved.extend(part)
+                next_id += 1
+        dirty = {r for s in moved for r in pred[s]}
     # renumber blocks with the initial state's block first, in BFS order of representatives
     representative: dict[int, int] = {}
     for s in range(n):
