@@ -187,7 +187,7 @@ def _merge_bisimilar(
             by_block: dict[int, set[MaskCube]] = {}
             for p, ng, q in row:
                 by_block.setdefault(block[q], set()).add((p, ng))
-            codes = []
+            codes: list[int] = []
             for b, cubes in by_block.items():
                 weakest = cubes if len(cubes) == 1 else minimal_mask_cubes(cubes)
                 codes.extend(p | ng << shift | b << 2 * shift for p, ng in weakest)
