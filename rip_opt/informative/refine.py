@@ -284,6 +284,41 @@ def refine(
     and ``belief`` must be those the tree planned with (the belief's mean is the plan's offline mean);
     ``cache`` keeps built IPOPT solvers across calls.  The returned plan's ``source`` is ``"refined"``
     or ``"tree"`` and its ``refinement_info`` holds a :class:`RefinementRecord`.
+
+    Parameters
+    ----------
+    plan : InformativePlan
+        The tree's plan (a successful one is refined; any other is returned as it is).
+    workspace : Workspace
+        The map the tree planned in.
+    camera : Camera
+        The camera model.
+    belief : Belief
+        The belief the tree planned from.
+    robot_radius : float
+        The disk the waypoints are planned for (m).
+    object_radii : mapping of str to float
+        Radius of each object.
+    sensed_obstacles : sequence of Obstacle
+        The sensed obstacles of the planning map.
+    objects_as_obstacles : bool
+        Whether the other objects are obstacles to the path.
+    params : RefineParams, optional
+        The NLP's parameters (defaults when omitted).
+    cache : InfoRefineSolverCache, optional
+        Built solvers, reused across calls of the same shape.
+
+    Returns
+    -------
+    InformativePlan
+        The refined plan, or ``plan`` itself with the reason in its refinement record.
+
+    Raises
+    ------
+    PlanningError
+        When the inputs do not match the plan (another belief, object or workspace).
+    ParameterError
+        For parameters of the wrong type.
     """
     t0 = time.perf_counter()
     if not isinstance(plan, InformativePlan):
