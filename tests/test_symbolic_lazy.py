@@ -145,8 +145,11 @@ def test_holding_an_object_whose_only_releases_are_forbidden_is_infeasible_with_
 
 def test_huge_tasks_give_a_task_error_not_a_recursion_error() -> None:
     objects = [f"m{i}" for i in range(1, 1501)]
-    with pytest.raises(TaskError, match="more than the 1000 supported"):
-        SymbolicController(pick_and_place(1500), objects, ["l1"] + [f"l{i}" for i in range(2, 1501)])
+    regions = [f"l{i}" for i in range(1, 1501)]
+    with pytest.raises((TaskError, LTLSyntaxError), match="more than"):  # the parser may refuse it first
+        SymbolicController(pick_and_place(1500), objects, regions)
+    with pytest.raises(TaskError, match="more than the 1000 supported"):  # under the parser's limit, over ours
+        SymbolicController(pick_and_place(200), objects[:200], regions[:200])
     with pytest.raises(TaskError, match="nests"):
         SymbolicController("!" * 300 + "F grasp(m1)", ["m1"], ["l1"])
     with pytest.raises((TaskError, LTLSyntaxError), match="nest"):
