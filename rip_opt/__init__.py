@@ -8,9 +8,17 @@ The public API (DESIGN.md §10) is re-exported here; heavy parts (CasADi, cvxpy)
 from __future__ import annotations
 
 import importlib
-from typing import Any
+import logging
+from importlib import metadata
+from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+try:
+    __version__: str = metadata.version("rip_opt")  # the one source of the version is pyproject.toml
+except metadata.PackageNotFoundError:  # pragma: no cover - running from a tree that was never installed
+    __version__ = "0+unknown"
+
+# A library never configures logging: without a handler of the application's, nothing is printed.
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 _EXPORTS: dict[str, str] = {
     # errors
@@ -24,6 +32,7 @@ _EXPORTS: dict[str, str] = {
     "TaskInfeasible": "rip_opt.errors",
     "PlanningError": "rip_opt.errors",
     "SolverFailure": "rip_opt.errors",
+    "OutputError": "rip_opt.errors",
     # world
     "Workspace": "rip_opt.world",
     "Region": "rip_opt.world",
@@ -60,6 +69,7 @@ _EXPORTS: dict[str, str] = {
     # sim
     "run_mission": "rip_opt.sim",
     "MissionResult": "rip_opt.sim",
+    "MissionStatus": "rip_opt.sim",
     "apply_overrides": "rip_opt.sim",
     # params
     "TreePlannerParams": "rip_opt.params.planner",
@@ -69,6 +79,68 @@ _EXPORTS: dict[str, str] = {
 }
 
 __all__ = sorted(_EXPORTS)
+
+if TYPE_CHECKING:  # the real types for type checkers and IDEs (``X as X`` re-exports); at run time the names
+    # load lazily through __getattr__ below
+    from rip_opt.belief import Belief as Belief
+    from rip_opt.belief import Camera as Camera
+    from rip_opt.belief import Measurement as Measurement
+    from rip_opt.belief import riccati_map as riccati_map
+    from rip_opt.errors import BeliefError as BeliefError
+    from rip_opt.errors import GeometryError as GeometryError
+    from rip_opt.errors import LTLSyntaxError as LTLSyntaxError
+    from rip_opt.errors import OutputError as OutputError
+    from rip_opt.errors import ParameterError as ParameterError
+    from rip_opt.errors import PlanningError as PlanningError
+    from rip_opt.errors import RipOptError as RipOptError
+    from rip_opt.errors import ScenarioError as ScenarioError
+    from rip_opt.errors import SolverFailure as SolverFailure
+    from rip_opt.errors import TaskError as TaskError
+    from rip_opt.errors import TaskInfeasible as TaskInfeasible
+    from rip_opt.informative import InformativePlan as InformativePlan
+    from rip_opt.informative import InformativeTreePlanner as InformativeTreePlanner
+    from rip_opt.informative import PlanStatus as PlanStatus
+    from rip_opt.informative import evaluate_path as evaluate_path
+    from rip_opt.informative import path_cost as path_cost
+    from rip_opt.informative.refine import (
+        refine as refine,
+    )
+    from rip_opt.params.controller import (
+        ControllerParams as ControllerParams,
+    )
+    from rip_opt.params.mission import (
+        MissionParams as MissionParams,
+    )
+    from rip_opt.params.planner import (
+        TreePlannerParams as TreePlannerParams,
+    )
+    from rip_opt.params.refine import (
+        RefineParams as RefineParams,
+    )
+    from rip_opt.reactive import (
+        ReactiveController as ReactiveController,
+    )
+    from rip_opt.sim import MissionResult as MissionResult
+    from rip_opt.sim import MissionStatus as MissionStatus
+    from rip_opt.sim import apply_overrides as apply_overrides
+    from rip_opt.sim import run_mission as run_mission
+    from rip_opt.symbolic import Action as Action
+    from rip_opt.symbolic import BuchiAutomaton as BuchiAutomaton
+    from rip_opt.symbolic import Guard as Guard
+    from rip_opt.symbolic import SymbolicController as SymbolicController
+    from rip_opt.symbolic import parse_ltl as parse_ltl
+    from rip_opt.symbolic import translate as translate
+    from rip_opt.world import CircleObstacle as CircleObstacle
+    from rip_opt.world import EllipseObstacle as EllipseObstacle
+    from rip_opt.world import FreeSpace as FreeSpace
+    from rip_opt.world import MovableObject as MovableObject
+    from rip_opt.world import PolygonObstacle as PolygonObstacle
+    from rip_opt.world import Region as Region
+    from rip_opt.world import RobotSpec as RobotSpec
+    from rip_opt.world import Scenario as Scenario
+    from rip_opt.world import Workspace as Workspace
+    from rip_opt.world import builtin_scenarios as builtin_scenarios
+    from rip_opt.world import load_scenario as load_scenario
 
 
 def __getattr__(name: str) -> Any:

@@ -2,7 +2,9 @@
 
 Every error the library raises on bad input or an impossible request is one of these, with a
 message that says what to change.  They all derive from :class:`RipOptError`; the ones about bad
-values also derive from :class:`ValueError` so generic callers can catch them the usual way.
+values also derive from :class:`ValueError` so generic callers can catch them the usual way.  The
+command line exits with code 2 for those (bad input) and 1 for the others (a task that cannot be done,
+a planner or solver that failed).
 """
 
 from __future__ import annotations
@@ -48,6 +50,10 @@ class TaskInfeasible(RipOptError):
 
 class PlanningError(RipOptError):
     """A planner was called with inputs it cannot work with (e.g. a start outside free space)."""
+
+
+class OutputError(RipOptError, ValueError):
+    """An output file cannot be written: its folder is missing, its format unknown, or writing failed."""
 
 
 class SolverFailure(RipOptError):

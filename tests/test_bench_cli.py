@@ -127,5 +127,5 @@ def test_missions_benchmark_script_quick(tmp_path: Path) -> None:
                                   ["bench", "ltl", "--quick", "--families", "front"],
                                   ["bench", "ltl", "--quick", "--jobs", "0"]])
 def test_bad_options_exit_with_our_message(tmp_path: Path, argv, capsys) -> None:
-    assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 1
+    assert main([*argv, "--out", str(tmp_path), "--no-progress"]) == 2  # bad input
     assert re.search(r"rip-opt: error: .+", capsys.readouterr().err)

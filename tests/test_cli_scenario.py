@@ -30,5 +30,5 @@ def test_show_writes_a_figure(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 
 
 def test_bad_scenario_is_a_clean_error(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["show", "no_such_scenario"]) == 1
+    assert main(["show", "no_such_scenario"]) == 2  # bad input
     assert "unknown scenario 'no_such_scenario'" in capsys.readouterr().err

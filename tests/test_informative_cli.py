@@ -20,7 +20,7 @@ def test_plan_command_prints_and_draws(tmp_path: Path, capsys) -> None:
 
 
 def test_plan_command_unknown_object_is_an_error(capsys) -> None:
-    assert main(["plan", "front", "--object", "zz"]) == 1
+    assert main(["plan", "front", "--object", "zz"]) == 2  # bad input
     assert "unknown object" in capsys.readouterr().err
 
 

@@ -36,5 +36,5 @@ def test_ltl_generic_formula_has_no_plan(capsys: pytest.CaptureFixture[str]) -> 
 def test_ltl_infeasible_and_bad_syntax(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["ltl", "F(grasp(m1) & grasp(m2))"]) == 1
     assert "several actions at once" in capsys.readouterr().out
-    assert main(["ltl", "F (a &"]) == 1
+    assert main(["ltl", "F (a &"]) == 2  # bad input
     assert "column 7" in capsys.readouterr().err

@@ -12,6 +12,9 @@ import argparse
 import sys
 from typing import Any
 
+from rip_opt.commands import EXIT_FAILED
+from rip_opt.commands._output import check_file, write_text
+
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
@@ -36,6 +39,8 @@ def run(args: argparse.Namespace) -> int:
     from rip_opt.symbolic.ast import atoms_of, uses_next
     from rip_opt.symbolic.controller import Action
 
+    if args.dot:
+        check_file(args.dot, what="--dot file")
     formula = parse_ltl(args.formula)
     automaton = translate(formula)
     out = sys.stdout
@@ -47,8 +52,7 @@ def run(args: argparse.Namespace) -> int:
     for source, target in sorted(automaton.graph.edges):
         out.write(f"  {source} -> {target}: {automaton.graph.edges[source, target]['guard']}\n")
     if args.dot:
-        with open(args.dot, "w", encoding="utf-8") as handle:
-            handle.write(automaton.to_dot())
+        write_text(args.dot, automaton.to_dot(), "--dot file")
         out.write(f"wrote {args.dot}\n")
     actions = [Action.from_atom(atom) for atom in sorted(atoms_of(formula))]
     if uses_next(formula) or not actions or any(a is None for a in actions):
@@ -62,10 +66,9 @@ def run(args: argparse.Namespace) -> int:
         controller = SymbolicController(args.formula, objects, regions)
     except TaskInfeasible as exc:
         out.write(f"task infeasible: {exc}\n")
-        return 1
+        return EXIT_FAILED
     except TaskError as exc:
-        out.write(f"not an admissible task: {exc}\n")
-        return 1
+        raise TaskError(f"not an admissible task: {exc}") from exc
     plan = controller.plan()
     out.write(f"objects: {', '.join(objects)}; regions: {', '.join(regions)}\n")
     if controller.pruned_edges:

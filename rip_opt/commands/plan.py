@@ -1,4 +1,8 @@
-"""``rip-opt plan SCENARIO --object NAME``: run the informative tree planner and draw its result."""
+"""``rip-opt plan SCENARIO --object NAME``: run the informative tree planner and draw its result.
+
+Exit code 0 when a plan reaching ``det Σ_i ≤ ε`` was found, 1 when not, 2 for bad input (an unknown
+object, a bad option or output path).
+"""
 
 from __future__ import annotations
 
@@ -6,6 +10,10 @@ import argparse
 import dataclasses
 import sys
 from typing import Any
+
+from rip_opt.commands import EXIT_FAILED, EXIT_OK
+from rip_opt.commands._output import check_file, figure_formats, writing
+from rip_opt.params import from_table
 
 
 def register(subparsers: Any) -> None:
@@ -27,6 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from rip_opt.viz.plan_plot import plot_plan
     from rip_opt.world import load_scenario
 
+    if args.output is not None:
+        check_file(args.output, figure_formats(), "figure")
     scenario = load_scenario(args.scenario)
     changes: dict[str, Any] = {}
     if args.seed is not None:
@@ -35,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         changes["max_iterations"] = args.iterations
     if args.time_budget is not None:
         changes["time_budget"] = args.time_budget
-    params = dataclasses.replace(scenario.planner, **changes)
+    params = from_table(type(scenario.planner), {**dataclasses.asdict(scenario.planner), **changes}, "planner")
     planner = InformativeTreePlanner.for_scenario(scenario, params)
     belief = Belief.from_objects(scenario.objects)
     plan = planner.plan(scenario.robot.start_pose, belief, belief.names[belief.index(args.object)],
@@ -50,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         f"{plan.expansions} expansions, stop: {plan.stop_reason}, seed {plan.seed}\n"
     )
     if args.output is not None:
-        fig = plot_plan(plan, scenario.workspace, args.output, title=f"{scenario.name}, object {plan.object_id}")
+        with writing(args.output, "figure"):
+            fig = plot_plan(plan, scenario.workspace, args.output, title=f"{scenario.name}, object {plan.object_id}")
         plt.close(fig)
         sys.stdout.write(f"wrote {args.output}\n")
-    return 0 if plan.succeeded else 3
+    return EXIT_OK if plan.succeeded else EXIT_FAILED

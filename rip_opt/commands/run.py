@@ -1,11 +1,19 @@
-"""``rip-opt run``: run a mission, print its summary, write the figure (and optionally a GIF)."""
+"""``rip-opt run``: run a mission, print its summary, write the figure (and optionally a GIF).
+
+The figure is ``OUT/<name>_seed<N>.png`` with ``<name>`` the scenario's name reduced to safe file-name
+characters (:func:`rip_opt.commands._output.safe_stem`), so nothing is written outside ``--out``.
+Exit code 0 when the mission succeeds, 1 when it fails, 2 for bad input (see :mod:`rip_opt.cli`).
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
+
+from rip_opt.commands import EXIT_FAILED, EXIT_OK
+from rip_opt.commands._output import check_file, inside, output_folder, safe_stem, writing
+from rip_opt.errors import ParameterError
 
 
 def register(subparsers: Any) -> None:
@@ -26,23 +34,33 @@ def run(args: argparse.Namespace) -> int:
     from rip_opt.viz.mission_plot import animate_mission, plot_mission
     from rip_opt.world import load_scenario
 
+    if args.seed < 0:
+        raise ParameterError(f"--seed must be a non-negative integer, got {args.seed}")
+    for extra, suffix in ((args.html, "html"), (args.mcap, "mcap")):
+        if extra:
+            check_file(extra, (suffix,), f"--{suffix} file")
     scenario = load_scenario(args.scenario)
+    out = output_folder(args.out)
+    stem = f"{safe_stem(scenario.name)}_seed{args.seed}"
+    figure = inside(out, f"{stem}.png")
     result = run_mission(scenario, seed=args.seed)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    figure = out / f"{scenario.name}_seed{args.seed}.png"
-    plt.close(plot_mission(scenario, result, figure))
+    with writing(figure, "figure"):
+        plt.close(plot_mission(scenario, result, figure))
     sys.stdout.write(result.summary() + f"\nwrote {figure}\n")
     if args.gif:
-        gif = animate_mission(scenario, result, out / f"{scenario.name}_seed{args.seed}.gif")
+        gif_path = inside(out, f"{stem}.gif")
+        with writing(gif_path, "animation"):
+            gif = animate_mission(scenario, result, gif_path)
         sys.stdout.write(f"wrote {gif}\n")
     if args.html or args.mcap:
         from rip_opt.viz import mission_html, mission_mcap
 
         if args.html:
-            mission_html(result, scenario, path=args.html)
+            with writing(args.html, "--html file"):
+                mission_html(result, scenario, path=args.html)
             sys.stdout.write(f"wrote {args.html}\n")
         if args.mcap:
-            mission_mcap(result, args.mcap, scenario)
+            with writing(args.mcap, "--mcap file"):
+                mission_mcap(result, args.mcap, scenario)
             sys.stdout.write(f"wrote {args.mcap}\n")
-    return 0 if result.success else 1
+    return EXIT_OK if result.success else EXIT_FAILED

@@ -6,13 +6,16 @@ import argparse
 import sys
 from typing import Any
 
+from rip_opt.commands._output import check_file, figure_formats, safe_stem, writing
+
 
 def register(subparsers: Any) -> None:
     listing = subparsers.add_parser("list", help="list the built-in scenarios")
     listing.set_defaults(func=run_list)
     show = subparsers.add_parser("show", help="draw a scenario (built-in name or TOML path)")
     show.add_argument("scenario", help="built-in scenario name or path to a .toml file")
-    show.add_argument("-o", "--output", default=None, help="PNG file to write (default: SCENARIO.png)")
+    show.add_argument("-o", "--output", default=None,
+                      help="figure to write: .png, .pdf, .svg, ... (default: SCENARIO.png)")
     show.set_defaults(func=run_show)
 
 
@@ -28,9 +31,13 @@ def run_show(args: argparse.Namespace) -> int:
     from rip_opt.viz.scenario_plot import plot_scenario
     from rip_opt.world import load_scenario
 
+    formats = figure_formats()
+    if args.output is not None:
+        check_file(args.output, formats, "figure")
     scenario = load_scenario(args.scenario)
-    output = args.output or f"{scenario.name}.png"
-    plot_scenario(scenario, output)
+    output = args.output or f"{safe_stem(scenario.name)}.png"
+    with writing(output, "figure"):
+        plot_scenario(scenario, output)
     sys.stdout.write(
         f"{scenario.name}: {len(scenario.objects)} object(s), {len(scenario.workspace.regions)} region(s), "
         f"{len(scenario.workspace.obstacles)} known and {len(scenario.unknown_obstacles)} unknown obstacle(s)\n"

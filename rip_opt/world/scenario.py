@@ -404,7 +404,7 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
         raise ScenarioError(
             f"robot.start: expected a list of 3 numbers [x, y, heading], got {_show(robot_table['start'])}")
     robot = RobotSpec(
-        start_pose=tuple(robot_table["start"]),  # type: ignore[arg-type]
+        start_pose=tuple(robot_table["start"]),
         radius=robot_table["radius"],
         v_max=robot_table["v_max"],
         omega_max=robot_table["omega_max"],
