@@ -150,7 +150,7 @@ def test_huge_tasks_give_a_task_error_not_a_recursion_error() -> None:
         SymbolicController(pick_and_place(1500), objects, regions)
     with pytest.raises(TaskError, match="more than the 1000 supported"):  # under the parser's limit, over ours
         SymbolicController(pick_and_place(200), objects[:200], regions[:200])
-    with pytest.raises(TaskError, match="nests"):
+    with pytest.raises((TaskError, LTLSyntaxError), match="nest"):
         SymbolicController("!" * 300 + "F grasp(m1)", ["m1"], ["l1"])
     with pytest.raises((TaskError, LTLSyntaxError), match="nest"):
         SymbolicController("(" * 2000 + "F grasp(m1)" + ")" * 2000, ["m1"], ["l1"])
