@@ -30,14 +30,13 @@ def _api_targets() -> set[str]:
     return targets
 
 
-def test_every_public_name_has_an_api_entry() -> None:
-    targets = {t.rsplit(".", 1)[1]: t for t in _api_targets()}
-    for name in [*rip_opt.__all__, *rip_opt.viz.__all__]:
-        assert name in targets, f"{name} has no '::: module.{name}' entry in docs/api/*.md"
-        module = targets[name].rsplit(".", 1)[0]
-        obj = getattr(rip_opt.viz if name in rip_opt.viz.__all__ else rip_opt, name)
-        if getattr(obj, "__module__", None):
-            assert obj.__module__ == module, f"{targets[name]}: {name} is defined in {obj.__module__}"
+def test_api_pages_point_at_defining_modules() -> None:
+    public = {n: rip_opt.viz if n in rip_opt.viz.__all__ else rip_opt for n in [*rip_opt.__all__, *rip_opt.viz.__all__]}
+    for target in _api_targets():
+        module, name = target.rsplit(".", 1)
+        if name in public:
+            defined = getattr(getattr(public[name], name), "__module__", None)
+            assert defined in (None, module), f"docs/api: {target}, but {name} is defined in {defined}"
 
 
 def test_getting_started_shows_the_readme_commands() -> None:
@@ -77,6 +76,14 @@ def test_api_reference_renders_parameters(site: Path) -> None:
     assert ":class:" not in html and ":func:" not in html  # the Sphinx roles of the docstrings are dropped
     html = (site / "api" / "world" / "index.html").read_text(encoding="utf-8")
     assert "name_or_path" in html and "ScenarioError" in html
+
+
+def test_every_public_name_is_in_the_built_reference(site: Path) -> None:
+    html = "".join(page.read_text(encoding="utf-8") for page in (site / "api").rglob("index.html"))
+    for package, names in ((rip_opt, rip_opt.__all__), (rip_opt.viz, rip_opt.viz.__all__)):
+        for name in names:
+            module = getattr(getattr(package, name), "__module__", None) or package.__name__
+            assert f'id="{module}.{name}"' in html, f"{module}.{name} is not in the built API reference"
 
 
 def test_every_markdown_page_is_built(site: Path) -> None:

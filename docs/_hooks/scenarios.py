@@ -3,8 +3,10 @@
 ``on_config`` lists every built-in scenario (``rip_opt.builtin_scenarios()``) under "Scenarios" in the
 navigation; ``on_files`` draws ``scenarios/<name>.png`` with :func:`rip_opt.viz.plot_scenario` and, for a
 scenario without a hand-written ``scenarios/<name>.md``, generates a page from the scenario's own
-description, so a new built-in scenario can never be left without a page; ``on_page_content`` drops
-the Sphinx roles of the docstrings from the rendered reference.
+description, so a new built-in scenario can never be left without a page.  Likewise a public name
+(``rip_opt.__all__``, ``rip_opt.viz.__all__``) that no ``docs/api/*.md`` page lists yet gets its entry on
+a generated page "More public names".  ``on_page_content`` drops the Sphinx roles of the docstrings
+from the rendered reference.
 """
 
 from __future__ import annotations
@@ -23,10 +25,37 @@ def _scenarios() -> list[str]:
     return list(rip_opt.builtin_scenarios())
 
 
+def _unlisted_names(docs_dir: str) -> list[str]:
+    """``module.name`` of the public names no API page lists with a ``::: module.name`` line."""
+    import glob
+
+    import rip_opt
+    import rip_opt.viz
+
+    listed = set()
+    for page in glob.glob(os.path.join(docs_dir, "api", "*.md")):
+        with open(page, encoding="utf-8") as handle:
+            listed |= {line[4:].strip().rsplit(".", 1)[-1] for line in handle if line.startswith("::: ")}
+    out = []
+    for package, names in ((rip_opt, rip_opt.__all__), (rip_opt.viz, rip_opt.viz.__all__)):
+        for name in names:
+            module = getattr(getattr(package, name), "__module__", None) or package.__name__
+            if name not in listed:
+                out.append(f"{module}.{name}")
+    return sorted(out)
+
+
+_MORE = "api/more.md"
+
+
 def on_config(config: Any) -> Any:
+    unlisted = _unlisted_names(config["docs_dir"])
+    config["extra"]["_rip_opt_unlisted"] = unlisted
     for item in config["nav"]:
         if isinstance(item, dict) and "Scenarios" in item:
             item["Scenarios"] = ["scenarios/index.md"] + [{name: f"scenarios/{name}.md"} for name in _scenarios()]
+        if isinstance(item, dict) and "API reference" in item and unlisted:
+            item["API reference"].append({"More public names": _MORE})
     return config
 
 
@@ -63,6 +92,11 @@ def on_files(files: Any, config: Any) -> Any:
         files.append(File.generated(config, f"scenarios/{name}.png", content=_figure(name)))
         if files.get_file_from_path(f"scenarios/{name}.md") is None:
             files.append(File.generated(config, f"scenarios/{name}.md", content=_generated_page(name)))
+    unlisted = config["extra"].get("_rip_opt_unlisted", [])
+    if unlisted:
+        body = "# More public names\n\nPublic names not yet placed on a topic page.\n\n"
+        body += "\n".join(f"::: {target}\n" for target in unlisted)
+        files.append(File.generated(config, _MORE, content=body))
     return files
 
 
