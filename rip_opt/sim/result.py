@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rip_opt.formulations.cbf_qp import FilterStatus
 from rip_opt.informative.plan import PlanStatus
 from rip_opt.sim.outcome import FailureKind
 
@@ -128,7 +129,7 @@ class BrakeEvent:
 
     time: float
     position: tuple[float, float]
-    filter_status: str
+    filter_status: FilterStatus
 
 
 @dataclass(frozen=True)

@@ -32,11 +32,11 @@ import numpy as np
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError, RipOptError, TaskInfeasible
+from rip_opt.formulations.cbf_qp import FilterStatus
 from rip_opt.formulations.info_refine import InfoRefineSolverCache
 from rip_opt.informative import InformativePlan, InformativeTreePlanner
 from rip_opt.informative.grasp import grasp_point
 from rip_opt.informative.plan import PlanStatus
-from rip_opt.informative.refine import refine
 from rip_opt.params.mission import MissionParams, check_step_bound
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.reactive import ReactiveController, integrate_unicycle
@@ -204,7 +204,7 @@ class MissionRunner:
             if step.braked:
                 self.filter_failures += 1
                 self.brakes.append(BrakeEvent(self.time, (float(self.pose[0]), float(self.pose[1])),
-                                              str(step.filter_status)))
+                                              FilterStatus(step.filter_status)))
             if step.arrived:
                 return Outcome.success()
             self._apply(float(step.command[0]), float(step.command[1]))
@@ -284,19 +284,19 @@ class MissionRunner:
         attempts = ((base, self._plan_radius), (relaxed, self._plan_radius), (relaxed, self.robot.radius))
         error = ""
         for params, radius in attempts:
+            planner = self._planner(obj, params, radius)
             try:
-                plan = self._planner(obj, params, radius).plan(self.pose, self.belief, obj, seed=seed)
+                plan = planner.plan(self.pose, self.belief, obj, seed=seed)
             except PlanningError as exc:
                 error = str(exc)
                 continue
-            objects_as_obstacles, planned_radius = params.objects_as_obstacles, radius
             break
         else:
             raise _PlannerCannotStart(f"the informative planner cannot start here: {error}")
         tree_cost, tree_time = plan.cost, plan.time
         refine_status, refine_time = "disabled", 0.0
         if plan.succeeded and self.scenario.refine.enabled and plan.waypoints.shape[0] > 2:
-            plan, refine_status, refine_time = self._refine(plan, objects_as_obstacles, planned_radius)
+            plan, refine_status, refine_time = self._refine(planner, plan)
         self.log.plans.append(PlanRecord(
             time=self.time, object=self.names[obj], status=PlanStatus(plan.status), source=plan.source,
             n_waypoints=int(plan.waypoints.shape[0]), tree_cost=float(tree_cost), final_cost=float(plan.cost),
@@ -305,23 +305,22 @@ class MissionRunner:
         self.recorder.planned_path(self.time, plan.waypoints)
         return plan
 
-    def _refine(self, plan: InformativePlan, objects_as_obstacles: bool,
-                radius: float) -> tuple[InformativePlan, str, float]:
+    def _refine(self, planner: InformativeTreePlanner, plan: InformativePlan) -> tuple[InformativePlan, str, float]:
+        """The planner's own refinement of its plan (its map, camera, radii and obstacle setting); the
+        status is IPOPT's, or the refinement's outcome when IPOPT did not run."""
         t0 = time.perf_counter()
         try:
             if self.refine_cache is None:
                 self.refine_cache = InfoRefineSolverCache()
-            refined = refine(plan, self.scenario.workspace, self._planning_camera(plan.object_index), self.belief,
-                             robot_radius=radius,
-                             object_radii={o.name: o.radius for o in self.scenario.objects},
-                             sensed_obstacles=self.memory.planning_obstacles(),
-                             objects_as_obstacles=objects_as_obstacles,
-                             params=self.scenario.refine, cache=self.refine_cache)
+            refined = planner.refine(plan, self.belief, params=self.scenario.refine, cache=self.refine_cache)
         except RipOptError as exc:
             self.notes.append(f"refinement failed ({exc}); the tree plan was used")
             return plan, "error", time.perf_counter() - t0
-        info = refined.refinement_info or {}
-        status = str(info.get("ipopt_status", info.get("status", refined.source)))
+        record = refined.refinement
+        if record is None:
+            status = refined.source
+        else:
+            status = record.ipopt_status.value if record.ipopt_status is not None else record.outcome.value
         return refined, status, time.perf_counter() - t0
 
     # ------------------------------------------------------------------ actions
