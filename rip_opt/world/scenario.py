@@ -15,7 +15,7 @@ quantity                                    limit
 file size                                   ``MAX_FILE_BYTES`` = 2,000,000 bytes, UTF-8 text
 every coordinate ``|x|``, ``|y|``           ``MAX_COORDINATE`` = 1,000 m
 workspace bounding box, each side           ``MAX_WORKSPACE_SIZE`` = 100 m
-any other number (radius, range, angle …)   ``|value| ≤ MAX_MAGNITUDE`` = 1e6
+any other number (radius, range, angle …)   ``MAX_MAGNITUDE`` = 1e6 in magnitude
 prior covariance eigenvalues                ``MIN_VARIANCE`` = 1e-12 m² … ``MAX_VARIANCE`` = 1e4 m²
 vertices of one polygon                     ``MAX_VERTICES`` = 1,000
 vertices of all polygons together           ``MAX_TOTAL_VERTICES`` = 5,000
@@ -654,7 +654,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     try:
         is_path = path.suffix == ".toml" or path.exists() or not _BUILTIN_NAME.fullmatch(text)
     except OSError:  # e.g. a name longer than the file system allows
-        is_path = True
+        is_path = path.suffix == ".toml" or not _BUILTIN_NAME.fullmatch(text)
     if is_path:
         return loads_scenario(_read_file(path), name=path.stem[:MAX_SCENARIO_NAME] or "scenario")
     resource = resources.files(SCENARIO_PACKAGE).joinpath(f"{text}.toml")
