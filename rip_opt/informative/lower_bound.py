@@ -11,15 +11,19 @@ sight, judged at the mean).  The Riccati map is the Kalman update of a linear mo
 in information form ``Ω(k+1) = Ω0 + Σ_j A_j(k) E_j E_jᵀ`` with ``Ω0 = Σ0⁻¹``, ``E_j`` the 2 columns of
 object ``j`` and ``A_j(k) = Σ_{m=0}^{k} v_j(w(m)) a_j(w(m))``, ``a_j(x) = 1/s_j(x)²``.
 
-**Reach.**  ``w(m)`` is the end of a path in ``F`` of length ``≤ m δ`` from ``x0``.  Let ``D ⊇ F`` be the
-closed workspace minus the (unbuffered) planning obstacles and ``g`` geodesic distance in ``D``
-(computed exactly on the visibility graph of ``x0`` and the vertices of ``D``; with more than
-``max_vertices`` vertices the obstacles are dropped from ``D`` and ``g`` is the Euclidean distance, a
-weaker but still valid choice).  A shortest path in ``D`` is a polyline through vertices of ``D``; its
-last node ``v`` sees ``w(m)`` within ``D``, so ``w(m) ∈ Vis(v) ∩ B(v, m δ − g(v))`` for some node ``v``
-(``Vis(v)``: the points of ``D`` whose segment to ``v`` crosses none of the obstacles that do not touch
-``v`` — a superset of what ``v`` sees).  ``w(m)`` also lies in the component ``F0`` of ``F`` that holds
-``x0``, and a reading of ``j`` needs ``w(m) ∈ S_j = F0 ∩ B(μ_j, range) ∖ shadows(μ_j)`` (the polygons of
+**Reach.**  ``w(m)`` is the end of a path in ``F`` of length ``≤ m δ`` from ``x0``.  Let ``D ⊇ F`` be
+the component of ``x0`` in the workspace eroded by ``r`` minus the planning obstacles dilated by
+polygons inscribed in their ``r``-neighbourhoods (so ``D``'s obstacles lie inside ``F``'s blocked set,
+whose disks are circumscribed), and ``g`` the geodesic distance in ``D`` (computed exactly on the
+visibility graph of ``x0`` and the vertices of ``D``; with more than ``max_vertices`` vertices the
+obstacles are dropped and ``g`` is the Euclidean distance, weaker but still valid).  A shortest path in
+``D`` is a polyline through vertices of ``D``; its last node ``v`` sees ``w(m)`` within ``D``, so
+``w(m) ∈ Vis(v) ∩ B(v, m δ − g(v))`` for some node ``v``.  ``Vis(v)`` is a superset of what ``v`` sees:
+the points whose segment to ``v`` crosses none of the obstacles that do not touch ``v`` (only those
+meeting the convex hull of ``v`` and the viewpoints can) and does not start into a convex obstacle
+``v`` lies on (the open cone of its interior directions at ``v``).  ``w(m)`` also lies in the component
+``F0`` of ``F`` that holds ``x0``, and a reading of ``j`` needs
+``w(m) ∈ S_j = F0 ∩ B(μ_j, range) ∖ shadows(μ_j)`` (the polygons of
 :mod:`rip_opt.informative.visibility` lie inside the true shadows, so ``S_j`` contains every viewpoint).
 Hence
 
@@ -136,6 +140,46 @@ def _vertices(geometry: BaseGeometry) -> list[np.ndarray]:
     return out
 
 
+def _own_wedge(polygon: BaseGeometry, vertex: np.ndarray, reach: float) -> Polygon | None:
+    """The points hidden from ``vertex`` by the convex ``polygon`` on whose boundary it lies: the open cone of
+    the polygon's interior directions at ``vertex`` (between the two edges at a vertex, the open half-plane
+    at a point inside an edge) — a segment from ``vertex`` into it enters the interior at once — as a fan
+    ``reach`` deep whose points all lie in the cone.  ``None`` when the polygon is not convex or ``vertex``
+    is not on its boundary (then nothing is removed, which only weakens the bound)."""
+    if not isinstance(polygon, Polygon) or polygon.interiors or polygon.is_empty:
+        return None
+    if polygon.convex_hull.area > polygon.area * (1 + 1e-9):
+        return None
+    ring = np.asarray(polygon.exterior.coords)[:-1]
+    gap = np.hypot(*(ring - vertex).T)
+    k = int(np.argmin(gap))
+    if gap[k] <= 1e-9:
+        apex = ring[k]
+        d1, d2 = ring[k - 1] - apex, ring[(k + 1) % ring.shape[0]] - apex
+    else:
+        a, b = ring, np.roll(ring, -1, axis=0)
+        ab = b - a
+        t = np.clip(np.einsum("ij,ij->i", vertex - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1)
+        dist = np.hypot(*(a + t[:, None] * ab - vertex).T)
+        e = int(np.argmin(dist))
+        if dist[e] > 1e-9:
+            return None
+        apex = np.asarray(vertex, dtype=float)
+        d1, d2 = a[e] - apex, b[e] - apex
+    inside = np.asarray(polygon.centroid.coords[0]) - apex
+    a1, a2, ac = (math.atan2(d[1], d[0]) for d in (d1, d2, inside))
+    span = (a2 - a1) % (2 * math.pi)
+    if (ac - a1) % (2 * math.pi) > span:  # the interior lies on the other side: go round the other way
+        a1, span = a2, 2 * math.pi - span
+    if span <= 1e-12 or span > math.pi + 1e-9:
+        return None
+    span = min(span, math.pi)
+    angles = a1 + span * np.linspace(0.0, 1.0, 17)
+    r = reach / math.cos(span / 32)
+    fan = np.vstack([apex[None, :], apex + r * np.column_stack([np.cos(angles), np.sin(angles)])])
+    return Polygon(fan)
+
+
 def _marginal_dets(omega0: np.ndarray, info: np.ndarray, target: int) -> np.ndarray:
     """``det [(Ω0 + diag(info ⊗ I₂))⁻¹]_ii`` for every row of ``info`` ``(K, N)``."""
     n = omega0.shape[0] // 2
@@ -174,8 +218,6 @@ class BoundModel:
         region = world.tree_space.region
         self.free0 = _component(region, self.start)
         obstacles = [g for g in world.obstacle_geometries if not g.is_empty]
-        (x0, y0, x1, y1) = boundary.bounds
-        reach = 2.0 * math.hypot(x1 - x0, y1 - y0) + camera.sensing_range
         # viewpoint sets S_j
         # with a block-diagonal belief Σ_i depends on the target's readings alone: the others are skipped
         # (their information cannot enter L_k); with a joint one every object counts
@@ -197,35 +239,50 @@ class BoundModel:
             self.viewpoints.append(s_j)
         self.best_distance = np.array([float(shapely.distance(Point(*self.means[j]), s)) if not s.is_empty
                                        else math.inf for j, s in enumerate(self.viewpoints)])
-        # geodesic nodes: the start, then the vertices of D (boundary and obstacles)
-        verts = _vertices(boundary) + [v for g in obstacles for v in _vertices(g)]
+        # the domain D ⊇ F of the geodesic distance: the boundary eroded by r and the planning obstacles dilated
+        # by polygons inscribed in their r-disks (so D's obstacles lie inside F's blocked set)
+        radius = world.tree_space.radius
+        inner = boundary.buffer(-radius) if radius > 0 else boundary
+        # (shrunk by a hair so that no path of F can even touch them)
+        grown = [g.buffer(radius * (1 - 1e-6), quad_segs=2) if radius > 0 else g for g in obstacles]
+        merged = shapely.union_all(grown) if grown else Polygon()
+        domain = _component(inner.difference(merged) if not merged.is_empty else inner, self.start)
+        blockers = [g for g in grown if not g.is_empty]
+        # geodesic nodes: the start, then the vertices of D
+        verts = _vertices(domain)
         nodes = np.vstack([self.start[None, :], *verts]) if verts else self.start[None, :]
-        self.geodesic = nodes.shape[0] - 1 <= max_vertices and bool(obstacles)
+        self.geodesic = nodes.shape[0] - 1 <= max_vertices and bool(blockers) and not domain.is_empty
         if not self.geodesic:
             nodes = self.start[None, :]
         self.nodes = nodes
-        self.node_dist = self._geodesic(boundary, obstacles) if self.geodesic else np.zeros(1)
-        # Vis(v) ∩ S_j for every node v of finite g
+        self.node_dist = self._geodesic(domain) if self.geodesic else np.zeros(1)
+        # Vis(v) ∩ S_j for every node v of finite g; only the occluders that meet the hull of v and S_j can
+        # block a segment from v to S_j
         self._sets: list[list[tuple[int, BaseGeometry, float, float]]] = []
-        touching = [[k for k, g in enumerate(obstacles) if g.distance(Point(*v)) <= 1e-9] for v in nodes]
-        shadows: list[BaseGeometry | None] = []
-        for k, v in enumerate(nodes):
-            if not math.isfinite(self.node_dist[k]) or not self.geodesic:
-                shadows.append(None)
-                continue
-            others = [g for m, g in enumerate(obstacles) if m not in touching[k]]
-            shadows.append(shadow_region(v, others, reach) if others else None)
+        touching = [[k for k, g in enumerate(blockers) if g.distance(Point(*v)) <= 1e-9 * (1 + radius)]
+                    for v in nodes] if self.geodesic else [[]]
+        shapely.prepare(blockers)
         for j in range(self.n_obj):
             sets = []
+            s_j = self.viewpoints[j]
             for k in range(nodes.shape[0]):
-                if not math.isfinite(self.node_dist[k]) or self.viewpoints[j].is_empty:
+                if not math.isfinite(self.node_dist[k]) or s_j.is_empty:
                     continue
-                s = self.viewpoints[j]
-                sh = shadows[k]
-                if sh is not None and not sh.is_empty:
-                    s = s.difference(sh)
+                v = nodes[k]
+                s = s_j
+                if self.geodesic:
+                    far = float(np.max(np.hypot(*(np.asarray(shapely.get_coordinates(s)) - v).T)))
+                    depth = far / math.cos(math.pi / 6) + 1.0
+                    hull = shapely.convex_hull(shapely.union(s, Point(*v)))
+                    near = np.flatnonzero(shapely.intersects(blockers, hull)).tolist() if blockers else []
+                    others = [blockers[m] for m in near if m not in touching[k]]
+                    parts = [shadow_region(v, others, depth)] if others else []
+                    parts += [w for m in touching[k] if (w := _own_wedge(blockers[m], v, depth)) is not None]
+                    parts = [q for q in parts if q is not None and not q.is_empty]
+                    if parts:
+                        s = s.difference(shapely.union_all(parts))
                 if not s.is_empty:
-                    far = float(np.max(np.hypot(*(np.asarray(shapely.get_coordinates(s)) - nodes[k]).T)))
+                    far = float(np.max(np.hypot(*(np.asarray(shapely.get_coordinates(s)) - v).T)))
                     sets.append((k, s, far, float(shapely.distance(Point(*self.means[j]), s))))
             self._sets.append(sets)
         # from this many moves on every set is within reach: the readings no longer change
@@ -233,11 +290,8 @@ class BoundModel:
         self.saturation_step = math.ceil(max(fars) / self.step) + 1 if fars else 1
         self.limit_distance = np.array([min((d for _, _, _, d in sets), default=math.inf) for sets in self._sets])
 
-    def _geodesic(self, boundary: BaseGeometry, obstacles: Sequence[BaseGeometry]) -> np.ndarray:
+    def _geodesic(self, domain: BaseGeometry) -> np.ndarray:
         """Shortest distances in ``D`` from the start to every node (visibility graph, Dijkstra)."""
-        domain = boundary
-        for g in obstacles:
-            domain = domain.difference(g)
         shapely.prepare(domain)
         n = self.nodes.shape[0]
         i, j = np.triu_indices(n, 1)
@@ -286,7 +340,10 @@ class BoundModel:
                 d[whole] = whole_distance
                 part = np.flatnonzero(~whole)
                 if part.size:
-                    disks = [_disk(self.nodes[k], float(r)) for r in radius[rows[part]]]
+                    # regular 64-gons of circumradius r / cos(π/64): they contain the disks of radius r
+                    grow = radius[rows[part]] / math.cos(math.pi / _DISK_SIDES)
+                    disks = shapely.buffer(shapely.points(np.broadcast_to(self.nodes[k], (part.size, 2))), grow,
+                                           quad_segs=_DISK_SIDES // 4)
                     cut = shapely.intersection(s, disks)
                     d[part] = np.where(shapely.is_empty(cut), math.inf, shapely.distance(mu, cut))
                 # both are lower bounds on the distance from μ_j to the exact set: keep the larger

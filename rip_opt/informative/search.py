@@ -312,7 +312,7 @@ class TreeSearch:
             return pool
         if self.joint or self.params.dominance_radius is not None or len(pool) * (len(pool) - n_front) > 64:
             ids = np.array(pool, dtype=np.int64)
-            return ids[~self._dominated(ids)].tolist()
+            return ids[~self._dominated(ids, n_front)].tolist()
         cost, det, depth = self._cost, self._det, self._depth
         capped = self.params.max_depth is not None
         keys = [(cost[n], det[n], depth[n] if capped else 0) for n in pool]
@@ -327,12 +327,13 @@ class TreeSearch:
                 kept.append(pool[b])
         return kept
 
-    def _dominated(self, ids: np.ndarray) -> np.ndarray:
+    def _dominated(self, ids: np.ndarray, n_front: int = 0) -> np.ndarray:
         """Which of ``ids`` (one cell) another node of ``ids`` dominates.
 
         ``a`` dominates ``b`` when ``J(a) ≤ J(b)``, ``Σ_i(a) ⪯ Σ_i(b)`` and (with a depth cap)
         ``depth(a) ≤ depth(b)``, the positions being at most ``params.dominance_radius`` apart (the
-        whole cell when None); ties keep the earlier node.  With a block-diagonal belief
+        whole cell when None); ties keep the earlier node.  The first ``n_front`` of ``ids`` are a Pareto
+        front: pairs of them are not compared again.  With a block-diagonal belief
         ``Σ_i = (Σ_i(0)⁻¹ + a I)⁻¹`` for a scalar information ``a`` (isotropic readings), so the
         Loewner order is the order of the determinants; with a joint belief every future ``Σ_i``
         depends on the whole joint covariance, so ``Σ(a) ⪯ Σ(b)`` is checked on all of it (the Riccati
@@ -356,13 +357,20 @@ class TreeSearch:
         order = np.arange(ids.size)
         dom = le & (~eq | (order[:, None] < order[None, :]))
         np.fill_diagonal(dom, False)
+        if n_front > 1:
+            dom[:n_front, :n_front] = False
         if self.joint and np.any(dom):
-            # the whole joint covariance in the Loewner order: Σ(b) − Σ(a) ⪰ 0
+            # the whole joint covariance in the Loewner order: Σ(b) − Σ(a) ⪰ 0; a negative diagonal entry of
+            # the difference already rules it out, the eigenvalues decide the rest
             a, b = np.nonzero(dom)
             cov = self.cov[ids]
-            diff = cov[b] - cov[a]
-            scale = np.maximum(np.abs(cov[b]).max(axis=(1, 2)), 1e-300)
-            ok = np.linalg.eigvalsh(0.5 * (diff + np.swapaxes(diff, 1, 2)))[:, 0] >= -1e-12 * scale
+            scale = 1e-12 * np.maximum(np.abs(cov).max(axis=(1, 2)), 1e-300)
+            diag = np.einsum("nii->ni", cov)
+            maybe = np.all(diag[b] - diag[a] >= -scale[b, None], axis=1)
+            ok = np.zeros(a.size, dtype=bool)
+            if np.any(maybe):
+                diff = cov[b[maybe]] - cov[a[maybe]]
+                ok[maybe] = np.linalg.eigvalsh(0.5 * (diff + np.swapaxes(diff, 1, 2)))[:, 0] >= -scale[b[maybe]]
             dom[a[~ok], b[~ok]] = False
         return np.any(dom, axis=0)
 
