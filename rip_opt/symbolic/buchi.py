@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable, Sequence
+from operator import itemgetter
 
 import networkx as nx
 
@@ -29,6 +30,7 @@ BTransition = tuple[int, int, int]
 """``(pos, neg, target)`` with cube masks over the atom list."""
 
 Letter = frozenset[str]
+_target = itemgetter(2)
 
 
 def _prune_same_target(ts: Iterable[BTransition]) -> list[BTransition]:
@@ -371,6 +373,9 @@ class BuchiAutomaton:
         factory = GuardFactory(atoms)
         edges: list[tuple[int, int, dict[str, Guard]]] = []
         for s, ts in enumerate(trans):
+            if len({q for _, _, q in ts}) == len(ts):  # one cube per target (the usual case)
+                edges.extend((s, q, {"guard": factory.cube_guard(pos, neg)}) for pos, neg, q in sorted(ts, key=_target))
+                continue
             cubes: dict[int, list[MaskCube]] = {}
             for pos, neg, q in ts:
                 cubes.setdefault(q, []).append((pos, neg))

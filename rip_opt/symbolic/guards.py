@@ -237,6 +237,7 @@ class GuardFactory:
         self._literals: dict[tuple[int, bool], Literal] = {}
         self._cubes: dict[MaskCube, Cube] = {}
         self._guards: dict[frozenset[MaskCube], Guard] = {}
+        self._single: dict[MaskCube, Guard] = {}
 
     def _literal(self, bit: int, positive: bool) -> Literal:
         key = (bit, positive)
@@ -260,6 +261,15 @@ class GuardFactory:
             cube = Cube(frozenset(literals))
             self._cubes[key] = cube
         return cube
+
+    def cube_guard(self, pos: int, neg: int) -> Guard:
+        """The guard of the single cube ``(pos, neg)`` (``false`` if it is inconsistent)."""
+        key = (pos, neg)
+        guard = self._single.get(key)
+        if guard is None:
+            guard = Guard.false() if pos & neg else Guard._of_minimal(frozenset({self.cube(pos, neg)}))
+            self._single[key] = guard
+        return guard
 
     def guard(self, cubes: Iterable[MaskCube]) -> Guard:
         """The simplified guard of the disjunction of ``cubes`` (same result as :func:`guard_from_masks`)."""

@@ -59,10 +59,11 @@ def translate(formula: str | Formula) -> BuchiAutomaton:
     vwaa = build_vwaa(nnf)
     tgba = build_tgba(vwaa)
     trans, accepting = smallest_buchi(tgba)
-    automaton = BuchiAutomaton.from_masks(trans, accepting, vwaa.atoms, format_formula(node))
+    text = format_formula(node)
+    automaton = BuchiAutomaton.from_masks(trans, accepting, vwaa.atoms, text)
     automaton.atoms = frozenset(atoms_of(node))
     logger.debug(
         "translated %s: VWAA %d states, TGBA %d states, Büchi %d states / %d edges",
-        format_formula(node), len(vwaa.states), tgba.n_states, automaton.n_states, automaton.n_edges,
+        text, len(vwaa.states), tgba.n_states, automaton.n_states, automaton.n_edges,
     )
     return automaton
