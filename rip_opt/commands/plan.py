@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from typing import Any
 
@@ -52,8 +53,13 @@ def run(args: argparse.Namespace) -> int:
                         return_tree=args.output is not None)
     first = "none" if plan.time_to_first is None else f"{plan.time_to_first:.3f} s"
     grasp = "none" if plan.grasp_point is None else f"({plan.grasp_point[0]:.3f}, {plan.grasp_point[1]:.3f})"
+    gap = plan.certified_gap
+    certified = (f"cost J = {plan.cost:.6g}, within {100 * (gap - 1):.2f} % of optimal (certified: lower bound "
+                 f"{plan.lower_bound:.6g}, at least {plan.min_horizon} moves)\n") if math.isfinite(gap) else (
+                 f"no certificate: {plan.bound_reason}\n" if plan.bound_reason else "")
     sys.stdout.write(
         f"{scenario.name}: plan for {plan.object_id}: {plan.status.value}\n"
+        f"  {certified}"
         f"  horizon F = {plan.horizon}, cost J = {plan.cost:.6g}, log-det cost = {plan.log_det_cost:.6g}\n"
         f"  det Σ_i at the end = {plan.final_det:.4e} (ε = {plan.epsilon:.1e}), grasp point {grasp}\n"
         f"  time {plan.time:.3f} s (first feasible {first}), {plan.iterations} iterations, {plan.nodes} nodes, "
