@@ -678,8 +678,9 @@ class CbfQpClarabel:
 class CbfQpFastPath:
     """The filter QP on DAQP in two phases, Clarabel as fallback (see the module docstring).
 
-    Only the ``k ≤ n_slots`` real barrier rows are passed to DAQP.  With no barrier the optimum is the
-    box projection ``u = clip(u_nom)``, ``s = 0`` (the objective is separable).  ``settings``
+    Only the ``k ≤ n_slots`` real barrier rows are passed to DAQP.  When the box projection
+    ``u = clip(u_nom)`` meets every barrier row it is the optimum with ``s = 0`` (the objective is
+    separable and no row binds) and DAQP is not called.  ``settings``
     overrides :data:`DAQP_SETTINGS`; ``clarabel_settings`` those of the fallback.
     """
 
@@ -762,9 +763,11 @@ class CbfQpFastPath:
               k: int) -> tuple[np.ndarray, float, FilterStatus, int, str]:
         """``(u, s, status, iterations, failure note)``; the note is ``""`` on success."""
         spec = self.spec
-        if k == 0:
-            u = np.array([min(max(float(u0[0]), -spec.v_max), spec.v_max),
-                          min(max(float(u0[1]), -spec.omega_max), spec.omega_max)])
+        # The box projection of u_nom is the optimum whenever it meets every barrier row (all row
+        # multipliers zero, s = 0): exact, and the common case of an idle filter.
+        u = np.array([min(max(float(u0[0]), -spec.v_max), spec.v_max),
+                      min(max(float(u0[1]), -spec.omega_max), spec.omega_max)])
+        if k == 0 or float((A @ u - b).min()) >= 0.0:
             return u, 0.0, FilterStatus.OPTIMAL, 0, ""
         bu2, bl2, sense2, bu3, bl3, sense3 = self._buffers_for(k)
         bl2[2:] = b
@@ -815,7 +818,8 @@ class CbfQpFastPath:
         for i in order:
             if len(chosen) == 3:
                 break
-            if np.linalg.matrix_rank(G[[*chosen, i]], tol=1e-10) == len(chosen) + 1:
+            trial = np.array([*chosen, int(i)], dtype=int)
+            if np.linalg.matrix_rank(G[trial], tol=1e-10) == len(chosen) + 1:
                 chosen.append(int(i))
         x = self._certify(G, bu, bl, f, np.array(chosen, dtype=int), lam[chosen] > 0.0)
         if x is not None:

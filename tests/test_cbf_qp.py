@@ -477,7 +477,7 @@ def test_fast_path_exception_in_both_solvers_brakes(monkeypatch):
 def test_solved_answer_out_of_bounds_is_rejected_and_falls_back(monkeypatch):
     """A solver that says "solved" with 10× v_max is not applied: the fast path asks Clarabel."""
     monkeypatch.setattr(cbf_qp.daqp, "solve", _lying_daqp([10 * SPEC.v_max, 0.0]))
-    args = ([0.7, 0.3], 0.0, [0.5], [[-1.0, 0.0]])
+    args = ([0.7, 0.3], 0.0, [0.1], [[-1.0, 0.0]])  # v <= alpha h = 0.2 binds: DAQP is asked
     result = CbfQpFastPath(SPEC).solve(*args)
     assert result.ok and result.solver == "CLARABEL-direct"
     assert "rejected" in result.reason and "input bounds" in result.reason
@@ -489,8 +489,8 @@ def test_solved_answer_out_of_bounds_is_rejected_and_falls_back(monkeypatch):
 def test_lying_solvers_brake_with_status_rejected(monkeypatch, command, what, caplog):
     """Both solvers claim success with a bad command: brake, status ``rejected``, reason recorded.
 
-    The instance: obstacle straight ahead at h = 0.1, so ``v ≤ α h = 0.2`` (0.9 breaks the barrier); a
-    full reverse turn is admissible but costs more than braking.
+    The instance: obstacle straight ahead at h = 0.1, so ``v ≤ α h = 0.2`` binds for ``v_nom = 0.3`` (0.9
+    breaks the barrier); a full reverse turn is admissible but costs more than braking.
     """
     import clarabel
 
@@ -498,7 +498,7 @@ def test_lying_solvers_brake_with_status_rejected(monkeypatch, command, what, ca
     monkeypatch.setattr(_LyingClarabel, "command", command)
     monkeypatch.setattr(clarabel, "DefaultSolver", _LyingClarabel)
     with caplog.at_level(logging.WARNING, logger=cbf_qp.__name__):
-        result = CbfQpFastPath(SPEC).solve([0.1, 0.0], 0.0, [0.1], [[-1.0, 0.0]])
+        result = CbfQpFastPath(SPEC).solve([0.3, 0.0], 0.0, [0.1], [[-1.0, 0.0]])
     assert result.status == cbf_qp.FilterStatus.REJECTED == "rejected"
     assert result.braked and not result.ok
     assert what in result.reason

@@ -54,9 +54,10 @@ def polygon_area(vertices: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def project_point(vertices: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Euclidean projection of ``q`` onto the convex polygon (``q`` itself if inside)."""
-    n = inward_normals(vertices)
+def project_point(vertices: np.ndarray, q: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
+    """Euclidean projection of ``q`` onto the convex polygon (``q`` itself if inside); ``normals``: the
+    polygon's :func:`inward_normals` when the caller already has them."""
+    n = inward_normals(vertices) if normals is None else normals
     if np.all(np.einsum("ij,ij->i", q - vertices, n) >= 0):
         return q.copy()
     a = vertices
@@ -69,9 +70,11 @@ def project_point(vertices: np.ndarray, q: np.ndarray) -> np.ndarray:
     return cand[k]
 
 
-def line_interval(vertices: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
-    """``[t−, t+]`` with ``origin + t·direction`` inside the convex polygon; requires origin inside."""
-    n = inward_normals(vertices)
+def line_interval(vertices: np.ndarray, origin: np.ndarray, direction: np.ndarray,
+                  normals: np.ndarray | None = None) -> tuple[float, float]:
+    """``[t−, t+]`` with ``origin + t·direction`` inside the convex polygon; requires origin inside.
+    ``normals``: the polygon's :func:`inward_normals` when the caller already has them."""
+    n = inward_normals(vertices) if normals is None else normals
     s = np.einsum("ij,ij->i", origin - vertices, n)  # >= 0 inside
     rate = n @ direction
     lo, hi = -np.inf, np.inf

@@ -10,15 +10,25 @@ clearance is positive.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from rip_opt.reactive.convex import clip_halfplane, line_interval, project_point
 
 
+@functools.cache
+def _unit_polygon(sides: int) -> np.ndarray:
+    """Vertices ``(cos θ_k, sin θ_k)``, ``θ_k = 2πk/sides`` (read-only, shared)."""
+    ang = 2.0 * np.pi * np.arange(sides) / sides
+    unit = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    unit.setflags(write=False)
+    return unit
+
+
 def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, sides: int) -> np.ndarray:
     """LF as CCW vertices ``(m, 2)``; empty ``(0, 2)`` when ``y`` touches an obstacle."""
-    ang = 2.0 * np.pi * np.arange(sides) / sides
-    cell = y + 0.5 * sensing_range * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    cell = y + 0.5 * sensing_range * _unit_polygon(int(sides))
     q = np.asarray(nearest, dtype=float).reshape(-1, 2)
     gap = y - q
     dist = np.linalg.norm(gap, axis=1)
@@ -33,13 +43,15 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     return cell
 
 
-def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """Projection of ``goal`` on ``LF ∩ {y + t·direction}`` (``direction`` a unit vector)."""
-    lo, hi = line_interval(lf, y, direction)
+def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarray, goal: np.ndarray,
+                             normals: np.ndarray | None = None) -> np.ndarray:
+    """Projection of ``goal`` on ``LF ∩ {y + t·direction}`` (``direction`` a unit vector); ``normals``:
+    LF's inward normals when the caller already has them."""
+    lo, hi = line_interval(lf, y, direction, normals)
     t = float(np.clip(direction @ (goal - y), lo, hi))
     return y + t * direction
 
 
-def project_on_lf(lf: np.ndarray, goal: np.ndarray) -> np.ndarray:
+def project_on_lf(lf: np.ndarray, goal: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
     """``Π_LF(goal)``."""
-    return project_point(lf, goal)
+    return project_point(lf, goal, normals)

@@ -5,9 +5,18 @@ Seeded random filter problems (:mod:`rip_opt.sweep.cbf_instances`; 1, 4 and 12 b
 
 - ``cvxpy-<SOLVER>``: ``CbfQpFilter(spec, solver).solve`` for every installed cvxpy solver that
   accepts the QP (Clarabel with the module's tight tolerances, the others with cvxpy's defaults);
-- ``fast-CLARABEL``: ``CbfQpFastPath.solve`` (Clarabel called directly, no cvxpy at solve time);
+- ``fast-DAQP``: ``CbfQpFastPath.solve``, the controller's filter (DAQP in two phases, input checks,
+  the command check, the result; Clarabel only as fallback);
+- ``daqp-raw``: one ``daqp.solve`` call on matrices built before the timing: the fast path's first
+  phase, the hard QP in ``u`` (what the fast path solves whenever the slack is zero);
+- ``quadprog-raw``: ``quadprog.solve_qp`` on the same prebuilt hard QP (skipped when quadprog is
+  not installed);
+- ``direct-CLARABEL``: ``CbfQpClarabel.solve`` (the QP in Clarabel's standard form, the fallback);
 - ``closed-form``: ``solve_single_barrier_closed_form`` on the one-barrier problems where no input
   bound binds (its statistics are over those problems only).
+
+A raw method whose problem has a positive slack (the hard QP infeasible or its multipliers above ρ)
+reports no time (its answer is not the filter's).
 
 One trial (kind ``cbf_qp``) = one problem (seed) × one method: ``repeats`` timed calls after a
 warm-up call on another problem (the first cvxpy solve canonicalises); its time is their median.
@@ -15,7 +24,7 @@ Per method and barrier count the report gives the success rate (status optimal o
 optimal_inaccurate), the median time, the shifted geometric mean of time (shift 1e-4 s, failures
 charged ``fail_time``) with its ratio to the best method of the same barrier count (qpbenchmark's
 summary), and the largest deviation ``max |u − u_clarabel|`` from the cvxpy-Clarabel input.
-Target: fast path median ≤ 0.25 ms per solve.
+Targets at 12 barriers: fast path median ≤ 15 µs and ≤ 2× the median of ``daqp-raw``.
 """
 
 from __future__ import annotations
@@ -47,9 +56,67 @@ from rip_opt.sweep.trial import Measured, TrialConfig
 SHIFT_S = 1e-4
 FAIL_TIME_S = 1.0
 REFERENCE_METHOD = "cvxpy-CLARABEL"
-FAST_METHOD = "fast-CLARABEL"
+FAST_METHOD = "fast-DAQP"
+DAQP_RAW_METHOD = "daqp-raw"
+QUADPROG_RAW_METHOD = "quadprog-raw"
+CLARABEL_METHOD = "direct-CLARABEL"
 CLOSED_METHOD = "closed-form"
-TARGET_FAST_MEDIAN_S = 0.25e-3
+TARGET_BARRIERS = 12
+TARGET_FAST_MEDIAN_S = 15e-6
+TARGET_RATIO_TO_RAW = 2.0
+
+
+def _raw_hard_qp(method: str, spec: Any, rows: Any) -> Callable[[], Any]:
+    """The hard QP in ``u`` (``min ½uᵀ(2W)u − (2W u_nom)ᵀu`` s.t. ``A u ≥ b``, box) for one raw solver call,
+    every matrix built here, before the timing; the call returns an object with ``u`` and ``ok``."""
+    n = rows.n_used
+    A = np.ascontiguousarray(rows.A[:n])
+    H = np.diag(2.0 * spec.weights)
+    f = -2.0 * spec.weights * rows.u_nom
+    if method == DAQP_RAW_METHOD:
+        import daqp
+
+        bu = np.concatenate([spec.input_bounds, np.full(n, 1e30)])
+        bl = np.concatenate([-spec.input_bounds, rows.b[:n]])
+        sense = np.zeros(n + 2, dtype=np.int32)
+
+        def daqp_call() -> Any:
+            x, _, flag, info = daqp.solve(H, f, A, bu, bl, sense, primal_tol=1e-12)
+            return _Raw(np.asarray(x), flag == 1 and -float(info["lam"][2:].sum()) <= spec.slack_penalty,
+                        int(info["iterations"]))
+
+        return daqp_call
+    import quadprog  # optional: the plan lists this method only when it imports
+
+    C = np.vstack([A, np.eye(2), -np.eye(2)]).T  # quadprog: min ½xᵀGx − aᵀx s.t. Cᵀx ≥ b
+    lower = np.concatenate([rows.b[:n], -spec.input_bounds, -spec.input_bounds])
+
+    def quadprog_call() -> Any:
+        try:
+            x, _, _, iterations, lagrangian, _ = quadprog.solve_qp(H, -f, C, lower, 0)
+        except ValueError:  # "constraints are inconsistent": the slack is positive
+            return _Raw(np.zeros(2), False, -1)
+        return _Raw(np.asarray(x), float(lagrangian[:n].sum()) <= spec.slack_penalty, int(iterations[0]))
+
+    return quadprog_call
+
+
+class _Raw:
+    """A raw solver's answer in the shape of a filter result (``u``, ``ok``, zero slack)."""
+
+    def __init__(self, u: np.ndarray, ok: bool, iterations: int) -> None:
+        self.u, self.ok, self.iterations = u, ok, iterations
+        self.slack, self.solver = 0.0, "raw"
+        self.status = "optimal" if ok else "positive_slack"
+
+
+def quadprog_installed() -> bool:
+    """Whether the optional ``quadprog`` package imports."""
+    try:
+        import quadprog  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def cbf_qp_trial(params: Mapping[str, Any], seed: int) -> Measured:
@@ -63,8 +130,14 @@ def cbf_qp_trial(params: Mapping[str, Any], seed: int) -> Measured:
     inst = cbf_instance(k, seed)
     warm = cbf_instance(k, seed + 1_000_003)
     solve: Callable[..., Any]
-    if method == FAST_METHOD:
+    if method in (DAQP_RAW_METHOD, QUADPROG_RAW_METHOD):
+        rows = cq.assemble_rows(spec, inst.u_nom, inst.psi, inst.h, inst.grad_h)
+        raw = _raw_hard_qp(method, spec, rows)
+        solve = lambda *a: raw()  # noqa: E731
+    elif method == FAST_METHOD:
         solve = cq.CbfQpFastPath(spec).solve
+    elif method == CLARABEL_METHOD:
+        solve = cq.CbfQpClarabel(spec).solve
     elif method == CLOSED_METHOD:
         if k != 1:
             raise SweepError("closed-form needs n_barriers = 1")
@@ -74,7 +147,8 @@ def cbf_qp_trial(params: Mapping[str, Any], seed: int) -> Measured:
         options: dict[str, Any] = {"output_flag": False} if name == "HIGHS" else {}
         solve = cq.CbfQpFilter(spec, solver=name, solver_options=options).solve
     else:
-        raise SweepError(f"unknown CBF-QP method {method!r}; use cvxpy-<SOLVER>, fast-CLARABEL or closed-form")
+        raise SweepError(f"unknown CBF-QP method {method!r}; use cvxpy-<SOLVER>, {FAST_METHOD}, {CLARABEL_METHOD}, "
+                         f"{DAQP_RAW_METHOD}, {QUADPROG_RAW_METHOD} or {CLOSED_METHOD}")
     solve(warm.u_nom, warm.psi, warm.h, warm.grad_h)  # canonicalisation / first call kept out of the timing
     result, med, fastest = median_time(lambda: solve(inst.u_nom, inst.psi, inst.h, inst.grad_h),
                                        int(p.get("repeats", 3)))
@@ -99,7 +173,10 @@ def plan(settings: StudySettings) -> StudyPlan:
     from rip_opt.sweep.cbf_instances import cbf_spec
 
     counts = settings.int_list("barriers", (1, 4, 12))
-    methods = [f"cvxpy-{name}" for name in qp_capable_solvers(cbf_spec(max(counts)))] + [FAST_METHOD]
+    methods = [f"cvxpy-{name}" for name in qp_capable_solvers(cbf_spec(max(counts)))]
+    methods += [FAST_METHOD, CLARABEL_METHOD, DAQP_RAW_METHOD]
+    if quadprog_installed():
+        methods.append(QUADPROG_RAW_METHOD)
     repeats = int(settings.option("repeats", 3 if settings.quick else 7))
     if repeats < 1:
         raise SweepError(f"--repeats must be >= 1, got {repeats}")
@@ -123,6 +200,8 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
     for r in ok:
         if r["method"] == CLOSED_METHOD and r["solve_status"] == "not_applicable":
             continue
+        if r["method"] in (DAQP_RAW_METHOD, QUADPROG_RAW_METHOD) and not as_bool(r["success"]):
+            continue  # positive slack: the raw hard QP is not the filter's problem
         key = f"{r['n_barriers']} barriers"
         groups.setdefault(key, {}).setdefault(r["method"], []).append(
             (as_bool(r["success"]), as_float(r["wall_solve_median_s"])))
@@ -139,20 +218,28 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
               "one-barrier problems where no input bound binds only.",
               markdown_table(["group", "method", "n", "success", "median (µs)", "sgm (µs)", "sgm ratio",
                               "max |u − u_clarabel|"], table)]
-    fast = median(as_float(r["wall_solve_median_s"]) for r in ok if r["method"] == FAST_METHOD)
-    ref_median = median(as_float(r["wall_solve_median_s"]) for r in ok if r["method"] == REFERENCE_METHOD)
+
+    def median_of(method: str, k: int | None = None) -> float:
+        return median(as_float(r["wall_solve_median_s"]) for r in ok if r["method"] == method
+                      and (k is None or int(r["n_barriers"]) == k) and as_bool(r["success"]))
+
+    fast, raw = median_of(FAST_METHOD, TARGET_BARRIERS), median_of(DAQP_RAW_METHOD, TARGET_BARRIERS)
+    ref_median = median_of(REFERENCE_METHOD)
     met = None
     if not math.isnan(fast):
-        met = fast <= TARGET_FAST_MEDIAN_S
-        blocks.append(f"Fast path median over all problems: {fast * 1e6:.1f} µs (target ≤ "
-                      f"{TARGET_FAST_MEDIAN_S * 1e6:.0f} µs: {verdict(met)}); cvxpy-Clarabel median "
-                      f"{ref_median * 1e6:.1f} µs, ratio {ref_median / fast:.1f}×.")
+        met = fast <= TARGET_FAST_MEDIAN_S and (math.isnan(raw) or fast <= TARGET_RATIO_TO_RAW * raw)
+        blocks.append(f"Fast path median at {TARGET_BARRIERS} barriers: {fast * 1e6:.1f} µs (target ≤ "
+                      f"{TARGET_FAST_MEDIAN_S * 1e6:.0f} µs), {fast / raw:.2f}× DAQP's raw call ({raw * 1e6:.1f} µs; "
+                      f"target ≤ {TARGET_RATIO_TO_RAW:g}×): {verdict(met)}; quadprog raw "
+                      f"{median_of(QUADPROG_RAW_METHOD, TARGET_BARRIERS) * 1e6:.1f} µs, direct Clarabel "
+                      f"{median_of(CLARABEL_METHOD, TARGET_BARRIERS) * 1e6:.1f} µs, cvxpy-Clarabel median "
+                      f"{ref_median * 1e6:.1f} µs over all problems.")
     return StudyReport(tuple(blocks), met)
 
 
 STUDY = Study(
     name="cbf-qp", title="CBF-QP safety filter solvers", kinds={"cbf_qp": cbf_qp_trial}, plan=plan, report=report,
-    packages=("numpy", "scipy", "casadi", "cvxpy", "clarabel", "osqp", "scs", "ecos", "proxsuite", "highspy"),
+    packages=("numpy", "scipy", "cvxpy", "clarabel", "daqp", "quadprog", "osqp", "scs", "ecos", "proxsuite", "highspy"),
     options=(StudyOption("barriers", str, "comma-separated barrier counts (default 1,4,12)"),
              StudyOption("repeats", int, "timed calls per problem and method (default 3 quick, 7 full)"),
              StudyOption("fail_time", float, "seconds charged to a failed solve in the shifted geometric mean")),
