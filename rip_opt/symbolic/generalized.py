@@ -185,6 +185,8 @@ def _remove_dead(
         seen.add(s)
         stack.extend(t[2] for t in trans[s] if t[2] not in seen)
     order = sorted(seen)
+    if len(order) == len(trans):  # nothing removed: the numbering stays
+        return trans, list(dict.fromkeys(initial))
     renumber = {old: new for new, old in enumerate(order)}
     new_trans = [[(p, n, renumber[to], a) for p, n, to, a in trans[old]] for old in order]
     new_initial = list(dict.fromkeys(renumber[s] for s in initial if s in renumber))
@@ -207,12 +209,11 @@ def _normalise_acceptance(trans: list[list[GTransition]], n_sets: int) -> list[l
                 covered[component[s]] = covered.get(component[s], 0) | acc
     out = []
     for s, ts in enumerate(trans):
-        row = []
-        for p, n, to, acc in ts:
-            if component[to] == component[s] and covered.get(component[s], 0) != full:
-                acc = 0
-            row.append((p, n, to, acc))
-        out.append(row)
+        c = component[s]
+        if covered.get(c, 0) == full:
+            out.append(ts)
+            continue
+        out.append([(p, n, to, 0) if component[to] == c else (p, n, to, acc) for p, n, to, acc in ts])
     return out
 
 
@@ -221,6 +222,8 @@ def _prune_same_target(ts: list[GTransition]) -> list[GTransition]:
 
     Transitions are grouped by target, so only transitions into the same state are compared.
     """
+    if len({t[2] for t in ts}) == len(ts):  # no two transitions share a target: nothing to drop
+        return list(ts)
     groups: dict[int, list[tuple[int, int, int]]] = {}
     for pos, neg, to, acc in ts:
         group = groups.get(to)
@@ -254,11 +257,14 @@ def _merge_equivalent(
     n = len(trans)
     block = [0] * n
     n_blocks = 1
+    # (p, n, block, acc) packed into one int per transition: cheap signatures
+    k = max((max(p, ng).bit_length() for ts in trans for p, ng, _, _ in ts), default=0)
+    a_bits = max((a.bit_length() for ts in trans for _, _, _, a in ts), default=0)
     while True:
-        signatures: dict[frozenset[tuple[int, int, int, int]], int] = {}
+        signatures: dict[frozenset[int], int] = {}
         new_block = [0] * n
         for s in range(n):
-            sig = frozenset((p, ng, block[to], a) for p, ng, to, a in trans[s])
+            sig = frozenset(a | (p | (ng | block[to] << k) << k) << a_bits for p, ng, to, a in trans[s])
             new_block[s] = signatures.setdefault(sig, len(signatures))
         stable = len(signatures) == n_blocks
         block, n_blocks = new_block, len(signatures)
