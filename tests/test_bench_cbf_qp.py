@@ -27,13 +27,15 @@ def test_quick_benchmark_writes_csv_and_markdown(tmp_path):
     with open(tmp_path / "sweep_cbf_qp_quick.csv", newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     assert all(row["status"] == "ok" for row in rows)
+    from rip_opt.sweep.studies import cbf_qp as study
+
     methods = {row["method"] for row in rows}
-    assert {"cvxpy-CLARABEL", "fast-CLARABEL", "closed-form"} <= methods
+    assert {study.REFERENCE_METHOD, study.FAST_METHOD, study.CLOSED_METHOD} <= methods
     assert {int(row["n_barriers"]) for row in rows} == {1, 4, 12}
     assert {row["method"] for row in rows if row["n_barriers"] != "1"}.isdisjoint({"closed-form"})
-    reference = {(r["n_barriers"], r["seed"]): r for r in rows if r["method"] == "cvxpy-CLARABEL"}
+    reference = {(r["n_barriers"], r["seed"]): r for r in rows if r["method"] == study.REFERENCE_METHOD}
     for row in rows:
-        if row["method"] in ("fast-CLARABEL", "closed-form") and row["success"] == "True":
+        if row["method"] in (study.FAST_METHOD, study.CLOSED_METHOD) and row["success"] == "True":
             # both solve the same QP as the cvxpy-Clarabel reference
             ref = reference[(row["n_barriers"], row["seed"])]
             assert abs(float(row["v"]) - float(ref["v"])) < 1e-6
@@ -42,7 +44,7 @@ def test_quick_benchmark_writes_csv_and_markdown(tmp_path):
             assert float(row["bound_violation"]) < 1e-6
         assert float(row["wall_solve_median_s"]) > 0
     markdown = (tmp_path / "sweep_cbf_qp_quick.md").read_text(encoding="utf-8")
-    for needle in ("cvxpy", "clarabel", "date", "machine", "fast-CLARABEL", "sgm ratio", "Fast path median"):
+    for needle in ("cvxpy", "clarabel", "date", "machine", study.FAST_METHOD, "sgm ratio", "Fast path median"):
         assert needle in markdown
 
 

@@ -24,10 +24,13 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 
 def _table(markdown: str, first_column: str) -> list[list[str]]:
-    lines = [line for line in markdown.splitlines() if line.startswith("|")]
+    """The rows of the markdown table whose header starts with ``first_column`` (up to its last row)."""
+    lines = markdown.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith(f"| {first_column} |"))
     out = []
     for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
         out.append([cell.strip() for cell in line.strip("|").split("|")])
     return out
 
@@ -58,8 +61,10 @@ def test_ltl_suite_rows_match_direct_translation_and_resume(tmp_path: Path, caps
 
 def test_cbf_qp_suite_reports_qpbenchmark_statistics(tmp_path: Path) -> None:
     rows, markdown = _bench(tmp_path, "cbf-qp")
+    from rip_opt.sweep.studies import cbf_qp as study
+
     methods = {r["method"] for r in rows}
-    assert {"cvxpy-CLARABEL", "fast-CLARABEL", "closed-form"} <= methods
+    assert {study.REFERENCE_METHOD, study.FAST_METHOD, study.CLOSED_METHOD} <= methods
     assert {"cvxpy-OSQP", "cvxpy-SCS"} <= methods  # installed in the venv
     table = _table(markdown, "group")
     by_group: dict[str, list[list[str]]] = {}
@@ -85,7 +90,7 @@ def test_cbf_qp_suite_reports_qpbenchmark_statistics(tmp_path: Path) -> None:
 def test_refine_and_planner_suites_write_one_row_per_trial(tmp_path: Path) -> None:
     rows, markdown = _bench(tmp_path, "refine")
     grid = [r for r in rows if r["config_id"].count("/") == 3]
-    assert len(rows) == (2 + 2 * 2) * 3  # (default at F10, F20 + tolerances × warm/cold) × seeds
+    assert len(rows) == (2 + 2 * 2 + 1) * 3  # (default at F10, F20 + tolerances × warm/cold + hard) × seeds
     assert len(grid) == 2 * 2 * 3 and {r["config_id"].split("/")[1] for r in grid} == {"mumps"}
     for line in _table(markdown, "horizon"):
         mine = [r for r in grid if r["config_id"] == f"{line[0]}/{line[1]}" and r["tree_status"] == "success"]

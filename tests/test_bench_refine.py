@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import statistics
 import subprocess
 import sys
@@ -20,6 +21,8 @@ def test_quick_refine_benchmark_writes_csv_and_markdown(tmp_path: Path) -> None:
     with open(tmp_path / "sweep_refine_quick.csv", newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     assert all(row["status"] == "ok" for row in rows)
+    hard = [row for row in rows if row["kind"] == "refine_hard"]
+    rows = [row for row in rows if row["kind"] == "refine"]
     groups = {row["config_id"].split("/", 1)[1] for row in rows}
     assert {"default", "first_start"} <= groups
     assert {row["config_id"].split("/")[0] for row in rows if row["config_id"].endswith("/default")} == {"F10", "F20"}
@@ -44,3 +47,12 @@ def test_quick_refine_benchmark_writes_csv_and_markdown(tmp_path: Path) -> None:
     ok = [r for r in default.values() if r["tree_status"] == "success"]
     pooled = statistics.median(1 - float(r["returned_cost"]) / float(r["tree_cost"]) for r in ok)
     assert f"All horizons: median reduction {100 * pooled:.1f} %" in text
+    # hard instances: the bound is below both costs, the gaps are the costs over the bound
+    assert len(hard) == 3
+    for row in hard:
+        bound, tree, returned = float(row["lower_bound"]), float(row["tree_cost"]), float(row["returned_cost"])
+        assert 0 < bound <= tree * (1 + 1e-9) and bound <= returned * (1 + 1e-6) and returned <= tree
+        assert math.isclose(float(row["refined_gap"]), returned / bound, rel_tol=1e-12)
+        assert math.isclose(float(row["tree_gap"]), tree / bound, rel_tol=1e-12)
+    worst = max(float(row["refined_gap"]) for row in hard)
+    assert f"worst {worst:.4f} (target ≤ 1.05" in text

@@ -209,3 +209,51 @@ def test_refine_is_exported_lazily_and_the_tree_planner_stays_light() -> None:
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
     with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
         _ = informative.nothing  # type: ignore[attr-defined]
+
+
+def test_the_record_carries_a_lower_bound_below_every_plan_it_compares() -> None:
+    """Analytic case (open field, object in range everywhere): the straight run at full step is optimal
+    among paths with moves <= step; the bound must not exceed its exact cost (Kalman filter), and the
+    gaps J / LB of the tree and of the refined path are >= 1 (up to IPOPT's constraint tolerance)."""
+    instance = open_field()
+    x0, mu = instance.start, instance.belief.mean[0]
+    step, horizon = 0.5, 22
+    xs = np.linspace(x0[0], mu[0] - 0.6, horizon + 1)
+    tree_path = np.column_stack([xs, np.full(horizon + 1, x0[1])])
+    epsilon = float(evaluate_path(tree_path, instance.belief, 0, instance.camera).dets[-1])
+    plan = plan_from_path(tree_path, instance, epsilon)
+    assert plan.lower_bound == 0.0  # a hand-made plan carries no bound: refine computes one for its step
+    out = run_refine(plan, instance, params=RefineParams(step_max=step, cell_margin=2.0))
+    record = RefinementRecord.of(out)
+    nearest = ROBOT_R * BUFFER_INFLATION + OBJ_R
+    dist = np.maximum(np.linalg.norm(mu - x0) - step * np.arange(horizon + 1), nearest)
+    analytic = mu + (x0 - mu) / np.linalg.norm(x0 - mu) * dist[:, None]
+    dets = kalman_dets(analytic, instance)
+    first = int(np.flatnonzero(dets[1:] <= epsilon)[0])
+    optimum = float(np.sum(dets[1:first + 2]))
+    assert 0 < record.lower_bound <= optimum * (1 + 1e-9) and record.bound_time > 0
+    # tight here (open room): the refined path reaches the bound up to IPOPT's step tolerance
+    assert record.certified_gap >= 1.0 - 1e-6 and record.tree_gap >= record.certified_gap
+    assert out.lower_bound == record.lower_bound and out.certified_gap == pytest.approx(record.certified_gap)
+
+
+def test_planner_bounds_are_reused_and_hold_for_refined_paths() -> None:
+    """The tree's bound (moves <= the tree's step) is reused when the refinement's step is not longer,
+    and is recomputed (never larger: more reach) for a longer step; every returned cost is above it."""
+    cache = InfoRefineSolverCache(max_entries=64)
+    for seed in range(6):
+        instance = random_instance(seed, horizon=6, n_obstacles=3)
+        planner = InformativeTreePlanner(instance.workspace, instance.camera,
+                                         TreePlannerParams(max_iterations=300, seed=seed),
+                                         robot_radius=instance.robot_radius, object_radii=instance.object_radii)
+        tree = planner.plan(instance.start, instance.belief, "m1")
+        if tree.status is not PlanStatus.SUCCESS:
+            continue
+        record = RefinementRecord.of(planner.refine(tree, instance.belief, cache=cache))
+        assert record.lower_bound == tree.lower_bound > 0 and record.bound_time == 0.0
+        # refined moves are <= step up to IPOPT's feasibility tolerance, hence the relative 1e-6
+        assert record.lower_bound <= record.returned_cost * (1 + 1e-6) and record.lower_bound <= tree.cost
+        longer = RefinementRecord.of(planner.refine(tree, instance.belief, cache=cache,
+                                                    params=RefineParams(step_max=1.5 * planner.params.step)))
+        assert 0 < longer.lower_bound <= tree.lower_bound
+        assert longer.lower_bound <= longer.returned_cost * (1 + 1e-6)

@@ -35,10 +35,12 @@
    (:func:`steps_lower_bound`) that no path can beat.
 
 Either way the returned plan carries a :class:`RefinementRecord` as ``plan.refinement``: both costs
-of both paths, the outcome (:class:`RefineOutcome`), IPOPT's status (:class:`IpoptStatus`),
-iterations and time (summed over every solve).  ``plan.refinement_info`` (a plain mapping) and
-:meth:`RefinementRecord.of` remain for old callers.  Solver failures never raise; bad inputs raise
-:class:`PlanningError` or :class:`ParameterError`.
+of both paths, the certified lower bound ``LB`` for paths with moves ``≤ step_max``
+(:mod:`rip_opt.informative.lower_bound`; the tree's own when its step covers ``step_max``) with the
+certified gaps ``J_tree / LB`` and ``J_returned / LB``, the outcome (:class:`RefineOutcome`),
+IPOPT's status (:class:`IpoptStatus`), iterations and time (summed over every solve).
+``plan.refinement_info`` (a plain mapping) and :meth:`RefinementRecord.of` remain for old callers.
+Solver failures never raise; bad inputs raise :class:`PlanningError` or :class:`ParameterError`.
 
 The planner that grew the tree holds the map, camera, radii and the objects-as-obstacles choice the
 refinement needs: ``planner.refine(plan, belief)`` (:func:`refine_with_planner`) passes them;
@@ -67,6 +69,7 @@ from rip_opt.formulations.info_refine import IpoptStatus
 from rip_opt.informative.cells import Cell, CellFailure, grow_cell
 from rip_opt.informative.evaluation import PathScore, evaluate_path, log_det_cost, path_is_free
 from rip_opt.informative.grasp import grasp_point
+from rip_opt.informative.lower_bound import BoundModel
 from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.informative.plan import InformativePlan, PlanStatus
 from rip_opt.informative.shortcut import shortcut_path
@@ -138,10 +141,30 @@ class RefinementRecord:
     reduction_solves: int = 0
     reduced_horizon: bool = False
     total_time: float = 0.0
+    lower_bound: float = math.nan
+    """Certified ``LB ≤ J`` of every feasible path whose moves are at most the refinement's step
+    (:mod:`rip_opt.informative.lower_bound`; ``nan`` when not known).  IPOPT meets the step bound up
+    to its feasibility tolerance, so a refined path at the bound can show a gap of ``1 − 1e-9``."""
+    bound_time: float = 0.0
 
     @property
     def accepted(self) -> bool:
         return self.outcome is RefineOutcome.ACCEPTED
+
+    @property
+    def returned_cost(self) -> float:
+        """``J`` of the plan refine returned: the candidate's when accepted, else the tree's."""
+        return self.candidate_cost if self.accepted else self.tree_cost
+
+    @property
+    def tree_gap(self) -> float:
+        """Certified gap of the tree plan, ``J_tree / LB`` (``nan`` without a bound)."""
+        return _gap(self.tree_cost, self.lower_bound)
+
+    @property
+    def certified_gap(self) -> float:
+        """Certified gap of the returned plan, ``J_returned / LB`` (≥ 1; ``nan`` without a bound)."""
+        return _gap(self.returned_cost, self.lower_bound)
 
     @property
     def ipopt_converged(self) -> bool:
@@ -345,7 +368,8 @@ def refine(
     radii = {str(k): float(v) for k, v in object_radii.items()}
 
     base = RefinementRecord(outcome=RefineOutcome.DISABLED, reason="", source="tree", tree_cost=plan.cost,
-                            tree_log_det_cost=plan.log_det_cost, tree_horizon=plan.horizon)
+                            tree_log_det_cost=plan.log_det_cost, tree_horizon=plan.horizon,
+                            lower_bound=plan.lower_bound if plan.lower_bound > 0 else math.nan)
 
     def keep(outcome: RefineOutcome, reason: str, **fields: object) -> InformativePlan:
         record = dataclasses.replace(base, outcome=outcome, reason=reason, total_time=time.perf_counter() - t0,
@@ -365,6 +389,9 @@ def refine(
     step_max = params.step_max if params.step_max is not None else float(np.max(moves))
     if not step_max > 0:
         return keep(RefineOutcome.NOT_APPLICABLE, "the tree path never moves; set refine.step_max to refine it")
+    bound_value, bound_time = _certified_bound(plan, world, workspace, camera, belief, target, step_max,
+                                               float(np.max(moves)))
+    base = dataclasses.replace(base, lower_bound=bound_value, bound_time=bound_time)
     mean = np.asarray(belief.mean[target], dtype=float)
     name = belief.names[target]
     x_min, y_min, x_max, y_max = workspace.bounds
@@ -411,6 +438,32 @@ def refine(
     logger.info("refinement accepted: %s", record.reason)
     assert best.candidate is not None and best.score is not None and best.grasp is not None
     return _refined_plan(plan, best.candidate, best.grasp, best.score, belief, target, record)
+
+
+def _certified_bound(plan: InformativePlan, world: PlanningWorld, workspace: Workspace, camera: Camera,
+                     belief: Belief, target: int, step_max: float, longest_move: float) -> tuple[float, float]:
+    """The lower bound valid for the refinement's paths (moves ``≤ step_max``) and the time it took.
+
+    The tree's bound holds for every path whose moves are at most the tree's longest input, which is at
+    least the tree path's longest move; so with ``step_max`` not above that move the tree's
+    ``plan.lower_bound`` is reused, else the bound is computed for ``step_max``
+    (:class:`rip_opt.informative.lower_bound.BoundModel`).  ``nan`` if it cannot be computed.
+    """
+    if plan.lower_bound > 0 and step_max <= longest_move:
+        return float(plan.lower_bound), 0.0
+    t0 = time.perf_counter()
+    try:
+        model = BoundModel(world, workspace.boundary_geometry, np.asarray(plan.waypoints[0]), belief, target, camera,
+                           step_max)
+        value = float(model.bound(plan.epsilon).value)
+    except PlanningError as exc:
+        logger.info("no lower bound for the refinement: %s", exc)
+        value = math.nan
+    return value, time.perf_counter() - t0
+
+
+def _gap(cost: float, bound: float) -> float:
+    return float(cost / bound) if math.isfinite(cost) and math.isfinite(bound) and bound > 0 else math.nan
 
 
 def refine_with_planner(
@@ -619,6 +672,7 @@ def _refined_plan(plan: InformativePlan, waypoints: np.ndarray, grasp: np.ndarra
         log_det_cost=float(log_det_cost(score.dets)),
         source="refined",
         refinement=record,
+        lower_bound=record.lower_bound if math.isfinite(record.lower_bound) else plan.lower_bound,
     )
 
 

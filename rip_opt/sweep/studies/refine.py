@@ -20,6 +20,11 @@ Config groups:
   could reach) with the share of returned plans at the bound.  Targets: median reduction ≥ 10 %,
   ``Σ log det`` lower on ≥ 90 % of instances, IPOPT ≤ 0.2 s median at horizon 20.
 - ``F<h>/first_start`` (``ablation``): the same with the second start off (``horizon_reduction = false``).
+- ``hard/default`` (kind ``refine_hard``): the default planner and refinement on the seeded hard
+  instances of :mod:`rip_opt.informative.hard_instances` (24; quick 3), with the certified lower
+  bound ``LB`` (:mod:`rip_opt.informative.lower_bound`): the report gives the certified gaps
+  ``J_tree / LB`` and ``J_refined / LB`` (median, worst; target ≤ 1.05 on every instance) and the
+  tree, refined and bound values side by side.
 - ``F<h>/<solver>/tol=<t>/<warm|cold>`` (``settings``; on by default): IPOPT linear solvers that load
   (MUMPS ships with CasADi), tolerances, warm vs cold start, reported as a solver table (success =
   IPOPT converged, shift 1e-2 s, failures charged 10 s).
@@ -56,6 +61,7 @@ FAIL_TIME_S = 10.0
 TARGET_REDUCTION = 0.10
 TARGET_LOG_DET_SHARE = 0.90
 TARGET_IPOPT_F20_S = 0.2
+TARGET_CERTIFIED_GAP = 1.05
 
 
 def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
@@ -94,6 +100,35 @@ def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "ipopt_iterations": int(record.ipopt_iterations)},
                     timings={"ipopt_s": float(record.ipopt_time), "refine_s": refine_time,
                              "tree_s": float(tree.time)})
+
+
+def hard_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """The default planner and refinement on the hard instance ``seed``; the certified gaps ``J / LB``."""
+    from rip_opt.informative.hard_instances import hard_instance
+    from rip_opt.informative.planner import InformativeTreePlanner
+    from rip_opt.params import from_table
+    from rip_opt.params.refine import RefineParams
+
+    p = take(params, {"refine"}, "refine_hard")
+    instance = hard_instance(seed)
+    planner = InformativeTreePlanner(instance.workspace, instance.camera, instance.params,
+                                     robot_radius=instance.robot_radius, object_radii=instance.object_radii)
+    tree = planner.plan(instance.start, instance.belief, instance.target, seed=seed)
+    start = time.perf_counter()
+    out = planner.refine(tree, instance.belief, params=from_table(RefineParams, dict(p.get("refine", {})), "refine"))
+    refine_time = time.perf_counter() - start
+    record = out.refinement
+    assert record is not None  # refine always records what it did
+    return Measured(values={"objects": instance.n_objects, "walls": instance.n_walls,
+                            "tree_status": tree.status.value, "tree_cost": float(tree.cost),
+                            "returned_cost": float(out.cost), "lower_bound": float(record.lower_bound),
+                            "tree_gap": float(record.tree_gap), "refined_gap": float(record.certified_gap),
+                            "tree_horizon": int(tree.horizon), "returned_horizon": int(out.horizon),
+                            "bound_horizon": -1 if tree.min_horizon is None else int(tree.min_horizon),
+                            "outcome": record.outcome.value,
+                            "ipopt_status": "" if record.ipopt_status is None else record.ipopt_status.value},
+                    timings={"tree_s": float(tree.time), "refine_s": refine_time, "bound_s": float(tree.bound_time),
+                             "ipopt_s": float(record.ipopt_time)})
 
 
 _PROBE = """
@@ -155,13 +190,15 @@ def plan(settings: StudySettings) -> StudyPlan:
                                                               "warm_start": warm}))
         missing = [s for s in tried if s not in solvers]
         note += f" Linear solvers that load: {solvers} (tried, not available: {missing})."
-    return StudyPlan.product(configs, seeds, note)
+    hard = StudyPlan.product([TrialConfig.of("refine_hard", "hard/default", refine={})], settings.seed_range(3, 24),
+                             "Hard instances: rip_opt.informative.hard_instances, one per seed, default planner.")
+    return StudyPlan.product(configs, seeds, note) + hard
 
 
 def summarise(rows: Sequence[Row], setting: str = "default") -> dict[int, dict[str, float]]:
     """Per nominal horizon, over the instances whose tree plan succeeded, the figures of ``F<h>/<setting>``."""
     out: dict[int, dict[str, float]] = {}
-    mine = [r for r in ok_rows(rows) if r["config_id"].split("/", 1)[1] == setting
+    mine = [r for r in ok_rows(rows) if r["kind"] == "refine" and r["config_id"].split("/", 1)[1] == setting
             and r["tree_status"] == "success"]
     for horizon in sorted({int(r["config_id"].split("/")[0][1:]) for r in mine}):
         pairs = [r for r in mine if r["config_id"] == f"F{horizon}/{setting}"]
@@ -201,8 +238,12 @@ def _default_blocks(rows: Sequence[Row]) -> tuple[list[str], bool | None]:
               f"{100 * s['bound_reduction_median']:.1f} %", f"{100 * s['at_bound']:.0f} %"]
              for h, s in summary.items()]
     f20 = summary.get(20, {}).get("ipopt_median", math.nan)
-    checks = [pooled["reduction_median"] >= TARGET_REDUCTION, pooled["log_det_lower"] >= TARGET_LOG_DET_SHARE,
-              f20 <= TARGET_IPOPT_F20_S]
+    checks = [pooled["reduction_median"] >= TARGET_REDUCTION, pooled["log_det_lower"] >= TARGET_LOG_DET_SHARE]
+    if 20 in summary:
+        checks.append(f20 <= TARGET_IPOPT_F20_S)
+        ipopt_line = f"IPOPT median at F = 20: {f20:.3f} s (target ≤ {TARGET_IPOPT_F20_S} s: {verdict(checks[2])}); "
+    else:
+        ipopt_line = "IPOPT at F = 20: not run; "
     blocks = [
         "Refine defaults. Reduction = 1 − J_returned / J_tree with J = Σ det Σ_i (paper's cost), median "
         "[quartiles], over the instances whose tree plan succeeded; Σ log det compared at the tree's horizon "
@@ -213,8 +254,7 @@ def _default_blocks(rows: Sequence[Row]) -> tuple[list[str], bool | None]:
         f"All horizons: median reduction {100 * pooled['reduction_median']:.1f} % (target ≥ "
         f"{100 * TARGET_REDUCTION:.0f} %: {verdict(checks[0])}); Σ log det lower on "
         f"{100 * pooled['log_det_lower']:.0f} % (target ≥ {100 * TARGET_LOG_DET_SHARE:.0f} %: {verdict(checks[1])}); "
-        f"IPOPT median at F = 20: {f20:.3f} s (target ≤ {TARGET_IPOPT_F20_S} s: {verdict(checks[2])}); "
-        f"refine/tree time ratio (medians) {pooled['refine_median'] / pooled['tree_median']:.2f}.",
+        f"{ipopt_line}refine/tree time ratio (medians) {pooled['refine_median'] / pooled['tree_median']:.2f}.",
     ]
     first = summarise(rows, "first_start")
     first_pooled = first.pop(0, None)
@@ -229,7 +269,8 @@ def _default_blocks(rows: Sequence[Row]) -> tuple[list[str], bool | None]:
 def _settings_blocks(rows: Sequence[Row]) -> list[str]:
     from rip_opt.formulations.info_refine import SUCCESS_STATUSES
 
-    grid = [r for r in ok_rows(rows) if r["tree_status"] == "success" and r["config_id"].count("/") == 3]
+    grid = [r for r in ok_rows(rows) if r["kind"] == "refine" and r["tree_status"] == "success"
+            and r["config_id"].count("/") == 3]
     if not grid:
         return []
     groups: dict[str, dict[str, list[tuple[bool, float]]]] = {}
@@ -251,15 +292,40 @@ def _settings_blocks(rows: Sequence[Row]) -> list[str]:
                             "sgm ratio", "accepted", "median reduction"], table)]
 
 
+def _hard_blocks(rows: Sequence[Row]) -> tuple[list[str], bool | None]:
+    hard = [r for r in ok_rows(rows) if r["kind"] == "refine_hard" and r["tree_status"] == "success"]
+    if not hard:
+        return [], None
+    tree_gap = np.array([as_float(r["tree_gap"]) for r in hard])
+    refined_gap = np.array([as_float(r["refined_gap"]) for r in hard])
+    met = bool(np.all(refined_gap <= TARGET_CERTIFIED_GAP))
+    table = [[r["seed"], r["objects"], r["walls"], f"{as_float(r['lower_bound']):.5g}",
+              f"{as_float(r['tree_cost']):.5g}", f"{as_float(r['returned_cost']):.5g}",
+              f"{as_float(r['tree_gap']):.4f}", f"{as_float(r['refined_gap']):.4f}", r["outcome"]] for r in hard]
+    return [
+        f"Certified gap J / LB on {len(hard)} hard instances (noisy camera, correlated priors, walls across the "
+        "line of sight; LB = rip_opt.informative.lower_bound for moves ≤ the refinement's step): tree median "
+        f"{np.median(tree_gap):.4f}, worst {np.max(tree_gap):.4f}; refined median {np.median(refined_gap):.4f}, "
+        f"worst {np.max(refined_gap):.4f} (target ≤ {TARGET_CERTIFIED_GAP} on every instance: {verdict(met)}); "
+        f"share of refined plans within 1 % of the bound {100 * np.mean(refined_gap <= 1.01):.0f} %; median bound "
+        f"time {median(as_float(r['wall_bound_s']) for r in hard):.3f} s, median refine time "
+        f"{median(as_float(r['wall_refine_s']) for r in hard):.3f} s.",
+        markdown_table(["seed", "objects", "walls", "LB", "J tree", "J refined", "tree J/LB", "refined J/LB",
+                        "outcome"], table),
+    ], met
+
+
 def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
-    """The defaults table with its targets, the ablation line, the IPOPT settings table."""
+    """The defaults table with its targets, the ablation line, the IPOPT settings table, the hard instances."""
     blocks, met = _default_blocks(rows)
-    return StudyReport(tuple(blocks + _settings_blocks(rows)), met)
+    hard_blocks, hard_met = _hard_blocks(rows)
+    checks = [m for m in (met, hard_met) if m is not None]
+    return StudyReport(tuple(blocks + _settings_blocks(rows) + hard_blocks), all(checks) if checks else None)
 
 
 STUDY = Study(
-    name="refine", title="Refinement of informative tree plans", kinds={"refine": refine_trial}, plan=plan,
-    report=report, packages=("numpy", "scipy", "shapely", "casadi"),
+    name="refine", title="Refinement of informative tree plans", plan=plan, report=report,
+    kinds={"refine": refine_trial, "refine_hard": hard_trial}, packages=("numpy", "scipy", "shapely", "casadi"),
     options=(StudyOption("horizons", str, "comma-separated nominal horizons (default 10,20,40; quick 10,20)"),
              StudyOption("tree_iterations", int, "tree planner iterations (default 2000, quick 300)"),
              StudyOption("ablation", bool, "also refine with the second start switched off (F<h>/first_start)"),
