@@ -261,9 +261,8 @@ def test_safe_stem_property(name: str) -> None:
 
 
 def test_run_writes_inside_out_whatever_the_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    # A task naming an unknown region makes the mission end at once (invalid task, exit 1) and still draw.
-    text = FRONT.replace('name = "front"', 'name = "../escaped_by_name"').replace("release(m1, l1)",
-                                                                                 "release(m1, l9)")
+    # A one-second time limit makes the mission end quickly (timeout, exit 1); it still draws its figure.
+    text = FRONT.replace('name = "front"', 'name = "../escaped_by_name"') + "\n[mission]\ntime_limit = 1.0\n"
     path = write(tmp_path, text, "evil.toml")
     out = tmp_path / "out" / "deeper"
     assert main(["run", str(path), "--out", str(out)]) == 1
@@ -318,6 +317,14 @@ def test_the_figure_of_the_largest_allowed_covariance_is_quick(tmp_path: Path) -
     t0 = time.perf_counter()
     assert main(["show", str(path), "-o", str(tmp_path / "big.png")]) == 0
     assert time.perf_counter() - t0 < 30.0 and (tmp_path / "big.png").stat().st_size > 0
+
+
+def test_run_with_a_task_the_scenario_cannot_take_is_bad_input(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, FRONT.replace("release(m1, l1)", "release(m1, l9)"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "l9" in one_line_error(capsys)
+    assert not list((tmp_path / "out").glob("*.png"))
 
 
 def test_numbers_in_messages_are_plain() -> None:

@@ -2,7 +2,8 @@
 
 The figure is ``OUT/<name>_seed<N>.png`` with ``<name>`` the scenario's name reduced to safe file-name
 characters (:func:`rip_opt.commands._output.safe_stem`), so nothing is written outside ``--out``.
-Exit code 0 when the mission succeeds, 1 when it fails, 2 for bad input (see :mod:`rip_opt.cli`).
+Exit code 0 when the mission succeeds, 1 when it fails, 2 for bad input, a task the scenario's names
+cannot satisfy included (see :mod:`rip_opt.cli`).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import argparse
 import sys
 from typing import Any
 
-from rip_opt.commands import EXIT_FAILED, EXIT_OK
+from rip_opt.commands import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from rip_opt.commands._output import check_file, inside, output_folder, safe_stem, writing
 from rip_opt.errors import ParameterError
 
@@ -30,12 +31,12 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
-    from rip_opt.sim import run_mission
+    from rip_opt.sim import MissionStatus, run_mission
     from rip_opt.viz.mission_plot import animate_mission, plot_mission
     from rip_opt.world import load_scenario
 
-    if args.seed < 0:
-        raise ParameterError(f"--seed must be a non-negative integer, got {args.seed}")
+    if not 0 <= args.seed < 2**63:
+        raise ParameterError(f"--seed must be an integer in [0, 2^63), got {args.seed}")
     for extra, suffix in ((args.html, "html"), (args.mcap, "mcap")):
         if extra:
             check_file(extra, (suffix,), f"--{suffix} file")
@@ -44,6 +45,9 @@ def run(args: argparse.Namespace) -> int:
     stem = f"{safe_stem(scenario.name)}_seed{args.seed}"
     figure = inside(out, f"{stem}.png")
     result = run_mission(scenario, seed=args.seed)
+    if result.status in (MissionStatus.INVALID_SCENARIO, MissionStatus.INVALID_TASK):
+        sys.stderr.write(f"rip-opt: error: {' '.join(result.reason.split())}\n")  # bad input: nothing to draw
+        return EXIT_BAD_INPUT
     with writing(figure, "figure"):
         plt.close(plot_mission(scenario, result, figure))
     sys.stdout.write(result.summary() + f"\nwrote {figure}\n")
