@@ -25,9 +25,12 @@ CONDITION = {"replan_occluded": "uncertainty", "replan_mean_shift": "mean_shift"
 
 @pytest.fixture(scope="module")
 def missions() -> dict[tuple[str, int], MissionResult]:
-    """Every scenario × seed run once for the module."""
-    names = (*SUCCESSFUL, "failure_small_range")
-    return {(name, seed): run_mission(name, seed=seed) for name in names for seed in SEEDS}
+    """Every scenario × seed run once for the module, on two worker processes (the machine's cores)."""
+    from joblib import Parallel, delayed
+
+    keys = [(name, seed) for name in (*SUCCESSFUL, "failure_small_range") for seed in SEEDS]
+    results = Parallel(n_jobs=2)(delayed(run_mission)(name, seed=seed) for name, seed in keys)
+    return dict(zip(keys, results, strict=True))
 
 
 def trace_clearance(name: str, result: MissionResult) -> float:

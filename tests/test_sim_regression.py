@@ -6,6 +6,11 @@ recorder, action log, waypoint following, Fix mode), with the planner's and refi
 limits lifted (``overrides`` in the file) so every budget is an iteration count and a seed fixes the
 run on any machine.  A change meant to move these results (another part's planner or controller
 change) regenerates the file with a note in the commit; a pure refactor must leave it as it is.
+
+Regenerated once: the planner's branch and bound, budget escalation and the filter's answer checks
+(other parts, intended changes) moved the first recording; the file now holds the logs of the runner
+as it stood *before* the split (commit 94ef0fe's ``rip_opt/sim``) run on the rest of the code at
+commit 824efa9, and the split runner reproduces all 14 runs on that same code.
 """
 
 from __future__ import annotations
