@@ -72,8 +72,9 @@ def test_answer_that_breaks_a_barrier_or_claims_a_huge_slack_is_refused():
 
 
 def test_lying_solvers_never_drive_the_robot_out_of_the_workspace(monkeypatch):
-    """Both solvers of the default filter claim success with 10 v_max at every call: the robot brakes
-    at every step and stays where it was (inside the workspace) instead of leaving it."""
+    """Both solvers of the default filter claim success with 10 v_max at every call: the robot, driven at
+    the wall close enough for the barrier to bind (so the solvers are asked), brakes at every step and
+    stays where it was (inside the workspace) instead of leaving it."""
 
     def lying_daqp(H, f, A, bupper, blower, sense, **settings):
         x = np.zeros(H.shape[0])
@@ -99,12 +100,12 @@ def test_lying_solvers_never_drive_the_robot_out_of_the_workspace(monkeypatch):
     monkeypatch.setattr(cbf_qp.daqp, "solve", lying_daqp)
     monkeypatch.setattr(clarabel, "DefaultSolver", LyingClarabel)
     ctl = _controller()
-    pose = np.array([9.0, 5.0, 0.0])
+    pose = np.array([9.6, 5.0, 0.0])
     for _ in range(50):
         step = ctl.step(pose, SensedWorld(), [20.0, 5.0], law="direct")
         assert step.braked and step.filter_status == "rejected"
         pose = integrate_unicycle(pose, step.command, 0.05)
-    assert WS.contains(Point(pose[:2])) and np.allclose(pose, [9.0, 5.0, 0.0])
+    assert WS.contains(Point(pose[:2])) and np.allclose(pose, [9.6, 5.0, 0.0])
 
 
 def test_filter_passes_a_safe_nominal_and_barriers_match_shapely():
