@@ -140,3 +140,40 @@ def hard_instance(seed: int) -> HardInstance:
         bound = inst.bound()
         if bound.finite and bound.horizon is not None and bound.horizon <= 40:
             return inst
+
+
+def default_run(seed: int, *, refine: bool = True) -> dict[str, float | str]:
+    """The default planner (then the refinement, when ``refine``) on instance ``seed`` with its certificate.
+
+    Keys: ``lower_bound``, ``min_horizon``, ``bound_s`` (the bound alone, as the planner computes it),
+    ``plan_status``, ``tree_cost``, ``tree_gap`` (``J / LB``), ``final_cost``, ``final_gap`` (after the
+    refinement; the tree's when not refined), ``horizon``, ``iterations``, ``escalations``, ``plan_s``,
+    ``refine_s``, ``n_objects``, ``n_walls``.
+    """
+    import time
+
+    from rip_opt.errors import RipOptError
+    from rip_opt.informative.planner import InformativeTreePlanner
+
+    inst = hard_instance(seed)
+    bound = inst.bound()
+    planner = InformativeTreePlanner(inst.workspace, inst.camera, inst.params, robot_radius=inst.robot_radius,
+                                     object_radii=inst.object_radii)
+    plan = planner.plan(inst.start, inst.belief, inst.target, seed=seed)
+    final = plan
+    refine_s = 0.0
+    if refine and plan.succeeded and plan.horizon >= 1:
+        t0 = time.perf_counter()
+        try:
+            final = planner.refine(plan, inst.belief)
+        except RipOptError:
+            final = plan
+        refine_s = time.perf_counter() - t0
+    tree_cost = plan.cost if plan.localised else math.inf
+    final_cost = final.cost if final.localised else math.inf
+    return {"n_objects": float(inst.n_objects), "n_walls": float(inst.n_walls), "lower_bound": bound.value,
+            "min_horizon": float(bound.horizon if bound.horizon is not None else -1), "bound_s": bound.time,
+            "plan_status": plan.status.value, "tree_cost": tree_cost, "tree_gap": tree_cost / bound.value,
+            "final_cost": final_cost, "final_gap": final_cost / bound.value, "horizon": float(plan.horizon),
+            "iterations": float(plan.iterations), "escalations": float(plan.escalations), "plan_s": plan.time,
+            "refine_s": refine_s}

@@ -11,6 +11,9 @@ Trial kinds and config groups, all measured in one run:
   solution needs ≥ F − 1 moves), for a small and a generous iteration budget.
 - ``planner_scaling``: time to first feasible and expansion rates for 1, 5, 10 objects × 5, 20, 50
   random convex obstacles in a 20 m × 20 m workspace.
+- ``planner_hard``: the default planner, then the refinement, on the seeded hard instances of
+  :mod:`rip_opt.informative.hard_instances`; the certified gap ``J / LB`` of both (target ≤ 1.05 on
+  every instance) and the time of the lower bound (target ≤ 0.1 s median).
 
 Rates are per second of the whole plan call (set-up and exact re-score included): ``expansions``
 counts the attempted extensions (node × input pairs, collision-rejected ones included),
@@ -200,6 +203,16 @@ def scaling_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "cost": float(plan.cost)}, timings=_timings(plan))
 
 
+def hard_trial(params: Mapping[str, Any], seed: int) -> Measured:
+    """The default plan and its certificate on hard instance ``seed`` (module docstring)."""
+    from rip_opt.informative.hard_instances import default_run
+
+    p = take(params, {"refine"}, "planner_hard")
+    values = default_run(seed, refine=bool(p.get("refine", True)))
+    timings = {k: float(values.pop(k)) for k in ("plan_s", "bound_s", "refine_s")}
+    return Measured(values=values, timings=timings)
+
+
 def plan(settings: StudySettings) -> StudyPlan:
     """``front`` first-feasible and anytime runs, brute-force gaps, scaling (module docstring)."""
     quick = settings.quick
@@ -215,7 +228,9 @@ def plan(settings: StudySettings) -> StudyPlan:
     scaling = [TrialConfig.of("planner_scaling", f"scaling/objects={k},obstacles={n}", objects=k, obstacles=n,
                               iterations=200 if quick else 2000)
                for k, n in itertools.product((1, 5, 10), (5, 20, 50))]
+    hard = [TrialConfig.of("planner_hard", "hard/default", refine=True)]
     return (StudyPlan.product(front, settings.seed_range(3, 21), "Front: object m1.")
+            + StudyPlan.product(hard, settings.seed_range(4, 24), "Hard: one seeded hard instance per seed.")
             + StudyPlan.product(gap, settings.seed_range(2, 20), "Gap: one small random instance per seed.")
             + StudyPlan.product(scaling, settings.seed_range(1, 5), "Scaling: one random world per seed."))
 
@@ -241,6 +256,11 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
                         median(as_float(r["wall_first_feasible_s"]) for r in mine),
                         median(as_float(r["wall_expansions_per_s"]) for r in mine),
                         median(as_float(r["wall_created_per_s"]) for r in mine)])
+    hard = [r for r in ok if r["kind"] == "planner_hard"]
+    tree_gaps = [as_float(r["tree_gap"]) for r in hard]
+    final_gaps = [as_float(r["final_gap"]) for r in hard]
+    hard_row = [len(hard), median(tree_gaps), max(tree_gaps, default=math.nan), median(final_gaps),
+                max(final_gaps, default=math.nan), median(as_float(r["wall_bound_s"]) for r in hard)]
     met = None
     if first and anytime:
         met = first_median <= TARGET_FIRST_S and rates[0] >= TARGET_RATE
@@ -260,13 +280,18 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
         f"## Scaling (20 m × 20 m, random obstacles; target ≥ {TARGET_RATE:g} expansions/s)",
         markdown_table(["objects", "obstacles", "median time to first [s]", "median expansions/s",
                         "median created nodes/s"], scaling),
+        "## Certified gap J / LB of the default plans on hard instances (target ≤ 1.05 everywhere; "
+        "bound ≤ 0.1 s median)",
+        markdown_table(["n", "median tree", "worst tree", "median refined", "worst refined",
+                        "median bound time [s]"], [hard_row]),
     )
     return StudyReport(blocks, met)
 
 
 STUDY = Study(
     name="planner", title="Informative tree planner", plan=plan, report=report,
-    kinds={"planner": planner_trial, "planner_gap": gap_trial, "planner_scaling": scaling_trial},
+    kinds={"planner": planner_trial, "planner_gap": gap_trial, "planner_scaling": scaling_trial,
+           "planner_hard": hard_trial},
     packages=("numpy", "scipy", "shapely"),
     options=(StudyOption("iterations", int, "iterations of the anytime run on front (default 20000, quick 1000)"),),
 )
