@@ -109,6 +109,10 @@ def test_non_utf8_file_is_a_scenario_error(tmp_path: Path, capsys: pytest.Captur
     assert result.status == MissionStatus.INVALID_SCENARIO and "UTF-8" in result.reason
 
 
+def test_a_byte_order_mark_is_accepted(tmp_path: Path) -> None:
+    assert load_scenario(write(tmp_path, b"\xef\xbb\xbf" + FRONT.encode("utf-8"))).name == "front"
+
+
 @pytest.mark.parametrize(("old", "new", "fragment"), [
     ("radius = 0.25", "radius = " + "9" * 400, r"robot.radius: 400-digit integer is too large"),
     ("radius = 0.25", "radius = " + "9" * 5000, r"not valid TOML: ValueError"),

@@ -620,7 +620,7 @@ def _read_file(path: Path) -> str:
     except OSError as exc:
         raise ScenarioError(f"scenario file {_show(str(path))} cannot be read: {exc.strerror or exc}") from None
     try:
-        return raw.decode("utf-8")
+        return raw.decode("utf-8-sig")  # a byte-order mark, as some editors write, is dropped
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"scenario file {_show(str(path))} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
                             f"position {exc.start}); save it as UTF-8 TOML") from None
