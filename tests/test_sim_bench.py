@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -17,7 +18,7 @@ from rip_opt.symbolic.parser import parse_ltl
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
-def _main(name: str):  # type: ignore[no-untyped-def]
+def _main(name: str) -> Callable[[list[str]], int]:
     sys.path.insert(0, str(BENCH))
     try:
         spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
@@ -26,7 +27,8 @@ def _main(name: str):  # type: ignore[no-untyped-def]
         spec.loader.exec_module(module)
     finally:
         sys.path.remove(str(BENCH))
-    return module.main
+    main: Callable[[list[str]], int] = module.main
+    return main
 
 
 def _rows(path: Path) -> list[dict[str, str]]:

@@ -8,6 +8,7 @@ reported clearance is recomputed from the trace alone with shapely (:func:`rip_o
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from types import SimpleNamespace
 
 import numpy as np
@@ -43,7 +44,7 @@ def test_a_tiny_step_is_rejected_not_run() -> None:
     assert not result.success and "time_limit / dt" in result.reason
 
 
-def _stub(command: tuple[float, float], braked: bool = False):  # type: ignore[no-untyped-def]
+def _stub(command: tuple[float, float], braked: bool = False) -> Callable[..., SimpleNamespace]:
     def step(*args: object, **kwargs: object) -> SimpleNamespace:
         return SimpleNamespace(waypoint_index=0, filter_active=False, braked=braked, arrived=False,
                                command=np.array(command, dtype=float),
@@ -90,8 +91,12 @@ def test_reported_clearance_includes_the_start_pose() -> None:
 MC_FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "rearrangement")
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-@pytest.mark.parametrize("family", MC_FAMILIES)
+QUICK_MC = (("front", 0), ("replan_occluded", 1))
+
+
+@pytest.mark.parametrize(("family", "seed"), [
+    *QUICK_MC, *(pytest.param(f, s, marks=pytest.mark.slow) for f in MC_FAMILIES for s in (0, 1)
+                 if (f, s) not in QUICK_MC)])
 def test_monte_carlo_clearance_matches_the_trace(family: str, seed: int) -> None:
     """Quick Monte Carlo: the reported minimum equals the shapely recomputation from the trace, with the
     carried object, and a run that is not a collision never has negative clearance."""

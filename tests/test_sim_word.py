@@ -45,7 +45,7 @@ prior_cov = [[0.001, 0.0], [0.0, 0.001]]
     return path
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_fix_mode_never_breaks_a_negated_grasp(tmp_path: Path, seed: int) -> None:
     path = front_with_m2_in_l1(tmp_path)
     task = "F(grasp(m1) & F release(m1, l1)) & G !grasp(m2)"
@@ -59,6 +59,7 @@ def test_fix_mode_never_breaks_a_negated_grasp(tmp_path: Path, seed: int) -> Non
         assert FailureKind.FIX_FORBIDDEN in result.causes
 
 
+@pytest.mark.slow
 def test_fix_steps_are_letters_of_the_word_when_the_task_allows_them(tmp_path: Path) -> None:
     """Same world without the negation: Fix mode runs, its steps appear in the word in order, and the
     semantics accept the word."""
@@ -104,7 +105,8 @@ def _check_sound(family: str, seed: int) -> None:
             assert result.causes or "cannot be done" in result.reason
 
 
-@pytest.mark.parametrize(("family", "seed"), [("front", 3), ("replan_occluded", 4), ("front", 7)])
+@pytest.mark.parametrize(("family", "seed"), [("front", 3), pytest.param("replan_occluded", 4, marks=pytest.mark.slow),
+                                              pytest.param("front", 7, marks=pytest.mark.slow)])
 def test_random_missions_with_random_tasks_are_sound(family: str, seed: int) -> None:
     _check_sound(family, seed)
 
