@@ -5,7 +5,7 @@ For each polygon count (default 1, 5, 10, 20) a seeded random world is built (st
 in a square workspace scaled so they fit, plus two unknown convex obstacles), the diffeomorphism is
 built once (timed separately: it is cached between steps), and the full ``ReactiveController.step``
 is timed at random free poses, with the field and the filter parts reported apart.  Target: median
-full step ≤ 2 ms with 10 polygons.
+full step ≤ 0.4 ms with 10 polygons.
 
     python benchmarks/bench_reactive.py [--quick] [--poses N] [--seed S] [--polygons 1,5,10,20] [--out-dir D]
 """
@@ -31,7 +31,7 @@ from rip_opt.params.controller import ControllerParams
 from rip_opt.reactive import ReactiveController, SensedWorld
 from rip_opt.reactive.random_worlds import random_world
 
-TARGET_S = 2e-3
+TARGET_S = 0.4e-3
 TARGET_POLYGONS = 10
 CSV_COLUMNS = ["n_polygons", "pose", "world_seed", "build_s", "step_s", "field_s", "filter_s",
                "filter_status", "filter_active"]
@@ -94,7 +94,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     csv_path = write_csv(args.out_dir / f"{stem}.csv", rows, CSV_COLUMNS)
     body = [
         f"{poses} random free poses per polygon count, seed {args.seed}; default ControllerParams "
-        "(CBF-QP through the direct Clarabel path). Times are wall-clock per call; the diffeomorphism "
+        "(CBF-QP through the DAQP fast path). Times are wall-clock per call; the diffeomorphism "
         "build is done once per map and cached. Ratio = median step / median step with "
         f"{counts[0]} polygon(s), same run.",
         markdown_table(["polygons", "poses", "build (ms)", "step median (ms)", "field median (ms)",
@@ -102,10 +102,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ]
     if TARGET_POLYGONS in med:
         verdict = "met" if med[TARGET_POLYGONS] <= TARGET_S else "NOT met"
-        body.append(f"Target: full step ≤ {TARGET_S * 1e3:.0f} ms median with {TARGET_POLYGONS} polygons: "
-                    f"{med[TARGET_POLYGONS] * 1e3:.2f} ms ({verdict}).")
+        body.append(f"Target: full step ≤ {TARGET_S * 1e3:.1f} ms median with {TARGET_POLYGONS} polygons: "
+                    f"{med[TARGET_POLYGONS] * 1e3:.3f} ms ({verdict}).")
     md = write_markdown(args.out_dir / f"{stem}.md", "Reactive controller step time",
-                        run_header(("numpy", "scipy", "shapely", "clarabel")), body)
+                        run_header(("numpy", "scipy", "shapely", "daqp", "clarabel")), body)
     sys.stdout.write(md.read_text(encoding="utf-8") + f"\nCSV: {csv_path}\n")
     return 0
 

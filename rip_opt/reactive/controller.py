@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import math
+import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -182,7 +183,8 @@ class ReactiveController:
         self._filters: dict[float, SafetyFilter] = {}
         self._specs: dict[float, CbfQpSpec] = {}
         self.cache = DiffeomorphismCache()
-        self._ids: dict[tuple[int, ...], tuple[tuple[object, ...], object]] = {}
+        self._ids: dict[tuple[str, tuple[int, ...]], tuple[tuple[object, ...], object]] = {}
+        self._goal: tuple[Diffeomorphism, bytes, np.ndarray] | None = None
         self._boundary_vertices = exterior_vertices(ws)
         self._route: bytes | None = None
         self._index = 0
@@ -196,9 +198,10 @@ class ReactiveController:
 
     # ------------------------------------------------------------------------------------ caches
     def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:
-        key = (hash(tag), *(id(o) for o in key_objs))
+        """``build()`` once per identity of ``key_objs`` (the sensed map's objects) and ``tag``."""
+        key = (tag, tuple(map(id, key_objs)))
         hit = self._ids.get(key)
-        if hit is not None and all(a is b for a, b in zip(hit[0], key_objs, strict=True)):
+        if hit is not None and all(map(operator.is_, hit[0], key_objs)):
             return hit[1]
         value = build()
         if len(self._ids) > 16:
@@ -212,6 +215,13 @@ class ReactiveController:
             sensed.mapped_polygons, f"diffeo:{body_radius!r}",
             lambda: self.cache.get(self.workspace, sensed.mapped_polygons, body_radius, self.params.diffeo),
         )
+
+    def _model_goal(self, diffeo: Diffeomorphism, target: np.ndarray) -> np.ndarray:
+        """``h(target)``, kept while the map and the target stay the same."""
+        key = target.tobytes()
+        if self._goal is None or self._goal[0] is not diffeo or self._goal[1] != key:
+            self._goal = (diffeo, key, diffeo.evaluate(target).h)
+        return self._goal[2]
 
     def _edges(self, geoms: tuple[BaseGeometry, ...], tag: str) -> EdgeSet:
         return self._memo(geoms, tag, lambda: EdgeSet.from_geometries(list(geoms)))
@@ -255,7 +265,7 @@ class ReactiveController:
                                body: float) -> np.ndarray:
         """Nearest points of every free-space obstacle to the model position ``y``."""
         pts = []
-        centers, radii = diffeo.model_disks
+        centers, radii = self._memo((diffeo,), "model_disks", lambda: diffeo.model_disks)
         if len(radii):
             gap = y - centers
             dist = np.linalg.norm(gap, axis=1)
@@ -383,7 +393,7 @@ class ReactiveController:
             diffeo = self.diffeomorphism(sensed, body)
             jet = diffeo.evaluate(controlled)
             y = jet.h
-            y_goal = diffeo.evaluate(target).h
+            y_goal = self._model_goal(diffeo, target)
             lf = local_free_space(y, self._model_obstacle_points(diffeo, sensed, y, body), self.sensing_range,
                                   self.params.lf_disk_sides)
             if done:
