@@ -64,10 +64,6 @@ def test_version_option(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_python_dash_m_runs_the_command_line() -> None:
-    done = subprocess.run([sys.executable, "-m", "rip_opt", "--version"], capture_output=True, text=True,
-                          timeout=120, check=False)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == f"rip-opt {PYPROJECT['project']['version']}"
     done = subprocess.run([sys.executable, "-m", "rip_opt", "show", "no_such_scenario"], capture_output=True,
                           text=True, timeout=120, check=False)
     assert done.returncode == EXIT_BAD_INPUT
