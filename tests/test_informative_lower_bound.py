@@ -187,6 +187,10 @@ def test_planner_plans_never_beat_the_bound() -> None:
         assert plan.min_horizon is not None and plan.horizon >= plan.min_horizon
 
 
+def default_tolerance() -> float:
+    return TreePlannerParams().gap_tolerance
+
+
 def test_open_room_bound_is_the_straight_path() -> None:
     """No obstacles, target ahead along heading 0, always in range: the straight run is optimal and equals LB."""
     ws = Workspace(((0.0, 0.0), (8.0, 0.0), (8.0, 4.0), (0.0, 4.0)))
@@ -200,7 +204,9 @@ def test_open_room_bound_is_the_straight_path() -> None:
     lb = _bound(ws, start, belief, camera, eps)
     assert lb.horizon == 3
     assert lb.value == pytest.approx(float(dets.sum()), rel=1e-9)
-    plan = _planner(ws, camera, eps).plan(start, belief, "m0")
+    default = _planner(ws, camera, eps).plan(start, belief, "m0")
+    assert default.succeeded and default.certified_gap <= 1 + default_tolerance()
+    plan = _planner(ws, camera, eps, gap_tolerance=0.0).plan(start, belief, "m0")
     assert plan.succeeded and plan.horizon == 3
     assert plan.cost == pytest.approx(float(dets.sum()), rel=1e-9)
     assert plan.certified_gap == pytest.approx(1.0, abs=1e-9)

@@ -25,18 +25,20 @@ def _failure_small_range_planner(**changes: object) -> tuple[InformativeTreePlan
     return planner, Belief.from_objects(scenario.objects)
 
 
-def test_escalation_finds_what_the_first_budget_misses() -> None:
-    """With the straight-line bias of f_U, 2,000 iterations find nothing here (the mission's first call); the
-    escalation (×4, twice) does."""
+@pytest.mark.parametrize("budget", [100, 500])
+def test_escalation_finds_what_the_first_budget_misses(budget: int) -> None:
+    """The mission's first call on failure_small_range (a 14-move minimum, certified): a first budget of
+    ``budget`` iterations finds nothing — reported as "none within the budget", not as impossible — and the
+    escalation (×4, at most twice) finds the plan."""
     seed = 1016164991
-    planner, belief = _failure_small_range_planner(escalation_rounds=0, goal_field=False)
+    planner, belief = _failure_small_range_planner(max_iterations=budget, escalation_rounds=0)
     first = planner.plan((1.0, 1.0, 0.0), belief, "m1", seed=seed)
-    assert first.status is PlanStatus.NO_INFORMATIVE_PATH and first.iterations == 2000
-    assert not first.status.provably_impossible
-    planner, belief = _failure_small_range_planner(goal_field=False)
+    assert first.status is PlanStatus.NO_INFORMATIVE_PATH and first.iterations == budget
+    assert not first.status.provably_impossible and first.min_horizon == 14
+    planner, belief = _failure_small_range_planner(max_iterations=budget)
     plan = planner.plan((1.0, 1.0, 0.0), belief, "m1", seed=seed)
-    assert plan.succeeded and plan.escalations >= 1 and plan.iterations > 2000
-    assert plan.iterations <= 2000 * 4 ** 2
+    assert plan.succeeded and 1 <= plan.escalations <= 2
+    assert budget < plan.iterations <= budget * 4 ** 2
     assert plan.cost >= plan.lower_bound
 
 

@@ -123,6 +123,10 @@ class TreeSearch:
         self.stay = stay
         self.grasp = grasp
         self.rng = rng
+        # uniform draws taken from the generator in blocks (one numpy call per block instead of per draw);
+        # an integer in [0, n) is floor(u n)
+        self._uniforms: list[float] = []
+        self._next_uniform = 0
         self.joint = joint
         self.target = target
         self.means = means
@@ -447,7 +451,7 @@ class TreeSearch:
         ``J(new) = J(parent) + det Σ_i(new)``.
         """
         params = self.params
-        rng = self.rng
+        uniform = self._uniform
         out = self.outcome
         budget = params.max_iterations if max_iterations is None else int(max_iterations)
         deadline = math.inf if params.time_budget is None else self._t0 + params.time_budget
@@ -479,18 +483,26 @@ class TreeSearch:
                 if not open_sorted:
                     break
                 out.iterations += 1
-                # (``integers(1)`` is always 0 and leaves the generator's state alone: skipped)
-                if rng.random() < params.p_v:
+                if uniform() < params.p_v:
                     candidates = by_depth[max(by_depth)]
-                    s = candidates[int(rng.integers(len(candidates)))] if len(candidates) > 1 else candidates[0]
+                    s = candidates[int(uniform() * len(candidates))] if len(candidates) > 1 else candidates[0]
                 else:
-                    s = open_sorted[int(rng.integers(len(open_sorted)))] if len(open_sorted) > 1 else open_sorted[0]
+                    s = open_sorted[int(uniform() * len(open_sorted))] if len(open_sorted) > 1 else open_sorted[0]
                 u = self._choose(s, chosen_parents)
                 if u >= 0:
                     chosen_inputs.extend([u] * (len(chosen_parents) - len(chosen_inputs)))
             if chosen_parents:
                 self._extend(chosen_parents, chosen_inputs)
         return out
+
+    def _uniform(self) -> float:
+        """The next uniform draw in [0, 1) of the seeded generator."""
+        k = self._next_uniform
+        if k >= len(self._uniforms):
+            self._uniforms = self.rng.random(4096).tolist()
+            k = 0
+        self._next_uniform = k + 1
+        return self._uniforms[k]
 
     def _choose(self, s: int, parents: list[int]) -> int:
         """Draw an input for set ``s`` from ``f_U`` among the inputs its nodes have left; mark it applied.
@@ -503,7 +515,7 @@ class TreeSearch:
         best = self.best_cost
         if any(bound[node] >= best for node in ids):
             ids = [node for node in ids if bound[node] < best]
-        biased = self.rng.random() < self.params.p_u
+        biased = self._uniform() < self.params.p_u
         everything = self._all_inputs
         done = everything
         for node in ids:
@@ -517,7 +529,7 @@ class TreeSearch:
             u = greedy
         else:
             choices = [j for j in range(usable.bit_length()) if usable >> j & 1]
-            u = choices[int(self.rng.integers(len(choices)))] if len(choices) > 1 else choices[0]
+            u = choices[int(self._uniform() * len(choices))] if len(choices) > 1 else choices[0]
         bit = 1 << u
         remaining = []
         for node in ids:

@@ -69,7 +69,7 @@ class TreePlannerParams:
     grasp_samples: int = 720
     prune_dominated: bool = True
     dominance_radius: float | None = None
-    batch_size: int = 16
+    batch_size: int = 64
     prune_bound: bool = True
     gap_tolerance: float = 0.01
     escalation_factor: int = 4
