@@ -86,7 +86,8 @@ FloatArray = NDArray[np.float64]
 
 class IpoptStatus(str, enum.Enum):
     """IPOPT's ``return_status`` as CasADi reports it, plus ``casadi_error`` (CasADi raised during the
-    solve) and ``unknown`` (a status this list does not know; the raw text goes to the message).
+    solve), ``unknown`` (a status this list does not know; the raw text goes to the message) and
+    ``not_solved`` (no solve happened).
 
     A ``str`` enum: members compare equal to IPOPT's strings and print as them.
     """
@@ -113,6 +114,13 @@ class IpoptStatus(str, enum.Enum):
     INTERNAL_ERROR = "Internal_Error"
     CASADI_ERROR = "casadi_error"
     UNKNOWN = "unknown"
+    NOT_SOLVED = "not_solved"
+    """No NLP was solved (a caller's record before or without a solve; never IPOPT's answer)."""
+
+    @property
+    def text(self) -> str:
+        """IPOPT's status string; ``""`` for ``NOT_SOLVED`` (what CSV cells and old mappings hold)."""
+        return "" if self is IpoptStatus.NOT_SOLVED else self.value
 
     def __str__(self) -> str:
         return self.value

@@ -157,8 +157,15 @@ def test_disabled_failed_plans_and_bad_input() -> None:
     instance = open_field()
     path = np.array([[2.0, 5.0], [2.5, 5.0], [3.0, 5.0]])
     plan = plan_from_path(path, instance, 1.0)
-    assert RefinementRecord.of(run_refine(plan, instance, params=RefineParams(enabled=False))).outcome \
-        is RefineOutcome.DISABLED
+    disabled = run_refine(plan, instance, params=RefineParams(enabled=False))
+    assert RefinementRecord.of(disabled).outcome is RefineOutcome.DISABLED
+    # no solve: a typed status, shown as "" in the old mapping and as the outcome in text
+    from rip_opt.formulations.info_refine import IpoptStatus
+
+    record = RefinementRecord.of(disabled)
+    assert record.ipopt_status is IpoptStatus.NOT_SOLVED and not record.ipopt_converged
+    assert disabled.refinement_info is not None and disabled.refinement_info["ipopt_status"] == ""
+    assert record.status_text == "disabled"
     failed = run_refine(plan.__class__(**{**plan.__dict__, "status": PlanStatus.NO_INFORMATIVE_PATH}), instance)
     assert RefinementRecord.of(failed).outcome is RefineOutcome.NOT_APPLICABLE
     other = Belief.from_priors(["m1"], [[11.0, 5.0]], [np.eye(2) * 0.3])

@@ -127,8 +127,8 @@ class RefinementRecord:
     candidate_horizon: int = -1
     candidate_final_det: float = math.nan
     candidate_waypoints: np.ndarray | None = None
-    ipopt_status: IpoptStatus | None = None
-    """IPOPT's status of the accepted (else first) solve; ``None`` when no NLP was solved."""
+    ipopt_status: IpoptStatus = IpoptStatus.NOT_SOLVED
+    """IPOPT's status of the accepted (else first) solve; ``NOT_SOLVED`` when no NLP was solved."""
     ipopt_iterations: int = 0
     ipopt_time: float = 0.0
     build_time: float = 0.0
@@ -169,18 +169,18 @@ class RefinementRecord:
     @property
     def ipopt_converged(self) -> bool:
         """Whether IPOPT reported a solved NLP (:data:`rip_opt.formulations.info_refine.SUCCESS_STATUSES`)."""
-        return self.ipopt_status is not None and self.ipopt_status.converged
+        return self.ipopt_status.converged
 
     @property
     def status_text(self) -> str:
         """IPOPT's status as text, else the outcome's (what a log line or a CSV cell shows)."""
-        return self.ipopt_status.value if self.ipopt_status is not None else self.outcome.value
+        return self.ipopt_status.text or self.outcome.value
 
     def as_mapping(self) -> dict[str, object]:
-        """The record as a plain mapping of strings and numbers (enums as their values, no status as ``""``)."""
+        """The record as a plain mapping of strings and numbers (enums as their values, ``NOT_SOLVED`` as ``""``)."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["outcome"] = self.outcome.value
-        out["ipopt_status"] = "" if self.ipopt_status is None else self.ipopt_status.value
+        out["ipopt_status"] = self.ipopt_status.text
         out["accepted"] = self.accepted
         return out
 

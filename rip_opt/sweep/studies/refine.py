@@ -96,7 +96,7 @@ def refine_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "log_det_cost_same_horizon": float(record.candidate_log_det_cost_full
                                                                if record.accepted else tree.log_det_cost),
                             "outcome": record.outcome.value,
-                            "ipopt_status": "" if record.ipopt_status is None else record.ipopt_status.value,
+                            "ipopt_status": record.ipopt_status.text,
                             "ipopt_iterations": int(record.ipopt_iterations)},
                     timings={"ipopt_s": float(record.ipopt_time), "refine_s": refine_time,
                              "tree_s": float(tree.time)})
@@ -126,7 +126,7 @@ def hard_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "tree_horizon": int(tree.horizon), "returned_horizon": int(out.horizon),
                             "bound_horizon": -1 if tree.min_horizon is None else int(tree.min_horizon),
                             "outcome": record.outcome.value,
-                            "ipopt_status": "" if record.ipopt_status is None else record.ipopt_status.value},
+                            "ipopt_status": record.ipopt_status.text},
                     timings={"tree_s": float(tree.time), "refine_s": refine_time, "bound_s": float(tree.bound_time),
                              "ipopt_s": float(record.ipopt_time)})
 
