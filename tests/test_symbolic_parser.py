@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 from hypothesis import given, settings
-from test_symbolic_oracle import all_lassos, holds, random_formulas
+from test_symbolic_oracle import all_lassos, holds, powerset, random_formulas
 
 from rip_opt.errors import LTLSyntaxError
 from rip_opt.symbolic import translate
@@ -28,7 +28,9 @@ from rip_opt.symbolic.ast import (
     Or,
     Release,
     Until,
+    expanded_size,
     formula_height,
+    formula_size,
     simplify_nnf,
     subformulas,
     to_nnf,
@@ -217,3 +219,16 @@ def test_simplify_nnf_is_equivalent_on_all_short_lassos(formula: Formula) -> Non
 )
 def test_simplify_nnf_hand_cases(text: str, expected: str) -> None:
     assert simplify_nnf(to_nnf(parse_ltl(text))) == parse_ltl(expected)
+
+
+def test_nested_equivalences_that_would_explode_are_refused() -> None:
+    def nested(n: int) -> str:
+        return "a0" + "".join(f" <-> (a{i}" for i in range(1, n)) + ")" * (n - 1)
+
+    error, elapsed = _timed(translate, nested(30))  # about 5e9 operators once <-> is expanded
+    assert error is not None and elapsed < 5.0 and "<->" in str(error)
+    wide = parse_ltl(nested(8))
+    assert expanded_size(wide) >= formula_size(to_nnf(wide))  # the bound is a bound
+    automaton = translate(wide)  # the parity of 8 atoms: accepted, and right
+    for letter in powerset([f"a{i}" for i in range(8)])[::7]:
+        assert automaton.accepts([letter], [frozenset()]) == holds(wide, [letter], [frozenset()])

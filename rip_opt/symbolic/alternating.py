@@ -92,6 +92,7 @@ class _Builder:
         self.states: list[Formula] = []
         self.index: dict[Formula, int] = {}
         self.memo: dict[Formula, list[ATransition]] = {}
+        self.bar_memo: dict[Formula, list[int]] = {}
 
     def state(self, node: Formula) -> int:
         if node not in self.index:
@@ -101,15 +102,21 @@ class _Builder:
 
     def bar(self, node: Formula) -> list[int]:
         """ψ̄: the configurations (state masks) of ``node`` read as a positive Boolean formula."""
+        cached = self.bar_memo.get(node)
+        if cached is not None:
+            return cached
         if isinstance(node, TrueConst):
-            return [0]
-        if isinstance(node, FalseConst):
-            return []
-        if isinstance(node, And):
-            return sorted({a | b for a in self.bar(node.left) for b in self.bar(node.right)})
-        if isinstance(node, Or):
-            return sorted(set(self.bar(node.left)) | set(self.bar(node.right)))
-        return [1 << self.state(node)]
+            result = [0]
+        elif isinstance(node, FalseConst):
+            result = []
+        elif isinstance(node, And):
+            result = sorted({a | b for a in self.bar(node.left) for b in self.bar(node.right)})
+        elif isinstance(node, Or):
+            result = sorted(set(self.bar(node.left)) | set(self.bar(node.right)))
+        else:
+            result = [1 << self.state(node)]
+        self.bar_memo[node] = result
+        return result
 
     def delta(self, node: Formula) -> list[ATransition]:
         """Δ(node) as a minimal list of transitions."""

@@ -357,6 +357,38 @@ def formula_height(node: Formula) -> int:
     return height
 
 
+def expanded_size(node: Formula) -> int:
+    """An upper bound on the size of :func:`to_nnf` of ``node`` (without building it).
+
+    ``e(atom) = 2`` (room for a negation), ``e(op x) = 1 + e(x)``, ``e(x op y) = 1 + e(x) + e(y)``
+    and ``e(x <-> y) = 3 + 2 (e(x) + e(y))``, since ``x <-> y`` becomes ``(x & y) | (!x & !y)``;
+    shared subformulas are counted once per occurrence, so nested ``<->`` grow exponentially.
+    Computed without recursion, each distinct node object once.
+    """
+    known: dict[int, int] = {}
+    stack: list[tuple[Formula, bool]] = [(node, False)]
+    keep: list[Formula] = []  # keeps the counted nodes alive, so their ids are not reused
+    while stack:
+        current, expanded = stack.pop()
+        if id(current) in known:
+            continue
+        kids = current.children()
+        if not expanded and kids:
+            stack.append((current, True))
+            stack.extend((kid, False) for kid in kids if id(kid) not in known)
+            continue
+        total = sum(known[id(kid)] for kid in kids)
+        if isinstance(current, Iff):
+            value = 3 + 2 * total
+        elif kids:
+            value = 1 + total
+        else:
+            value = 2
+        known[id(current)] = value
+        keep.append(current)
+    return known[id(node)]
+
+
 def negate_nnf(node: Formula) -> Formula:
     """The negation normal form of ``!node``."""
     return _nnf(node, negate=True)

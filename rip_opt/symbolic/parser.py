@@ -43,10 +43,16 @@ from rip_opt.symbolic.ast import (
     Or,
     Release,
     Until,
+    expanded_size,
 )
 
 ACTION_ARITY: dict[str, int] = {"grasp": 1, "release": 2}
 """Action predicates and their number of arguments (object, then region for ``release``)."""
+
+MAX_EXPANDED_SIZE = 5_000
+"""Largest size the formula may reach once ``->`` and ``<->`` are expanded into ``! & |``
+(:func:`rip_opt.symbolic.ast.expanded_size`; each ``<->`` copies both of its sides, so nesting
+them grows the formula exponentially).  Checked after parsing, before any translation."""
 
 MAX_FORMULA_TEXT = 100_000
 """Longest formula text accepted (characters), checked before tokenising."""
@@ -228,6 +234,7 @@ class _Parser:
         node = self.expression(0)
         if self.peek().kind != "end":
             raise self.fail("a binary operator (& | -> <-> U R) or the end of the formula")
+        _check_expansion(node, self.text)
         return node
 
     def expression(self, min_precedence: int) -> Formula:
@@ -359,6 +366,18 @@ def parse_ltl(text: str) -> Formula:
         raise LTLSyntaxError("the formula is nested too deeply to parse; simplify or split it", text, 1) from None
 
 
+def _check_expansion(node: Formula, text: str) -> None:
+    size = expanded_size(node)
+    if size > MAX_EXPANDED_SIZE:
+        raise _limit_error(
+            f"the formula grows to about {size} operators once -> and <-> are expanded, more than "
+            f"{MAX_EXPANDED_SIZE} (each <-> copies both of its sides); nest fewer <->, e.g. state the "
+            "cases separately",
+            text,
+            max(1, text.find("<->") + 1),
+        )
+
+
 def check_formula_limits(node: Formula) -> None:
     """Refuse a parsed formula beyond :data:`MAX_FORMULA_SIZE` nodes or :data:`MAX_FORMULA_DEPTH` height.
 
@@ -388,3 +407,4 @@ def check_formula_limits(node: Formula) -> None:
             f"<formula nested more than {MAX_FORMULA_DEPTH} deep>",
             1,
         )
+    _check_expansion(node, "<formula built in code>")
