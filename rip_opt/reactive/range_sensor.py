@@ -5,7 +5,8 @@ to the first crossing with any obstacle edge or circle, or ``max_range`` when no
 
 * Polygon edges: all rays and all edges in one vectorised pass (ray ``x + t u``, segment
   ``a + s (b − a)``, ``0 ≤ s ≤ 1``, ``t ≥ 0``).  Static polygons are stacked into an
-  :class:`~rip_opt.reactive.distance.EdgeSet` once (:class:`RangeSensor`), not at every scan.
+  :class:`~rip_opt.reactive.distance.EdgeSet` once (:class:`RangeSensor`), not at every scan, with each
+  edge's bounding box: edges whose box lies beyond ``max_range`` are not intersected.
 * Disks (movable objects) analytically: with ``w = x − c``, ``|x + t u − c| = r`` reads
   ``t² + 2 (u·w) t + |w|² − r² = 0``; the ray hits at the smaller root ``t = −u·w − √Δ`` when it is
   ``≥ 0``, at the larger one when the sensor is inside the disk, and misses when ``Δ < 0``.
@@ -40,8 +41,9 @@ class RangeScan:
 
     @property
     def hit_geometries(self) -> tuple[int, ...]:
-        """Indices of the geometries at least one ray hit."""
-        return tuple(int(i) for i in np.unique(self.hit_index[self.hit_index >= 0]))
+        """Indices of the geometries at least one ray hit (increasing)."""
+        hits = self.hit_index[self.hit_index >= 0]
+        return tuple(np.flatnonzero(np.bincount(hits)).tolist()) if hits.size else ()
 
 
 def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
@@ -55,13 +57,30 @@ def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
     return q
 
 
-def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per ray the least hit distance over ``edges`` (``inf`` for none) and the polygon it belongs to."""
+def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float,
+               boxes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per ray the least hit distance over ``edges`` (``inf`` for none) and the polygon it belongs to.
+
+    ``boxes`` ``(m, 4)``: each edge's bounding box ``(x_min, y_min, x_max, y_max)``; edges whose box is
+    farther than ``max_range`` from the sensor cannot be hit within range and are left out (the
+    remaining edges keep their order, so ties resolve as over all edges).
+    """
     n_rays = u.shape[0]
     if edges.count == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-    e = edges.b - edges.a  # (m, 2)
-    w = edges.a - origin  # (m, 2)
+    a, b = edges.a, edges.b
+    index = None
+    if boxes is not None:
+        gx = np.maximum(np.maximum(boxes[:, 0] - origin[0], origin[0] - boxes[:, 2]), 0.0)
+        gy = np.maximum(np.maximum(boxes[:, 1] - origin[1], origin[1] - boxes[:, 3]), 0.0)
+        near = gx * gx + gy * gy <= max_range * max_range * (1.0 + 1e-9)
+        if not near.all():
+            index = np.flatnonzero(near)
+            if index.shape[0] == 0:
+                return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
+            a, b = a[index], b[index]
+    e = b - a  # (m, 2)
+    w = a - origin  # (m, 2)
     # solve origin + t u = a + s e  ->  t u − s e = w
     den = u[:, None, 0] * (-e[None, :, 1]) - u[:, None, 1] * (-e[None, :, 0])  # (n, m)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -71,6 +90,8 @@ def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: flo
     t = np.where(valid, t, np.inf)
     best = np.argmin(t, axis=1)
     tb = t[np.arange(n_rays), best]
+    if index is not None:
+        best = index[best]
     owner = np.searchsorted(edges.starts, best, side="right") - 1
     return tb, owner
 
@@ -97,7 +118,18 @@ class RangeSensor:
     """A range sensor against fixed polygons (edges stacked once) and disks given at each scan."""
 
     def __init__(self, polygons: Sequence[BaseGeometry] | EdgeSet) -> None:
-        self.edges = polygons if isinstance(polygons, EdgeSet) else EdgeSet.from_geometries(list(polygons))
+        if isinstance(polygons, EdgeSet):
+            self.geometries: tuple[BaseGeometry, ...] = ()
+            self.edges = polygons
+        else:
+            for k, g in enumerate(polygons):
+                if not (isinstance(g, BaseGeometry) and g.geom_type in ("Polygon", "MultiPolygon") and not g.is_empty):
+                    raise GeometryError(f"range sensor geometry {k}: expected a non-empty polygonal shapely "
+                                        f"geometry, got {g!r}")
+            self.geometries = tuple(polygons)
+            self.edges = EdgeSet.from_geometries(list(polygons))
+        a, b = self.edges.a, self.edges.b
+        self._boxes = np.column_stack([np.minimum(a, b), np.maximum(a, b)])  # per edge: x_min, y_min, x_max, y_max
 
     @property
     def n_polygons(self) -> int:
@@ -114,7 +146,7 @@ class RangeSensor:
         angles = q[2] + 2.0 * np.pi * np.arange(n_rays) / n_rays
         u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         origin = q[:2]
-        t_edge, owner = _edge_hits(self.edges, origin, u, max_range)
+        t_edge, owner = _edge_hits(self.edges, origin, u, max_range, self._boxes)
         t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
         use_disk = t_disk < t_edge  # on a tie the polygon (listed first) wins
         tb = np.where(use_disk, t_disk, t_edge)

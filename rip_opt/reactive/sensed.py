@@ -10,6 +10,7 @@ movable disks exactly), for simulators and tests.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -85,9 +86,15 @@ def sense(
     order), so a caller that scans the same static world at every step stacks its edges only once;
     the movable objects are exact disks.
     """
-    known = [_geometry(g, "known polygon") for g in known_polygons]
-    fam = [_geometry(g, "unknown familiar polygon") for g in unknown_familiar]
-    conv = [_geometry(g, "unknown convex obstacle") for g in unknown_convex]
+    if sensor is not None and len(sensor.geometries) == len(known_polygons) + len(unknown_familiar) + len(
+            unknown_convex) and all(map(operator.is_, sensor.geometries, (*known_polygons, *unknown_familiar,
+                                                                         *unknown_convex))):
+        # the sensor was built from (and validated) these very geometries
+        known, fam, conv = list(known_polygons), list(unknown_familiar), list(unknown_convex)
+    else:
+        known = [_geometry(g, "known polygon") for g in known_polygons]
+        fam = [_geometry(g, "unknown familiar polygon") for g in unknown_familiar]
+        conv = [_geometry(g, "unknown convex obstacle") for g in unknown_convex]
     centers = np.asarray(movable_centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(movable_radii, dtype=float).reshape(-1)
     if centers.shape[0] != radii.shape[0]:
