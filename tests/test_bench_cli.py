@@ -97,7 +97,9 @@ def test_refine_and_planner_suites_write_one_row_per_trial(tmp_path: Path) -> No
         ok = np.mean([r["ipopt_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level") for r in mine])
         assert line[3] == f"{100 * ok:.0f} %"
     rows, markdown = _bench(tmp_path, "planner")
-    assert len(rows) == 2 * 3 + 2 * 2 + 9 and all(r["status"] == "ok" for r in rows)
+    assert all(r["status"] == "ok" for r in rows)
+    counts = {group: sum(r["config_id"].startswith(group + "/") for r in rows) for group in ("front", "gap", "scaling")}
+    assert counts == {"front": 2 * 3, "gap": 2 * 2, "scaling": 9}
     # the tree never beats the brute-force optimum over the same inputs
     assert all(float(r["cost_ratio"]) >= 1.0 - 1e-9 for r in rows if r["kind"] == "planner_gap")
     anytime = [r for r in rows if r["config_id"] == "front/iterations=1000"]

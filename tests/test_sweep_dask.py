@@ -7,13 +7,14 @@ from pathlib import Path
 import pytest
 
 from rip_opt.sweep import SweepError, TrialConfig, deterministic_columns, read_rows, run_sweep
+from rip_opt.sweep.studies import cbf_qp as cbf_study
 
 distributed = pytest.importorskip("distributed")  # the optional extra; installed with rip_opt[test]
 
 
 def test_local_dask_cluster_gives_the_serial_rows(tmp_path: Path) -> None:
     configs = [TrialConfig.of("ltl", "seq3", family="sequencing", size=3),
-               TrialConfig.of("cbf_qp", "fast-k4", method="fast-CLARABEL", n_barriers=4, repeats=1),
+               TrialConfig.of("cbf_qp", "fast-k4", method=cbf_study.FAST_METHOD, n_barriers=4, repeats=1),
                TrialConfig.of("ltl", "broken", formula="G (")]
     seeds = [0, 1]
     serial = run_sweep(configs, seeds, tmp_path / "serial.csv", progress=False)

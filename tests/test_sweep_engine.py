@@ -10,6 +10,7 @@ import pytest
 
 from rip_opt.errors import RipOptError
 from rip_opt.sweep import SweepError, TrialConfig, deterministic_columns, read_rows, run_sweep, run_trial
+from rip_opt.sweep.studies import cbf_qp as cbf_study
 from rip_opt.symbolic import translate
 
 
@@ -20,7 +21,7 @@ def _ltl_configs() -> list[TrialConfig]:
 
 def _cbf_configs() -> list[TrialConfig]:
     return [TrialConfig.of("cbf_qp", f"{m}-k{k}", method=m, n_barriers=k, repeats=1)
-            for k in (1, 4) for m in ("cvxpy-CLARABEL", "fast-CLARABEL")]
+            for k in (1, 4) for m in (cbf_study.REFERENCE_METHOD, cbf_study.FAST_METHOD)]
 
 
 def _stable(path: Path) -> list[dict[str, str]]:
@@ -48,8 +49,8 @@ def test_rows_agree_with_independent_references(tmp_path: Path) -> None:
         assert int(row["states"]) == automaton.n_states and int(row["edges"]) == automaton.n_edges
     cbf = {(r["n_barriers"], r["method"], r["seed"]): r for r in rows if r["kind"] == "cbf_qp"}
     for (k, method, seed), row in cbf.items():
-        if method == "fast-CLARABEL":
-            ref = cbf[(k, "cvxpy-CLARABEL", seed)]
+        if method == cbf_study.FAST_METHOD:
+            ref = cbf[(k, cbf_study.REFERENCE_METHOD, seed)]
             assert row["success"] == ref["success"] == "True"
             assert abs(float(row["v"]) - float(ref["v"])) < 1e-5
             assert abs(float(row["omega"]) - float(ref["omega"])) < 1e-5
