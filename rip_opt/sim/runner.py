@@ -43,6 +43,7 @@ from rip_opt.reactive import ReactiveController, integrate_unicycle
 from rip_opt.reactive.gripping import gripped_disk, held_object_center
 from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.sim.action_log import ActionLog
+from rip_opt.sim.carry_route import carry_to
 from rip_opt.sim.fix_mode import FixMode, MissionAborted
 from rip_opt.sim.following import follow_plan
 from rip_opt.sim.outcome import FailureKind, Outcome
@@ -228,6 +229,8 @@ class MissionRunner:
                   for j in range(len(self.names)) if j != self.holding]
         free = self.scenario.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
         route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float))
+        if route is None and self.holding is not None:  # the circumscribed disk does not fit: plan the footprint
+            return self._carry_footprint(goal, first)
         if route is None:
             return Outcome.failure(FailureKind.NO_ROUTE, f"{first.reason}; no route around the obstacles known so far")
         self.notes.append(f"t={self.time:.1f} s: drive stalled ({first.reason}); "
@@ -238,7 +241,17 @@ class MissionRunner:
         if second.ok:
             return second
         assert second.cause is not None
+        if self.holding is not None:
+            return self._carry_footprint(goal, second)
         return Outcome.failure(second.cause, f"{first.reason}; the detour failed too: {second.reason}")
+
+    def _carry_footprint(self, goal: np.ndarray, failed: Outcome) -> Outcome:
+        """Fallback while carrying: a route for the real footprint with its heading (:mod:`rip_opt.sim.carry_route`)."""
+        outcome = carry_to(self, np.asarray(goal, dtype=float), self.scenario.controller.arrive_tolerance)
+        if outcome.ok:
+            return outcome
+        assert outcome.cause is not None
+        return Outcome.failure(outcome.cause, f"{failed.reason}; {outcome.reason}")
 
     def turn_towards(self, point: np.ndarray, tolerance: float = 0.05, max_time: float = 20.0) -> None:
         """Rotate in place until the heading points at ``point``."""
