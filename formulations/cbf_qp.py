@@ -78,6 +78,7 @@ from typing import TYPE_CHECKING, Any, Final
 
 import daqp
 import numpy as np
+from rip_opt.formulations._validation import finite_array, frozen_copy, integer, positive
 
 if TYPE_CHECKING:  # cvxpy is imported only when the reference formulation is built
     import cvxpy as cp
@@ -179,17 +180,10 @@ class CbfQpSpec:
     residual_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
-        if isinstance(self.n_slots, bool) or not isinstance(self.n_slots, (int, np.integer)):
-            raise CbfQpSpecError(f"n_slots must be an integer >= 1, got {self.n_slots!r}")
-        if self.n_slots < 1:
-            raise CbfQpSpecError(f"n_slots must be at least 1, got {self.n_slots}")
+        integer(self.n_slots, "n_slots", CbfQpSpecError, 1)
         for name in ("v_max", "omega_max", "lookahead", "alpha", "slack_penalty", "weight_v",
                      "weight_omega", "active_tolerance", "residual_tolerance"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise CbfQpSpecError(f"{name} must be a positive finite number, got {value!r}")
-            if not (math.isfinite(float(value)) and float(value) > 0.0):
-                raise CbfQpSpecError(f"{name} must be a positive finite number, got {value!r}")
+            positive(getattr(self, name), name, CbfQpSpecError)
 
     @property
     def weights(self) -> np.ndarray:
@@ -230,23 +224,7 @@ class CbfQpRows:
         return int(self.barrier_values.shape[0])
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    out = np.array(array, dtype=float, copy=True)
-    out.setflags(write=False)
-    return out
-
-
-def _as_finite_array(value: Any, name: str, shape: tuple[int | None, ...]) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise CbfQpInputError(f"{name} must be numeric with shape {shape}; got {value!r}") from exc
-    if array.ndim != len(shape) or any(n is not None and n != m for n, m in zip(shape, array.shape, strict=True)):
-        readable = tuple("k" if n is None else n for n in shape)
-        raise CbfQpInputError(f"{name} must have shape {readable}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise CbfQpInputError(f"{name} must be finite, got {array!r}")
-    return array
+_frozen = frozen_copy
 
 
 def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
@@ -266,10 +244,10 @@ def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarr
         if (u_arr.shape == (2,) and h_arr.ndim == 1 and g_arr.shape == (h_arr.shape[0], 2)
                 and math.isfinite(psi_val + float(u_arr.sum()) + float(h_arr.sum()) + float(g_arr.sum()))):
             return u_arr, psi_val, h_arr, g_arr
-    u_arr = _as_finite_array(u_nom, "u_nom", (2,))
-    psi_val = float(_as_finite_array(psi, "psi", ()))
-    h_arr = _as_finite_array(h, "h", (None,))
-    g_arr = _as_finite_array(grad_h, "grad_h", (h_arr.shape[0], 2))
+    u_arr = finite_array(u_nom, "u_nom", (2,), CbfQpInputError)
+    psi_val = float(finite_array(psi, "psi", (), CbfQpInputError, hint="a scalar"))
+    h_arr = finite_array(h, "h", (None,), CbfQpInputError)
+    g_arr = finite_array(grad_h, "grad_h", (h_arr.shape[0], 2), CbfQpInputError)
     return u_arr, psi_val, h_arr, g_arr
 
 
