@@ -56,7 +56,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 from shapely.geometry import box
@@ -226,20 +226,23 @@ def build_cells(
     cells: list[Cell] = []
     cut = np.zeros(horizon, dtype=bool)
     frames = []
-    kwargs = {"margin": params.cell_margin, "clearance": params.cell_clearance, "disk_center": mean,
-              "disk_radius": disk_radius, "max_planes": params.max_cell_planes}
+
+    def grow(start: np.ndarray, end: np.ndarray, blocked: BaseGeometry, visibility: bool = False) -> Cell | CellFailure:
+        return grow_cell(start, end, blocked, margin=params.cell_margin, clearance=params.cell_clearance,
+                         disk_center=mean, disk_radius=disk_radius, visibility=visibility,
+                         max_planes=params.max_cell_planes)
+
     for k in range(horizon):
         frame = _box(np.minimum(w[k], w[k + 1]) - params.cell_margin, np.maximum(w[k], w[k + 1]) + params.cell_margin)
         blocked = frame.difference(free)
         frames.append((frame, blocked))
         cell: Cell | CellFailure | None = None
         if shadows is not None and sight[k] and sight[k + 1]:
-            attempt = grow_cell(w[k], w[k + 1], _with_shadows(blocked, shadows, frame), visibility=True,
-                                **kwargs)  # type: ignore[arg-type]
+            attempt = grow(w[k], w[k + 1], _with_shadows(blocked, shadows, frame), visibility=True)
             if isinstance(attempt, Cell):
                 cell, cut[k] = attempt, True
         if cell is None:
-            cell = grow_cell(w[k], w[k + 1], blocked, **kwargs)  # type: ignore[arg-type]
+            cell = grow(w[k], w[k + 1], blocked)
         if isinstance(cell, CellFailure):
             return CellFailure(f"cell {k}: {cell.reason}")
         cells.append(cell)
@@ -253,8 +256,7 @@ def build_cells(
                 if k == 0 or k >= horizon or cut[k]:
                     continue
                 frame, blocked = frames[k]
-                attempt = grow_cell(w[j], w[j], _with_shadows(blocked, shadows, frame), visibility=True,
-                                    **kwargs)  # type: ignore[arg-type]
+                attempt = grow(w[j], w[j], _with_shadows(blocked, shadows, frame), visibility=True)
                 if isinstance(attempt, Cell):
                     cells[k], cut[k] = attempt, True
                     break
@@ -371,9 +373,9 @@ def refine(
                             tree_log_det_cost=plan.log_det_cost, tree_horizon=plan.horizon,
                             lower_bound=plan.lower_bound if plan.lower_bound > 0 else math.nan)
 
-    def keep(outcome: RefineOutcome, reason: str, **fields: object) -> InformativePlan:
+    def keep(outcome: RefineOutcome, reason: str, fields: _RecordFields | None = None) -> InformativePlan:
         record = dataclasses.replace(base, outcome=outcome, reason=reason, total_time=time.perf_counter() - t0,
-                                     **fields)  # type: ignore[arg-type]
+                                     **(fields or {}))
         return _kept(plan, record)
 
     if not params.enabled:
@@ -422,19 +424,20 @@ def refine(
                 break
             best = attempt
             path = attempt.candidate
-    totals: dict[str, object] = {
+    totals: _RecordFields = {
         "ipopt_time": sum(a.ipopt_time for a in attempts), "build_time": sum(a.build_time for a in attempts),
         "ipopt_iterations": sum(a.iterations for a in attempts), "stages": sum(a.stages for a in attempts),
         "solver_reused": all(a.solver_reused for a in attempts), "reduction_solves": len(attempts) - 1,
     }
     if best is None:
-        return keep(first.outcome, first.reason, **{**first.fields, **totals})
+        return keep(first.outcome, first.reason, {**first.fields, **totals})
     reduced = best is not first
+    merged: _RecordFields = {**best.fields, **totals}
     how = f" (from the shortcut start, horizon {best.horizon})" if reduced else ""
     record = dataclasses.replace(base, outcome=RefineOutcome.ACCEPTED, source="refined",
                                  reason=f"exact cost J {plan.cost:.6g} -> {best.cost:.6g}{how}",
                                  total_time=time.perf_counter() - t0, reduced_horizon=reduced,
-                                 **{**best.fields, **totals})  # type: ignore[arg-type]
+                                 **merged)
     logger.info("refinement accepted: %s", record.reason)
     assert best.candidate is not None and best.score is not None and best.grasp is not None
     return _refined_plan(plan, best.candidate, best.grasp, best.score, belief, target, record)
@@ -485,6 +488,28 @@ def refine_with_planner(
                   objects_as_obstacles=planner.params.objects_as_obstacles, params=params, cache=cache)
 
 
+class _RecordFields(TypedDict, total=False):
+    """The :class:`RefinementRecord` fields one solve (or the sum over the solves) fills in."""
+
+    ipopt_status: IpoptStatus
+    nlp_objective: float
+    cells_cut: int
+    vis_dropped: int
+    candidate_cost: float
+    candidate_log_det_cost: float
+    candidate_log_det_cost_full: float
+    candidate_horizon: int
+    candidate_final_det: float
+    candidate_waypoints: np.ndarray
+    dropped_waypoints: int
+    ipopt_time: float
+    build_time: float
+    ipopt_iterations: int
+    stages: int
+    solver_reused: bool
+    reduction_solves: int
+
+
 @dataclass(frozen=True, eq=False)
 class _Setup:
     """What every refinement solve of one call shares."""
@@ -513,7 +538,7 @@ class _Attempt:
 
     outcome: RefineOutcome
     reason: str
-    fields: Mapping[str, object]
+    fields: _RecordFields
     ipopt_time: float = 0.0
     build_time: float = 0.0
     iterations: int = 0
@@ -582,16 +607,19 @@ def _attempt(initial: np.ndarray, taus: Sequence[float], setup: _Setup, min_rows
         if np.all(np.isfinite(result.waypoints)) and result.status in ir.SUCCESS_STATUSES:
             guess = np.asarray(result.waypoints)
     assert result is not None
-    solver = {"ipopt_time": ipopt_time, "build_time": build_time, "iterations": iterations, "stages": len(taus),
-              "solver_reused": reused, "rows": rows}
-    fields: dict[str, object] = {
+    fields: _RecordFields = {
         "ipopt_status": result.status, "nlp_objective": result.objective, "cells_cut": int(np.sum(built.cut)),
         "vis_dropped": int(np.sum(built.sight) - np.sum(built.vis)),
     }
+
+    def made(outcome: RefineOutcome, reason: str, candidate: np.ndarray | None = None, score: PathScore | None = None,
+             grasp: np.ndarray | None = None) -> _Attempt:
+        return _Attempt(outcome, reason, fields, ipopt_time=ipopt_time, build_time=build_time, iterations=iterations,
+                        stages=len(taus), solver_reused=reused, rows=rows, candidate=candidate, score=score,
+                        grasp=grasp)
     if not result.success:
         why = result.message or "no converged feasible point"
-        return _Attempt(RefineOutcome.SOLVER_FAILED, f"IPOPT returned {result.status}: {why}", fields,
-                        **solver)  # type: ignore[arg-type]
+        return made(RefineOutcome.SOLVER_FAILED, f"IPOPT returned {result.status}: {why}")
 
     full = np.vstack([initial[:1], result.waypoints])
     full_score = evaluate_path(full, belief, target, camera, world.sight)
@@ -607,23 +635,19 @@ def _attempt(initial: np.ndarray, taus: Sequence[float], setup: _Setup, min_rows
         "candidate_waypoints": _frozen(candidate), "dropped_waypoints": dropped,
     })
 
-    def reject(outcome: RefineOutcome, reason: str) -> _Attempt:
-        return _Attempt(outcome, reason, fields, **solver)  # type: ignore[arg-type]
-
     if not path_is_free(candidate, world.tree_space):
-        return reject(RefineOutcome.COLLISION, "a refined waypoint or segment is not collision-free on the exact "
+        return made(RefineOutcome.COLLISION, "a refined waypoint or segment is not collision-free on the exact "
                       "model")
     if not score.dets[-1] <= plan.epsilon:
-        return reject(RefineOutcome.NOT_LOCALISED, f"the refined path ends at det Σ_i = {score.dets[-1]:.4g} > ε = "
+        return made(RefineOutcome.NOT_LOCALISED, f"the refined path ends at det Σ_i = {score.dets[-1]:.4g} > ε = "
                       f"{plan.epsilon:.4g} on the exact model")
     if not score.cost <= plan.cost:
-        return reject(RefineOutcome.NOT_BETTER, f"exact cost J = {score.cost:.6g} of the refined path is above the "
+        return made(RefineOutcome.NOT_BETTER, f"exact cost J = {score.cost:.6g} of the refined path is above the "
                       f"tree's {plan.cost:.6g}")
     grasp = grasp_point(setup.mean, setup.contact, candidate[-1], world.grasp_space)
     if grasp is None:
-        return reject(RefineOutcome.NO_GRASP_POINT, "no free grasp point near the refined path's last waypoint")
-    return _Attempt(RefineOutcome.ACCEPTED, "", fields, candidate=candidate, score=score, grasp=grasp,
-                    **solver)  # type: ignore[arg-type]
+        return made(RefineOutcome.NO_GRASP_POINT, "no free grasp point near the refined path's last waypoint")
+    return made(RefineOutcome.ACCEPTED, "", candidate=candidate, score=score, grasp=grasp)
 
 
 def steps_lower_bound(start: np.ndarray, mean: np.ndarray, sensing_range: float, step: float) -> int:
