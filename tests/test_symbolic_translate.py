@@ -7,6 +7,7 @@ lasso positions).  Sizes are checked against the ltl2ba 1.3 state counts listed 
 from __future__ import annotations
 
 import itertools
+import random
 
 import networkx as nx
 import pytest
@@ -16,8 +17,11 @@ from test_symbolic_oracle import all_lassos, holds, lassos, powerset, random_for
 
 from rip_opt.errors import LTLSyntaxError, RipOptError
 from rip_opt.symbolic import BuchiAutomaton, Guard, parse_ltl, translate
-from rip_opt.symbolic.ast import Formula
-from rip_opt.symbolic.guards import Cube, Literal
+from rip_opt.symbolic.alternating import build_vwaa
+from rip_opt.symbolic.ast import Formula, simplify_nnf, to_nnf
+from rip_opt.symbolic.buchi import degeneralise, simplify_buchi
+from rip_opt.symbolic.generalized import build_tgba
+from rip_opt.symbolic.guards import Cube, GuardFactory, Literal, simplify_mask_cubes
 
 
 def _check_random(formula: Formula, atoms: tuple[str, ...], words: list) -> None:
@@ -156,3 +160,45 @@ def test_public_api_names() -> None:
     assert rip_opt.parse_ltl is parse_ltl
     assert rip_opt.BuchiAutomaton is BuchiAutomaton
     assert rip_opt.SymbolicController.__name__ == "SymbolicController"
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 7), st.integers(0, 7)), max_size=8))
+def test_mask_cube_simplification_matches_brute_force(cubes: list[tuple[int, int]]) -> None:
+    atoms = ("a", "b", "c")
+
+    def holds_masks(spec: list[tuple[int, int]], letter: int) -> bool:
+        return any((pos & ~letter) == 0 and (neg & letter) == 0 for pos, neg in spec)
+
+    simple = simplify_mask_cubes(cubes)
+    guard = GuardFactory(atoms).guard(cubes)
+    for letter in range(8):
+        expected = holds_masks(cubes, letter)
+        assert holds_masks(simple, letter) == expected
+        assert guard.satisfied_by(frozenset(atoms[i] for i in range(3) if letter >> i & 1)) == expected
+    assert all(not (pos & neg) for pos, neg in simple)
+    for (p1, n1), (p2, n2) in itertools.permutations(simple, 2):
+        assert not ((p2 & ~p1) == 0 and (n2 & ~n1) == 0), "a cube implied by another was kept"
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    random_formulas(("a", "b"), max_depth=5),
+    st.randoms(use_true_random=False),
+    st.lists(lassos(("a", "b"), max_prefix=3, max_cycle=3), min_size=15, max_size=15),
+)
+def test_every_degeneralisation_order_gives_the_language(formula: Formula, rng: random.Random, words: list) -> None:
+    vwaa = build_vwaa(simplify_nnf(to_nnf(formula)))
+    tgba = build_tgba(vwaa)
+    order = list(range(tgba.n_sets))
+    rng.shuffle(order)
+    trans, accepting = simplify_buchi(*degeneralise(tgba, order))
+    automaton = BuchiAutomaton.from_masks(trans, accepting, vwaa.atoms)
+    for prefix, cycle in words:
+        assert automaton.accepts(prefix, cycle) == holds(formula, prefix, cycle), (str(formula), order)
+
+
+def test_degeneralisation_order_must_be_a_permutation() -> None:
+    tgba = build_tgba(build_vwaa(to_nnf(parse_ltl("GF a & GF b"))))
+    with pytest.raises(ValueError, match="permutation"):
+        degeneralise(tgba, [0, 0])
