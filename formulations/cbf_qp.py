@@ -263,20 +263,47 @@ def _most_critical(spec: CbfQpSpec, h_arr: np.ndarray) -> np.ndarray:
     return kept
 
 
-def assemble_rows(spec: CbfQpSpec, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpRows:
+def _checked_offsets(offsets: Any, k: int) -> np.ndarray | None:
+    """Per-row look-ahead offsets ``(k,)`` (finite, > 0), or None for the spec's own."""
+    if offsets is None:
+        return None
+    arr = finite_array(offsets, "offsets", (k,), CbfQpInputError)
+    if np.any(arr <= 0.0):
+        raise CbfQpInputError(f"offsets must be positive look-ahead distances, got {arr!r}")
+    return arr
+
+
+def barrier_rows(grad: np.ndarray, psi: float, lookahead: float, offsets: np.ndarray | None = None) -> np.ndarray:
+    """``A_j = ∇h_jᵀ J(ψ, d_j)`` for every row: ``d_j = lookahead``, or ``offsets[j]`` when given.
+
+    A barrier evaluated at the point ``x + d_j [cosψ, sinψ]`` (rigidly ahead of the robot, e.g. the
+    centre of a carried object) moves with ``J(ψ, d_j)``, so rows of different look-ahead points mix
+    in one QP: ``A_j = (∇h_j·e, d_j ∇h_j·e⊥)`` with ``e = (cosψ, sinψ)``, ``e⊥ = (−sinψ, cosψ)``.
+    """
+    if offsets is None:
+        return grad @ lookahead_jacobian(psi, lookahead)
+    c, s = math.cos(psi), math.sin(psi)
+    A = np.empty((grad.shape[0], 2))
+    A[:, 0] = grad[:, 0] * c + grad[:, 1] * s
+    A[:, 1] = offsets * (grad[:, 1] * c - grad[:, 0] * s)
+    return A
+
+
+def assemble_rows(spec: CbfQpSpec, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpRows:
     """Validate the inputs and fill the slots: ``A_j = ∇h_jᵀ J(ψ)``, ``b_j = −α h_j``.
 
-    ``u_nom`` has shape (2,), ``psi`` is a finite scalar, ``h`` shape (k,), ``grad_h`` shape (k, 2).
+    ``u_nom`` has shape (2,), ``psi`` is a finite scalar, ``h`` shape (k,), ``grad_h`` shape (k, 2);
+    ``offsets`` (k,): each row's own look-ahead distance (:func:`barrier_rows`; default the spec's).
     With ``k > n_slots`` the ``n_slots`` barriers of smallest ``h`` are kept (a warning is logged).
     """
     u_nom_arr, psi_val, h_arr, grad_arr = _checked_inputs(u_nom, psi, h, grad_h)
     k = h_arr.shape[0]
+    off = _checked_offsets(offsets, k)
     kept = _most_critical(spec, h_arr) if k > spec.n_slots else np.arange(k)
-    jac = lookahead_jacobian(psi_val, spec.lookahead)
     A = np.zeros((spec.n_slots, 2))
     b = np.full(spec.n_slots, _INACTIVE_ROW_RHS)
     n_used = kept.shape[0]
-    A[:n_used] = grad_arr[kept] @ jac
+    A[:n_used] = barrier_rows(grad_arr[kept], psi_val, spec.lookahead, None if off is None else off[kept])
     b[:n_used] = -spec.alpha * h_arr[kept]
     return CbfQpRows(A=A, b=b, u_nom=u_nom_arr, barrier_values=_frozen(h_arr[kept]),
                      kept_indices=kept, n_dropped=int(k - n_used))
@@ -501,10 +528,11 @@ class CbfQpFilter:
         """The problem's Variables by name: ``u`` (shape (2,)) and ``slack`` (scalar)."""
         return {"u": self._parts.u, "slack": self._parts.slack}
 
-    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
-        """Filter ``u_nom = (v_nom, ω_nom)`` at heading ``psi`` against barriers ``h``, ``grad_h``."""
+    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
+        """Filter ``u_nom = (v_nom, ω_nom)`` at heading ``psi`` against barriers ``h``, ``grad_h``
+        (``offsets``: per-row look-ahead distances, see :func:`barrier_rows`)."""
         started = time.perf_counter()
-        rows = assemble_rows(self.spec, u_nom, psi, h, grad_h)
+        rows = assemble_rows(self.spec, u_nom, psi, h, grad_h, offsets)
         return self.solve_rows(rows, started)
 
     def solve_rows(self, rows: CbfQpRows, started: float | None = None) -> CbfQpResult:
@@ -538,11 +566,11 @@ class CbfQpFilter:
         return _result_from_solution(self.spec, rows, solution[0], solution[1], mapped, self.solver,
                                      started, iterations)
 
-    def solve_fast(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
+    def solve_fast(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
         """Same problem through :class:`CbfQpFastPath`."""
         if self._fast is None:
             self._fast = CbfQpFastPath(self.spec)
-        return self._fast.solve(u_nom, psi, h, grad_h)
+        return self._fast.solve(u_nom, psi, h, grad_h, offsets)
 
 
 # ------------------------------------------------------------------------------- direct Clarabel path
@@ -608,10 +636,10 @@ class CbfQpClarabel:
         self._layout.rhs[n + 1: n + 3] = spec.v_max
         self._layout.rhs[n + 3: n + 5] = spec.omega_max
 
-    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
+    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
         """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`), calling Clarabel directly."""
         started = time.perf_counter()
-        rows = assemble_rows(self.spec, u_nom, psi, h, grad_h)
+        rows = assemble_rows(self.spec, u_nom, psi, h, grad_h, offsets)
         return self.solve_rows(rows, started)
 
     def solve_rows(self, rows: CbfQpRows, started: float | None = None, reason: str = "") -> CbfQpResult:
@@ -693,19 +721,24 @@ class CbfQpFastPath:
             self._buffers[k] = buf
         return buf
 
-    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult:
-        """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`)."""
+    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
+        """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`; ``offsets``: per-row look-ahead distances)."""
         started = time.perf_counter()
         spec = self.spec
         u0, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
         k = h_arr.shape[0]
+        off = _checked_offsets(offsets, k)
         n_dropped = 0
         if k > spec.n_slots:
             kept = _most_critical(spec, h_arr)
             h_arr, g_arr, n_dropped, k = h_arr[kept], g_arr[kept], k - spec.n_slots, spec.n_slots
-        c, s = math.cos(psi_val), math.sin(psi_val)
-        d = spec.lookahead
-        A = g_arr @ np.array([[c, -d * s], [s, d * c]])
+            off = None if off is None else off[kept]
+        if off is None:
+            c, s = math.cos(psi_val), math.sin(psi_val)
+            d = spec.lookahead
+            A = g_arr @ np.array([[c, -d * s], [s, d * c]])
+        else:
+            A = barrier_rows(g_arr, psi_val, spec.lookahead, off)
         b = -spec.alpha * h_arr
         u, slack, status, iterations, note = self._daqp(A, b, u0, k)
         if note:

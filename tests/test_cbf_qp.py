@@ -219,6 +219,11 @@ def _fast12() -> CbfQpFastPath:
     return CbfQpFastPath(SPEC12)
 
 
+@functools.cache
+def _filter12() -> CbfQpFilter:
+    return CbfQpFilter(SPEC12)
+
+
 def _jacobian(psi: float, d: float) -> np.ndarray:
     return np.array([[math.cos(psi), -d * math.sin(psi)], [math.sin(psi), d * math.cos(psi)]])
 
@@ -282,7 +287,7 @@ def test_daqp_fast_path_is_exact_when_input_bounds_bind(instance, over_v, over_w
 
 def test_daqp_fast_path_matches_the_cvxpy_reference_formulation():
     rng = np.random.default_rng(7)
-    reference_filter = CbfQpFilter(SPEC12)
+    reference_filter = _filter12()
     for _ in range(40):
         k = int(rng.integers(0, SPEC12.n_slots + 1))
         angles = rng.uniform(-math.pi, math.pi, size=k)
@@ -654,3 +659,22 @@ def test_random_obstacle_field_with_wandering_nominal_stays_clear(seed):
                                     CbfQpFastPath(spec).solve, 600)
     assert clearance >= 0.0
     assert min_h >= -1e-3
+
+
+@settings(max_examples=40, deadline=None)
+@given(filter_instances(max_barriers=SPEC12.n_slots), st.lists(st.floats(0.01, 1.0), min_size=12, max_size=12))
+def test_rows_at_several_lookahead_points_are_exact(instance, offsets):
+    """Each row at its own look-ahead point ``x + d_j e`` (a carried object's barriers beside the
+    robot's): the fast path against the reference built with each row's own ``J(ψ, d_j)``."""
+    u_nom, psi, h, grad = instance
+    u_nom = u_nom * [0.5, 1.0]
+    d = np.asarray(offsets[: len(h)])
+    A = np.array([g @ _jacobian(psi, dj) for g, dj in zip(grad, d, strict=True)]).reshape(-1, 2)
+    reference = active_set_reference(SPEC12, A, -SPEC12.alpha * h, u_nom)
+    result = _fast12().solve(u_nom, psi, h, grad, offsets=d)
+    assert result.status == "optimal", result.reason
+    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
+    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    plain = _filter12().solve(u_nom, psi, h, grad, offsets=d) if len(h) else None
+    if plain is not None and plain.status == "optimal":
+        np.testing.assert_allclose(plain.u, reference[:2], atol=DEGENERATE_ATOL)

@@ -234,3 +234,47 @@ def test_replanning_conditions():
     assert bad.condition == "invalid_waypoint"
     near = check_replanning(1, belief, [5.0, 5.0], det, [4.1, 3.5], [box(3, 3, 4, 4)], 0.2, prm, obj="m1")
     assert near.condition == "invalid_waypoint"  # within the robot radius of the obstacle
+
+
+def _door_world():
+    """A 6 × 4 m room split by a wall at x = 3 with a 0.8 m door (y in 1.6 … 2.4)."""
+    walls = (box(2.9, 0.0, 3.1, 1.6), box(2.9, 2.4, 3.1, 4.0))
+    return box(0.0, 0.0, 6.0, 4.0), walls
+
+
+def _carry_through_door(carry_barriers: bool, steps: int = 900):
+    ws, walls = _door_world()
+    robot_r, rho = 0.25, 0.2
+    ctl = ReactiveController(ws, robot_r, 0.5, 1.5, 3.0, ControllerParams(carry_barriers=carry_barriers))
+    sensed = SensedWorld(mapped_polygons=walls)
+    pose = np.array([1.0, 2.05, 0.05])
+    target = np.array([5.0, 2.0])
+    union = shapely.unary_union(walls)
+    worst_robot = worst_object = np.inf
+    arrived = False
+    for _ in range(steps):
+        step = ctl.step(pose, sensed, target, holding=rho, law="direct")
+        if step.arrived:
+            arrived = True
+            break
+        pose = integrate_unicycle(pose, step.command, 0.05)
+        obj = pose[:2] + (robot_r + rho) * np.array([np.cos(pose[2]), np.sin(pose[2])])
+        for centre, radius, name in ((pose[:2], robot_r, "robot"), (obj, rho, "object")):
+            clearance = min(union.distance(Point(centre)), ws.exterior.distance(Point(centre))) - radius
+            if name == "robot":
+                worst_robot = min(worst_robot, clearance)
+            else:
+                worst_object = min(worst_object, clearance)
+    return arrived, pose, worst_robot, worst_object
+
+
+def test_carry_barriers_take_the_pair_through_a_door_the_circumscribed_disk_does_not_fit():
+    """Robot r = 0.25 m with an object ρ = 0.2 m: the circumscribed disk (0.45 m + margin) needs a
+    0.94 m gap, the pair driving straight only 2 (r + max(margin, d)) = 0.6 m.  With its own barriers
+    the pair passes the 0.8 m door, both disks clear of the walls (shapely) all the way."""
+    arrived, pose, worst_robot, worst_object = _carry_through_door(True)
+    assert arrived and pose[0] > 3.5
+    assert worst_robot >= 0.0 and worst_object >= 0.0
+    blocked, pose_disk, worst_disk_robot, _ = _carry_through_door(False, steps=400)
+    assert not blocked and pose_disk[0] < 3.0  # the paper's disk model stops before the door
+    assert worst_disk_robot >= 0.0

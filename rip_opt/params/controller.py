@@ -55,6 +55,11 @@ class ControllerParams:
     ``anisotropy_limit`` and the physical law elsewhere; ``nominal_saturation``: the nominal input is saturated to this
     fraction of ``v_max``/``omega_max`` (an interior-point QP needs many more iterations when its
     optimum lies exactly on an input bound; the filter itself may still use the whole box).
+    ``carry_barriers``: while holding, protect the robot and the carried object each by their own
+    CBF-QP barriers (a second look-ahead point at the object's centre) instead of the circumscribed
+    disk of radius ``r + ρ``, and let the field keep only ``max(r, ρ)`` clear, so the pair passes gaps
+    it physically fits through (see :mod:`rip_opt.reactive.controller`; off by default: the paper's
+    model).
     """
 
     p: float = 20.0
@@ -81,6 +86,7 @@ class ControllerParams:
     heading_law: str = "adaptive"
     anisotropy_limit: float = 10.0
     nominal_saturation: float = 0.99
+    carry_barriers: bool = False
 
     @property
     def diffeo(self) -> DiffeoParams:
@@ -111,6 +117,8 @@ class ControllerParams:
             raise ParameterError("field_margin must be non-negative")
         if not 0 < self.nominal_saturation <= 1:
             raise ParameterError("nominal_saturation must lie in (0, 1]")
+        if not isinstance(self.carry_barriers, bool):
+            raise ParameterError(f"carry_barriers must be true or false, got {self.carry_barriers!r}")
         if not self.barrier_inactive_value > 0:
             raise ParameterError("barrier_inactive_value must be positive")
         self.diffeo  # noqa: B018 - validates the diffeomorphism parameters

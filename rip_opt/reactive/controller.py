@@ -3,7 +3,8 @@
 One :meth:`ReactiveController.step`:
 
 1. the controlled point is the robot centre, or, while holding an object of radius ρ, the centre of
-   the disk of radius ``ρ + r`` holding both (:mod:`rip_opt.reactive.gripping`);
+   the disk of radius ``ρ + r`` holding both (:mod:`rip_opt.reactive.gripping`); the field treats it
+   as a body of that radius (the paper's model), or of ``max(r, ρ)`` with ``carry_barriers``;
 2. h is taken from the cache (rebuilt only when the mapped polygons or the body radius change) and
    evaluated at the controlled point and at the target;
 3. the local free space LF is built in the model space from the model disks, the free workspace
@@ -11,10 +12,25 @@ One :meth:`ReactiveController.step`:
 4. nominal input: the unicycle law pulled back through h (free robot) or the fully actuated law for
    the gripped disk mapped through ``T(ψ)⁻¹`` (holding);
 5. the CBF-QP filter keeps the look-ahead disk clear of every sensed obstacle, movable object and
-   the workspace boundary (signed distances, the ``n_slots`` most critical barriers); its answer is
+   the workspace boundary (signed distances, the ``n_slots`` most critical barriers) — while holding,
+   the circumscribed disk, or with ``carry_barriers`` the robot's own disk and, through a second
+   look-ahead point at the object's centre, the object's own disk (see below); its answer is
    checked again before it is applied (finite, input bounds, barrier residuals, objective no worse than
    braking's); if the solver fails or its answer fails the check the robot brakes (``v = ω = 0``) and
    the step says so (``filter_status`` ``"solver_failed"`` or ``"rejected"``).
+
+Carrying with ``carry_barriers`` (beyond the paper, DESIGN §7).  The object's centre
+``p_o = x + (r + ρ) e(ψ)`` moves with ``ṗ_o = J(ψ, r + ρ) (v, ω)``, so its barriers
+``h_o,j = sd_j(p_o) − (ρ + margin)`` enter the same QP as rows ``∇h_o,jᵀ J(ψ, r + ρ) u ≥ −α h_o,j``
+beside the robot's rows at ``p_r = x + d e(ψ)`` with radius ``r + max(margin, d)``.  Guarantee: while
+the filter's slack is zero, ``{h ≥ 0}`` of every row is forward invariant in continuous time, so the
+robot disk and the object disk each stay clear (by ``margin``) of every obstacle the robot senses and
+of the workspace boundary, whatever gap they pass through; the pair is no longer inflated to the
+circumscribed disk, so it passes any gap wider than ``2 max(r, ρ) + 2 margin`` that it can enter
+straight.  Not guaranteed: progress (the field steers the disk of radius ``max(r, ρ)`` about the
+controlled point and does not align the heading before a narrow passage, so a badly aligned pair may
+be held at the gap by the filter, which the runner treats as a stall), obstacles not yet sensed, and
+the discretisation error of a finite control period.
 """
 
 from __future__ import annotations
@@ -41,6 +57,7 @@ from rip_opt.formulations.cbf_qp import (
     CbfQpResult,
     CbfQpSpec,
     FilterStatus,
+    barrier_rows,
     command_violation,
 )
 from rip_opt.params.controller import ControllerParams
@@ -63,9 +80,10 @@ logger = logging.getLogger(__name__)
 
 
 class SafetyFilter(Protocol):
-    """Anything with the CBF-QP filter's ``solve``."""
+    """Anything with the CBF-QP filter's ``solve`` (``offsets``, per-row look-ahead distances, is passed
+    only with ``carry_barriers``)."""
 
-    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any) -> CbfQpResult: ...
+    def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult: ...
 
 
 FilterFactory = Callable[[CbfQpSpec], SafetyFilter]
@@ -320,7 +338,7 @@ class ReactiveController:
         return np.array(saturate_jointly(v, omega, v_lim, w_lim))
 
     def _filtered(self, lookahead: float, nominal: np.ndarray, psi: float, h: np.ndarray,
-                  grad: np.ndarray) -> tuple[np.ndarray, FilterStatus, bool]:
+                  grad: np.ndarray, offsets: np.ndarray | None = None) -> tuple[np.ndarray, FilterStatus, bool]:
         """The safety filter's command, checked again here before it is applied.
 
         Whatever the filter (the default fast path, a cvxpy solver, a user's factory), its answer is
@@ -331,7 +349,10 @@ class ReactiveController:
         """
         filt = self.safety_filter(lookahead)
         try:
-            result = filt.solve(nominal, psi, h, grad)
+            if offsets is None:
+                result = filt.solve(nominal, psi, h, grad)
+            else:
+                result = filt.solve(nominal, psi, h, grad, offsets)
         except CbfQpError as exc:  # malformed barrier data: brake rather than move unfiltered
             logger.warning("safety filter rejected its input (%s); braking", exc)
             return np.zeros(2), FilterStatus.SOLVER_FAILED, True
@@ -342,8 +363,7 @@ class ReactiveController:
         if status not in (FilterStatus.OPTIMAL, FilterStatus.OPTIMAL_INACCURATE):
             return np.zeros(2), status if status in BRAKE_STATUSES else FilterStatus.REJECTED, True
         spec = self._specs[lookahead]
-        c, s = math.cos(psi), math.sin(psi)
-        A = grad @ np.array([[c, -lookahead * s], [s, lookahead * c]])
+        A = barrier_rows(grad, psi, lookahead, offsets)
         u = np.asarray(result.u, dtype=float).reshape(-1)
         try:
             slack = float(result.slack)
@@ -382,6 +402,8 @@ class ReactiveController:
             controlled, body = q[:2].copy(), self.robot_radius
         else:
             controlled, body = gripped_disk(q, self.robot_radius, rho)
+            if self.params.carry_barriers:  # the field keeps only the pair's half-width clear
+                body = max(self.robot_radius, rho)
         body += self.params.field_margin
         v_lim = self.params.nominal_saturation * self.v_max
         w_lim = self.params.nominal_saturation * self.omega_max
@@ -422,19 +444,28 @@ class ReactiveController:
                 vg = gripping_inputs(u_c, psi, rho)
                 nominal = np.array(saturate_jointly(float(vg[0]), float(vg[1]), v_lim, w_lim))
         t1 = time.perf_counter()
-        if rho is None:
+        offsets = None
+        ahead = np.array([math.cos(psi), math.sin(psi)])
+        if rho is None or self.params.carry_barriers:
             lookahead = self.params.lookahead
             radius = self.robot_radius + max(self.params.margin, lookahead)
         else:
             lookahead = rho
             radius = self.robot_radius + rho + self.params.margin
-        point = q[:2] + lookahead * np.array([math.cos(psi), math.sin(psi)])
+        point = q[:2] + lookahead * ahead
         h, grad = self.barriers(point, sensed, radius)
+        if rho is not None and self.params.carry_barriers:
+            # The carried object's own barriers, at its centre x + (r + ρ) e (a second look-ahead point).
+            reach = self.robot_radius + rho
+            h_obj, grad_obj = self.barriers(q[:2] + reach * ahead, sensed, rho + self.params.margin)
+            offsets = np.concatenate([np.full(len(h), lookahead), np.full(len(h_obj), reach)])
+            h, grad = np.concatenate([h, h_obj]), np.vstack([grad, grad_obj])
         if len(h) > self.params.n_slots:
             keep = np.argsort(h, kind="stable")[: self.params.n_slots]
             h, grad = h[keep], grad[keep]
+            offsets = None if offsets is None else offsets[keep]
         if self.params.use_filter:
-            filtered, status, active = self._filtered(lookahead, nominal, psi, h, grad)
+            filtered, status, active = self._filtered(lookahead, nominal, psi, h, grad, offsets)
         else:
             filtered, status, active = nominal.copy(), FilterStatus.OFF, False
         t2 = time.perf_counter()
