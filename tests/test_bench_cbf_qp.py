@@ -17,6 +17,7 @@ sys.path.insert(0, str(BENCHMARKS))
 from _report import markdown_table, shifted_geometric_mean  # noqa: E402
 
 
+@pytest.mark.slow
 def test_quick_benchmark_writes_csv_and_markdown(tmp_path):
     completed = subprocess.run(
         [sys.executable, str(BENCHMARKS / "bench_cbf_qp.py"), "--quick", "--seeds", "2", "--repeats", "2",

@@ -44,6 +44,7 @@ def _bench(tmp_path: Path, suite: str, *extra: str) -> tuple[list[dict[str, str]
     return _rows(tmp_path / f"{stem}.csv"), markdown
 
 
+@pytest.mark.slow
 def test_ltl_suite_rows_match_direct_translation_and_resume(tmp_path: Path, capsys) -> None:
     rows, markdown = _bench(tmp_path, "ltl")
     assert rows and all(r["status"] == "ok" for r in rows)
@@ -87,6 +88,7 @@ def test_cbf_qp_suite_reports_qpbenchmark_statistics(tmp_path: Path) -> None:
     assert all(float(line[7]) < 1e-3 for line in table)
 
 
+@pytest.mark.slow
 def test_refine_and_planner_suites_write_one_row_per_trial(tmp_path: Path) -> None:
     rows, markdown = _bench(tmp_path, "refine")
     grid = [r for r in rows if r["config_id"].count("/") == 3]
@@ -109,6 +111,7 @@ def test_refine_and_planner_suites_write_one_row_per_trial(tmp_path: Path) -> No
     assert "## Gap to the brute-force optimum" in markdown
 
 
+@pytest.mark.slow
 def test_missions_benchmark_script_quick(tmp_path: Path) -> None:
     sys.path.insert(0, str(BENCH_DIR))
     try:

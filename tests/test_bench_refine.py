@@ -9,9 +9,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
+@pytest.mark.slow
 def test_quick_refine_benchmark_writes_csv_and_markdown(tmp_path: Path) -> None:
     completed = subprocess.run(
         [sys.executable, str(BENCHMARKS / "bench_refine.py"), "--quick", "--ablation", "--out-dir", str(tmp_path)],

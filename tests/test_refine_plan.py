@@ -108,6 +108,7 @@ def test_refinement_converges_to_the_analytic_optimum_without_obstacles() -> Non
     assert out.source == "refined" and out.cost < record.tree_cost
 
 
+@pytest.mark.slow
 def test_never_worse_than_the_tree_over_seeded_instances() -> None:
     cache = InfoRefineSolverCache(max_entries=64)
     accepted = builds = solved = 0

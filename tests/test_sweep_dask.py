@@ -12,6 +12,7 @@ from rip_opt.sweep.studies import cbf_qp as cbf_study
 distributed = pytest.importorskip("distributed")  # the optional extra; installed with rip_opt[test]
 
 
+@pytest.mark.slow
 def test_local_dask_cluster_gives_the_serial_rows(tmp_path: Path) -> None:
     configs = [TrialConfig.of("ltl", "seq3", family="sequencing", size=3),
                TrialConfig.of("cbf_qp", "fast-k4", method=cbf_study.FAST_METHOD, n_barriers=4, repeats=1),

@@ -28,6 +28,7 @@ def _stable(path: Path) -> list[dict[str, str]]:
     return [deterministic_columns(row) for row in read_rows(path)]
 
 
+@pytest.mark.slow
 def test_serial_and_two_jobs_give_the_same_rows(tmp_path: Path) -> None:
     configs = _ltl_configs() + _cbf_configs()
     serial = run_sweep(configs, range(3), tmp_path / "serial.csv", progress=False)

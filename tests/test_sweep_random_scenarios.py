@@ -43,6 +43,7 @@ def test_generated_obstacles_keep_clearance_from_everything_that_matters(seed: i
             assert shape.distance(other) >= clearance - 1e-3  # polygonised circles/ellipses: 1 mm slack
 
 
+@pytest.mark.slow
 def test_prior_errors_follow_the_prior_covariance() -> None:
     """Mahalanobis² of the prior error is χ²(2): mean 2, P(≤ 9) = 1 − e^{−4.5} ≈ 0.989."""
     prior = load_scenario("front").objects[0]
