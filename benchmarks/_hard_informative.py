@@ -4,8 +4,8 @@ On the seeded instances of :mod:`rip_opt.informative.hard_instances` (noisy came
 reading, 1–3 objects, correlated priors, walls across the line of sight) it runs, in one process:
 
 * ``default``: the planner with its default parameters (only ``ε`` set by the instance);
-* ``strong``: 10× the iterations, no dominance pruning, no escalation (the cost-to-go pruning stays:
-  it is exact branch and bound);
+* ``strong``: 10× the iterations, dominance only between coincident positions (``dominance_radius = 0``,
+  where it is exact), no escalation (the cost-to-go pruning stays: it is exact branch and bound);
 
 both followed by the refinement (``planner.refine``) when ``refine`` is on, and the certified lower
 bound ``LB``.  Per instance: the costs, ``J / LB`` (certified gap) of each plan, the default's cost over
@@ -53,7 +53,7 @@ def hard_study(quick: bool, *, n_instances: int | None = None, refine: bool = Tr
         rows.append(_row(seed, "instance", "n_objects", inst.n_objects))
         rows.append(_row(seed, "instance", "n_walls", inst.n_walls))
         strong = dataclasses.replace(inst.params, max_iterations=strong_factor * inst.params.max_iterations,
-                                     prune_dominated=False, escalation_rounds=0)
+                                     dominance_radius=0.0, escalation_rounds=0)
         finals: dict[str, float] = {}
         for label, params in (("default", inst.params), ("strong", strong)):
             planner = InformativeTreePlanner(inst.workspace, inst.camera, params, robot_radius=inst.robot_radius,
