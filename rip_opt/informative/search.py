@@ -77,6 +77,11 @@ _KEY_OFFSET = 1 << 20
 _KEY_STRIDE = 1 << 21
 
 
+def _set_bits(mask: int) -> tuple[int, ...]:
+    """The indices of the set bits of ``mask``, in increasing order."""
+    return tuple(j for j in range(mask.bit_length()) if mask >> j & 1)
+
+
 @dataclass
 class SearchOutcome:
     """What a run of :class:`TreeSearch` produced (indices refer to the search's node arrays)."""
@@ -154,6 +159,7 @@ class TreeSearch:
         # ``_bound[n]`` = J(n) + a lower bound on its cost-to-go (J(n) alone without a bound model)
         self._bound: list[float] = []
         self._all_inputs = (1 << inputs.shape[0]) - 1
+        self._bits: dict[int, tuple[int, ...]] = {}  # set bits of the input masks met so far
         # sets V_k: members (nodes with an input left), Pareto front, open flag, depth, biased input
         self._key_to_set: dict[int, int] = {}
         self._members: list[list[int]] = []
@@ -513,7 +519,10 @@ class TreeSearch:
         ids = self._members[s]
         bound, tried = self._bound, self._tried
         best = self.best_cost
-        if any(bound[node] >= best for node in ids):
+        if len(ids) == 1:
+            if bound[ids[0]] >= best:
+                ids = []
+        elif any(bound[node] >= best for node in ids):
             ids = [node for node in ids if bound[node] < best]
         biased = self._uniform() < self.params.p_u
         everything = self._all_inputs
@@ -528,7 +537,9 @@ class TreeSearch:
         if biased and usable >> greedy & 1:
             u = greedy
         else:
-            choices = [j for j in range(usable.bit_length()) if usable >> j & 1]
+            choices = self._bits.get(usable)
+            if choices is None:
+                choices = self._bits[usable] = _set_bits(usable)
             u = choices[int(self._uniform() * len(choices))] if len(choices) > 1 else choices[0]
         bit = 1 << u
         remaining = []
@@ -545,7 +556,7 @@ class TreeSearch:
             return u
         self._members[s] = remaining
         depth = self._depth
-        self._set_depth_of(s, max(depth[node] for node in remaining))
+        self._set_depth_of(s, depth[remaining[0]] if len(remaining) == 1 else max(depth[node] for node in remaining))
         return u
 
     def _extend(self, parent_list: list[int], input_list: list[int]) -> None:
