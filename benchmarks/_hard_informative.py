@@ -4,8 +4,8 @@ On the seeded instances of :mod:`rip_opt.informative.hard_instances` (noisy came
 reading, 1–3 objects, correlated priors, walls across the line of sight) it runs, in one process:
 
 * ``default``: the planner with its default parameters (only ``ε`` set by the instance);
-* ``strong``: 10× the iterations, dominance only between coincident positions (``dominance_radius = 0``,
-  where it is exact), no escalation (the cost-to-go pruning stays: it is exact branch and bound);
+* ``strong``: 10× the iterations (4× and at most 40,000 nodes when quick), dominance only between
+  coincident positions (``dominance_radius = 0``, where it is exact), no escalation (the cost-to-go pruning stays: it is exact branch and bound);
 
 both followed by the refinement (``planner.refine``) when ``refine`` is on, and the certified lower
 bound ``LB``.  Per instance: the costs, ``J / LB`` (certified gap) of each plan, the default's cost over
@@ -37,9 +37,15 @@ def _row(instance: int, setting: str, metric: str, value: float) -> dict[str, An
 
 
 def hard_study(quick: bool, *, n_instances: int | None = None, refine: bool = True,
-               strong_factor: int = 10) -> tuple[list[dict[str, Any]], dict[str, float]]:
-    """Run the study on ``n_instances`` (default 6 when ``quick``, else 24) instances (module docstring)."""
+               strong_factor: int | None = None) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Run the study on ``n_instances`` (default 6 when ``quick``, else 24) instances (module docstring).
+
+    ``strong_factor`` multiplies the default iterations for the strong run (default 10; 4 when ``quick``,
+    where the strong run also stops at 40,000 nodes, so that the quick study takes seconds, not minutes).
+    """
     count = n_instances if n_instances is not None else (6 if quick else 24)
+    factor = strong_factor if strong_factor is not None else (4 if quick else 10)
+    node_cap = 40_000 if quick else None
     rows: list[dict[str, Any]] = []
     gaps_tree, gaps_final, over_best, bound_times = [], [], [], []
     missed = 0
@@ -52,8 +58,9 @@ def hard_study(quick: bool, *, n_instances: int | None = None, refine: bool = Tr
         rows.append(_row(seed, "bound", "time_s", bound.time))
         rows.append(_row(seed, "instance", "n_objects", inst.n_objects))
         rows.append(_row(seed, "instance", "n_walls", inst.n_walls))
-        strong = dataclasses.replace(inst.params, max_iterations=strong_factor * inst.params.max_iterations,
-                                     dominance_radius=0.0, escalation_rounds=0)
+        strong = dataclasses.replace(inst.params, max_iterations=factor * inst.params.max_iterations,
+                                     dominance_radius=0.0, escalation_rounds=0,
+                                     max_nodes=node_cap if node_cap is not None else inst.params.max_nodes)
         finals: dict[str, float] = {}
         for label, params in (("default", inst.params), ("strong", strong)):
             planner = InformativeTreePlanner(inst.workspace, inst.camera, params, robot_radius=inst.robot_radius,
