@@ -5,7 +5,8 @@ reading, 1–3 objects, correlated priors, walls across the line of sight) it ru
 
 * ``default``: the planner with its default parameters (only ``ε`` set by the instance);
 * ``strong``: 10× the iterations (4× and at most 40,000 nodes when quick), dominance only between
-  coincident positions (``dominance_radius = 0``, where it is exact), no escalation (the cost-to-go pruning stays: it is exact branch and bound);
+  coincident positions (``dominance_radius = 0``, where it is exact), no escalation (the cost-to-go
+  pruning stays: it is exact branch and bound);
 
 both followed by the refinement (``planner.refine``) when ``refine`` is on, and the certified lower
 bound ``LB``.  Per instance: the costs, ``J / LB`` (certified gap) of each plan, the default's cost over
