@@ -256,3 +256,20 @@ def test_closed_room_is_not_localisable() -> None:
             PolygonObstacle("e2", ((2.9, 2.0), (3.0, 2.0), (3.0, 3.0), (2.9, 3.0))))
     lb_door = _bound(Workspace(ws.boundary, door), start, belief, camera, 1e-4)
     assert lb_door.finite
+
+
+def test_depth_cap_below_the_certified_horizon_is_not_localisable() -> None:
+    """front needs at least F_min moves (certified); a depth cap below it is provably infeasible, at it not."""
+    import dataclasses
+
+    from rip_opt.world import load_scenario
+
+    scenario = load_scenario("front")
+    belief = Belief.from_objects(scenario.objects)
+    base = InformativeTreePlanner.for_scenario(scenario).plan(scenario.robot.start_pose, belief, "m1")
+    f_min = base.min_horizon
+    assert f_min is not None and 1 <= f_min <= base.horizon
+    capped = InformativeTreePlanner.for_scenario(scenario, dataclasses.replace(scenario.planner, max_depth=f_min - 1))
+    plan = capped.plan(scenario.robot.start_pose, belief, "m1")
+    assert plan.status is PlanStatus.NOT_LOCALISABLE and plan.iterations == 0
+    assert "max_depth" in plan.bound_reason
