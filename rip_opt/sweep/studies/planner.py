@@ -210,6 +210,7 @@ def hard_trial(params: Mapping[str, Any], seed: int) -> Measured:
     p = take(params, {"refine"}, "planner_hard")
     values = default_run(seed, refine=bool(p.get("refine", True)))
     timings = {k: float(values.pop(k)) for k in ("plan_s", "bound_s", "refine_s")}
+    values.setdefault("cost", values["tree_cost"])  # every planner-study row has plan_status, cost, wall_plan_s
     return Measured(values=values, timings=timings)
 
 
