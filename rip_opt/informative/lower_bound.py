@@ -242,12 +242,17 @@ class BoundModel:
         # the domain D ⊇ F of the geodesic distance: the boundary eroded by r and the planning obstacles dilated
         # by polygons inscribed in their r-disks (so D's obstacles lie inside F's blocked set)
         radius = world.tree_space.radius
-        inner = boundary.buffer(-radius) if radius > 0 else boundary
-        # (shrunk by a hair so that no path of F can even touch them)
-        grown = [g.buffer(radius * (1 - 1e-6), quad_segs=2) if radius > 0 else g for g in obstacles]
-        merged = shapely.union_all(grown) if grown else Polygon()
-        domain = _component(inner.difference(merged) if not merged.is_empty else inner, self.start)
-        blockers = [g for g in grown if not g.is_empty]
+        # each obstacle vertex becomes at most 3 vertices of D (quad_segs = 2): too many, and D is not built
+        estimate = len(boundary.exterior.coords) + 3 * sum(len(v) for g in obstacles for v in _vertices(g))
+        blockers: list[BaseGeometry] = []
+        domain: BaseGeometry = Polygon()
+        if obstacles and estimate <= max_vertices:
+            inner = boundary.buffer(-radius) if radius > 0 else boundary
+            # (shrunk by a hair so that no path of F can even touch them)
+            grown = [g.buffer(radius * (1 - 1e-6), quad_segs=2) if radius > 0 else g for g in obstacles]
+            merged = shapely.union_all(grown)
+            domain = _component(inner.difference(merged) if not merged.is_empty else inner, self.start)
+            blockers = [g for g in grown if not g.is_empty]
         # geodesic nodes: the start, then the vertices of D
         verts = _vertices(domain)
         nodes = np.vstack([self.start[None, :], *verts]) if verts else self.start[None, :]
