@@ -375,7 +375,12 @@ class CarryRunner(Protocol):
 def _spaces(runner: CarryRunner, footprint: Footprint) -> tuple[FreeSpace, FreeSpace, int]:
     memory = runner.memory  # type: ignore[attr-defined]
     belief = runner.belief  # type: ignore[attr-defined]
-    others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(belief.mean[j]), float(runner.radii[j]))
+    # The route is executed without the safety filter watching the other objects, so each one is kept
+    # out of its whole 3-σ disk: radius ρ_j + 3 √λ_max(Σ_j) around the estimate (an object the robot
+    # has not localised blocks more room; a route that does not exist then sends the release to Fix mode).
+    others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(belief.mean[j]),
+                             float(runner.radii[j]) + 3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
+                                 belief.marginal_cov(j))[-1]), 0.0)))
               for j in range(len(runner.names)) if j != runner.holding]
     obstacles = [o.geometry for o in (*runner.scenario.workspace.obstacles, *memory.planning_obstacles(), *others)]
     robot_free, object_free = footprint_spaces(runner.scenario.workspace.boundary_geometry, obstacles, footprint)
