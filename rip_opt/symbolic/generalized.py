@@ -136,6 +136,17 @@ def _prune_dominated_on_the_fly(
 
 def build_tgba(vwaa: VWAA) -> TGBA:
     """The simplified TGBA of ``vwaa`` (states reachable from the initial configurations)."""
+    tgba = _build(vwaa, None)
+    assert tgba is not None
+    return tgba
+
+
+def build_small_tgba(vwaa: VWAA, max_transitions: int) -> TGBA | None:
+    """:func:`build_tgba`, or ``None`` as soon as the construction exceeds ``max_transitions``."""
+    return _build(vwaa, max_transitions)
+
+
+def _build(vwaa: VWAA, max_transitions: int | None) -> TGBA | None:
     index: dict[int, int] = {}
     confs: list[int] = []
     raw: list[list[tuple[int, int, int, int]]] = []
@@ -148,11 +159,16 @@ def build_tgba(vwaa: VWAA) -> TGBA:
 
     initial = [lookup(conf) for conf in vwaa.initial]
     label = AcceptanceLabeller(vwaa)
+    budget = max_transitions
     done = 0
     while done < len(confs):
         conf = confs[done]
         labelled = [(pos, neg, to, label(pos, neg, to)) for pos, neg, to in _product_transitions(vwaa, conf)]
         kept = _prune_dominated_on_the_fly(labelled)
+        if budget is not None:
+            budget -= len(kept)
+            if budget < 0:
+                return None
         raw.append([(pos, neg, lookup(to), acc) for pos, neg, to, acc in kept])
         done += 1
     n_sets = len(vwaa.eventualities)

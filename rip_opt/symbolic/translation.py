@@ -4,7 +4,9 @@
             ──► generalised Büchi (transition-based) ──counter degeneralisation──► Büchi
             ──simplification──► BuchiAutomaton
 
-Each stage applies the simplifications of its module; every one preserves the language.
+Each stage applies the simplifications of its module; every one preserves the language.  On small
+automata (at most ``SMALL_TGBA_TRANSITIONS`` TGBA transitions) the formula without rewriting is
+translated too, and the smaller automaton (states, then transitions) is kept.
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ import logging
 from rip_opt.errors import LTLSyntaxError
 from rip_opt.symbolic.alternating import build_vwaa
 from rip_opt.symbolic.ast import Formula, atoms_of, format_formula, simplify_nnf, to_nnf
-from rip_opt.symbolic.buchi import BuchiAutomaton, smallest_buchi
-from rip_opt.symbolic.generalized import build_tgba
+from rip_opt.symbolic.buchi import SMALL_TGBA_TRANSITIONS, BTransition, BuchiAutomaton, smallest_buchi
+from rip_opt.symbolic.generalized import TGBA, build_small_tgba, build_tgba
 from rip_opt.symbolic.parser import check_formula_limits, parse_ltl
 
 logger = logging.getLogger(__name__)
@@ -55,15 +57,34 @@ def translate(formula: str | Formula) -> BuchiAutomaton:
             repr(formula),
             1,
         )
-    nnf = simplify_nnf(to_nnf(node))
+    plain = to_nnf(node)
+    nnf = simplify_nnf(plain)
     vwaa = build_vwaa(nnf)
     tgba = build_tgba(vwaa)
     trans, accepting = smallest_buchi(tgba)
+    atoms = vwaa.atoms
+    if nnf != plain and _n_transitions(tgba) <= SMALL_TGBA_TRANSITIONS:
+        # rewriting almost always helps, but not always: on small automata, keep the smaller one
+        other_vwaa = build_vwaa(plain)
+        other = build_small_tgba(other_vwaa, SMALL_TGBA_TRANSITIONS)
+        if other is not None:
+            other_trans, other_accepting = smallest_buchi(other)
+            if _size(other_trans) < _size(trans):
+                trans, accepting, atoms = other_trans, other_accepting, other_vwaa.atoms
     text = format_formula(node)
-    automaton = BuchiAutomaton.from_masks(trans, accepting, vwaa.atoms, text)
+    automaton = BuchiAutomaton.from_masks(trans, accepting, atoms, text)
     automaton.atoms = frozenset(atoms_of(node))
     logger.debug(
         "translated %s: VWAA %d states, TGBA %d states, Büchi %d states / %d edges",
         text, len(vwaa.states), tgba.n_states, automaton.n_states, automaton.n_edges,
     )
     return automaton
+
+
+def _n_transitions(tgba: TGBA) -> int:
+    return sum(len(ts) for ts in tgba.transitions)
+
+
+def _size(trans: list[list[BTransition]]) -> tuple[int, int]:
+    """(states, transitions) of a mask automaton, compared lexicographically."""
+    return len(trans), sum(len(ts) for ts in trans)
