@@ -9,6 +9,7 @@ cannot satisfy included (see :mod:`rip_opt.cli`).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from typing import Any
 
@@ -19,7 +20,10 @@ from rip_opt.errors import ParameterError
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser("run", help="run a mission on a scenario and draw it")
-    parser.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    parser.add_argument("scenario", nargs="?", help="built-in scenario name or path to a .toml file")
+    parser.add_argument("--pyrobosim", metavar="WORLD.yaml",
+                        help="run on a pyrobosim world file instead (extra: pyrobosim)")
+    parser.add_argument("--task", help="the LTL task (replaces the scenario's; required with --pyrobosim)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     parser.add_argument("--out", default=".", help="folder for the figure (default: current folder)")
     parser.add_argument("--gif", action="store_true", help="also write an animation (GIF)")
@@ -40,7 +44,18 @@ def run(args: argparse.Namespace) -> int:
     for extra, suffix in ((args.html, "html"), (args.mcap, "mcap")):
         if extra:
             check_file(extra, (suffix,), f"--{suffix} file")
-    scenario = load_scenario(args.scenario)
+    if (args.scenario is None) == (args.pyrobosim is None):
+        raise ParameterError("give either a scenario or --pyrobosim WORLD.yaml (with --task), not both or neither")
+    if args.pyrobosim is not None:
+        from rip_opt.world.pyrobosim_world import PyrobosimOptions, load_pyrobosim_world
+
+        if not args.task:
+            raise ParameterError('--pyrobosim needs --task "…" (an LTL task over the world\'s objects and locations)')
+        scenario = load_pyrobosim_world(args.pyrobosim, PyrobosimOptions(task=args.task))
+    else:
+        scenario = load_scenario(args.scenario)
+        if args.task:
+            scenario = dataclasses.replace(scenario, task=args.task)
     out = output_folder(args.out)
     stem = f"{safe_stem(scenario.name)}_seed{args.seed}"
     figure = inside(out, f"{stem}.png")
