@@ -84,8 +84,8 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
     blocks = (markdown_table(["family", "missions", "successes", "false successes", "infeasible with reason",
                               "unexpected failures", "worst trace clearance (m)", "failed statuses"], table),
               f"False successes: {false} (target 0) {verdict(false == 0)}; trials that raised: {raised} "
-              f"{verdict(raised == 0)}.  The informative half of issue 11 (24 hard instances) is not part of "
-              "this study yet.")
+              f"{verdict(raised == 0)}.  (The informative half of issue 11, the hard planner instances, is appended "
+              "by benchmarks/bench_soundness.py from benchmarks/_hard_informative.py.)")
     return StudyReport(blocks, targets_met=met)
 
 
