@@ -9,7 +9,6 @@ cannot satisfy included (see :mod:`rip_opt.cli`).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from typing import Any
 
@@ -35,7 +34,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
-    from rip_opt.sim import MissionStatus, run_mission
+    from rip_opt.sim import MissionStatus, apply_overrides, run_mission
     from rip_opt.viz.mission_plot import animate_mission, plot_mission
     from rip_opt.world import load_scenario
 
@@ -55,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         scenario = load_scenario(args.scenario)
         if args.task:
-            scenario = dataclasses.replace(scenario, task=args.task)
+            scenario = apply_overrides(scenario, {"task": args.task})  # validated like any override
     out = output_folder(args.out)
     stem = f"{safe_stem(scenario.name)}_seed{args.seed}"
     figure = inside(out, f"{stem}.png")
