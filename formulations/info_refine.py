@@ -71,10 +71,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-import casadi as ca
 import numpy as np
-from casadi.tools import entry as _casadi_entry
-from casadi.tools import struct_symSX
 from numpy.typing import NDArray
 from rip_opt.formulations._validation import finite_array, integer, positive, readonly
 
@@ -505,10 +502,6 @@ def constraint_violation(problem: InfoRefineProblem, waypoints: Any) -> float:
 # --------------------------------------------------------------------------------------------------
 
 
-_entry: Callable[..., Any] = _casadi_entry
-"""``casadi.tools.entry`` (a named entry of a structure: ``shape``, ``repeat``), typed loosely."""
-
-
 @dataclass(frozen=True)
 class _ParameterLayout:
     """The NLP's parameter vector ``p`` as named entries (a ``casadi.tools`` structure).
@@ -523,6 +516,9 @@ class _ParameterLayout:
 
     def symbols(self) -> Any:
         """A fresh symbolic structure (``struct_symSX``) of this layout; ``.cat`` is ``p``."""
+        from casadi.tools import entry, struct_symSX  # imported on first use (import time of the package)
+
+        _entry: Callable[..., Any] = entry  # a named entry of a structure (shape, repeat), typed loosely
         f, m = self.horizon, self.cell_rows
         return struct_symSX([
             _entry("info_a"), _entry("info_b"), _entry("info_c"), _entry("mean", shape=2), _entry("x0", shape=2),
@@ -568,6 +564,8 @@ class _SymbolicNLP:
 
 def _symbolic_nlp(layout: _ParameterLayout) -> _SymbolicNLP:
     """The SX graph of the NLP (objective, constraints ``g ≤ 0``) for one shape."""
+    import casadi as ca
+
     f_h = layout.horizon
     x = ca.SX.sym("w", 2 * f_h)
     p = layout.symbols()
@@ -659,6 +657,8 @@ class InfoRefineSolverCache:
         if built is not None:
             self._solvers.move_to_end(key)
             return built, True
+        import casadi as ca
+
         start = time.perf_counter()
         layout = _ParameterLayout(shape.horizon, shape.cell_rows)
         nlp = _symbolic_nlp(layout)
@@ -704,6 +704,8 @@ def problem_shape(problem: InfoRefineProblem, options: InfoRefineOptions | None 
 
 def objective_and_gradient(problem: InfoRefineProblem, waypoints: Any) -> tuple[float, FloatArray]:
     """The NLP's (CasADi) objective ``J`` at ``waypoints`` (F, 2) and its gradient ``∂J/∂w(1..F)`` (F, 2)."""
+    import casadi as ca
+
     problem = _check_problem(problem)
     w = _checked_waypoints(problem, waypoints)
     layout = _ParameterLayout(problem.horizon, problem.cell_rows)

@@ -51,8 +51,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
@@ -288,6 +286,9 @@ def plan_carry_route(robot_free: FreeSpace, object_free: FreeSpace, footprint: F
     r = np.concatenate(rows)
     c = np.concatenate(cols)
     w = np.concatenate(costs)
+    from scipy.sparse import coo_matrix  # imported on first use (import time of the package)
+    from scipy.sparse.csgraph import dijkstra
+
     graph = coo_matrix((w, (r, c)), shape=(n_states + 1, n_states + 1)).tocsr()
     dist, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)
     controlled = points[:, None, :] + rho * unit[None, :, :]

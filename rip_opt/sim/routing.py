@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 
-import networkx as nx
 import numpy as np
 
 from rip_opt.informative.shortcut import shortcut_path
@@ -26,6 +25,8 @@ def grid_route(free: FreeSpace, start: np.ndarray, goal: np.ndarray, resolution:
 
     ``snap`` bounds how far start and goal may be from their nearest free grid node.
     """
+    import networkx as nx  # imported on first use (import time of the package)
+
     if free.is_empty:
         return None
     xmin, ymin, xmax, ymax = free.region.bounds

@@ -19,12 +19,14 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterable, Sequence
 from operator import itemgetter
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from rip_opt.symbolic.generalized import TGBA
 from rip_opt.symbolic.guards import Guard, GuardFactory, MaskCube, minimal_mask_cubes
 from rip_opt.symbolic.sccs import nontrivial_components, strongly_connected_components
+
+if TYPE_CHECKING:  # networkx is imported where a graph is built (import time of the package)
+    import networkx as nx
 
 BTransition = tuple[int, int, int]
 """``(pos, neg, target)`` with cube masks over the atom list."""
@@ -367,6 +369,8 @@ class BuchiAutomaton:
         formula: str = "",
     ) -> BuchiAutomaton:
         """Build from mask transitions (state 0 initial), one guard per (source, target)."""
+        import networkx as nx
+
         graph = nx.DiGraph()
         for s in range(len(trans)):
             graph.add_node(s, accepting=bool(accepting[s]))
