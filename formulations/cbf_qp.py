@@ -225,6 +225,7 @@ class CbfQpRows:
 
 
 _frozen = frozen_copy
+_REAL_TYPES: Final = (float, int, np.floating, np.integer)
 
 
 def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
@@ -237,7 +238,7 @@ def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarr
         u_arr = np.asarray(u_nom, dtype=float)
         h_arr = np.asarray(h, dtype=float)
         g_arr = np.asarray(grad_h, dtype=float)
-        psi_val = float(psi) if isinstance(psi, (float, int, np.floating, np.integer)) else math.nan
+        psi_val = float(psi) if isinstance(psi, _REAL_TYPES) else math.nan
     except (TypeError, ValueError):
         psi_val = math.nan
     else:
@@ -348,6 +349,18 @@ class CbfQpResult:
         return self.status in BRAKE_STATUSES
 
 
+def _new_result(status: FilterStatus, u: np.ndarray, slack: float, active: bool, solve_time: float, solver: str,
+                barrier_values: np.ndarray, cbf_margins: np.ndarray, n_dropped: int, iterations: int) -> CbfQpResult:
+    """A :class:`CbfQpResult` with ``reason = ""``, its fields set at once: the frozen dataclass's
+    ``__init__`` sets each field through ``object.__setattr__`` (about 2 µs for eleven fields, a fifth
+    of a fast-path solve).  The object is the same frozen dataclass (equal to one built normally)."""
+    result: CbfQpResult = object.__new__(CbfQpResult)
+    result.__dict__.update(status=status, u=u, slack=slack, active=active, solve_time=solve_time, solver=solver,
+                           barrier_values=barrier_values, cbf_margins=cbf_margins, reason="", n_dropped=n_dropped,
+                           iterations=iterations)
+    return result
+
+
 def command_violation(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: np.ndarray, u: np.ndarray,
                       slack: float) -> str:
     """Why ``(u, s)`` must not be applied, or ``""`` when it passes the command check.
@@ -360,15 +373,29 @@ def command_violation(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: np.n
     u_arr = np.asarray(u, dtype=float).reshape(-1)
     if u_arr.shape != (2,):
         return f"command of shape {u_arr.shape} instead of (v, omega)"
+    b_arr = np.asarray(b, dtype=float).reshape(-1)
     with np.errstate(invalid="ignore", over="ignore"):
-        margins = np.asarray(A, dtype=float).reshape(-1, 2) @ u_arr - np.asarray(b, dtype=float)
-    return _violation(spec, float(u_arr[0]), float(u_arr[1]), float(slack), margins, b, u_nom)[0]
+        margins = np.asarray(A, dtype=float).reshape(-1, 2) @ u_arr - b_arr
+    worst = _worst_margin(margins.tolist())
+    v0, w0 = (float(x) for x in np.asarray(u_nom, dtype=float).reshape(-1)[:2])
+    return _violation(spec, float(u_arr[0]), float(u_arr[1]), float(slack), worst, b_arr, v0, w0)[0]
 
 
-def _violation(spec: CbfQpSpec, v: float, w: float, s: float, margins: np.ndarray, b: np.ndarray,
-               u_nom: np.ndarray) -> tuple[str, float]:
-    """:func:`command_violation` with the row margins ``A u − b`` already computed; also returns
-    ``min_j (A u − b)_j + s`` (``inf`` without rows)."""
+def _worst_margin(margins: list[float]) -> float:
+    """``min_j margins_j`` (``inf`` without rows, ``nan`` if any margin is nan)."""
+    if not margins:
+        return math.inf
+    worst = min(margins)
+    if math.isnan(sum(margins)):  # min() may step over a nan; a nan margin must fail the check
+        return math.nan
+    return worst
+
+
+def _violation(spec: CbfQpSpec, v: float, w: float, s: float, worst_margin: float, b: np.ndarray,
+               v0: float, w0: float) -> tuple[str, float]:
+    """:func:`command_violation` given ``worst_margin = min_j (A u − b)_j`` (``inf`` without rows) and
+    ``u_nom = (v0, w0)``; also returns ``worst_margin + s``.  Plain float arithmetic (the filter's hot
+    path); ``b`` is read only when the objective exceeds braking's without slack."""
     tol = spec.residual_tolerance
     worst = math.inf
     if not (math.isfinite(v) and math.isfinite(w) and math.isfinite(s)):
@@ -378,11 +405,10 @@ def _violation(spec: CbfQpSpec, v: float, w: float, s: float, margins: np.ndarra
                 f"|v| <= {spec.v_max:g}, |omega| <= {spec.omega_max:g}"), worst
     if s < -tol:
         return f"negative slack {s:.6g}", worst
-    if margins.shape[0]:
-        worst = float(margins.min()) + s
+    if worst_margin != math.inf:
+        worst = worst_margin + s
         if not worst >= -tol:
             return f"a barrier row is violated by {-worst:.3g} (A u - b + s >= 0 required)", worst
-    v0, w0 = float(u_nom[0]), float(u_nom[1])
     wv, ww = spec.weight_v, spec.weight_omega
     cost = wv * (v - v0) ** 2 + ww * (w - w0) ** 2 + spec.slack_penalty * max(s, 0.0)
     brake_cost = wv * v0 * v0 + ww * w0 * w0
@@ -681,6 +707,31 @@ class CbfQpClarabel:
 # ------------------------------------------------------------------------------------ DAQP fast path
 
 
+class _Workspace:
+    """Preallocated arrays of the fast path for ``k`` barrier rows (built once per row count).
+
+    ``flat`` holds ``A`` (k × 2, row-major) followed by DAQP's lower bounds ``bl2 = (−v_max, −ω_max,
+    b)``, so one reduction over ``flat`` tests ``A`` and ``b`` for finiteness.  The arrays are
+    overwritten by every solve of the owning filter (a filter is not shared between threads).
+    """
+
+    __slots__ = ("A", "J", "b", "bl2", "bl3", "bu2", "bu3", "flat", "sense2", "sense3", "u_box")
+
+    def __init__(self, spec: CbfQpSpec, k: int) -> None:
+        self.flat = np.zeros(3 * k + 2)
+        self.A = self.flat[: 2 * k].reshape(k, 2)
+        self.bl2 = self.flat[2 * k:]
+        self.bl2[:2] = (-spec.v_max, -spec.omega_max)
+        self.b = self.bl2[2:]
+        self.bu2 = np.concatenate([[spec.v_max, spec.omega_max], np.full(k, _DAQP_INF)])
+        self.sense2 = np.zeros(k + 2, dtype=np.int32)
+        self.bu3 = np.concatenate([[spec.v_max, spec.omega_max, _DAQP_INF], np.full(k, _DAQP_INF)])
+        self.bl3 = np.concatenate([[-spec.v_max, -spec.omega_max, 0.0], np.zeros(k)])
+        self.sense3 = np.zeros(k + 3, dtype=np.int32)
+        self.J = np.empty((2, 2))
+        self.u_box = np.empty(2)
+
+
 class CbfQpFastPath:
     """The filter QP on DAQP in two phases, Clarabel as fallback (see the module docstring).
 
@@ -701,7 +752,7 @@ class CbfQpFastPath:
         w = spec.weights
         self._H2 = np.diag(2.0 * w)
         self._H3 = np.diag([2.0 * w[0], 2.0 * w[1], 0.0])
-        self._buffers: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._workspaces: dict[int, _Workspace] = {}
 
     def fallback(self) -> CbfQpClarabel:
         """The Clarabel solver used when DAQP fails (built on first use)."""
@@ -709,56 +760,88 @@ class CbfQpFastPath:
             self._fallback = CbfQpClarabel(self.spec, self._clarabel_settings)
         return self._fallback
 
-    def _buffers_for(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        buf = self._buffers.get(k)
-        if buf is None:
-            spec = self.spec
-            bu2 = np.concatenate([[spec.v_max, spec.omega_max], np.full(k, _DAQP_INF)])
-            bl2 = np.concatenate([[-spec.v_max, -spec.omega_max], np.zeros(k)])
-            bu3 = np.concatenate([[spec.v_max, spec.omega_max, _DAQP_INF], np.full(k, _DAQP_INF)])
-            bl3 = np.concatenate([[-spec.v_max, -spec.omega_max, 0.0], np.zeros(k)])
-            buf = (bu2, bl2, np.zeros(k + 2, dtype=np.int32), bu3, bl3, np.zeros(k + 3, dtype=np.int32))
-            self._buffers[k] = buf
-        return buf
+    def _workspace(self, k: int) -> _Workspace:
+        ws = self._workspaces.get(k)
+        if ws is None:
+            ws = self._workspaces[k] = _Workspace(self.spec, k)
+        return ws
 
     def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
-        """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`; ``offsets``: per-row look-ahead distances)."""
+        """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`; ``offsets``: per-row look-ahead distances).
+
+        Input checks: shapes as in :func:`assemble_rows`; finiteness of every input is tested once on
+        the assembled data (``ψ``, ``u_nom`` and the sum of the rows ``A`` and ``b``: ``A = ∇h J(ψ)`` with
+        ``J`` invertible has a non-finite entry whenever ``∇h`` has one, ``b = −α h`` likewise); only
+        when that test fails are the inputs checked one by one, to name the bad one.
+        """
         started = time.perf_counter()
         spec = self.spec
-        u0, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
+        try:
+            u_arr = np.asarray(u_nom, dtype=float)
+            h_arr = np.asarray(h, dtype=float)
+            g_arr = np.asarray(grad_h, dtype=float)
+        except (TypeError, ValueError):
+            u_arr = None
+        if (u_arr is None or u_arr.shape != (2,) or h_arr.ndim != 1 or g_arr.shape != (h_arr.shape[0], 2)
+                or not isinstance(psi, _REAL_TYPES)):
+            u_arr, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
+        else:
+            psi_val = float(psi)
+        v0, w0 = u_arr.tolist()
+        if not math.isfinite(psi_val + v0 + w0):
+            _checked_inputs(u_nom, psi, h, grad_h)  # raises, naming the argument
         k = h_arr.shape[0]
-        off = _checked_offsets(offsets, k)
+        off = None if offsets is None else _checked_offsets(offsets, k)
         n_dropped = 0
         if k > spec.n_slots:
+            _checked_inputs(u_nom, psi, h, grad_h)  # the dropped rows are checked too
             kept = _most_critical(spec, h_arr)
             h_arr, g_arr, n_dropped, k = h_arr[kept], g_arr[kept], k - spec.n_slots, spec.n_slots
             off = None if off is None else off[kept]
+        ws = self._workspaces.get(k) or self._workspace(k)
+        A, b = ws.A, ws.b
         if off is None:
             c, s = math.cos(psi_val), math.sin(psi_val)
             d = spec.lookahead
-            A = g_arr @ np.array([[c, -d * s], [s, d * c]])
+            J = ws.J
+            J[0, 0], J[0, 1], J[1, 0], J[1, 1] = c, -d * s, s, d * c
+            np.matmul(g_arr, J, out=A)
         else:
-            A = barrier_rows(g_arr, psi_val, spec.lookahead, off)
-        b = -spec.alpha * h_arr
-        u, slack, status, iterations, note = self._daqp(A, b, u0, k)
-        if note:
-            return self.fallback().solve_rows(self._rows(A, b, u0, h_arr, n_dropped), started,
-                                              f"DAQP {note}; answer from Clarabel")
-        v, w = float(u[0]), float(u[1])
-        margins = A @ u - b
-        violation, worst = _violation(spec, v, w, slack, margins, b, u0)
+            A[:] = barrier_rows(g_arr, psi_val, spec.lookahead, off)
+        np.multiply(h_arr, -spec.alpha, out=b)
+        if not math.isfinite(float(np.add.reduce(ws.flat))):
+            _checked_inputs(u_nom, psi, h, grad_h)  # raises when an input is not finite (else: overflow)
+        # The box projection of u_nom is the optimum whenever it meets every barrier row (all row
+        # multipliers zero, s = 0): exact, and the common case of an idle filter.
+        ub = ws.u_box
+        ub[0] = min(max(v0, -spec.v_max), spec.v_max)
+        ub[1] = min(max(w0, -spec.omega_max), spec.omega_max)
+        margins = A @ ub
+        margins -= b
+        worst = _worst_margin(margins.tolist())
+        if worst >= 0.0:
+            u, slack, status, iterations = ub.copy(), 0.0, FilterStatus.OPTIMAL, 0
+        else:
+            u, slack, status, iterations, note = self._daqp(ws, v0, w0)
+            if note:
+                return self.fallback().solve_rows(self._rows(A, b, u_arr, h_arr, n_dropped), started,
+                                                  f"DAQP {note}; answer from Clarabel")
+            margins = A @ u
+            margins -= b
+            worst = _worst_margin(margins.tolist())
+        v, w = u.tolist()
+        violation, worst = _violation(spec, v, w, slack, worst, b, v0, w0)
         if violation:
-            return self.fallback().solve_rows(self._rows(A, b, u0, h_arr, n_dropped), started,
+            return self.fallback().solve_rows(self._rows(A, b, u_arr, h_arr, n_dropped), started,
                                               f"DAQP answer rejected ({violation}); answer from Clarabel")
         tol = spec.active_tolerance
-        active = abs(v - float(u0[0])) > tol or abs(w - float(u0[1])) > tol or worst <= tol
+        active = abs(v - v0) > tol or abs(w - w0) > tol or worst <= tol
         u.setflags(write=False)
         margins.setflags(write=False)
         h_arr = h_arr.copy()
         h_arr.setflags(write=False)
-        return CbfQpResult(status=status, u=u, slack=slack, active=active,
-                           solve_time=time.perf_counter() - started, solver=FAST_PATH_SOLVER_NAME,
-                           barrier_values=h_arr, cbf_margins=margins, n_dropped=n_dropped, iterations=iterations)
+        return _new_result(status, u, slack, active, time.perf_counter() - started, FAST_PATH_SOLVER_NAME,
+                           h_arr, margins, n_dropped, iterations)
 
     def _rows(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray, h_arr: np.ndarray, n_dropped: int) -> CbfQpRows:
         n = self.spec.n_slots
@@ -767,29 +850,24 @@ class CbfQpFastPath:
         b_full = np.full(n, _INACTIVE_ROW_RHS)
         A_full[:k] = A
         b_full[:k] = b
-        return CbfQpRows(A=A_full, b=b_full, u_nom=u0, barrier_values=_frozen(h_arr), kept_indices=np.arange(k),
-                         n_dropped=n_dropped)
+        return CbfQpRows(A=A_full, b=b_full, u_nom=_frozen(u0), barrier_values=_frozen(h_arr),
+                         kept_indices=np.arange(k), n_dropped=n_dropped)
 
-    def _daqp(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray,
-              k: int) -> tuple[np.ndarray, float, FilterStatus, int, str]:
-        """``(u, s, status, iterations, failure note)``; the note is ``""`` on success."""
+    def _daqp(self, ws: _Workspace, v0: float, w0: float) -> tuple[np.ndarray, float, FilterStatus, int, str]:
+        """``(u, s, status, iterations, failure note)`` for the rows in ``ws``; the note is ``""`` on success."""
         spec = self.spec
-        # The box projection of u_nom is the optimum whenever it meets every barrier row (all row
-        # multipliers zero, s = 0): exact, and the common case of an idle filter.
-        u = np.array([min(max(float(u0[0]), -spec.v_max), spec.v_max),
-                      min(max(float(u0[1]), -spec.omega_max), spec.omega_max)])
-        if k == 0 or float((A @ u - b).min()) >= 0.0:
-            return u, 0.0, FilterStatus.OPTIMAL, 0, ""
-        bu2, bl2, sense2, bu3, bl3, sense3 = self._buffers_for(k)
-        bl2[2:] = b
-        f2 = np.array([-2.0 * spec.weight_v * u0[0], -2.0 * spec.weight_omega * u0[1]])
+        A, b = ws.A, ws.b
+        f2 = np.array([-2.0 * spec.weight_v * v0, -2.0 * spec.weight_omega * w0])
         try:
-            x, _, flag, info = daqp.solve(self._H2, f2, A, bu2, bl2, sense2, **self.settings)
+            x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2, **self.settings)
         except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
             return np.zeros(2), 0.0, FilterStatus.SOLVER_FAILED, -1, f"raised {type(exc).__name__}: {exc}"
         iterations = int(info["iterations"])
-        if flag == 1 and -float(info["lam"][2:].sum()) <= spec.slack_penalty:
+        # Σ_j λ_j of the barrier rows (DAQP's lower-bound multipliers are ≤ 0), in plain floats.
+        if flag == 1 and -sum(info["lam"].tolist()[2:]) <= spec.slack_penalty:
             return np.asarray(x, dtype=float), 0.0, FilterStatus.OPTIMAL, iterations, ""
+        k = A.shape[0]
+        bu3, bl3, sense3 = ws.bu3, ws.bl3, ws.sense3
         # Phase 2: the slack is positive.  DAQP's proximal iterations handle the singular Hessian; the
         # answer is then polished by the KKT system of the active set DAQP reports.
         bl3[3:] = b

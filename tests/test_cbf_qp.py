@@ -7,6 +7,7 @@ and the semantics of the options.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import logging
@@ -564,13 +565,43 @@ def test_unknown_clarabel_setting_raises():
      ([0.1, 0.2], 0.0, [0.1, 0.2], [[1.0, 0.0]], "grad_h"),
      ([0.1, 0.2], 0.0, [[0.1]], [[1.0, 0.0]], "h"),
      ([0.1, 0.2], 0.0, [0.1], [[1.0, math.nan]], "grad_h"),
-     ([0.1, 0.2], 0.0, ["a"], [[1.0, 0.0]], "h")],
+     ([0.1, 0.2], 0.0, ["a"], [[1.0, 0.0]], "h"),
+     # J(0) = diag(1, d): an inf meets a zero entry of J, the finiteness test must still see it
+     ([0.1, 0.2], 0.0, [0.1], [[0.0, -math.inf]], "grad_h"),
+     ([0.0, 0.0], 0.0, [0.1], [[math.inf, 0.0]], "grad_h"),
+     ([0.1, 0.2], 0.0, [math.inf], [[1.0, 0.0]], "h"),
+     # more barriers than the 4 slots: a bad row that would be dropped is still an error
+     ([0.1, 0.2], 0.0, [0.1, 0.1, 0.1, 0.1, 0.9], [[1.0, 0.0]] * 4 + [[math.nan, 0.0]], "grad_h")],
 )
 def test_bad_inputs_raise(u_nom, psi, h, grad, what):
     for solve in (_filter().solve, _filter().solve_fast,
                   lambda *a: solve_single_barrier_closed_form(SPEC, *a)):
         with pytest.raises(CbfQpInputError, match=what):
             solve(u_nom, psi, h, grad)
+
+
+def test_fast_path_results_are_frozen_and_not_overwritten_by_later_solves():
+    fast = CbfQpFastPath(SPEC)
+    rng = np.random.default_rng(3)
+    first = fast.solve([0.4, 0.3], 0.2, [0.01, -0.02], [[-1.0, 0.0], [-0.6, -0.8]])
+    kept = (first.u.copy(), first.cbf_margins.copy(), first.barrier_values.copy(), first.slack)
+    for _ in range(20):  # same row count: the same preallocated workspace is reused
+        angles = rng.uniform(-math.pi, math.pi, size=2)
+        fast.solve(rng.uniform(-1, 1, size=2), float(rng.uniform(-3, 3)), rng.uniform(-0.1, 0.3, size=2),
+                   np.column_stack([np.cos(angles), np.sin(angles)]))
+    np.testing.assert_array_equal(first.u, kept[0])
+    np.testing.assert_array_equal(first.cbf_margins, kept[1])
+    np.testing.assert_array_equal(first.barrier_values, kept[2])
+    assert first.slack == kept[3]
+    assert not (first.u.flags.writeable or first.cbf_margins.flags.writeable or first.barrier_values.flags.writeable)
+    assert set(vars(first)) == {f.name for f in dataclasses.fields(cbf_qp.CbfQpResult)}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        first.slack = 1.0  # type: ignore[misc]
+    # the caller's arrays are neither kept nor changed
+    h, grad = np.array([0.01, -0.02]), np.array([[-1.0, 0.0], [-0.6, -0.8]])
+    result = fast.solve(np.array([0.4, 0.3]), 0.2, h, grad)
+    assert not np.shares_memory(result.barrier_values, h)
+    np.testing.assert_array_equal(h, [0.01, -0.02])
 
 
 # --------------------------------------------------------------------------- closed-loop safety
