@@ -44,6 +44,7 @@ class EdgeSet:
     _dy: np.ndarray = field(init=False, repr=False, compare=False)
     _owner: np.ndarray = field(init=False, repr=False, compare=False)
     _position: np.ndarray = field(init=False, repr=False, compare=False)
+    _columns: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ab = self.b - self.a
@@ -56,6 +57,10 @@ class EdgeSet:
             owner[self.starts[1:]] = 1
         object.__setattr__(self, "_owner", np.cumsum(owner))
         object.__setattr__(self, "_position", np.arange(len(self.a)))
+        # contiguous coordinate columns (a_x, a_y, (b − a)_x, (b − a)_y, b_y): one-dimensional
+        # arithmetic in the query instead of einsum over (n, 2) rows
+        object.__setattr__(self, "_columns", tuple(np.ascontiguousarray(c) for c in
+                                                   (self.a[:, 0], self.a[:, 1], ab[:, 0], ab[:, 1], self.b[:, 1])))
 
     @property
     def count(self) -> int:
@@ -85,12 +90,21 @@ class EdgeSet:
         if self.count == 0:
             return np.empty(0), np.empty((0, 2)), np.empty((0, 2))
         p = np.asarray(point, dtype=float)
-        ab = self._ab
-        ap = p - self.a
-        t = np.clip(np.einsum("ij,ij->i", ap, ab) / self._denom, 0.0, 1.0)
-        near = self.a + t[:, None] * ab
-        diff = p - near
-        d2 = np.einsum("ij,ij->i", diff, diff)
+        px, py = float(p[0]), float(p[1])
+        ax, ay, abx, aby, by = self._columns
+        t = (px - ax) * abx
+        t += (py - ay) * aby
+        t /= self._denom
+        np.maximum(t, 0.0, out=t)  # clip(t, 0, 1)
+        np.minimum(t, 1.0, out=t)
+        near_x = t * abx
+        near_x += ax
+        near_y = t * aby
+        near_y += ay
+        dx = px - near_x
+        dy = py - near_y
+        d2 = dx * dx
+        d2 += dy * dy
         # per polygon: the first edge with the smallest distance
         if self.count == 1:
             idx = np.array([int(np.argmin(d2))])
@@ -99,15 +113,21 @@ class EdgeSet:
             first = np.where(d2 == seg_min[self._owner], -self._position, -len(d2))
             idx = -np.maximum.reduceat(first, self.starts)
         dist = np.sqrt(d2[idx])
-        nearest = near[idx]
-        ay, by = self.a[:, 1], self.b[:, 1]
-        straddle = (ay > p[1]) != (by > p[1])
-        xcross = self.a[:, 0] + (p[1] - ay) * ab[:, 0] / self._dy
-        crossings = np.add.reduceat((straddle & (p[0] < xcross)).astype(int), self.starts)
-        inside = crossings % 2 == 1
+        nx, ny = near_x[idx], near_y[idx]
+        straddle = (ay > py) != (by > py)
+        xcross = (py - ay) * abx / self._dy + ax
+        crossings = np.add.reduceat((straddle & (px < xcross)).astype(int), self.starts)
+        sign = np.where(crossings % 2 == 1, -1.0, 1.0)  # −1 inside
         safe = np.where(dist > 0, dist, 1.0)
-        grad = (p - nearest) / safe[:, None]
-        grad[dist == 0] = 0.0
-        sd = np.where(inside, -dist, dist)
-        grad = np.where(inside[:, None], -grad, grad)
-        return sd, grad, nearest
+        gx = (px - nx) / safe
+        gy = (py - ny) / safe
+        touching = dist == 0
+        gx[touching] = 0.0
+        gy[touching] = 0.0
+        grad = np.empty((len(idx), 2))
+        np.multiply(gx, sign, out=grad[:, 0])
+        np.multiply(gy, sign, out=grad[:, 1])
+        nearest = np.empty((len(idx), 2))
+        nearest[:, 0] = nx
+        nearest[:, 1] = ny
+        return dist * sign, grad, nearest
