@@ -46,6 +46,7 @@ from rip_opt.sim.action_log import ActionLog
 from rip_opt.sim.carry_route import carry_to
 from rip_opt.sim.fix_mode import FixMode, MissionAborted
 from rip_opt.sim.following import follow_plan
+from rip_opt.sim.guided_approach import route_to_view
 from rip_opt.sim.outcome import FailureKind, Outcome
 from rip_opt.sim.result import (
     ActionKind,
@@ -353,6 +354,7 @@ class MissionRunner:
         name = self.names[obj]
         eps = self.scenario.planner.epsilon
         replans = 0
+        guided = False
         while True:
             if self.belief.marginal_det(obj) <= eps:
                 break
@@ -360,6 +362,10 @@ class MissionRunner:
                 plan = self.plan_for(obj)
             except _PlannerCannotStart as exc:
                 return Outcome.failure(FailureKind.PLANNER_CANNOT_START, str(exc))
+            if not plan.succeeded and plan.status != PlanStatus.NO_GRASP_POINT and not guided:
+                guided = True  # once per grasp: a map route to where the object is in view, then a new tree
+                if route_to_view(self, obj).ok:
+                    continue
             if not plan.succeeded:
                 cause = (FailureKind.NO_GRASP_POINT if plan.status == PlanStatus.NO_GRASP_POINT
                          else FailureKind.NO_INFORMATIVE_PATH)
