@@ -12,10 +12,11 @@ from shapely.ops import nearest_points
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.informative import InformativeTreePlanner, PlanStatus, evaluate_paths, path_cost
-from rip_opt.informative.lower_bound import BoundStatus, lower_bound
+from rip_opt.informative.lower_bound import BoundModel, BoundStatus, lower_bound
 from rip_opt.informative.model import build_world
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.world import PolygonObstacle, Workspace
+from rip_opt.world.workspace import BUFFER_INFLATION
 
 STEP = 0.5
 MOVES = np.vstack([STEP * np.column_stack([np.cos(a), np.sin(a)]) for a in [np.pi * np.arange(8) / 4]]
@@ -273,3 +274,73 @@ def test_depth_cap_below_the_certified_horizon_is_not_localisable() -> None:
     plan = capped.plan(scenario.robot.start_pose, belief, "m1")
     assert plan.status is PlanStatus.NOT_LOCALISABLE and plan.iterations == 0
     assert "max_depth" in plan.bound_reason
+
+
+def _shortest_polyline(nodes: np.ndarray, free) -> list[int]:
+    """Dijkstra from node 0 to node 1 over the segments between ``nodes`` that ``free`` accepts."""
+    n = nodes.shape[0]
+    i, j = np.triu_indices(n, 1)
+    ok = free.segments_free(nodes[i], nodes[j])
+    weight = np.full((n, n), math.inf)
+    length = np.hypot(*(nodes[i] - nodes[j]).T)
+    weight[i[ok], j[ok]] = weight[j[ok], i[ok]] = length[ok]
+    dist, prev, done = np.full(n, math.inf), np.full(n, -1), np.zeros(n, dtype=bool)
+    dist[0] = 0.0
+    for _ in range(n):
+        u = int(np.argmin(np.where(done, math.inf, dist)))
+        done[u] = True
+        better = dist[u] + weight[u] < dist
+        dist[better], prev[better] = dist[u] + weight[u][better], u
+    out, k = [1], 1
+    while k != 0:
+        k = int(prev[k])
+        assert k >= 0, "no route around the walls"
+        out.append(k)
+    return out[::-1]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_bound_below_paths_hugging_the_wall_ends(seed: int) -> None:
+    """LB ≤ J and F_min ≤ F for a path that wraps the rounded ends of the walls 0.3 % of r off F's boundary, with
+    moves ≤ step, then stays at a viewpoint: the tightest way round a corner.  A domain D whose obstacles
+    reached beyond F's blocked set (e.g. polygons circumscribing the r-disks) would make g exceed this path's
+    length and the bound its cost."""
+    rng = np.random.default_rng([18, 4, seed])
+    ws = Workspace(((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0)), tuple(
+        _box(f"w{k}", np.array([2.0 + 1.2 * k, 1.0 + rng.uniform(-0.3, 0.3) + 2.0 * (k % 2)]),
+             rng.uniform(0.04, 0.1), 1.1) for k in range(1 + seed % 2)))
+    start = np.array([0.8, rng.uniform(0.4, 1.2)])
+    mu = np.array([rng.uniform(4.6, 5.4), rng.uniform(0.4, 1.0)])
+    cov = _prior(rng, 2, correlated=True)
+    belief = Belief(("m0", "m1"), np.array([mu, [5.2, 3.4]]), cov)
+    camera = Camera(float(rng.uniform(1.2, 2.0)), 0.05, 0.1)
+    world = build_world(ws, (), RADIUS, belief, dict.fromkeys(belief.names, 0.1), 0, False)
+    free = world.tree_space
+    # F's blocked set is the obstacles grown by polygons circumscribing the r-disks (r · BUFFER_INFLATION)
+    hug = RADIUS * BUFFER_INFLATION * (1 + 1e-3)
+    ring_nodes = [np.asarray(o.geometry.buffer(hug, quad_segs=64).exterior.coords)[:-1]
+                  for o in ws.obstacles]
+    goal = mu  # the route is then a geodesic to the mean: its points are the nearest reachable ones
+    nodes = np.vstack([start[None], goal[None], *ring_nodes])
+    route = nodes[_shortest_polyline(nodes, free)]
+    path, walked = [start], [0.0]
+    for a, b in itertools.pairwise(route):
+        pieces = max(1, math.ceil(float(np.hypot(*(b - a))) / STEP * (1 + 1e-9)))
+        path += [a + (b - a) * (t / pieces) for t in range(1, pieces + 1)]
+        walked += [walked[-1] + float(np.hypot(*(b - a))) * t / pieces for t in range(1, pieces + 1)]
+    path += [goal] * 4
+    waypoints = np.array(path)
+    assert np.max(np.hypot(*np.diff(waypoints, axis=0).T)) <= STEP * (1 + 1e-12)
+    assert np.all(free.segments_free(waypoints[:-1], waypoints[1:]))
+    dets = evaluate_paths(waypoints[None], belief, 0, camera, world.sight)[0]
+    eps = float(dets[-1]) * (1 + 1e-9)
+    cost = float(np.asarray(path_cost(dets[None]))[0])
+    lb = _bound(ws, start, belief, camera, eps)
+    assert lb.status is BoundStatus.FINITE and lb.geodesic, lb.reason
+    assert lb.value <= cost * (1 + 1e-9), (lb.value, cost)
+    assert lb.horizon is not None and lb.horizon <= waypoints.shape[0] - 1
+    # the reach itself: a waypoint at path length L that sees μ is no nearer to μ than the bound's d(L)
+    seen = camera.visibility(waypoints, belief.mean, world.sight)[:, 0]
+    for k in np.flatnonzero(seen[:len(walked)])[1:]:
+        model = BoundModel(world, ws.boundary_geometry, start, belief, 0, camera, walked[k])
+        assert model.step_distances(np.array([1]))[0, 0] <= np.hypot(*(waypoints[k] - mu)) + 1e-9, k

@@ -13,10 +13,12 @@ object ``j`` and ``A_j(k) = Σ_{m=0}^{k} v_j(w(m)) a_j(w(m))``, ``a_j(x) = 1/s_j
 
 **Reach.**  ``w(m)`` is the end of a path in ``F`` of length ``≤ m δ`` from ``x0``.  Let ``D ⊇ F`` be
 the component of ``x0`` in the workspace eroded by ``r`` minus the planning obstacles dilated by
-polygons inscribed in their ``r``-neighbourhoods (so ``D``'s obstacles lie inside ``F``'s blocked set,
-whose disks are circumscribed), and ``g`` the geodesic distance in ``D`` (computed exactly on the
-visibility graph of ``x0`` and the vertices of ``D``; with more than ``max_vertices`` vertices the
-obstacles are dropped and ``g`` is the Euclidean distance, weaker but still valid).  A shortest path in
+polygons inscribed in their ``r``-neighbourhoods (round joins of 4 chords per quarter circle, vertices
+on the circle of radius ``r (1 − 10⁻⁶)``: every chord lies inside the open ``r``-neighbourhood, so ``D``'s
+obstacles lie inside ``F``'s blocked set; a finer polygon gives a smaller ``D``, hence a larger ``g``),
+and ``g`` the geodesic distance in ``D`` (computed exactly on the visibility graph of ``x0`` and the
+vertices of ``D``; with more than ``max_vertices`` vertices the obstacles are dropped and ``g`` is the
+Euclidean distance, weaker but still valid).  A shortest path in
 ``D`` is a polyline through vertices of ``D``; its last node ``v`` sees ``w(m)`` within ``D``, so
 ``w(m) ∈ Vis(v) ∩ B(v, m δ − g(v))`` for some node ``v``.  ``Vis(v)`` is a superset of what ``v`` sees:
 the points whose segment to ``v`` crosses none of the obstacles that do not touch ``v`` (only those
@@ -70,7 +72,7 @@ from rip_opt.world.workspace import Workspace
 #: Vertices of the polygon that circumscribes every disk of the bound.
 _DISK_SIDES = 64
 #: Above this many vertices of ``D`` the reach is Euclidean (module docstring).
-MAX_VERTICES = 160
+MAX_VERTICES = 300
 #: Longest horizon the bound sums explicitly (beyond it the partial sum is reported, still a bound).
 MAX_HORIZON = 100_000
 
@@ -242,14 +244,15 @@ class BoundModel:
         # the domain D ⊇ F of the geodesic distance: the boundary eroded by r and the planning obstacles dilated
         # by polygons inscribed in their r-disks (so D's obstacles lie inside F's blocked set)
         radius = world.tree_space.radius
-        # each obstacle vertex becomes at most 3 vertices of D (quad_segs = 2): too many, and D is not built
-        estimate = len(boundary.exterior.coords) + 3 * sum(len(v) for g in obstacles for v in _vertices(g))
+        # each obstacle vertex becomes at most 5 vertices of D (quad_segs = 4: the inscribed arcs cut a corner by
+        # r (1 − cos 11.25°) ≈ 0.02 r, against 0.08 r with quad_segs = 2); too many, and D is not built
+        estimate = len(boundary.exterior.coords) + 5 * sum(len(v) for g in obstacles for v in _vertices(g))
         blockers: list[BaseGeometry] = []
         domain: BaseGeometry = Polygon()
         if obstacles and estimate <= max_vertices:
             inner = boundary.buffer(-radius) if radius > 0 else boundary
             # (shrunk by a hair so that no path of F can even touch them)
-            grown = [g.buffer(radius * (1 - 1e-6), quad_segs=2) if radius > 0 else g for g in obstacles]
+            grown = [g.buffer(radius * (1 - 1e-6), quad_segs=4) if radius > 0 else g for g in obstacles]
             merged = shapely.union_all(grown)
             domain = _component(inner.difference(merged) if not merged.is_empty else inner, self.start)
             blockers = [g for g in grown if not g.is_empty]
