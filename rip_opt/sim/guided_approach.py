@@ -62,8 +62,8 @@ def route_to_view(runner: Any, obj: int) -> Outcome:
             continue
         if not walls.is_empty and LineString([p, mean]).intersects(walls):
             continue
-        if k == 0:
-            return Outcome.success()
+        if k == 0:  # in view already: a route does not help the tree
+            return Outcome.failure(FailureKind.NO_ROUTE, "the object's estimate is in view from here already")
         targets = np.array(dense[1:k + 1])
         runner.notes.append(f"t={runner.time:.1f} s: no informative path from here; following a "
                             f"{len(targets)}-point map route to view {runner.names[obj]} from "
