@@ -220,3 +220,36 @@ def test_halfplane_clip_is_bit_identical_to_the_edge_loop():
         new, old = clip_halfplane(v, point, normal), old_clip(v, point, normal)
         assert new.shape == old.shape
         np.testing.assert_array_equal(new, old)
+
+
+def test_local_free_space_is_the_disk_cut_by_every_halfway_halfplane():
+    """LF against shapely: the inscribed 32-gon of B(y, R/2) intersected with every half-plane
+    (z − (y + q)/2)·(y − q) ≥ 0 of an obstacle point q (a large box clipped by the line)."""
+    from rip_opt.reactive.local_freespace import _unit_polygon, local_free_space
+
+    rng = np.random.default_rng(11)
+    sensing_range, sides = 3.0, 32
+    for i in range(400):
+        y = rng.uniform(-2.0, 2.0, 2)
+        q = y + rng.uniform(-3.5, 3.5, size=(int(rng.integers(0, 12)), 2))
+        if i % 7 == 0 and len(q) > 1:
+            q[1] = q[0]  # a repeated obstacle point
+        lf = local_free_space(y, q, sensing_range, sides)
+        reference = shapely.Polygon(y + 0.5 * sensing_range * _unit_polygon(sides))
+        for point in q:
+            n = (y - point) / np.linalg.norm(y - point)
+            mid = 0.5 * (y + point)
+            t = np.array([-n[1], n[0]])
+            half = shapely.Polygon([mid + 50 * t, mid + 50 * t + 50 * n, mid - 50 * t + 50 * n, mid - 50 * t])
+            reference = reference.intersection(half)
+        if reference.area < 1e-9:
+            assert len(lf) == 0 or shapely.Polygon(lf).area < 1e-9
+            continue
+        # a repeated cut leaves collinear (or repeated) vertices on the cut line: the same set
+        cell = shapely.make_valid(shapely.Polygon(lf))
+        assert shapely.Point(y).within(cell)
+        assert cell.symmetric_difference(reference).area < 1e-9
+        signed = 0.5 * float(np.sum(lf[:, 0] * np.roll(lf[:, 1], -1) - np.roll(lf[:, 0], -1) * lf[:, 1]))
+        assert signed > 0  # counter-clockwise
+    touching = local_free_space(np.zeros(2), np.zeros((1, 2)), sensing_range, sides)
+    assert touching.shape == (0, 2)

@@ -14,7 +14,7 @@ import functools
 
 import numpy as np
 
-from rip_opt.reactive.convex import clip_halfplane, line_interval, project_point
+from rip_opt.reactive.convex import line_interval, project_point
 
 
 @functools.cache
@@ -27,20 +27,68 @@ def _unit_polygon(sides: int) -> np.ndarray:
 
 
 def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, sides: int) -> np.ndarray:
-    """LF as CCW vertices ``(m, 2)``; empty ``(0, 2)`` when ``y`` touches an obstacle."""
+    """LF as CCW vertices ``(m, 2)``; empty ``(0, 2)`` when ``y`` touches an obstacle.
+
+    The cuts are applied nearest obstacle first; each is the Sutherland–Hodgman clip of
+    :func:`~rip_opt.reactive.convex.clip_halfplane` (same sequence of vertices and crossings), done
+    on plain float lists (the cell has a few dozen vertices: numpy's per-call cost would dominate).
+    """
     cell = y + 0.5 * sensing_range * _unit_polygon(int(sides))
     q = np.asarray(nearest, dtype=float).reshape(-1, 2)
     gap = y - q
-    dist = np.linalg.norm(gap, axis=1)
-    if np.any(dist <= 1e-12):
+    dist = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
+    if len(dist) and float(dist.min()) <= 1e-12:
         return np.empty((0, 2))
-    for k in np.argsort(dist):
-        if dist[k] >= sensing_range:
-            continue
-        cell = clip_halfplane(cell, 0.5 * (y + q[k]), gap[k] / dist[k])
-        if len(cell) == 0:
-            break
-    return cell
+    dl, gl, ql = dist.tolist(), gap.tolist(), q.tolist()
+    yx, yy = float(y[0]), float(y[1])
+    xs, ys = cell[:, 0].tolist(), cell[:, 1].tolist()
+    clipped = False
+    for k in np.argsort(dist).tolist():
+        d = dl[k]
+        if d >= sensing_range:
+            break  # sorted: no nearer obstacle is left
+        (gx, gy), (qx, qy) = gl[k], ql[k]
+        xs, ys = _clip(xs, ys, 0.5 * (yx + qx), 0.5 * (yy + qy), gx / d, gy / d)
+        clipped = True
+        if not xs:
+            return np.empty((0, 2))
+    if not clipped:
+        return cell
+    out = np.empty((len(xs), 2))
+    out[:, 0] = xs
+    out[:, 1] = ys
+    return out
+
+
+def _clip(xs: list[float], ys: list[float], px: float, py: float, nx: float,
+          ny: float) -> tuple[list[float], list[float]]:
+    """Clip of the convex polygon ``(xs, ys)`` by ``{z : n·(z − p) ≥ 0}`` (``[], []`` when nothing is left).
+
+    With ``s_k = n·(v_k − p)``: edge ``k → k+1`` emits ``v_k`` when ``s_k ≥ 0`` and then the crossing
+    ``v_k + t (v_{k+1} − v_k)``, ``t = s_k / (s_k − s_{k+1})``, when the signs differ.
+    """
+    s = [(x - px) * nx + (y - py) * ny for x, y in zip(xs, ys, strict=True)]
+    if min(s) >= 0:
+        return xs, ys
+    if max(s) <= 0:
+        return [], []
+    m = len(xs)
+    out_x: list[float] = []
+    out_y: list[float] = []
+    for k in range(m):
+        j = k + 1 if k + 1 < m else 0
+        sk, sj = s[k], s[j]
+        keep = sk >= 0
+        if keep:
+            out_x.append(xs[k])
+            out_y.append(ys[k])
+        if keep != (sj >= 0):
+            t = sk / (sk - sj)
+            out_x.append(xs[k] + t * (xs[j] - xs[k]))
+            out_y.append(ys[k] + t * (ys[j] - ys[k]))
+    if len(out_x) < 3:
+        return [], []
+    return out_x, out_y
 
 
 def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarray, goal: np.ndarray,
