@@ -253,3 +253,39 @@ def test_local_free_space_is_the_disk_cut_by_every_halfway_halfplane():
         assert signed > 0  # counter-clockwise
     touching = local_free_space(np.zeros(2), np.zeros((1, 2)), sensing_range, sides)
     assert touching.shape == (0, 2)
+
+
+def test_convex_cell_projections_match_shapely_and_the_array_functions():
+    """ConvexCell.project is the nearest point of the polygon (shapely), along() lies on the chord's
+    end or the goal's projection on it (shapely's intersection of the line with the polygon); both
+    equal the array functions of rip_opt.reactive.convex bit for bit."""
+    from shapely.ops import nearest_points
+
+    from rip_opt.reactive.convex import line_interval, project_point
+    from rip_opt.reactive.local_freespace import ConvexCell, local_free_space
+
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(300):
+        y = rng.uniform(-1.0, 1.0, 2)
+        lf = local_free_space(y, y + rng.uniform(-3.0, 3.0, size=(int(rng.integers(1, 8)), 2)), 3.0, 32)
+        if len(lf) == 0:
+            continue
+        cell, poly = ConvexCell(lf), shapely.Polygon(lf)
+        goal = y + rng.normal(0.0, 2.0, 2)
+        th = rng.uniform(-np.pi, np.pi)
+        direction = np.array([np.cos(th), np.sin(th)])
+        projected = cell.project(goal)
+        np.testing.assert_array_equal(projected, project_point(lf, goal))
+        reference = np.asarray(nearest_points(poly, Point(goal))[0].coords[0])
+        np.testing.assert_allclose(projected, reference, atol=1e-9)
+        lo, hi = cell.line_interval(y, direction)
+        assert (lo, hi) == line_interval(lf, y, direction)
+        chord = poly.intersection(LineString([y - 10 * direction, y + 10 * direction]))
+        ends = sorted(float(np.dot(np.asarray(c) - y, direction)) for c in chord.coords)
+        assert lo == pytest.approx(ends[0], abs=1e-9) and hi == pytest.approx(ends[-1], abs=1e-9)
+        point = cell.along(y, direction, goal)
+        t = float(np.clip(np.dot(goal - y, direction), ends[0], ends[-1]))
+        np.testing.assert_allclose(point, y + t * direction, atol=1e-9)
+        checked += 1
+    assert checked > 200

@@ -25,9 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rip_opt.reactive.convex import inward_normals
 from rip_opt.reactive.diffeomorphism import DiffeoJet
-from rip_opt.reactive.local_freespace import project_on_lf, project_on_segment_along
+from rip_opt.reactive.local_freespace import ConvexCell, project_on_lf
 
 
 @dataclass(frozen=True)
@@ -55,13 +54,13 @@ def unicycle_model_command(
     """``(v̂, ω̂)`` of the sensor-based unicycle law; ``heading`` is the unit model heading."""
     if len(lf) == 0:
         return ModelCommand(0.0, 0.0, y.copy(), y.copy())
-    normals = inward_normals(lf)  # shared by the three projections below
-    lin = project_on_segment_along(lf, y, heading, goal, normals)
+    cell = ConvexCell(lf)  # edge normals shared by the three projections below
+    lin = cell.along(y, heading, goal)
     v_hat = k_linear * float(heading @ (lin - y))
     to_goal = goal - y
     dist = float(np.linalg.norm(to_goal))
-    g_lf = project_on_lf(lf, goal, normals)
-    g_line = project_on_segment_along(lf, y, to_goal / dist, goal, normals) if dist > 1e-12 else y.copy()
+    g_lf = cell.project(goal)
+    g_line = cell.along(y, to_goal / dist, goal) if dist > 1e-12 else y.copy()
     g = 0.5 * (g_line + g_lf)
     d = g - y
     perp = np.array([-heading[1], heading[0]])

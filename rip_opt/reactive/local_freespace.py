@@ -11,10 +11,11 @@ clearance is positive.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
-from rip_opt.reactive.convex import line_interval, project_point
+from rip_opt.reactive.convex import inward_normals, line_interval, project_point
 
 
 @functools.cache
@@ -30,65 +31,52 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     """LF as CCW vertices ``(m, 2)``; empty ``(0, 2)`` when ``y`` touches an obstacle.
 
     The cuts are applied nearest obstacle first; each is the Sutherland–Hodgman clip of
-    :func:`~rip_opt.reactive.convex.clip_halfplane` (same sequence of vertices and crossings), done
-    on plain float lists (the cell has a few dozen vertices: numpy's per-call cost would dominate).
+    :func:`~rip_opt.reactive.convex.clip_halfplane` with the same arithmetic (the side values
+    ``s_k = (v_k − p)·n`` by the same matrix product), the vertex sequence built on plain float
+    lists (the cell has a few dozen vertices: numpy's per-call cost would dominate).
     """
     cell = y + 0.5 * sensing_range * _unit_polygon(int(sides))
     q = np.asarray(nearest, dtype=float).reshape(-1, 2)
     gap = y - q
-    dist = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
-    if len(dist) and float(dist.min()) <= 1e-12:
+    dist = np.linalg.norm(gap, axis=1)
+    if np.any(dist <= 1e-12):
         return np.empty((0, 2))
-    dl, gl, ql = dist.tolist(), gap.tolist(), q.tolist()
-    yx, yy = float(y[0]), float(y[1])
-    xs, ys = cell[:, 0].tolist(), cell[:, 1].tolist()
-    clipped = False
+    dl = dist.tolist()
     for k in np.argsort(dist).tolist():
-        d = dl[k]
-        if d >= sensing_range:
-            break  # sorted: no nearer obstacle is left
-        (gx, gy), (qx, qy) = gl[k], ql[k]
-        xs, ys = _clip(xs, ys, 0.5 * (yx + qx), 0.5 * (yy + qy), gx / d, gy / d)
-        clipped = True
-        if not xs:
-            return np.empty((0, 2))
-    if not clipped:
-        return cell
-    out = np.empty((len(xs), 2))
-    out[:, 0] = xs
-    out[:, 1] = ys
-    return out
+        if dl[k] >= sensing_range:
+            break  # sorted: every later obstacle is beyond the range too
+        cell = _clip(cell, ((cell - 0.5 * (y + q[k])) @ (gap[k] / dist[k])).tolist())
+        if len(cell) == 0:
+            break
+    return cell
 
 
-def _clip(xs: list[float], ys: list[float], px: float, py: float, nx: float,
-          ny: float) -> tuple[list[float], list[float]]:
-    """Clip of the convex polygon ``(xs, ys)`` by ``{z : n·(z − p) ≥ 0}`` (``[], []`` when nothing is left).
+def _clip(vertices: np.ndarray, s: list[float]) -> np.ndarray:
+    """Clip of the convex polygon ``vertices`` given its side values ``s_k = n·(v_k − p)`` by ``s ≥ 0``.
 
-    With ``s_k = n·(v_k − p)``: edge ``k → k+1`` emits ``v_k`` when ``s_k ≥ 0`` and then the crossing
-    ``v_k + t (v_{k+1} − v_k)``, ``t = s_k / (s_k − s_{k+1})``, when the signs differ.
+    Edge ``k → k+1`` emits ``v_k`` when ``s_k ≥ 0`` and then the crossing ``v_k + t (v_{k+1} − v_k)``,
+    ``t = s_k / (s_k − s_{k+1})``, when the signs differ; empty ``(0, 2)`` when fewer than three remain.
     """
-    s = [(x - px) * nx + (y - py) * ny for x, y in zip(xs, ys, strict=True)]
     if min(s) >= 0:
-        return xs, ys
+        return vertices
     if max(s) <= 0:
-        return [], []
-    m = len(xs)
-    out_x: list[float] = []
-    out_y: list[float] = []
+        return np.empty((0, 2))
+    v = vertices.tolist()
+    m = len(v)
+    out: list[list[float]] = []
     for k in range(m):
         j = k + 1 if k + 1 < m else 0
         sk, sj = s[k], s[j]
         keep = sk >= 0
         if keep:
-            out_x.append(xs[k])
-            out_y.append(ys[k])
+            out.append(v[k])
         if keep != (sj >= 0):
             t = sk / (sk - sj)
-            out_x.append(xs[k] + t * (xs[j] - xs[k]))
-            out_y.append(ys[k] + t * (ys[j] - ys[k]))
-    if len(out_x) < 3:
-        return [], []
-    return out_x, out_y
+            (xk, yk), (xj, yj) = v[k], v[j]
+            out.append([xk + t * (xj - xk), yk + t * (yj - yk)])
+    if len(out) < 3:
+        return np.empty((0, 2))
+    return np.array(out)
 
 
 def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarray, goal: np.ndarray,
@@ -103,3 +91,64 @@ def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarra
 def project_on_lf(lf: np.ndarray, goal: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
     """``Π_LF(goal)``."""
     return project_point(lf, goal, normals)
+
+
+class ConvexCell:
+    """A small convex polygon (CCW) for the unicycle law's three projections.
+
+    :meth:`line_interval`, :meth:`along` and :meth:`project` are
+    :func:`~rip_opt.reactive.convex.line_interval`, :func:`project_on_segment_along` and
+    :func:`~rip_opt.reactive.convex.project_point` with the same arithmetic: numpy's products where
+    those use a matrix or vector product (its rounding may differ from plain floats), the per-edge
+    sums and the selections in plain floats (LF has a few dozen vertices: numpy's per-call cost would
+    dominate).  The normals are :func:`~rip_opt.reactive.convex.inward_normals`, computed once.
+    """
+
+    __slots__ = ("normals", "nx", "ny", "xs", "ys")
+
+    def __init__(self, vertices: np.ndarray) -> None:
+        self.normals = inward_normals(vertices)
+        self.xs: list[float] = vertices[:, 0].tolist()
+        self.ys: list[float] = vertices[:, 1].tolist()
+        self.nx: list[float] = self.normals[:, 0].tolist()
+        self.ny: list[float] = self.normals[:, 1].tolist()
+
+    def line_interval(self, origin: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
+        """``[t−, t+]`` with ``o + t d`` inside (``o`` inside): ``s_k = (o − v_k)·n_k ≥ 0``, each edge with
+        ``r_k = n_k·d < 0`` bounds ``t ≤ s_k/−r_k``, each with ``r_k > 0`` bounds ``t ≥ −s_k/r_k``."""
+        ox, oy = origin.tolist()
+        lo, hi = -math.inf, math.inf
+        rates = (self.normals @ direction).tolist()
+        for x, y, nx, ny, rate in zip(self.xs, self.ys, self.nx, self.ny, rates, strict=True):
+            if rate < -1e-15:
+                hi = min(hi, ((ox - x) * nx + (oy - y) * ny) / -rate)
+            elif rate > 1e-15:
+                lo = max(lo, -((ox - x) * nx + (oy - y) * ny) / rate)
+        return min(lo, 0.0), max(hi, 0.0)
+
+    def along(self, origin: np.ndarray, direction: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Projection of ``goal`` on the cell's chord ``{o + t d}`` (``d`` a unit vector)."""
+        lo, hi = self.line_interval(origin, direction)
+        t = min(max(float(direction @ (goal - origin)), lo), hi)
+        return origin + t * direction
+
+    def project(self, q: np.ndarray) -> np.ndarray:
+        """Euclidean projection of ``q`` on the cell (``q`` itself when inside): the nearest of the
+        per-edge nearest points ``a + clip((q − a)·(b − a)/‖b − a‖², 0, 1) (b − a)`` (first on ties)."""
+        qx, qy = q.tolist()
+        xs, ys = self.xs, self.ys
+        if all((qx - x) * nx + (qy - y) * ny >= 0 for x, y, nx, ny in zip(xs, ys, self.nx, self.ny, strict=True)):
+            return q.copy()
+        m = len(xs)
+        best, bx, by = math.inf, qx, qy
+        for k in range(m):
+            j = k + 1 if k + 1 < m else 0
+            ex, ey = xs[j] - xs[k], ys[j] - ys[k]
+            denom = ex * ex + ey * ey
+            t = ((qx - xs[k]) * ex + (qy - ys[k]) * ey) / (denom if denom > 0 else 1.0)
+            t = min(max(t, 0.0), 1.0)
+            cx, cy = xs[k] + t * ex, ys[k] + t * ey
+            d2 = (cx - qx) * (cx - qx) + (cy - qy) * (cy - qy)
+            if d2 < best:
+                best, bx, by = d2, cx, cy
+        return np.array([bx, by])
