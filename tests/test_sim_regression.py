@@ -7,10 +7,12 @@ limits lifted (``overrides`` in the file) so every budget is an iteration count 
 run on any machine.  A change meant to move these results (another part's planner or controller
 change) regenerates the file with a note in the commit; a pure refactor must leave it as it is.
 
-Regenerated once: the planner's branch and bound, budget escalation and the filter's answer checks
-(other parts, intended changes) moved the first recording; the file now holds the logs of the runner
-as it stood *before* the split (commit 94ef0fe's ``rip_opt/sim``) run on the rest of the code at
-commit 824efa9, and the split runner reproduces all 14 runs on that same code.
+History: the first recording (pre-split runner, commit 94ef0fe) was moved by other parts' intended
+changes (the planner's branch and bound and escalation, the filter's answer checks); the pre-split
+runner was then re-recorded on the code of commit 824efa9 and the split runner reproduced all 14 runs
+on that same code.  The file was regenerated again at commit 5cb85cf with the split runner, after
+further intended changes (seeded draws in blocks in the tree search, the footprint carry route, the
+controller's caches) moved the logs; from here it guards the runner against unintended changes.
 """
 
 from __future__ import annotations
