@@ -44,7 +44,10 @@ positive and phase 2 solves the three-variable problem (singular Hessian: DAQP's
 iterations) and polishes the answer on the active set it reports by one exact KKT solve.  Any DAQP
 failure, or an answer that fails the command check below, falls back to Clarabel
 (:class:`CbfQpClarabel`: the same QP in Clarabel's standard form ``min ½xᵀPx + qᵀx, Gx + z = g,
-z ≥ 0`` with ``x = (v, ω, s)`` written directly, fixed sparsity).  :class:`CbfQpFilter` is the
+z ≥ 0`` with ``x = (v, ω, s)`` written directly, fixed sparsity).  The fast path keeps one preallocated
+workspace per row count (the rows, DAQP's bounds, ``J(ψ)``), tests the inputs' finiteness once on the
+assembled rows (the itemised checks run only to name a bad input) and runs the command check below on
+plain floats.  :class:`CbfQpFilter` is the
 reference formulation: one DPP cvxpy problem solved by any installed cvxpy solver that accepts it
 (tests and benchmarks; cvxpy is imported only when it is built).
 :func:`solve_single_barrier_closed_form` gives the exact solution for at most one barrier when the
