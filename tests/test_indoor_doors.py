@@ -124,9 +124,10 @@ def test_no_footprint_route_through_a_door_narrower_than_the_robot() -> None:
 
 
 @pytest.mark.slow
-def test_indoor_flat_rearrangement_succeeds() -> None:
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_indoor_flat_rearrangement_succeeds(seed: int) -> None:
     scenario = load_scenario("indoor_flat")
-    result = run_mission(scenario, seed=0)
+    result = run_mission(scenario, seed=seed)
     assert result.success, result.summary()
     robot, carried = trace_clearances(scenario, result)
     assert robot >= 0.0 and carried >= 0.0, (robot, carried)

@@ -34,7 +34,8 @@ Guarantee.  Every pose of the returned route and every pose swept between two of
 disks at least ``m`` away from every obstacle of the map the route was planned in.  The executor
 (:func:`follow_carry_route`) senses before every lattice step and, when the sensed map changed,
 checks the rest of the route again and replans from where it stands; so every step it executes is
-collision-free with margin ``m`` against everything sensed before the step starts.  It is complete
+collision-free with margin ``m`` against everything sensed before the step starts (margin 0 when the
+pair already stands within ``m`` of an obstacle at the start, e.g. after a stalled drive).  It is complete
 up to the lattice: a passage the pair fits through only off the lattice's headings or cells is missed
 (cell ``h ≤ 0.1`` m; a door of width ``w`` needs ``w ≥ 2(max(r, ρ) + m) + h`` to be found surely).
 What was never sensed is not guaranteed: the mission runner recomputes the clearance of robot and
@@ -43,6 +44,7 @@ object against the true geometry at every step and ends a run with a collision a
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import itertools
 import math
@@ -402,6 +404,11 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float, max_replan
         robot_free, object_free, version = _spaces(runner, footprint)
         route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
                                  robot.v_max, robot.omega_max, resolution)
+        if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
+            # The pair stands within the margin of an obstacle (a stalled drive ends close to one): plan
+            # with clearance ≥ 0 instead of ≥ m for this route.
+            footprint = dataclasses.replace(footprint, margin=0.0)
+            continue
         if not route.found:
             return Outcome.failure(FailureKind.NO_ROUTE,
                                    f"no route for robot and object with their heading ({route.status.value})")

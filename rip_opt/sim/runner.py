@@ -46,7 +46,7 @@ from rip_opt.sim.action_log import ActionLog
 from rip_opt.sim.carry_route import carry_to
 from rip_opt.sim.fix_mode import FixMode, MissionAborted
 from rip_opt.sim.following import follow_plan
-from rip_opt.sim.guided_approach import route_to_view
+from rip_opt.sim.guided_approach import ROUTE_RESOLUTION, route_to_view
 from rip_opt.sim.outcome import FailureKind, Outcome
 from rip_opt.sim.result import (
     ActionKind,
@@ -230,6 +230,9 @@ class MissionRunner:
                   for j in range(len(self.names)) if j != self.holding]
         free = self.scenario.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
         route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float))
+        if route is None:  # a door only a little wider than the disk needs a finer grid
+            route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float),
+                               resolution=ROUTE_RESOLUTION)
         if route is None and self.holding is not None:  # the circumscribed disk does not fit: plan the footprint
             return self._carry_footprint(goal, first)
         if route is None:
