@@ -7,6 +7,26 @@ from dataclasses import dataclass
 
 from rip_opt.errors import ParameterError
 
+BUILTIN_QP_SOLVERS = ("DAQP", "CLARABEL")
+"""Safety-filter paths that need no cvxpy: the DAQP fast path (Clarabel as fallback) and Clarabel directly."""
+
+
+def _check_qp_solver(name: object) -> None:
+    """``qp_solver`` is ``DAQP``, ``CLARABEL`` (any case) or a solver cvxpy has installed (the
+    reference formulation through cvxpy; cvxpy is imported only to check such a name)."""
+    if not isinstance(name, str) or not name.strip():
+        raise ParameterError(f"qp_solver must be a solver name such as 'DAQP', got {name!r}")
+    if name.upper() in BUILTIN_QP_SOLVERS:
+        return
+    try:
+        import cvxpy
+        installed = [str(s) for s in cvxpy.installed_solvers()]
+    except ImportError:
+        installed = []
+    if name not in installed:
+        allowed = ", ".join([*BUILTIN_QP_SOLVERS, *(s for s in installed if s not in BUILTIN_QP_SOLVERS)])
+        raise ParameterError(f"qp_solver {name!r} is not available; allowed: {allowed}")
+
 
 @dataclass(frozen=True)
 class DiffeoParams:
@@ -108,6 +128,7 @@ class ControllerParams:
             raise ParameterError("n_slots must be at least 1")
         if self.lf_disk_sides < 8:
             raise ParameterError("lf_disk_sides must be at least 8")
+        _check_qp_solver(self.qp_solver)
         if self.heading_law not in ("physical", "model", "adaptive"):
             raise ParameterError(
                 f"heading_law must be 'physical', 'model' or 'adaptive', got {self.heading_law!r}")

@@ -20,7 +20,7 @@ class MissionParams:
     """Parameters of :func:`rip_opt.run_mission`.
 
     ``dt`` is the integration / control step (s); ``time_limit`` the simulated-time limit (s);
-    ``n_cycles`` the number of suffix cycles that count as success for recurrence tasks;
+    ``n_cycles`` (at least 1) the number of suffix cycles that count as success for recurrence tasks;
     ``max_replans`` bounds replanning per grasp; ``released_floor`` is the covariance floor (m²) a
     released object's belief collapses to; ``grasp_tolerance`` (m) is how far the object's true centre
     may be from the gripper's contact point for a grasp to succeed (the reach of the arm: the reactive
@@ -56,8 +56,9 @@ class MissionParams:
             raise ParameterError("dt must be positive")
         if not self.time_limit > 0:
             raise ParameterError("time_limit must be positive")
-        if self.n_cycles < 0:
-            raise ParameterError("n_cycles must be non-negative")
+        if self.n_cycles < 1:
+            raise ParameterError(f"n_cycles must be at least 1 (the number of accepting cycles a recurrence task "
+                                 f"must run before the mission ends), got {self.n_cycles!r}")
         if self.max_replans < 0:
             raise ParameterError("max_replans must be non-negative")
         for name in ("stall_time", "max_drive_time", "backoff_distance", "blocker_distance", "route_slack",

@@ -86,6 +86,8 @@ class TreePlannerParams:
             value = getattr(self, name)
             if not 0.0 <= value < 1.0:
                 raise ParameterError(f"{name} must lie in [0, 1) (probabilistic completeness needs < 1)")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"seed must be a non-negative integer, got {self.seed!r}")
         if self.max_iterations < 1:
             raise ParameterError("max_iterations must be at least 1")
         if self.time_budget is not None and not (self.time_budget > 0):

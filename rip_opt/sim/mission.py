@@ -152,7 +152,10 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any
     seed = int(seed)
     try:
         loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-        loaded = apply_overrides(loaded, overrides) if overrides else loaded
+        if overrides:
+            loaded = apply_overrides(loaded, overrides)
+        elif isinstance(scenario, Scenario):
+            validate_scenario(loaded)  # built in code: not checked by a loader yet
         runner = MissionRunner(loaded, seed=seed)
     except (TaskError, LTLSyntaxError) as exc:
         return _failed(name, seed, MissionStatus.INVALID_TASK, f"the task cannot be used: {exc}", wall0)

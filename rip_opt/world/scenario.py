@@ -32,7 +32,9 @@ integration step ``mission.dt``             ``dt ≤ DT_FRACTION · radius / v_m
 ==========================================  ====================================================
 
 Known and unknown obstacles must overlap the workspace (one lying entirely outside is a typo), objects
-and the robot's start disk must lie inside it and in free space.  Numbers are plain floats in every
+and the robot's start disk must lie inside it and in free space.  Regions must not overlap (one release
+letter per put-down, DESIGN §4) and each must hold a free placement of the smallest object; object and
+region names must be identifiers of the task syntax and not LTL keywords (``F``, ``G``, ``true``, ...).  Numbers are plain floats in every
 message.
 """
 
@@ -519,6 +521,8 @@ def validate_scenario(scenario: Scenario) -> None:
         if name in names:
             raise ScenarioError(f"duplicate name {name!r}: used by {names[name]} and {what}")
         names[name] = what
+    _check_task_names(scenario)
+    _check_regions(scenario)
     obstacles = scenario.all_obstacles
     for label, group in (("workspace.obstacles", scenario.workspace.obstacles),
                          ("unknown_obstacles", scenario.unknown_obstacles)):
@@ -549,6 +553,54 @@ def validate_scenario(scenario: Scenario) -> None:
     for obj in scenario.objects:
         if robot_disk.intersects(obj.geometry):
             raise ScenarioError(f"robot.start: the robot at ({x}, {y}) overlaps object {obj.name!r}")
+
+
+LTL_KEYWORDS = frozenset({"true", "false", "X", "F", "G", "U", "R", "V", "grasp", "release"})
+"""Words an object or region name cannot be: the task formula would read them as operators."""
+
+
+def _check_task_names(scenario: Scenario) -> None:
+    """Object and region names appear in the task's atoms, so each must be an identifier of the LTL
+    syntax (a letter or ``_``, then letters, digits, ``_``) and not a keyword (nor a word of only
+    ``X``/``F``/``G``, which the formula reads as stacked operators, e.g. ``GF``)."""
+    groups = (("objects", [o.name for o in scenario.objects]),
+              ("regions", [r.name for r in scenario.workspace.regions]))
+    for label, names in groups:
+        for k, name in enumerate(names):
+            if not (name[:1].isalpha() or name[:1] == "_") or not all(c.isalnum() or c == "_" for c in name):
+                raise ScenarioError(f"{label}[{k}]: name {_show(name)} is not usable in a task formula; use "
+                                    f"letters, digits and '_' only, starting with a letter or '_' (e.g. 'm1')")
+            if name in LTL_KEYWORDS or set(name) <= {"X", "F", "G"}:
+                raise ScenarioError(f"{label}[{k}]: name {name!r} is an LTL keyword or operator; rename it "
+                                    f"(e.g. '{name.lower()}1')")
+
+
+def _check_regions(scenario: Scenario) -> None:
+    """Regions must not overlap (a put-down is one letter ``{release(o, r)}`` with one region, DESIGN §4)
+    and each must hold a free placement for the smallest object: a centre ``c`` in the region with
+    ``B(c, ρ_min)`` inside the workspace and off every known obstacle."""
+    regions = scenario.workspace.regions
+    for k, region in enumerate(regions):
+        for other in regions[:k]:
+            if region.geometry.relate_pattern(other.geometry, "T********"):
+                raise ScenarioError(
+                    f"regions[{k}] ({region.name!r}) overlaps region {other.name!r}; a put-down must read as "
+                    f"one release letter, so make them disjoint (shrink or move one; touching edges are fine)")
+    if not scenario.objects:
+        return
+    rho = min(o.radius for o in scenario.objects)
+    outline = scenario.workspace.boundary_geometry.buffer(-rho)
+    blocked = [o.geometry.buffer(rho) for o in scenario.workspace.obstacles]
+    for k, region in enumerate(regions):
+        room = region.geometry.intersection(outline)
+        for grown in blocked:
+            if room.is_empty:
+                break
+            room = room.difference(grown)
+        if room.is_empty or room.area <= 0.0:
+            raise ScenarioError(
+                f"regions[{k}] ({region.name!r}): no object fits inside it (every spot is within {rho:g} m of a "
+                f"known obstacle or the boundary); move or enlarge the region")
 
 
 # --------------------------------------------------------------------------- loading
