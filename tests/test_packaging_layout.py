@@ -1,0 +1,58 @@
+"""The distribution ships every package of the source tree.
+
+An editable install finds subpackages on disk whether or not pyproject lists them; a wheel built for
+a user holds only the listed ones.  The reference here is the source tree itself: every folder below
+``rip_opt/`` (and ``formulations/``) with an ``__init__.py`` must be a listed package.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _packages_on_disk() -> set[str]:
+    found = set()
+    for init in (ROOT / "rip_opt").rglob("__init__.py"):
+        rel = init.parent.relative_to(ROOT)
+        found.add(".".join(rel.parts))
+    for init in (ROOT / "formulations").rglob("__init__.py"):
+        rel = init.parent.relative_to(ROOT / "formulations")
+        found.add(".".join(("rip_opt", "formulations", *rel.parts)))
+    return found
+
+
+def test_every_package_on_disk_is_listed_in_pyproject() -> None:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    listed = set(config["tool"]["setuptools"]["packages"])
+    missing = sorted(_packages_on_disk() - listed)
+    assert not missing, f"add these packages to [tool.setuptools] packages in pyproject.toml: {missing}"
+
+
+def test_every_listed_package_exists() -> None:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    listed = set(config["tool"]["setuptools"]["packages"])
+    stale = sorted(listed - _packages_on_disk())
+    assert not stale, f"pyproject.toml lists packages that do not exist: {stale}"
+
+
+def test_every_data_file_is_covered_by_package_data() -> None:
+    """Non-Python files inside packages (scenarios, py.typed) must match a package-data pattern."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    patterns = config["tool"]["setuptools"].get("package-data", {})
+    uncovered = []
+    for path in (ROOT / "rip_opt").rglob("*"):
+        if not path.is_file() or path.suffix in {".py", ".pyc"} or "__pycache__" in path.parts:
+            continue
+        package = ".".join(path.parent.relative_to(ROOT).parts)
+        globs = patterns.get(package, [])
+        if not any(path.match(g) for g in globs):
+            uncovered.append(str(path.relative_to(ROOT)))
+    assert not uncovered, f"add package-data patterns for: {uncovered}"
