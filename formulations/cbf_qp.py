@@ -714,11 +714,11 @@ class _Workspace:
     """Preallocated arrays of the fast path for ``k`` barrier rows (built once per row count).
 
     ``flat`` holds ``A`` (k × 2, row-major) followed by DAQP's lower bounds ``bl2 = (−v_max, −ω_max,
-    b)``, so one reduction over ``flat`` tests ``A`` and ``b`` for finiteness.  The arrays are
+    b)``, so one product ``flat·flat`` tests ``A`` and ``b`` for finiteness.  The arrays are
     overwritten by every solve of the owning filter (a filter is not shared between threads).
     """
 
-    __slots__ = ("A", "J", "b", "bl2", "bl3", "bu2", "bu3", "flat", "sense2", "sense3", "u_box")
+    __slots__ = ("A", "J", "b", "bl2", "bl3", "bu2", "bu3", "f2", "flat", "sense2", "sense3", "u_box")
 
     def __init__(self, spec: CbfQpSpec, k: int) -> None:
         self.flat = np.zeros(3 * k + 2)
@@ -733,6 +733,7 @@ class _Workspace:
         self.sense3 = np.zeros(k + 3, dtype=np.int32)
         self.J = np.empty((2, 2))
         self.u_box = np.empty(2)
+        self.f2 = np.empty(2)
 
 
 class CbfQpFastPath:
@@ -812,7 +813,7 @@ class CbfQpFastPath:
         else:
             A[:] = barrier_rows(g_arr, psi_val, spec.lookahead, off)
         np.multiply(h_arr, -spec.alpha, out=b)
-        if not math.isfinite(float(np.add.reduce(ws.flat))):
+        if not math.isfinite(float(ws.flat @ ws.flat)):  # Σ x²: inf or nan when any entry is
             _checked_inputs(u_nom, psi, h, grad_h)  # raises when an input is not finite (else: overflow)
         # The box projection of u_nom is the optimum whenever it meets every barrier row (all row
         # multipliers zero, s = 0): exact, and the common case of an idle filter.
@@ -860,7 +861,9 @@ class CbfQpFastPath:
         """``(u, s, status, iterations, failure note)`` for the rows in ``ws``; the note is ``""`` on success."""
         spec = self.spec
         A, b = ws.A, ws.b
-        f2 = np.array([-2.0 * spec.weight_v * v0, -2.0 * spec.weight_omega * w0])
+        f2 = ws.f2
+        f2[0] = -2.0 * spec.weight_v * v0
+        f2[1] = -2.0 * spec.weight_omega * w0
         try:
             x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2, **self.settings)
         except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
@@ -877,7 +880,7 @@ class CbfQpFastPath:
         C = np.empty((k, 3))
         C[:, :2] = A
         C[:, 2] = 1.0
-        f3 = np.array([f2[0], f2[1], spec.slack_penalty])
+        f3 = np.array([float(f2[0]), float(f2[1]), spec.slack_penalty])
         try:
             x, _, flag, info = daqp.solve(self._H3, f3, C, bu3, bl3, sense3, **self.settings)
         except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
