@@ -248,6 +248,8 @@ def load_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = No
         centre = Point(float(nav.x), float(nav.y))
         cut = floor.intersection(box(centre.x - size / 2, centre.y - size / 2, centre.x + size / 2,
                                      centre.y + size / 2))
+        for taken in regions:  # regions must not overlap (one release letter per put-down)
+            cut = cut.difference(Polygon(taken["vertices"]))
         pieces = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "Polygon" and g.covers(centre)]
         if not pieces:
             continue
