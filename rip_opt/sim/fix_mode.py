@@ -15,7 +15,8 @@ distance from every region and a region spot lies in the region shrunk by it.
 Plans tried, in order (the first admissible one with free spots is run):
 
 1. the paper's plan, both put-downs outside every region (letters ``∅, {grasp(j)}, ∅, {grasp(i)}``);
-2. no Fix at all: release ``i`` at another free spot of the target region (same letter as planned);
+2. no Fix at all: release ``i`` at another free spot of the target region (same letter as planned; only
+   the object's centre must land in the region, checked on arrival, so the region is not shrunk);
 3. the blocker put down inside another region ``r'`` (``∅, {grasp(j)}, {release(j, r')}, {grasp(i)}``);
 4. the held object put down inside another region ``r''`` first, the blocker outside or in ``r'``.
 
@@ -37,7 +38,7 @@ from shapely.geometry import Point
 
 from rip_opt.errors import RipOptError
 from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.sim.placement import choose_out_of_way_spot, choose_spot_in_region
+from rip_opt.sim.placement import choose_out_of_way_spot, choose_release_spot, choose_spot_in_region
 from rip_opt.sim.result import ActionKind, ActionRecord, FixEvent
 from rip_opt.symbolic.controller import WordStep
 
@@ -78,7 +79,8 @@ class FixMode:
         return run.robot.radius + run.scenario.controller.arrive_tolerance + 0.02
 
     def region_at(self, point: np.ndarray) -> str | None:
-        """The region whose polygon covers ``point`` (the first one), or None."""
+        """The region whose polygon covers ``point``, or None (regions do not overlap: the scenario
+        loader refuses overlapping ones, so only a point on an edge shared by two could match both)."""
         p = Point(float(point[0]), float(point[1]))
         for region in self.runner.scenario.workspace.regions:
             if region.geometry.covers(p):
@@ -163,7 +165,7 @@ class FixMode:
         symbolic = run.symbolic
         for plan in self._candidates(target):
             if plan is None:
-                spot = self._region_spot(obj, target)
+                spot = self._target_spot(obj, target)
                 if spot is None:
                     continue
                 self.released_at = spot
@@ -194,6 +196,15 @@ class FixMode:
                 what = ", ".join(sorted(letter)) if letter else "a put-down outside every region"
                 return f"clearing {target} needs {what}, which the task forbids ({reason})"
         return f"clearing {target}: {reason}"
+
+    def _target_spot(self, obj: int, region: str) -> np.ndarray | None:
+        """Plan 2: another spot of the target region for the held ``obj``; only its centre must land in the
+        region (the release checks that on arrival, turning in place if needed), the robot needs free space."""
+        run = self.runner
+        others = [j for j in range(len(run.names)) if j != obj]
+        return choose_release_spot(run.grasp_free_space(), run.scenario.workspace.region(region).geometry,
+                                   run.pose[:2], [run.belief.mean[j] for j in others],
+                                   [float(run.radii[j]) for j in others], float(run.radii[obj]), run.rng)
 
     def _region_spot(self, obj: int, region: str, exclude: int | None = None) -> np.ndarray | None:
         """A spot for the combined disk inside ``region`` from which the put-down object ends in it."""

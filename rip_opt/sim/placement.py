@@ -99,3 +99,60 @@ def choose_spot_in_region(
         return None
     good = cand[ok]
     return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
+
+
+def choose_release_spot(
+    free_space: FreeSpace,
+    region: BaseGeometry,
+    robot_position: np.ndarray,
+    other_centers: Sequence[np.ndarray],
+    other_radii: Sequence[float],
+    object_radius: float,
+    rng: np.random.Generator,
+    clearance: float = 0.1,
+    margin: float = 0.03,
+    samples: int = 600,
+    headings: int = 8,
+) -> np.ndarray | None:
+    """Where to drive the combined disk so the released object's centre lands in ``region``.
+
+    The object's centre is ``s = x + (r + ρ) e(ψ)`` and the combined disk's centre ``c = s − r e(ψ)``
+    (:mod:`rip_opt.reactive.gripping`).  Candidates ``s`` are a seeded sample of ``region`` shrunk by
+    ``margin``; for each, the approach headings ``e(ψ)`` are the direction from the robot to ``s`` and
+    ``headings`` fixed ones.  ``(s, ψ)`` is admissible when ``B(c, r + ρ + 0.05)`` is in ``free_space``
+    (the robot disk's free space: known + sensed obstacles) and keeps ``clearance`` from every other
+    object's estimated disk.  Only the object's centre has to be in the region, the robot need not be.
+    Returns the ``c`` of the admissible candidate whose ``s`` is nearest the region's centroid (farthest
+    from a wrong letter), or None when no spot of the region fits.
+    """
+    inside = region.buffer(-margin)
+    if inside.is_empty or free_space.is_empty:
+        return None
+    r = free_space.radius
+    xmin, ymin, xmax, ymax = inside.bounds
+    spots = np.column_stack([rng.uniform(xmin, xmax, samples), rng.uniform(ymin, ymax, samples)])
+    centroid = np.array(region.centroid.coords[0])
+    spots = np.vstack([centroid[None], spots])
+    spots = spots[shapely.contains(inside, shapely.points(spots))]
+    if len(spots) == 0:
+        return None
+    toward = spots - np.asarray(robot_position, dtype=float)[:2]
+    norm = np.linalg.norm(toward, axis=1, keepdims=True)
+    toward = np.where(norm > 1e-9, toward / np.maximum(norm, 1e-9), np.array([1.0, 0.0]))
+    angles = 2.0 * np.pi * np.arange(headings) / headings
+    fixed = np.column_stack([np.cos(angles), np.sin(angles)])
+    dirs = np.concatenate([toward[:, None, :], np.broadcast_to(fixed, (len(spots), headings, 2))], axis=1)
+    owner = np.repeat(np.arange(len(spots)), headings + 1)
+    cand = (spots[:, None, :] - r * dirs).reshape(-1, 2)
+    ok = free_space.contains(cand)
+    ok[ok] &= free_space.clearance(cand[ok]) >= float(object_radius) + 0.05
+    if len(other_centers) and np.any(ok):
+        centers = as_points(np.asarray(other_centers))
+        radii = np.asarray(other_radii, dtype=float)
+        gaps = np.linalg.norm(cand[ok][:, None, :] - centers[None], axis=2) - radii[None] - (r + object_radius)
+        ok[ok] &= np.all(gaps >= clearance, axis=1)
+    if not np.any(ok):
+        return None
+    index = np.flatnonzero(ok)
+    best = index[np.argmin(np.linalg.norm(spots[owner[index]] - centroid, axis=1))]
+    return np.asarray(cand[best])

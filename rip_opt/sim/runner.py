@@ -29,6 +29,7 @@ import math
 import time
 
 import numpy as np
+from shapely.geometry import Point
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError, RipOptError, TaskInfeasible
@@ -48,6 +49,7 @@ from rip_opt.sim.fix_mode import FixMode, MissionAborted
 from rip_opt.sim.following import follow_plan
 from rip_opt.sim.guided_approach import ROUTE_RESOLUTION, route_to_view
 from rip_opt.sim.outcome import FailureKind, Outcome
+from rip_opt.sim.placement import choose_release_spot
 from rip_opt.sim.result import (
     ActionKind,
     ActionRecord,
@@ -433,9 +435,12 @@ class MissionRunner:
             return Outcome.failure(FailureKind.NOT_LOCALISED, f"{name} is not localised (det Σ = {det:.2e} > ε)",
                                    det, inside)
         if miss > self.params.grasp_tolerance:
+            # The robot only observes that the gripper closed on nothing; the true miss is for the log.
+            logger.debug("grasp of %s missed: true centre %.3f m from the gripper (tolerance %.3f m)",
+                         name, miss, self.params.grasp_tolerance)
             return Outcome.failure(FailureKind.OUT_OF_REACH,
-                                   f"{name} is not within reach at the grasp point: its true centre is {miss:.2f} m "
-                                   f"from the gripper (tolerance {self.params.grasp_tolerance:.2f} m)", det, inside)
+                                   f"{name} was not found at its estimate ({mean[0]:.2f}, {mean[1]:.2f}): the "
+                                   f"gripper closed on nothing at the grasp point (det Σ = {det:.2e})", det, inside)
         self.holding = obj
         self.true_positions[obj] = gripper
         self.belief = self.belief.with_known_position(obj, gripper, self.params.released_floor)
@@ -454,47 +459,116 @@ class MissionRunner:
             self._apply(-0.5 * self.robot.v_max, 0.0)
 
     def release(self, obj: int, region: str) -> Outcome:
-        """``ReleaseObject(i, ℓ)``: carry the combined disk to the region, Fix mode if blocked."""
+        """``ReleaseObject(i, ℓ)``: carry the combined disk to the region, Fix mode if blocked.
+
+        The goal is the region's centroid when the combined disk fits there in the known and sensed map,
+        else a free spot of the region for the object's centre (:func:`~rip_opt.sim.placement.choose_release_spot`);
+        a drive that fails is retried once at a new spot when the map has changed meanwhile.  A drive
+        that fails with the object's centre already in ℓ and its disk free releases there.  On arrival
+        the robot turns in place when that brings the object's centre into ℓ (:meth:`settle_in_region`).
+        """
         if self.holding != obj:
             return Outcome.failure(FailureKind.NOT_HELD, f"{self.names[obj]} is not held")
-        goal = self.scenario.workspace.region(region).centroid
+        name = self.names[obj]
+        goal = self._release_goal(obj, region)
+        if goal is None:
+            return Outcome.failure(FailureKind.RELEASE_BLOCKED,
+                                   f"no free spot in {region} fits {name} (known and sensed obstacles, "
+                                   f"other objects' estimates)")
         fixes = 0
+        respots = 0
         while True:
             if self.fix.released_at is not None:
                 goal, self.fix.released_at = self.fix.released_at, None
                 outcome = self.drive_routed(goal)
-                if not outcome.ok:
+                if not outcome.ok and not self.settle_in_region(obj, region):
                     return Outcome.failure(FailureKind.RELEASE_BLOCKED,
-                                           f"release of {self.names[obj]} in {region} failed: {outcome.reason}")
+                                           f"release of {name} in {region} failed: {outcome.reason}")
                 break
             blocker = self.fix.blocker_at(obj, goal)
             if blocker is None:
                 outcome = self.drive_routed(goal)
-                if outcome.ok:
+                if outcome.ok or self.settle_in_region(obj, region):
                     break
                 blocker = self.fix.nearest_object(obj, within=self.params.blocker_distance)
                 if blocker is None:
+                    again = self._release_goal(obj, region, prefer_centroid=False) if respots < 1 else None
+                    if again is not None and np.linalg.norm(again - goal) > 0.05:
+                        respots += 1
+                        self.notes.append(f"t={self.time:.1f} s: release of {name} in {region} blocked "
+                                          f"({outcome.reason}); trying another spot of {region}")
+                        goal = again
+                        continue
                     return Outcome.failure(FailureKind.RELEASE_BLOCKED,
-                                           f"release of {self.names[obj]} in {region} failed: {outcome.reason}")
+                                           f"release of {name} in {region} failed: {outcome.reason}")
                 reason = f"{self.names[blocker]} stops the progress ({outcome.reason})"
             else:
                 reason = f"{self.names[blocker]} occupies the release spot in {region}"
             fixes += 1
             if fixes > self.params.max_fixes:
                 return Outcome.failure(FailureKind.FIX_EXHAUSTED,
-                                       f"Fix mode could not clear the way for {self.names[obj]} to {region}")
+                                       f"Fix mode could not clear the way for {name} to {region}")
             fixed = self.fix.run(obj, blocker, goal, reason, region)
             if not fixed.ok:
                 assert fixed.cause is not None
                 return Outcome.failure(fixed.cause, f"Fix mode failed: {fixed.reason}")
         # The release is the letter {release(i, ℓ)} only if the object's centre really ends in ℓ.
-        centre = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
-        if self.fix.region_at(centre) != region:
+        if not self.settle_in_region(obj, region):
+            centre = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
             return Outcome.failure(FailureKind.NOT_IN_REGION,
-                                   f"{self.names[obj]} would be released at ({centre[0]:.2f}, {centre[1]:.2f}), "
+                                   f"{name} would be released at ({centre[0]:.2f}, {centre[1]:.2f}), "
                                    f"outside {region}")
         self.put_down()
         return Outcome.success()
+
+    def _release_goal(self, obj: int, region: str, prefer_centroid: bool = True) -> np.ndarray | None:
+        """The centroid of ``region`` if the combined disk fits there (known and sensed obstacles; other
+        objects are Fix mode's business), else a free spot of the region for the object, or None."""
+        geometry = self.scenario.workspace.region(region)
+        rho = float(self.radii[obj])
+        free = self.grasp_free_space()
+        if prefer_centroid:
+            centroid = np.asarray(geometry.centroid, dtype=float)
+            if bool(free.contains(centroid)[0]) and float(free.clearance(centroid)[0]) >= rho:
+                return centroid
+        others = [j for j in range(len(self.names)) if j != obj]
+        return choose_release_spot(free, geometry.geometry, self.pose[:2], [self.belief.mean[j] for j in others],
+                                   [float(self.radii[j]) for j in others], rho, self.rng)
+
+    def settle_in_region(self, obj: int, region: str, margin: float = 0.02) -> bool:
+        """True when the held object's centre is in ``region`` with its disk free, turning in place first if needed.
+
+        The centre while turning is ``x + (r + ρ) e(ψ)`` with ``x`` fixed; the heading chosen is the one
+        nearest the current among 72 whose centre lies in the region shrunk by ``margin``, such that the
+        object's disk stays free (known and sensed obstacles, other objects' estimates) at every 5° of
+        the turn.
+        """
+        geometry = self.scenario.workspace.region(region).geometry
+        rho = float(self.radii[obj])
+        reach = self.robot.radius + rho
+        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
+                  for j in range(len(self.names)) if j != obj]
+        free = self.scenario.workspace.free_space(rho, [*self.memory.planning_obstacles(), *others])
+        x, psi = self.pose[:2].copy(), float(self.pose[2])
+        centre = x + reach * np.array([math.cos(psi), math.sin(psi)])
+        if geometry.covers(Point(float(centre[0]), float(centre[1]))) and bool(free.contains(centre)[0]):
+            return True
+        inside = geometry.buffer(-margin)
+        if inside.is_empty:
+            return False
+        step = math.radians(5.0)
+        for k in sorted(range(-36, 37), key=abs):
+            if k == 0:
+                continue
+            target = psi + k * step
+            arc = psi + np.linspace(0.0, k * step, abs(k) + 1)
+            path = x + reach * np.column_stack([np.cos(arc), np.sin(arc)])
+            if not inside.contains(Point(float(path[-1, 0]), float(path[-1, 1]))) or not np.all(free.contains(path)):
+                continue
+            self.turn_towards(x + np.array([math.cos(target), math.sin(target)]), tolerance=0.02)
+            now = held_object_center(self.pose, self.robot.radius, rho)
+            return bool(geometry.covers(Point(float(now[0]), float(now[1]))))
+        return False
 
     # ------------------------------------------------------------------ the mission
     def run(self) -> MissionResult:
