@@ -5,7 +5,8 @@ informative planner (tree, then the CasADi refinement) for waypoints, follows th
 controller (:mod:`rip_opt.sim.following`: camera readings fused at every waypoint, the three replanning
 conditions of paper §VI-B), and finally drives to the grasp point ``x*`` and grasps when
 ``det Σ_i ≤ ε`` and the object is really within reach; ``release(i, ℓ)`` carries the combined disk to
-the region's centroid, runs Fix mode (:mod:`rip_opt.sim.fix_mode`) when another movable object occupies
+the region's centroid (or, when the disk does not fit there, to a free spot that puts the object's centre
+in the region), runs Fix mode (:mod:`rip_opt.sim.fix_mode`) when another movable object occupies
 the release spot or stops the progress, and releases (the released object's position becomes known).
 Every failure is reported to the symbolic controller, which tries another action or declares the task
 infeasible.  The rooms: :mod:`rip_opt.sim.trace` records the trace, the belief snapshots and the
