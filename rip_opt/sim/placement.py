@@ -118,14 +118,16 @@ def choose_release_spot(
 
     The object's centre is ``s = x + (r + ρ) e(ψ)`` and the combined disk's centre ``c = s − r e(ψ)``
     (:mod:`rip_opt.reactive.gripping`).  Candidates ``s`` are a seeded sample of ``region`` shrunk by
-    ``margin``; for each, the approach headings ``e(ψ)`` are the direction from the robot to ``s`` and
-    ``headings`` fixed ones.  ``(s, ψ)`` is admissible when ``B(c, r + ρ + 0.05)`` is in ``free_space``
-    (the robot disk's free space: known + sensed obstacles) and keeps ``clearance`` from every other
-    object's estimated disk.  Only the object's centre has to be in the region, the robot need not be.
-    Returns the ``c`` of the admissible candidate whose ``s`` is nearest the region's centroid (farthest
-    from a wrong letter), or None when no spot of the region fits.
+    ``margin`` (not shrunk when that leaves nothing); for each, the approach headings ``e(ψ)`` are the
+    direction from the robot to ``s`` and ``headings`` fixed ones.  ``(s, ψ)`` is admissible when
+    ``B(c, r + ρ + 0.05)`` is in ``free_space`` (the robot disk's free space: known + sensed obstacles)
+    and keeps ``clearance`` from every other object's estimated disk.  Only the object's centre has to
+    be in the region, the robot need not be.  Returns the ``c`` of the admissible candidate whose ``s``
+    is nearest the region's centroid (farthest from a wrong letter), or None when no spot fits.
     """
     inside = region.buffer(-margin)
+    if inside.is_empty:  # a region narrower than twice the margin: sample the region itself
+        inside = region
     if inside.is_empty or free_space.is_empty:
         return None
     r = free_space.radius

@@ -555,8 +555,8 @@ class MissionRunner:
         if geometry.covers(Point(float(centre[0]), float(centre[1]))) and bool(free.contains(centre)[0]):
             return True
         inside = geometry.buffer(-margin)
-        if inside.is_empty:
-            return False
+        if inside.is_empty:  # narrower than twice the margin
+            inside = geometry
         step = math.radians(5.0)
         for k in sorted(range(-36, 37), key=abs):
             if k == 0:
