@@ -88,7 +88,7 @@ def test_exit_codes_of_commands(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert main(["plan", "front", "--object", "m1", "--iterations", "-3"]) == EXIT_BAD_INPUT
     assert main([]) == EXIT_BAD_INPUT
     with pytest.raises(SystemExit) as info:
-        main(["run"])  # argparse usage error
+        main(["show"])  # argparse usage error: the scenario is missing
     assert info.value.code == EXIT_BAD_INPUT
     capsys.readouterr()
 

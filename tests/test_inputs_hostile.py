@@ -124,7 +124,7 @@ def test_huge_integers_are_scenario_errors(old: str, new: str, fragment: str) ->
 
 
 def test_deeply_nested_toml_is_a_scenario_error() -> None:
-    with pytest.raises(ScenarioError, match="not valid TOML"):
+    with pytest.raises(ScenarioError):  # tomllib's recursion limit, or (when it copes) the unknown key
         loader.loads_scenario("a = " + "[" * 5000 + "]" * 5000)
 
 
