@@ -17,7 +17,8 @@ The reading, entity by entity:
   ``<location>_footprint``: the robot cannot enter it.  The location is also a region named after it:
   the square of side ``region_size`` centred at the location's first navigation pose (that of its
   first object spawn when the location has none: where pyrobosim's robot stands to use it), cut to
-  ``Ω`` minus the walls and furniture and kept as the piece holding the navigation pose.
+  ``Ω`` minus the walls, the furniture and the regions of the locations listed before it (regions
+  must not overlap: one put-down is one release letter), kept as the piece holding the navigation pose.
   ``release(o, table0)`` therefore means "put ``o`` down in front of table0".
 * **Objects.**  pyrobosim's objects stand on a location (inside its footprint), where our disk-shaped
   movable objects cannot be (they must lie in free space).  Each object is placed on the floor next to
