@@ -212,8 +212,9 @@ def test_refine_is_exported_lazily_and_the_tree_planner_stays_light() -> None:
 
     # the public name is the function even after the submodule of the same name was imported
     assert rip_opt.refine is refine and "refine" in dir(informative)
-    code = "import sys, rip_opt.informative; assert 'casadi' not in sys.modules; rip_opt.informative.refine; " \
-           "assert 'casadi' in sys.modules"
+    # casadi loads only when an NLP is built, not on import nor on access to the public name
+    code = "import sys, rip_opt.informative; assert 'casadi' not in sys.modules; f = rip_opt.informative.refine; " \
+           "assert callable(f) and 'casadi' not in sys.modules"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
     with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
         _ = informative.nothing  # type: ignore[attr-defined]
