@@ -89,3 +89,9 @@ def test_the_runner_rejects_unknown_studies_and_options(tmp_path: Path) -> None:
     with pytest.raises(SweepError, match="--families applies to the missions suite only"):
         run_suite("ltl", tmp_path, quick=True, families=["front"])
     assert not list(tmp_path.iterdir())  # nothing written for a rejected run
+
+
+def test_the_command_line_offers_every_study() -> None:
+    from rip_opt.commands.bench import SUITES as CLI_SUITES
+
+    assert CLI_SUITES == SUITES, "rip_opt/commands/bench.py must list every study of rip_opt.sweep.studies"

@@ -13,7 +13,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-SUITES = ("cbf-qp", "refine", "planner", "ltl", "missions")
+SUITES = ("cbf-qp", "refine", "planner", "ltl", "missions", "soundness")
+"""The studies of :mod:`rip_opt.sweep.studies` (kept literal so the command line starts without importing them;
+a test checks it against ``rip_opt.sweep.suites.SUITES``)."""
 
 
 def register(subparsers: Any) -> None:
