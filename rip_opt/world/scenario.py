@@ -34,8 +34,8 @@ integration step ``mission.dt``             ``dt ≤ DT_FRACTION · radius / v_m
 Known and unknown obstacles must overlap the workspace (one lying entirely outside is a typo), objects
 and the robot's start disk must lie inside it and in free space.  Regions must not overlap (one release
 letter per put-down, DESIGN §4) and each must hold a free placement of the smallest object; object and
-region names must be identifiers of the task syntax and not LTL keywords (``F``, ``G``, ``true``, ...).  Numbers are plain floats in every
-message.
+region names must be identifiers of the task syntax and not LTL keywords (``F``, ``G``, ``true``, ...).
+Numbers are plain floats in every message.
 """
 
 from __future__ import annotations
