@@ -239,7 +239,7 @@ def load_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = No
         kept.append((obj, location.name, rho))
     rho_max = max([rho for _, _, rho in kept], default=opts.min_object_radius)
     size = opts.region_size if opts.region_size is not None else max(0.6, 4.0 * (radius + rho_max))
-    regions = []
+    regions: list[dict[str, Any]] = []
     for name, _foot, loc in furniture:
         navs = list(loc.nav_poses or []) + [n for spawn in getattr(loc, "children", []) for n in spawn.nav_poses or []]
         if not navs:
