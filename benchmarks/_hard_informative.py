@@ -25,9 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from rip_opt.errors import RipOptError
 from rip_opt.informative import InformativeTreePlanner
-from rip_opt.informative.hard_instances import hard_instance
+from rip_opt.informative.hard_instances import hard_instance, refined_or_tree
 
 __all__ = ["hard_study"]
 
@@ -70,15 +69,7 @@ def hard_study(quick: bool, *, n_instances: int | None = None, refine: bool = Tr
             plan = planner.plan(inst.start, inst.belief, inst.target, seed=seed)
             tree_time = time.perf_counter() - t0
             tree_cost = plan.cost if plan.localised else math.inf
-            final = plan
-            refine_time = 0.0
-            if refine and plan.succeeded and plan.horizon >= 1:
-                t1 = time.perf_counter()
-                try:
-                    final = planner.refine(plan, inst.belief)
-                except RipOptError:
-                    final = plan
-                refine_time = time.perf_counter() - t1
+            final, refine_time = refined_or_tree(planner, plan, inst.belief) if refine else (plan, 0.0)
             final_cost = final.cost if final.localised else math.inf
             finals[label] = final_cost
             rows += [_row(seed, label, "tree_cost", tree_cost), _row(seed, label, "final_cost", final_cost),

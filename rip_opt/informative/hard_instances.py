@@ -17,17 +17,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 
 from rip_opt.belief import Belief, Camera
+from rip_opt.errors import RipOptError
 from rip_opt.informative.lower_bound import BoundModel, LowerBound, lower_bound
 from rip_opt.informative.model import build_world
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.world.shapes import PolygonObstacle
 from rip_opt.world.workspace import Workspace
+
+if TYPE_CHECKING:
+    from rip_opt.informative.plan import InformativePlan
+    from rip_opt.informative.planner import InformativeTreePlanner
 
 ROOM = ((0.0, 0.0), (6.0, 0.0), (6.0, 5.0), (0.0, 5.0))
 ROBOT_RADIUS = 0.2
@@ -142,6 +149,20 @@ def hard_instance(seed: int) -> HardInstance:
             return inst
 
 
+def refined_or_tree(planner: InformativeTreePlanner, plan: InformativePlan,
+                    belief: Belief) -> tuple[InformativePlan, float]:
+    """``planner.refine(plan, belief)`` where there is something to refine (a successful plan with at
+    least one move), the tree plan itself when the refinement raises; with the seconds it took."""
+    if not (plan.succeeded and plan.horizon >= 1):
+        return plan, 0.0
+    t0 = time.perf_counter()
+    try:
+        final = planner.refine(plan, belief)
+    except RipOptError:
+        final = plan
+    return final, time.perf_counter() - t0
+
+
 def default_run(seed: int, *, refine: bool = True) -> dict[str, float | str]:
     """The default planner (then the refinement, when ``refine``) on instance ``seed`` with its certificate.
 
@@ -150,9 +171,6 @@ def default_run(seed: int, *, refine: bool = True) -> dict[str, float | str]:
     refinement; the tree's when not refined), ``horizon``, ``iterations``, ``escalations``, ``plan_s``,
     ``refine_s``, ``n_objects``, ``n_walls``.
     """
-    import time
-
-    from rip_opt.errors import RipOptError
     from rip_opt.informative.planner import InformativeTreePlanner
 
     inst = hard_instance(seed)
@@ -160,15 +178,7 @@ def default_run(seed: int, *, refine: bool = True) -> dict[str, float | str]:
     planner = InformativeTreePlanner(inst.workspace, inst.camera, inst.params, robot_radius=inst.robot_radius,
                                      object_radii=inst.object_radii)
     plan = planner.plan(inst.start, inst.belief, inst.target, seed=seed)
-    final = plan
-    refine_s = 0.0
-    if refine and plan.succeeded and plan.horizon >= 1:
-        t0 = time.perf_counter()
-        try:
-            final = planner.refine(plan, inst.belief)
-        except RipOptError:
-            final = plan
-        refine_s = time.perf_counter() - t0
+    final, refine_s = refined_or_tree(planner, plan, inst.belief) if refine else (plan, 0.0)
     tree_cost = plan.cost if plan.localised else math.inf
     final_cost = final.cost if final.localised else math.inf
     return {"n_objects": float(inst.n_objects), "n_walls": float(inst.n_walls), "lower_bound": bound.value,

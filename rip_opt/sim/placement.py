@@ -29,6 +29,15 @@ def _distance_to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np
     return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
+def _nearest_admissible(candidates: np.ndarray, admissible: np.ndarray,
+                        robot_position: np.ndarray) -> np.ndarray | None:
+    """The admissible candidate nearest to the robot, or None when none is admissible."""
+    if not np.any(admissible):
+        return None
+    good = candidates[admissible]
+    return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
+
+
 def choose_out_of_way_spot(
     free_space: FreeSpace,
     robot_position: np.ndarray,
@@ -63,10 +72,7 @@ def choose_out_of_way_spot(
     ok &= path_gap >= keep_out + disk_radius
     if avoid is not None and not avoid.is_empty:
         ok &= ~shapely.intersects(avoid, shapely.points(cand))
-    if not np.any(ok):
-        return None
-    good = cand[ok]
-    return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
+    return _nearest_admissible(cand, ok, robot_position)
 
 
 def choose_spot_in_region(
@@ -95,10 +101,7 @@ def choose_spot_in_region(
         radii = np.asarray(other_radii, dtype=float)
         gaps = np.linalg.norm(cand[:, None, :] - centers[None], axis=2) - radii[None] - disk_radius
         ok &= np.all(gaps >= clearance, axis=1)
-    if not np.any(ok):
-        return None
-    good = cand[ok]
-    return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
+    return _nearest_admissible(cand, ok, robot_position)
 
 
 def choose_release_spot(
