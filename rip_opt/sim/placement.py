@@ -38,6 +38,17 @@ def _nearest_admissible(candidates: np.ndarray, admissible: np.ndarray,
     return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
 
 
+def _clear_of_objects(candidates: np.ndarray, other_centers: Sequence[np.ndarray], other_radii: Sequence[float],
+                      disk_radius: float, clearance: float) -> np.ndarray:
+    """``(n,)`` bool: ``‖c − c_j‖ − ρ_j − disk_radius ≥ clearance`` for every other object's estimated disk."""
+    if not len(other_centers):
+        return np.ones(len(candidates), dtype=bool)
+    centers = as_points(np.asarray(other_centers))
+    radii = np.asarray(other_radii, dtype=float)
+    gaps = np.linalg.norm(candidates[:, None, :] - centers[None], axis=2) - radii[None] - disk_radius
+    return np.asarray(np.all(gaps >= clearance, axis=1))
+
+
 def choose_out_of_way_spot(
     free_space: FreeSpace,
     robot_position: np.ndarray,
@@ -96,11 +107,7 @@ def choose_spot_in_region(
     ok = shapely.contains(inside, shapely.points(cand))
     ok &= free_space.contains(cand)
     ok &= free_space.clearance(cand) >= max(disk_radius - free_space.radius, 0.0) + 0.05
-    if len(other_centers):
-        centers = as_points(np.asarray(other_centers))
-        radii = np.asarray(other_radii, dtype=float)
-        gaps = np.linalg.norm(cand[:, None, :] - centers[None], axis=2) - radii[None] - disk_radius
-        ok &= np.all(gaps >= clearance, axis=1)
+    ok &= _clear_of_objects(cand, other_centers, other_radii, disk_radius, clearance)
     return _nearest_admissible(cand, ok, robot_position)
 
 
@@ -151,11 +158,8 @@ def choose_release_spot(
     cand = (spots[:, None, :] - r * dirs).reshape(-1, 2)
     ok = free_space.contains(cand)
     ok[ok] &= free_space.clearance(cand[ok]) >= float(object_radius) + 0.05
-    if len(other_centers) and np.any(ok):
-        centers = as_points(np.asarray(other_centers))
-        radii = np.asarray(other_radii, dtype=float)
-        gaps = np.linalg.norm(cand[ok][:, None, :] - centers[None], axis=2) - radii[None] - (r + object_radius)
-        ok[ok] &= np.all(gaps >= clearance, axis=1)
+    if np.any(ok):
+        ok[ok] &= _clear_of_objects(cand[ok], other_centers, other_radii, r + object_radius, clearance)
     if not np.any(ok):
         return None
     index = np.flatnonzero(ok)
