@@ -9,13 +9,9 @@ from __future__ import annotations
 
 import importlib
 import logging
-from importlib import metadata
 from typing import TYPE_CHECKING, Any
 
-try:
-    __version__: str = metadata.version("rip_opt")  # the one source of the version is pyproject.toml
-except metadata.PackageNotFoundError:  # pragma: no cover - running from a tree that was never installed
-    __version__ = "0+unknown"
+__version__: str  # read from the package metadata on first access (__getattr__ below)
 
 # A library never configures logging: without a handler of the application's, nothing is printed.
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -143,7 +139,24 @@ if TYPE_CHECKING:  # the real types for type checkers and IDEs (``X as X`` re-ex
     from rip_opt.world import load_scenario as load_scenario
 
 
+def _installed_version() -> str:
+    """The version in the installed package's metadata (its one source is pyproject.toml).
+
+    Read on first access of ``rip_opt.__version__``, not at import: ``importlib.metadata`` costs more
+    than the rest of ``import rip_opt``."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("rip_opt")
+    except metadata.PackageNotFoundError:  # pragma: no cover - running from a tree that was never installed
+        return "0+unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        version = _installed_version()
+        globals()[name] = version
+        return version
     module_name = _EXPORTS.get(name)
     if module_name is None:
         raise AttributeError(f"module 'rip_opt' has no attribute {name!r}")
