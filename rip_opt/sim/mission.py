@@ -14,7 +14,6 @@ import numpy as np
 from rip_opt.errors import LTLSyntaxError, ParameterError, RipOptError, TaskError
 from rip_opt.params import from_table
 from rip_opt.sim.result import MissionResult, MissionStatus, Trace
-from rip_opt.sim.runner import MissionRunner
 from rip_opt.world.scenario import RobotSpec, Scenario, load_scenario, validate_scenario
 
 logger = logging.getLogger(__name__)
@@ -144,6 +143,8 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any
     MissionResult
         Status, reason, action log with replanning and Fix events, clearances, times and the trace.
     """
+    from rip_opt.sim.runner import MissionRunner  # the whole architecture loads with the first mission
+
     wall0 = time.perf_counter()
     name = _name_of(scenario)
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= _MAX_SEED:

@@ -5,12 +5,15 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rip_opt.formulations.cbf_qp import FilterStatus
-from rip_opt.informative.plan import PlanStatus
 from rip_opt.sim.outcome import FailureKind
+
+if TYPE_CHECKING:  # annotations only: importing the result types loads neither the filter nor the planner
+    from rip_opt.formulations.cbf_qp import FilterStatus
+    from rip_opt.informative.plan import PlanStatus
 
 
 class MissionStatus(str, enum.Enum):

@@ -45,7 +45,6 @@ import re
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -616,6 +615,8 @@ def builtin_scenarios() -> dict[str, str]:
     dict of str to str
         Name → description, sorted by name.
     """
+    from importlib import resources  # on first use: it imports tempfile and shutil
+
     out = {}
     for entry in sorted(resources.files(SCENARIO_PACKAGE).iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".toml"):
@@ -709,6 +710,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         is_path = path.suffix == ".toml" or not _BUILTIN_NAME.fullmatch(text)
     if is_path:
         return loads_scenario(_read_file(path), name=path.stem[:MAX_SCENARIO_NAME] or "scenario")
+    from importlib import resources
+
     resource = resources.files(SCENARIO_PACKAGE).joinpath(f"{text}.toml")
     if len(text) > MAX_SCENARIO_NAME or not resource.is_file():
         known = ", ".join(builtin_scenarios())
