@@ -8,6 +8,17 @@ true obstacle (known and unknown) and every object not held:
 
 The minimum per obstacle name is kept; the first sample whose clearance is below ``−COLLISION_TOLERANCE``
 is the mission's :class:`~rip_opt.sim.result.Collision` (where and when).
+
+Every sample is checked against every obstacle; what is saved is shapely's work on the ones far away.
+Each clearance above is 1-Lipschitz in the centre ``c`` (a signed distance minus a constant), so with
+``v₀`` the exact value at an earlier sample ``c₀`` of the same body,
+
+    clearance(c) ≥ v₀ − ‖c − c₀‖.
+
+When that bound exceeds the minimum kept for the obstacle by ``BOUND_SLACK`` (far above the rounding of
+the distances), the exact value cannot lower the minimum nor be a collision, so shapely is not asked
+for it; otherwise (and always for the movable objects, two subtractions each) it is computed exactly
+and becomes the new ``v₀, c₀``.  The minima and the collision are those of the exhaustive check.
 """
 
 from __future__ import annotations
@@ -16,14 +27,17 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import shapely
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.belief import Belief
 from rip_opt.sim.result import Collision, Trace
-from rip_opt.world.geometry import disk_clearances
+from rip_opt.world.geometry import boundary_clearance, obstacle_clearances
 
 COLLISION_TOLERANCE = 1e-9
 """Clearances above ``−COLLISION_TOLERANCE`` (m) count as contact, not collision (floating-point rounding)."""
+BOUND_SLACK = 1e-9
+"""Margin (m) by which the Lipschitz bound must clear the kept minimum before an exact distance is skipped."""
 
 
 class TraceRecorder:
@@ -38,6 +52,13 @@ class TraceRecorder:
         self._boundary = boundary
         self._obstacle_names = list(obstacle_names)
         self._obstacle_geoms = list(obstacle_geometries)
+        self._geoms = np.empty(len(self._obstacle_geoms), dtype=object)
+        self._geoms[:] = self._obstacle_geoms
+        self._exterior = boundary.exterior
+        shapely.prepare(boundary)
+        self._names = ("boundary", *self._obstacle_names)
+        # per body: for the boundary and each obstacle, the centre and exact clearance last computed
+        self._anchors: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.min_clearance: dict[str, float] = {}
         self.collision: Collision | None = None
         self._t: list[float] = []
@@ -77,8 +98,7 @@ class TraceRecorder:
             bodies.append((self.object_names[holding], positions[holding], float(self.radii[holding])))
         first: Collision | None = None
         for body, center, radius in bodies:
-            wall, per_obstacle = disk_clearances(center, radius, self._boundary, self._obstacle_geoms)
-            values = [("boundary", wall), *zip(self._obstacle_names, (float(v) for v in per_obstacle), strict=True)]
+            values = self._static_clearances(body, center, radius)
             for j, name in enumerate(self.object_names):
                 if j == holding:
                     continue
@@ -92,6 +112,34 @@ class TraceRecorder:
         if first is not None:
             self.collision = first
         return first
+
+    def _static_clearances(self, body: str, center: np.ndarray, radius: float) -> list[tuple[str, float]]:
+        """Exact clearances of ``B(center, radius)`` to the boundary and the obstacles (in that order) for
+        those whose Lipschitz bound (module docstring) does not rule out a new minimum; the others are
+        left out, as they change nothing."""
+        c = np.asarray(center, dtype=float)
+        anchors = self._anchors.get(body)
+        if anchors is None:  # first sample of this body: everything exactly
+            need = np.ones(len(self._names), dtype=bool)
+            anchors = self._anchors[body] = (np.zeros((len(self._names), 2)), np.zeros(len(self._names)))
+        else:
+            moved = np.hypot(c[0] - anchors[0][:, 0], c[1] - anchors[0][:, 1])
+            kept = np.array([self.min_clearance.get(name, math.inf) for name in self._names])
+            need = anchors[1] - moved < kept + BOUND_SLACK
+            if not need.any():
+                return []
+        point = shapely.points(c)
+        out: list[tuple[str, float]] = []
+        if need[0]:
+            out.append(("boundary", boundary_clearance(point, radius, self._boundary, self._exterior)))
+        index = np.flatnonzero(need[1:])
+        if index.size:
+            values = obstacle_clearances(point, radius, self._geoms[index])
+            out.extend(zip((self._obstacle_names[k] for k in index), (float(v) for v in values), strict=True))
+        rows = np.flatnonzero(need)
+        anchors[0][rows] = c
+        anchors[1][rows] = [value for _name, value in out]
+        return out
 
     # ------------------------------------------------------------------ the trace
     def trace(self, sensed_obstacles: tuple[tuple[str, np.ndarray], ...]) -> Trace:

@@ -149,15 +149,28 @@ def disk_clearances(center: object, radius: float, boundary: BaseGeometry,
     ``clearance_∂Ω = ±dist(center, ∂Ω) − radius`` (sign + inside Ω).
     """
     p = shapely.points(as_points(center, "center")[0])
-    d_wall = float(shapely.distance(p, boundary.exterior))
-    if not shapely.contains(boundary, p):
+    return boundary_clearance(p, radius, boundary), obstacle_clearances(p, radius, geometries)
+
+
+def boundary_clearance(point: shapely.Point, radius: float, boundary: BaseGeometry,
+                       exterior: BaseGeometry | None = None) -> float:
+    """``±dist(point, ∂Ω) − radius`` (sign + inside ``boundary``); ``exterior``: the boundary's exterior
+    ring when the caller keeps it (shapely builds a new ring object at every ``.exterior``)."""
+    d_wall = float(shapely.distance(point, boundary.exterior if exterior is None else exterior))
+    if not shapely.contains(boundary, point):
         d_wall = -d_wall
-    if not geometries:
-        return d_wall - radius, np.zeros(0)
-    geoms = np.asarray(list(geometries), dtype=object)
-    dist = shapely.distance(geoms, p)
+    return d_wall - radius
+
+
+def obstacle_clearances(point: shapely.Point, radius: float, geometries: Sequence[BaseGeometry] | np.ndarray
+                        ) -> np.ndarray:
+    """``sd(point, O_j) − radius`` for each geometry (negative inside, via the distance to its boundary)."""
+    if len(geometries) == 0:
+        return np.zeros(0)
+    geoms = geometries if isinstance(geometries, np.ndarray) else np.asarray(list(geometries), dtype=object)
+    dist = shapely.distance(geoms, point)
     inside = dist == 0
     if np.any(inside):
         dist = dist.astype(float)
-        dist[inside] = -shapely.distance(shapely.boundary(geoms[inside]), p)
-    return d_wall - radius, np.asarray(dist, dtype=float) - radius
+        dist[inside] = -shapely.distance(shapely.boundary(geoms[inside]), point)
+    return np.asarray(dist, dtype=float) - radius
