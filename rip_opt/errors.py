@@ -44,6 +44,11 @@ class TaskError(RipOptError, ValueError):
     """An LTL task is not admissible for the robot (uses X, unknown names, non-action atoms)."""
 
 
+class AutomatonTooLarge(RipOptError, ValueError):
+    """The explicit Büchi automaton of a formula would exceed the translator's size limit; the message
+    says how large it grew and what to use instead (a smaller formula, or the lazy controller)."""
+
+
 class TaskInfeasible(RipOptError):
     """No sequence of manipulation actions is left that satisfies the task; the message says why."""
 

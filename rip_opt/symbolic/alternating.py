@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from rip_opt.errors import AutomatonTooLarge
 from rip_opt.symbolic.ast import (
     And,
     Atom,
@@ -39,6 +40,33 @@ from rip_opt.symbolic.ast import (
     Until,
     atoms_of,
 )
+
+#: Most pairs the products of one VWAA construction may combine before it stops with
+#: :class:`~rip_opt.errors.AutomatonTooLarge`.  The 94 published pattern formulas and the benchmark
+#: families combine at most 560 (``GF a1 & … & GF a8``, whose ``G`` conjuncts the rewriting merges);
+#: ``G(F a1 & … & F a40)`` would need 2⁴⁰.
+MAX_VWAA_TRANSITIONS = 20_000
+
+
+class TranslationBudget:
+    """How many pairs a construction may still combine in its products; :meth:`spend` raises once it is used up.
+
+    One instance belongs to one construction (it is a counter, not shared state).
+    """
+
+    def __init__(self, limit: int, what: str) -> None:
+        self.limit = limit
+        self.left = limit
+        self.what = what
+
+    def spend(self, n: int) -> None:
+        self.left -= n
+        if self.left < 0:
+            raise AutomatonTooLarge(
+                f"the {self.what} of this formula needs more than {self.limit:,} product pairs, so the "
+                "translation was stopped; split the formula into smaller ones, or plan the task with "
+                "SymbolicController(..., method='lazy'), which builds only the states its search visits")
+
 
 ATransition = tuple[int, int, int]
 """``(pos, neg, targets)``: cube as atom bit masks, conjunction of target states as a state bit mask."""
@@ -86,8 +114,9 @@ class VWAA:
 
 
 class _Builder:
-    def __init__(self, atoms: tuple[str, ...]) -> None:
+    def __init__(self, atoms: tuple[str, ...], budget: TranslationBudget) -> None:
         self.atoms = atoms
+        self.budget = budget
         self.atom_bit = {atom: 1 << i for i, atom in enumerate(atoms)}
         self.states: list[Formula] = []
         self.index: dict[Formula, int] = {}
@@ -118,6 +147,11 @@ class _Builder:
         self.bar_memo[node] = result
         return result
 
+    def product(self, left: list[ATransition], right: list[ATransition]) -> list[ATransition]:
+        """:func:`product`, its ``|left| · |right|`` pairs charged to the budget before they are built."""
+        self.budget.spend(len(left) * len(right))
+        return product(left, right)
+
     def delta(self, node: Formula) -> list[ATransition]:
         """Δ(node) as a minimal list of transitions."""
         cached = self.memo.get(node)
@@ -139,27 +173,31 @@ class _Builder:
                 raise ValueError(f"formula is not in negation normal form: {node}")
             return [(0, self.atom_bit[node.operand.name], 0)]
         if isinstance(node, And):
-            return product(self.delta(node.left), self.delta(node.right))
+            return self.product(self.delta(node.left), self.delta(node.right))
         if isinstance(node, Or):
             return self.delta(node.left) + self.delta(node.right)
         if isinstance(node, Next):
             return [(0, 0, mask) for mask in self.bar(node.operand)]
         stay = [(0, 0, 1 << self.state(node))]
         if isinstance(node, Until):
-            return self.delta(node.right) + product(self.delta(node.left), stay)
+            return self.delta(node.right) + self.product(self.delta(node.left), stay)
         if isinstance(node, Finally):
             return self.delta(node.operand) + stay
         if isinstance(node, Release):
-            return product(self.delta(node.right), self.delta(node.left) + stay)
+            return self.product(self.delta(node.right), self.delta(node.left) + stay)
         if isinstance(node, Globally):
-            return product(self.delta(node.operand), stay)
+            return self.product(self.delta(node.operand), stay)
         raise ValueError(f"formula is not in negation normal form: {node}")
 
 
-def build_vwaa(nnf: Formula) -> VWAA:
-    """The VWAA of a formula in negation normal form (states reachable from φ̄ only)."""
+def build_vwaa(nnf: Formula, max_transitions: int = MAX_VWAA_TRANSITIONS) -> VWAA:
+    """The VWAA of a formula in negation normal form (states reachable from φ̄ only).
+
+    Raises :class:`~rip_opt.errors.AutomatonTooLarge` when its products would combine more than
+    ``max_transitions`` pairs of transitions.
+    """
     atoms = tuple(sorted(atoms_of(nnf)))
-    builder = _Builder(atoms)
+    builder = _Builder(atoms, TranslationBudget(max_transitions, "alternating automaton"))
     initial = builder.bar(nnf)
     delta: list[tuple[ATransition, ...]] = []
     done = 0

@@ -44,7 +44,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from rip_opt.errors import TaskError, TaskInfeasible
+from rip_opt.errors import AutomatonTooLarge, TaskError, TaskInfeasible
 from rip_opt.symbolic.ast import Finally, Formula, Globally, Release, Until, atoms_of, uses_next
 from rip_opt.symbolic.buchi import BuchiAutomaton
 from rip_opt.symbolic.lazy import DEFAULT_NODE_LIMIT, LazyProduct, split_conjuncts
@@ -483,7 +483,14 @@ class SymbolicController:
         self.automaton: BuchiAutomaton | None = None
         self._engine: _ExplicitProduct | _LazyEngine
         if self.method is AutomatonMethod.EXPLICIT:
-            self.automaton = translate(self.formula)
+            try:
+                self.automaton = translate(self.formula)
+            except AutomatonTooLarge:
+                if AutomatonMethod(method) is not AutomatonMethod.AUTO:
+                    raise
+                logger.info("explicit automaton too large for %s; using the lazy product", task)
+                self.method = AutomatonMethod.LAZY
+        if self.automaton is not None:
             self._engine = _ExplicitProduct(self.automaton, self.actions, self.objects, self._banned)
         else:
             self._engine = _LazyEngine(self.formula, self.actions, self._banned, node_limit)

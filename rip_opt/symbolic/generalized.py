@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rip_opt.symbolic.alternating import VWAA, ATransition
+from rip_opt.symbolic.alternating import VWAA, ATransition, TranslationBudget
 from rip_opt.symbolic.sccs import strongly_connected_components
 
 GTransition = tuple[int, int, int, int]
@@ -83,13 +83,28 @@ def _acceptance(vwaa: VWAA, pos: int, neg: int, to: int) -> int:
     return AcceptanceLabeller(vwaa)(pos, neg, to)
 
 
-def _product_transitions(vwaa: VWAA, conf: int) -> list[ATransition]:
-    """⊗ of δ(q) over the states ``q`` of configuration ``conf`` (duplicates removed at each step)."""
+#: Most pairs (partial product × one state's transitions) :func:`build_tgba` may combine before it
+#: stops with :class:`~rip_opt.errors.AutomatonTooLarge`.  Pick-and-place-7
+#: (``∧_{i ≤ 7} F(grasp(mi) & F release(mi, li))``) combines 0.52 million and translates in about 3 s,
+#: ``GF a1 & … & GF a8`` 1.37 million, ``F a1 & … & F a12`` 1.05 million; pick-and-place-8 would take
+#: half a minute and pick-and-place-9 minutes, so they are refused after a few seconds instead.
+MAX_PRODUCT_TRANSITIONS = 1_500_000
+
+
+def _product_transitions(vwaa: VWAA, conf: int, work: TranslationBudget | None = None) -> list[ATransition]:
+    """⊗ of δ(q) over the states ``q`` of configuration ``conf`` (duplicates removed at each step).
+
+    Every pair a partial product combines is charged to ``work`` (when given) before it is built, so a
+    single configuration whose product explodes (``F a1 & … & F a40``: 2⁴⁰ products) stops the
+    translation too.
+    """
     partial: set[ATransition] = {(0, 0, 0)}
     state = 0
     remaining = conf
     while remaining:
         if remaining & 1:
+            if work is not None:
+                work.spend(len(partial) * len(vwaa.delta[state]))
             step: set[ATransition] = set()
             for p1, n1, e1 in partial:
                 for p2, n2, e2 in vwaa.delta[state]:
@@ -134,19 +149,25 @@ def _prune_dominated_on_the_fly(
     return kept
 
 
-def build_tgba(vwaa: VWAA) -> TGBA:
-    """The simplified TGBA of ``vwaa`` (states reachable from the initial configurations)."""
-    tgba = _build(vwaa, None)
+def build_tgba(vwaa: VWAA, max_work: int | None = None) -> TGBA:
+    """The simplified TGBA of ``vwaa`` (states reachable from the initial configurations).
+
+    Raises :class:`~rip_opt.errors.AutomatonTooLarge` once more than ``max_work`` pairs of the
+    configuration products (partial products included) would be combined (default
+    :data:`MAX_PRODUCT_TRANSITIONS`).
+    """
+    limit = MAX_PRODUCT_TRANSITIONS if max_work is None else max_work
+    tgba = _build(vwaa, None, TranslationBudget(limit, "explicit automaton"))
     assert tgba is not None
     return tgba
 
 
 def build_small_tgba(vwaa: VWAA, max_transitions: int) -> TGBA | None:
     """:func:`build_tgba`, or ``None`` as soon as the construction exceeds ``max_transitions``."""
-    return _build(vwaa, max_transitions)
+    return _build(vwaa, max_transitions, TranslationBudget(MAX_PRODUCT_TRANSITIONS, "explicit automaton"))
 
 
-def _build(vwaa: VWAA, max_transitions: int | None) -> TGBA | None:
+def _build(vwaa: VWAA, max_transitions: int | None, work: TranslationBudget) -> TGBA | None:
     index: dict[int, int] = {}
     confs: list[int] = []
     raw: list[list[tuple[int, int, int, int]]] = []
@@ -163,7 +184,7 @@ def _build(vwaa: VWAA, max_transitions: int | None) -> TGBA | None:
     done = 0
     while done < len(confs):
         conf = confs[done]
-        labelled = [(pos, neg, to, label(pos, neg, to)) for pos, neg, to in _product_transitions(vwaa, conf)]
+        labelled = [(pos, neg, to, label(pos, neg, to)) for pos, neg, to in _product_transitions(vwaa, conf, work)]
         kept = _prune_dominated_on_the_fly(labelled)
         if budget is not None:
             budget -= len(kept)

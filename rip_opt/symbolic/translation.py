@@ -45,6 +45,11 @@ def translate(formula: str | Formula) -> BuchiAutomaton:
         When the text does not parse, or the formula is larger or deeper than the limits of
         :mod:`rip_opt.symbolic.parser` (``MAX_FORMULA_SIZE``, ``MAX_FORMULA_DEPTH``), checked
         before any translation.
+    AutomatonTooLarge
+        When the construction would combine more than
+        :data:`~rip_opt.symbolic.alternating.MAX_VWAA_TRANSITIONS` or
+        :data:`~rip_opt.symbolic.generalized.MAX_PRODUCT_TRANSITIONS` pairs in its products (it stops
+        there, after a few seconds, instead of running for minutes).
     """
     if isinstance(formula, str):
         node = parse_ltl(formula)
