@@ -8,7 +8,12 @@
   textbook semantics of LTL on a lasso (positions ``0..L−1``, the successor of the last one the loop
   start; ``U`` the least and ``R`` the greatest fixpoint of its unfolding), written apart from the
   automaton pipeline the runner uses.
-* :func:`is_false_success`: a success whose word the semantics reject or whose trace collides.
+* :func:`recurrence_satisfies`: the reading of a recurrence task (``GF …``) the robot claims when it
+  stops after ``n`` passes through a cycle: some split ``w = u · c · t`` with ``c ≠ ε`` and ``t`` a
+  prefix of ``c^ω`` (a pass in progress) such that ``u · c^ω`` satisfies the task — the robot could go
+  on repeating ``c`` forever and the word it has executed is a prefix of that run.  Found by trying
+  every split (``O(L²)`` lasso evaluations), again apart from the automaton.
+* :func:`is_false_success`: a success whose word neither reading accepts, or whose trace collides.
 """
 
 from __future__ import annotations
@@ -111,8 +116,28 @@ def word_satisfies(task: str, letters: Sequence[frozenset[str]]) -> bool:
     return _truth(parse_ltl(task), word, len(word) - 1)[0]
 
 
+def recurrence_satisfies(task: str, letters: Sequence[frozenset[str]]) -> bool:
+    """Whether some split ``letters = u · c · t`` (``c ≠ ε``, ``t`` a prefix of ``c^ω``) has ``u · c^ω ⊨ task``."""
+    formula = parse_ltl(task)
+    word = [frozenset(x) for x in letters]
+    n = len(word)
+    for end in range(n, 0, -1):
+        for start in range(end - 1, -1, -1):
+            cycle = word[start:end]
+            if any(word[end + i] != cycle[i % len(cycle)] for i in range(n - end)):
+                continue
+            if _truth(formula, word[:end], start)[0]:
+                return True
+    return False
+
+
+def task_accepts(task: str, letters: Sequence[frozenset[str]]) -> bool:
+    """:func:`word_satisfies` or :func:`recurrence_satisfies`: the executed word is a run of the task."""
+    return word_satisfies(task, letters) or recurrence_satisfies(task, letters)
+
+
 def is_false_success(scenario: Scenario, result: MissionResult) -> bool:
-    """A reported success whose word the semantics reject, or whose trace has negative clearance."""
+    """A reported success whose word neither reading accepts, or whose trace has negative clearance."""
     if not result.success:
         return False
-    return not word_satisfies(scenario.task, result.letters) or trace_clearance(scenario, result) < 0.0
+    return not task_accepts(scenario.task, result.letters) or trace_clearance(scenario, result) < 0.0

@@ -6,9 +6,9 @@ Each trial is a seeded random mission with a random task (:func:`rip_opt.sim.ran
 families — half the time lying in the region another object must enter — and a task drawn from
 sequencing, disjunction, ordering, ``G !grasp(o)`` and ``G !release(o, r)`` templates).  A run is a
 *false success* when it reports success but the independent lasso semantics reject its executed word
-(:func:`rip_opt.sim.audit.word_satisfies`, ``w · ∅^ω``) or its trace has negative clearance
-(:func:`rip_opt.sim.audit.trace_clearance`); *infeasible with reason* when it ends ``infeasible`` with
-the failed actions' typed causes; *unexpected* when it ends in any other failed status (timeout,
+(:func:`rip_opt.sim.audit.task_accepts`: ``w · ∅^ω``, or ``u · c^ω`` for a recurrence) or its
+trace has negative clearance (:func:`rip_opt.sim.audit.trace_clearance`); *infeasible with reason*
+when it ends ``infeasible`` with the failed actions' typed causes; *unexpected* when it ends in any other failed status (timeout,
 aborted, collision, error, word_rejected).  Targets: 0 false successes.  Full: 40 seeds × 5 families
 = 200 missions; ``quick``: 2 seeds of front.
 """
@@ -28,7 +28,7 @@ UNEXPECTED = ("timeout", "aborted", "collision", "error", "word_rejected", "inva
 
 def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
     """One random mission with a random task, judged by the independent checks (module docstring)."""
-    from rip_opt.sim.audit import trace_clearance, word_satisfies
+    from rip_opt.sim.audit import task_accepts, trace_clearance
     from rip_opt.sim.mission import run_mission
     from rip_opt.sim.random_tasks import soundness_mission
 
@@ -36,7 +36,7 @@ def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
     mission = soundness_mission(str(p.get("family", "front")), seed)
     scenario = mission.scenario
     result = run_mission(scenario, seed=seed, **dict(p.get("overrides", {})))
-    accepted = word_satisfies(scenario.task, result.letters)
+    accepted = task_accepts(scenario.task, result.letters)
     clearance = trace_clearance(scenario, result)
     status = str(getattr(result.status, "value", result.status))
     return Measured(values={
