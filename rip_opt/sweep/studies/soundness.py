@@ -8,9 +8,9 @@ sequencing, disjunction, ordering, ``G !grasp(o)`` and ``G !release(o, r)`` temp
 *false success* when it reports success but the independent lasso semantics reject its executed word
 (:func:`rip_opt.sim.audit.task_accepts`: ``w · ∅^ω``, or ``u · c^ω`` for a recurrence) or its
 trace has negative clearance (:func:`rip_opt.sim.audit.trace_clearance`); *infeasible with reason*
-when it ends ``infeasible`` with the failed actions' typed causes; *unexpected* when it ends in any other failed status (timeout,
-aborted, collision, error, word_rejected).  Targets: 0 false successes.  Full: 40 seeds × 5 families
-= 200 missions; ``quick``: 2 seeds of front.
+when it ends ``infeasible`` with the failed actions' typed causes; *unexpected* when it ends in any
+other failed status (timeout, aborted, collision, error, word_rejected).  Targets: 0 false successes.
+Full: 40 seeds × 5 families = 200 missions; ``quick``: 2 seeds of front.
 """
 
 from __future__ import annotations
