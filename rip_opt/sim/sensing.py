@@ -39,6 +39,12 @@ class SensorMemory:
         self.convex_points: list[list[np.ndarray]] = [[] for _ in self.convex]
         self._map_version = 0
         self._planning_cache: tuple[int, tuple[Obstacle, ...]] | None = None
+        # per convex obstacle: the vertices of the hull of its rounded hit points so far (as a set and in
+        # the hull's order), how many chunks of convex_points they include, the sensed obstacle built last
+        self._hull_core: list[np.ndarray] = [np.empty((0, 2)) for _ in self.convex]
+        self._hull_ring: list[np.ndarray] = [np.empty((0, 2)) for _ in self.convex]
+        self._hull_chunks: list[int] = [0 for _ in self.convex]
+        self._hull_obstacle: list[PolygonObstacle | None] = [None for _ in self.convex]
 
     @property
     def map_version(self) -> int:
@@ -83,16 +89,39 @@ class SensorMemory:
             return self._planning_cache[1]
         out: list[Obstacle] = [self.familiar[k] for k in sorted(self.identified)]
         for k, chunks in enumerate(self.convex_points):
-            if not chunks:
-                continue
-            pts = np.unique(np.round(np.vstack(chunks), 4), axis=0)
-            hull = MultiPoint(pts).convex_hull.buffer(self.hull_margin, quad_segs=4)
-            hull = shapely.simplify(hull, 0.005)
-            coords = np.asarray(hull.exterior.coords)[:-1]
-            out.append(PolygonObstacle(self.convex[k].name, tuple(map(tuple, coords)), familiar=False))
+            if chunks:
+                out.append(self._convex_obstacle(k))
         result = tuple(out)
         self._planning_cache = (self._map_version, result)
         return result
+
+    def _convex_obstacle(self, k: int) -> PolygonObstacle:
+        """The sensed obstacle of convex obstacle ``k``: the convex hull of its hit points (rounded to
+        0.1 mm, duplicates dropped), buffered by ``hull_margin`` and simplified.
+
+        A point that is not a vertex of the hull of a set is not one of any larger set either, so the
+        hull of (earlier hull vertices ∪ new points) is the hull of all points: only the vertices are
+        kept between calls, and the buffer is rebuilt only when they change.
+        """
+        chunks = self.convex_points[k]
+        seen = self._hull_chunks[k]
+        cached = self._hull_obstacle[k]
+        if cached is not None and seen == len(chunks):
+            return cached
+        fresh = np.round(np.vstack(chunks[seen:]), 4)
+        pts = np.unique(np.vstack([self._hull_core[k], fresh]), axis=0)
+        hull = MultiPoint(pts).convex_hull
+        ring = shapely.get_coordinates(hull)
+        self._hull_chunks[k] = len(chunks)
+        if cached is not None and np.array_equal(ring, self._hull_ring[k]):
+            return cached  # the same hull, vertex for vertex: the same buffer
+        self._hull_ring[k] = ring
+        self._hull_core[k] = np.unique(ring, axis=0)
+        shape = shapely.simplify(hull.buffer(self.hull_margin, quad_segs=4), 0.005)
+        coords = np.asarray(shape.exterior.coords)[:-1]
+        obstacle = PolygonObstacle(self.convex[k].name, tuple(map(tuple, coords)), familiar=False)
+        self._hull_obstacle[k] = obstacle
+        return obstacle
 
 
 def sensed_shapes(memory: SensorMemory) -> tuple[tuple[str, np.ndarray], ...]:

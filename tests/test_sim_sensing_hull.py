@@ -1,0 +1,76 @@
+"""The sensed hull of a convex obstacle, kept incrementally, against the hull of every hit point.
+
+``SensorMemory`` keeps only the hull's vertices between calls (rip_opt.sim.sensing).  The reference is
+the construction from scratch: the convex hull of all hit points so far (rounded to 0.1 mm, duplicates
+dropped), buffered and simplified.  The obstacles must be equal vertex for vertex.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import MultiPoint, Point
+
+from rip_opt.sim.sensing import SensorMemory
+from rip_opt.world import load_scenario
+from rip_opt.world.shapes import PolygonObstacle
+
+
+def _from_scratch(name: str, chunks: list[np.ndarray], margin: float) -> PolygonObstacle:
+    pts = np.unique(np.round(np.vstack(chunks), 4), axis=0)
+    hull = shapely.simplify(MultiPoint(pts).convex_hull.buffer(margin, quad_segs=4), 0.005)
+    return PolygonObstacle(name, tuple(map(tuple, np.asarray(hull.exterior.coords)[:-1])), familiar=False)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sensed_hulls_equal_the_hull_of_all_points_along_random_scans(seed: int) -> None:
+    scenario = load_scenario("rearrangement")
+    memory = SensorMemory(scenario, 90, scenario.robot.sensing_range)
+    rng = np.random.default_rng(seed)
+    blocked = shapely.unary_union([o.geometry for o in scenario.all_obstacles]).buffer(scenario.robot.radius)
+    centres = [np.asarray(o.geometry.centroid.coords[0]) for o in memory.convex]
+    checks = 0
+    for _ in range(400):
+        c = centres[int(rng.integers(len(centres)))]
+        q = c + rng.uniform(0.5, 2.8) * np.array([math.cos(a := rng.uniform(0, 2 * math.pi)), math.sin(a)])
+        if blocked.contains(Point(q)) or not scenario.workspace.boundary_geometry.contains(Point(q)):
+            continue
+        memory.observe(np.array([*q, rng.uniform(-math.pi, math.pi)]), np.empty((0, 2)), np.empty(0))
+        if rng.random() < 0.3:
+            got = {o.name: o for o in memory.planning_obstacles() if not o.familiar}
+            for k, chunks in enumerate(memory.convex_points):
+                if chunks:
+                    name = memory.convex[k].name
+                    reference = _from_scratch(name, chunks, memory.hull_margin)
+                    assert got[name] == reference
+                    np.testing.assert_array_equal(np.asarray(got[name].vertices), np.asarray(reference.vertices))
+                    checks += 1
+    assert checks >= 50
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_hull_of_hull_vertices_and_new_points_is_the_hull_of_all(seed: int) -> None:
+    # the fact the incremental hull rests on, as GEOS computes it: grid points (many collinear and
+    # repeated), points on a circle (all extreme) and clustered points, added in chunks
+    rng = np.random.default_rng(seed)
+    kind = seed % 3
+    core = np.empty((0, 2))
+    every = []
+    for _ in range(12):
+        if kind == 0:
+            chunk = rng.integers(0, 6, size=(rng.integers(1, 8), 2)) * 0.1
+        elif kind == 1:
+            a = rng.uniform(0, 2 * math.pi, rng.integers(1, 10))
+            chunk = np.column_stack([2 + 0.3 * np.cos(a), 4 + 0.3 * np.sin(a)])
+        else:
+            chunk = rng.normal(5.0, 0.05, size=(rng.integers(1, 10), 2))
+        chunk = np.round(chunk, 4)
+        every.append(chunk)
+        hull = MultiPoint(np.unique(np.vstack([core, chunk]), axis=0)).convex_hull
+        reference = MultiPoint(np.unique(np.vstack(every), axis=0)).convex_hull
+        assert hull.geom_type == reference.geom_type
+        np.testing.assert_array_equal(shapely.get_coordinates(hull), shapely.get_coordinates(reference))
+        core = np.unique(shapely.get_coordinates(hull), axis=0)
