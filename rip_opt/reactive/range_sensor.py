@@ -48,7 +48,7 @@ class RangeScan:
 
 def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
     q = np.asarray(pose, dtype=float).reshape(-1)
-    if q.shape != (3,) or not np.all(np.isfinite(q)):
+    if q.shape != (3,) or not (math.isfinite(q[0]) and math.isfinite(q[1]) and math.isfinite(q[2])):
         raise GeometryError(f"pose must be a finite (x, y, psi), got {pose!r}")
     if not (isinstance(n_rays, (int, np.integer)) and n_rays >= 1):
         raise GeometryError(f"n_rays must be a positive integer, got {n_rays!r}")
@@ -57,43 +57,70 @@ def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
     return q
 
 
+@dataclass(frozen=True)
+class _EdgeColumns:
+    """Per-edge data that do not depend on the sensor's pose, as contiguous columns: the start ``a``,
+    the negated edge vector ``−(b − a)`` (the terms of the ray–segment equations below), the bounding
+    box and the index of the polygon each edge belongs to."""
+
+    a_x: np.ndarray
+    a_y: np.ndarray
+    minus_ex: np.ndarray
+    minus_ey: np.ndarray
+    boxes: np.ndarray
+    owner: np.ndarray
+
+    @classmethod
+    def of(cls, edges: EdgeSet) -> _EdgeColumns:
+        a, b = edges.a, edges.b
+        e = b - a
+        owner = np.searchsorted(edges.starts, np.arange(len(a)), side="right") - 1
+        return cls(np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(-e[:, 0]),
+                   np.ascontiguousarray(-e[:, 1]), np.column_stack([np.minimum(a, b), np.maximum(a, b)]), owner)
+
+
 def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float,
-               boxes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+               boxes: np.ndarray | None = None, columns: _EdgeColumns | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per ray the least hit distance over ``edges`` (``inf`` for none) and the polygon it belongs to.
+
+    With ``w = a − x`` and ``e = b − a``, the ray ``x + t u`` meets the segment ``a + s e`` where
+    ``den = u_x (−e_y) − u_y (−e_x)``, ``t = (w_x (−e_y) − w_y (−e_x)) / den`` and
+    ``s = (u_x w_y − u_y w_x) / den``; a hit needs ``|den| > 1e-15``, ``0 ≤ s ≤ 1`` and ``0 ≤ t ≤ max_range``.
 
     ``boxes`` ``(m, 4)``: each edge's bounding box ``(x_min, y_min, x_max, y_max)``; edges whose box is
     farther than ``max_range`` from the sensor cannot be hit within range and are left out (the
-    remaining edges keep their order, so ties resolve as over all edges).
+    remaining edges keep their order, so ties resolve as over all edges).  ``columns``: the same data
+    precomputed (:class:`RangeSensor`); the arithmetic is the same either way.
     """
     n_rays = u.shape[0]
     if edges.count == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-    a, b = edges.a, edges.b
-    index = None
-    if boxes is not None:
-        gx = np.maximum(np.maximum(boxes[:, 0] - origin[0], origin[0] - boxes[:, 2]), 0.0)
-        gy = np.maximum(np.maximum(boxes[:, 1] - origin[1], origin[1] - boxes[:, 3]), 0.0)
-        near = gx * gx + gy * gy <= max_range * max_range * (1.0 + 1e-9)
-        if not near.all():
-            index = np.flatnonzero(near)
-            if index.shape[0] == 0:
-                return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-            a, b = a[index], b[index]
-    e = b - a  # (m, 2)
-    w = a - origin  # (m, 2)
-    # solve origin + t u = a + s e  ->  t u − s e = w
-    den = u[:, None, 0] * (-e[None, :, 1]) - u[:, None, 1] * (-e[None, :, 0])  # (n, m)
+    if columns is None:
+        columns = _EdgeColumns.of(edges)
+    if boxes is None:
+        boxes = columns.boxes
+    ox, oy = float(origin[0]), float(origin[1])
+    gx = np.maximum(np.maximum(boxes[:, 0] - ox, ox - boxes[:, 2]), 0.0)
+    gy = np.maximum(np.maximum(boxes[:, 1] - oy, oy - boxes[:, 3]), 0.0)
+    near = gx * gx + gy * gy <= max_range * max_range * (1.0 + 1e-9)
+    index = np.flatnonzero(near)
+    if index.shape[0] == 0:
+        return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
+    all_near = index.shape[0] == near.shape[0]
+    me_x = columns.minus_ex if all_near else columns.minus_ex[index]
+    me_y = columns.minus_ey if all_near else columns.minus_ey[index]
+    w_x = (columns.a_x if all_near else columns.a_x[index]) - ox
+    w_y = (columns.a_y if all_near else columns.a_y[index]) - oy
+    u_x, u_y = u[:, 0:1], u[:, 1:2]  # (n, 1) columns against (m,) rows
+    den = u_x * me_y - u_y * me_x  # (n, m)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (w[None, :, 0] * (-e[None, :, 1]) - w[None, :, 1] * (-e[None, :, 0])) / den
-        s = (u[:, None, 0] * w[None, :, 1] - u[:, None, 1] * w[None, :, 0]) / den
+        t = (w_x * me_y - w_y * me_x) / den
+        s = (u_x * w_y - u_y * w_x) / den
     valid = (np.abs(den) > 1e-15) & (t >= 0) & (s >= 0) & (s <= 1) & (t <= max_range)
     t = np.where(valid, t, np.inf)
     best = np.argmin(t, axis=1)
     tb = t[np.arange(n_rays), best]
-    if index is not None:
-        best = index[best]
-    owner = np.searchsorted(edges.starts, best, side="right") - 1
-    return tb, owner
+    return tb, columns.owner[index[best]]
 
 
 def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,
@@ -128,8 +155,9 @@ class RangeSensor:
                                         f"geometry, got {g!r}")
             self.geometries = tuple(polygons)
             self.edges = EdgeSet.from_geometries(list(polygons))
-        a, b = self.edges.a, self.edges.b
-        self._boxes = np.column_stack([np.minimum(a, b), np.maximum(a, b)])  # per edge: x_min, y_min, x_max, y_max
+        self._columns = _EdgeColumns.of(self.edges)
+        self._boxes = self._columns.boxes  # per edge: x_min, y_min, x_max, y_max
+        self._ray_angles: dict[int, np.ndarray] = {}  # per ray count: 2πk/N, k = 0..N−1
 
     @property
     def n_polygons(self) -> int:
@@ -143,16 +171,23 @@ class RangeSensor:
         radii = np.empty(0) if disk_radii is None else np.asarray(disk_radii, dtype=float).reshape(-1)
         if centers.shape[0] != radii.shape[0]:
             raise GeometryError(f"{centers.shape[0]} disk centres but {radii.shape[0]} radii")
-        angles = q[2] + 2.0 * np.pi * np.arange(n_rays) / n_rays
+        offsets = self._ray_angles.get(int(n_rays))
+        if offsets is None:
+            offsets = self._ray_angles[int(n_rays)] = 2.0 * np.pi * np.arange(n_rays) / n_rays
+        angles = q[2] + offsets
         u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         origin = q[:2]
-        t_edge, owner = _edge_hits(self.edges, origin, u, max_range, self._boxes)
-        t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
-        use_disk = t_disk < t_edge  # on a tie the polygon (listed first) wins
-        tb = np.where(use_disk, t_disk, t_edge)
-        got = np.isfinite(tb)
+        t_edge, owner = _edge_hits(self.edges, origin, u, max_range, columns=self._columns)
+        got = np.isfinite(t_edge)
+        if radii.shape[0]:
+            t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
+            use_disk = t_disk < t_edge  # on a tie the polygon (listed first) wins
+            tb = np.where(use_disk, t_disk, t_edge)
+            got = np.isfinite(tb)
+            hit_index = np.where(use_disk, self.edges.count + disk, owner)
+        else:
+            tb, hit_index = t_edge, owner
         ranges = np.where(got, tb, float(max_range))
-        hit_index = np.where(use_disk, self.edges.count + disk, owner)
         hit_index = np.where(got, hit_index, -1)
         points = origin + ranges[:, None] * u
         return RangeScan(angles, ranges, points, got, hit_index, float(max_range))

@@ -58,6 +58,21 @@ class SensedWorld:
         object.__setattr__(self, "movable_radii", radii)
 
 
+    @classmethod
+    def _validated(cls, mapped_polygons: tuple[BaseGeometry, ...], convex_obstacles: tuple[BaseGeometry, ...],
+                   movable_centers: np.ndarray, movable_radii: np.ndarray, scan: RangeScan | None) -> SensedWorld:
+        """A world from parts the caller has already checked as ``__post_init__`` would (polygonal
+        non-empty geometries, ``(k, 2)`` finite centres, ``(k,)`` positive radii): :func:`sense` with a
+        sensor built from these very geometries, at every control step."""
+        world = object.__new__(cls)
+        object.__setattr__(world, "mapped_polygons", mapped_polygons)
+        object.__setattr__(world, "convex_obstacles", convex_obstacles)
+        object.__setattr__(world, "movable_centers", movable_centers)
+        object.__setattr__(world, "movable_radii", movable_radii)
+        object.__setattr__(world, "scan", scan)
+        return world
+
+
 @dataclass(frozen=True)
 class SensingResult:
     """A :class:`SensedWorld` plus which unknown familiar polygons were identified by this scan."""
@@ -86,10 +101,10 @@ def sense(
     order), so a caller that scans the same static world at every step stacks its edges only once;
     the movable objects are exact disks.
     """
-    if sensor is not None and len(sensor.geometries) == len(known_polygons) + len(unknown_familiar) + len(
-            unknown_convex) and all(map(operator.is_, sensor.geometries, (*known_polygons, *unknown_familiar,
-                                                                         *unknown_convex))):
-        # the sensor was built from (and validated) these very geometries
+    trusted = sensor is not None and len(sensor.geometries) == len(known_polygons) + len(unknown_familiar) + len(
+        unknown_convex) and all(map(operator.is_, sensor.geometries, (*known_polygons, *unknown_familiar,
+                                                                     *unknown_convex)))
+    if trusted:  # the sensor was built from (and validated) these very geometries
         known, fam, conv = list(known_polygons), list(unknown_familiar), list(unknown_convex)
     else:
         known = [_geometry(g, "known polygon") for g in known_polygons]
@@ -112,13 +127,14 @@ def sense(
     identified = sorted({k for k in range(len(fam)) if (off_f + k) in hit} | set(already_identified))
     convex_seen = [conv[k] for k in range(len(conv)) if (off_c + k) in hit]
     movable_seen = [k for k in range(len(radii)) if (off_m + k) in hit]
-    world = SensedWorld(
-        mapped_polygons=(*known, *(fam[k] for k in identified)),
-        convex_obstacles=tuple(convex_seen),
-        movable_centers=centers[movable_seen],
-        movable_radii=radii[movable_seen],
-        scan=scan,
-    )
+    mapped = (*known, *(fam[k] for k in identified))
+    seen_centers, seen_radii = centers[movable_seen], radii[movable_seen]
+    if trusted and math.isfinite(float(seen_centers.sum() + seen_radii.sum())) and bool(np.all(seen_radii > 0)):
+        # the geometries came through the sensor's checks and the disks through the two above
+        world = SensedWorld._validated(mapped, tuple(convex_seen), seen_centers, seen_radii, scan)
+    else:
+        world = SensedWorld(mapped_polygons=mapped, convex_obstacles=tuple(convex_seen),
+                            movable_centers=seen_centers, movable_radii=seen_radii, scan=scan)
     return SensingResult(world, tuple(identified))
 
 

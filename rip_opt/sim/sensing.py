@@ -69,9 +69,12 @@ class SensorMemory:
             self.identified = set(result.identified)
             self._map_version += 1
         scan = result.world.scan
-        if scan is not None:
+        seen = result.world.convex_obstacles  # the convex obstacles some ray hit, in order
+        if scan is not None and seen:
             offset = len(self.known) + len(self.familiar)
-            for k in range(len(self.convex)):
+            for k, geometry in enumerate(self._convex_geoms):
+                if not any(g is geometry for g in seen):
+                    continue  # no ray hit it: no points to add
                 hits = scan.points[scan.hit_index == offset + k]
                 if hits.size:
                     self.convex_points[k].append(hits)
