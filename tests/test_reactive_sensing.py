@@ -132,6 +132,38 @@ def test_polygon_scans_are_bit_identical_to_the_old_sensor_on_300_poses():
     assert count >= 300
 
 
+def test_polygon_scans_are_bit_identical_on_grazing_and_vertex_poses():
+    # the hard cases for per-edge arithmetic: a ray aimed exactly at a vertex, a sensor a hair's breadth
+    # from an edge or a vertex (inside and outside), and rays along an edge
+    rng = np.random.default_rng(7)
+    count = 0
+    for w in range(4):
+        world = random_world(200 + w, n_polygons=4, n_convex=2)
+        sensor = RangeSensor(world.obstacles)
+        vertices = np.vstack([np.asarray(g.exterior.coords)[:-1] for g in world.obstacles])
+        for _ in range(80):
+            v = vertices[rng.integers(len(vertices))]
+            kind = rng.integers(3)
+            if kind == 0:  # aim ray 0 (or another ray) exactly at a vertex from a random point
+                q = rng.uniform(0.3, 9.7, 2)
+                k = int(rng.integers(N_RAYS))
+                psi = math.atan2(v[1] - q[1], v[0] - q[0]) - 2.0 * np.pi * k / N_RAYS
+            elif kind == 1:  # next to a vertex
+                q = v + rng.choice([1e-12, 1e-9, 1e-6]) * rng.normal(size=2)
+                psi = rng.uniform(-math.pi, math.pi)
+            else:  # on or next to an edge, looking along it
+                u = vertices[(np.flatnonzero((vertices == v).all(axis=1))[0] + 1) % len(vertices)]
+                q = v + rng.uniform(-0.2, 1.2) * (u - v) + rng.choice([0.0, 1e-12, 1e-8]) * rng.normal(size=2)
+                psi = math.atan2(u[1] - v[1], u[0] - v[0])
+            pose = np.array([q[0], q[1], psi])
+            new = sensor.scan(pose, N_RAYS, MAX_RANGE)
+            ranges, hit_index = old_scan(pose, world.obstacles, N_RAYS, MAX_RANGE)
+            np.testing.assert_array_equal(new.ranges, ranges)
+            np.testing.assert_array_equal(new.hit_index, hit_index)
+            count += 1
+    assert count >= 300
+
+
 def test_scans_with_exact_disks_agree_with_the_old_polygon_disks_on_300_poses():
     count = grazing = 0
     for world, centers, radii, disks, poses in _worlds_and_poses(300, seed=1):
