@@ -34,4 +34,12 @@ def test_bench_planner_quick(tmp_path: Path) -> None:
     assert {r["config_id"].split("/")[0] for r in rows} >= {"front", "gap", "scaling"}
     gaps = [float(r["cost_ratio"]) for r in rows if r["kind"] == "planner_gap"]
     assert gaps and min(gaps) >= 1.0 - 1e-9
-    assert "machine" in (tmp_path / "sweep_planner_quick.md").read_text()
+    # the hard instances: certified gaps J / LB of the default plans (never below 1: the bound is below every
+    # plan), and the report's table with the bound and plan times
+    hard = [r for r in rows if r["kind"] == "planner_hard"]
+    assert len(hard) >= 4
+    assert min(float(r[k]) for r in hard for k in ("tree_gap", "final_gap")) >= 1.0 - 1e-9
+    assert all(float(r["final_gap"]) <= float(r["tree_gap"]) + 1e-12 for r in hard)
+    report = (tmp_path / "sweep_planner_quick.md").read_text()
+    assert "machine" in report
+    assert "worst bound time [s]" in report and "worst plan time [s]" in report

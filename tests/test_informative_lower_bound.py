@@ -184,7 +184,8 @@ def test_planner_plans_never_beat_the_bound() -> None:
         assert plan.succeeded
         assert plan.cost >= plan.lower_bound * (1 - 1e-12)
         assert plan.certified_gap >= 1 - 1e-12
-        assert plan.cost >= j_star * (1 - 1e-9)  # the brute force is the optimum over the same inputs
+        lattice = _planner(ws, camera, eps, n_headings=8, geodesic_seeds=False).plan(start, belief, "m0", seed=seed)
+        assert lattice.cost >= j_star * (1 - 1e-9)  # the brute force is the optimum over the tree's inputs
         assert plan.min_horizon is not None and plan.horizon >= plan.min_horizon
 
 

@@ -117,7 +117,8 @@ def results():
     for seed in range(30):
         ws, start, belief, camera, eps, j_star = _instance(seed)
         params = TreePlannerParams(n_headings=8, step=STEP, include_stay=True, epsilon=eps, max_depth=HORIZON,
-                                   max_iterations=20000, time_budget=10.0, objects_as_obstacles=False, seed=seed)
+                                   max_iterations=20000, time_budget=10.0, objects_as_obstacles=False, seed=seed,
+                                   geodesic_seeds=False)  # the brute force is over U: seeds' moves are not in U
         radii = {name: 0.1 for name in belief.names}
         planner = InformativeTreePlanner(ws, camera, params, robot_radius=RADIUS, object_radii=radii)
         plan = planner.plan(start, belief, "m0")

@@ -29,17 +29,23 @@ def _failure_small_range_planner(**changes: object) -> tuple[InformativeTreePlan
 def test_escalation_finds_what_the_first_budget_misses(budget: int) -> None:
     """The mission's first call on failure_small_range (a 14-move minimum, certified): a first budget of
     ``budget`` iterations finds nothing — reported as "none within the budget", not as impossible — and the
-    escalation (×4, at most twice) finds the plan."""
+    escalation (×4, at most twice) finds the plan; with the geodesic seeds (default) the plan is found
+    too, within the same escalation cap."""
     seed = 1016164991
     planner, belief = _failure_small_range_planner(max_iterations=budget, escalation_rounds=0)
     first = planner.plan((1.0, 1.0, 0.0), belief, "m1", seed=seed)
     assert first.status is PlanStatus.NO_INFORMATIVE_PATH and first.iterations == budget
     assert not first.status.provably_impossible and first.min_horizon == 14
-    planner, belief = _failure_small_range_planner(max_iterations=budget)
+    planner, belief = _failure_small_range_planner(max_iterations=budget, geodesic_seeds=False)
     plan = planner.plan((1.0, 1.0, 0.0), belief, "m1", seed=seed)
     assert plan.succeeded and 1 <= plan.escalations <= 2
     assert budget < plan.iterations <= budget * 4 ** 2
     assert plan.cost >= plan.lower_bound
+    planner, belief = _failure_small_range_planner(max_iterations=budget)
+    seeded = planner.plan((1.0, 1.0, 0.0), belief, "m1", seed=seed)
+    assert seeded.succeeded and seeded.escalations <= 2 and seeded.iterations <= budget * 4 ** 2
+    assert seeded.lower_bound <= seeded.cost
+    assert seeded.horizon >= seeded.min_horizon
 
 
 def _fields(plan) -> dict:
@@ -117,11 +123,13 @@ def _correlated_instance(seed: int, horizon: int):
 
 def test_default_tree_near_the_optimum_with_correlated_priors() -> None:
     """Brute force over U^{≤4} on 24 instances with 2–3 correlated objects: the default tree (same inputs, the
-    horizon capped at 4) is within 2 % of J* on ≥ 95 % of them, and never below J*."""
+    horizon capped at 4; the geodesic seeds off, as their moves are not in U) is within 2 % of J* on ≥ 95 %
+    of them, and never below J*."""
     ratios = []
     for seed in range(24):
         ws, start, belief, camera, eps, j_star = _correlated_instance(seed, 4)
-        params = TreePlannerParams(n_headings=8, epsilon=eps, max_depth=4, objects_as_obstacles=False)
+        params = TreePlannerParams(n_headings=8, epsilon=eps, max_depth=4, objects_as_obstacles=False,
+                                   geodesic_seeds=False)
         planner = InformativeTreePlanner(ws, camera, params, robot_radius=0.2,
                                          object_radii=dict.fromkeys(belief.names, 0.1))
         plan = planner.plan(start, belief, "m0", seed=seed)

@@ -19,8 +19,14 @@ prunes nodes by their cost-to-go bound, and every plan carries ``lower_bound`` a
 
 Not found is not impossible: a budget that ends with no feasible node (or a certified gap above
 ``escalate_gap``) is multiplied by ``escalation_factor``, up to ``escalation_rounds`` times, before the
-plan reports ``NO_INFORMATIVE_PATH`` ("none within the budget", never a proof).  The provable failures
-have their own statuses: ``NOT_LOCALISABLE`` (``LB = ∞``: no reachable viewpoint suffices, or the
+plan reports ``NO_INFORMATIVE_PATH`` ("none within the budget", never a proof).  Before the first
+escalation round (also when the tree is exhausted), the geodesic seeds of
+:mod:`rip_opt.informative.geodesic` (``geodesic_seeds``) are grafted onto the tree; the search stops there
+if they bring the cost within ``gap_tolerance`` of the bound.  The seeds are paths that hug the wall
+ends into the target's view (and, with a correlated prior, through the other objects' views), with moves
+of at most ``step`` that need not be inputs of ``U``.  Their nodes are computed like every other node,
+so the plan's cost stays the exact model cost of its waypoints.  The provable failures have their own
+statuses: ``NOT_LOCALISABLE`` (``LB = ∞``: no reachable viewpoint suffices, or the
 target's viewpoints are cut off from the start) and ``NO_GRASP_POINT`` (no free point on the grasp
 circle).
 
@@ -39,10 +45,11 @@ import numpy as np
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
 from rip_opt.informative.evaluation import evaluate_path, log_det_cost
+from rip_opt.informative.geodesic import seed_paths
 from rip_opt.informative.grasp import GraspCircle
 from rip_opt.informative.inputs import input_set
 from rip_opt.informative.lower_bound import BoundModel, BoundStatus, LowerBound
-from rip_opt.informative.model import GoalField, build_world
+from rip_opt.informative.model import GoalField, PlanningWorld, build_world
 from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus
 from rip_opt.informative.search import TreeSearch
 from rip_opt.params.planner import TreePlannerParams
@@ -55,6 +62,9 @@ if TYPE_CHECKING:
     from rip_opt.params.refine import RefineParams
 
 logger = logging.getLogger(__name__)
+
+#: Zero moves a geodesic seed may add at its end (further readings at the best viewpoint).
+SEED_STAYS = 40
 
 
 class InformativeTreePlanner:
@@ -187,8 +197,19 @@ class InformativeTreePlanner:
         else:
             budget = params.max_iterations
             outcome = search.run(budget)
-            while (escalations < params.escalation_rounds and outcome.stop_reason in ("iterations", "time")
+            seeded = not params.geodesic_seeds
+            while (escalations < params.escalation_rounds
                    and (outcome.best < 0 or search.best_cost > params.escalate_gap * bound.value)):
+                grafted = 0
+                # the seeds join first (cheaper than a ×4 round when they close the gap)
+                if not seeded:
+                    seeded = True
+                    grafted = self._graft_seeds(search, x0, belief, target, world)
+                if grafted and search.best_cost <= (1.0 + params.gap_tolerance) * bound.value:
+                    outcome.stop_reason = "within_bound"
+                    break
+                if outcome.stop_reason not in ("iterations", "time") and not grafted:
+                    break
                 budget *= params.escalation_factor
                 escalations += 1
                 logger.info("escalating the tree budget to %d iterations (%s)", budget,
@@ -250,6 +271,23 @@ class InformativeTreePlanner:
         )
         logger.info("%s", plan.summary())
         return plan
+
+    def _graft_seeds(self, search: TreeSearch, x0: np.ndarray, belief: Belief, target: int,
+                     world: PlanningWorld) -> int:
+        """Graft the geodesic seeds of :mod:`rip_opt.informative.geodesic` onto ``search``; how many took."""
+        t0 = time.perf_counter()
+        # with a correlated prior the other objects' readings inform the target too: seeds pass their views
+        others = [] if belief.is_block_diagonal else [belief.mean[j] for j in range(belief.n_objects) if j != target]
+        paths = seed_paths(world.tree_space, x0, belief.mean[target], self.camera.sensing_range,
+                           world.obstacle_geometries, float(np.max(np.linalg.norm(np.asarray(self.inputs), axis=1))),
+                           others=others)
+        before = search.n
+        stays = 0 if self.stay_index is None else SEED_STAYS
+        for path in paths:
+            search.graft(path, stays=stays)
+        logger.info("grafted %d geodesic seed(s), %d nodes, in %.3f s", len(paths), search.n - before,
+                    time.perf_counter() - t0)
+        return search.n - before
 
     def _start(self, start: object) -> np.ndarray:
         arr = np.asarray(start, dtype=float).reshape(-1)

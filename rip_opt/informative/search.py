@@ -40,6 +40,8 @@ Bookkeeping that changes no result of the sampling scheme, only its waste:
   and cross terms shape every later ``Σ_i``).  At coincident positions this is exact (the Riccati map
   and the determinant are monotone in the Loewner order); across a cell it trades the exponential
   growth of the sets for resolution completeness at the scale of the cell;
+* :meth:`TreeSearch.graft` adds a given path (moves of at most the longest input, free segments) as a
+  chain of ordinary nodes — the planner's geodesic seeds; the tree then grows on from them;
 * a set is *open* while it holds a node with an input left to try; when no set is open the search space
   (under the depth cap) has been exhausted and the best node found is optimal.
 
@@ -599,6 +601,40 @@ class TreeSearch:
             return self.world.tree_space.segments_free(starts, ends)
         lines = shapely.linestrings(np.stack([starts, ends], axis=1))
         return np.asarray(shapely.covers(self.world.tree_space.region, lines), dtype=bool)
+
+    # ------------------------------------------------------------------ seeds
+    def graft(self, waypoints: np.ndarray, *, stays: int = 0) -> int:
+        """Add the path ``waypoints`` ``(n, 2)`` (``waypoints[0]`` = the root's position) as a chain of nodes.
+
+        Each move must be at most the longest input ``δ`` and its swept disk free; the chain stops at the
+        first waypoint that breaks either rule, at the first node with ``det Σ_i ≤ ε``, at the depth cap or
+        at ``max_nodes``.  After the last waypoint up to ``stays`` zero moves (further readings from there)
+        are added while the target is not localised.  The nodes are computed like every other node
+        (``Σ = ξ(x, Σ_parent)``, ``J = J_parent + det Σ_i``) and join the sets ``V_k``, so the tree grows on
+        from them with its own inputs.  Returns the index of the last node added (0 when none was).
+        """
+        w = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+        if w.shape[0] == 0 or not np.allclose(w[0], self.pos[0], rtol=0.0, atol=1e-12):
+            return 0
+        reach = float(np.max(np.linalg.norm(self.inputs, axis=1))) * (1.0 + 1e-9)
+        ends = [*w[1:], *([w[-1]] * stays)]
+        node = 0
+        for x in ends:
+            done = self._det[node] <= self.params.epsilon or self._depth[node] >= self.max_depth
+            if done or self.n >= self.max_nodes:
+                break
+            here = self.pos[node]
+            move = float(np.hypot(*(x - here)))
+            if move > reach:
+                break
+            if move > 0.0 and not bool(self.world.tree_space.segments_free(here[None, :], x[None, :])[0]):
+                break
+            cov = self._riccati(x[None, :], self.cov[node][None])
+            det = self._det_of(cov)
+            self._append(x[None, :], np.array([node]), np.array([self._depth[node] + 1]),
+                         np.array([self._cost[node]]) + det, det, cov)
+            node = self.n - 1
+        return node
 
     # ------------------------------------------------------------------ results
     def branch(self, node: int) -> np.ndarray:

@@ -29,8 +29,12 @@ class TreePlannerParams:
     horizon F (number of moves; ``None`` = no cap).
 
     Escalation: when the budget ends with no feasible node, or with a certified gap ``J / LB`` above
-    ``escalate_gap``, the same tree grows on with the budget multiplied by ``escalation_factor``, at
-    most ``escalation_rounds`` times (default ×4 twice: 2,000 → 8,000 → 32,000 iterations).
+    ``escalate_gap`` (default 1.05), the same tree grows on with the budget multiplied by
+    ``escalation_factor``, at most ``escalation_rounds`` times (default ×4 twice: 2,000 → 8,000 → 32,000
+    iterations).  With ``geodesic_seeds`` the seeds of :mod:`rip_opt.informative.geodesic` — shortest
+    paths into the target's view, pursued with moves of at most ``step`` — are grafted onto the tree
+    before the first escalation round (or when the tree is exhausted with the gap still above
+    ``escalate_gap``); the run stops there if they come within ``gap_tolerance`` of the bound.
 
     ``prune_bound`` stops extending a node whose cost plus the lower bound on its cost-to-go is no
     less than the best feasible cost (:meth:`rip_opt.informative.lower_bound.BoundModel.cost_to_go`).
@@ -74,8 +78,9 @@ class TreePlannerParams:
     gap_tolerance: float = 0.01
     escalation_factor: int = 4
     escalation_rounds: int = 2
-    escalate_gap: float = 1.10
+    escalate_gap: float = 1.05
     goal_field: bool = True
+    geodesic_seeds: bool = True
 
     def __post_init__(self) -> None:
         if self.n_headings < 1:

@@ -12,8 +12,9 @@ Trial kinds and config groups, all measured in one run:
 - ``planner_scaling``: time to first feasible and expansion rates for 1, 5, 10 objects × 5, 20, 50
   random convex obstacles in a 20 m × 20 m workspace.
 - ``planner_hard``: the default planner, then the refinement, on the seeded hard instances of
-  :mod:`rip_opt.informative.hard_instances`; the certified gap ``J / LB`` of both (target ≤ 1.05 on
-  every instance) and the time of the lower bound (target ≤ 0.1 s median).
+  :mod:`rip_opt.informative.hard_instances` (24; quick 4); the certified gap ``J / LB`` of both, median,
+  worst and the count above 1.05 (target ≤ 1.05 on every instance), the time of the lower bound (target
+  ≤ 0.1 s median; worst too) and the plan time (median, worst).
 
 Rates are per second of the whole plan call (set-up and exact re-score included): ``expansions``
 counts the attempted extensions (node × input pairs, collision-rejected ones included),
@@ -260,8 +261,11 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
     hard = [r for r in ok if r["kind"] == "planner_hard"]
     tree_gaps = [as_float(r["tree_gap"]) for r in hard]
     final_gaps = [as_float(r["final_gap"]) for r in hard]
+    bound_times = [as_float(r["wall_bound_s"]) for r in hard]
+    plan_times = [as_float(r["wall_plan_s"]) for r in hard]
     hard_row = [len(hard), median(tree_gaps), max(tree_gaps, default=math.nan), median(final_gaps),
-                max(final_gaps, default=math.nan), median(as_float(r["wall_bound_s"]) for r in hard)]
+                max(final_gaps, default=math.nan), sum(g > 1.05 for g in final_gaps), median(bound_times),
+                max(bound_times, default=math.nan), median(plan_times), max(plan_times, default=math.nan)]
     met = None
     if first and anytime:
         met = first_median <= TARGET_FIRST_S and rates[0] >= TARGET_RATE
@@ -283,8 +287,9 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
                         "median created nodes/s"], scaling),
         "## Certified gap J / LB of the default plans on hard instances (target ≤ 1.05 everywhere; "
         "bound ≤ 0.1 s median)",
-        markdown_table(["n", "median tree", "worst tree", "median refined", "worst refined",
-                        "median bound time [s]"], [hard_row]),
+        markdown_table(["n", "median tree", "worst tree", "median refined", "worst refined", "refined > 1.05",
+                        "median bound time [s]", "worst bound time [s]", "median plan time [s]",
+                        "worst plan time [s]"], [hard_row]),
     )
     return StudyReport(blocks, met)
 
