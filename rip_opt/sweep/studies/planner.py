@@ -263,8 +263,9 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
     final_gaps = [as_float(r["final_gap"]) for r in hard]
     bound_times = [as_float(r["wall_bound_s"]) for r in hard]
     plan_times = [as_float(r["wall_plan_s"]) for r in hard]
-    hard_row = [len(hard), median(tree_gaps), max(tree_gaps, default=math.nan), median(final_gaps),
-                max(final_gaps, default=math.nan), sum(g > 1.05 for g in final_gaps), median(bound_times),
+    gap_cells = [f"{g:.4f}" for g in (median(tree_gaps), max(tree_gaps, default=math.nan), median(final_gaps),
+                                      max(final_gaps, default=math.nan))]
+    hard_row = [len(hard), *gap_cells, sum(g > 1.05 for g in final_gaps), median(bound_times),
                 max(bound_times, default=math.nan), median(plan_times), max(plan_times, default=math.nan)]
     met = None
     if first and anytime:
