@@ -45,9 +45,12 @@ iterations) and polishes the answer on the active set it reports by one exact KK
 failure, or an answer that fails the command check below, falls back to Clarabel
 (:class:`CbfQpClarabel`: the same QP in Clarabel's standard form ``min ½xᵀPx + qᵀx, Gx + z = g,
 z ≥ 0`` with ``x = (v, ω, s)`` written directly, fixed sparsity).  The fast path keeps one preallocated
-workspace per row count (the rows, DAQP's bounds, ``J(ψ)``), tests the inputs' finiteness once on the
-assembled rows (the itemised checks run only to name a bad input) and runs the command check below on
-plain floats.  :class:`CbfQpFilter` is the
+workspace per row count (the rows, DAQP's bounds, ``J(ψ)``), tests the inputs' finiteness on the
+margins ``A u − b`` it computes anyway (a row's margin is finite only if the row is; the itemised
+checks run only to name a bad input), runs the command check below on plain floats and marks the
+result ``command_checked``.  While its previous call was idle it tries the box projection of
+``u_nom`` first (the optimum when it meets every row); after a call whose rows bound it calls DAQP
+first.  :class:`CbfQpFilter` is the
 reference formulation: one DPP cvxpy problem solved by any installed cvxpy solver that accepts it
 (tests and benchmarks; cvxpy is imported only when it is built).
 :func:`solve_single_barrier_closed_form` gives the exact solution for at most one barrier when the
@@ -77,6 +80,7 @@ import time
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Final
 
 import daqp
@@ -229,6 +233,8 @@ class CbfQpRows:
 
 _frozen = frozen_copy
 _REAL_TYPES: Final = (float, int, np.floating, np.integer)
+_perf_counter: Final = time.perf_counter
+_INF: Final = math.inf
 
 
 def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
@@ -253,6 +259,13 @@ def _checked_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarr
     h_arr = finite_array(h, "h", (None,), CbfQpInputError)
     g_arr = finite_array(grad_h, "grad_h", (h_arr.shape[0], 2), CbfQpInputError)
     return u_arr, psi_val, h_arr, g_arr
+
+
+def _require_finite(A: np.ndarray, b: np.ndarray, inputs: tuple[Any, ...]) -> None:
+    """Raise :class:`CbfQpInputError` naming the bad argument of ``inputs = (u_nom, psi, h, grad_h)`` when
+    the rows ``A``, ``b`` built from them are not finite (an overflow of finite inputs passes)."""
+    if not math.isfinite(float(A.sum()) + float(b.sum())):
+        _checked_inputs(*inputs)
 
 
 def _most_critical(spec: CbfQpSpec, h_arr: np.ndarray) -> np.ndarray:
@@ -326,7 +339,10 @@ class CbfQpResult:
     the kept ``h_j``; ``cbf_margins`` the achieved ``∇h_jᵀ J u + α h_j`` of the kept barriers
     (≥ −slack up to solver accuracy); ``n_dropped`` barriers that did not fit into the slots;
     ``iterations`` when the solver reports it; ``reason`` why the result is a brake or why the fast
-    path fell back to Clarabel.
+    path fell back to Clarabel; ``command_checked`` True only when this module's command check
+    (:func:`command_violation`, or the fast path's same check on its own rows) passed ``u`` against
+    every barrier the caller gave (none dropped) — set by this module's solvers, never by default, so
+    a caller may skip its own check of such a result (the controller does, for its own filters).
     """
 
     status: FilterStatus
@@ -340,6 +356,7 @@ class CbfQpResult:
     reason: str = ""
     n_dropped: int = 0
     iterations: int = -1
+    command_checked: bool = False
 
     @property
     def ok(self) -> bool:
@@ -352,16 +369,10 @@ class CbfQpResult:
         return self.status in BRAKE_STATUSES
 
 
-def _new_result(status: FilterStatus, u: np.ndarray, slack: float, active: bool, solve_time: float, solver: str,
-                barrier_values: np.ndarray, cbf_margins: np.ndarray, n_dropped: int, iterations: int) -> CbfQpResult:
-    """A :class:`CbfQpResult` with ``reason = ""``, its fields set at once: the frozen dataclass's
-    ``__init__`` sets each field through ``object.__setattr__`` (about 2 µs for eleven fields, a fifth
-    of a fast-path solve).  The object is the same frozen dataclass (equal to one built normally)."""
-    result: CbfQpResult = object.__new__(CbfQpResult)
-    result.__dict__.update(status=status, u=u, slack=slack, active=active, solve_time=solve_time, solver=solver,
-                           barrier_values=barrier_values, cbf_margins=cbf_margins, reason="", n_dropped=n_dropped,
-                           iterations=iterations)
-    return result
+_new_object: Final = object.__new__
+"""The fast path builds its :class:`CbfQpResult` by ``object.__new__`` and one ``__dict__.update``: the
+frozen dataclass's ``__init__`` sets each field through ``object.__setattr__`` (about 2 µs for twelve
+fields).  The object is the same frozen dataclass (equal to one built normally)."""
 
 
 def command_violation(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: np.ndarray, u: np.ndarray,
@@ -400,20 +411,22 @@ def _violation(spec: CbfQpSpec, v: float, w: float, s: float, worst_margin: floa
     ``u_nom = (v0, w0)``; also returns ``worst_margin + s``.  Plain float arithmetic (the filter's hot
     path); ``b`` is read only when the objective exceeds braking's without slack."""
     tol = spec.residual_tolerance
-    worst = math.inf
-    if not (math.isfinite(v) and math.isfinite(w) and math.isfinite(s)):
+    worst = _INF
+    # v + w + s is not finite when any of them is not (or when huge ones overflow: then test each).
+    if not math.isfinite(v + w + s) and not (math.isfinite(v) and math.isfinite(w) and math.isfinite(s)):
         return f"non-finite command (v, omega, s) = ({v!r}, {w!r}, {s!r})", worst
     if abs(v) > spec.v_max + tol or abs(w) > spec.omega_max + tol:
         return (f"command (v, omega) = ({v:.6g}, {w:.6g}) outside the input bounds "
                 f"|v| <= {spec.v_max:g}, |omega| <= {spec.omega_max:g}"), worst
     if s < -tol:
         return f"negative slack {s:.6g}", worst
-    if worst_margin != math.inf:
+    if worst_margin != _INF:
         worst = worst_margin + s
         if not worst >= -tol:
             return f"a barrier row is violated by {-worst:.3g} (A u - b + s >= 0 required)", worst
     wv, ww = spec.weight_v, spec.weight_omega
-    cost = wv * (v - v0) ** 2 + ww * (w - w0) ** 2 + spec.slack_penalty * max(s, 0.0)
+    dv, dw = v - v0, w - w0
+    cost = wv * dv * dv + ww * dw * dw + (spec.slack_penalty * s if s > 0.0 else 0.0)
     brake_cost = wv * v0 * v0 + ww * w0 * w0
     if cost > brake_cost + tol * (1.0 + brake_cost) and b.shape[0]:  # s₀ > 0 only raises braking's cost
         brake_cost += spec.slack_penalty * max(0.0, float(b.max()))
@@ -439,6 +452,7 @@ def _result_from_solution(
         status=status, u=_frozen(u), slack=float(max(slack, 0.0)), active=changed or binding,
         solve_time=time.perf_counter() - started, solver=solver, barrier_values=rows.barrier_values,
         cbf_margins=_frozen(margins), n_dropped=rows.n_dropped, iterations=iterations, reason=reason,
+        command_checked=rows.n_dropped == 0,
     )
 
 
@@ -713,17 +727,17 @@ class CbfQpClarabel:
 class _Workspace:
     """Preallocated arrays of the fast path for ``k`` barrier rows (built once per row count).
 
-    ``flat`` holds ``A`` (k × 2, row-major) followed by DAQP's lower bounds ``bl2 = (−v_max, −ω_max,
-    b)``, so one product ``flat·flat`` tests ``A`` and ``b`` for finiteness.  The arrays are
-    overwritten by every solve of the owning filter (a filter is not shared between threads).
+    ``A`` (k × 2, row-major), DAQP's bounds ``bl2 = (−v_max, −ω_max, b)`` (``b`` a view of it) and
+    ``bu2``, ``J(ψ)`` (``J_flat`` row-major), the box projection ``u_box``, DAQP's linear cost ``f2`` and
+    the arrays of phase 2.  They are overwritten by every solve of the owning filter (a filter is not
+    shared between threads).
     """
 
-    __slots__ = ("A", "J", "b", "bl2", "bl3", "bu2", "bu3", "f2", "flat", "sense2", "sense3", "u_box")
+    __slots__ = ("A", "J", "J_flat", "b", "bl2", "bl3", "bu2", "bu3", "f2", "sense2", "sense3", "u_box")
 
     def __init__(self, spec: CbfQpSpec, k: int) -> None:
-        self.flat = np.zeros(3 * k + 2)
-        self.A = self.flat[: 2 * k].reshape(k, 2)
-        self.bl2 = self.flat[2 * k:]
+        self.A = np.zeros((k, 2))
+        self.bl2 = np.zeros(k + 2)
         self.bl2[:2] = (-spec.v_max, -spec.omega_max)
         self.b = self.bl2[2:]
         self.bu2 = np.concatenate([[spec.v_max, spec.omega_max], np.full(k, _DAQP_INF)])
@@ -731,7 +745,8 @@ class _Workspace:
         self.bu3 = np.concatenate([[spec.v_max, spec.omega_max, _DAQP_INF], np.full(k, _DAQP_INF)])
         self.bl3 = np.concatenate([[-spec.v_max, -spec.omega_max, 0.0], np.zeros(k)])
         self.sense3 = np.zeros(k + 3, dtype=np.int32)
-        self.J = np.empty((2, 2))
+        self.J_flat = np.empty(4)
+        self.J = self.J_flat.reshape(2, 2)
         self.u_box = np.empty(2)
         self.f2 = np.empty(2)
 
@@ -741,8 +756,11 @@ class CbfQpFastPath:
 
     Only the ``k ≤ n_slots`` real barrier rows are passed to DAQP.  When the box projection
     ``u = clip(u_nom)`` meets every barrier row it is the optimum with ``s = 0`` (the objective is
-    separable and no row binds) and DAQP is not called.  ``settings``
-    overrides :data:`DAQP_SETTINGS`; ``clarabel_settings`` those of the fallback.
+    separable and no row binds) and DAQP is not called; it is tried first while the previous call was
+    idle (no row within ``active_tolerance`` of binding), else DAQP is called first (it returns the
+    same projection when that is feasible).  The one bit of state this keeps changes which exact
+    method answers, not the answer.  ``settings`` overrides :data:`DAQP_SETTINGS` (read-only after
+    construction); ``clarabel_settings`` those of the fallback.
     """
 
     def __init__(self, spec: CbfQpSpec, settings: Mapping[str, Any] | None = None,
@@ -750,13 +768,19 @@ class CbfQpFastPath:
         if not isinstance(spec, CbfQpSpec):
             raise CbfQpSpecError(f"spec must be a CbfQpSpec, got {type(spec).__name__}")
         self.spec = spec
-        self.settings: dict[str, Any] = {**DAQP_SETTINGS, **(settings or {})}
+        # Read-only: the hot path passes a lone primal_tol as a keyword (cheaper than unpacking a dict).
+        self.settings: Mapping[str, Any] = MappingProxyType({**DAQP_SETTINGS, **(settings or {})})
+        self._primal_tol = self.settings.get("primal_tol")
+        self._other_settings = self._primal_tol is None or len(self.settings) > 1
         self._clarabel_settings = clarabel_settings
         self._fallback: CbfQpClarabel | None = None
         w = spec.weights
         self._H2 = np.diag(2.0 * w)
         self._H3 = np.diag([2.0 * w[0], 2.0 * w[1], 0.0])
+        self._fv, self._fw = -2.0 * spec.weight_v, -2.0 * spec.weight_omega  # f = −2 W u_nom
+        self._neg_alpha = np.array(-spec.alpha)  # b = −α h (a 0-d array multiplies faster than a float)
         self._workspaces: dict[int, _Workspace] = {}
+        self._box_first = True  # whether the previous call was idle (its box projection met every row)
 
     def fallback(self) -> CbfQpClarabel:
         """The Clarabel solver used when DAQP fails (built on first use)."""
@@ -773,12 +797,14 @@ class CbfQpFastPath:
     def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
         """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`; ``offsets``: per-row look-ahead distances).
 
-        Input checks: shapes as in :func:`assemble_rows`; finiteness of every input is tested once on
-        the assembled data (``ψ``, ``u_nom`` and the sum of the rows ``A`` and ``b``: ``A = ∇h J(ψ)`` with
-        ``J`` invertible has a non-finite entry whenever ``∇h`` has one, ``b = −α h`` likewise); only
-        when that test fails are the inputs checked one by one, to name the bad one.
+        Input checks: shapes as in :func:`assemble_rows`; finiteness of ``ψ`` and ``u_nom`` directly, of
+        ``∇h`` and ``h`` through the rows (``A = ∇h J(ψ)`` with ``J`` invertible has a non-finite entry
+        whenever ``∇h`` has one, ``b = −α h`` likewise) and the sum of the margins ``A u − b`` at the
+        box projection or at DAQP's answer (row ``j``'s margin is finite only if ``A_j`` and ``b_j`` are:
+        ``±inf · 0`` is nan), or of the rows themselves before any other use of them; only when that
+        test fails are the inputs checked one by one, to name the bad one.
         """
-        started = time.perf_counter()
+        started = _perf_counter()
         spec = self.spec
         try:
             u_arr = np.asarray(u_nom, dtype=float)
@@ -795,83 +821,125 @@ class CbfQpFastPath:
         if not math.isfinite(psi_val + v0 + w0):
             _checked_inputs(u_nom, psi, h, grad_h)  # raises, naming the argument
         k = h_arr.shape[0]
-        off = None if offsets is None else _checked_offsets(offsets, k)
         n_dropped = 0
-        if k > spec.n_slots:
-            _checked_inputs(u_nom, psi, h, grad_h)  # the dropped rows are checked too
-            kept = _most_critical(spec, h_arr)
-            h_arr, g_arr, n_dropped, k = h_arr[kept], g_arr[kept], k - spec.n_slots, spec.n_slots
-            off = None if off is None else off[kept]
+        off = None
+        if offsets is not None or k > spec.n_slots:
+            off = None if offsets is None else _checked_offsets(offsets, k)
+            if k > spec.n_slots:
+                _checked_inputs(u_nom, psi, h, grad_h)  # the dropped rows are checked too
+                kept = _most_critical(spec, h_arr)
+                h_arr, g_arr, n_dropped, k = h_arr[kept], g_arr[kept], k - spec.n_slots, spec.n_slots
+                off = None if off is None else off[kept]
         ws = self._workspaces.get(k) or self._workspace(k)
         A, b = ws.A, ws.b
         if off is None:
             c, s = math.cos(psi_val), math.sin(psi_val)
             d = spec.lookahead
-            J = ws.J
-            J[0, 0], J[0, 1], J[1, 0], J[1, 1] = c, -d * s, s, d * c
-            np.matmul(g_arr, J, out=A)
+            Jf = ws.J_flat  # J(ψ) row-major
+            Jf[0], Jf[1], Jf[2], Jf[3] = c, -d * s, s, d * c
+            g_arr.dot(ws.J, A)  # the ndarray method skips np.dot's dispatch (a third of its cost here)
         else:
             A[:] = barrier_rows(g_arr, psi_val, spec.lookahead, off)
-        np.multiply(h_arr, -spec.alpha, out=b)
-        if not math.isfinite(float(ws.flat @ ws.flat)):  # Σ x²: inf or nan when any entry is
-            _checked_inputs(u_nom, psi, h, grad_h)  # raises when an input is not finite (else: overflow)
+        np.multiply(h_arr, self._neg_alpha, b)
         # The box projection of u_nom is the optimum whenever it meets every barrier row (all row
-        # multipliers zero, s = 0): exact, and the common case of an idle filter.
-        ub = ws.u_box
-        ub[0] = min(max(v0, -spec.v_max), spec.v_max)
-        ub[1] = min(max(w0, -spec.omega_max), spec.omega_max)
-        margins = A @ ub
-        margins -= b
-        worst = _worst_margin(margins.tolist())
-        if worst >= 0.0:
-            u, slack, status, iterations = ub.copy(), 0.0, FilterStatus.OPTIMAL, 0
-        else:
-            u, slack, status, iterations, note = self._daqp(ws, v0, w0)
-            if note:
-                return self.fallback().solve_rows(self._rows(A, b, u_arr, h_arr, n_dropped), started,
-                                                  f"DAQP {note}; answer from Clarabel")
-            margins = A @ u
+        # multipliers zero, s = 0): exact, and the common case of an idle filter, so it is tried first
+        # while the previous call was idle; after a call whose rows bound, DAQP is called directly
+        # (DAQP returns the box projection too when it is feasible, so both orders give the optimum).
+        vm, wm, tol = spec.v_max, spec.omega_max, spec.active_tolerance
+        ub0 = vm if v0 > vm else (-vm if v0 < -vm else v0)
+        ub1 = wm if w0 > wm else (-wm if w0 < -wm else w0)
+        margins = None
+        if self._box_first or not k:
+            ub = ws.u_box
+            ub[0], ub[1] = ub0, ub1
+            margins = A.dot(ub)
             margins -= b
-            worst = _worst_margin(margins.tolist())
-        v, w = u.tolist()
+            listed = margins.tolist()
+            worst = min(listed) if k else math.inf
+            total = sum(listed)
+            # Row j's margin A_j u − b_j is finite only if A_j and b_j are (±inf·0 is nan): a
+            # non-finite sum means a non-finite input (or an overflow).
+            if not math.isfinite(total):
+                _checked_inputs(u_nom, psi, h, grad_h)  # raises when an input is not finite
+                if math.isnan(total):  # min() may step over a nan; a nan margin must not pass
+                    worst = math.nan
+        if margins is not None and worst >= 0.0:
+            v, w, slack, status, iterations = ub0, ub1, 0.0, STATUS_OPTIMAL, 0
+            u = np.array((v, w))
+        else:
+            # Phase 1: the hard QP in u (module docstring).
+            f2 = ws.f2
+            f2[0], f2[1] = self._fv * v0, self._fw * w0
+            try:
+                if self._other_settings:
+                    x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2, **self.settings)
+                else:
+                    x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2,
+                                                  primal_tol=self._primal_tol)
+            except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
+                return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started,
+                                           f"DAQP raised {type(exc).__name__}: {exc}", (u_nom, psi, h, grad_h))
+            iterations = int(info["iterations"])
+            # Σ_j λ_j of the barrier rows (DAQP's lower-bound multipliers are ≤ 0), in plain floats.
+            lam = info["lam"].tolist()
+            if flag == 1 and lam[0] + lam[1] - sum(lam) <= spec.slack_penalty:
+                u, slack, status = np.asarray(x, dtype=float), 0.0, STATUS_OPTIMAL
+            else:
+                _require_finite(A, b, (u_nom, psi, h, grad_h))
+                u, slack, status, iterations, note = self._phase2(ws, iterations)
+                if note:
+                    return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started, f"DAQP {note}")
+            if margins is None:
+                margins = A.dot(u)  # the answer is checked on its own margins A u − b
+            else:
+                A.dot(u, margins)
+            margins -= b
+            listed = margins.tolist()
+            worst = min(listed)  # k >= 1 here
+            total = sum(listed)
+            if not math.isfinite(total):  # as above: finite rows and a finite u give finite margins
+                _checked_inputs(u_nom, psi, h, grad_h)
+                if math.isnan(total):
+                    worst = math.nan
+            v, w = u.tolist()
+            # No row within the activity tolerance of binding: the answer is (to that tolerance) the
+            # box projection, so the next call tries it first.
+            self._box_first = worst > tol
         violation, worst = _violation(spec, v, w, slack, worst, b, v0, w0)
         if violation:
-            return self.fallback().solve_rows(self._rows(A, b, u_arr, h_arr, n_dropped), started,
-                                              f"DAQP answer rejected ({violation}); answer from Clarabel")
-        tol = spec.active_tolerance
+            return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started, f"DAQP answer rejected ({violation})")
         active = abs(v - v0) > tol or abs(w - w0) > tol or worst <= tol
         u.setflags(write=False)
         margins.setflags(write=False)
         h_arr = h_arr.copy()
         h_arr.setflags(write=False)
-        return _new_result(status, u, slack, active, time.perf_counter() - started, FAST_PATH_SOLVER_NAME,
-                           h_arr, margins, n_dropped, iterations)
+        result: CbfQpResult = _new_object(CbfQpResult)
+        result.__dict__.update(status=status, u=u, slack=slack, active=active, solve_time=_perf_counter() - started,
+                               solver=FAST_PATH_SOLVER_NAME, barrier_values=h_arr, cbf_margins=margins, reason="",
+                               n_dropped=n_dropped, iterations=iterations, command_checked=not n_dropped)
+        return result
 
-    def _rows(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray, h_arr: np.ndarray, n_dropped: int) -> CbfQpRows:
+    def _from_clarabel(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray, h_arr: np.ndarray, n_dropped: int,
+                       started: float, note: str, inputs: tuple[Any, ...] | None = None) -> CbfQpResult:
+        """The fallback's answer (itself checked by :func:`command_violation`) for the slot data of ``A, b``;
+        ``inputs`` (the caller's arguments) when the rows' finiteness is not yet tested."""
+        if inputs is not None:
+            _require_finite(A, b, inputs)
         n = self.spec.n_slots
         k = A.shape[0]
         A_full = np.zeros((n, 2))
         b_full = np.full(n, _INACTIVE_ROW_RHS)
         A_full[:k] = A
         b_full[:k] = b
-        return CbfQpRows(A=A_full, b=b_full, u_nom=_frozen(u0), barrier_values=_frozen(h_arr),
+        rows = CbfQpRows(A=A_full, b=b_full, u_nom=_frozen(u0), barrier_values=_frozen(h_arr),
                          kept_indices=np.arange(k), n_dropped=n_dropped)
+        return self.fallback().solve_rows(rows, started, f"{note}; answer from Clarabel")
 
-    def _daqp(self, ws: _Workspace, v0: float, w0: float) -> tuple[np.ndarray, float, FilterStatus, int, str]:
-        """``(u, s, status, iterations, failure note)`` for the rows in ``ws``; the note is ``""`` on success."""
+    def _phase2(self, ws: _Workspace, iterations: int) -> tuple[np.ndarray, float, FilterStatus, int, str]:
+        """``(u, s, status, iterations, failure note)`` of the penalised problem (positive slack) for the
+        rows and linear cost in ``ws``; the note is ``""`` on success."""
         spec = self.spec
-        A, b = ws.A, ws.b
-        f2 = ws.f2
-        f2[0] = -2.0 * spec.weight_v * v0
-        f2[1] = -2.0 * spec.weight_omega * w0
-        try:
-            x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2, **self.settings)
-        except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
-            return np.zeros(2), 0.0, FilterStatus.SOLVER_FAILED, -1, f"raised {type(exc).__name__}: {exc}"
-        iterations = int(info["iterations"])
-        # Σ_j λ_j of the barrier rows (DAQP's lower-bound multipliers are ≤ 0), in plain floats.
-        if flag == 1 and -sum(info["lam"].tolist()[2:]) <= spec.slack_penalty:
-            return np.asarray(x, dtype=float), 0.0, FilterStatus.OPTIMAL, iterations, ""
+        A, b, f2 = ws.A, ws.b, ws.f2
         k = A.shape[0]
         bu3, bl3, sense3 = ws.bu3, ws.bl3, ws.sense3
         # Phase 2: the slack is positive.  DAQP's proximal iterations handle the singular Hessian; the

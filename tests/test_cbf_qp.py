@@ -25,6 +25,7 @@ from rip_opt.formulations.cbf_qp import (
     CbfQpFastPath,
     CbfQpFilter,
     CbfQpInputError,
+    CbfQpResult,
     CbfQpSolverNameError,
     CbfQpSpec,
     CbfQpSpecError,
@@ -578,6 +579,66 @@ def test_bad_inputs_raise(u_nom, psi, h, grad, what):
                   lambda *a: solve_single_barrier_closed_form(SPEC, *a)):
         with pytest.raises(CbfQpInputError, match=what):
             solve(u_nom, psi, h, grad)
+
+
+# The fast path tries the box projection first only while its previous call was idle; after a call
+# whose rows bound it calls DAQP first and tests finiteness on the answer's margins.  Both orders must
+# give the exact optimum and the same input errors.
+_BINDING = ([0.4, 0.3], 0.0, [0.01], [[-1.0, 0.0]])  # an obstacle just ahead: v <= alpha h binds
+_IDLE = ([0.2, 0.1], 0.3, [0.5, 0.8], [[1.0, 0.0], [0.0, 1.0]])  # obstacles behind: nothing binds
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(filter_instances(max_barriers=SPEC12.n_slots), min_size=2, max_size=6), st.booleans())
+def test_daqp_fast_path_is_exact_whatever_its_previous_call(instances, binding_first):
+    fast = _fast12()
+    fast.solve(*(_BINDING if binding_first else _IDLE))
+    for u_nom, psi, h, grad in instances:
+        u_nom = u_nom * [0.5, 1.0]
+        reference = _reference_for(SPEC12, u_nom, psi, h, grad)
+        result = fast.solve(u_nom, psi, h, grad)
+        assert result.ok and result.command_checked, result.reason
+        np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
+        assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+
+
+def test_idle_problem_after_a_binding_one_returns_the_nominal_input():
+    fast = _fast12()
+    assert fast.solve(*_BINDING).active
+    result = fast.solve(*_IDLE)  # DAQP is asked first now; its answer is the box projection
+    assert result.ok and not result.active and result.slack == 0.0
+    np.testing.assert_allclose(result.u, _IDLE[0], atol=1e-12)
+    np.testing.assert_allclose(result.cbf_margins, np.asarray(_IDLE[3]) @ _jacobian(_IDLE[1], SPEC12.lookahead)
+                               @ _IDLE[0] + SPEC12.alpha * np.asarray(_IDLE[2]), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("h", "grad", "what"),
+    [([0.1], [[1.0, math.nan]], "grad_h"), ([0.1], [[0.0, -math.inf]], "grad_h"),
+     ([0.1], [[math.inf, 0.0]], "grad_h"), ([math.inf], [[1.0, 0.0]], "h"), ([math.nan], [[1.0, 0.0]], "h"),
+     ([-math.inf, 0.1], [[1.0, 0.0], [0.0, 1.0]], "h")],
+)
+def test_bad_inputs_raise_after_a_binding_call(h, grad, what):
+    fast = _fast12()
+    assert fast.solve(*_BINDING).active  # the next call goes to DAQP before any finiteness test
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # inf · 0 in the rows: the input is what is bad
+        with pytest.raises(CbfQpInputError, match=what):
+            fast.solve([0.1, 0.2], 0.0, h, grad)
+
+
+def test_own_solvers_mark_their_checked_answers_and_brakes_are_not_marked():
+    args = ([0.4, 0.3], 0.2, [0.01, -0.02], [[-1.0, 0.0], [-0.6, -0.8]])
+    for result in (CbfQpFastPath(SPEC).solve(*args), cbf_qp.CbfQpClarabel(SPEC).solve(*args), _filter().solve(*args),
+                   solve_single_barrier_closed_form(SPEC, [0.4, 0.3], 0.2, [0.3], [[-1.0, 0.0]])):
+        assert result.ok and result.command_checked, result.solver
+    braked = cbf_qp.CbfQpClarabel(SPEC, settings={"max_iter": 0}).solve(*args)
+    assert braked.braked and not braked.command_checked
+    # rows beyond the slots were not checked: not marked
+    dropped = CbfQpFastPath(SPEC).solve([0.4, 0.3], 0.0, [0.5] * 5, [[-1.0, 0.0]] * 5)
+    assert dropped.ok and dropped.n_dropped == 1 and not dropped.command_checked
+    assert not CbfQpResult(status="optimal", u=np.zeros(2), slack=0.0, active=False, solve_time=0.0, solver="x",
+                           barrier_values=np.zeros(0), cbf_margins=np.zeros(0)).command_checked
 
 
 def test_fast_path_results_are_frozen_and_not_overwritten_by_later_solves():

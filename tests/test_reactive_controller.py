@@ -71,6 +71,22 @@ def test_answer_that_breaks_a_barrier_or_claims_a_huge_slack_is_refused():
         assert step.filter_status == "rejected" and np.array_equal(step.command, np.zeros(2))
 
 
+def test_an_own_filter_built_on_another_spec_is_still_checked_by_the_controller():
+    """The controller skips its own check only for this package's filters built on its spec: a fast path
+    built by a factory on a 100× larger barrier gain (a weaker barrier: v <= 100 alpha h) answers "optimal"
+    (checked against its own rows), but the controller's rows (its gain) refuse the command."""
+    import dataclasses
+
+    def weak(spec):
+        return cbf_qp.CbfQpFastPath(dataclasses.replace(spec, alpha=spec.alpha * 100))
+
+    pose = [9.6, 5.0, 0.0]  # heading at the right wall, h = 0.1: v <= alpha h = 0.2 with the controller's gain
+    step = _controller(filter_factory=weak).step(pose, SensedWorld(), [9.9, 5.0], law="direct")
+    assert step.filter_status == "rejected" and np.array_equal(step.command, np.zeros(2))
+    trusted = _controller().step(pose, SensedWorld(), [9.9, 5.0], law="direct")  # its own spec: applied
+    assert trusted.filter_status == "optimal" and trusted.filter_active and 0.0 < trusted.command[0] <= 0.2 + 1e-6
+
+
 def test_lying_solvers_never_drive_the_robot_out_of_the_workspace(monkeypatch):
     """Both solvers of the default filter claim success with 10 v_max at every call: the robot, driven at
     the wall close enough for the barrier to bind (so the solvers are asked), brakes at every step and

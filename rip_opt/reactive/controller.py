@@ -15,9 +15,10 @@ One :meth:`ReactiveController.step`:
    the workspace boundary (signed distances, the ``n_slots`` most critical barriers) — while holding,
    the circumscribed disk, or with ``carry_barriers`` the robot's own disk and, through a second
    look-ahead point at the object's centre, the object's own disk (see below); its answer is
-   checked again before it is applied (finite, input bounds, barrier residuals, objective no worse than
-   braking's); if the solver fails or its answer fails the check the robot brakes (``v = ω = 0``) and
-   the step says so (``filter_status`` ``"solver_failed"`` or ``"rejected"``).
+   checked before it is applied (finite, input bounds, barrier residuals, objective no worse than
+   braking's: by the filter itself for this package's filters, which mark the result
+   ``command_checked``, else here); if the solver fails or its answer fails the check the robot brakes
+   (``v = ω = 0``) and the step says so (``filter_status`` ``"solver_failed"`` or ``"rejected"``).
 
 Carrying with ``carry_barriers`` (beyond the paper, DESIGN §7).  The object's centre
 ``p_o = x + (r + ρ) e(ψ)`` moves with ``ṗ_o = J(ψ, r + ρ) (v, ω)``, so its barriers
@@ -87,6 +88,7 @@ class SafetyFilter(Protocol):
 
 
 FilterFactory = Callable[[CbfQpSpec], SafetyFilter]
+_OWN_FILTERS: tuple[type, ...] = (CbfQpFastPath, CbfQpClarabel, CbfQpFilter)
 
 
 @dataclass(frozen=True)
@@ -200,6 +202,7 @@ class ReactiveController:
         self._factory = filter_factory or _default_factory(self.params.qp_solver)
         self._filters: dict[float, SafetyFilter] = {}
         self._specs: dict[float, CbfQpSpec] = {}
+        self._own_check: dict[float, bool] = {}
         self.cache = DiffeomorphismCache()
         self._ids: dict[tuple[str, tuple[int, ...]], tuple[tuple[object, ...], object]] = {}
         self._goal: tuple[Diffeomorphism, bytes, np.ndarray] | None = None
@@ -255,6 +258,9 @@ class ReactiveController:
             f = self._factory(spec)
             self._filters[lookahead] = f
             self._specs[lookahead] = spec
+            # This module's own filters, built on this very spec, check their answers themselves with
+            # command_violation's check on the same rows (CbfQpResult.command_checked).
+            self._own_check[lookahead] = type(f) in _OWN_FILTERS and getattr(f, "spec", None) is spec
         return f
 
     # ---------------------------------------------------------------------------------- targets
@@ -339,13 +345,16 @@ class ReactiveController:
 
     def _filtered(self, lookahead: float, nominal: np.ndarray, psi: float, h: np.ndarray,
                   grad: np.ndarray, offsets: np.ndarray | None = None) -> tuple[np.ndarray, FilterStatus, bool]:
-        """The safety filter's command, checked again here before it is applied.
+        """The safety filter's command, checked before it is applied.
 
         Whatever the filter (the default fast path, a cvxpy solver, a user's factory), its answer is
         applied only if it passes :func:`~rip_opt.formulations.cbf_qp.command_violation` against the
         barriers of this step (finite, within the input bounds, barrier rows met up to the slack, an
         objective no worse than braking's); otherwise the robot brakes (``v = ω = 0``) and the status
-        is ``rejected`` (or ``solver_failed`` when the filter raised on its input).
+        is ``rejected`` (or ``solver_failed`` when the filter raised on its input).  The check runs
+        here unless the filter is one of this package's own, built by the controller on this step's
+        spec, and its result says it ran that same check on these rows (``command_checked``): then it
+        is not run twice.
         """
         filt = self.safety_filter(lookahead)
         try:
@@ -362,6 +371,8 @@ class ReactiveController:
             status = FilterStatus.REJECTED
         if status not in (FilterStatus.OPTIMAL, FilterStatus.OPTIMAL_INACCURATE):
             return np.zeros(2), status if status in BRAKE_STATUSES else FilterStatus.REJECTED, True
+        if self._own_check[lookahead] and result.command_checked is True:
+            return np.array(result.u, dtype=float), status, bool(result.active)
         spec = self._specs[lookahead]
         A = barrier_rows(grad, psi, lookahead, offsets)
         u = np.asarray(result.u, dtype=float).reshape(-1)
