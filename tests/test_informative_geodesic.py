@@ -140,3 +140,37 @@ def test_graft_refuses_moves_that_break_the_rules(monkeypatch: pytest.MonkeyPatc
     free = FreeSpace(inst.workspace.boundary_geometry, obstacles, inst.robot_radius)
     assert not bool(free.contains(through[None, :])[0])
     assert not np.any(np.all(np.isclose(tree.positions, through), axis=1))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 5, 8])
+def test_forced_seeds_keep_exact_costs_and_the_bound(seed: int) -> None:
+    """Seeds grafted on every call (``escalate_gap = 1``): each tree node's cost is the exact model cost of its
+    branch (re-scored from scratch with evaluate_path, off-lattice moves included), every tree move is at most
+    the step, and the plan keeps the rules and costs at least the certified bound."""
+    inst = hard_instance(seed)
+    params = dataclasses.replace(inst.params, escalate_gap=1.0, gap_tolerance=0.0, max_iterations=300,
+                                 escalation_rounds=1)
+    planner = InformativeTreePlanner(inst.workspace, inst.camera, params, robot_radius=inst.robot_radius,
+                                     object_radii=inst.object_radii)
+    plan = planner.plan(inst.start, inst.belief, inst.target, seed=seed, return_tree=True)
+    tree = plan.tree
+    assert tree is not None and plan.localised
+    world = build_world(inst.workspace, (), inst.robot_radius, inst.belief, inst.object_radii, 0, True)
+    moves = np.hypot(*(tree.positions[1:] - tree.positions[tree.parents[1:]]).T)
+    assert np.all(moves <= inst.params.step * (1 + 1e-9))
+    lattice = np.isclose(moves, inst.params.step, rtol=1e-9) | (moves == 0)
+    assert not np.all(lattice), "no seeded (off-lattice) move in the tree"
+    rng = np.random.default_rng(seed)
+    off = np.flatnonzero(~lattice) + 1
+    for node in np.concatenate([rng.choice(off, size=min(10, off.size), replace=False),
+                                rng.integers(1, tree.positions.shape[0], size=10)]):
+        chain = [int(node)]
+        while tree.parents[chain[-1]] >= 0:
+            chain.append(int(tree.parents[chain[-1]]))
+        path = tree.positions[chain[::-1]]
+        score = evaluate_path(path, inst.belief, 0, inst.camera, world.sight)
+        assert score.cost == pytest.approx(tree.costs[node], rel=1e-9)
+        assert score.dets[-1] == pytest.approx(tree.dets[node], rel=1e-9)
+    obstacles = [o.geometry for o in inst.workspace.obstacles] + object_disks(inst.belief, inst.object_radii)
+    _check_rules(plan.waypoints, inst.params.step, obstacles, inst.workspace.boundary_geometry, inst.robot_radius)
+    assert plan.cost >= plan.lower_bound * (1 - 1e-12)
