@@ -294,3 +294,23 @@ def test_carry_barriers_take_the_pair_through_a_door_the_circumscribed_disk_does
     blocked, pose_disk, worst_disk_robot, _ = _carry_through_door(False, steps=400)
     assert not blocked and pose_disk[0] < 3.0  # the paper's disk model stops before the door
     assert worst_disk_robot >= 0.0
+
+
+def test_condition_test_agrees_with_the_singular_values():
+    """The adaptive heading law's test ``σ₁ ≤ L σ₂`` without an SVD, against numpy's singular values on
+    seeded random 2 × 2 matrices (ties within 1e-9 skipped), plus the zero and a singular matrix."""
+    from rip_opt.reactive.controller import condition_at_most
+
+    rng = np.random.default_rng(11)
+    compared = 0
+    for _ in range(3000):
+        m = rng.normal(size=(2, 2)) * rng.uniform(1e-3, 1e3)
+        limit = float(rng.uniform(1.0, 30.0))
+        sv = np.linalg.svd(m, compute_uv=False)
+        if abs(sv[0] / sv[-1] - limit) <= 1e-9 * limit:
+            continue
+        assert condition_at_most(m, limit) == bool(sv[0] <= limit * sv[-1])
+        compared += 1
+    assert compared > 2900
+    assert condition_at_most(np.zeros((2, 2)), 10.0) and not condition_at_most(np.array([[1.0, 0.0], [0.0, 0.0]]), 10.0)
+    assert condition_at_most(np.diag([3.0, 1.0]), 3.0 + 1e-12) and not condition_at_most(np.diag([3.0, 1.0]), 2.999)

@@ -135,6 +135,18 @@ def _default_factory(solver: str) -> FilterFactory:
     return lambda spec: CbfQpFilter(spec, solver)
 
 
+def condition_at_most(jacobian: np.ndarray, limit: float) -> bool:
+    """Whether the 2 × 2 matrix's condition number ``σ₁/σ₂`` is at most ``limit ≥ 1`` (``σ₁ ≤ limit σ₂``).
+
+    Without an SVD: ``σ₁² + σ₂² = ‖M‖²_F = S`` and ``σ₁σ₂ = |det M| = D``, so ``κ + 1/κ = S / D`` with
+    ``κ = σ₁/σ₂ ≥ 1``; ``κ + 1/κ`` increases with ``κ``, hence ``κ ≤ L ⇔ S ≤ (L + 1/L) D``.  A singular
+    matrix passes only when it is zero (``0 ≤ L · 0``, as for the singular values themselves).
+    """
+    (a, b), (c, d) = jacobian.tolist()
+    frobenius2 = a * a + b * b + c * c + d * d
+    return frobenius2 <= (limit + 1.0 / limit) * abs(a * d - b * c)
+
+
 def _held_radius(holding: object) -> float | None:
     if holding is None or holding is False:
         return None
@@ -439,8 +451,8 @@ class ReactiveController:
                     cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
                     heading = self.params.heading_law
                     if heading == "adaptive":
-                        sv = np.linalg.svd(jet.jacobian, compute_uv=False)
-                        heading = "model" if sv[0] <= self.params.anisotropy_limit * sv[-1] else "physical"
+                        well = condition_at_most(jet.jacobian, self.params.anisotropy_limit)
+                        heading = "model" if well else "physical"
                     if heading == "model":
                         vw = pull_back_unicycle(jet, psi, cmd.v_hat, cmd.omega_hat, v_lim, w_lim)
                     else:
