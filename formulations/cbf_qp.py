@@ -813,7 +813,7 @@ class CbfQpFastPath:
         except (TypeError, ValueError):
             u_arr = None
         if (u_arr is None or u_arr.shape != (2,) or h_arr.ndim != 1 or g_arr.shape != (h_arr.shape[0], 2)
-                or not isinstance(psi, _REAL_TYPES)):
+                or not (type(psi) is float or isinstance(psi, _REAL_TYPES))):
             u_arr, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
         else:
             psi_val = float(psi)
@@ -911,8 +911,7 @@ class CbfQpFastPath:
         active = abs(v - v0) > tol or abs(w - w0) > tol or worst <= tol
         u.setflags(write=False)
         margins.setflags(write=False)
-        h_arr = h_arr.copy()
-        h_arr.setflags(write=False)
+        h_arr = np.frombuffer(h_arr.tobytes())  # a read-only copy in one step
         result: CbfQpResult = _new_object(CbfQpResult)
         result.__dict__.update(status=status, u=u, slack=slack, active=active, solve_time=_perf_counter() - started,
                                solver=FAST_PATH_SOLVER_NAME, barrier_values=h_arr, cbf_margins=margins, reason="",
