@@ -71,3 +71,25 @@ def test_bench_soundness_quick(tmp_path: Path) -> None:
         if r["success"] == "True":
             assert holds(parse_ltl(r["task"]), _letters(r["word"]), [frozenset()]), r
         assert r["false_success"] == "False"
+
+
+@pytest.mark.slow
+def test_bench_import_quick_ratio_is_recomputed_from_its_rows(tmp_path: Path) -> None:
+    assert _main("bench_import")(["--quick", "--rounds", "2", "--out-dir", str(tmp_path)]) == 0
+    rows = _rows(tmp_path / "import_quick.csv")
+    assert {r["statement"] for r in rows} == {"import rip_opt.sim", "import cvxpy", "import numpy",
+                                             "import rip_opt.sim.runner"}
+    by = {(r["statement"], int(r["round"])): float(r["import_s"]) for r in rows}
+    ratios = sorted(by[("import rip_opt.sim", k)] / by[("import cvxpy", k)] for k in (0, 1))
+    markdown = (tmp_path / "import_quick.md").read_text(encoding="utf-8")
+    assert f"{(ratios[0] + ratios[1]) / 2:.3f}" in markdown  # the median of two rounds
+
+
+@pytest.mark.slow
+def test_bench_mission_speed_quick_factor_is_recomputed_from_its_rows(tmp_path: Path) -> None:
+    assert _main("bench_mission_speed")(["--quick", "--out-dir", str(tmp_path)]) == 0
+    (row,) = _rows(tmp_path / "mission_speed_quick.csv")
+    assert row["scenario"] == "front" and row["status"] == "success"
+    factor = float(row["sim_s"]) / float(row["wall_s"])
+    markdown = (tmp_path / "mission_speed_quick.md").read_text(encoding="utf-8")
+    assert f"median {factor:.1f}× real time on wall clock" in markdown
