@@ -314,3 +314,15 @@ def test_condition_test_agrees_with_the_singular_values():
     assert compared > 2900
     assert condition_at_most(np.zeros((2, 2)), 10.0) and not condition_at_most(np.array([[1.0, 0.0], [0.0, 0.0]]), 10.0)
     assert condition_at_most(np.diag([3.0, 1.0]), 3.0 + 1e-12) and not condition_at_most(np.diag([3.0, 1.0]), 2.999)
+
+
+def test_control_step_is_a_complete_frozen_dataclass():
+    import dataclasses
+
+    from rip_opt.reactive.controller import ControlStep
+
+    step = _controller().step([1.0, 1.0, 0.3], SensedWorld(mapped_polygons=(box(4, 4, 5, 5),)), [8.0, 8.0])
+    assert set(vars(step)) == {f.name for f in dataclasses.fields(ControlStep)}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        step.arrived = True  # type: ignore[misc]
+    assert step == dataclasses.replace(step)

@@ -62,7 +62,7 @@ from rip_opt.formulations.cbf_qp import (
     command_violation,
 )
 from rip_opt.params.controller import ControllerParams
-from rip_opt.reactive.convex import inward_normals
+from rip_opt.reactive.convex import inward_normals, row_norms, vector_norm
 from rip_opt.reactive.diffeomorphism import Diffeomorphism, DiffeomorphismCache
 from rip_opt.reactive.distance import EdgeSet, exterior_vertices
 from rip_opt.reactive.gripping import gripped_disk, gripping_inputs
@@ -122,6 +122,17 @@ class ControlStep:
     def braked(self) -> bool:
         """True when the filter gave no usable command (failed or rejected) and the robot was stopped."""
         return self.filter_status in BRAKE_STATUSES
+
+
+_new_object = object.__new__
+
+
+def _control_step(**fields: Any) -> ControlStep:
+    """A :class:`ControlStep` with its fields set at once (the frozen dataclass's ``__init__`` sets each of
+    its thirteen fields through ``object.__setattr__``, about 2 µs per step); the same frozen object."""
+    step: ControlStep = _new_object(ControlStep)
+    step.__dict__.update(fields)
+    return step
 
 
 def _default_factory(solver: str) -> FilterFactory:
@@ -282,10 +293,10 @@ class ReactiveController:
             self._route = key
             self._index = 0
         tol = self.params.arrive_tolerance
-        while self._index < len(targets) - 1 and np.linalg.norm(controlled - targets[self._index]) <= tol:
+        while self._index < len(targets) - 1 and vector_norm(controlled - targets[self._index]) <= tol:
             self._index += 1
         target = targets[self._index]
-        done = self._index == len(targets) - 1 and bool(np.linalg.norm(controlled - target) <= tol)
+        done = self._index == len(targets) - 1 and vector_norm(controlled - target) <= tol
         return target, self._index, done
 
     def arrived(self, pose: object, target: object, holding: object = None) -> bool:
@@ -304,7 +315,7 @@ class ReactiveController:
         centers, radii = self._memo((diffeo,), "model_disks", lambda: diffeo.model_disks)
         if len(radii):
             gap = y - centers
-            dist = np.linalg.norm(gap, axis=1)
+            dist = row_norms(gap)
             pts.append(centers + radii[:, None] * gap / np.where(dist > 0, dist, 1.0)[:, None])
         ws = diffeo.free_workspace
         wn = self._memo((diffeo,), "normals", lambda: inward_normals(ws))
@@ -316,7 +327,7 @@ class ReactiveController:
             pts.append(near)
         if len(sensed.movable_radii):
             gap = y - sensed.movable_centers
-            dist = np.linalg.norm(gap, axis=1)
+            dist = row_norms(gap)
             unit = gap / np.where(dist > 0, dist, 1.0)[:, None]
             pts.append(sensed.movable_centers + (sensed.movable_radii + body)[:, None] * unit)
         return np.vstack(pts)
@@ -330,13 +341,12 @@ class ReactiveController:
             [self._boundary_vertices, *(exterior_vertices(g) for g in geoms)]))
         sd, grad, _ = edges.signed_distance(point)
         sd[0], grad[0] = -sd[0], -grad[0]
-        hs, gs = [sd - radius], [grad]
-        if len(sensed.movable_radii):
-            gap = point - sensed.movable_centers
-            dist = np.linalg.norm(gap, axis=1)
-            hs.append(dist - sensed.movable_radii - radius)
-            gs.append(gap / np.where(dist > 0, dist, 1.0)[:, None])
-        return np.concatenate(hs), np.vstack(gs)
+        if not len(sensed.movable_radii):
+            return sd - radius, grad  # both fresh arrays of this query
+        gap = point - sensed.movable_centers
+        dist = row_norms(gap)
+        return (np.concatenate([sd - radius, dist - sensed.movable_radii - radius]),
+                np.vstack([grad, gap / np.where(dist > 0, dist, 1.0)[:, None]]))
 
     def _direct_nominal(self, controlled: np.ndarray, psi: float, target: np.ndarray, rho: float | None,
                         v_lim: float, w_lim: float) -> np.ndarray:
@@ -349,7 +359,7 @@ class ReactiveController:
         if rho is None:
             alpha = math.atan2(d[1], d[0]) - psi
             alpha = math.atan2(math.sin(alpha), math.cos(alpha))
-            v = self.params.k_linear * float(np.linalg.norm(d)) * max(math.cos(alpha), 0.0)
+            v = self.params.k_linear * vector_norm(d) * max(math.cos(alpha), 0.0)
             omega = self.params.k_angular * alpha
         else:
             v, omega = (float(c) for c in gripping_inputs(self.params.k_linear * d, psi, rho))
@@ -411,13 +421,13 @@ class ReactiveController:
             raise ParameterError(f"law must be 'field' or 'direct', got {law!r}")
         t0 = time.perf_counter()
         q = np.asarray(pose, dtype=float).reshape(-1)
-        if q.shape != (3,) or not np.all(np.isfinite(q)):
+        if q.shape != (3,) or not all(map(math.isfinite, q.tolist())):
             raise GeometryError(f"pose must be a finite (x, y, psi), got {pose!r}")
         if not isinstance(sensed, SensedWorld):
             raise GeometryError("sensed must be a SensedWorld")
         targets = np.asarray(target_or_waypoints, dtype=float)
         targets = targets.reshape(1, 2) if targets.shape == (2,) else targets
-        if targets.ndim != 2 or targets.shape[1] != 2 or len(targets) == 0 or not np.all(np.isfinite(targets)):
+        if targets.ndim != 2 or targets.shape[1] != 2 or len(targets) == 0 or not np.isfinite(targets).all():
             raise GeometryError("target_or_waypoints must be a finite point (2,) or waypoints (n, 2)")
         psi = float(q[2])
         rho = _held_radius(holding)
@@ -446,7 +456,7 @@ class ReactiveController:
             elif rho is None:
                 e = np.array([math.cos(psi), math.sin(psi)])
                 eh = jet.jacobian @ e
-                norm = float(np.linalg.norm(eh))
+                norm = vector_norm(eh)
                 if norm > 0 and len(lf):
                     cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)
                     heading = self.params.heading_law
@@ -492,7 +502,7 @@ class ReactiveController:
         else:
             filtered, status, active = nominal.copy(), FilterStatus.OFF, False
         t2 = time.perf_counter()
-        return ControlStep(
+        return _control_step(
             command=filtered.copy(), nominal=nominal, filtered=filtered, filter_active=active,
             filter_status=status, barrier_values=h, model_position=y, target=target.copy(),
             waypoint_index=index, arrived=done, local_free_space=lf, field_time=t1 - t0, filter_time=t2 - t1,
@@ -507,13 +517,13 @@ def integrate_unicycle(pose: object, command: object, dt: float) -> np.ndarray:
     """
     q = np.asarray(pose, dtype=float).reshape(-1)
     u = np.asarray(command, dtype=float).reshape(-1)
-    if q.shape != (3,) or u.shape != (2,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(u))):
+    values = q.tolist() + u.tolist()
+    if q.shape != (3,) or u.shape != (2,) or not all(map(math.isfinite, values)):
         raise GeometryError(f"integrate_unicycle needs a finite pose (x, y, psi) and command (v, omega), got "
                             f"{pose!r} and {command!r}")
     if not math.isfinite(dt):
         raise GeometryError(f"integrate_unicycle needs a finite time step, got dt={dt!r}")
-    x, y, psi = (float(c) for c in np.asarray(pose, dtype=float).reshape(3))
-    v, w = (float(c) for c in np.asarray(command, dtype=float).reshape(2))
+    x, y, psi, v, w = values
     if abs(w) < 1e-9:
         return np.array([x + v * dt * math.cos(psi), y + v * dt * math.sin(psi), psi + w * dt])
     psi1 = psi + w * dt

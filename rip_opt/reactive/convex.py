@@ -6,7 +6,21 @@ space (cell clipping, projections, line intersections).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def vector_norm(v: np.ndarray) -> float:
+    """``‖v‖ = sqrt(v·v)`` of a 1-D float vector: the same float as ``np.linalg.norm(v)`` (which computes
+    exactly this) without its argument handling (a control step takes several)."""
+    return math.sqrt(v.dot(v))
+
+
+def row_norms(m: np.ndarray) -> np.ndarray:
+    """``‖m_i‖ = sqrt(Σ_j m_ij²)`` per row of a 2-D float array: the same values as
+    ``np.linalg.norm(m, axis=1)`` (which computes exactly this) without its argument handling."""
+    return np.sqrt(np.add.reduce(m * m, axis=1))
 
 
 def inward_normals(vertices: np.ndarray) -> np.ndarray:

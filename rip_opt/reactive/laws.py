@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rip_opt.reactive.convex import vector_norm
 from rip_opt.reactive.diffeomorphism import DiffeoJet
 from rip_opt.reactive.local_freespace import ConvexCell, project_on_lf
 
@@ -58,7 +59,7 @@ def unicycle_model_command(
     lin = cell.along(y, heading, goal)
     v_hat = k_linear * float(heading @ (lin - y))
     to_goal = goal - y
-    dist = float(np.linalg.norm(to_goal))
+    dist = vector_norm(to_goal)
     g_lf = cell.project(goal)
     g_line = cell.along(y, to_goal / dist, goal) if dist > 1e-12 else y.copy()
     g = 0.5 * (g_line + g_lf)

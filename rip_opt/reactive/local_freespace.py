@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from rip_opt.reactive.convex import inward_normals, line_interval, project_point
+from rip_opt.reactive.convex import inward_normals, line_interval, project_point, row_norms
 
 
 @functools.cache
@@ -38,7 +38,7 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     cell = y + 0.5 * sensing_range * _unit_polygon(int(sides))
     q = np.asarray(nearest, dtype=float).reshape(-1, 2)
     gap = y - q
-    dist = np.linalg.norm(gap, axis=1)
+    dist = row_norms(gap)
     if np.any(dist <= 1e-12):
         return np.empty((0, 2))
     dl = dist.tolist()
