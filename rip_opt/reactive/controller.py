@@ -322,7 +322,7 @@ class ReactiveController:
         s = np.einsum("ij,ij->i", y - ws, wn)
         pts.append(y - s[:, None] * wn)
         if sensed.convex_obstacles:
-            sd, grad, _ = self._edges(sensed.convex_obstacles, "convex").signed_distance(y)
+            sd, grad = self._edges(sensed.convex_obstacles, "convex").distance_and_gradient(y)
             near = y - sd[:, None] * grad + body * grad
             pts.append(near)
         if len(sensed.movable_radii):
@@ -339,7 +339,7 @@ class ReactiveController:
         # The workspace boundary (first polygon; its barrier is −sd) and every obstacle in one query.
         edges = self._memo(geoms, "barriers", lambda: EdgeSet.from_vertices(
             [self._boundary_vertices, *(exterior_vertices(g) for g in geoms)]))
-        sd, grad, _ = edges.signed_distance(point)
+        sd, grad = edges.distance_and_gradient(point)
         sd[0], grad[0] = -sd[0], -grad[0]
         if not len(sensed.movable_radii):
             return sd - radius, grad  # both fresh arrays of this query

@@ -44,6 +44,7 @@ class EdgeSet:
     _dy: np.ndarray = field(init=False, repr=False, compare=False)
     _owner: np.ndarray = field(init=False, repr=False, compare=False)
     _position: np.ndarray = field(init=False, repr=False, compare=False)
+    _negated_position: np.ndarray = field(init=False, repr=False, compare=False)
     _columns: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -57,6 +58,7 @@ class EdgeSet:
             owner[self.starts[1:]] = 1
         object.__setattr__(self, "_owner", np.cumsum(owner))
         object.__setattr__(self, "_position", np.arange(len(self.a)))
+        object.__setattr__(self, "_negated_position", -self._position)
         # contiguous coordinate columns (a_x, a_y, (b − a)_x, (b − a)_y, b_y): one-dimensional
         # arithmetic in the query instead of einsum over (n, 2) rows
         object.__setattr__(self, "_columns", tuple(np.ascontiguousarray(c) for c in
@@ -87,8 +89,22 @@ class EdgeSet:
         at once by segment reductions; inside when the ray ``p + (s, 0)``, ``s > 0``, crosses the
         boundary an odd number of times.
         """
+        sd, grad, nx, ny = self._query(point)
+        nearest = np.empty((len(sd), 2))
+        nearest[:, 0] = nx
+        nearest[:, 1] = ny
+        return sd, grad, nearest
+
+    def distance_and_gradient(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The signed distances and gradients of :meth:`signed_distance` (the same arrays) without the
+        nearest points (the control step's queries need only these)."""
+        sd, grad, _, _ = self._query(point)
+        return sd, grad
+
+    def _query(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(sd, grad, nearest x, nearest y)`` of :meth:`signed_distance`."""
         if self.count == 0:
-            return np.empty(0), np.empty((0, 2)), np.empty((0, 2))
+            return np.empty(0), np.empty((0, 2)), np.empty(0), np.empty(0)
         p = np.asarray(point, dtype=float)
         px, py = float(p[0]), float(p[1])
         ax, ay, abx, aby, by = self._columns
@@ -110,7 +126,7 @@ class EdgeSet:
             idx = np.array([int(np.argmin(d2))])
         else:
             seg_min = np.minimum.reduceat(d2, self.starts)
-            first = np.where(d2 == seg_min[self._owner], -self._position, -len(d2))
+            first = np.where(d2 == seg_min[self._owner], self._negated_position, -len(d2))
             idx = -np.maximum.reduceat(first, self.starts)
         dist = np.sqrt(d2[idx])
         nx, ny = near_x[idx], near_y[idx]
@@ -121,13 +137,11 @@ class EdgeSet:
         safe = np.where(dist > 0, dist, 1.0)
         gx = (px - nx) / safe
         gy = (py - ny) / safe
-        touching = dist == 0
-        gx[touching] = 0.0
-        gy[touching] = 0.0
+        if not dist.all():  # a zero distance: the point is on that boundary, no direction
+            touching = dist == 0
+            gx[touching] = 0.0
+            gy[touching] = 0.0
         grad = np.empty((len(idx), 2))
         np.multiply(gx, sign, out=grad[:, 0])
         np.multiply(gy, sign, out=grad[:, 1])
-        nearest = np.empty((len(idx), 2))
-        nearest[:, 0] = nx
-        nearest[:, 1] = ny
-        return dist * sign, grad, nearest
+        return dist * sign, grad, nx, ny
