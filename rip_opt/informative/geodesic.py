@@ -9,8 +9,10 @@ than a path that hugs the wall ends; these seeds supply such paths, and the tree
 Construction, on the tree's free space ``F`` (the robot's disk clear of the planning obstacles and the
 object disks):
 
-1. **Domain.**  ``P = F`` simplified with tolerance ``τ`` and then eroded by ``2τ`` (mitred joins, so no
-   new vertices): ``P ⊆ F`` up to the simplification, with few vertices.
+1. **Domain.**  ``P`` = ``F`` eroded by a margin (:class:`InsetSpace`), simplified with tolerance ``τ``
+   and eroded by ``2τ`` more (mitred joins, so no new vertices): ``P ⊆ F`` up to the simplification,
+   with few vertices.  Seeds are built with a comfortable margin first (paths the controller follows
+   at speed) and, when those do not close the gap, with a margin of half a millimetre.
 2. **Visibility graph** on the vertices of ``P``: an edge wherever the segment lies in ``P``; Dijkstra
    gives the geodesic distance in ``P`` from a point to every vertex, and the shortest polyline from a
    point to any goal seen by some vertex (or by the point itself).
@@ -53,6 +55,8 @@ logger = logging.getLogger(__name__)
 TOLERANCE = 0.004
 #: Distance (m) the seeds keep inside the free space's boundary (:class:`InsetSpace`).
 SEED_MARGIN = 0.0005
+#: The seeds' clearance (m) tried first (:class:`InsetSpace`): paths that keep off the walls.
+COMFORT_MARGIN = 0.1
 #: Inset (m) of the goal region ``V`` inside ``P``.
 INSET = 5e-4
 #: Points sampled on ``∂V`` as entry candidates.
@@ -70,11 +74,13 @@ class SegmentTest(Protocol):
 
 
 class InsetSpace:
-    """The free space ``F`` eroded by ``margin`` (mitred joins), for the pursuit's segment tests.
+    """The free space ``F`` eroded by ``margin`` (mitred joins): where the seeds are built.
 
-    The seeds hug the wall ends, so they run along ``∂F``; keeping them ``margin`` inside it leaves room
-    for the polygonal disks ``F`` is built from (a 64-gon inside a circle of radius ``ρ`` reaches
-    ``ρ cos(π/64)``, 0.12 % short of it).  The tree checks every grafted move against ``F`` itself.
+    The seeds hug the wall ends, so they run along the boundary of the space they are built in.  A
+    ``margin`` of :data:`SEED_MARGIN` leaves room for the polygonal disks ``F`` is built from (a 64-gon
+    inside a circle of radius ``ρ`` reaches ``ρ cos(π/64)``, 0.12 % short of it); the larger
+    :data:`COMFORT_MARGIN` gives paths the reactive controller follows at speed (it slows down next to
+    obstacles).  The tree checks every grafted move against ``F`` itself.
     """
 
     def __init__(self, free_space: FreeSpace, margin: float = SEED_MARGIN) -> None:
@@ -110,8 +116,7 @@ def _lines(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class VisibilityGraph:
     """Shortest paths in the polygon ``P`` of the module docstring (steps 1–2)."""
 
-    def __init__(self, free_space: FreeSpace, tolerance: float = TOLERANCE) -> None:
-        region = free_space.region
+    def __init__(self, region: BaseGeometry, tolerance: float = TOLERANCE) -> None:
         domain = region.simplify(tolerance).buffer(-2.0 * tolerance, join_style="mitre", mitre_limit=10.0)
         self.domain: BaseGeometry = domain
         shapely.prepare(domain)
@@ -431,12 +436,13 @@ def seed_polylines(graph: VisibilityGraph, start: np.ndarray, mean: np.ndarray, 
 
 def seed_paths(free_space: FreeSpace, start: np.ndarray, mean: np.ndarray, sensing_range: float,
                obstacles: Sequence[BaseGeometry], step: float, options: SeedOptions = SeedOptions(),
-               others: Sequence[np.ndarray] = ()) -> list[np.ndarray]:
+               others: Sequence[np.ndarray] = (), margin: float = SEED_MARGIN) -> list[np.ndarray]:
     """Waypoint seeds ``(n_k, 2)`` (moves ``≤ step``, free in ``free_space``) from ``start`` toward the view
-    of ``mean`` and its best reading, also through the views of ``others`` (:func:`seed_polylines`);
-    an empty list when there is none."""
-    graph = VisibilityGraph(free_space)
-    inset = InsetSpace(free_space)
+    of ``mean`` and its best reading, also through the views of ``others`` (:func:`seed_polylines`), all
+    of it in ``free_space`` eroded by ``margin`` (:class:`InsetSpace`; a start closer than that to the
+    blocked set gives no seed); an empty list when there is none."""
+    inset = InsetSpace(free_space, margin)
+    graph = VisibilityGraph(inset.region)
     x0 = np.asarray(start, dtype=float).reshape(2)
     out = []
     for polyline in seed_polylines(graph, x0, mean, sensing_range, obstacles, options, others):
@@ -449,5 +455,5 @@ def seed_paths(free_space: FreeSpace, start: np.ndarray, mean: np.ndarray, sensi
     return out
 
 
-__all__ = ["InsetSpace", "SeedOptions", "SegmentTest", "VisibilityGraph", "pursue", "seed_paths", "seed_polylines",
-           "tighten", "view_region"]
+__all__ = ["COMFORT_MARGIN", "SEED_MARGIN", "InsetSpace", "SeedOptions", "SegmentTest", "VisibilityGraph", "pursue",
+           "seed_paths", "seed_polylines", "tighten", "view_region"]

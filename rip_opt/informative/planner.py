@@ -45,7 +45,7 @@ import numpy as np
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
 from rip_opt.informative.evaluation import evaluate_path, log_det_cost
-from rip_opt.informative.geodesic import seed_paths
+from rip_opt.informative.geodesic import COMFORT_MARGIN, SEED_MARGIN, seed_paths
 from rip_opt.informative.grasp import GraspCircle
 from rip_opt.informative.inputs import input_set
 from rip_opt.informative.lower_bound import BoundModel, BoundStatus, LowerBound
@@ -278,15 +278,20 @@ class InformativeTreePlanner:
         t0 = time.perf_counter()
         # with a correlated prior the other objects' readings inform the target too: seeds pass their views
         others = [] if belief.is_block_diagonal else [belief.mean[j] for j in range(belief.n_objects) if j != target]
-        paths = seed_paths(world.tree_space, x0, belief.mean[target], self.camera.sensing_range,
-                           world.obstacle_geometries, float(np.max(np.linalg.norm(np.asarray(self.inputs), axis=1))),
-                           others=others)
+        step = float(np.max(np.linalg.norm(np.asarray(self.inputs), axis=1)))
         before = search.n
         stays = 0 if self.stay_index is None else SEED_STAYS
-        for path in paths:
-            search.graft(path, stays=stays)
-        logger.info("grafted %d geodesic seed(s), %d nodes, in %.3f s", len(paths), search.n - before,
-                    time.perf_counter() - t0)
+        target_cost = (1.0 + self.params.gap_tolerance) * search.lower
+        for margin in (COMFORT_MARGIN, SEED_MARGIN):
+            # clear of the walls first; the tight seeds only when those do not reach the bound's tolerance
+            paths = seed_paths(world.tree_space, x0, belief.mean[target], self.camera.sensing_range,
+                               world.obstacle_geometries, step, others=others, margin=margin)
+            for path in paths:
+                search.graft(path, stays=stays)
+            logger.info("grafted %d geodesic seed(s) with margin %g m, %d nodes so far, %.3f s", len(paths), margin,
+                        search.n - before, time.perf_counter() - t0)
+            if search.best_cost <= target_cost:
+                break
         return search.n - before
 
     def _start(self, start: object) -> np.ndarray:
