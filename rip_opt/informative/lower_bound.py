@@ -197,15 +197,188 @@ def _marginal_dets(omega0: np.ndarray, info: np.ndarray, target: int) -> np.ndar
     return cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
 
 
+def _dijkstra(weight: np.ndarray) -> np.ndarray:
+    """Shortest distances from node 0 over the dense edge-length matrix ``weight`` (``inf`` = no edge)."""
+    n = weight.shape[0]
+    dist = np.full(n, math.inf)
+    dist[0] = 0.0
+    done = np.zeros(n, dtype=bool)
+    for _ in range(n):
+        cand = np.where(done, math.inf, dist)
+        u = int(np.argmin(cand))
+        if not math.isfinite(cand[u]):
+            break
+        done[u] = True
+        dist = np.minimum(dist, dist[u] + weight[u])
+    return dist
+
+
+@dataclass(frozen=True, eq=False)
+class BoundDomain:
+    """The part of the bound's geometry that depends only on the workspace boundary, the planning
+    obstacles and the robot radius (module docstring): the domain ``D`` (every component), its grown
+    obstacles, the vertices of ``D`` with the visibility graph between them (``weight[a, b]`` = the
+    length of ``[v_a, v_b]`` when ``D`` covers it, else ``inf``), and per vertex the region it cannot
+    see (``hidden``: the shadows of the grown obstacles it does not touch and the wedges of those it
+    lies on, deep enough to cover the workspace).  ``parts[c]`` is the vertex range of component ``c``.
+    ``usable`` is false when ``D`` was not built (no obstacles, or more than ``max_vertices``)."""
+
+    domain: BaseGeometry
+    blockers: tuple[BaseGeometry, ...]
+    vertices: np.ndarray
+    weight: np.ndarray
+    hidden: np.ndarray
+    parts: tuple[tuple[BaseGeometry, int, int], ...]
+    depth: float
+    usable: bool
+    convex: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    radius: float = 0.0
+
+    def hidden_at(self, indices: np.ndarray) -> np.ndarray:
+        """``hidden`` of the vertices ``indices``, computed on first use and kept (the memo is this object's)."""
+        for k in np.asarray(indices, dtype=int):
+            if self.hidden[k] is None:
+                self.hidden[k] = _hidden_from(self.vertices[k], self.blockers, self.convex, self.depth, self.radius)
+        return self.hidden[np.asarray(indices, dtype=int)]
+
+
+def _is_convex(polygon: BaseGeometry) -> bool:
+    return (isinstance(polygon, Polygon) and not polygon.interiors and not polygon.is_empty
+            and polygon.convex_hull.area <= polygon.area * (1 + 1e-9))
+
+
+def _hidden_from(point: np.ndarray, blockers: Sequence[BaseGeometry], convex: np.ndarray, depth: float,
+                 radius: float) -> BaseGeometry:
+    """A subset of the points whose segment to ``point`` leaves ``D`` (module docstring, ``Vis(v)``): the
+    shadows of the blockers ``point`` does not touch, and the open wedges of the convex ones it lies on.
+
+    The shadow of a convex blocker ``O`` at distance ``ρ > 0`` from ``v`` is the convex set
+    ``{v + t (o − v) : o ∈ O, t ≥ 1}``; the convex hull of ``O`` and ``v + T (O − v)``, ``T = depth / ρ``,
+    lies inside it and holds every point of it within ``depth`` of ``v``.  Other blockers (not convex, or
+    nearer than 10⁻⁶) go through :func:`rip_opt.informative.visibility.shadow_region`."""
+    if not blockers:
+        return Polygon()
+    gap = np.asarray(shapely.distance(np.asarray(blockers, dtype=object), Point(*point)), dtype=float)
+    touching = gap <= 1e-9 * (1 + radius)
+    fast = convex & ~touching & (gap > 1e-6)
+    parts: list[BaseGeometry] = []
+    for m in np.flatnonzero(fast):
+        ring = np.asarray(blockers[m].exterior.coords)[:-1]
+        scale = depth / gap[m]
+        parts.append(shapely.convex_hull(shapely.multipoints(np.vstack([ring, point + scale * (ring - point)]))))
+    slow = [blockers[m] for m in np.flatnonzero(~fast & ~touching)]
+    if slow:
+        parts.append(shadow_region(point, slow, depth))
+    parts += [w for m in np.flatnonzero(touching) if (w := _own_wedge(blockers[m], point, depth)) is not None]
+    parts = [q for q in parts if q is not None and not q.is_empty]
+    return shapely.union_all(parts) if parts else Polygon()
+
+
+def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radius: float,
+                 max_vertices: int = MAX_VERTICES) -> BoundDomain:
+    """The :class:`BoundDomain` of a workspace (independent of the start, the belief, the camera, the step)."""
+    obstacles = [g for g in obstacles if not g.is_empty]
+    x0, y0, x1, y1 = boundary.bounds
+    depth = math.hypot(x1 - x0, y1 - y0) / math.cos(math.pi / 6) + 1.0
+    # each obstacle vertex becomes at most 5 vertices of D (quad_segs = 4: the inscribed arcs cut a corner by
+    # r (1 − cos 11.25°) ≈ 0.02 r, against 0.08 r with quad_segs = 2); too many, and D is not built
+    estimate = len(boundary.exterior.coords) + 5 * sum(len(v) for g in obstacles for v in _vertices(g))
+    empty = BoundDomain(Polygon(), (), np.zeros((0, 2)), np.zeros((0, 0)), np.zeros(0, dtype=object), (), depth,
+                        False)
+    if not obstacles or estimate > max_vertices:
+        return empty
+    inner = boundary.buffer(-radius) if radius > 0 else boundary
+    # (shrunk by a hair so that no path of F can even touch them)
+    grown = [g.buffer(radius * (1 - 1e-6), quad_segs=4) if radius > 0 else g for g in obstacles]
+    merged = shapely.union_all(grown)
+    domain = inner.difference(merged) if not merged.is_empty else inner
+    blockers = tuple(g for g in grown if not g.is_empty)
+    parts: list[tuple[BaseGeometry, int, int]] = []
+    verts: list[np.ndarray] = []
+    count = 0
+    for part in getattr(domain, "geoms", [domain]):
+        if not isinstance(part, Polygon) or part.is_empty:
+            continue
+        vs = _vertices(part)
+        n = sum(v.shape[0] for v in vs)
+        parts.append((part, count, count + n))
+        verts.extend(vs)
+        count += n
+    if count == 0 or count > max_vertices:
+        return empty
+    nodes = np.vstack(verts)
+    weight = _visibility_weights(domain, nodes, nodes)
+    convex = np.array([_is_convex(g) for g in blockers], dtype=bool)
+    return BoundDomain(domain, blockers, nodes, weight, np.full(count, None, dtype=object), tuple(parts), depth,
+                       True, convex, float(radius))
+
+
+def _visibility_weights(domain: BaseGeometry, a_nodes: np.ndarray, b_nodes: np.ndarray) -> np.ndarray:
+    """``(len(a), len(b))``: ``‖a − b‖`` where ``D`` covers the segment ``[a, b]`` (or ``a = b``), else ``inf``."""
+    shapely.prepare(domain)
+    same_set = a_nodes is b_nodes
+    if same_set:
+        i, j = np.triu_indices(a_nodes.shape[0], 1)
+    else:
+        i, j = (g.ravel() for g in np.meshgrid(np.arange(a_nodes.shape[0]), np.arange(b_nodes.shape[0]),
+                                               indexing="ij"))
+    a, b = a_nodes[i], b_nodes[j]
+    same = np.all(np.abs(a - b) <= 1e-12, axis=1)
+    ok = same.copy()
+    if np.any(~same):
+        lines = shapely.linestrings(np.stack([a[~same], b[~same]], axis=1))
+        ok[~same] = np.asarray(shapely.covers(domain, lines), dtype=bool)
+    weight = np.full((a_nodes.shape[0], b_nodes.shape[0]), math.inf)
+    length = np.hypot(*(a - b).T)
+    weight[i[ok], j[ok]] = length[ok]
+    if same_set:
+        weight[j[ok], i[ok]] = length[ok]
+        np.fill_diagonal(weight, 0.0)
+    return weight
+
+
+class BoundCache:
+    """The :class:`BoundDomain` of recent workspaces, for reuse across bounds (every plan of a mission, every
+    node of a study): the domain ``D``, its visibility graph and what each vertex sees depend only on the
+    boundary, the planning obstacles, the radius and ``max_vertices``, so a bound started elsewhere, with
+    another belief, camera or step, reuses them.  Keyed by the exact geometry (WKB); keeps the
+    ``max_entries`` most recently used.  An explicit object: whoever builds bounds owns one."""
+
+    def __init__(self, max_entries: int = 4) -> None:
+        if max_entries < 1:
+            raise PlanningError(f"a bound cache needs max_entries >= 1, got {max_entries}")
+        self.max_entries = int(max_entries)
+        self._entries: dict[tuple[object, ...], BoundDomain] = {}
+        self.hits = 0
+        self.misses = 0
+
+    def domain(self, boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radius: float,
+               max_vertices: int = MAX_VERTICES) -> BoundDomain:
+        key = (shapely.to_wkb(boundary), tuple(shapely.to_wkb(g) for g in obstacles if not g.is_empty),
+               float(radius), int(max_vertices))
+        found = self._entries.pop(key, None)
+        if found is None:
+            self.misses += 1
+            found = build_domain(boundary, obstacles, radius, max_vertices)
+            while len(self._entries) >= self.max_entries:
+                self._entries.pop(next(iter(self._entries)))
+        else:
+            self.hits += 1
+        self._entries[key] = found
+        return found
+
+
 class BoundModel:
     """The geometry of the bound for one planning world and belief (module docstring).
 
     ``start`` must lie in the free space; ``step`` is ``δ``.  Build once per planning call, then
-    :meth:`bound` (from the start) and :meth:`cost_to_go` (from tree nodes).
+    :meth:`bound` (from the start) and :meth:`cost_to_go` (from tree nodes).  ``cache`` (a
+    :class:`BoundCache`) reuses the start-independent geometry of earlier calls in the same workspace.
     """
 
     def __init__(self, world: PlanningWorld, boundary: BaseGeometry, start: np.ndarray, belief: Belief,
-                 target: int, camera: Camera, step: float, *, max_vertices: int = MAX_VERTICES) -> None:
+                 target: int, camera: Camera, step: float, *, max_vertices: int = MAX_VERTICES,
+                 cache: BoundCache | None = None) -> None:
         if not (math.isfinite(step) and step > 0):
             raise PlanningError(f"the bound needs a positive step, got {step}")
         self.camera = camera
@@ -242,86 +415,56 @@ class BoundModel:
         self.best_distance = np.array([float(shapely.distance(Point(*self.means[j]), s)) if not s.is_empty
                                        else math.inf for j, s in enumerate(self.viewpoints)])
         # the domain D ⊇ F of the geodesic distance: the boundary eroded by r and the planning obstacles dilated
-        # by polygons inscribed in their r-disks (so D's obstacles lie inside F's blocked set)
+        # by polygons inscribed in their r-disks (so D's obstacles lie inside F's blocked set); it depends on
+        # neither the start nor the belief, so a cache can carry it from call to call
         radius = world.tree_space.radius
-        # each obstacle vertex becomes at most 5 vertices of D (quad_segs = 4: the inscribed arcs cut a corner by
-        # r (1 − cos 11.25°) ≈ 0.02 r, against 0.08 r with quad_segs = 2); too many, and D is not built
-        estimate = len(boundary.exterior.coords) + 5 * sum(len(v) for g in obstacles for v in _vertices(g))
-        blockers: list[BaseGeometry] = []
-        domain: BaseGeometry = Polygon()
-        if obstacles and estimate <= max_vertices:
-            inner = boundary.buffer(-radius) if radius > 0 else boundary
-            # (shrunk by a hair so that no path of F can even touch them)
-            grown = [g.buffer(radius * (1 - 1e-6), quad_segs=4) if radius > 0 else g for g in obstacles]
-            merged = shapely.union_all(grown)
-            domain = _component(inner.difference(merged) if not merged.is_empty else inner, self.start)
-            blockers = [g for g in grown if not g.is_empty]
-        # geodesic nodes: the start, then the vertices of D
-        verts = _vertices(domain)
-        nodes = np.vstack([self.start[None, :], *verts]) if verts else self.start[None, :]
-        self.geodesic = nodes.shape[0] - 1 <= max_vertices and bool(blockers) and not domain.is_empty
-        if not self.geodesic:
-            nodes = self.start[None, :]
-        self.nodes = nodes
-        self.node_dist = self._geodesic(domain) if self.geodesic else np.zeros(1)
-        # Vis(v) ∩ S_j for every node v of finite g; only the occluders that meet the hull of v and S_j can
-        # block a segment from v to S_j
+        dom = (cache.domain(boundary, obstacles, radius, max_vertices) if cache is not None
+               else build_domain(boundary, obstacles, radius, max_vertices))
+        start_point = Point(*self.start)
+        part = next(((lo, hi) for g, lo, hi in dom.parts if g.covers(start_point)), None) if dom.usable else None
+        self.geodesic = part is not None
+        if part is not None:
+            lo, hi = part
+            verts = dom.vertices[lo:hi]
+            nodes = np.vstack([self.start[None, :], verts])
+            weight = np.full((nodes.shape[0], nodes.shape[0]), math.inf)
+            weight[1:, 1:] = dom.weight[lo:hi, lo:hi]
+            first = _visibility_weights(dom.domain, self.start[None, :], verts)[0]
+            weight[0, 1:] = weight[1:, 0] = first
+            weight[0, 0] = 0.0
+            hidden = np.empty(nodes.shape[0], dtype=object)
+            self.nodes = nodes
+            self.node_dist = _dijkstra(weight)
+            hidden[0] = _hidden_from(self.start, dom.blockers, dom.convex, dom.depth, radius)
+            finite = np.flatnonzero(np.isfinite(self.node_dist[1:]))
+            hidden[1 + finite] = dom.hidden_at(lo + finite)
+        else:
+            self.nodes = self.start[None, :]
+            self.node_dist = np.zeros(1)
+            hidden = np.array([Polygon()], dtype=object)
+        # Vis(v) ∩ S_j for every node v of finite g (the hidden regions cover the whole workspace)
         self._sets: list[list[tuple[int, BaseGeometry, float, float]]] = []
-        touching = [[k for k, g in enumerate(blockers) if g.distance(Point(*v)) <= 1e-9 * (1 + radius)]
-                    for v in nodes] if self.geodesic else [[]]
-        shapely.prepare(blockers)
+        reach = np.flatnonzero(np.isfinite(self.node_dist))
         for j in range(self.n_obj):
-            sets = []
+            sets: list[tuple[int, BaseGeometry, float, float]] = []
             s_j = self.viewpoints[j]
-            for k in range(nodes.shape[0]):
-                if not math.isfinite(self.node_dist[k]) or s_j.is_empty:
-                    continue
-                v = nodes[k]
-                s = s_j
-                if self.geodesic:
-                    far = float(np.max(np.hypot(*(np.asarray(shapely.get_coordinates(s)) - v).T)))
-                    depth = far / math.cos(math.pi / 6) + 1.0
-                    hull = shapely.convex_hull(shapely.union(s, Point(*v)))
-                    near = np.flatnonzero(shapely.intersects(blockers, hull)).tolist() if blockers else []
-                    others = [blockers[m] for m in near if m not in touching[k]]
-                    parts = [shadow_region(v, others, depth)] if others else []
-                    parts += [w for m in touching[k] if (w := _own_wedge(blockers[m], v, depth)) is not None]
-                    parts = [q for q in parts if q is not None and not q.is_empty]
-                    if parts:
-                        s = s.difference(shapely.union_all(parts))
-                if not s.is_empty:
-                    far = float(np.max(np.hypot(*(np.asarray(shapely.get_coordinates(s)) - v).T)))
-                    sets.append((k, s, far, float(shapely.distance(Point(*self.means[j]), s))))
+            if not s_j.is_empty and reach.size:
+                cut = np.asarray(shapely.difference(s_j, hidden[reach]), dtype=object)
+                keep = ~np.asarray(shapely.is_empty(cut), dtype=bool)
+                kept, geoms = reach[keep], cut[keep]
+                if kept.size:
+                    coords, index = shapely.get_coordinates(geoms, return_index=True)
+                    gap = np.hypot(*(coords - self.nodes[kept][index]).T)
+                    far = np.full(kept.size, -math.inf)
+                    np.maximum.at(far, index, gap)
+                    near_mu = np.asarray(shapely.distance(Point(*self.means[j]), geoms), dtype=float)
+                    sets = [(int(k), g, float(f), float(d)) for k, g, f, d in
+                            zip(kept, geoms, far, near_mu, strict=True)]
             self._sets.append(sets)
         # from this many moves on every set is within reach: the readings no longer change
         fars = [self.node_dist[k] + far for sets in self._sets for k, _, far, _ in sets]
         self.saturation_step = math.ceil(max(fars) / self.step) + 1 if fars else 1
         self.limit_distance = np.array([min((d for _, _, _, d in sets), default=math.inf) for sets in self._sets])
-
-    def _geodesic(self, domain: BaseGeometry) -> np.ndarray:
-        """Shortest distances in ``D`` from the start to every node (visibility graph, Dijkstra)."""
-        shapely.prepare(domain)
-        n = self.nodes.shape[0]
-        i, j = np.triu_indices(n, 1)
-        a, b = self.nodes[i], self.nodes[j]
-        same = np.all(np.abs(a - b) <= 1e-12, axis=1)
-        lines = shapely.linestrings(np.stack([a, b], axis=1))
-        ok = np.asarray(shapely.covers(domain, lines), dtype=bool) | same
-        weight = np.full((n, n), math.inf)
-        length = np.hypot(*(a - b).T)
-        weight[i[ok], j[ok]] = length[ok]
-        weight[j[ok], i[ok]] = length[ok]
-        dist = np.full(n, math.inf)
-        dist[0] = 0.0
-        done = np.zeros(n, dtype=bool)
-        for _ in range(n):
-            cand = np.where(done, math.inf, dist)
-            u = int(np.argmin(cand))
-            if not math.isfinite(cand[u]):
-                break
-            done[u] = True
-            dist = np.minimum(dist, dist[u] + weight[u])
-        return dist
 
     # ------------------------------------------------------------------ readings
     def _reading(self, distance: np.ndarray) -> np.ndarray:
@@ -334,29 +477,32 @@ class BoundModel:
 
     def step_distances(self, steps: np.ndarray) -> np.ndarray:
         """``d_j(m)`` ``(len(steps), N)`` for ``m ≥ 1`` (module docstring)."""
-        m = np.asarray(steps, dtype=float)
+        m = np.asarray(steps, dtype=float).reshape(-1)
         out = np.full((m.size, self.n_obj), math.inf)
         for j in range(self.n_obj):
-            mu = Point(*self.means[j])
-            for k, s, far, whole_distance in self._sets[j]:
-                radius = m * self.step - self.node_dist[k]
-                rows = np.flatnonzero(radius >= 0)
-                if rows.size == 0:
-                    continue
-                d = np.full(rows.size, math.inf)
-                whole = radius[rows] >= far
-                d[whole] = whole_distance
-                part = np.flatnonzero(~whole)
-                if part.size:
-                    # regular 64-gons of circumradius r / cos(π/64): they contain the disks of radius r
-                    grow = radius[rows[part]] / math.cos(math.pi / _DISK_SIDES)
-                    disks = shapely.buffer(shapely.points(np.broadcast_to(self.nodes[k], (part.size, 2))), grow,
-                                           quad_segs=_DISK_SIDES // 4)
-                    cut = shapely.intersection(s, disks)
-                    d[part] = np.where(shapely.is_empty(cut), math.inf, shapely.distance(mu, cut))
-                # both are lower bounds on the distance from μ_j to the exact set: keep the larger
-                d = np.maximum(d, float(np.hypot(*(self.means[j] - self.nodes[k]))) - radius[rows])
-                out[rows, j] = np.minimum(out[rows, j], d)
+            sets = self._sets[j]
+            if not sets:
+                continue
+            ks = np.array([k for k, _, _, _ in sets])
+            geoms = np.array([g for _, g, _, _ in sets], dtype=object)
+            far = np.array([f for _, _, f, _ in sets])
+            whole_distance = np.array([d for _, _, _, d in sets])
+            radius = m[None, :] * self.step - self.node_dist[ks][:, None]          # (sets, steps)
+            d = np.full(radius.shape, math.inf)
+            whole = radius >= far[:, None]
+            d[whole] = np.broadcast_to(whole_distance[:, None], radius.shape)[whole]
+            rows, cols = np.nonzero((radius >= 0) & ~whole)
+            if rows.size:
+                # regular 64-gons of circumradius r / cos(π/64): they contain the disks of radius r
+                grow = radius[rows, cols] / math.cos(math.pi / _DISK_SIDES)
+                disks = shapely.buffer(shapely.points(self.nodes[ks[rows]]), grow, quad_segs=_DISK_SIDES // 4)
+                cut = shapely.intersection(geoms[rows], disks)
+                dist = np.asarray(shapely.distance(Point(*self.means[j]), cut), dtype=float)
+                d[rows, cols] = np.where(np.asarray(shapely.is_empty(cut), dtype=bool), math.inf, dist)
+            # both are lower bounds on the distance from μ_j to the exact set: keep the larger
+            centre = np.hypot(*(self.means[j] - self.nodes[ks]).T)
+            d = np.where(radius >= 0, np.maximum(d, centre[:, None] - radius), math.inf)
+            out[:, j] = np.min(d, axis=0)
         return out
 
     def readings(self, k_max: int) -> np.ndarray:
@@ -511,6 +657,7 @@ def lower_bound(
     objects_as_obstacles: bool = True,
     max_depth: int | None = None,
     max_vertices: int = MAX_VERTICES,
+    cache: BoundCache | None = None,
 ) -> LowerBound:
     """The certified lower bound ``LB ≤ J`` of every feasible path and the minimum horizon (module docstring).
 
@@ -525,7 +672,7 @@ def lower_bound(
         raise PlanningError(f"start {x0.tolist()} is not in free space; the bound needs a free start")
     t0 = time.perf_counter()
     model = BoundModel(world, workspace.boundary_geometry, x0, belief, target, camera, step,
-                       max_vertices=max_vertices)
+                       max_vertices=max_vertices, cache=cache)
     result = model.bound(epsilon, max_depth=max_depth)
     return LowerBound(result.value, result.horizon, result.status, result.per_step, result.readings,
                       result.reason, time.perf_counter() - t0, result.geodesic)
