@@ -262,14 +262,14 @@ def _hidden_from(point: np.ndarray, blockers: Sequence[BaseGeometry], convex: np
     touching = gap <= 1e-9 * (1 + radius)
     fast = convex & ~touching & (gap > 1e-6)
     parts: list[BaseGeometry] = []
-    for m in np.flatnonzero(fast):
+    for m in np.flatnonzero(fast).tolist():
         ring = np.asarray(blockers[m].exterior.coords)[:-1]
         scale = depth / gap[m]
         parts.append(shapely.convex_hull(shapely.multipoints(np.vstack([ring, point + scale * (ring - point)]))))
-    slow = [blockers[m] for m in np.flatnonzero(~fast & ~touching)]
+    slow = [blockers[m] for m in np.flatnonzero(~fast & ~touching).tolist()]
     if slow:
         parts.append(shadow_region(point, slow, depth))
-    parts += [w for m in np.flatnonzero(touching) if (w := _own_wedge(blockers[m], point, depth)) is not None]
+    parts += [w for m in np.flatnonzero(touching).tolist() if (w := _own_wedge(blockers[m], point, depth)) is not None]
     parts = [q for q in parts if q is not None and not q.is_empty]
     return shapely.union_all(parts) if parts else Polygon()
 
