@@ -307,14 +307,32 @@ def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radi
     if count == 0 or count > max_vertices:
         return empty
     nodes = np.vstack(verts)
-    weight = _visibility_weights(domain, nodes, nodes)
+    # the ring neighbours of every vertex: a shortest path leaves a vertex only along a line that supports D's
+    # boundary there (both neighbours on one side), so the other edges out of it are never needed
+    prev = np.vstack([np.roll(v, 1, axis=0) for v in verts])
+    nxt = np.vstack([np.roll(v, -1, axis=0) for v in verts])
+    weight = _visibility_weights(domain, nodes, nodes, (prev, nxt))
     convex = np.array([_is_convex(g) for g in blockers], dtype=bool)
     return BoundDomain(domain, blockers, nodes, weight, np.full(count, None, dtype=object), tuple(parts), depth,
                        True, convex, float(radius))
 
 
-def _visibility_weights(domain: BaseGeometry, a_nodes: np.ndarray, b_nodes: np.ndarray) -> np.ndarray:
-    """``(len(a), len(b))``: ``‖a − b‖`` where ``D`` covers the segment ``[a, b]`` (or ``a = b``), else ``inf``."""
+def _supporting(at: np.ndarray, toward: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
+    """Whether the line from ``at`` to ``toward`` leaves both ring neighbours of ``at`` on one side (or on it)."""
+    d = toward - at
+    c1 = d[:, 0] * (prev[:, 1] - at[:, 1]) - d[:, 1] * (prev[:, 0] - at[:, 0])
+    c2 = d[:, 0] * (nxt[:, 1] - at[:, 1]) - d[:, 1] * (nxt[:, 0] - at[:, 0])
+    scale = np.hypot(*d.T) * (np.hypot(*(prev - at).T) + np.hypot(*(nxt - at).T)) + 1e-300
+    return c1 * c2 >= -1e-9 * scale * scale
+
+
+def _visibility_weights(domain: BaseGeometry, a_nodes: np.ndarray, b_nodes: np.ndarray,
+                        rings: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """``(len(a), len(b))``: ``weight[p, q] = ‖a_p − b_q‖`` where ``D`` covers the segment (or ``a_p = b_q``),
+    else ``inf``.  With ``rings`` (the ring neighbours of the vertices, ``a_nodes is b_nodes``) an edge
+    ``p → q`` is kept only when the line supports ``D``'s boundary at ``p``: a shortest path of ``D`` turns
+    only at vertices where it wraps the boundary, so it never leaves a vertex along another edge (the
+    reduced visibility graph; Dijkstra over the kept edges gives the same distances)."""
     shapely.prepare(domain)
     same_set = a_nodes is b_nodes
     if same_set:
@@ -323,17 +341,26 @@ def _visibility_weights(domain: BaseGeometry, a_nodes: np.ndarray, b_nodes: np.n
         i, j = (g.ravel() for g in np.meshgrid(np.arange(a_nodes.shape[0]), np.arange(b_nodes.shape[0]),
                                                indexing="ij"))
     a, b = a_nodes[i], b_nodes[j]
+    forward = backward = np.ones(i.size, dtype=bool)
+    if rings is not None and same_set:
+        prev, nxt = rings
+        forward = _supporting(a, b, prev[i], nxt[i])
+        backward = _supporting(b, a, prev[j], nxt[j])
     same = np.all(np.abs(a - b) <= 1e-12, axis=1)
     ok = same.copy()
-    if np.any(~same):
-        lines = shapely.linestrings(np.stack([a[~same], b[~same]], axis=1))
-        ok[~same] = np.asarray(shapely.covers(domain, lines), dtype=bool)
+    test = ~same & (forward | backward)
+    if np.any(test):
+        lines = shapely.linestrings(np.stack([a[test], b[test]], axis=1))
+        ok[test] = np.asarray(shapely.covers(domain, lines), dtype=bool)
     weight = np.full((a_nodes.shape[0], b_nodes.shape[0]), math.inf)
     length = np.hypot(*(a - b).T)
-    weight[i[ok], j[ok]] = length[ok]
     if same_set:
-        weight[j[ok], i[ok]] = length[ok]
+        f, g = ok & (forward | same), ok & (backward | same)
+        weight[i[f], j[f]] = length[f]
+        weight[j[g], i[g]] = length[g]
         np.fill_diagonal(weight, 0.0)
+    else:
+        weight[i[ok], j[ok]] = length[ok]
     return weight
 
 
