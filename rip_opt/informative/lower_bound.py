@@ -469,6 +469,8 @@ class BoundModel:
             self.nodes = self.start[None, :]
             self.node_dist = np.zeros(1)
             hidden = np.array([Polygon()], dtype=object)
+        #: per node, the region it cannot see (``None`` for nodes out of reach): ``Vis(v)`` is its complement
+        self.hidden = hidden
         # Vis(v) ∩ S_j for every node v of finite g (the hidden regions cover the whole workspace)
         self._sets: list[list[tuple[int, BaseGeometry, float, float]]] = []
         reach = np.flatnonzero(np.isfinite(self.node_dist))
