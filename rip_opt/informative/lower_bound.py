@@ -12,27 +12,45 @@ in information form ``Ω(k+1) = Ω0 + Σ_j A_j(k) E_j E_jᵀ`` with ``Ω0 = Σ0�
 object ``j`` and ``A_j(k) = Σ_{m=0}^{k} v_j(w(m)) a_j(w(m))``, ``a_j(x) = 1/s_j(x)²``.
 
 **Reach.**  ``w(m)`` is the end of a path in ``F`` of length ``≤ m δ`` from ``x0``.  Let ``D ⊇ F`` be
-the component of ``x0`` in the workspace eroded by ``r`` minus the planning obstacles dilated by
-polygons inscribed in their ``r``-neighbourhoods (round joins of 4 chords per quarter circle, vertices
-on the circle of radius ``r (1 − 10⁻⁶)``: every chord lies inside the open ``r``-neighbourhood, so ``D``'s
-obstacles lie inside ``F``'s blocked set; a finer polygon gives a smaller ``D``, hence a larger ``g``),
-and ``g`` the geodesic distance in ``D`` (computed exactly on the visibility graph of ``x0`` and the
-vertices of ``D``; with more than ``max_vertices`` vertices the obstacles are dropped and ``g`` is the
-Euclidean distance, weaker but still valid).  A shortest path in
-``D`` is a polyline through vertices of ``D``; its last node ``v`` sees ``w(m)`` within ``D``, so
+the workspace eroded by ``r`` minus the planning obstacles dilated by polygons inscribed in their
+``r``-neighbourhoods (round joins of 4 chords per quarter circle, vertices on the circle of radius
+``r (1 − 10⁻⁶)``: every chord lies inside the open ``r``-neighbourhood, so ``D``'s obstacles lie inside
+``F``'s blocked set; a finer polygon gives a smaller ``D``, hence a larger ``g``), and ``g`` the geodesic
+distance in ``D`` from ``x0`` (only the component of ``x0`` is reachable; with more than
+``max_vertices`` vertices the obstacles are dropped and ``g`` is the Euclidean distance, weaker but
+still valid).  A shortest path in ``D`` is a polyline from ``x0`` through vertices of ``D``; at each
+vertex it turns round ``D``'s boundary, so the segment leaving a vertex ``c`` lies on a line that leaves
+both ring neighbours of ``c`` on one side (otherwise the corner could be cut).  ``g`` at the vertices is
+therefore exactly Dijkstra over the *reduced* visibility graph: every segment from ``x0`` to a vertex,
+and from a vertex ``c`` only the segments supporting ``D``'s boundary at ``c``, kept when ``D`` covers
+them.  The last node ``v`` of a shortest path to ``w(m)`` sees ``w(m)`` within ``D``, so
 ``w(m) ∈ Vis(v) ∩ B(v, m δ − g(v))`` for some node ``v``.  ``Vis(v)`` is a superset of what ``v`` sees:
-the points whose segment to ``v`` crosses none of the obstacles that do not touch ``v`` (only those
-meeting the convex hull of ``v`` and the viewpoints can) and does not start into a convex obstacle
-``v`` lies on (the open cone of its interior directions at ``v``).  ``w(m)`` also lies in the component
-``F0`` of ``F`` that holds ``x0``, and a reading of ``j`` needs
-``w(m) ∈ S_j = F0 ∩ B(μ_j, range) ∖ shadows(μ_j)`` (the polygons of
+the complement of ``hidden(v)``, the union of (i) the shadow of every grown obstacle ``O`` that ``v``
+does not touch — for a convex ``O`` at distance ``ρ > 0`` the shadow ``{v + t (o − v) : o ∈ O, t ≥ 1}``
+is convex, so the convex hull of ``O`` and ``v + T (O − v)`` with ``T = depth/ρ`` lies inside it and
+holds all of it within ``depth`` (the workspace's diameter) of ``v``; other obstacles use the polygons
+of :mod:`rip_opt.informative.visibility`, which lie inside their shadows — and (ii) for a convex
+obstacle ``v`` lies on, the open cone of its interior directions at ``v`` (a segment into it enters the
+obstacle at once).  ``w(m)`` also lies in the component ``F0`` of ``F`` that holds ``x0``, and a reading
+of ``j`` needs ``w(m) ∈ S_j = F0 ∩ B(μ_j, range) ∖ shadows(μ_j)`` (the polygons of
 :mod:`rip_opt.informative.visibility` lie inside the true shadows, so ``S_j`` contains every viewpoint).
 Hence
 
     a_j(w(m)) v_j(w(m)) ≤ ā_j(m) := a_j at the distance d_j(m) = min_v dist(μ_j, S_j ∩ Vis(v) ∩ B(v, m δ − g(v))),
 
 (0 when every such set is empty; ``m = 0`` is evaluated exactly at ``x0``) and ``A_j(k) ≤ Ā_j(k) = Σ_{m ≤ k} ā_j(m)``.
-Disks are polygons circumscribing the circles, so every set above only grows.
+Disks are polygons circumscribing the circles, so every set above only grows; the range disk's polygon
+reaches up to ``range (1/cos(π/64) − 1)`` beyond the circle, where no reading is taken, so a
+``d_j(m) > range`` counts as no reading (``ā_j(m) = 0``).  The start-independent part — ``D``, the graph
+between its vertices, ``hidden(v)`` for its vertices — is a :class:`BoundDomain`; a :class:`BoundCache`
+reuses it across calls in the same workspace (same obstacles and radius).
+
+Known looseness: the reach treats ``w(m)`` as any point of geodesic distance ``≤ m δ``, while a path is
+``m`` straight chords; round a wall end a chord path needs more.  On hard instance 15 the bound lets
+the target be read after 5 moves, but no 5-chord path of moves ``≤ 0.5`` m does it (the shortest such
+path needs moves of 0.5045 m; a point of geodesic distance ``≤ 4 δ`` that sees a viewpoint within ``δ``
+already needs 0.528 m), which is most of its gap.  Bounding the last chord separately
+(``w(m) ∈ Vis(y) ∩ B(y, δ)`` with ``g(y) ≤ (m − 1) δ``) would remove it; not done yet.
 
 **Per-step bound.**  ``Ω(k+1) ⪯ Ω̄(k+1) = Ω0 + Σ_j Ā_j(k) E_j E_jᵀ``, inversion reverses the Loewner
 order, a principal block keeps it and ``det`` is monotone on positive definite matrices, so
@@ -532,6 +550,9 @@ class BoundModel:
             centre = np.hypot(*(self.means[j] - self.nodes[ks]).T)
             d = np.where(radius >= 0, np.maximum(d, centre[:, None] - radius), math.inf)
             out[:, j] = np.min(d, axis=0)
+        # a reading needs d ≤ range: a nearest point beyond it lies in the sliver between the range circle and
+        # its circumscribed polygon, where no reading is taken
+        out[out > self.camera.sensing_range * (1 + 1e-9)] = math.inf
         return out
 
     def readings(self, k_max: int) -> np.ndarray:
