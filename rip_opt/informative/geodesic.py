@@ -13,7 +13,8 @@ object disks):
    and eroded by ``2τ`` more (mitred joins, so no new vertices): ``P ⊆ F`` up to the simplification,
    with few vertices.  Seeds are built with a comfortable margin first (paths the controller follows
    at speed) and, when those do not close the gap, with a margin of half a millimetre.
-2. **Visibility graph** on the vertices of ``P``: an edge wherever the segment lies in ``P``; Dijkstra
+2. **Visibility graph** on the vertices of ``P`` (:mod:`rip_opt.informative.visibility_graph`, the
+   reduced graph: an edge wherever the segment lies in ``P`` and supports ``P`` at its start); Dijkstra
    gives the geodesic distance in ``P`` from a point to every vertex, and the shortest polyline from a
    point to any goal seen by some vertex (or by the point itself).
 3. **Goals.**  ``V`` = ``P`` ∩ the sensing disk of ``μ_i`` minus the shadows of the planning obstacles
@@ -47,6 +48,7 @@ from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.informative.visibility import shadow_region
+from rip_opt.informative.visibility_graph import dijkstra, ring_neighbours, ring_vertices, visibility_weights
 from rip_opt.world.workspace import FreeSpace
 
 logger = logging.getLogger(__name__)
@@ -99,16 +101,6 @@ class InsetSpace:
         return np.asarray(shapely.covers(self.region, lines), dtype=bool)
 
 
-def _ring_vertices(geometry: BaseGeometry) -> np.ndarray:
-    out = []
-    for part in getattr(geometry, "geoms", [geometry]):
-        if part.geom_type != "Polygon" or part.is_empty:
-            continue
-        out.append(np.asarray(part.exterior.coords)[:-1, :2])
-        out.extend(np.asarray(h.coords)[:-1, :2] for h in part.interiors)
-    return np.vstack(out) if out else np.zeros((0, 2))
-
-
 def _lines(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return shapely.linestrings(np.stack([a, b], axis=1))
 
@@ -120,19 +112,15 @@ class VisibilityGraph:
         domain = region.simplify(tolerance).buffer(-2.0 * tolerance, join_style="mitre", mitre_limit=10.0)
         self.domain: BaseGeometry = domain
         shapely.prepare(domain)
-        self.vertices = _ring_vertices(domain)
+        rings = ring_vertices(domain)
+        self.vertices = np.vstack(rings) if rings else np.zeros((0, 2))
         n = self.vertices.shape[0]
         self.usable = 0 < n <= MAX_VERTICES
-        self.weight = np.full((n, n), math.inf)
         self._seen: dict[bytes, np.ndarray] = {}
         self._trees: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-        if not self.usable:
-            return
-        i, j = np.triu_indices(n, 1)
-        ok = np.asarray(shapely.covers(domain, _lines(self.vertices[i], self.vertices[j])), dtype=bool)
-        length = np.hypot(*(self.vertices[i] - self.vertices[j]).T)
-        self.weight[i[ok], j[ok]] = length[ok]
-        self.weight[j[ok], i[ok]] = length[ok]
+        # the reduced visibility graph: the same shortest paths as the full one (visibility_graph module)
+        self.weight = (visibility_weights(domain, self.vertices, self.vertices, ring_neighbours(rings))
+                       if self.usable else np.full((n, n), math.inf))
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         p = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -157,21 +145,8 @@ class VisibilityGraph:
         hit = self._trees.get(key)
         if hit is not None:
             return hit
-        n = self.vertices.shape[0]
         seen = self._sees(source[None, :])[:, 0]
-        dist = np.where(seen, np.hypot(*(self.vertices - source).T), math.inf)
-        pred = np.full(n, -1, dtype=np.int64)
-        done = np.zeros(n, dtype=bool)
-        for _ in range(n):
-            cand = np.where(done, math.inf, dist)
-            u = int(np.argmin(cand))
-            if not math.isfinite(cand[u]):
-                break
-            done[u] = True
-            new = dist[u] + self.weight[u]
-            better = new < dist
-            dist[better] = new[better]
-            pred[better] = u
+        dist, pred = dijkstra(self.weight, np.where(seen, np.hypot(*(self.vertices - source).T), math.inf))
         self._trees[key] = (dist, pred)
         return dist, pred
 

@@ -84,6 +84,7 @@ from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
 from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.informative.visibility import shadow_region
+from rip_opt.informative.visibility_graph import dijkstra, ring_neighbours, ring_vertices, visibility_weights
 from rip_opt.world.shapes import Obstacle
 from rip_opt.world.workspace import Workspace
 
@@ -151,15 +152,6 @@ def _component(region: BaseGeometry, point: np.ndarray) -> BaseGeometry:
     return Polygon()
 
 
-def _vertices(geometry: BaseGeometry) -> list[np.ndarray]:
-    out: list[np.ndarray] = []
-    for part in getattr(geometry, "geoms", [geometry]):
-        if isinstance(part, Polygon):
-            out.append(np.asarray(part.exterior.coords)[:-1])
-            out.extend(np.asarray(h.coords)[:-1] for h in part.interiors)
-    return out
-
-
 def _own_wedge(polygon: BaseGeometry, vertex: np.ndarray, reach: float) -> Polygon | None:
     """The points hidden from ``vertex`` by the convex ``polygon`` on whose boundary it lies: the open cone of
     the polygon's interior directions at ``vertex`` (between the two edges at a vertex, the open half-plane
@@ -213,22 +205,6 @@ def _marginal_dets(omega0: np.ndarray, info: np.ndarray, target: int) -> np.ndar
     sl = slice(2 * target, 2 * target + 2)
     cov = np.linalg.inv(mats)[:, sl, sl]
     return cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
-
-
-def _dijkstra(weight: np.ndarray) -> np.ndarray:
-    """Shortest distances from node 0 over the dense edge-length matrix ``weight`` (``inf`` = no edge)."""
-    n = weight.shape[0]
-    dist = np.full(n, math.inf)
-    dist[0] = 0.0
-    done = np.zeros(n, dtype=bool)
-    for _ in range(n):
-        cand = np.where(done, math.inf, dist)
-        u = int(np.argmin(cand))
-        if not math.isfinite(cand[u]):
-            break
-        done[u] = True
-        dist = np.minimum(dist, dist[u] + weight[u])
-    return dist
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,7 +276,7 @@ def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radi
     depth = math.hypot(x1 - x0, y1 - y0) / math.cos(math.pi / 6) + 1.0
     # each obstacle vertex becomes at most 5 vertices of D (quad_segs = 4: the inscribed arcs cut a corner by
     # r (1 − cos 11.25°) ≈ 0.02 r, against 0.08 r with quad_segs = 2); too many, and D is not built
-    estimate = len(boundary.exterior.coords) + 5 * sum(len(v) for g in obstacles for v in _vertices(g))
+    estimate = len(boundary.exterior.coords) + 5 * sum(len(v) for g in obstacles for v in ring_vertices(g))
     empty = BoundDomain(Polygon(), (), np.zeros((0, 2)), np.zeros((0, 0)), np.zeros(0, dtype=object), (), depth,
                         False)
     if not obstacles or estimate > max_vertices:
@@ -317,7 +293,7 @@ def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radi
     for part in getattr(domain, "geoms", [domain]):
         if not isinstance(part, Polygon) or part.is_empty:
             continue
-        vs = _vertices(part)
+        vs = ring_vertices(part)
         n = sum(v.shape[0] for v in vs)
         parts.append((part, count, count + n))
         verts.extend(vs)
@@ -327,59 +303,10 @@ def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radi
     nodes = np.vstack(verts)
     # the ring neighbours of every vertex: a shortest path leaves a vertex only along a line that supports D's
     # boundary there (both neighbours on one side), so the other edges out of it are never needed
-    prev = np.vstack([np.roll(v, 1, axis=0) for v in verts])
-    nxt = np.vstack([np.roll(v, -1, axis=0) for v in verts])
-    weight = _visibility_weights(domain, nodes, nodes, (prev, nxt))
+    weight = visibility_weights(domain, nodes, nodes, ring_neighbours(verts))
     convex = np.array([_is_convex(g) for g in blockers], dtype=bool)
     return BoundDomain(domain, blockers, nodes, weight, np.full(count, None, dtype=object), tuple(parts), depth,
                        True, convex, float(radius))
-
-
-def _supporting(at: np.ndarray, toward: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
-    """Whether the line from ``at`` to ``toward`` leaves both ring neighbours of ``at`` on one side (or on it)."""
-    d = toward - at
-    c1 = d[:, 0] * (prev[:, 1] - at[:, 1]) - d[:, 1] * (prev[:, 0] - at[:, 0])
-    c2 = d[:, 0] * (nxt[:, 1] - at[:, 1]) - d[:, 1] * (nxt[:, 0] - at[:, 0])
-    scale = np.hypot(*d.T) * (np.hypot(*(prev - at).T) + np.hypot(*(nxt - at).T)) + 1e-300
-    return c1 * c2 >= -1e-9 * scale * scale
-
-
-def _visibility_weights(domain: BaseGeometry, a_nodes: np.ndarray, b_nodes: np.ndarray,
-                        rings: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-    """``(len(a), len(b))``: ``weight[p, q] = ‖a_p − b_q‖`` where ``D`` covers the segment (or ``a_p = b_q``),
-    else ``inf``.  With ``rings`` (the ring neighbours of the vertices, ``a_nodes is b_nodes``) an edge
-    ``p → q`` is kept only when the line supports ``D``'s boundary at ``p``: a shortest path of ``D`` turns
-    only at vertices where it wraps the boundary, so it never leaves a vertex along another edge (the
-    reduced visibility graph; Dijkstra over the kept edges gives the same distances)."""
-    shapely.prepare(domain)
-    same_set = a_nodes is b_nodes
-    if same_set:
-        i, j = np.triu_indices(a_nodes.shape[0], 1)
-    else:
-        i, j = (g.ravel() for g in np.meshgrid(np.arange(a_nodes.shape[0]), np.arange(b_nodes.shape[0]),
-                                               indexing="ij"))
-    a, b = a_nodes[i], b_nodes[j]
-    forward = backward = np.ones(i.size, dtype=bool)
-    if rings is not None and same_set:
-        prev, nxt = rings
-        forward = _supporting(a, b, prev[i], nxt[i])
-        backward = _supporting(b, a, prev[j], nxt[j])
-    same = np.all(np.abs(a - b) <= 1e-12, axis=1)
-    ok = same.copy()
-    test = ~same & (forward | backward)
-    if np.any(test):
-        lines = shapely.linestrings(np.stack([a[test], b[test]], axis=1))
-        ok[test] = np.asarray(shapely.covers(domain, lines), dtype=bool)
-    weight = np.full((a_nodes.shape[0], b_nodes.shape[0]), math.inf)
-    length = np.hypot(*(a - b).T)
-    if same_set:
-        f, g = ok & (forward | same), ok & (backward | same)
-        weight[i[f], j[f]] = length[f]
-        weight[j[g], i[g]] = length[g]
-        np.fill_diagonal(weight, 0.0)
-    else:
-        weight[i[ok], j[ok]] = length[ok]
-    return weight
 
 
 class BoundCache:
@@ -474,12 +401,14 @@ class BoundModel:
             nodes = np.vstack([self.start[None, :], verts])
             weight = np.full((nodes.shape[0], nodes.shape[0]), math.inf)
             weight[1:, 1:] = dom.weight[lo:hi, lo:hi]
-            first = _visibility_weights(dom.domain, self.start[None, :], verts)[0]
+            first = visibility_weights(dom.domain, self.start[None, :], verts)[0]
             weight[0, 1:] = weight[1:, 0] = first
             weight[0, 0] = 0.0
             hidden = np.empty(nodes.shape[0], dtype=object)
             self.nodes = nodes
-            self.node_dist = _dijkstra(weight)
+            initial = np.full(nodes.shape[0], math.inf)
+            initial[0] = 0.0
+            self.node_dist = dijkstra(weight, initial)[0]
             hidden[0] = _hidden_from(self.start, dom.blockers, dom.convex, dom.depth, radius)
             finite = np.flatnonzero(np.isfinite(self.node_dist[1:]))
             hidden[1 + finite] = dom.hidden_at(lo + finite)
