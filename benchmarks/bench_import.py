@@ -55,7 +55,8 @@ def _time_import(module: str, env: Mapping[str, str]) -> float:
 
 def run(rounds: int, modes: Sequence[str], compare: str | None) -> list[dict]:
     """Rows of ``CSV_COLUMNS``: every statement once per round, the order rotating between rounds."""
-    statements = [("rip_opt.sim", None), ("cvxpy", None), ("numpy", None), ("rip_opt.sim.runner", None)]
+    statements: list[tuple[str, str | None]] = [("rip_opt.sim", None), ("cvxpy", None), ("numpy", None),
+                                                ("rip_opt.sim.runner", None)]
     if compare is not None:
         statements.append(("rip_opt.sim", compare))
     rows = []

@@ -99,7 +99,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             line += f" (target ≥ {TARGET_FACTOR:.0f}× on wall clock: {'met' if wall >= TARGET_FACTOR else 'NOT met'})"
         body.append(line + ".")
     if len(sources) == 2:
-        a, b = ("sys.path", sources[1])
+        a, b = "sys.path", str(sources[1])
         same = ({(r["seed"], r["status"], r["sim_s"]) for r in rows if r["source"] == a}
                 == {(r["seed"], r["status"], r["sim_s"]) for r in rows if r["source"] == b})
         ratio_wall = factors[a][0] / factors[b][0]
