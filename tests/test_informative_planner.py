@@ -281,3 +281,11 @@ def test_parameter_table_validation():
         from_table(TreePlannerParams, {"stepp": 0.5}, "planner")
     p = from_table(TreePlannerParams, {"inputs": [[0.5, 0.0], [0.0, 0.5]], "max_depth": 4}, "planner")
     assert p.inputs == ((0.5, 0.0), (0.0, 0.5)) and p.cell_size == 0.25
+
+
+@pytest.mark.parametrize("status", list(PlanStatus))
+def test_every_status_explains_itself(status: PlanStatus) -> None:
+    text = status.explanation
+    assert text and text[0].islower() and not text.endswith(".")  # reads inside a failure reason
+    assert ("not a proof" in text) is (status is PlanStatus.NO_INFORMATIVE_PATH)
+    assert ("certified" in text or "cannot" in text) is status.provably_impossible

@@ -13,6 +13,7 @@ import pytest
 import shapely
 from test_symbolic_oracle import holds
 
+from rip_opt.informative.plan import PlanStatus
 from rip_opt.sim import MissionResult, run_mission
 from rip_opt.symbolic.parser import parse_ltl
 from rip_opt.world import load_scenario
@@ -121,6 +122,8 @@ def test_small_range_fails_with_a_reason_and_large_range_succeeds(missions: dict
     assert not small.success
     assert small.status == "infeasible"
     assert "grasp(m1)" in small.reason and "m1" in small.reason
+    # the paper's reason, in words: the certified bound says no path can localise m1
+    assert PlanStatus.NOT_LOCALISABLE.explanation in small.reason
     assert trace_clearance("failure_small_range", small) >= 0.0
     assert missions[("success_large_range", seed)].success
 

@@ -41,6 +41,21 @@ class PlanStatus(str, enum.Enum):
         """True for the statuses that are proofs (no grasp point, infinite lower bound)."""
         return self in (PlanStatus.NO_GRASP_POINT, PlanStatus.NOT_LOCALISABLE)
 
+    @property
+    def explanation(self) -> str:
+        """What the status means for the object, in words a user reads in a failure reason."""
+        return _EXPLANATIONS[self]
+
+
+_EXPLANATIONS = {
+    PlanStatus.SUCCESS: "a path measures it well enough to grasp",
+    PlanStatus.NO_INFORMATIVE_PATH: ("the tree found no path that measures it well enough within its budget, "
+                                     "escalations included (not a proof that none exists)"),
+    PlanStatus.NO_GRASP_POINT: "no point of the grasp circle around its estimate is free, so it cannot be reached",
+    PlanStatus.NOT_LOCALISABLE: ("no path from here can measure it well enough, whatever its length "
+                                 "(certified: the lower bound is infinite)"),
+}
+
 
 def _frozen_array(value: object, dtype: type = float) -> np.ndarray:
     arr: np.ndarray = np.array(value, dtype=dtype)

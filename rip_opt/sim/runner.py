@@ -375,8 +375,9 @@ class MissionRunner:
             if not plan.succeeded:
                 cause = (FailureKind.NO_GRASP_POINT if plan.status == PlanStatus.NO_GRASP_POINT
                          else FailureKind.NO_INFORMATIVE_PATH)
-                return Outcome.failure(cause, f"no informative path for {name} ({PlanStatus(plan.status).value}: "
-                                              f"{plan.stop_reason})")
+                status = PlanStatus(plan.status)
+                return Outcome.failure(cause, f"no informative path for {name}: {status.explanation} "
+                                              f"({status.value}: {plan.stop_reason})")
             followed = follow_plan(self, plan, obj)
             if followed.condition is None and self.belief.marginal_det(obj) <= eps:
                 break
