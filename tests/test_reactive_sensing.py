@@ -119,15 +119,20 @@ def _worlds_and_poses(n_poses: int, seed: int = 0):
     return out
 
 
+def _assert_same_scan(sensor: RangeSensor, world, pose: np.ndarray) -> None:
+    """The sensor's scan equals the reference implementation's, ranges and hit indices bit for bit."""
+    new = sensor.scan(pose, N_RAYS, MAX_RANGE)
+    ranges, hit_index = old_scan(pose, world.obstacles, N_RAYS, MAX_RANGE)
+    np.testing.assert_array_equal(new.ranges, ranges)
+    np.testing.assert_array_equal(new.hit_index, hit_index)
+
+
 def test_polygon_scans_are_bit_identical_to_the_old_sensor_on_300_poses():
     count = 0
     for world, _c, _r, _d, poses in _worlds_and_poses(300):
         sensor = RangeSensor(world.obstacles)  # edges stacked once, reused for every pose
         for pose in poses:
-            new = sensor.scan(pose, N_RAYS, MAX_RANGE)
-            ranges, hit_index = old_scan(pose, world.obstacles, N_RAYS, MAX_RANGE)
-            np.testing.assert_array_equal(new.ranges, ranges)
-            np.testing.assert_array_equal(new.hit_index, hit_index)
+            _assert_same_scan(sensor, world, pose)
             count += 1
     assert count >= 300
 
@@ -155,11 +160,7 @@ def test_polygon_scans_are_bit_identical_on_grazing_and_vertex_poses():
                 u = vertices[(np.flatnonzero((vertices == v).all(axis=1))[0] + 1) % len(vertices)]
                 q = v + rng.uniform(-0.2, 1.2) * (u - v) + rng.choice([0.0, 1e-12, 1e-8]) * rng.normal(size=2)
                 psi = math.atan2(u[1] - v[1], u[0] - v[0])
-            pose = np.array([q[0], q[1], psi])
-            new = sensor.scan(pose, N_RAYS, MAX_RANGE)
-            ranges, hit_index = old_scan(pose, world.obstacles, N_RAYS, MAX_RANGE)
-            np.testing.assert_array_equal(new.ranges, ranges)
-            np.testing.assert_array_equal(new.hit_index, hit_index)
+            _assert_same_scan(sensor, world, np.array([q[0], q[1], psi]))
             count += 1
     assert count >= 300
 
