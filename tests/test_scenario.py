@@ -86,6 +86,13 @@ BAD_INPUTS = [
     (["planner", ], {"budget": 3}, r"planner: unknown key\(s\) budget"),
     (["controller", ], {"alpha": "big"}, r"controller.alpha: expected a number"),
     (["unknown_obstacles", 1, "type"], "blob", r"unknown_obstacles\[1\].type: expected 'polygon'"),
+    # the estimate must be where the robot can plan around it (the truth may differ)
+    (["objects", 0, "prior_mean"], [5.0, 4.7], r"objects\[0\].*prior_mean.*inside the known obstacle 'wall'"),
+    (["objects", 0, "prior_mean"], [10.5, 6.0], r"objects\[0\].*prior_mean.*outside the workspace"),
+    # a camera that cannot see an object from where the gripper takes it (robot 0.25 + object 0.2)
+    (["robot", "sensing_range"], 0.45, r"sensing_range \(0.45 m\) is not longer than the grasp distance"),
+    # touching the boundary is refused like touching an obstacle
+    (["robot", "start"], [0.25, 1.0, 0.0], r"robot.start.*not strictly inside the workspace"),
 ]
 
 

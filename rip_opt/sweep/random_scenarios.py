@@ -8,7 +8,8 @@ obstacles, regions, robot, task and parameters, and draws
   box, accepted only if it lies inside the workspace and keeps ``clearance`` (m) from the robot's
   start disk, every object's true disk, every region, every known obstacle and every unknown obstacle
   drawn before it (rejection sampling, at most ``max_attempts`` draws per obstacle);
-- a prior error per object: ``prior_mean = true_position + prior_error_scale · L z`` with
+- a prior error per object: ``prior_mean = true_position + prior_error_scale · L z`` (redrawn while it
+  falls outside the workspace or inside a known obstacle, which the loader refuses) with
   ``L Lᵀ = prior_cov`` and ``z ~ N(0, I)`` (scale 1: the truth is a sample of the prior, so it lies in
   the 3-σ ellipse with probability ``1 − e^{−9/2} ≈ 0.989``).
 
@@ -123,9 +124,18 @@ def random_scenario(base: str | Path, seed: int, **settings: Any) -> Scenario:
             raise SweepError(f"random_scenario({name!r}, seed={seed}): no room for unknown obstacle {k + 1} after "
                              f"{options.max_attempts} draws; lower n_max, size_max or clearance")
     document["unknown_obstacles"] = entries
+    known = [o.geometry for o in scenario.workspace.obstacles]
     for entry in document["objects"]:
         cov = np.asarray(entry["prior_cov"], dtype=float)
-        offset = options.prior_error_scale * (np.linalg.cholesky(cov) @ rng.standard_normal(2))
-        entry["prior_mean"] = [float(v) for v in np.asarray(entry["position"], dtype=float) + offset]
+        for _ in range(options.max_attempts):  # an estimate in the workspace, outside the known obstacles
+            offset = options.prior_error_scale * (np.linalg.cholesky(cov) @ rng.standard_normal(2))
+            mean = np.asarray(entry["position"], dtype=float) + offset
+            p = Point(float(mean[0]), float(mean[1]))
+            if outline.covers(p) and not any(g.covers(p) for g in known):
+                break
+        else:
+            raise SweepError(f"random_scenario({name!r}, seed={seed}): no prior mean for {entry['name']!r} inside the "
+                             f"workspace and outside the known obstacles after {options.max_attempts} draws")
+        entry["prior_mean"] = [float(v) for v in mean]
     document["name"] = f"{scenario.name}-random-{int(seed)}"
     return parse_scenario(document, default_name=document["name"])

@@ -542,16 +542,39 @@ def validate_scenario(scenario: Scenario) -> None:
         for other in scenario.objects[:k]:
             if disk.intersects(other.geometry):
                 raise ScenarioError(f"objects[{k}] ({obj.name!r}) overlaps object {other.name!r}; separate them")
+        _check_prior_mean(scenario, k, obj)
+        reach = scenario.robot.radius + obj.radius
+        if scenario.robot.sensing_range <= reach:
+            raise ScenarioError(
+                f"robot.sensing_range ({scenario.robot.sensing_range} m) is not longer than the grasp distance of "
+                f"objects[{k}] ({obj.name!r}): robot radius + object radius = {reach:g} m, so the camera could "
+                "never see it from where the gripper can take it; increase sensing_range")
     x, y, _ = scenario.robot.start_pose
     robot_disk = Point(x, y).buffer(scenario.robot.radius)
-    if not outline.contains(robot_disk):
-        raise ScenarioError(f"robot.start: the robot disk at ({x}, {y}) is not inside the workspace")
+    if not outline.contains(robot_disk) or outline.exterior.distance(Point(x, y)) <= scenario.robot.radius:
+        raise ScenarioError(f"robot.start: the robot disk at ({x}, {y}) (radius {scenario.robot.radius}) is not "
+                            "strictly inside the workspace; move the start away from the boundary")
     for obstacle in obstacles:
         if robot_disk.intersects(obstacle.geometry):
             raise ScenarioError(f"robot.start: the robot at ({x}, {y}) overlaps obstacle {obstacle.name!r}")
     for obj in scenario.objects:
         if robot_disk.intersects(obj.geometry):
             raise ScenarioError(f"robot.start: the robot at ({x}, {y}) overlaps object {obj.name!r}")
+
+
+def _check_prior_mean(scenario: Scenario, k: int, obj: MovableObject) -> None:
+    """The prior estimate must lie in the workspace and outside every known obstacle: the robot plans its
+    approach and grasp circle around it before any reading (the true position may still differ)."""
+    mean = Point(*obj.prior_mean)
+    if not scenario.workspace.boundary_geometry.covers(mean):
+        raise ScenarioError(f"objects[{k}] ({obj.name!r}): prior_mean {tuple(obj.prior_mean)} lies outside the "
+                            "workspace; put the estimate inside it")
+    for obstacle in scenario.workspace.obstacles:
+        if obstacle.geometry.covers(mean):
+            raise ScenarioError(
+                f"objects[{k}] ({obj.name!r}): prior_mean {tuple(obj.prior_mean)} lies inside the known obstacle "
+                f"{obstacle.name!r}; the robot plans around its estimate before any reading, so put the estimate "
+                "in free space (the true position may still differ)")
 
 
 LTL_KEYWORDS = frozenset({"true", "false", "X", "F", "G", "U", "R", "V", "grasp", "release"})
