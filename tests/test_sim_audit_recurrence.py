@@ -62,3 +62,13 @@ def test_a_recurrence_mission_is_accepted_by_the_audit() -> None:
     assert not word_satisfies(task, result.letters)  # idling after the last release does not satisfy GF
     assert recurrence_satisfies(task, result.letters)
     assert not is_false_success(scenario, result)
+
+
+def test_the_audit_judges_the_task_that_ran() -> None:
+    scenario = load_scenario("front")  # its own task: F(grasp(m1) & F release(m1, l1))
+    task = "F grasp(m1)"
+    result = rip_opt.run_mission(scenario, seed=0, task=task)
+    assert result.success and result.task == task, result.summary()
+    assert not word_satisfies(scenario.task, result.letters)  # the file's task was not the one asked for
+    assert not is_false_success(scenario, result)
+    assert rip_opt.run_mission(scenario, seed=0, robot={"radius": -1.0}).task == ""  # never started

@@ -140,4 +140,5 @@ def is_false_success(scenario: Scenario, result: MissionResult) -> bool:
     """A reported success whose word neither reading accepts, or whose trace has negative clearance."""
     if not result.success:
         return False
-    return not task_accepts(scenario.task, result.letters) or trace_clearance(scenario, result) < 0.0
+    task = result.task or scenario.task  # the task that ran (a task= override replaces the scenario's)
+    return not task_accepts(task, result.letters) or trace_clearance(scenario, result) < 0.0

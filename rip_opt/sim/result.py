@@ -209,7 +209,8 @@ class MissionResult:
     ``filter_interventions`` and ``filter_failures`` (safety-filter statistics), ``notes`` (remarks of
     the run), ``word`` (the executed word, one letter per finished action), ``collision`` (the first
     negative clearance, if any), ``brakes`` (refused filter answers) and ``causes`` (kinds of the
-    failures met).
+    failures met); ``task`` (the LTL task that ran, overrides included; empty when the run never
+    started).
     """
 
     scenario: str
@@ -232,6 +233,7 @@ class MissionResult:
     collision: Collision | None = None
     brakes: tuple[BrakeEvent, ...] = ()
     causes: tuple[FailureKind, ...] = ()
+    task: str = ""
 
     def __post_init__(self) -> None:
         # A private copy (a plain dict so results stay picklable for process pools).
