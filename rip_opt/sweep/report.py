@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from rip_opt.commands._output import output_folder, write_text, writing
 from rip_opt.sweep.errors import SweepError
 
 
@@ -62,8 +63,8 @@ def shifted_geometric_mean(values: Sequence[float] | np.ndarray, shift: float) -
 
 def write_csv(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> Path:
     """Write long-format rows (one mapping per row, keys among ``columns``) to ``path``; return it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="", encoding="utf-8") as handle:
+    output_folder(path.parent)
+    with writing(path, "CSV file"), open(path, "w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(columns), extrasaction="raise")
         writer.writeheader()
         for row in rows:
@@ -86,12 +87,11 @@ def markdown_table(columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> str
 
 def write_markdown(path: Path, title: str, header: Mapping[str, str], blocks: Sequence[str]) -> Path:
     """``# title``, the header as a bullet list, then the blocks."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    output_folder(path.parent)
     parts = [f"# {title}", "", *[f"- **{k}**: {v}" for k, v in header.items()], ""]
     for block in blocks:
         parts += [block, ""]
-    path.write_text("\n".join(parts), encoding="utf-8")
-    return path
+    return write_text(path, "\n".join(parts), "report")
 
 
 def as_float(value: str) -> float:

@@ -12,6 +12,7 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
+from rip_opt.commands._output import check_file, output_folder, writing
 from rip_opt.sweep.errors import SweepError
 
 KEY_COLUMNS = ("kind", "config_id", "seed")
@@ -56,7 +57,8 @@ class ResultFile:
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        output_folder(self.path.parent)
+        check_file(self.path, what="result file")
         rows = read_rows(self.path)
         self._columns: list[str] = list(rows[0].keys()) if rows else []
         if self.path.exists() and not self._columns:
@@ -72,17 +74,21 @@ class ResultFile:
         rows = read_rows(self.path)
         kept = [row for row in rows if row_key(row) not in keys]
         if len(kept) != len(rows):
-            _write_all(self.path, self._columns, kept)
+            with writing(self.path, "result file"):
+                _write_all(self.path, self._columns, kept)
         return len(rows) - len(kept)
 
     def append(self, row: Mapping[str, object]) -> None:
-        """Append one row, widening the header first if the row has new columns."""
+        """Append one row, widening the header first if the row has new columns
+        (:class:`~rip_opt.errors.OutputError` when the file cannot be written)."""
         new = [c for c in row if c not in self._columns]
-        if new or not self.path.exists():
-            old = read_rows(self.path)
-            base = self._columns or list(KEY_COLUMNS)
-            self._columns = base + [c for c in new if c not in base]
-            _write_all(self.path, self._columns, [*old, row])
-            return
-        with open(self.path, "a", newline="", encoding="utf-8") as handle:
-            csv.DictWriter(handle, fieldnames=self._columns).writerow({c: row.get(c, "") for c in self._columns})
+        with writing(self.path, "result file"):
+            if new or not self.path.exists():
+                old = read_rows(self.path)
+                base = self._columns or list(KEY_COLUMNS)
+                self._columns = base + [c for c in new if c not in base]
+                _write_all(self.path, self._columns, [*old, row])
+                return
+            with open(self.path, "a", newline="", encoding="utf-8") as handle:
+                csv.DictWriter(handle, fieldnames=self._columns).writerow(
+                    {c: row.get(c, "") for c in self._columns})

@@ -3,9 +3,12 @@
 :func:`run_suite` asks the study (:mod:`rip_opt.sweep.studies`) for its trials, runs them with
 :func:`~rip_opt.sweep.engine.run_trials` into ``<out_dir>/sweep_<study>[_quick].csv`` (resumable:
 finished trials are skipped unless ``rerun``) and writes the study's markdown report next to it with
-the machine, versions and date.  :func:`script_main` is the whole body of a benchmark script: the
-common options (``--quick``, ``--seeds``, ``--first-seed``, ``--jobs``, ``--dask``, ``--rerun``,
-``--out-dir``) plus the study's own.
+the machine, versions and date.  The output folder is created and checked first
+(:func:`rip_opt.commands._output.output_folder`: :class:`~rip_opt.errors.OutputError` when it cannot be),
+and option values that name things are checked against the names they may take
+(:meth:`~rip_opt.sweep.studies.StudyOption.check`), both before any trial runs.
+:func:`script_main` is the whole body of a benchmark script: the common options (``--quick``,
+``--seeds``, ``--first-seed``, ``--jobs``, ``--dask``, ``--rerun``, ``--out-dir``) plus the study's own.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rip_opt.commands._output import check_file, inside, output_folder
+from rip_opt.errors import OutputError
 from rip_opt.sweep.engine import SweepSummary, run_trials
 from rip_opt.sweep.errors import SweepError
 from rip_opt.sweep.report import run_header, write_markdown
@@ -65,11 +70,14 @@ def run_suite(suite: str, out_dir: Path | str, *, quick: bool = False, jobs: int
     unknown = sorted(k for k, v in opts.items() if k not in known and v is not None)
     if unknown:
         raise SweepError(f"the {suite} study has no option(s) {unknown}; it takes {sorted(known)}")
+    for option in study.options:
+        option.check(opts.get(option.name))
     settings = StudySettings(quick=quick, seeds=seeds, first_seed=int(first_seed), options=opts)
     plan = study.plan(settings)
     stem = f"sweep_{suite.replace('-', '_')}" + ("_quick" if quick else "")
-    out_dir = Path(out_dir)
-    csv_path = out_dir / f"{stem}.csv"
+    out_dir = output_folder(out_dir)
+    csv_path = check_file(inside(out_dir, f"{stem}.csv"), what="result file")
+    check_file(inside(out_dir, f"{stem}.md"), what="report")
     summary = run_trials(plan.trials, csv_path, jobs=jobs, dask_address=dask_address, rerun=rerun,
                          progress=progress)
     wanted = {(c.kind, c.config_id, str(s)) for c, s in plan.trials}
@@ -120,7 +128,7 @@ def script_main(suite: str, doc: str | None, argv: Sequence[str] | None = None, 
         out = run_suite(suite, args.out_dir, quick=args.quick, jobs=args.jobs, dask_address=args.dask,
                         rerun=args.rerun, seeds=args.seeds, first_seed=args.first_seed, options=options,
                         progress=sys.stderr.isatty())
-    except SweepError as exc:
+    except (SweepError, OutputError) as exc:
         parser.error(str(exc))
     sys.stdout.write(out.markdown.read_text(encoding="utf-8") + f"\nCSV: {out.csv}\n")
     return 1 if fail_on_missed_target and out.targets_met is False else 0

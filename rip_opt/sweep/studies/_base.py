@@ -13,6 +13,7 @@ import statistics
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,11 +29,42 @@ Row = dict[str, str]
 @dataclass(frozen=True)
 class StudyOption:
     """A study-specific option (``--name`` on its benchmark script): ``kind`` is ``int``, ``float``,
-    ``str`` (comma-separated lists are parsed by the plan) or ``bool`` (a flag)."""
+    ``str`` (comma-separated lists are parsed by the plan) or ``bool`` (a flag).
+
+    An option that names things (scenarios, …) gives ``names``: a function returning the names it
+    accepts, checked by :meth:`check` before any trial runs; with ``file_suffix`` (e.g. ``".toml"``) a
+    path to an existing file with that suffix is accepted too.  ``item`` is what one name is called in
+    the message (e.g. ``"family"``).
+    """
 
     name: str
     kind: type
     help: str
+    names: Callable[[], Sequence[str]] | None = None
+    file_suffix: str | None = None
+    item: str = "name"
+
+    def check(self, value: Any) -> None:
+        """Raise :class:`SweepError` naming the first unknown name in ``value`` (a comma-separated string or
+        a list) and the known ones; nothing to check when the option has no ``names`` or ``value`` is None."""
+        if self.names is None or value is None:
+            return
+        given = [p.strip() for p in value.split(",")] if isinstance(value, str) else [str(p).strip() for p in value]
+        known = tuple(self.names())
+        for name in given:
+            if not name or name in known or self._is_file(name):
+                continue
+            alternative = f", or the path of an existing {self.file_suffix} file" if self.file_suffix else ""
+            raise SweepError(f"--{self.name.replace('_', '-')}: unknown {self.item} {name!r}; known: "
+                             f"{', '.join(known)}{alternative}")
+
+    def _is_file(self, name: str) -> bool:
+        if self.file_suffix is None or not name.endswith(self.file_suffix):
+            return False
+        try:
+            return Path(name).is_file()
+        except (OSError, ValueError):
+            return False
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,13 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
                     timings={"mission_s": float(result.wall_time)})
 
 
+def _scenario_names() -> tuple[str, ...]:
+    """The names a family can have besides a ``.toml`` path: the built-in scenarios."""
+    from rip_opt.world import builtin_scenarios
+
+    return tuple(builtin_scenarios())
+
+
 def plan(settings: StudySettings) -> StudyPlan:
     """One random-variant config per family."""
     families = settings.options.get("families")
@@ -153,7 +160,8 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
 STUDY = Study(
     name="missions", title="Monte Carlo missions", kinds={"mission": mission_trial}, plan=plan, report=report,
     packages=("numpy", "scipy", "casadi", "cvxpy", "clarabel", "shapely", "networkx"),
-    options=(StudyOption("families", str, "comma-separated base scenarios (default front and the replan ones)"),),
+    options=(StudyOption("families", str, "comma-separated base scenarios (default front and the replan ones)",
+                         names=_scenario_names, file_suffix=".toml", item="family"),),
 )
 
 __all__ = ["MISSION_COLUMNS", "MISSION_FAMILIES", "STUDY", "mission_stats"]
