@@ -3,12 +3,15 @@
 A formula whose atoms are all action predicates (``grasp(o)``, ``release(o, r)``) and that has no
 ``X`` is a task: the command also prints the planned action sequence (prefix, then the cycle, or
 "idle" when nothing has to be repeated).  Objects and regions default to those the formula names;
-``--objects`` / ``--regions`` give the full scenario lists.
+``--objects`` / ``--regions`` give the full scenario lists.  An atom written like an action whose
+names are not identifiers ``[A-Za-z_][A-Za-z0-9_]*`` (e.g. ``grasp(é)``) is bad input (exit code 2):
+the message says to rename it.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from typing import Any
 
@@ -25,6 +28,10 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--objects", default=None, help="comma-separated object names (default: from formula)")
     parser.add_argument("--regions", default=None, help="comma-separated region names (default: from formula)")
     parser.set_defaults(func=run)
+
+
+_ACTION_SHAPE = re.compile(r"^(grasp|release)\(.*\)$")
+"""An atom written like an action, whatever its arguments (an action only when they are identifiers)."""
 
 
 def _names(text: str | None) -> list[str] | None:
@@ -54,7 +61,13 @@ def run(args: argparse.Namespace) -> int:
     if args.dot:
         write_text(args.dot, automaton.to_dot(), "--dot file")
         out.write(f"wrote {args.dot}\n")
-    actions = [Action.from_atom(atom) for atom in sorted(atoms_of(formula))]
+    atoms = sorted(atoms_of(formula))
+    misnamed = [atom for atom in atoms if _ACTION_SHAPE.match(atom) and Action.from_atom(atom) is None]
+    if misnamed:
+        raise TaskError(f"not a task: the object and region names in {misnamed[0]} must be identifiers "
+                        "[A-Za-z_][A-Za-z0-9_]* (ASCII letters, digits and _, not starting with a digit); "
+                        "rename them")
+    actions = [Action.from_atom(atom) for atom in atoms]
     if uses_next(formula) or not actions or any(a is None for a in actions):
         out.write("not a task (needs action atoms only and no X): no plan\n")
         return 0

@@ -1,5 +1,11 @@
 """``rip-opt plan SCENARIO --object NAME``: run the informative tree planner and draw its result.
 
+The planner plans for the disk a mission's runner plans for (:class:`rip_opt.sim.runner.MissionRunner`):
+the robot's radius grown by the reactive field's margin, ``r_plan = r + field_margin`` (``[robot]
+radius`` and ``[controller] field_margin``), so a plan found here is one the field can follow; the
+output names that radius.  Like the runner's first planner call, it starts from the start pose with
+the scenario's camera and ``[planner]`` table and no sensed obstacles.
+
 Exit code 0 when a plan reaching ``det Σ_i ≤ ε`` was found, 1 when not, 2 for bad input (an unknown
 object, a bad option or output path).
 """
@@ -10,11 +16,17 @@ import argparse
 import dataclasses
 import math
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rip_opt.commands import EXIT_FAILED, EXIT_OK
+from rip_opt.commands._input import load_cli_scenario
 from rip_opt.commands._output import check_file, figure_formats, writing
 from rip_opt.params import from_table
+
+if TYPE_CHECKING:
+    from rip_opt.informative import InformativeTreePlanner
+    from rip_opt.params.planner import TreePlannerParams
+    from rip_opt.world import Scenario
 
 
 def register(subparsers: Any) -> None:
@@ -28,17 +40,40 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
+def planning_radius(scenario: Scenario) -> float:
+    """The radius a mission plans waypoints for: ``r_plan = r + field_margin``.
+
+    The runner grows the robot's radius ``r`` by the reactive field's margin
+    (:attr:`rip_opt.params.controller.ControllerParams.field_margin`) so the field can reach every waypoint the
+    planner returns; ``tests/test_cli_qa3.py`` checks this against the runner.
+    """
+    return float(scenario.robot.radius + scenario.controller.field_margin)
+
+
+def mission_planner(scenario: Scenario, params: TreePlannerParams | None = None) -> InformativeTreePlanner:
+    """The informative planner of a mission's first planner call: the scenario's workspace, camera and
+    object radii, ``params`` (default the ``[planner]`` table), the disk of :func:`planning_radius`, no
+    sensed obstacles."""
+    from rip_opt.belief import Camera
+    from rip_opt.informative import InformativeTreePlanner
+
+    return InformativeTreePlanner(
+        scenario.workspace, Camera.for_robot(scenario.robot),
+        params if params is not None else scenario.planner,
+        robot_radius=planning_radius(scenario),
+        object_radii={o.name: o.radius for o in scenario.objects})
+
+
 def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from rip_opt.belief import Belief
-    from rip_opt.informative import InformativeTreePlanner
+    from rip_opt.errors import PlanningError
     from rip_opt.viz.plan_plot import plot_plan
-    from rip_opt.world import load_scenario
 
     if args.output is not None:
         check_file(args.output, figure_formats(), "figure")
-    scenario = load_scenario(args.scenario)
+    scenario = load_cli_scenario(args.scenario)
     changes: dict[str, Any] = {}
     if args.seed is not None:
         changes["seed"] = args.seed
@@ -47,10 +82,16 @@ def run(args: argparse.Namespace) -> int:
     if args.time_budget is not None:
         changes["time_budget"] = args.time_budget
     params = from_table(type(scenario.planner), {**dataclasses.asdict(scenario.planner), **changes}, "planner")
-    planner = InformativeTreePlanner.for_scenario(scenario, params)
+    radius = planning_radius(scenario)
+    disk = (f"robot disk of radius {radius:g} m = robot radius {scenario.robot.radius:g} + controller field_margin "
+            f"{scenario.controller.field_margin:g}, as a mission plans")
+    planner = mission_planner(scenario, params)
     belief = Belief.from_objects(scenario.objects)
-    plan = planner.plan(scenario.robot.start_pose, belief, belief.names[belief.index(args.object)],
-                        return_tree=args.output is not None)
+    try:
+        plan = planner.plan(scenario.robot.start_pose, belief, belief.names[belief.index(args.object)],
+                            return_tree=args.output is not None)
+    except PlanningError as exc:
+        raise PlanningError(f"{exc} (planned for the {disk})") from exc
     first = "none" if plan.time_to_first is None else f"{plan.time_to_first:.3f} s"
     grasp = "none" if plan.grasp_point is None else f"({plan.grasp_point[0]:.3f}, {plan.grasp_point[1]:.3f})"
     gap = plan.certified_gap
@@ -59,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
                  f"no certificate: {plan.bound_reason}\n" if plan.bound_reason else "")
     sys.stdout.write(
         f"{scenario.name}: plan for {plan.object_id}: {plan.status.value}\n"
+        f"  planned for the {disk}\n"
         f"  {certified}"
         f"  horizon F = {plan.horizon}, cost J = {plan.cost:.6g}, log-det cost = {plan.log_det_cost:.6g}\n"
         f"  det Σ_i at the end = {plan.final_det:.4e} (ε = {plan.epsilon:.1e}), grasp point {grasp}\n"

@@ -13,6 +13,7 @@ import sys
 from typing import Any
 
 from rip_opt.commands import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from rip_opt.commands._input import load_cli_scenario
 from rip_opt.commands._output import check_file, inside, output_folder, safe_stem, writing
 from rip_opt.errors import ParameterError
 
@@ -36,7 +37,6 @@ def run(args: argparse.Namespace) -> int:
 
     from rip_opt.sim import MissionStatus, apply_overrides, run_mission
     from rip_opt.viz.mission_plot import animate_mission, plot_mission
-    from rip_opt.world import load_scenario
 
     if not 0 <= args.seed < 2**63:
         raise ParameterError(f"--seed must be an integer in [0, 2^63), got {args.seed}")
@@ -45,6 +45,9 @@ def run(args: argparse.Namespace) -> int:
             check_file(extra, (suffix,), f"--{suffix} file")
     if (args.scenario is None) == (args.pyrobosim is None):
         raise ParameterError("give either a scenario or --pyrobosim WORLD.yaml (with --task), not both or neither")
+    if args.task is not None and not args.task.strip():
+        raise ParameterError('--task is empty; give an LTL task, e.g. --task "F(grasp(a) & F release(a, r1))", '
+                             "or leave --task out to run the scenario's own task")
     if args.pyrobosim is not None:
         from rip_opt.world.pyrobosim_world import PyrobosimOptions, load_pyrobosim_world
 
@@ -52,8 +55,8 @@ def run(args: argparse.Namespace) -> int:
             raise ParameterError('--pyrobosim needs --task "…" (an LTL task over the world\'s objects and locations)')
         scenario = load_pyrobosim_world(args.pyrobosim, PyrobosimOptions(task=args.task))
     else:
-        scenario = load_scenario(args.scenario)
-        if args.task:
+        scenario = load_cli_scenario(args.scenario)
+        if args.task is not None:
             scenario = apply_overrides(scenario, {"task": args.task})  # validated like any override
     out = output_folder(args.out)
     stem = f"{safe_stem(scenario.name)}_seed{args.seed}"

@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import Any
 
+from rip_opt.commands._input import load_cli_scenario
 from rip_opt.commands._output import check_file, figure_formats, safe_stem, writing
 
 
@@ -29,12 +30,11 @@ def run_list(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     from rip_opt.viz.scenario_plot import plot_scenario
-    from rip_opt.world import load_scenario
 
     formats = figure_formats()
     if args.output is not None:
         check_file(args.output, formats, "figure")
-    scenario = load_scenario(args.scenario)
+    scenario = load_cli_scenario(args.scenario)
     output = args.output or f"{safe_stem(scenario.name)}.png"
     with writing(output, "figure"):
         plot_scenario(scenario, output)
