@@ -26,8 +26,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rip_opt.cli import main
-from rip_opt.commands._output import MAX_STEM, safe_stem
 from rip_opt.errors import ParameterError, RipOptError, ScenarioError, TaskError
+from rip_opt.output_paths import MAX_STEM, safe_stem
 from rip_opt.sim import MissionStatus, apply_overrides, run_mission
 from rip_opt.world import load_scenario, parse_scenario
 from rip_opt.world import scenario as loader

@@ -16,7 +16,7 @@ import sys
 from typing import Any
 
 from rip_opt.commands import EXIT_FAILED
-from rip_opt.commands._output import check_file, write_text
+from rip_opt.output_paths import check_file, write_text
 
 
 def register(subparsers: Any) -> None:

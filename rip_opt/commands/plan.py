@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 from rip_opt.commands import EXIT_FAILED, EXIT_OK
 from rip_opt.commands._input import load_cli_scenario
-from rip_opt.commands._output import check_file, figure_formats, writing
+from rip_opt.output_paths import check_file, figure_formats, writing
 from rip_opt.params import from_table
 
 if TYPE_CHECKING:

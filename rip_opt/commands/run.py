@@ -1,7 +1,7 @@
 """``rip-opt run``: run a mission, print its summary, write the figure (and optionally a GIF).
 
 The figure is ``OUT/<name>_seed<N>.png`` with ``<name>`` the scenario's name reduced to safe file-name
-characters (:func:`rip_opt.commands._output.safe_stem`), so nothing is written outside ``--out``.
+characters (:func:`rip_opt.output_paths.safe_stem`), so nothing is written outside ``--out``.
 Exit code 0 when the mission succeeds, 1 when it fails, 2 for bad input, a task the scenario's names
 cannot satisfy included (see :mod:`rip_opt.cli`).
 """
@@ -14,8 +14,8 @@ from typing import Any
 
 from rip_opt.commands import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from rip_opt.commands._input import load_cli_scenario
-from rip_opt.commands._output import check_file, inside, output_folder, safe_stem, writing
 from rip_opt.errors import ParameterError
+from rip_opt.output_paths import check_file, inside, output_folder, safe_stem, writing
 
 
 def register(subparsers: Any) -> None:

@@ -7,7 +7,7 @@ import sys
 from typing import Any
 
 from rip_opt.commands._input import load_cli_scenario
-from rip_opt.commands._output import check_file, figure_formats, safe_stem, writing
+from rip_opt.output_paths import check_file, figure_formats, safe_stem, writing
 
 
 def register(subparsers: Any) -> None:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from rip_opt.commands._output import output_folder, write_text, writing
+from rip_opt.output_paths import output_folder, write_text, writing
 from rip_opt.sweep.errors import SweepError
 
 

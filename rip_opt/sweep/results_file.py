@@ -12,7 +12,7 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from rip_opt.commands._output import check_file, output_folder, writing
+from rip_opt.output_paths import check_file, output_folder, writing
 from rip_opt.sweep.errors import SweepError
 
 KEY_COLUMNS = ("kind", "config_id", "seed")

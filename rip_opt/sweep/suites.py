@@ -4,7 +4,7 @@
 :func:`~rip_opt.sweep.engine.run_trials` into ``<out_dir>/sweep_<study>[_quick].csv`` (resumable:
 finished trials are skipped unless ``rerun``) and writes the study's markdown report next to it with
 the machine, versions and date.  The output folder is created and checked first
-(:func:`rip_opt.commands._output.output_folder`: :class:`~rip_opt.errors.OutputError` when it cannot be),
+(:func:`rip_opt.output_paths.output_folder`: :class:`~rip_opt.errors.OutputError` when it cannot be),
 and option values that name things are checked against the names they may take
 (:meth:`~rip_opt.sweep.studies.StudyOption.check`), both before any trial runs.
 :func:`script_main` is the whole body of a benchmark script: the common options (``--quick``,
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rip_opt.commands._output import check_file, inside, output_folder
 from rip_opt.errors import OutputError
+from rip_opt.output_paths import check_file, inside, output_folder
 from rip_opt.sweep.engine import SweepSummary, run_trials
 from rip_opt.sweep.errors import SweepError
 from rip_opt.sweep.report import run_header, write_markdown
