@@ -61,11 +61,10 @@ def test_fix_mode_never_breaks_a_negated_grasp(tmp_path: Path, seed: int) -> Non
 
 @pytest.mark.slow
 def test_fix_steps_are_letters_of_the_word_when_the_task_allows_them(tmp_path: Path) -> None:
-    """Same world without the negation and with ``l1`` shrunk to a 0.6 m square around m2, so m1 does not
-    fit beside m2: Fix mode runs, its steps appear in the word in order, and the semantics accept the word."""
+    """Same world without the negation: Fix mode runs, its steps appear in the word in order, and the
+    semantics accept the word."""
     path = front_with_m2_in_l1(tmp_path)
-    path.write_text(path.read_text().replace(" & G !grasp(m2)", "").replace(
-        "[[0.6, 6.0], [1.8, 6.0], [1.8, 7.2], [0.6, 7.2]]", "[[0.9, 6.3], [1.5, 6.3], [1.5, 6.9], [0.9, 6.9]]"))
+    path.write_text(path.read_text().replace(" & G !grasp(m2)", ""))
     result = run_mission(str(path), seed=0, **FAST)
     assert result.success, result.summary()
     fixes = [w for w in result.word if w.fix]
