@@ -5,10 +5,9 @@ informative planner (tree, then the CasADi refinement) for waypoints, follows th
 controller (:mod:`rip_opt.sim.following`: camera readings fused at every waypoint, the three replanning
 conditions of paper §VI-B), and finally drives to the grasp point ``x*`` and grasps when
 ``det Σ_i ≤ ε`` and the object is really within reach; ``release(i, ℓ)`` carries the combined disk to
-the region's centroid (or, when the disk does not fit there or another object lies there, to a free spot
-that puts the object's centre in the region beside the objects already in it), runs Fix mode
-(:mod:`rip_opt.sim.fix_mode`) when another movable object occupies the release spot and no other spot fits,
-or stops the progress, and releases (the released object's position becomes known).
+the region's centroid (or, when the disk does not fit there, to a free spot that puts the object's centre
+in the region), runs Fix mode (:mod:`rip_opt.sim.fix_mode`) when another movable object occupies
+the release spot or stops the progress, and releases (the released object's position becomes known).
 Every failure is reported to the symbolic controller, which tries another action or declares the task
 infeasible.  The rooms: :mod:`rip_opt.sim.trace` records the trace, the belief snapshots and the
 clearance; :mod:`rip_opt.sim.action_log` the action slots, planner calls, replans and executed word;
@@ -464,9 +463,8 @@ class MissionRunner:
     def release(self, obj: int, region: str) -> Outcome:
         """``ReleaseObject(i, ℓ)``: carry the combined disk to the region, Fix mode if blocked.
 
-        The goal is the region's centroid when the combined disk fits there in the known and sensed map and
-        no other object's estimate occupies it, else a free spot of the region for the object's centre clear
-        of the other objects (:meth:`_release_goal`); Fix mode runs only when no such spot exists;
+        The goal is the region's centroid when the combined disk fits there in the known and sensed map,
+        else a free spot of the region for the object's centre (:func:`~rip_opt.sim.placement.choose_release_spot`);
         a drive that fails is retried once at a new spot when the map has changed meanwhile.  A drive
         that fails with the object's centre already in ℓ and its disk free releases there.  On arrival
         the robot turns in place when that brings the object's centre into ℓ (:meth:`settle_in_region`).
@@ -526,29 +524,18 @@ class MissionRunner:
         return Outcome.success()
 
     def _release_goal(self, obj: int, region: str, prefer_centroid: bool = True) -> np.ndarray | None:
-        """Where to drive the combined disk of the held ``obj`` to release it in ``region``, or None.
-
-        The centroid ``g`` of ``region`` when the combined disk fits there in the known and sensed map
-        (``g`` free with clearance ≥ ρ) and no other object's estimated disk occupies it
-        (:meth:`FixMode.blocker_at`: ``‖μ_j − g‖ < r + ρ + ρ_j + 0.05``); else a free spot of the region
-        for the object's centre that keeps clear of the obstacles and of every other object's estimated
-        disk (:func:`~rip_opt.sim.placement.choose_release_spot`), so an object already lying in a roomy
-        region stays where it is.  Only when no such spot exists and the centroid is free of obstacles but
-        occupied by another object is the centroid returned: the release loop then runs Fix mode.
-        """
+        """The centroid of ``region`` if the combined disk fits there (known and sensed obstacles; other
+        objects are Fix mode's business), else a free spot of the region for the object, or None."""
         geometry = self.scenario.workspace.region(region)
         rho = float(self.radii[obj])
         free = self.grasp_free_space()
-        centroid = np.asarray(geometry.centroid, dtype=float)
-        centroid_free = bool(free.contains(centroid)[0]) and float(free.clearance(centroid)[0]) >= rho
-        if prefer_centroid and centroid_free and self.fix.blocker_at(obj, centroid) is None:
-            return centroid
+        if prefer_centroid:
+            centroid = np.asarray(geometry.centroid, dtype=float)
+            if bool(free.contains(centroid)[0]) and float(free.clearance(centroid)[0]) >= rho:
+                return centroid
         others = [j for j in range(len(self.names)) if j != obj]
-        spot = choose_release_spot(free, geometry.geometry, self.pose[:2], [self.belief.mean[j] for j in others],
+        return choose_release_spot(free, geometry.geometry, self.pose[:2], [self.belief.mean[j] for j in others],
                                    [float(self.radii[j]) for j in others], rho, self.rng)
-        if spot is None and prefer_centroid and centroid_free:
-            return centroid  # occupied by another object and no other spot fits: Fix mode's business
-        return spot
 
     def settle_in_region(self, obj: int, region: str, margin: float = 0.02) -> bool:
         """True when the held object's centre is in ``region`` with its disk free, turning in place first if needed.
