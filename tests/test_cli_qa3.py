@@ -155,7 +155,7 @@ def test_bench_script_reports_a_bad_output_folder_as_usage_error(tmp_path: Path,
 
 def test_plan_radius_is_the_runners(tmp_path: Path) -> None:
     """``rip-opt plan`` plans for the disk the mission's runner plans for, whatever the field margin."""
-    from rip_opt.commands.plan import mission_planner, planning_radius
+    from rip_opt.commands.plan import mission_planner
     from rip_opt.sim.runner import MissionRunner
     from rip_opt.world import load_scenario
 
@@ -163,11 +163,11 @@ def test_plan_radius_is_the_runners(tmp_path: Path) -> None:
         scenario = load_scenario(_door(tmp_path, 1.2, margin))
         runner = MissionRunner(scenario, seed=0)
         expected = scenario.robot.radius + (0.1 if margin is None else margin)  # ControllerParams default 0.1
-        assert planning_radius(scenario) == pytest.approx(expected)
+        assert scenario.planning_radius == pytest.approx(expected)
         assert runner._plan_radius == pytest.approx(expected)
         assert mission_planner(scenario).robot_radius == pytest.approx(expected)
     front = load_scenario("front")
-    assert planning_radius(front) == pytest.approx(MissionRunner(front)._plan_radius)
+    assert front.planning_radius == pytest.approx(MissionRunner(front)._plan_radius)
 
 
 def _plan(tmp_path: Path, door: float, margin: float | None,

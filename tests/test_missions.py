@@ -124,6 +124,8 @@ def test_small_range_fails_with_a_reason_and_large_range_succeeds(missions: dict
     assert "grasp(m1)" in small.reason and "m1" in small.reason
     # the paper's reason, in words: the certified bound says no path can localise m1
     assert PlanStatus.NOT_LOCALISABLE.explanation in small.reason
+    # ... and what that verdict rests on: the range shortened because m1 was not seen where expected
+    assert "the prior may be wrong" in small.reason and "sensing range assumed" in small.reason
     assert trace_clearance("failure_small_range", small) >= 0.0
     assert missions[("success_large_range", seed)].success
 

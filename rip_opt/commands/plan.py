@@ -40,19 +40,9 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
-def planning_radius(scenario: Scenario) -> float:
-    """The radius a mission plans waypoints for: ``r_plan = r + field_margin``.
-
-    The runner grows the robot's radius ``r`` by the reactive field's margin
-    (:attr:`rip_opt.params.controller.ControllerParams.field_margin`) so the field can reach every waypoint the
-    planner returns; ``tests/test_cli_qa3.py`` checks this against the runner.
-    """
-    return float(scenario.robot.radius + scenario.controller.field_margin)
-
-
 def mission_planner(scenario: Scenario, params: TreePlannerParams | None = None) -> InformativeTreePlanner:
     """The informative planner of a mission's first planner call: the scenario's workspace, camera and
-    object radii, ``params`` (default the ``[planner]`` table), the disk of :func:`planning_radius`, no
+    object radii, ``params`` (default the ``[planner]`` table), the disk ``Scenario.planning_radius``, no
     sensed obstacles."""
     from rip_opt.belief import Camera
     from rip_opt.informative import InformativeTreePlanner
@@ -60,7 +50,7 @@ def mission_planner(scenario: Scenario, params: TreePlannerParams | None = None)
     return InformativeTreePlanner(
         scenario.workspace, Camera.for_robot(scenario.robot),
         params if params is not None else scenario.planner,
-        robot_radius=planning_radius(scenario),
+        robot_radius=scenario.planning_radius,
         object_radii={o.name: o.radius for o in scenario.objects})
 
 
@@ -82,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     if args.time_budget is not None:
         changes["time_budget"] = args.time_budget
     params = from_table(type(scenario.planner), {**dataclasses.asdict(scenario.planner), **changes}, "planner")
-    radius = planning_radius(scenario)
+    radius = scenario.planning_radius
     disk = (f"robot disk of radius {radius:g} m = robot radius {scenario.robot.radius:g} + controller field_margin "
             f"{scenario.controller.field_margin:g}, as a mission plans")
     planner = mission_planner(scenario, params)

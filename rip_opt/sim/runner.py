@@ -116,7 +116,7 @@ class MissionRunner:
         self.range_limit: dict[int, float] = {}
         # Waypoints are planned for the disk the reactive field steers (radius grown by its margin), so the
         # field can reach every waypoint the planner returns.
-        self._plan_radius = robot.radius + cparams.field_margin
+        self._plan_radius = scenario.planning_radius
         self.log = ActionLog()
         self.fixes: list[FixEvent] = []
         self.notes: list[str] = []
@@ -281,6 +281,20 @@ class MissionRunner:
             return self.camera
         return Camera(max(limit, 1e-3), self.camera.sigma0, self.camera.kappa)
 
+    def _assumptions(self, obj: int) -> str:
+        """What a planner's verdict on ``obj`` rests on beyond the map: the grown disk, a shortened range."""
+        notes = []
+        if self._plan_radius > self.robot.radius:
+            notes.append(f"for the planning disk of radius {self._plan_radius:g} m = robot radius "
+                         f"{self.robot.radius:g} + controller field_margin "
+                         f"{self._plan_radius - self.robot.radius:g} (a smaller field_margin opens narrower gaps)")
+        camera = self._planning_camera(obj)
+        if camera.sensing_range < self.camera.sensing_range:
+            notes.append(f"with the sensing range assumed {camera.sensing_range:.2f} m instead of "
+                         f"{self.camera.sensing_range:g} m, because {self.names[obj]} was not seen from closer than "
+                         "that to its estimate: the prior may be wrong (widen prior_cov or lengthen sensing_range)")
+        return "; " + "; ".join(notes) if notes else ""
+
     def _planner(self, obj: int, params: TreePlannerParams | None = None,
                  radius: float | None = None) -> InformativeTreePlanner:
         return InformativeTreePlanner(
@@ -377,7 +391,7 @@ class MissionRunner:
                          else FailureKind.NO_INFORMATIVE_PATH)
                 status = PlanStatus(plan.status)
                 return Outcome.failure(cause, f"no informative path for {name}: {status.explanation} "
-                                              f"({status.value}: {plan.stop_reason})")
+                                              f"({status.value}: {plan.stop_reason}){self._assumptions(obj)}")
             followed = follow_plan(self, plan, obj)
             if followed.condition is None and self.belief.marginal_det(obj) <= eps:
                 break

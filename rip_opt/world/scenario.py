@@ -188,6 +188,13 @@ class Scenario:
     mission: MissionParams = field(default_factory=MissionParams)
 
     @property
+    def planning_radius(self) -> float:
+        """The disk the planner keeps clear, ``r_plan = r + field_margin``: the robot's radius grown by the
+        reactive field's margin (:attr:`ControllerParams.field_margin`), so the field can reach every
+        waypoint the planner returns."""
+        return float(self.robot.radius + self.controller.field_margin)
+
+    @property
     def all_obstacles(self) -> tuple[Obstacle, ...]:
         """Known and unknown obstacles: the true world."""
         return (*self.workspace.obstacles, *self.unknown_obstacles)
