@@ -560,8 +560,8 @@ class SymbolicController:
     def _admissible(self, formula: Formula) -> Formula:
         if uses_next(formula):
             raise TaskError(
-                f"task {self.task!r} uses the next operator X, which tasks exclude (DESIGN §4); "
-                "rewrite it with F, G, U or R"
+                f"task {self.task!r} uses the next operator X, which tasks exclude (a robot's actions take "
+                "unknown time, so 'in the next step' has no meaning); rewrite it with F, G, U or R"
             )
         problems = []
         for atom in sorted(atoms_of(formula)):
