@@ -515,6 +515,10 @@ class MissionRunner:
                                           f"({outcome.reason}); trying another spot of {region}")
                         goal = again
                         continue
+                    if respots < 1 and again is None:  # what the drive met leaves no spot of the region
+                        return Outcome.failure(FailureKind.RELEASE_BLOCKED,
+                                               f"no free spot in {region} fits {name} with what was sensed on the "
+                                               f"way (the drive stopped: {outcome.reason})")
                     return Outcome.failure(FailureKind.RELEASE_BLOCKED,
                                            f"release of {name} in {region} failed: {outcome.reason}")
                 reason = f"{self.names[blocker]} stops the progress ({outcome.reason})"
