@@ -38,6 +38,13 @@ def _nearest_admissible(candidates: np.ndarray, admissible: np.ndarray,
     return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
 
 
+def _disk_free(free_space: FreeSpace, candidates: np.ndarray, disk_radius: float) -> np.ndarray:
+    """``(n,)`` bool: the robot is free at ``c`` and, the carried disk being larger, ``B(c, disk_radius)``
+    keeps 5 cm more than the robot's radius from every obstacle."""
+    ok = np.asarray(free_space.contains(candidates), dtype=bool)
+    return ok & (free_space.clearance(candidates) >= max(disk_radius - free_space.radius, 0.0) + 0.05)
+
+
 def _clear_of_objects(candidates: np.ndarray, other_centers: Sequence[np.ndarray], other_radii: Sequence[float],
                       disk_radius: float, clearance: float) -> np.ndarray:
     """``(n,)`` bool: ``‖c − c_j‖ − ρ_j − disk_radius ≥ clearance`` for every other object's estimated disk."""
@@ -69,14 +76,8 @@ def choose_out_of_way_spot(
     if free_space.is_empty:
         return None
     cand = np.column_stack([rng.uniform(xmin, xmax, samples), rng.uniform(ymin, ymax, samples)])
-    ok = free_space.contains(cand)
-    # The carried disk is larger than the robot: require its clearance too.
-    ok &= free_space.clearance(cand) >= max(disk_radius - free_space.radius, 0.0) + 0.05
-    if len(other_centers):
-        centers = as_points(np.asarray(other_centers))
-        radii = np.asarray(other_radii, dtype=float)
-        gaps = np.linalg.norm(cand[:, None, :] - centers[None], axis=2) - radii[None] - disk_radius
-        ok &= np.all(gaps >= clearance, axis=1)
+    ok = _disk_free(free_space, cand, disk_radius)
+    ok &= _clear_of_objects(cand, other_centers, other_radii, disk_radius, clearance)
     for p in keep_out_points:
         ok &= np.linalg.norm(cand - np.asarray(p), axis=1) >= keep_out + disk_radius
     path_gap = _distance_to_segment(cand, np.asarray(path_start, float), np.asarray(path_goal, float))
@@ -105,8 +106,7 @@ def choose_spot_in_region(
     xmin, ymin, xmax, ymax = inside.bounds
     cand = np.column_stack([rng.uniform(xmin, xmax, samples), rng.uniform(ymin, ymax, samples)])
     ok = shapely.contains(inside, shapely.points(cand))
-    ok &= free_space.contains(cand)
-    ok &= free_space.clearance(cand) >= max(disk_radius - free_space.radius, 0.0) + 0.05
+    ok &= _disk_free(free_space, cand, disk_radius)
     ok &= _clear_of_objects(cand, other_centers, other_radii, disk_radius, clearance)
     return _nearest_admissible(cand, ok, robot_position)
 
