@@ -2,45 +2,20 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from test_sim_qa_regressions import scenario
 
 import rip_opt
 from rip_opt.sim.audit import trace_clearance
 
-WORLD = """
-name = "covered_bin"
-[workspace]
-boundary = [[0.0, 0.0], [8.0, 0.0], [8.0, 6.0], [0.0, 6.0]]
-[[unknown_obstacles]]
-name = "crate"
-type = "polygon"
-vertices = [[6.2, 0.2], [7.8, 0.2], [7.8, 1.8], [6.2, 1.8]]
-[[regions]]
-name = "bin"
-vertices = [[6.3, 0.3], [7.7, 0.3], [7.7, 1.7], [6.3, 1.7]]
-[[objects]]
-name = "b"
-radius = 0.15
-position = [2.0, 1.5]
-prior_mean = [2.2, 1.3]
-prior_cov = [[0.1, 0.0], [0.0, 0.1]]
-[robot]
-start = [1.0, 1.0, 0.0]
-radius = 0.25
-v_max = 0.5
-omega_max = 1.5
-sensing_range = 3.0
-[task]
-ltl = "F(grasp(b) & F release(b, bin))"
-"""
+COVERED_BIN = '[[regions]]\nname = "bin"\nvertices = [[3.3, 4.6], [4.7, 4.6], [4.7, 5.8], [3.3, 5.8]]\n'
+CRATE = ('[[unknown_obstacles]]\nname = "crate"\ntype = "polygon"\n'
+         'vertices = [[3.2, 4.5], [4.8, 4.5], [4.8, 5.9], [3.2, 5.9]]\n')
 
 
-def test_a_bin_covered_by_an_unmapped_crate_is_named(tmp_path: Path) -> None:
-    path = tmp_path / "covered.toml"
-    path.write_text(WORLD)
-    scenario = rip_opt.load_scenario(path)
-    result = rip_opt.run_mission(scenario, seed=0)
+def test_a_bin_covered_by_an_unmapped_crate_is_named() -> None:
+    sc = scenario("covered_bin", "F(grasp(m1) & F release(m1, bin))", extra=CRATE, regions=COVERED_BIN)
+    result = rip_opt.run_mission(sc, seed=0)
     assert result.status == "infeasible", result.summary()
-    assert "no free spot in bin fits b with what was sensed" in result.reason, result.reason
-    assert frozenset({"grasp(b)"}) in result.letters and not any("release" in a for x in result.letters for a in x)
-    assert trace_clearance(scenario, result) >= 0.0
+    assert "no free spot in bin fits m1 with what was sensed" in result.reason, result.reason
+    assert frozenset({"grasp(m1)"}) in result.letters and not any("release" in a for x in result.letters for a in x)
+    assert trace_clearance(sc, result) >= 0.0
