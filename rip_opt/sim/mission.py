@@ -165,7 +165,6 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any
     except Exception as exc:  # an internal error must not escape: it becomes a result with status error
         return _internal(name, seed, exc, wall0)
     try:
-        result = runner.run()
+        return runner.run()
     except Exception as exc:
         return _internal(loaded.name, seed, exc, wall0)
-    return dataclasses.replace(result, task=loaded.task)  # the task that ran, overrides included

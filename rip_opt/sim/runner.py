@@ -666,4 +666,4 @@ class MissionRunner:
             wall_time=time.perf_counter() - wall0, trace=self.recorder.trace(sensed_shapes(self.memory)),
             filter_interventions=self.filter_interventions, filter_failures=self.filter_failures,
             notes=tuple(self.notes), word=tuple(self.log.word), collision=collision, brakes=tuple(self.brakes),
-            causes=tuple(self.log.causes))
+            causes=tuple(self.log.causes), task=self.scenario.task)
