@@ -287,7 +287,7 @@ class MissionRunner:
         if self._plan_radius > self.robot.radius:
             notes.append(f"for the planning disk of radius {self._plan_radius:g} m = robot radius "
                          f"{self.robot.radius:g} + controller field_margin "
-                         f"{self._plan_radius - self.robot.radius:g} (a smaller field_margin opens narrower gaps)")
+                         f"{self.scenario.controller.field_margin:g} (a smaller field_margin opens narrower gaps)")
         camera = self._planning_camera(obj)
         if camera.sensing_range < self.camera.sensing_range:
             notes.append(f"with the sensing range assumed {camera.sensing_range:.2f} m instead of "
