@@ -163,10 +163,15 @@ def refined_or_tree(planner: InformativeTreePlanner, plan: InformativePlan,
     return final, time.perf_counter() - t0
 
 
+def _gap(cost: float, bound: float) -> float:
+    return cost / bound if bound > 0 else math.inf
+
+
 def default_run(seed: int, *, refine: bool = True) -> dict[str, float | str]:
     """The default planner (then the refinement, when ``refine``) on instance ``seed`` with its certificate.
 
-    Keys: ``lower_bound``, ``min_horizon``, ``bound_s`` (the bound alone, as the planner computes it),
+    Keys: ``lower_bound``, ``min_horizon``, ``bound_s`` (the certificate the plan carries and the seconds the
+    planner spent on it, the chord-reach tightening included when it ran),
     ``plan_status``, ``tree_cost``, ``tree_gap`` (``J / LB``), ``final_cost``, ``final_gap`` (after the
     refinement; the tree's when not refined), ``horizon``, ``iterations``, ``escalations``, ``plan_s``,
     ``refine_s``, ``n_objects``, ``n_walls``.
@@ -174,16 +179,17 @@ def default_run(seed: int, *, refine: bool = True) -> dict[str, float | str]:
     from rip_opt.informative.planner import InformativeTreePlanner
 
     inst = hard_instance(seed)
-    bound = inst.bound()
     planner = InformativeTreePlanner(inst.workspace, inst.camera, inst.params, robot_radius=inst.robot_radius,
                                      object_radii=inst.object_radii)
     plan = planner.plan(inst.start, inst.belief, inst.target, seed=seed)
     final, refine_s = refined_or_tree(planner, plan, inst.belief) if refine else (plan, 0.0)
     tree_cost = plan.cost if plan.localised else math.inf
     final_cost = final.cost if final.localised else math.inf
-    return {"n_objects": float(inst.n_objects), "n_walls": float(inst.n_walls), "lower_bound": bound.value,
-            "min_horizon": float(bound.horizon if bound.horizon is not None else -1), "bound_s": bound.time,
-            "plan_status": plan.status.value, "tree_cost": tree_cost, "tree_gap": tree_cost / bound.value,
-            "final_cost": final_cost, "final_gap": final_cost / bound.value, "horizon": float(plan.horizon),
+    bound = plan.lower_bound
+    return {"n_objects": float(inst.n_objects), "n_walls": float(inst.n_walls), "lower_bound": bound,
+            "min_horizon": float(plan.min_horizon if plan.min_horizon is not None else -1),
+            "bound_s": plan.bound_time,
+            "plan_status": plan.status.value, "tree_cost": tree_cost, "tree_gap": _gap(tree_cost, bound),
+            "final_cost": final_cost, "final_gap": _gap(final_cost, bound), "horizon": float(plan.horizon),
             "iterations": float(plan.iterations), "escalations": float(plan.escalations), "plan_s": plan.time,
             "refine_s": refine_s}

@@ -82,6 +82,7 @@ from shapely.geometry.base import BaseGeometry
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
+from rip_opt.informative.chord_reach import CELL, MAX_CELLS, ChordTube, chord_tube
 from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.informative.visibility import shadow_region
 from rip_opt.informative.visibility_graph import dijkstra, ring_neighbours, ring_vertices, visibility_weights
@@ -205,6 +206,19 @@ def _marginal_dets(omega0: np.ndarray, info: np.ndarray, target: int) -> np.ndar
     sl = slice(2 * target, 2 * target + 2)
     cov = np.linalg.inv(mats)[:, sl, sl]
     return cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
+
+
+def _with_cap(caps: np.ndarray | None, upto: int, n_obj: int, limits: Mapping[tuple[int, int], float]) -> np.ndarray:
+    """``caps`` extended to ``upto + 1`` rows (``inf`` for none) with ``limits[(k, j)]`` applied (the smaller wins)."""
+    out = np.full((upto + 1, n_obj), math.inf)
+    if caps is not None:
+        rows = min(caps.shape[0], upto + 1)
+        out[:rows] = caps[:rows]
+        if caps.shape[0] > upto + 1:
+            out = np.vstack([out, caps[upto + 1:]])
+    for (k, j), value in limits.items():
+        out[k, j] = min(out[k, j], value)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -392,6 +406,7 @@ class BoundModel:
         radius = world.tree_space.radius
         dom = (cache.domain(boundary, obstacles, radius, max_vertices) if cache is not None
                else build_domain(boundary, obstacles, radius, max_vertices))
+        self.domain = dom
         start_point = Point(*self.start)
         part = next(((lo, hi) for g, lo, hi in dom.parts if g.covers(start_point)), None) if dom.usable else None
         self.geodesic = part is not None
@@ -492,16 +507,140 @@ class BoundModel:
             rows.append(self._reading(self.step_distances(np.arange(1, k_max + 1))))
         return np.vstack(rows)
 
+    # ------------------------------------------------------------------ chord reach (tighten)
+    def geodesic_reach(self, moves: int, window: BaseGeometry) -> BaseGeometry:
+        """``G_k ∩ window``: the points of ``window`` within geodesic distance ``k δ`` of the start as the bound
+        sees them, ``∪_v Vis(v) ∩ B(v, k δ − g(v))`` (module docstring; a superset of the true set)."""
+        radius = moves * self.step - self.node_dist
+        ok = np.flatnonzero(np.isfinite(radius) & (radius >= 0))
+        if ok.size == 0 or window.is_empty:
+            return Polygon()
+        disks = shapely.buffer(shapely.points(self.nodes[ok]), np.maximum(radius[ok], 1e-9) / math.cos(
+            math.pi / _DISK_SIDES), quad_segs=_DISK_SIDES // 4)
+        cut = shapely.intersection(disks, window)
+        hidden = self.hidden[ok]
+        has = np.array([h is not None and not h.is_empty for h in hidden], dtype=bool)
+        if np.any(has):
+            cut[has] = shapely.difference(cut[has], np.asarray(hidden[has], dtype=object))
+        cut = cut[~np.asarray(shapely.is_empty(cut), dtype=bool)]
+        return shapely.union_all(cut) if cut.size else Polygon()
+
+    def tube(self, target_set: BaseGeometry, moves: int, *, cell: float = CELL,
+             max_cells: int = MAX_CELLS) -> ChordTube:
+        """The chord tube of :mod:`rip_opt.informative.chord_reach` for the paths that are in
+        ``target_set`` after ``moves`` moves (empty and incomplete when the bound has no domain ``D``)."""
+        dom = self.domain
+        if not (self.geodesic and dom.usable):
+            return ChordTube((), False, 0)
+        start_hidden = self.hidden[0] if self.hidden[0] is not None else Polygon()
+        return chord_tube(self.start, self.step, target_set, moves, free=self.free0, start_hidden=start_hidden,
+                          geodesic_reach=self.geodesic_reach, blockers=dom.blockers, convex=dom.convex,
+                          depth=dom.depth, cell=cell, max_cells=max_cells)
+
+    def tighten(self, epsilon: float, *, max_depth: int | None = None, splits: int = 1, max_tubes: int = 4,
+                cell: float = CELL, max_cells: int = MAX_CELLS) -> LowerBound:
+        """The bound of :meth:`bound`, tightened at the target's first reading by the chord reach.
+
+        Let ``m₁`` be the first step at which the bound lets the target be read (``ā_i(m₁) > 0``).  Every
+        feasible path either reads the target at ``m₁`` or does not.  The tube ``T_1..T_{m₁}`` of
+        :mod:`rip_opt.informative.chord_reach` for ``S_i`` at ``m₁`` holds ``w(k)`` of every path of the first
+        kind, so for those ``ā_j(k) ≤ a_j(dist(μ_j, S_j ∩ T_k))`` for ``k ≤ m₁`` and every object ``j``
+        (case B); paths of the second kind have ``ā_i(m₁) = 0`` (case A).  Each case is a valid bound of
+        its paths, so ``LB = min(LB_A, LB_B)`` and ``F_min = min(F_A, F_B)`` hold for all.  An empty tube
+        proves case B impossible: then ``LB = LB_A``, and the next step is examined the same way.  Case A
+        is split again up to ``splits`` times; at most ``max_tubes`` tubes are built (each costs up to a
+        few seconds, so the planner calls this only when the plain bound leaves a gap).  The result is
+        never below :meth:`bound`."""
+        t0 = time.perf_counter()
+        base = self.bound(epsilon, max_depth=max_depth)
+        if not base.finite or not (self.geodesic and self.domain.usable):
+            return base
+        budget = [max_tubes]
+        found = self._split(epsilon, max_depth, None, splits, budget, cell, max_cells)
+        if not found.value > base.value:
+            return LowerBound(base.value, base.horizon, base.status, base.per_step, base.readings, base.reason,
+                              time.perf_counter() - t0 + base.time, base.geodesic)
+        used = max_tubes - budget[0]
+        reason = found.reason + f" (tightened by the chord reach: {used} tube(s), {base.value:.6g} before)"
+        return LowerBound(found.value, found.horizon, found.status, found.per_step, found.readings, reason,
+                          time.perf_counter() - t0 + base.time, base.geodesic)
+
+    def _coarse_to_fine(self, moves: int, cell: float, max_cells: int) -> ChordTube:
+        """The target's tube at ``moves`` with cells of ``4 cell``, then ``2 cell``, then ``cell``: the first that
+        is certified empty, else the finest that completed (coarse cells are cheaper, and just as valid).
+        A finer level is tried only while ``T_m`` is smaller than four cells: a larger end set does not
+        vanish when the cells shrink (the slack of a cell is at most its diameter of chord length)."""
+        best = ChordTube((), False, 0)
+        for size in (4 * cell, 2 * cell, cell):
+            tube = self.tube(self.viewpoints[self.target], moves, cell=size, max_cells=max_cells)
+            if tube.certified_empty:
+                return tube
+            if not tube.complete:
+                break
+            best = tube
+            if tube.sets[-1].area >= 4 * size * size:
+                break
+        return best
+
+    def _split(self, epsilon: float, max_depth: int | None, caps: np.ndarray | None, splits: int,
+               budget: list[int], cell: float, max_cells: int) -> LowerBound:
+        """One node of :meth:`tighten`'s case split: the bound under ``caps``, split at the target's first
+        reading while ``splits`` and the tube ``budget`` last."""
+        current = self.bound(epsilon, max_depth=max_depth, caps=caps)
+        while current.finite and budget[0] > 0:
+            col = current.readings[1:, self.target]
+            first = np.flatnonzero(col > 0)
+            if first.size == 0:
+                return current
+            m1 = int(first[0]) + 1
+            budget[0] -= 1
+            tube = self._coarse_to_fine(m1, cell, max_cells)
+            if not tube.complete:
+                return current
+            without = _with_cap(caps, m1, self.n_obj, {(m1, self.target): 0.0})
+            if tube.certified_empty:
+                caps = without
+                current = self.bound(epsilon, max_depth=max_depth, caps=caps)
+                continue
+            if splits <= 0:
+                return current
+            limits = {}
+            for k, reach in enumerate(tube.sets, start=1):
+                for j in range(self.n_obj):
+                    seen = self.viewpoints[j].intersection(reach) if not self.viewpoints[j].is_empty else Polygon()
+                    d = float(shapely.distance(Point(*self.means[j]), seen)) if not seen.is_empty else math.inf
+                    if d > self.camera.sensing_range * (1 + 1e-9):
+                        d = math.inf
+                    limits[(k, j)] = float(self._reading(np.array([d]))[0])
+            case_b = self.bound(epsilon, max_depth=max_depth, caps=_with_cap(caps, m1, self.n_obj, limits))
+            case_a = self._split(epsilon, max_depth, without, splits - 1, budget, cell, max_cells)
+            low, high = (case_a, case_b) if case_a.value <= case_b.value else (case_b, case_a)
+            horizons = [h for h in (case_a.horizon, case_b.horizon) if h is not None]
+            horizon = min(horizons) if horizons else None
+            reason = (f"every feasible path needs at least {horizon} moves" if horizon is not None else low.reason)
+            return LowerBound(low.value, horizon, low.status if math.isfinite(low.value) else high.status,
+                              low.per_step, low.readings, reason, low.time, low.geodesic)
+        return current
+
     # ------------------------------------------------------------------ bound
-    def bound(self, epsilon: float, *, max_depth: int | None = None) -> LowerBound:
-        """``LB``, ``F_min`` and ``L_k`` from the start (module docstring)."""
+    def bound(self, epsilon: float, *, max_depth: int | None = None, caps: np.ndarray | None = None) -> LowerBound:
+        """``LB``, ``F_min`` and ``L_k`` from the start (module docstring).
+
+        ``caps`` ``(K, N)`` (optional) are further upper bounds on the readings ``ā_j(k)`` of the steps
+        ``k < K`` (``inf`` for none): the bound then holds for the paths whose readings obey them (the case
+        split of :meth:`tighten`)."""
         t0 = time.perf_counter()
         if not math.isfinite(epsilon) or epsilon <= 0:
             raise PlanningError(f"epsilon must be positive, got {epsilon}")
+        limit = np.zeros((0, self.n_obj)) if caps is None else np.asarray(caps, dtype=float)
+        capped = int(limit.shape[0])
         chunk = 8
-        k_max = 0
-        got = self.readings(0)
+        k_max = max(0, capped - 1)
+        raw = self.readings(k_max)
         while True:
+            got = raw.copy()
+            if capped:
+                got[:capped] = np.minimum(got[:capped], limit)
             info = np.cumsum(got, axis=0)
             dets = _marginal_dets(self.omega0, info, self.target)
             hit = np.flatnonzero(dets <= epsilon)
@@ -509,16 +648,17 @@ class BoundModel:
                 f = int(hit[0])
                 return self._result(f, dets[:f + 1], got[:f + 1], max_depth, t0)
             if k_max >= self.saturation_step or k_max >= MAX_HORIZON:
-                return self._tail(got, epsilon, max_depth, t0)
+                return self._tail(got, raw[-1], epsilon, max_depth, t0)
             upto = min(k_max + chunk, self.saturation_step)
             more = self._reading(self.step_distances(np.arange(k_max + 1, upto + 1)))
-            got = np.vstack([got, more])
+            raw = np.vstack([raw, more])
             k_max = upto
             chunk = min(2 * chunk, 256)
 
-    def _tail(self, got: np.ndarray, epsilon: float, max_depth: int | None, t0: float) -> LowerBound:
-        """Once the per-step readings are constant, ``Ā`` grows linearly: find ``F_min`` in closed form."""
-        rate = got[-1]
+    def _tail(self, got: np.ndarray, rate: np.ndarray, epsilon: float, max_depth: int | None,
+              t0: float) -> LowerBound:
+        """Once the per-step readings are constant (``rate``, uncapped), ``Ā`` grows linearly: find ``F_min`` in
+        closed form."""
         base = np.cumsum(got, axis=0)
         last = base[-1]
         k_last = got.shape[0] - 1

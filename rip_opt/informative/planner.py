@@ -22,7 +22,10 @@ Not found is not impossible: a budget that ends with no feasible node (or a cert
 plan reports ``NO_INFORMATIVE_PATH`` ("none within the budget", never a proof).  Before the first
 escalation round (also when the tree is exhausted), the geodesic seeds of
 :mod:`rip_opt.informative.geodesic` (``geodesic_seeds``) are grafted onto the tree; the search stops there
-if they bring the cost within ``gap_tolerance`` of the bound.  The seeds are paths that hug the wall
+if they bring the cost within ``gap_tolerance`` of the bound; if the gap is still above ``escalate_gap``,
+the bound is tightened by the chord reach (``tighten_bound``,
+:meth:`rip_opt.informative.lower_bound.BoundModel.tighten`) before any more budget is spent, and the
+plan carries the tighter certificate.  The seeds are paths that hug the wall
 ends into the target's view (and, with a correlated prior, through the other objects' views), with moves
 of at most ``step`` that need not be inputs of ``U``.  Their nodes are computed like every other node,
 so the plan's cost stays the exact model cost of its waypoints.  The provable failures have their own
@@ -198,6 +201,7 @@ class InformativeTreePlanner:
             budget = params.max_iterations
             outcome = search.run(budget)
             seeded = not params.geodesic_seeds
+            tightened = False
             while (escalations < params.escalation_rounds
                    and (outcome.best < 0 or search.best_cost > params.escalate_gap * bound.value)):
                 grafted = 0
@@ -208,6 +212,14 @@ class InformativeTreePlanner:
                 if grafted and search.best_cost <= (1.0 + params.gap_tolerance) * bound.value:
                     outcome.stop_reason = "within_bound"
                     break
+                if not tightened and params.tighten_bound and model is not None and outcome.best >= 0:
+                    # before more budget: the bound may be the loose side (a real path is straight moves)
+                    tightened = True
+                    bound = model.tighten(params.epsilon, max_depth=params.max_depth)
+                    search.lower = bound.value
+                    logger.info("lower bound tightened: %s", bound.reason)
+                    if search.best_cost <= params.escalate_gap * bound.value:
+                        break
                 if outcome.stop_reason not in ("iterations", "time") and not grafted:
                     break
                 budget *= params.escalation_factor

@@ -35,6 +35,10 @@ class TreePlannerParams:
     paths into the target's view, pursued with moves of at most ``step`` — are grafted onto the tree
     before the first escalation round (or when the tree is exhausted with the gap still above
     ``escalate_gap``); the run stops there if they come within ``gap_tolerance`` of the bound.
+    With ``tighten_bound``, a gap still above ``escalate_gap`` at the end has the bound tightened by the
+    chord reach (:meth:`rip_opt.informative.lower_bound.BoundModel.tighten`: a real path is straight
+    moves of at most ``step``, not any curve of that length; it costs up to a few seconds), and the plan
+    carries the tighter certificate.
 
     ``prune_bound`` stops extending a node whose cost plus the lower bound on its cost-to-go is no
     less than the best feasible cost (:meth:`rip_opt.informative.lower_bound.BoundModel.cost_to_go`).
@@ -81,6 +85,7 @@ class TreePlannerParams:
     escalate_gap: float = 1.05
     goal_field: bool = True
     geodesic_seeds: bool = True
+    tighten_bound: bool = True
 
     def __post_init__(self) -> None:
         if self.n_headings < 1:
