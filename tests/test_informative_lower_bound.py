@@ -113,6 +113,12 @@ def test_bound_below_brute_force_optimum(block: int) -> None:
         assert lb.value <= j_star * (1 + 1e-9), (seed, lb.value, j_star)
         assert lb.horizon is not None and lb.horizon <= f_star, (seed, lb.horizon, f_star)
         assert lb.value > 0
+        # the chord-reach tightening: never below the plain bound, still below the optimum
+        tight = lower_bound(start, belief, 0, workspace=ws, camera=camera, robot_radius=RADIUS,
+                            object_radii=dict.fromkeys(belief.names, 0.1), step=STEP, epsilon=eps,
+                            objects_as_obstacles=False, tighten=True)
+        assert lb.value * (1 - 1e-12) <= tight.value <= j_star * (1 + 1e-9), (seed, lb.value, tight.value, j_star)
+        assert tight.horizon is not None and lb.horizon <= tight.horizon <= f_star, (seed, tight.horizon, f_star)
 
 
 def _random_continuous_path(rng, start, free, steps):

@@ -47,10 +47,13 @@ reuses it across calls in the same workspace (same obstacles and radius).
 
 Known looseness: the reach treats ``w(m)`` as any point of geodesic distance ``≤ m δ``, while a path is
 ``m`` straight chords; round a wall end a chord path needs more.  On hard instance 15 the bound lets
-the target be read after 5 moves, but no 5-chord path of moves ``≤ 0.5`` m does it (the shortest such
-path needs moves of 0.5045 m; a point of geodesic distance ``≤ 4 δ`` that sees a viewpoint within ``δ``
-already needs 0.528 m), which is most of its gap.  Bounding the last chord separately
-(``w(m) ∈ Vis(y) ∩ B(y, δ)`` with ``g(y) ≤ (m − 1) δ``) would remove it; not done yet.
+the target be read after 5 moves, but no path of 5 moves ``≤ 0.5`` m does it (the corner of each of
+the two wall ends costs a little), and that one step's prior ``det Σ`` is 19 % of the cost.  With
+correlated priors the bound also takes every object's best reading at every step separately, though one path
+cannot collect them all (hard instance 23: the target is readable after 5 moves only over the top of
+the wall, the other objects only below it).  :meth:`BoundModel.tighten` removes both: it splits the
+paths at the target's first reading and bounds each case over the chord tube of
+:mod:`rip_opt.informative.chord_reach` (the planner calls it when the plain bound leaves a gap).
 
 **Per-step bound.**  ``Ω(k+1) ⪯ Ω̄(k+1) = Ω0 + Σ_j Ā_j(k) E_j E_jᵀ``, inversion reverses the Loewner
 order, a principal block keeps it and ``det`` is monotone on positive definite matrices, so
@@ -777,11 +780,13 @@ def lower_bound(
     max_depth: int | None = None,
     max_vertices: int = MAX_VERTICES,
     cache: BoundCache | None = None,
+    tighten: bool = False,
 ) -> LowerBound:
     """The certified lower bound ``LB ≤ J`` of every feasible path and the minimum horizon (module docstring).
 
     ``step`` is the longest move ``δ`` (the tree's ``max ‖u‖``, or the refinement's step limit); the
-    other arguments are the planner's.  Raises :class:`PlanningError` for a start outside free space.
+    other arguments are the planner's.  ``tighten`` applies :meth:`BoundModel.tighten` (the chord reach;
+    up to a few seconds).  Raises :class:`PlanningError` for a start outside free space.
     """
     x0 = np.asarray(start, dtype=float).reshape(-1)[:2]
     target = belief.index(object_id)
@@ -792,6 +797,6 @@ def lower_bound(
     t0 = time.perf_counter()
     model = BoundModel(world, workspace.boundary_geometry, x0, belief, target, camera, step,
                        max_vertices=max_vertices, cache=cache)
-    result = model.bound(epsilon, max_depth=max_depth)
+    result = model.tighten(epsilon, max_depth=max_depth) if tighten else model.bound(epsilon, max_depth=max_depth)
     return LowerBound(result.value, result.horizon, result.status, result.per_step, result.readings,
                       result.reason, time.perf_counter() - t0, result.geodesic)

@@ -1,0 +1,122 @@
+"""The chord tube and the tightened bound (issue 18) against real paths: random collision-free paths with
+moves ≤ step, the planner's own plans (tree and refined), and the plain bound."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rip_opt.informative import InformativeTreePlanner
+from rip_opt.informative.hard_instances import hard_instance, refined_or_tree
+from rip_opt.informative.lower_bound import BoundModel
+from rip_opt.informative.model import build_world
+
+TOLERANCE = 1e-7
+
+
+def _model(seed: int) -> tuple[object, BoundModel, object]:
+    inst = hard_instance(seed)
+    world = build_world(inst.workspace, (), inst.robot_radius, inst.belief, inst.object_radii, 0, True)
+    model = BoundModel(world, inst.workspace.boundary_geometry, inst.start, inst.belief, 0, inst.camera,
+                       inst.params.step)
+    return inst, model, world
+
+
+def _inside(region, point: np.ndarray) -> bool:
+    return bool(region.buffer(TOLERANCE).covers(shapely.Point(*point)))
+
+
+def _random_path(rng: np.random.Generator, start: np.ndarray, free, step: float, moves: int) -> np.ndarray:
+    """Moves of length ≤ step with a drifting heading, each collision-free (redrawn, else a stay)."""
+    path = [start]
+    heading = rng.uniform(0, 2 * math.pi)
+    for _ in range(moves):
+        for _attempt in range(40):
+            heading += rng.normal(scale=0.7)
+            length = step * math.sqrt(rng.uniform(0.2, 1.0))
+            nxt = path[-1] + length * np.array([math.cos(heading), math.sin(heading)])
+            if free.segments_free(path[-1][None], nxt[None])[0]:
+                path.append(nxt)
+                break
+        else:
+            path.append(path[-1])
+    return np.array(path)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 23), path_seed=st.integers(0, 10_000), moves=st.integers(2, 7))
+def test_tube_holds_every_random_path(seed: int, path_seed: int, moves: int) -> None:
+    """For a random path with moves ≤ step and S a small disk round its end, every waypoint w(k) lies in T_k."""
+    inst, model, world = _model(seed)
+    path = _random_path(np.random.default_rng(path_seed), inst.start, world.tree_space, model.step, moves)
+    target = shapely.Point(*path[-1]).buffer(0.05).intersection(model.free0)
+    tube = model.tube(target, moves, cell=0.04)
+    assert tube.complete and not tube.certified_empty, (seed, path_seed)
+    for k in range(1, moves + 1):
+        assert _inside(tube.sets[k - 1], path[k]), (seed, path_seed, k)
+
+
+def _first_reading(plan, camera, means, sight) -> int:
+    seen = camera.visibility(np.asarray(plan.waypoints), means, sight)[:, 0]
+    return int(np.flatnonzero(seen)[0])
+
+
+@pytest.mark.parametrize("seed", [8, 15, 23])
+def test_tightened_bound_certifies_the_wall_end_instances(seed: int) -> None:
+    """On the three instances where the plain bound was the loose side: the tightened bound is ≥ the plain one,
+    ≤ the tree's and the refined plan's cost, the gap is ≤ 1.05, and the planner's own paths lie in the tube of
+    their first reading of the target (and read it no earlier than the first step the tube allows)."""
+    inst, model, world = _model(seed)
+    plain = model.bound(inst.params.epsilon)
+    tight = model.tighten(inst.params.epsilon)
+    assert tight.value > plain.value
+    planner = InformativeTreePlanner(inst.workspace, inst.camera, inst.params, robot_radius=inst.robot_radius,
+                                     object_radii=inst.object_radii)
+    plan = planner.plan(inst.start, inst.belief, inst.target, seed=seed)
+    refined, _ = refined_or_tree(planner, plan, inst.belief)
+    assert plan.lower_bound == pytest.approx(tight.value, rel=1e-12)
+    for p in (plan, refined):
+        assert tight.value <= p.cost * (1 + 1e-9)
+        assert p.cost / tight.value <= 1.05
+        moves = np.hypot(*np.diff(np.asarray(p.waypoints), axis=0).T)
+        assert np.all(moves <= model.step * (1 + 1e-6))  # IPOPT meets the step bound to its tolerance
+        m = _first_reading(p, inst.camera, inst.belief.mean, world.sight)
+        tube = model.tube(model.viewpoints[0], m, cell=0.02)
+        assert tube.complete and not tube.certified_empty
+        for k in range(1, m + 1):
+            assert _inside(tube.sets[k - 1], np.asarray(p.waypoints)[k]), (seed, p.source, k)
+        earlier = model.tube(model.viewpoints[0], m - 1, cell=0.02)
+        assert earlier.complete
+
+
+def test_an_empty_tube_only_where_the_plain_reach_allows_a_reading() -> None:
+    """Hard instance 15: the plain bound lets the target be read after 5 moves; the tube proves no path of 5 moves
+    does it, while a path of 6 does (the planner's); the caps of an all-infinite table leave the bound as it is."""
+    inst, model, _ = _model(15)
+    plain = model.bound(inst.params.epsilon)
+    first = int(np.flatnonzero(plain.readings[1:, 0] > 0)[0]) + 1
+    assert first == 5
+    assert model.tube(model.viewpoints[0], 5, cell=0.02).certified_empty
+    assert not model.tube(model.viewpoints[0], 6, cell=0.04).certified_empty
+    same = model.bound(inst.params.epsilon, caps=np.full((8, inst.belief.n_objects), math.inf))
+    assert same.value == plain.value and same.horizon == plain.horizon
+
+
+def test_without_obstacles_there_is_nothing_to_tighten() -> None:
+    """An open room has no domain D (no wall to wrap): the tightened bound is the plain one."""
+    from rip_opt.belief import Belief, Camera
+    from rip_opt.world import Workspace
+
+    ws = Workspace(((0.0, 0.0), (5.0, 0.0), (5.0, 4.0), (0.0, 4.0)), ())
+    belief = Belief(("m0",), np.array([[4.0, 2.0]]), 0.2 * np.eye(2))
+    camera = Camera(1.5, 0.05, 0.1)
+    world = build_world(ws, (), 0.2, belief, {"m0": 0.1}, 0, True)
+    model = BoundModel(world, ws.boundary_geometry, np.array([0.6, 2.0]), belief, 0, camera, 0.5)
+    eps = 1e-4
+    assert model.tighten(eps).value == model.bound(eps).value
+    assert not model.tube(model.viewpoints[0], 3).complete
