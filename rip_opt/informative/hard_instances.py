@@ -67,11 +67,13 @@ class HardInstance:
     def n_walls(self) -> int:
         return len(self.workspace.obstacles)
 
-    def bound(self, step: float | None = None) -> LowerBound:
-        """The certified lower bound of this instance (moves of at most ``step``, default the tree's)."""
+    def bound(self, step: float | None = None, *, tighten: bool = False) -> LowerBound:
+        """The certified lower bound of this instance (moves of at most ``step``, default the tree's), tightened
+        by the chord reach when ``tighten``."""
         return lower_bound(self.start, self.belief, self.target, workspace=self.workspace, camera=self.camera,
                            robot_radius=self.robot_radius, object_radii=self.object_radii,
-                           step=self.params.step if step is None else step, epsilon=self.params.epsilon)
+                           step=self.params.step if step is None else step, epsilon=self.params.epsilon,
+                           tighten=tighten)
 
 
 def _wall(rng: np.random.Generator, center: np.ndarray, name: str) -> PolygonObstacle:

@@ -13,8 +13,9 @@ Trial kinds and config groups, all measured in one run:
   random convex obstacles in a 20 m × 20 m workspace.
 - ``planner_hard``: the default planner, then the refinement, on the seeded hard instances of
   :mod:`rip_opt.informative.hard_instances` (24; quick 4); the certified gap ``J / LB`` of both, median,
-  worst and the count above 1.05 (target ≤ 1.05 on every instance), the time of the lower bound (target
-  ≤ 0.1 s median; worst too) and the plan time (median, worst).
+  worst and the count above 1.05 (target ≤ 1.05 on every instance), the time of the lower bound the plan
+  carries (target ≤ 0.1 s median; worst too; it includes the chord-reach tightening where the planner
+  ran it, the plain bound left a gap above ``escalate_gap``) and the plan time (median, worst).
 
 Rates are per second of the whole plan call (set-up and exact re-score included): ``expansions``
 counts the attempted extensions (node × input pairs, collision-rejected ones included),
