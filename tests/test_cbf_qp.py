@@ -82,7 +82,10 @@ def active_set_reference(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: n
                 continue
             sol = np.linalg.solve(K, np.concatenate([-q, g_arr[rows]]))
             x, lam = sol[:3], sol[3:]
-            if np.all(G_arr @ x <= g_arr + 1e-12 * scale) and np.all(lam >= -1e-9):
+            # the solve's rounding error in x grows with cond(K) and the size of the whole solution (large
+            # multipliers included): accept primal residuals of that order, no more
+            rounding = 32 * np.finfo(float).eps * np.linalg.cond(K) * (1.0 + np.max(np.abs(sol)))
+            if np.all(G_arr @ x <= g_arr + 1e-12 * scale + rounding) and np.all(lam >= -1e-9):
                 objective = 0.5 * x @ P @ x + q @ x
                 if best is None or objective < best[0]:
                     best = (objective, x)

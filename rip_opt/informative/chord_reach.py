@@ -32,13 +32,14 @@ approximation of ``{z : ∃ y ∈ P, [y, z] ⊆ D, ‖z − y‖ ≤ δ}``:
   each ``T_k`` contains ``w(k)``.
 
 An empty ``T_m`` proves that no path of ``m`` moves ends in ``S``; otherwise ``T_k`` bounds where such a
-path is at step ``k`` (the bound's case split uses both).  Too many cells (``max_cells``) gives up,
-which only leaves the bound as it was.
+path is at step ``k`` (the bound's case split uses both).  Too many cells (``max_cells``) or a
+deadline gives up, which only leaves the bound as it was.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,7 +52,7 @@ _QUAD_SEGS = 16
 #: Default side of the near cells (m).
 CELL = 0.01
 #: Default largest number of near cells over all steps of one tube.
-MAX_CELLS = 60_000
+MAX_CELLS = 20_000
 
 
 def enclosing_buffer(geometry: BaseGeometry, radius: float) -> BaseGeometry:
@@ -195,14 +196,15 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
 
 def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int, *, free: BaseGeometry,
                start_hidden: BaseGeometry, geodesic_reach: object, blockers: tuple[BaseGeometry, ...],
-               convex: np.ndarray, depth: float, cell: float = CELL, max_cells: int = MAX_CELLS) -> ChordTube:
+               convex: np.ndarray, depth: float, cell: float = CELL, max_cells: int = MAX_CELLS,
+               deadline: float = math.inf) -> ChordTube:
     """The tube ``T_1..T_moves`` of paths from ``start`` with moves ``≤ step`` that end in ``target`` at step
     ``moves`` (module docstring).
 
     ``free`` is the component ``F0`` of the free space, ``start_hidden`` a region the start cannot see
     (``hidden(x0)``), ``geodesic_reach(k, window)`` returns ``G_k ∩ window`` (a superset is fine),
     ``blockers`` / ``convex`` / ``depth`` are the bound domain's grown obstacles, their convexity and
-    the shadow depth.
+    the shadow depth.  Past ``deadline`` (a ``time.perf_counter()`` value) the tube gives up (incomplete).
     """
     if moves < 1 or target.is_empty:
         return ChordTube((), True, 0)
@@ -213,6 +215,8 @@ def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int,
     used = 0
     current: BaseGeometry = Point(*x0)
     for k in range(1, moves + 1):
+        if time.perf_counter() > deadline:
+            return ChordTube((), False, used)
         window = target if k == moves else enclosing_buffer(target, (moves - k) * delta)
         if k == 1:
             reach = enclosing_buffer(Point(*x0), delta)

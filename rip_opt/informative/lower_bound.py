@@ -529,7 +529,7 @@ class BoundModel:
         return shapely.union_all(cut) if cut.size else Polygon()
 
     def tube(self, target_set: BaseGeometry, moves: int, *, cell: float = CELL,
-             max_cells: int = MAX_CELLS) -> ChordTube:
+             max_cells: int = MAX_CELLS, deadline: float = math.inf) -> ChordTube:
         """The chord tube of :mod:`rip_opt.informative.chord_reach` for the paths that are in
         ``target_set`` after ``moves`` moves (empty and incomplete when the bound has no domain ``D``)."""
         dom = self.domain
@@ -538,10 +538,10 @@ class BoundModel:
         start_hidden = self.hidden[0] if self.hidden[0] is not None else Polygon()
         return chord_tube(self.start, self.step, target_set, moves, free=self.free0, start_hidden=start_hidden,
                           geodesic_reach=self.geodesic_reach, blockers=dom.blockers, convex=dom.convex,
-                          depth=dom.depth, cell=cell, max_cells=max_cells)
+                          depth=dom.depth, cell=cell, max_cells=max_cells, deadline=deadline)
 
     def tighten(self, epsilon: float, *, max_depth: int | None = None, splits: int = 1, max_tubes: int = 4,
-                cell: float = CELL, max_cells: int = MAX_CELLS) -> LowerBound:
+                cell: float = CELL, max_cells: int = MAX_CELLS, max_seconds: float = 3.0) -> LowerBound:
         """The bound of :meth:`bound`, tightened at the target's first reading by the chord reach.
 
         Let ``m₁`` be the first step at which the bound lets the target be read (``ā_i(m₁) > 0``).  Every
@@ -551,15 +551,15 @@ class BoundModel:
         (case B); paths of the second kind have ``ā_i(m₁) = 0`` (case A).  Each case is a valid bound of
         its paths, so ``LB = min(LB_A, LB_B)`` and ``F_min = min(F_A, F_B)`` hold for all.  An empty tube
         proves case B impossible: then ``LB = LB_A``, and the next step is examined the same way.  Case A
-        is split again up to ``splits`` times; at most ``max_tubes`` tubes are built (each costs up to a
-        few seconds, so the planner calls this only when the plain bound leaves a gap).  The result is
-        never below :meth:`bound`."""
+        is split again up to ``splits`` times; at most ``max_tubes`` tubes are built, within about
+        ``max_seconds`` (a tube cut short by the deadline is not used; the planner calls this only when the
+        plain bound leaves a gap).  The result is never below :meth:`bound`."""
         t0 = time.perf_counter()
         base = self.bound(epsilon, max_depth=max_depth)
         if not base.finite or not (self.geodesic and self.domain.usable):
             return base
         budget = [max_tubes]
-        found = self._split(epsilon, max_depth, None, splits, budget, cell, max_cells)
+        found = self._split(epsilon, max_depth, None, splits, budget, cell, max_cells, t0 + max_seconds)
         if not found.value > base.value:
             return LowerBound(base.value, base.horizon, base.status, base.per_step, base.readings, base.reason,
                               time.perf_counter() - t0 + base.time, base.geodesic)
@@ -568,14 +568,14 @@ class BoundModel:
         return LowerBound(found.value, found.horizon, found.status, found.per_step, found.readings, reason,
                           time.perf_counter() - t0 + base.time, base.geodesic)
 
-    def _coarse_to_fine(self, moves: int, cell: float, max_cells: int) -> ChordTube:
+    def _coarse_to_fine(self, moves: int, cell: float, max_cells: int, deadline: float) -> ChordTube:
         """The target's tube at ``moves`` with cells of ``4 cell``, then ``2 cell``, then ``cell``: the first that
         is certified empty, else the finest that completed (coarse cells are cheaper, and just as valid).
         A finer level is tried only while ``T_m`` is smaller than four cells: a larger end set does not
         vanish when the cells shrink (the slack of a cell is at most its diameter of chord length)."""
         best = ChordTube((), False, 0)
         for size in (4 * cell, 2 * cell, cell):
-            tube = self.tube(self.viewpoints[self.target], moves, cell=size, max_cells=max_cells)
+            tube = self.tube(self.viewpoints[self.target], moves, cell=size, max_cells=max_cells, deadline=deadline)
             if tube.certified_empty:
                 return tube
             if not tube.complete:
@@ -586,7 +586,7 @@ class BoundModel:
         return best
 
     def _split(self, epsilon: float, max_depth: int | None, caps: np.ndarray | None, splits: int,
-               budget: list[int], cell: float, max_cells: int) -> LowerBound:
+               budget: list[int], cell: float, max_cells: int, deadline: float) -> LowerBound:
         """One node of :meth:`tighten`'s case split: the bound under ``caps``, split at the target's first
         reading while ``splits`` and the tube ``budget`` last."""
         current = self.bound(epsilon, max_depth=max_depth, caps=caps)
@@ -597,7 +597,7 @@ class BoundModel:
                 return current
             m1 = int(first[0]) + 1
             budget[0] -= 1
-            tube = self._coarse_to_fine(m1, cell, max_cells)
+            tube = self._coarse_to_fine(m1, cell, max_cells, deadline)
             if not tube.complete:
                 return current
             without = _with_cap(caps, m1, self.n_obj, {(m1, self.target): 0.0})
@@ -616,7 +616,7 @@ class BoundModel:
                         d = math.inf
                     limits[(k, j)] = float(self._reading(np.array([d]))[0])
             case_b = self.bound(epsilon, max_depth=max_depth, caps=_with_cap(caps, m1, self.n_obj, limits))
-            case_a = self._split(epsilon, max_depth, without, splits - 1, budget, cell, max_cells)
+            case_a = self._split(epsilon, max_depth, without, splits - 1, budget, cell, max_cells, deadline)
             low, high = (case_a, case_b) if case_a.value <= case_b.value else (case_b, case_a)
             horizons = [h for h in (case_a.horizon, case_b.horizon) if h is not None]
             horizon = min(horizons) if horizons else None

@@ -212,7 +212,10 @@ class InformativeTreePlanner:
                 if grafted and search.best_cost <= (1.0 + params.gap_tolerance) * bound.value:
                     outcome.stop_reason = "within_bound"
                     break
-                if not tightened and params.tighten_bound and model is not None and outcome.best >= 0:
+                if outcome.stop_reason not in ("iterations", "time") and not grafted:
+                    break
+                if (not tightened and params.tighten_bound and not params.stop_at_first and model is not None
+                        and outcome.best >= 0):
                     # before more budget: the bound may be the loose side (a real path is straight moves)
                     tightened = True
                     bound = model.tighten(params.epsilon, max_depth=params.max_depth)
@@ -220,8 +223,6 @@ class InformativeTreePlanner:
                     logger.info("lower bound tightened: %s", bound.reason)
                     if search.best_cost <= params.escalate_gap * bound.value:
                         break
-                if outcome.stop_reason not in ("iterations", "time") and not grafted:
-                    break
                 budget *= params.escalation_factor
                 escalations += 1
                 logger.info("escalating the tree budget to %d iterations (%s)", budget,

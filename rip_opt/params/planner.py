@@ -37,8 +37,9 @@ class TreePlannerParams:
     ``escalate_gap``); the run stops there if they come within ``gap_tolerance`` of the bound.
     With ``tighten_bound``, a gap still above ``escalate_gap`` at the end has the bound tightened by the
     chord reach (:meth:`rip_opt.informative.lower_bound.BoundModel.tighten`: a real path is straight
-    moves of at most ``step``, not any curve of that length; it costs up to a few seconds), and the plan
-    carries the tighter certificate.
+    moves of at most ``step``, not any curve of that length; it costs up to ``3 s``; not with
+    ``stop_at_first``, which asks for speed over the certificate), and the plan carries the tighter
+    certificate.
 
     ``prune_bound`` stops extending a node whose cost plus the lower bound on its cost-to-go is no
     less than the best feasible cost (:meth:`rip_opt.informative.lower_bound.BoundModel.cost_to_go`).
