@@ -120,3 +120,47 @@ def test_without_obstacles_there_is_nothing_to_tighten() -> None:
     eps = 1e-4
     assert model.tighten(eps).value == model.bound(eps).value
     assert not model.tube(model.viewpoints[0], 3).complete
+
+
+def _l_world():
+    """A room with an L-shaped bench (non-convex) between the start and the object."""
+    from rip_opt.belief import Belief, Camera
+    from rip_opt.world import PolygonObstacle, Workspace
+
+    bench = PolygonObstacle("bench", ((2.0, 0.8), (2.3, 0.8), (2.3, 2.9), (3.4, 2.9), (3.4, 3.2), (2.0, 3.2)))
+    ws = Workspace(((0.0, 0.0), (5.0, 0.0), (5.0, 4.0), (0.0, 4.0)), (bench,))
+    belief = Belief(("m0",), np.array([[4.2, 1.6]]), 0.15 * np.eye(2))
+    camera = Camera(1.6, 0.05, 0.1)
+    world = build_world(ws, (), 0.2, belief, {"m0": 0.1}, 0, True)
+    return ws, belief, camera, world
+
+
+def test_convex_pieces_lie_inside_and_cover_a_non_convex_blocker() -> None:
+    """Each piece is convex and inside the grown L-shaped bench, and together they cover it."""
+    from rip_opt.informative.chord_reach import convex_pieces
+
+    ws, belief, camera, world = _l_world()
+    model = BoundModel(world, ws.boundary_geometry, np.array([0.8, 1.6]), belief, 0, camera, 0.5)
+    blocker = model.domain.blockers[0]
+    assert not model.domain.convex[0]
+    pieces = convex_pieces(blocker)
+    assert len(pieces) >= 2
+    for piece in pieces:
+        assert piece.convex_hull.area <= piece.area * (1 + 1e-9)
+        assert blocker.buffer(1e-9).covers(piece)
+    assert shapely.union_all(pieces).symmetric_difference(blocker).area <= 1e-9 * blocker.area
+
+
+@settings(max_examples=15, deadline=None)
+@given(path_seed=st.integers(0, 10_000), moves=st.integers(2, 8))
+def test_tube_holds_random_paths_round_a_non_convex_blocker(path_seed: int, moves: int) -> None:
+    """Random paths with moves ≤ step in the L-bench room lie in the tube of a small disk round their end."""
+    ws, belief, camera, world = _l_world()
+    start = np.array([0.8, 1.6])
+    model = BoundModel(world, ws.boundary_geometry, start, belief, 0, camera, 0.5)
+    path = _random_path(np.random.default_rng(path_seed), start, world.tree_space, 0.5, moves)
+    target = shapely.Point(*path[-1]).buffer(0.05).intersection(model.free0)
+    tube = model.tube(target, moves, cell=0.04)
+    assert tube.complete and not tube.certified_empty
+    for k in range(1, moves + 1):
+        assert _inside(tube.sets[k - 1], path[k]), (path_seed, k)

@@ -25,8 +25,11 @@ approximation of ``{z : ∃ y ∈ P, [y, z] ⊆ D, ‖z − y‖ ≤ δ}``:
   the set ``{q : [q, z] meets O}`` is convex (``{z + t (o − z) : o ∈ O, t ≥ 1}``), so when it holds every
   vertex of ``hull P`` it holds all of ``P`` and no chord from ``P`` reaches ``z``.  ``shadow(q, O)`` is
   taken as the convex hull of ``O`` and ``q + T (O − q)`` (inside the true shadow, which is convex; ``T``
-  reaches the workspace's diameter).  The only slack is that ``z`` may be within ``δ`` of one point of
-  ``P`` and visible from another: at most ``diam P`` of chord length per near step.
+  reaches the workspace's diameter).  A non-convex blocker is cut into convex pieces inside it
+  (:func:`convex_pieces`); a chord that meets a piece meets the blocker, so each piece casts its own
+  umbra (an umbra that only the union of two pieces casts is missed, which is valid).  The only slack
+  is that ``z`` may be within ``δ`` of one point of ``P`` and visible from another: at most
+  ``diam P`` of chord length per near step.
 * Disks are polygons whose edges lie outside the circles (``buffer`` by ``δ / cos(π/64)``), the
   blockers lie inside ``F``'s blocked set, and every other set only drops points no path can be at:
   each ``T_k`` contains ``w(k)``.
@@ -61,6 +64,37 @@ def enclosing_buffer(geometry: BaseGeometry, radius: float) -> BaseGeometry:
     if radius <= 0:
         return geometry
     return shapely.buffer(geometry, enclosing_reach(radius), quad_segs=_QUAD_SEGS)
+
+
+def convex_pieces(polygon: BaseGeometry) -> list[Polygon]:
+    """Convex polygons inside ``polygon`` whose union is ``polygon``: its constrained Delaunay triangles, merged
+    greedily while the union of two neighbours stays convex (Hertel–Mehlhorn).  A segment that meets a piece
+    meets the polygon, so each piece may cast its own umbra.  Empty when shapely has no constrained
+    triangulation (shapely < 2.1): the polygon then casts none, which is valid and only weaker."""
+    triangulate = getattr(shapely, "constrained_delaunay_triangles", None)
+    if triangulate is None or polygon.is_empty:
+        return []
+    pieces = [g for g in getattr(triangulate(polygon), "geoms", []) if g.area > 0]
+    merged = True
+    while merged and len(pieces) > 1:
+        merged = False
+        for a in range(len(pieces)):
+            for b in range(a + 1, len(pieces)):
+                if pieces[a].distance(pieces[b]) > 0:
+                    continue
+                union = pieces[a].union(pieces[b])
+                if isinstance(union, Polygon) and _is_convex_polygon(union):
+                    pieces[a] = shapely.simplify(union, 0.0) if not union.interiors else union
+                    del pieces[b]
+                    merged = True
+                    break
+            if merged:
+                break
+    return [p for p in pieces if isinstance(p, Polygon)]
+
+
+def _is_convex_polygon(polygon: Polygon) -> bool:
+    return not polygon.interiors and polygon.convex_hull.area <= polygon.area * (1 + 1e-9)
 
 
 def enclosing_reach(radius: float) -> float:
@@ -208,6 +242,11 @@ def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int,
     """
     if moves < 1 or target.is_empty:
         return ChordTube((), True, 0)
+    # non-convex blockers cast their umbrae piece by piece (convex pieces inside them)
+    split: list[BaseGeometry] = []
+    for blocker, is_convex in zip(blockers, convex, strict=True):
+        split.extend([blocker] if is_convex else convex_pieces(blocker))
+    blockers, convex = tuple(split), np.ones(len(split), dtype=bool)
     delta = float(step)
     x0 = np.asarray(start, dtype=float).reshape(2)
     near_zone = shapely.union_all([enclosing_buffer(b, delta) for b in blockers]) if blockers else Polygon()
