@@ -617,12 +617,16 @@ class BoundModel:
                     limits[(k, j)] = float(self._reading(np.array([d]))[0])
             case_b = self.bound(epsilon, max_depth=max_depth, caps=_with_cap(caps, m1, self.n_obj, limits))
             case_a = self._split(epsilon, max_depth, without, splits - 1, budget, cell, max_cells, deadline)
-            low, high = (case_a, case_b) if case_a.value <= case_b.value else (case_b, case_a)
+            low = case_a if case_a.value <= case_b.value else case_b
             horizons = [h for h in (case_a.horizon, case_b.horizon) if h is not None]
             horizon = min(horizons) if horizons else None
             reason = (f"every feasible path needs at least {horizon} moves" if horizon is not None else low.reason)
-            return LowerBound(low.value, horizon, low.status if math.isfinite(low.value) else high.status,
-                              low.per_step, low.readings, reason, low.time, low.geodesic)
+            if math.isfinite(low.value):
+                status = low.status
+            else:  # neither case has a feasible path: within the cap only, if either case says so
+                capped_case = BoundStatus.HORIZON_CAP in (case_a.status, case_b.status)
+                status = BoundStatus.HORIZON_CAP if capped_case else BoundStatus.INFEASIBLE
+            return LowerBound(low.value, horizon, status, low.per_step, low.readings, reason, low.time, low.geodesic)
         return current
 
     # ------------------------------------------------------------------ bound
