@@ -83,9 +83,14 @@ def active_set_reference(spec: CbfQpSpec, A: np.ndarray, b: np.ndarray, u_nom: n
             sol = np.linalg.solve(K, np.concatenate([-q, g_arr[rows]]))
             x, lam = sol[:3], sol[3:]
             # the solve's rounding error in x grows with cond(K) and the size of the whole solution (large
-            # multipliers included): accept primal residuals of that order, no more
-            rounding = 32 * np.finfo(float).eps * np.linalg.cond(K) * (1.0 + np.max(np.abs(sol)))
+            # multipliers included): accept primal residuals of that order, but never more than 1e-10 (a nearly
+            # singular K would otherwise let a clearly infeasible point through)
+            rounding = min(1e-10, 32 * np.finfo(float).eps * np.linalg.cond(K) * (1.0 + np.max(np.abs(sol))))
             if np.all(G_arr @ x <= g_arr + 1e-12 * scale + rounding) and np.all(lam >= -1e-9):
+                # score the candidate at its least feasible slack s = max(0, max_j (b_j − A_j u)): a slack a hair
+                # below it (allowed by the tolerance) would otherwise win by ρ times that hair
+                x = x.copy()
+                x[2] = max(0.0, float(np.max(b - A @ x[:2]))) if A.shape[0] else 0.0
                 objective = 0.5 * x @ P @ x + q @ x
                 if best is None or objective < best[0]:
                     best = (objective, x)
@@ -101,6 +106,28 @@ def _reference_for(spec: CbfQpSpec, u_nom, psi, h, grad_h) -> np.ndarray:
     A = np.asarray(grad_h, float)[order] @ J
     b = -spec.alpha * np.asarray(h, float)[order]
     return active_set_reference(spec, A.reshape(-1, 2), b, np.asarray(u_nom, float))
+
+
+def assert_matches_reference(u, slack, reference, spec: CbfQpSpec, u_nom, psi, h, grad_h) -> None:
+    """``(u, slack)`` is the reference optimum: equal within ``EXACT_ATOL``, or — where the instance is so
+    degenerate that double precision does not pin ``u`` down to 1e-9 (barriers within 1e-10 of zero leave the
+    objective flat to rounding there) — feasible to rounding and no worse than the reference's objective
+    beyond rounding.  A wrong optimum fails both."""
+    u = np.asarray(u, float)
+    if np.allclose(u, reference[:2], rtol=0.0, atol=EXACT_ATOL) and abs(slack - reference[2]) <= EXACT_ATOL:
+        return
+    d = spec.lookahead
+    J = np.array([[math.cos(psi), -d * math.sin(psi)], [math.sin(psi), d * math.cos(psi)]])
+    order = np.argsort(h, kind="stable")[: spec.n_slots]
+    A = (np.asarray(grad_h, float)[order] @ J).reshape(-1, 2)
+    b = -spec.alpha * np.asarray(h, float)[order]
+    w = np.asarray(spec.weights, float)
+    u_nom = np.asarray(u_nom, float)
+    assert slack >= -1e-12 and np.all(np.abs(u) <= np.asarray(spec.input_bounds) * (1 + 1e-12)), (u, slack)
+    assert np.all(A @ u + slack >= b - 1e-12 * (1 + np.max(np.abs(b), initial=0.0))), (u, slack)
+    mine = float(w @ (u - u_nom) ** 2 + spec.slack_penalty * slack)
+    best = float(w @ (reference[:2] - u_nom) ** 2 + spec.slack_penalty * reference[2])
+    assert mine <= best + 1e-13 * (1 + abs(best)), (u, slack, reference, mine, best)
 
 
 @st.composite
@@ -166,8 +193,7 @@ def test_cvxpy_and_fast_path_match_active_set_reference(instance):
     reference = _reference_for(SPEC, u_nom, psi, h, grad)
     fast = _filter().solve_fast(u_nom, psi, h, grad)
     assert fast.status == "optimal", fast.reason
-    np.testing.assert_allclose(fast.u, reference[:2], atol=EXACT_ATOL)
-    assert fast.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert_matches_reference(fast.u, fast.slack, reference, SPEC, u_nom, psi, h, grad)
     assert np.all(np.abs(fast.u) <= SPEC.input_bounds + 1e-12)
     assert np.all(fast.cbf_margins >= -fast.slack - 1e-9)
     _judge_against_reference(_filter().solve(u_nom, psi, h, grad), reference)
@@ -209,8 +235,7 @@ def test_fast_path_agrees_with_plain_cvxpy_clarabel(instance):
     reference = _reference_for(SPEC, u_nom, psi, h, grad)
     fast = _filter().solve_fast(u_nom, psi, h, grad)
     assert fast.status == "optimal", fast.reason
-    np.testing.assert_allclose(fast.u, reference[:2], atol=EXACT_ATOL)
-    assert fast.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert_matches_reference(fast.u, fast.slack, reference, SPEC, u_nom, psi, h, grad)
     _judge_against_reference(_filter().solve(u_nom, psi, h, grad), reference)
 
 
@@ -259,8 +284,7 @@ def test_daqp_fast_path_is_exact_on_random_instances(instance):
     reference = _reference_for(SPEC12, u_nom * [0.5, 1.0], psi, h, grad)
     result = _fast12().solve(u_nom * [0.5, 1.0], psi, h, grad)
     assert result.status == "optimal" and result.solver == "DAQP", result.reason
-    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
-    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert_matches_reference(result.u, result.slack, reference, SPEC12, u_nom * [0.5, 1.0], psi, h, grad)
 
 
 @settings(max_examples=60, deadline=None)
@@ -271,8 +295,7 @@ def test_daqp_fast_path_is_exact_when_the_barriers_are_infeasible(instance):
     assert reference[2] >= delta - 1e-9  # the slack must be positive
     result = _fast12().solve(u_nom, psi, h, grad)
     assert result.status == "optimal" and result.solver == "DAQP", result.reason
-    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
-    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert_matches_reference(result.u, result.slack, reference, SPEC12, u_nom, psi, h, grad)
     assert result.slack > 0
 
 
@@ -286,8 +309,7 @@ def test_daqp_fast_path_is_exact_when_input_bounds_bind(instance, over_v, over_w
     hypothesis.assume(np.any(np.abs(np.abs(reference[:2]) - SPEC12.input_bounds) < 1e-12))
     result = _fast12().solve(u_nom, psi, h, grad)
     assert result.status == "optimal" and result.solver == "DAQP", result.reason
-    np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
-    assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+    assert_matches_reference(result.u, result.slack, reference, SPEC12, u_nom, psi, h, grad)
 
 
 def test_daqp_fast_path_matches_the_cvxpy_reference_formulation():
@@ -601,8 +623,7 @@ def test_daqp_fast_path_is_exact_whatever_its_previous_call(instances, binding_f
         reference = _reference_for(SPEC12, u_nom, psi, h, grad)
         result = fast.solve(u_nom, psi, h, grad)
         assert result.ok and result.command_checked, result.reason
-        np.testing.assert_allclose(result.u, reference[:2], atol=EXACT_ATOL)
-        assert result.slack == pytest.approx(reference[2], abs=EXACT_ATOL)
+        assert_matches_reference(result.u, result.slack, reference, SPEC12, u_nom, psi, h, grad)
 
 
 def test_idle_problem_after_a_binding_one_returns_the_nominal_input():
