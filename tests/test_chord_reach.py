@@ -164,3 +164,28 @@ def test_tube_holds_random_paths_round_a_non_convex_blocker(path_seed: int, move
     assert tube.complete and not tube.certified_empty
     for k in range(1, moves + 1):
         assert _inside(tube.sets[k - 1], path[k]), (path_seed, k)
+
+
+def test_bad_tube_and_bound_inputs_raise_planning_errors() -> None:
+    """Fewer than one move, a cell side that is not positive and finite, a negative horizon cap and a start inside
+    a wall are refused with our own error, not answered with a false certificate or a numpy crash."""
+    from rip_opt.errors import PlanningError
+
+    inst, model, world = _model(15)
+    target = model.viewpoints[0]
+    for moves in (0, -2):
+        with pytest.raises(PlanningError, match="at least one move"):
+            model.tube(target, moves)
+    for cell in (0.0, -0.04, math.nan, math.inf):
+        with pytest.raises(PlanningError, match="cell side"):
+            model.tube(target, 3, cell=cell)
+    with pytest.raises(PlanningError, match="max_depth"):
+        model.bound(inst.params.epsilon, max_depth=-1)
+    with pytest.raises(PlanningError, match="max_seconds"):
+        model.tighten(inst.params.epsilon, max_seconds=0.0)
+    inside = np.asarray(inst.workspace.obstacles[0].geometry.centroid.coords[0])
+    with pytest.raises(PlanningError, match="not in free space"):
+        BoundModel(world, inst.workspace.boundary_geometry, inside, inst.belief, 0, inst.camera, inst.params.step)
+    with pytest.raises(PlanningError, match="finite start"):
+        BoundModel(world, inst.workspace.boundary_geometry, np.array([math.nan, 1.0]), inst.belief, 0, inst.camera,
+                   inst.params.step)

@@ -278,6 +278,8 @@ def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int,
                 used += cells.size
                 if used > max_cells:
                     return ChordTube((), False, used)
+                if time.perf_counter() > deadline:
+                    return ChordTube((), False, used)
                 grown = enclosing_buffer(cells, delta)
                 shade = _umbrae(cells, blockers, convex, depth, enclosing_reach(delta))
                 hit = np.flatnonzero(np.array([s is not None for s in shade], dtype=bool))

@@ -370,11 +370,16 @@ class BoundModel:
                  cache: BoundCache | None = None) -> None:
         if not (math.isfinite(step) and step > 0):
             raise PlanningError(f"the bound needs a positive step, got {step}")
+        point = np.asarray(start, dtype=float).reshape(-1)
+        if point.shape != (2,) or not np.all(np.isfinite(point)):
+            raise PlanningError(f"the bound needs a finite start (x, y), got {start!r}")
+        if not bool(world.tree_space.contains(point[None, :])[0]):
+            raise PlanningError(f"start {point.tolist()} is not in free space; the bound needs a free start")
         self.camera = camera
         self.sight = world.sight
         self.step = float(step)
         self.target = target
-        self.start = np.asarray(start, dtype=float).reshape(2)
+        self.start = point
         self.means = np.asarray(belief.mean, dtype=float)
         self.n_obj = belief.n_objects
         self.omega0 = np.linalg.inv(np.asarray(belief.covariance, dtype=float))
@@ -531,7 +536,14 @@ class BoundModel:
     def tube(self, target_set: BaseGeometry, moves: int, *, cell: float = CELL,
              max_cells: int = MAX_CELLS, deadline: float = math.inf) -> ChordTube:
         """The chord tube of :mod:`rip_opt.informative.chord_reach` for the paths that are in
-        ``target_set`` after ``moves`` moves (empty and incomplete when the bound has no domain ``D``)."""
+        ``target_set`` after ``moves ≥ 1`` moves (empty and incomplete when the bound has no domain ``D``).
+        Raises :class:`PlanningError` for fewer moves or a cell side that is not positive and finite."""
+        if not (isinstance(moves, int | np.integer) and moves >= 1):
+            raise PlanningError(f"a chord tube needs at least one move, got {moves!r}")
+        if not (math.isfinite(cell) and cell > 0):
+            raise PlanningError(f"the tube's cell side must be positive and finite, got {cell}")
+        if max_cells < 1:
+            raise PlanningError(f"max_cells must be at least 1, got {max_cells}")
         dom = self.domain
         if not (self.geodesic and dom.usable):
             return ChordTube((), False, 0)
@@ -555,6 +567,9 @@ class BoundModel:
         ``max_seconds`` (a tube cut short by the deadline is not used; the planner calls this only when the
         plain bound leaves a gap).  The result is never below :meth:`bound`."""
         t0 = time.perf_counter()
+        if not (math.isfinite(max_seconds) and max_seconds > 0) or max_tubes < 0 or splits < 0:
+            raise PlanningError("tighten needs max_seconds > 0 (finite), max_tubes >= 0 and splits >= 0, got "
+                                f"{max_seconds}, {max_tubes}, {splits}")
         base = self.bound(epsilon, max_depth=max_depth)
         if not base.finite or not (self.geodesic and self.domain.usable):
             return base
@@ -575,13 +590,16 @@ class BoundModel:
         vanish when the cells shrink (the slack of a cell is at most its diameter of chord length)."""
         best = ChordTube((), False, 0)
         for size in (4 * cell, 2 * cell, cell):
+            started = time.perf_counter()
             tube = self.tube(self.viewpoints[self.target], moves, cell=size, max_cells=max_cells, deadline=deadline)
             if tube.certified_empty:
                 return tube
             if not tube.complete:
                 break
             best = tube
-            if tube.sets[-1].area >= 4 * size * size:
+            # halving the cell quadruples the cells: skip the next level when that would run past the deadline
+            now = time.perf_counter()
+            if tube.sets[-1].area >= 4 * size * size or now + 4 * (now - started) > deadline:
                 break
         return best
 
@@ -639,6 +657,8 @@ class BoundModel:
         t0 = time.perf_counter()
         if not math.isfinite(epsilon) or epsilon <= 0:
             raise PlanningError(f"epsilon must be positive, got {epsilon}")
+        if max_depth is not None and max_depth < 0:
+            raise PlanningError(f"max_depth must be a non-negative number of moves (None: no cap), got {max_depth}")
         limit = np.zeros((0, self.n_obj)) if caps is None else np.asarray(caps, dtype=float)
         capped = int(limit.shape[0])
         chunk = 8
@@ -796,8 +816,6 @@ def lower_bound(
     target = belief.index(object_id)
     world = build_world(workspace, sensed_obstacles, float(robot_radius), belief,
                         {str(k): float(v) for k, v in object_radii.items()}, target, objects_as_obstacles)
-    if not bool(world.tree_space.contains(x0[None, :])[0]):
-        raise PlanningError(f"start {x0.tolist()} is not in free space; the bound needs a free start")
     t0 = time.perf_counter()
     model = BoundModel(world, workspace.boundary_geometry, x0, belief, target, camera, step,
                        max_vertices=max_vertices, cache=cache)
