@@ -293,6 +293,12 @@ class MissionRunner:
             notes.append(f"with the sensing range assumed {camera.sensing_range:.2f} m instead of "
                          f"{self.camera.sensing_range:g} m, because {self.names[obj]} was not seen from closer than "
                          "that to its estimate: the prior may be wrong (widen prior_cov or lengthen sensing_range)")
+        estimate = Point(*self.belief.mean[obj])
+        near = [o.name for o in self.memory.planning_obstacles()
+                if o.geometry.distance(estimate) <= self.camera.sensing_range]
+        if near:
+            notes.append(f"with the obstacles sensed on the way within sensing range of its estimate "
+                         f"({', '.join(near)}), which block sight or access to it")
         return "; " + "; ".join(notes) if notes else ""
 
     def _planner(self, obj: int, params: TreePlannerParams | None = None,
