@@ -298,7 +298,7 @@ class MissionRunner:
                 if o.geometry.distance(estimate) <= self.camera.sensing_range]
         if near:
             notes.append(f"with the obstacles sensed on the way within sensing range of its estimate "
-                         f"({', '.join(near)}), which block sight or access to it")
+                         f"({', '.join(near)}), which may block sight of it or access to it")
         return "; " + "; ".join(notes) if notes else ""
 
     def _planner(self, obj: int, params: TreePlannerParams | None = None,
