@@ -114,6 +114,14 @@ class Belief:
             [o.prior_cov for o in objects],  # type: ignore[attr-defined]
         )
 
+    @classmethod
+    def from_scenario(cls, scenario: object) -> Belief:
+        """The prior belief of a scenario: its objects' prior means with the joint prior covariance
+        (``Scenario.prior_covariance``: the ``prior_cov`` blocks and the ``[[prior_correlations]]``)."""
+        objects = scenario.objects  # type: ignore[attr-defined]
+        return cls(tuple(o.name for o in objects), np.array([o.prior_mean for o in objects], dtype=float),
+                   scenario.prior_covariance())  # type: ignore[attr-defined]
+
     @property
     def n_objects(self) -> int:
         return len(self.names)

@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     disk = (f"robot disk of radius {radius:g} m = robot radius {scenario.robot.radius:g} + controller field_margin "
             f"{scenario.controller.field_margin:g}, as a mission plans")
     planner = mission_planner(scenario, params)
-    belief = Belief.from_objects(scenario.objects)
+    belief = Belief.from_scenario(scenario)
     try:
         plan = planner.plan(scenario.robot.start_pose, belief, belief.names[belief.index(args.object)],
                             return_tree=args.output is not None)

@@ -41,7 +41,7 @@ class PlanningInstance:
         name = scenario.objects[0].name if object_id is None else object_id
         scenario.object(name)
         return cls(scenario.name, scenario.workspace, Camera.for_robot(scenario.robot),
-                   Belief.from_objects(scenario.objects), np.array(scenario.robot.start_pose[:2]),
+                   Belief.from_scenario(scenario), np.array(scenario.robot.start_pose[:2]),
                    scenario.robot.radius, {o.name: o.radius for o in scenario.objects}, name)
 
 

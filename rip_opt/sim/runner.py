@@ -101,7 +101,7 @@ class MissionRunner:
         robot = scenario.robot
         self.robot = robot
         self.camera = Camera.for_robot(robot)
-        self.belief = Belief.from_objects(scenario.objects)
+        self.belief = Belief.from_scenario(scenario)
         self.names = scenario.object_names
         self.radii = np.array([o.radius for o in scenario.objects])
         self.true_positions = np.array([o.true_position for o in scenario.objects], dtype=float)

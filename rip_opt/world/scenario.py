@@ -2,8 +2,9 @@
 
 A scenario file has the tables ``[workspace]`` (``boundary``, ``[[workspace.obstacles]]`` = the known
 map), ``[[unknown_obstacles]]`` (truth only), ``[[regions]]``, ``[[objects]]``, ``[robot]``,
-``[task]`` and the optional parameter tables ``[planner]``, ``[refine]``, ``[controller]`` and
-``[mission]``.  Every error names the entry at fault, e.g. ``objects[0].prior_cov``, and is a
+``[task]``, the optional ``[[prior_correlations]]`` (cross-covariances between objects' priors,
+:class:`PriorCorrelation`) and the optional parameter tables ``[planner]``, ``[refine]``,
+``[controller]`` and ``[mission]``.  Every error names the entry at fault, e.g. ``objects[0].prior_cov``, and is a
 :class:`~rip_opt.errors.ScenarioError`; nothing else escapes :func:`load_scenario`.
 
 Limits.  Sizes and magnitudes are bounded so that a mistyped or hostile file is refused with a
@@ -152,6 +153,20 @@ class RobotSpec:
 
 
 @dataclass(frozen=True)
+class PriorCorrelation:
+    """The cross-covariance ``Σ_ab = E[(p_a − μ_a)(p_b − μ_b)ᵀ]`` (2×2, m²) of two objects' prior positions.
+
+    ``[[prior_correlations]]`` in a scenario file (``objects = ["a", "b"]``, ``cov = [[…], […]]``).  The
+    joint prior is then ``Σ0 = [Σ_jk]`` with the objects' own ``prior_cov`` on the diagonal blocks, these
+    blocks off it (``Σ_ba = Σ_abᵀ``) and zero elsewhere; it must be positive definite.  A correlated
+    prior is what lets a reading of one object inform another (DESIGN §5: the Riccati map is joint).
+    """
+
+    objects: tuple[str, str]
+    cov: tuple[tuple[float, float], tuple[float, float]]
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A complete problem instance: world, truth, robot, task and parameters.
 
@@ -173,6 +188,8 @@ class Scenario:
         One line saying what the scenario shows.
     planner, refine, controller, mission : TreePlannerParams, RefineParams, ControllerParams, MissionParams
         The parameter tables.
+    prior_correlations : tuple of PriorCorrelation
+        Cross-covariances between objects' priors (default none: independent priors).
     """
 
     name: str
@@ -186,6 +203,21 @@ class Scenario:
     refine: RefineParams = field(default_factory=RefineParams)
     controller: ControllerParams = field(default_factory=ControllerParams)
     mission: MissionParams = field(default_factory=MissionParams)
+    prior_correlations: tuple[PriorCorrelation, ...] = ()
+
+    def prior_covariance(self) -> np.ndarray:
+        """The joint prior covariance ``Σ0`` ``(2N, 2N)`` of the objects (:class:`PriorCorrelation`)."""
+        n = len(self.objects)
+        cov = np.zeros((2 * n, 2 * n))
+        index = {o.name: j for j, o in enumerate(self.objects)}
+        for j, obj in enumerate(self.objects):
+            cov[2 * j:2 * j + 2, 2 * j:2 * j + 2] = np.asarray(obj.prior_cov, dtype=float)
+        for corr in self.prior_correlations:
+            a, b = index[corr.objects[0]], index[corr.objects[1]]
+            block = np.asarray(corr.cov, dtype=float)
+            cov[2 * a:2 * a + 2, 2 * b:2 * b + 2] = block
+            cov[2 * b:2 * b + 2, 2 * a:2 * a + 2] = block.T
+        return cov
 
     @property
     def planning_radius(self) -> float:
@@ -217,7 +249,7 @@ class Scenario:
 # --------------------------------------------------------------------------- parsing helpers
 
 _TOP_KEYS = {"name", "description", "workspace", "unknown_obstacles", "regions", "objects", "robot", "task",
-             "planner", "refine", "controller", "mission"}
+             "planner", "refine", "controller", "mission", "prior_correlations"}
 _TOP_REQUIRED = {"workspace", "objects", "robot", "task"}
 
 
@@ -406,6 +438,22 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
         _check_spd(obj.prior_cov, f"{where}.prior_cov")
         objects.append(obj)
 
+    correlations = []
+    for k, entry in enumerate(_list_of_tables(data.get("prior_correlations", []), "prior_correlations",
+                                              MAX_OBJECTS * (MAX_OBJECTS - 1) // 2)):
+        where = f"prior_correlations[{k}]"
+        entry = _table(entry, where)
+        _keys(entry, where, {"objects", "cov"}, set())
+        pair = entry["objects"]
+        if not (isinstance(pair, list) and len(pair) == 2):
+            raise ScenarioError(f"{where}.objects: expected two object names [\"a\", \"b\"], got {_show(pair)}")
+        names_pair = (_string(pair[0], f"{where}.objects[0]"), _string(pair[1], f"{where}.objects[1]"))
+        block = entry["cov"]
+        if not isinstance(block, list) or len(block) != 2:
+            raise ScenarioError(f"{where}.cov: expected a 2x2 matrix [[a, b], [c, d]] (the cross-covariance)")
+        rows = tuple(_vector(row, f"{where}.cov[{r}]", 2) for r, row in enumerate(block))
+        correlations.append(PriorCorrelation(names_pair, rows))  # type: ignore[arg-type]
+
     robot_table = _table(data["robot"], "robot")
     _keys(robot_table, "robot", {"start", "radius", "v_max", "omega_max", "sensing_range"}, {"sigma0", "kappa"})
     if not isinstance(robot_table["start"], list):
@@ -437,6 +485,7 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
         refine=_params(RefineParams, data, "refine"),
         controller=_params(ControllerParams, data, "controller"),
         mission=_params(MissionParams, data, "mission"),
+        prior_correlations=tuple(correlations),
     )
     validate_scenario(scenario)
     return scenario
@@ -457,6 +506,39 @@ def _check_spd(cov: tuple[tuple[float, float], tuple[float, float]], where: str)
     if low < MIN_VARIANCE or high > MAX_VARIANCE:
         raise ScenarioError(f"{where}: prior covariance {shown} has eigenvalues {low:g} and {high:g} m²; "
                             f"they must lie in [{MIN_VARIANCE:g}, {MAX_VARIANCE:g}] m²")
+
+
+def _check_correlations(scenario: Scenario) -> None:
+    """Known, distinct objects, each pair once, finite blocks, and a positive definite joint prior whose
+    eigenvalues stay in ``[MIN_VARIANCE, MAX_VARIANCE]``."""
+    known = set(scenario.object_names)
+    seen: set[frozenset[str]] = set()
+    for k, corr in enumerate(scenario.prior_correlations):
+        where = f"prior_correlations[{k}]"
+        a, b = corr.objects
+        for name in (a, b):
+            if name not in known:
+                raise ScenarioError(f"{where}.objects: unknown object {name!r}; known objects: "
+                                    f"{sorted(known)}")
+        if a == b:
+            raise ScenarioError(f"{where}.objects: an object's own covariance is its prior_cov; name two "
+                                f"different objects, got {a!r} twice")
+        if frozenset((a, b)) in seen:
+            raise ScenarioError(f"{where}: the pair ({a!r}, {b!r}) is correlated twice; keep one entry")
+        seen.add(frozenset((a, b)))
+        block = np.asarray(corr.cov, dtype=float)
+        if block.shape != (2, 2) or not np.all(np.isfinite(block)):
+            raise ScenarioError(f"{where}.cov: expected a finite 2x2 matrix, got {_show(corr.cov)}")
+    if not scenario.prior_correlations:
+        return
+    eig = np.linalg.eigvalsh(scenario.prior_covariance())
+    if not eig[0] > 0:
+        raise ScenarioError("prior_correlations: the joint prior covariance (the objects' prior_cov blocks with "
+                            f"these cross-covariances) is not positive definite (smallest eigenvalue {eig[0]:g}); "
+                            "weaken the correlations")
+    if eig[0] < MIN_VARIANCE or eig[-1] > MAX_VARIANCE:
+        raise ScenarioError(f"prior_correlations: the joint prior covariance has eigenvalues {eig[0]:g} … "
+                            f"{eig[-1]:g} m²; they must lie in [{MIN_VARIANCE:g}, {MAX_VARIANCE:g}] m²")
 
 
 def _polygon_vertices(scenario: Scenario) -> int:
@@ -556,6 +638,7 @@ def validate_scenario(scenario: Scenario) -> None:
                 f"robot.sensing_range ({scenario.robot.sensing_range} m) is not longer than the grasp distance of "
                 f"objects[{k}] ({obj.name!r}): robot radius + object radius = {reach:g} m, so the camera could "
                 "never see it from where the gripper can take it; increase sensing_range")
+    _check_correlations(scenario)
     x, y, _ = scenario.robot.start_pose
     robot_disk = Point(x, y).buffer(scenario.robot.radius)
     if not outline.contains(robot_disk) or outline.exterior.distance(Point(x, y)) <= scenario.robot.radius:

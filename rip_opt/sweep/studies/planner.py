@@ -71,7 +71,7 @@ def planner_trial(params: Mapping[str, Any], seed: int) -> Measured:
         scenario = apply_overrides(scenario, {"planner": p["planner"]})
     obj = str(p.get("object", scenario.objects[0].name))
     plan = InformativeTreePlanner.for_scenario(scenario).plan(
-        scenario.robot.start_pose, Belief.from_objects(scenario.objects), obj, seed=seed)
+        scenario.robot.start_pose, Belief.from_scenario(scenario), obj, seed=seed)
     values: dict[str, Any] = {"scenario": scenario.name, "object": obj, "plan_status": plan.status.value,
                               "cost": float(plan.cost), "log_det_cost": float(plan.log_det_cost),
                               "horizon": int(plan.horizon), "iterations": int(plan.iterations),
