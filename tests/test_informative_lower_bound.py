@@ -351,3 +351,19 @@ def test_bound_below_paths_hugging_the_wall_ends(seed: int) -> None:
     for k in np.flatnonzero(seen[:len(walked)])[1:]:
         model = BoundModel(world, ws.boundary_geometry, start, belief, 0, camera, walked[k])
         assert model.step_distances(np.array([1]))[0, 0] <= np.hypot(*(waypoints[k] - mu)) + 1e-9, k
+
+
+def test_gap_percent_hides_only_rounding_below_the_bound() -> None:
+    """A plan on the bound shows 0 % (not -0.00 %) when rounding puts J a hair below LB; a real shortfall shows."""
+    import dataclasses
+
+    ws = Workspace(ROOM, ())
+    belief = Belief(("m0",), np.array([[3.5, 1.7]]), 0.2 * np.eye(2))
+    camera = Camera(1.5, 0.05, 0.1)
+    planner = InformativeTreePlanner(ws, camera, TreePlannerParams(epsilon=1e-3), robot_radius=RADIUS,
+                                     object_radii={"m0": 0.1})
+    plan = planner.plan(np.array([0.8, 1.7]), belief, "m0", seed=0)
+    assert plan.succeeded
+    assert dataclasses.replace(plan, lower_bound=plan.cost * (1 + 1e-12)).gap_percent == 0.0
+    assert dataclasses.replace(plan, lower_bound=plan.cost * 1.01).gap_percent < -0.9
+    assert dataclasses.replace(plan, lower_bound=plan.cost / 1.02).gap_percent == pytest.approx(2.0)

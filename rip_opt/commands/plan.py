@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     first = "none" if plan.time_to_first is None else f"{plan.time_to_first:.3f} s"
     grasp = "none" if plan.grasp_point is None else f"({plan.grasp_point[0]:.3f}, {plan.grasp_point[1]:.3f})"
     gap = plan.certified_gap
-    certified = (f"cost J = {plan.cost:.6g}, within {100 * (gap - 1):.2f} % of optimal (certified: lower bound "
+    certified = (f"cost J = {plan.cost:.6g}, within {plan.gap_percent:.2f} % of optimal (certified: lower bound "
                  f"{plan.lower_bound:.6g}, at least {plan.min_horizon} moves)\n") if math.isfinite(gap) else (
                  f"no certificate: {plan.bound_reason}\n" if plan.bound_reason else "")
     sys.stdout.write(

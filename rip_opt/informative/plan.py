@@ -192,6 +192,15 @@ class InformativePlan:
         return self.status is PlanStatus.SUCCESS
 
     @property
+    def gap_percent(self) -> float:
+        """``100 (J / LB − 1)``: how far above the certified bound the cost is, in percent.  A plan on the bound
+        can come out a rounding error below it (``LB`` is computed in information form, ``J`` with the Kalman
+        covariance form: equal in exact arithmetic there); within ``1e-9`` relative that shows as 0, and
+        anything further below is shown as it is."""
+        gap = self.certified_gap
+        return 0.0 if -1e-9 < gap - 1.0 < 0.0 else 100.0 * (gap - 1.0)
+
+    @property
     def certified_gap(self) -> float:
         """``J / LB`` (≥ 1 for a feasible plan; ``inf`` without a positive finite bound, nan when not localised)."""
         if not self.localised or not math.isfinite(self.cost):
@@ -235,7 +244,7 @@ class InformativePlan:
         first = "n/a" if self.time_to_first is None else f"{self.time_to_first:.3f} s"
         cost = f"{self.cost:.6g}" if math.isfinite(self.cost) else "inf"
         gap = self.certified_gap
-        cert = f", within {100 * (gap - 1):.1f} % of optimal (certified)" if math.isfinite(gap) else ""
+        cert = f", within {self.gap_percent:.1f} % of optimal (certified)" if math.isfinite(gap) else ""
         return (f"{self.status.value}: object {self.object_id}, F = {self.horizon}, cost J = {cost}{cert}, "
                 f"det Σ_i(F+1) = {self.final_det:.3e} (ε = {self.epsilon:.1e}), {self.iterations} iterations, "
                 f"{self.nodes} nodes, {self.time:.3f} s (first feasible {first}), seed {self.seed}")
