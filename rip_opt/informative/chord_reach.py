@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import shapely
@@ -58,10 +59,12 @@ CELL = 0.01
 MAX_CELLS = 20_000
 
 
-def enclosing_buffer(geometry: BaseGeometry, radius: float) -> BaseGeometry:
+def enclosing_buffer(geometry: Any, radius: Any) -> Any:
     """``geometry ⊕ B_radius`` as a polygon that contains it: round joins of 16 chords per quarter circle whose
-    vertices lie on the circle of radius ``radius / cos(π/64)`` (every chord then clears the true circle)."""
-    if radius <= 0:
+    vertices lie on the circle of radius ``radius / cos(π/64)`` (every chord then clears the true circle).
+    Vectorised like ``shapely.buffer`` (arrays of geometries and radii); a scalar ``radius ≤ 0`` returns
+    ``geometry`` itself."""
+    if np.ndim(radius) == 0 and radius <= 0:
         return geometry
     return shapely.buffer(geometry, enclosing_reach(radius), quad_segs=_QUAD_SEGS)
 
@@ -83,7 +86,7 @@ def convex_pieces(polygon: BaseGeometry) -> list[Polygon]:
                 if pieces[a].distance(pieces[b]) > 0:
                     continue
                 union = pieces[a].union(pieces[b])
-                if isinstance(union, Polygon) and _is_convex_polygon(union):
+                if is_convex(union):
                     pieces[a] = shapely.simplify(union, 0.0) if not union.interiors else union
                     del pieces[b]
                     merged = True
@@ -93,12 +96,14 @@ def convex_pieces(polygon: BaseGeometry) -> list[Polygon]:
     return [p for p in pieces if isinstance(p, Polygon)]
 
 
-def _is_convex_polygon(polygon: Polygon) -> bool:
-    return not polygon.interiors and polygon.convex_hull.area <= polygon.area * (1 + 1e-9)
+def is_convex(polygon: BaseGeometry) -> bool:
+    """A single non-empty polygon without holes whose convex hull adds no area (to 1e-9 relative)."""
+    return (isinstance(polygon, Polygon) and not polygon.interiors and not polygon.is_empty
+            and polygon.convex_hull.area <= polygon.area * (1 + 1e-9))
 
 
-def enclosing_reach(radius: float) -> float:
-    """The largest distance :func:`enclosing_buffer` reaches out to."""
+def enclosing_reach(radius: Any) -> Any:
+    """The largest distance :func:`enclosing_buffer` reaches out to (scalar or array)."""
     return radius / math.cos(math.pi / (4 * _QUAD_SEGS))
 
 

@@ -85,7 +85,7 @@ from shapely.geometry.base import BaseGeometry
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
-from rip_opt.informative.chord_reach import CELL, MAX_CELLS, ChordTube, chord_tube
+from rip_opt.informative.chord_reach import CELL, MAX_CELLS, ChordTube, chord_tube, enclosing_buffer, is_convex
 from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.informative.visibility import shadow_region
 from rip_opt.informative.visibility_graph import dijkstra, ring_neighbours, ring_vertices, visibility_weights
@@ -162,9 +162,7 @@ def _own_wedge(polygon: BaseGeometry, vertex: np.ndarray, reach: float) -> Polyg
     at a point inside an edge) — a segment from ``vertex`` into it enters the interior at once — as a fan
     ``reach`` deep whose points all lie in the cone.  ``None`` when the polygon is not convex or ``vertex``
     is not on its boundary (then nothing is removed, which only weakens the bound)."""
-    if not isinstance(polygon, Polygon) or polygon.interiors or polygon.is_empty:
-        return None
-    if polygon.convex_hull.area > polygon.area * (1 + 1e-9):
+    if not is_convex(polygon):
         return None
     ring = np.asarray(polygon.exterior.coords)[:-1]
     gap = np.hypot(*(ring - vertex).T)
@@ -253,11 +251,6 @@ class BoundDomain:
         return self.hidden[np.asarray(indices, dtype=int)]
 
 
-def _is_convex(polygon: BaseGeometry) -> bool:
-    return (isinstance(polygon, Polygon) and not polygon.interiors and not polygon.is_empty
-            and polygon.convex_hull.area <= polygon.area * (1 + 1e-9))
-
-
 def _hidden_from(point: np.ndarray, blockers: Sequence[BaseGeometry], convex: np.ndarray, depth: float,
                  radius: float) -> BaseGeometry:
     """A subset of the points whose segment to ``point`` leaves ``D`` (module docstring, ``Vis(v)``): the
@@ -321,7 +314,7 @@ def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radi
     # the ring neighbours of every vertex: a shortest path leaves a vertex only along a line that supports D's
     # boundary there (both neighbours on one side), so the other edges out of it are never needed
     weight = visibility_weights(domain, nodes, nodes, ring_neighbours(verts))
-    convex = np.array([_is_convex(g) for g in blockers], dtype=bool)
+    convex = np.array([is_convex(g) for g in blockers], dtype=bool)
     return BoundDomain(domain, blockers, nodes, weight, np.full(count, None, dtype=object), tuple(parts), depth,
                        True, convex, float(radius))
 
@@ -493,8 +486,7 @@ class BoundModel:
             rows, cols = np.nonzero((radius >= 0) & ~whole)
             if rows.size:
                 # regular 64-gons of circumradius r / cos(π/64): they contain the disks of radius r
-                grow = radius[rows, cols] / math.cos(math.pi / _DISK_SIDES)
-                disks = shapely.buffer(shapely.points(self.nodes[ks[rows]]), grow, quad_segs=_DISK_SIDES // 4)
+                disks = enclosing_buffer(shapely.points(self.nodes[ks[rows]]), radius[rows, cols])
                 cut = shapely.intersection(geoms[rows], disks)
                 dist = np.asarray(shapely.distance(Point(*self.means[j]), cut), dtype=float)
                 d[rows, cols] = np.where(np.asarray(shapely.is_empty(cut), dtype=bool), math.inf, dist)
@@ -523,8 +515,7 @@ class BoundModel:
         ok = np.flatnonzero(np.isfinite(radius) & (radius >= 0))
         if ok.size == 0 or window.is_empty:
             return Polygon()
-        disks = shapely.buffer(shapely.points(self.nodes[ok]), np.maximum(radius[ok], 1e-9) / math.cos(
-            math.pi / _DISK_SIDES), quad_segs=_DISK_SIDES // 4)
+        disks = enclosing_buffer(shapely.points(self.nodes[ok]), np.maximum(radius[ok], 1e-9))
         cut = shapely.intersection(disks, window)
         hidden = self.hidden[ok]
         has = np.array([h is not None and not h.is_empty for h in hidden], dtype=bool)
@@ -553,7 +544,8 @@ class BoundModel:
                           depth=dom.depth, cell=cell, max_cells=max_cells, deadline=deadline)
 
     def tighten(self, epsilon: float, *, max_depth: int | None = None, splits: int = 1, max_tubes: int = 4,
-                cell: float = CELL, max_cells: int = MAX_CELLS, max_seconds: float = 3.0) -> LowerBound:
+                cell: float = CELL, max_cells: int = MAX_CELLS, max_seconds: float = 3.0,
+                base: LowerBound | None = None) -> LowerBound:
         """The bound of :meth:`bound`, tightened at the target's first reading by the chord reach.
 
         Let ``m₁`` be the first step at which the bound lets the target be read (``ā_i(m₁) > 0``).  Every
@@ -565,16 +557,18 @@ class BoundModel:
         proves case B impossible: then ``LB = LB_A``, and the next step is examined the same way.  Case A
         is split again up to ``splits`` times; at most ``max_tubes`` tubes are built, within about
         ``max_seconds`` (a tube cut short by the deadline is not used; the planner calls this only when the
-        plain bound leaves a gap).  The result is never below :meth:`bound`."""
+        plain bound leaves a gap).  ``base`` is :meth:`bound` for the same ``epsilon`` and ``max_depth`` when
+        the caller has it already.  The result is never below :meth:`bound`."""
         t0 = time.perf_counter()
         if not (math.isfinite(max_seconds) and max_seconds > 0) or max_tubes < 0 or splits < 0:
             raise PlanningError("tighten needs max_seconds > 0 (finite), max_tubes >= 0 and splits >= 0, got "
                                 f"{max_seconds}, {max_tubes}, {splits}")
-        base = self.bound(epsilon, max_depth=max_depth)
+        if base is None:
+            base = self.bound(epsilon, max_depth=max_depth)
         if not base.finite or not (self.geodesic and self.domain.usable):
             return base
         budget = [max_tubes]
-        found = self._split(epsilon, max_depth, None, splits, budget, cell, max_cells, t0 + max_seconds)
+        found = self._split(epsilon, max_depth, None, base, splits, budget, cell, max_cells, t0 + max_seconds)
         if not found.value > base.value:
             return LowerBound(base.value, base.horizon, base.status, base.per_step, base.readings, base.reason,
                               time.perf_counter() - t0 + base.time, base.geodesic)
@@ -603,11 +597,10 @@ class BoundModel:
                 break
         return best
 
-    def _split(self, epsilon: float, max_depth: int | None, caps: np.ndarray | None, splits: int,
-               budget: list[int], cell: float, max_cells: int, deadline: float) -> LowerBound:
-        """One node of :meth:`tighten`'s case split: the bound under ``caps``, split at the target's first
-        reading while ``splits`` and the tube ``budget`` last."""
-        current = self.bound(epsilon, max_depth=max_depth, caps=caps)
+    def _split(self, epsilon: float, max_depth: int | None, caps: np.ndarray | None, current: LowerBound,
+               splits: int, budget: list[int], cell: float, max_cells: int, deadline: float) -> LowerBound:
+        """One node of :meth:`tighten`'s case split: ``current`` (the bound under ``caps``), split at the
+        target's first reading while ``splits`` and the tube ``budget`` last."""
         while current.finite and budget[0] > 0:
             col = current.readings[1:, self.target]
             first = np.flatnonzero(col > 0)
@@ -634,7 +627,8 @@ class BoundModel:
                         d = math.inf
                     limits[(k, j)] = float(self._reading(np.array([d]))[0])
             case_b = self.bound(epsilon, max_depth=max_depth, caps=_with_cap(caps, m1, self.n_obj, limits))
-            case_a = self._split(epsilon, max_depth, without, splits - 1, budget, cell, max_cells, deadline)
+            case_a = self._split(epsilon, max_depth, without, self.bound(epsilon, max_depth=max_depth, caps=without),
+                                 splits - 1, budget, cell, max_cells, deadline)
             low = case_a if case_a.value <= case_b.value else case_b
             horizons = [h for h in (case_a.horizon, case_b.horizon) if h is not None]
             horizon = min(horizons) if horizons else None

@@ -218,7 +218,7 @@ class InformativeTreePlanner:
                         and outcome.best >= 0):
                     # before more budget: the bound may be the loose side (a real path is straight moves)
                     tightened = True
-                    bound = model.tighten(params.epsilon, max_depth=params.max_depth)
+                    bound = model.tighten(params.epsilon, max_depth=params.max_depth, base=bound)
                     search.lower = bound.value
                     logger.info("lower bound tightened: %s", bound.reason)
                     if search.best_cost <= params.escalate_gap * bound.value:
