@@ -11,6 +11,7 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_paths import random_free_path
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
@@ -84,22 +85,6 @@ def test_reduced_geodesic_graph_gives_the_full_graphs_distances(seed: int) -> No
     assert np.allclose(model.node_dist[finite], reference[finite], rtol=1e-12, atol=1e-12)
 
 
-def _random_path(rng: np.random.Generator, start: np.ndarray, free, steps: int) -> np.ndarray:
-    path = [start]
-    heading = rng.uniform(0, 2 * math.pi)
-    for _ in range(steps):
-        for _attempt in range(40):
-            heading += rng.normal(scale=0.6)
-            length = STEP * math.sqrt(rng.uniform(0.3, 1.0))
-            nxt = path[-1] + length * np.array([math.cos(heading), math.sin(heading)])
-            if free.segments_free(path[-1][None], nxt[None])[0]:
-                path.append(nxt)
-                break
-        else:
-            path.append(path[-1])
-    return np.array(path)
-
-
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), path_seed=st.integers(0, 10_000))
 def test_reach_and_visibility_contain_every_random_path(seed: int, path_seed: int) -> None:
@@ -108,7 +93,7 @@ def test_reach_and_visibility_contain_every_random_path(seed: int, path_seed: in
     ws, start, belief, camera, world, _ = _world(seed % 40)
     model = BoundModel(world, ws.boundary_geometry, start, belief, 0, camera, STEP)
     rng = np.random.default_rng(path_seed)
-    path = _random_path(rng, start, world.tree_space, 12)
+    path = random_free_path(rng, start, world.tree_space, STEP, 12, drift=0.6, shortest=0.3)
     assert np.max(np.hypot(*np.diff(path, axis=0).T)) <= STEP + 1e-12
     readings = model.readings(path.shape[0] - 1)
     seen = camera.visibility(path, belief.mean, world.sight)

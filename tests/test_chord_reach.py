@@ -10,6 +10,7 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from random_paths import random_free_path
 
 from rip_opt.informative import InformativeTreePlanner
 from rip_opt.informative.hard_instances import hard_instance, refined_or_tree
@@ -31,29 +32,13 @@ def _inside(region, point: np.ndarray) -> bool:
     return bool(region.buffer(TOLERANCE).covers(shapely.Point(*point)))
 
 
-def _random_path(rng: np.random.Generator, start: np.ndarray, free, step: float, moves: int) -> np.ndarray:
-    """Moves of length ≤ step with a drifting heading, each collision-free (redrawn, else a stay)."""
-    path = [start]
-    heading = rng.uniform(0, 2 * math.pi)
-    for _ in range(moves):
-        for _attempt in range(40):
-            heading += rng.normal(scale=0.7)
-            length = step * math.sqrt(rng.uniform(0.2, 1.0))
-            nxt = path[-1] + length * np.array([math.cos(heading), math.sin(heading)])
-            if free.segments_free(path[-1][None], nxt[None])[0]:
-                path.append(nxt)
-                break
-        else:
-            path.append(path[-1])
-    return np.array(path)
-
-
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 23), path_seed=st.integers(0, 10_000), moves=st.integers(2, 7))
 def test_tube_holds_every_random_path(seed: int, path_seed: int, moves: int) -> None:
     """For a random path with moves ≤ step and S a small disk round its end, every waypoint w(k) lies in T_k."""
     inst, model, world = _model(seed)
-    path = _random_path(np.random.default_rng(path_seed), inst.start, world.tree_space, model.step, moves)
+    path = random_free_path(np.random.default_rng(path_seed), inst.start, world.tree_space, model.step, moves,
+                            drift=0.7, shortest=0.2)
     target = shapely.Point(*path[-1]).buffer(0.05).intersection(model.free0)
     tube = model.tube(target, moves, cell=0.04)
     assert tube.complete and not tube.certified_empty, (seed, path_seed)
@@ -158,7 +143,8 @@ def test_tube_holds_random_paths_round_a_non_convex_blocker(path_seed: int, move
     ws, belief, camera, world = _l_world()
     start = np.array([0.8, 1.6])
     model = BoundModel(world, ws.boundary_geometry, start, belief, 0, camera, 0.5)
-    path = _random_path(np.random.default_rng(path_seed), start, world.tree_space, 0.5, moves)
+    path = random_free_path(np.random.default_rng(path_seed), start, world.tree_space, 0.5, moves, drift=0.7,
+                            shortest=0.2)
     target = shapely.Point(*path[-1]).buffer(0.05).intersection(model.free0)
     tube = model.tube(target, moves, cell=0.04)
     assert tube.complete and not tube.certified_empty

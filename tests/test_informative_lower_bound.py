@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from random_paths import random_free_path
 from shapely.ops import nearest_points
 
 from rip_opt.belief import Belief, Camera
@@ -121,21 +122,6 @@ def test_bound_below_brute_force_optimum(block: int) -> None:
         assert tight.horizon is not None and lb.horizon <= tight.horizon <= f_star, (seed, tight.horizon, f_star)
 
 
-def _random_continuous_path(rng, start, free, steps):
-    """Moves of random direction and length ≤ STEP, collision-free (redrawn until free)."""
-    path = [start]
-    for _ in range(steps):
-        for _attempt in range(50):
-            angle, length = rng.uniform(0, 2 * np.pi), STEP * math.sqrt(rng.uniform())
-            nxt = path[-1] + length * np.array([math.cos(angle), math.sin(angle)])
-            if free.segments_free(path[-1][None], nxt[None])[0]:
-                path.append(nxt)
-                break
-        else:
-            path.append(path[-1])
-    return np.array(path)
-
-
 def test_per_step_bound_below_continuous_paths() -> None:
     """det Σ_i(k+1) ≥ L_k along random continuous paths with moves ≤ step (the refinement's paths), and
     LB ≤ J for feasible jittered copies of the brute-force optimum (moves shrunk to ≤ step)."""
@@ -146,7 +132,7 @@ def test_per_step_bound_below_continuous_paths() -> None:
         lb = _bound(ws, start, belief, camera, eps)
         free = world.tree_space
         k = lb.horizon
-        paths = np.array([_random_continuous_path(rng, start, free, k) for _ in range(40)])
+        paths = np.array([random_free_path(rng, start, free, STEP, k, drift=None, attempts=50) for _ in range(40)])
         dets = evaluate_paths(paths, belief, 0, camera, world.sight)
         assert np.all(dets[:, 1:] >= lb.per_step[None, :] * (1 - 1e-9)), seed
         # jittered optimal lattice paths
