@@ -164,7 +164,6 @@ def _shadows(points: np.ndarray, ring: np.ndarray, depth: float) -> np.ndarray:
     axis = centre[None, :] - points
     angle = np.arctan2(axis[:, None, 0] * rel[:, :, 1] - axis[:, None, 1] * rel[:, :, 0],
                        np.einsum("nk,nrk->nr", axis, rel))
-    rows = np.arange(points.shape[0])
     t1 = ring[np.argmin(angle, axis=1)]
     t2 = ring[np.argmax(angle, axis=1)]
     u1 = (t1 - points) / np.hypot(*(t1 - points).T)[:, None]
@@ -173,7 +172,6 @@ def _shadows(points: np.ndarray, ring: np.ndarray, depth: float) -> np.ndarray:
     mid /= np.maximum(np.hypot(*mid.T), 1e-300)[:, None]
     reach = 2.0 * depth
     pent = np.stack([t1, points + reach * u1, points + reach * mid, points + reach * u2, t2], axis=1)
-    del rows
     return np.asarray(shapely.polygons(pent), dtype=object)
 
 
