@@ -112,3 +112,22 @@ def test_a_mission_starts_from_the_joint_prior_and_succeeds(tmp_path) -> None:
     np.testing.assert_array_equal(runner.belief.covariance[0:2, 2:4], 0.12 * np.eye(2))
     assert task_accepts(result.task, result.letters)
     assert all(value >= 0.0 for value in result.min_clearance.values())
+
+
+def test_a_correlated_reading_that_does_not_come_is_learnt_not_replanned_forever(tmp_path) -> None:
+    """m2 first (an ordering task): its plan counts on reading the correlated m1 at the edge of the range, but
+    the true m1 lies beyond it.  The missing reading must shorten the range the planner assumes (a limit on m1),
+    so the next plan does not expect it again; before, the same plan was made 20 times at one spot and the
+    task was given up.  The run succeeds and the audit accepts it."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import task_accepts
+
+    text = BASE.replace('ltl = "F(grasp(m1) & F release(m1, bin))"',
+                        'ltl = "(!grasp(m1) U release(m2, bin)) & F(grasp(m1) & F release(m1, bin))"')
+    path = tmp_path / "ordered.toml"
+    path.write_text(text + CORRELATION.format(objects='["m1", "m2"]', cov="[[0.15, 0.0], [0.0, 0.15]]"),
+                    encoding="utf-8")
+    result = run_mission(path, seed=0)
+    assert result.success, result.reason
+    assert task_accepts(result.task, result.letters)
+    assert all(value >= 0.0 for value in result.min_clearance.values())

@@ -9,7 +9,8 @@ measuring there, ``μ_offline(k+1)`` and ``det Σ_offline(k+1)``:
 
 plus ``unreachable_waypoint`` when the drive to ``w(k)`` fails.  When (i) fires at a spot from which
 the object was expected but not seen at distance ``d``, the planner's camera range for that object is
-shortened to ``d − range_backoff`` (:attr:`FollowingState.range_limit`).
+shortened to ``d − range_backoff`` (:attr:`FollowingState.range_limit`); with a correlated prior the same
+holds for each correlated object whose reading the plan counted on there and that did not come.
 """
 
 from __future__ import annotations
@@ -46,6 +47,21 @@ class Followed:
     index: int
 
 
+def _learn_range_limits(runner: MissionRunner, plan: InformativePlan, obj: int, k: int, seen: set[int]) -> None:
+    """Condition (i) fired at ``w(k)``: every object the plan counted on here and did not get — the target,
+    and with a correlated prior each correlated object it expected to read (its estimate within the range
+    the plan assumed) — gets the range limit ``d − range_backoff`` (module docstring)."""
+    assumed = runner._planning_camera(obj).sensing_range
+    for j in runner.correlated_with(obj):
+        if j in seen:
+            continue
+        expected = float(np.linalg.norm(plan.offline_means[k + 1][j] - runner.pose[:2]))
+        if j != obj and expected > assumed:
+            continue  # the plan did not expect to read it from here
+        limit = expected - runner.params.range_backoff
+        runner.range_limit[j] = min(runner.range_limit.get(j, math.inf), limit)
+
+
 def follow_plan(runner: MissionRunner, plan: InformativePlan, obj: int) -> Followed:
     """Visit the plan's waypoints in order until a replanning condition fires (module docstring)."""
     waypoints = plan.waypoints
@@ -63,13 +79,11 @@ def follow_plan(runner: MissionRunner, plan: InformativePlan, obj: int) -> Follo
             k, runner.belief, plan.offline_means[k + 1][obj], float(plan.dets[k + 1]),
             None if next_point is None else np.asarray(next_point),
             runner.memory.planning_obstacles(), runner.robot.radius, runner.scenario.controller, obj=obj)
-        if obj in seen:
+        for j in seen:
             # The object was seen: the estimate is fresh, earlier blind spots no longer apply.
-            runner.range_limit.pop(obj, None)
-        if decision.condition == ReplanCondition.UNCERTAINTY and obj not in seen:
-            expected = float(np.linalg.norm(plan.offline_means[k + 1][obj] - runner.pose[:2]))
-            limit = expected - runner.params.range_backoff
-            runner.range_limit[obj] = min(runner.range_limit.get(obj, math.inf), limit)
+            runner.range_limit.pop(j, None)
+        if decision.condition == ReplanCondition.UNCERTAINTY:
+            _learn_range_limits(runner, plan, obj, k, seen)
         if decision.condition is not None:
             detail = ", ".join(f"{key}={_fmt(value)}" for key, value in decision.detail.items())
             return Followed(ReplanCondition(decision.condition), detail, k)

@@ -273,13 +273,29 @@ class MissionRunner:
             self._apply(0.0, omega)
 
     # ------------------------------------------------------------------ planning
+    def correlated_with(self, obj: int) -> list[int]:
+        """``obj`` and the objects whose prior is correlated with it in the online belief (a nonzero
+        cross-covariance block): those whose readings the planner counts on to localise ``obj``."""
+        cov = self.belief.covariance
+        rows = slice(2 * obj, 2 * obj + 2)
+        return [obj] + [j for j in range(len(self.names))
+                        if j != obj and np.any(cov[rows, 2 * j:2 * j + 2] != 0.0)]
+
+    def _range_limit(self, obj: int) -> tuple[float, int] | None:
+        """The shortest range limit (condition (i)) among ``obj`` and the objects correlated with it, and whose."""
+        limits = [(self.range_limit[j], j) for j in self.correlated_with(obj) if j in self.range_limit]
+        return min(limits) if limits else None
+
     def _planning_camera(self, obj: int) -> Camera:
         """The camera the planner assumes for ``obj``: the real one, with its range shortened below every
-        distance (to the estimate) from which the object was expected but not seen (condition (i))."""
-        limit = self.range_limit.get(obj)
-        if limit is None or limit >= self.camera.sensing_range:
+        distance (to the estimate) from which ``obj``, or an object correlated with it whose reading the plan
+        counted on, was expected but not seen (condition (i)).  One range serves every object of the plan,
+        so a limit learnt on a correlated object shortens it for the target too: conservative, and the
+        plan no longer expects the reading that did not come."""
+        found = self._range_limit(obj)
+        if found is None or found[0] >= self.camera.sensing_range:
             return self.camera
-        return Camera(max(limit, 1e-3), self.camera.sigma0, self.camera.kappa)
+        return Camera(max(found[0], 1e-3), self.camera.sigma0, self.camera.kappa)
 
     def _assumptions(self, obj: int) -> str:
         """What a planner's verdict on ``obj`` rests on beyond the map: the grown disk, a shortened range."""
@@ -289,10 +305,12 @@ class MissionRunner:
                          f"{self.robot.radius:g} + controller field_margin "
                          f"{self.scenario.controller.field_margin:g} (a smaller field_margin opens narrower gaps)")
         camera = self._planning_camera(obj)
-        if camera.sensing_range < self.camera.sensing_range:
+        found = self._range_limit(obj)
+        if camera.sensing_range < self.camera.sensing_range and found is not None:
             notes.append(f"with the sensing range assumed {camera.sensing_range:.2f} m instead of "
-                         f"{self.camera.sensing_range:g} m, because {self.names[obj]} was not seen from closer than "
-                         "that to its estimate: the prior may be wrong (widen prior_cov or lengthen sensing_range)")
+                         f"{self.camera.sensing_range:g} m, because {self.names[found[1]]} was not seen from closer "
+                         "than that to its estimate: the prior may be wrong (widen prior_cov or lengthen "
+                         "sensing_range)")
         estimate = Point(*self.belief.mean[obj])
         near = [o.name for o in self.memory.planning_obstacles()
                 if o.geometry.distance(estimate) <= self.camera.sensing_range]
