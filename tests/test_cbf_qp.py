@@ -348,11 +348,14 @@ def test_closed_form_refuses_two_barriers():
     assert "at most one" in result.reason
 
 
-def test_every_capable_installed_solver_finds_the_optimum():
-    """Each QP-capable cvxpy solver is right whenever it claims success; failures brake.
+def test_every_capable_installed_solver_is_optimal_or_brakes():
+    """What the filter promises whatever a solver answers: the applied command is the exact optimum (the
+    active-set reference) within tolerance, or the robot brakes (``u = 0``) and the result records why.
 
-    First-order solvers (OSQP's ADMM) may stall on this QP because the slack's multiplier is of the
-    order of the large penalty; they must then report a failure, never a wrong input.
+    Any installed solver may return any status: first-order solvers (OSQP's ADMM, SCS) may stall on this QP
+    because the slack's multiplier is of the order of the large penalty, or claim success with an answer on
+    the bound that the command check rejects.  Neither may ever reach the robot as a wrong input.  The
+    required backend (Clarabel, a dependency of the library) must find every optimum.
     """
     rng = np.random.default_rng(11)
     instances = []
@@ -369,17 +372,16 @@ def test_every_capable_installed_solver_finds_the_optimum():
             with pytest.raises(CbfQpSolverNameError, match="cannot solve"):
                 CbfQpFilter(SPEC, solver=name)
             continue
-        successes = 0
         for instance, reference in zip(instances, references, strict=True):
             result = _filter(name).solve(*instance)
             assert result.solver == name
             if result.ok:
-                successes += 1
+                assert result.status in cbf_qp.SUCCESS_STATUSES
                 np.testing.assert_allclose(result.u, reference[:2], atol=2e-3, err_msg=name)
             else:
-                assert result.status == "solver_failed"
+                assert name != "CLARABEL", f"the required backend failed: {result.status}"
+                assert result.status in cbf_qp.BRAKE_STATUSES, (name, result.status)
                 np.testing.assert_array_equal(result.u, [0.0, 0.0])
-        assert successes >= 0.75 * len(instances), name
 
 
 # --------------------------------------------------------------------------- semantics

@@ -90,7 +90,7 @@ class InsetSpace:
         shapely.prepare(self.region)
 
     def segments_free(self, starts: object, ends: object) -> np.ndarray:
-        a = np.asarray(starts, dtype=float).reshape(-1, 2)
+        a: np.ndarray = np.asarray(starts, dtype=float).reshape(-1, 2)
         b = np.asarray(ends, dtype=float).reshape(-1, 2)
         if a.shape[0] == 1 and b.shape[0] > 1:
             a = np.repeat(a, b.shape[0], axis=0)

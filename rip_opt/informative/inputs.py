@@ -14,7 +14,7 @@ def input_set(params: TreePlannerParams) -> tuple[np.ndarray, int | None]:
     ``params.inputs`` replaces the headings by an explicit list.
     """
     if params.inputs is not None:
-        moves = np.array(params.inputs, dtype=float).reshape(-1, 2)
+        moves: np.ndarray = np.array(params.inputs, dtype=float).reshape(-1, 2)
     else:
         angles = 2.0 * np.pi * np.arange(params.n_headings) / params.n_headings
         moves = params.step * np.column_stack([np.cos(angles), np.sin(angles)])

@@ -211,7 +211,7 @@ def _marginal_dets(omega0: np.ndarray, info: np.ndarray, target: int) -> np.ndar
 
 def _with_cap(caps: np.ndarray | None, upto: int, n_obj: int, limits: Mapping[tuple[int, int], float]) -> np.ndarray:
     """``caps`` extended to ``upto + 1`` rows (``inf`` for none) with ``limits[(k, j)]`` applied (the smaller wins)."""
-    out = np.full((upto + 1, n_obj), math.inf)
+    out: np.ndarray = np.full((upto + 1, n_obj), math.inf)
     if caps is not None:
         rows = min(caps.shape[0], upto + 1)
         out[:rows] = caps[:rows]
@@ -420,11 +420,11 @@ class BoundModel:
             first = visibility_weights(dom.domain, self.start[None, :], verts)[0]
             weight[0, 1:] = weight[1:, 0] = first
             weight[0, 0] = 0.0
-            hidden = np.empty(nodes.shape[0], dtype=object)
+            hidden: np.ndarray = np.empty(nodes.shape[0], dtype=object)
             self.nodes = nodes
             initial = np.full(nodes.shape[0], math.inf)
             initial[0] = 0.0
-            self.node_dist = dijkstra(weight, initial)[0]
+            self.node_dist: np.ndarray = dijkstra(weight, initial)[0]
             hidden[0] = _hidden_from(self.start, dom.blockers, dom.convex, dom.depth, radius)
             finite = np.flatnonzero(np.isfinite(self.node_dist[1:]))
             hidden[1 + finite] = dom.hidden_at(lo + finite)
@@ -544,7 +544,7 @@ class BoundModel:
                           depth=dom.depth, cell=cell, max_cells=max_cells, deadline=deadline)
 
     def tighten(self, epsilon: float, *, max_depth: int | None = None, splits: int = 1, max_tubes: int = 4,
-                cell: float = CELL, max_cells: int = MAX_CELLS, max_seconds: float = 3.0,
+                cell: float = CELL, max_cells: int = MAX_CELLS, max_seconds: float | None = None,
                 base: LowerBound | None = None) -> LowerBound:
         """The bound of :meth:`bound`, tightened at the target's first reading by the chord reach.
 
@@ -555,20 +555,23 @@ class BoundModel:
         (case B); paths of the second kind have ``ā_i(m₁) = 0`` (case A).  Each case is a valid bound of
         its paths, so ``LB = min(LB_A, LB_B)`` and ``F_min = min(F_A, F_B)`` hold for all.  An empty tube
         proves case B impossible: then ``LB = LB_A``, and the next step is examined the same way.  Case A
-        is split again up to ``splits`` times; at most ``max_tubes`` tubes are built, within about
-        ``max_seconds`` (a tube cut short by the deadline is not used; the planner calls this only when the
-        plain bound leaves a gap).  ``base`` is :meth:`bound` for the same ``epsilon`` and ``max_depth`` when
+        is split again up to ``splits`` times; at most ``max_tubes`` tubes of at most ``max_cells`` cells each
+        are built, and, when ``max_seconds`` is given, within about that many seconds of wall clock (a tube cut
+        short by the deadline is not used; the planner calls this only when the plain bound leaves a gap).
+        Without ``max_seconds`` the budget is the counts alone, so the bound is the same on a loaded machine.  ``base`` is :meth:`bound` for the same ``epsilon`` and ``max_depth`` when
         the caller has it already.  The result is never below :meth:`bound`."""
         t0 = time.perf_counter()
-        if not (math.isfinite(max_seconds) and max_seconds > 0) or max_tubes < 0 or splits < 0:
-            raise PlanningError("tighten needs max_seconds > 0 (finite), max_tubes >= 0 and splits >= 0, got "
+        if (max_seconds is not None and not (math.isfinite(max_seconds) and max_seconds > 0)) or max_tubes < 0 \
+                or splits < 0:
+            raise PlanningError("tighten needs max_seconds > 0 (finite) or None, max_tubes >= 0 and splits >= 0, got "
                                 f"{max_seconds}, {max_tubes}, {splits}")
+        deadline = math.inf if max_seconds is None else t0 + max_seconds
         if base is None:
             base = self.bound(epsilon, max_depth=max_depth)
         if not base.finite or not (self.geodesic and self.domain.usable):
             return base
         budget = [max_tubes]
-        found = self._split(epsilon, max_depth, None, base, splits, budget, cell, max_cells, t0 + max_seconds)
+        found = self._split(epsilon, max_depth, None, base, splits, budget, cell, max_cells, deadline)
         if not found.value > base.value:
             return LowerBound(base.value, base.horizon, base.status, base.per_step, base.readings, base.reason,
                               time.perf_counter() - t0 + base.time, base.geodesic)

@@ -87,7 +87,7 @@ class GoalField:
         region = free_space.region
         self.cell = float(cell)
         g = np.asarray(goal, dtype=float).reshape(2)
-        self.origin = g
+        self.origin: np.ndarray = g
         self.shape = (0, 0)
         self.h = np.zeros((0, 0))
         if region.is_empty:

@@ -218,7 +218,8 @@ class InformativeTreePlanner:
                         and outcome.best >= 0):
                     # before more budget: the bound may be the loose side (a real path is straight moves)
                     tightened = True
-                    bound = model.tighten(params.epsilon, max_depth=params.max_depth, base=bound)
+                    bound = model.tighten(params.epsilon, max_depth=params.max_depth, base=bound,
+                                          max_seconds=params.tighten_seconds)
                     search.lower = bound.value
                     logger.info("lower bound tightened: %s", bound.reason)
                     if search.best_cost <= params.escalate_gap * bound.value:

@@ -37,9 +37,10 @@ class TreePlannerParams:
     ``escalate_gap``); the run stops there if they come within ``gap_tolerance`` of the bound.
     With ``tighten_bound``, a gap still above ``escalate_gap`` at the end has the bound tightened by the
     chord reach (:meth:`rip_opt.informative.lower_bound.BoundModel.tighten`: a real path is straight
-    moves of at most ``step``, not any curve of that length; it costs up to ``3 s``; not with
-    ``stop_at_first``, which asks for speed over the certificate), and the plan carries the tighter
-    certificate.
+    moves of at most ``step``, not any curve of that length; its budget is counts — at most 4 tubes of at most
+    20,000 cells, about 1.5 s at worst on the hard instances — plus ``tighten_seconds`` of wall clock when one
+    is given (default ``None``: no clock, as for ``time_budget``); not with ``stop_at_first``, which asks for
+    speed over the certificate), and the plan carries the tighter certificate.
 
     ``prune_bound`` stops extending a node whose cost plus the lower bound on its cost-to-go is no
     less than the best feasible cost (:meth:`rip_opt.informative.lower_bound.BoundModel.cost_to_go`).
@@ -87,6 +88,7 @@ class TreePlannerParams:
     goal_field: bool = True
     geodesic_seeds: bool = True
     tighten_bound: bool = True
+    tighten_seconds: float | None = None
 
     def __post_init__(self) -> None:
         if self.n_headings < 1:
@@ -103,6 +105,8 @@ class TreePlannerParams:
             raise ParameterError("max_iterations must be at least 1")
         if self.time_budget is not None and not (self.time_budget > 0):
             raise ParameterError("time_budget must be positive (seconds), or omitted for no clock limit")
+        if self.tighten_seconds is not None and not (math.isfinite(self.tighten_seconds) and self.tighten_seconds > 0):
+            raise ParameterError("tighten_seconds must be positive and finite (seconds), or omitted for no clock limit")
         if not (math.isfinite(self.gap_tolerance) and self.gap_tolerance >= 0):
             raise ParameterError("gap_tolerance must be a non-negative fraction (0.01 = stop within 1 % of the bound)")
         if self.escalation_factor < 1:
