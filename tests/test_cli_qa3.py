@@ -164,10 +164,10 @@ def test_plan_radius_is_the_runners(tmp_path: Path) -> None:
         runner = MissionRunner(scenario, seed=0)
         expected = scenario.robot.radius + (0.1 if margin is None else margin)  # ControllerParams default 0.1
         assert scenario.planning_radius == pytest.approx(expected)
-        assert runner._plan_radius == pytest.approx(expected)
+        assert runner.agent.plan_radius == pytest.approx(expected)
         assert mission_planner(scenario).robot_radius == pytest.approx(expected)
     front = load_scenario("front")
-    assert front.planning_radius == pytest.approx(MissionRunner(front)._plan_radius)
+    assert front.planning_radius == pytest.approx(MissionRunner(front).agent.plan_radius)
 
 
 def _plan(tmp_path: Path, door: float, margin: float | None,

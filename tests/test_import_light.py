@@ -18,7 +18,7 @@ DEFERRED = (
     # third-party solvers and front ends the default path never or only later needs
     "cvxpy", "casadi", "clarabel", "daqp", "scipy", "networkx", "matplotlib",
     # our own rooms that load with the first mission
-    "rip_opt.sim.runner", "rip_opt.formulations.cbf_qp", "rip_opt.formulations.info_refine",
+    "rip_opt.sim.runner", "rip_opt.agent.agent", "rip_opt.formulations.cbf_qp", "rip_opt.formulations.info_refine",
     "rip_opt.reactive.controller", "rip_opt.informative", "rip_opt.informative.planner",
     "rip_opt.symbolic", "rip_opt.symbolic.controller", "rip_opt.belief",
     # standard-library modules pulled in only by scenario resources (tempfile, shutil)

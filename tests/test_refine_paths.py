@@ -23,7 +23,7 @@ from rip_opt.errors import ParameterError
 from rip_opt.informative.refine import RefinementRecord, RefineOutcome, resample_path, shortcut_path, steps_lower_bound
 from rip_opt.informative.refine_instances import PlanningInstance
 from rip_opt.params.refine import RefineParams
-from rip_opt.sim.routing import shortcut as route_shortcut
+from rip_opt.agent.routing import shortcut as route_shortcut
 from rip_opt.world.workspace import FreeSpace, Workspace
 
 

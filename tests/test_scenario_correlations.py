@@ -109,7 +109,7 @@ def test_a_mission_starts_from_the_joint_prior_and_succeeds(tmp_path) -> None:
     from rip_opt.sim.runner import MissionRunner
 
     runner = MissionRunner(loads_scenario(path.read_text(encoding="utf-8")), seed=0)
-    np.testing.assert_array_equal(runner.belief.covariance[0:2, 2:4], 0.12 * np.eye(2))
+    np.testing.assert_array_equal(runner.agent.belief.covariance[0:2, 2:4], 0.12 * np.eye(2))
     assert task_accepts(result.task, result.letters)
     assert all(value >= 0.0 for value in result.min_clearance.values())
 

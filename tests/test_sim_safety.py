@@ -55,7 +55,7 @@ def _stub(command: tuple[float, float], braked: bool = False) -> Callable[..., S
 def test_driving_into_the_wall_is_a_collision_with_where_and_when() -> None:
     scenario = load_scenario("front")
     runner = MissionRunner(scenario, seed=0)
-    runner.controller.step = _stub((scenario.robot.v_max, 0.0))  # type: ignore[method-assign,assignment]
+    runner.agent.controller.step = _stub((scenario.robot.v_max, 0.0))  # type: ignore[method-assign,assignment]
     result = runner.run()
     assert not result.success
     assert result.status == MissionStatus.COLLISION, result.summary()
@@ -72,7 +72,7 @@ def test_driving_into_the_wall_is_a_collision_with_where_and_when() -> None:
 def test_braking_is_recorded() -> None:
     scenario = load_scenario("front")
     runner = MissionRunner(scenario, seed=0, params=MissionParams(time_limit=30.0))
-    runner.controller.step = _stub((0.0, 0.0), braked=True)  # type: ignore[method-assign,assignment]
+    runner.agent.controller.step = _stub((0.0, 0.0), braked=True)  # type: ignore[method-assign,assignment]
     result = runner.run()
     assert not result.success
     assert len(result.brakes) == result.filter_failures > 0

@@ -1,12 +1,14 @@
 """The sensed hull of a convex obstacle, kept incrementally, against the hull of every hit point.
 
-``SensorMemory`` keeps only the hull's vertices between calls (rip_opt.sim.sensing).  The reference is
+The agent's ``SensedMap`` keeps only the hull's vertices between calls (rip_opt.agent.sensed_map), fed by
+the built-in world's observations.  The reference is
 the construction from scratch: the convex hull of all hit points so far (rounded to 0.1 mm, duplicates
 dropped), buffered and simplified.  The obstacles must be equal vertex for vertex.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,7 +16,9 @@ import pytest
 import shapely
 from shapely.geometry import MultiPoint, Point
 
-from rip_opt.sim.sensing import SensorMemory
+from rip_opt.agent import Command
+from rip_opt.agent.sensed_map import SensedMap
+from rip_opt.sim.builtin_world import BuiltinWorld
 from rip_opt.world import load_scenario
 from rip_opt.world.shapes import PolygonObstacle
 
@@ -28,22 +32,30 @@ def _from_scratch(name: str, chunks: list[np.ndarray], margin: float) -> Polygon
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_sensed_hulls_equal_the_hull_of_all_points_along_random_scans(seed: int) -> None:
     scenario = load_scenario("rearrangement")
-    memory = SensorMemory(scenario, 90, scenario.robot.sensing_range)
+    scenario = dataclasses.replace(scenario, controller=dataclasses.replace(scenario.controller, n_rays=90),
+                                   objects=())
+    world = BuiltinWorld(scenario)
+    world.reset(0)
+    memory = SensedMap(scenario.workspace)
     rng = np.random.default_rng(seed)
     blocked = shapely.unary_union([o.geometry for o in scenario.all_obstacles]).buffer(scenario.robot.radius)
-    centres = [np.asarray(o.geometry.centroid.coords[0]) for o in memory.convex]
+    convex = [o for o in scenario.unknown_obstacles if not o.familiar]
+    centres = [np.asarray(o.geometry.centroid.coords[0]) for o in convex]
     checks = 0
     for _ in range(400):
         c = centres[int(rng.integers(len(centres)))]
         q = c + rng.uniform(0.5, 2.8) * np.array([math.cos(a := rng.uniform(0, 2 * math.pi)), math.sin(a)])
         if blocked.contains(Point(q)) or not scenario.workspace.boundary_geometry.contains(Point(q)):
             continue
-        memory.observe(np.array([*q, rng.uniform(-math.pi, math.pi)]), np.empty((0, 2)), np.empty(0))
+        world.pose = np.array([*q, rng.uniform(-math.pi, math.pi)])
+        memory.observe(world.step(Command(), 0.0))
         if rng.random() < 0.3:
             got = {o.name: o for o in memory.planning_obstacles() if not o.familiar}
-            for k, chunks in enumerate(memory.convex_points):
+            names = dict(zip(sorted(memory.convex_points), memory.identified_names()[-len(memory.convex_points):],
+                             strict=True))
+            for k, chunks in memory.convex_points.items():
                 if chunks:
-                    name = memory.convex[k].name
+                    name = names[k]
                     reference = _from_scratch(name, chunks, memory.hull_margin)
                     assert got[name] == reference
                     np.testing.assert_array_equal(np.asarray(got[name].vertices), np.asarray(reference.vertices))

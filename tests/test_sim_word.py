@@ -16,7 +16,7 @@ from test_symbolic_oracle import holds
 
 from rip_opt.sim import FailureKind, MissionStatus, run_mission
 from rip_opt.sim.audit import trace_clearance, word_satisfies
-from rip_opt.sim.random_tasks import SOUNDNESS_FAMILIES, random_task, soundness_mission
+from rip_opt.sweep.random_tasks import SOUNDNESS_FAMILIES, random_task, soundness_mission
 from rip_opt.symbolic.parser import parse_ltl
 
 FAST = {"planner": {"time_budget": 1000.0}}

@@ -8,8 +8,8 @@ executed word: one letter per finished step that changed the world (:class:`Word
 
 from __future__ import annotations
 
-from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.sim.result import ActionKind, ActionRecord, PlanRecord, ReplanEvent, WordLetter
+from rip_opt.agent.outcome import FailureKind, Outcome
+from rip_opt.agent.records import ActionKind, ActionRecord, PlanRecord, ReplanEvent, WordLetter
 
 
 class ActionLog:
@@ -48,7 +48,7 @@ class ActionLog:
         return ActionRecord(index, atom, ActionKind.GRASP, obj, None, start_time, end_time, outcome.ok,
                             outcome.reason, fix=fix, replans=tuple(self.replans[mark[1]:]),
                             plans=tuple(self.plans[mark[0]:]), det_at_grasp=outcome.det_at_grasp,
-                            truth_in_3sigma=outcome.truth_in_3sigma)
+                            estimate_at_grasp=outcome.estimate_at_grasp)
 
     def letter(self, time: float, letter: frozenset[str], index: int, fix: bool) -> None:
         """Append a letter of the executed word."""

@@ -1,22 +1,33 @@
-"""The mission runner: the paper's hybrid architecture executed in simulation (DESIGN §8).
+"""The robot's side of the architecture: an :class:`Agent` maps each :class:`Observation` to a :class:`Command`.
 
-Loop (:meth:`MissionRunner.run`): the symbolic controller issues an action; ``grasp(i)`` asks the
+The agent is built from :class:`~rip_opt.agent.knowledge.Knowledge` (what the robot is given) and never reads
+the truth (docs/concepts/agent-and-worlds.md#the-agent).  It holds the belief, the sensed map, the symbolic
+controller, the informative planner, the reactive controller with its safety filter, replanning, Fix mode,
+the action log and the executed word.
+
+Loop (the paper's hybrid architecture): the symbolic controller issues an action; ``grasp(i)`` asks the
 informative planner (tree, then the CasADi refinement) for waypoints, follows them with the reactive
-controller (:mod:`rip_opt.sim.following`: camera readings fused at every waypoint, the three replanning
-conditions of paper §VI-B), and finally drives to the grasp point ``x*`` and grasps when
-``det Σ_i ≤ ε`` and the object is really within reach; ``release(i, ℓ)`` carries the combined disk to
-the region's centroid (or, when the disk does not fit there, to a free spot that puts the object's centre
-in the region), runs Fix mode (:mod:`rip_opt.sim.fix_mode`) when another movable object occupies
-the release spot or stops the progress, and releases (the released object's position becomes known).
-Every failure is reported to the symbolic controller, which tries another action or declares the task
-infeasible.  The rooms: :mod:`rip_opt.sim.trace` records the trace, the belief snapshots and the
-clearance; :mod:`rip_opt.sim.action_log` the action slots, planner calls, replans and executed word;
-primitives return an :class:`~rip_opt.sim.outcome.Outcome` with a typed cause.
+controller (:mod:`rip_opt.agent.following`: camera readings fused at every waypoint, the three replanning
+conditions of paper §VI-B), and finally drives to the grasp point ``x*`` and closes the gripper when
+``det Σ_i ≤ ε``; the world says whether it closed on the object.  ``release(i, ℓ)`` carries the combined
+disk to the region's centroid (or, when the disk does not fit there, to a free spot that puts the object's
+centre in the region), runs Fix mode (:mod:`rip_opt.agent.fix_mode`) when another movable object occupies
+the release spot or stops the progress, and opens the gripper (the released object's position becomes
+known).  Every failure is reported to the symbolic controller, which tries another action or declares the
+task infeasible.
+
+The behaviour is written as generators: a primitive that needs the world yields a :class:`Command` and
+receives the next :class:`Observation` (``yield from`` composes them), so the whole mission is one coroutine
+that :meth:`Agent.step` advances by one command.  A moving command lasts one control period
+(``mission.dt``); gripper and camera requests are instantaneous (duration 0).
 
 Reading choices (documented here, also in the closing notes):
+
 * The camera reads at the waypoints only (paper §VI-B); the online filter evaluates ``R_i`` at the
   current mean (Assumption 1); the offline statistic for the check at waypoint ``w(k)`` is
   ``Σ_offline(k+1)``, the covariance the plan expected after measuring at ``w(k)``.
+* The range scan is taken in while the reactive controller drives (each control period of a drive or a
+  carry route); turning in place and backing off after a release use no scan.
 * Fix mode follows the paper's rearrangement run: the held object is put down at ``x**`` (off the
   path), the blocker is grasped (localised first if needed) and carried to ``x***``, then the held
   object is grasped again and the release resumes.
@@ -25,14 +36,41 @@ Reading choices (documented here, also in the closing notes):
 from __future__ import annotations
 
 import dataclasses
+import enum
 import logging
 import math
 import time
+from collections.abc import Generator
+from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from shapely.geometry import Point
 
+from rip_opt.agent.action_log import ActionLog
+from rip_opt.agent.carry_route import carry_to
+from rip_opt.agent.fix_mode import FixMode, MissionAborted
+from rip_opt.agent.following import follow_plan
+from rip_opt.agent.guided_approach import ROUTE_RESOLUTION, route_to_view
+from rip_opt.agent.knowledge import Knowledge
+from rip_opt.agent.messages import Command, Grasp, GripperResult, Observation, Release
+from rip_opt.agent.outcome import Estimate, FailureKind, Outcome
+from rip_opt.agent.placement import choose_release_spot
+from rip_opt.agent.records import (
+    ActionKind,
+    ActionRecord,
+    BrakeEvent,
+    FixEvent,
+    MissionStatus,
+    PlanRecord,
+    ReplanCondition,
+    ReplanEvent,
+    WordLetter,
+)
+from rip_opt.agent.routing import grid_route
+from rip_opt.agent.sensed_map import SensedMap
 from rip_opt.belief import Belief, Camera
+from rip_opt.belief.camera import Measurement
 from rip_opt.errors import PlanningError, RipOptError, TaskInfeasible
 from rip_opt.formulations.cbf_qp import FilterStatus
 from rip_opt.formulations.info_refine import InfoRefineSolverCache
@@ -41,82 +79,109 @@ from rip_opt.informative.grasp import grasp_point
 from rip_opt.informative.plan import PlanStatus
 from rip_opt.params.mission import MissionParams, check_step_bound
 from rip_opt.params.planner import TreePlannerParams
-from rip_opt.reactive import ReactiveController, integrate_unicycle
+from rip_opt.reactive import ReactiveController
 from rip_opt.reactive.gripping import gripped_disk, held_object_center
 from rip_opt.reactive.sensed import SensedWorld
-from rip_opt.sim.action_log import ActionLog
-from rip_opt.sim.carry_route import carry_to
-from rip_opt.sim.fix_mode import FixMode, MissionAborted
-from rip_opt.sim.following import follow_plan
-from rip_opt.sim.guided_approach import ROUTE_RESOLUTION, route_to_view
-from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.sim.placement import choose_release_spot
-from rip_opt.sim.result import (
-    ActionKind,
-    ActionRecord,
-    BrakeEvent,
-    FixEvent,
-    MissionResult,
-    MissionStatus,
-    PlanRecord,
-    ReplanCondition,
-    ReplanEvent,
-)
-from rip_opt.sim.routing import grid_route
-from rip_opt.sim.sensing import SensorMemory, sensed_shapes
-from rip_opt.sim.trace import TraceRecorder
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import Action
-from rip_opt.world.geometry import SightChecker
-from rip_opt.world.scenario import Scenario
 from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
-__all__ = ["MissionAborted", "MissionCollision", "MissionRunner", "MissionTimeout", "Outcome"]
+__all__ = ["Act", "Agent", "AgentReport", "AgentState", "MissionAborted", "MissionTimeout"]
 
 logger = logging.getLogger(__name__)
 
+T = TypeVar("T")
+Act = Generator[Command, Observation, T]
+"""A behaviour of the agent: yields commands, receives observations, returns its value."""
+
 
 class MissionTimeout(RipOptError):
-    """The simulated-time limit of the mission was reached."""
-
-
-class MissionCollision(RipOptError):
-    """The robot or the carried object had negative clearance (the run stops there)."""
+    """The mission's time limit (``mission.time_limit``) was reached."""
 
 
 class _PlannerCannotStart(RipOptError):
     """Internal: the informative planner rejected every start it was asked with."""
 
 
-class MissionRunner:
-    """One simulated mission; owns all mutable state of the run (not shared, not global)."""
+class AgentState(str, enum.Enum):
+    """Where an agent stands: ``READY`` (no observation yet), ``RUNNING`` or ``DONE``."""
 
-    def __init__(self, scenario: Scenario, seed: int = 0, params: MissionParams | None = None) -> None:
-        self.scenario = scenario
-        self.seed = int(seed)
-        self.params = params or scenario.mission
-        check_step_bound(self.params, scenario.robot.radius, scenario.robot.v_max)
-        self.rng = np.random.default_rng(self.seed)
-        robot = scenario.robot
+    READY = "ready"
+    RUNNING = "running"
+    DONE = "done"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True, eq=False)
+class AgentReport:
+    """What only the robot can know of its mission (the agent's part of a
+    :class:`~rip_opt.sim.result.MissionResult`): how it ended by its own account (``status``, ``reason``;
+    ``RUNNING`` statuses are None), the action log, replanning and Fix events, the executed word, notes,
+    the safety filter's brakes and counts, the failure causes met, the path length from the observed poses,
+    and the trace parts it recorded — the action index of every control period (``action_index``, the
+    first entry for the start), belief snapshots, planned paths and the shapes of the sensed obstacles."""
+
+    status: MissionStatus | None
+    reason: str
+    task: str
+    actions: tuple[ActionRecord, ...]
+    replans: tuple[ReplanEvent, ...]
+    fixes: tuple[FixEvent, ...]
+    word: tuple[WordLetter, ...]
+    notes: tuple[str, ...]
+    brakes: tuple[BrakeEvent, ...]
+    causes: tuple[FailureKind, ...]
+    filter_interventions: int
+    filter_failures: int
+    path_length: float
+    action_index: np.ndarray
+    belief_times: np.ndarray
+    belief_means: np.ndarray
+    belief_covariances: np.ndarray
+    planned_paths: tuple[tuple[float, np.ndarray], ...]
+    sensed_obstacles: tuple[tuple[str, np.ndarray], ...]
+
+
+class Agent:
+    """The robot's autonomy for one mission (module docstring); owns all its mutable state.
+
+    Parameters
+    ----------
+    knowledge : Knowledge
+        What the robot is given (:meth:`Knowledge.from_scenario` builds it from a scenario).
+    seed : int
+        Seed of the agent's random choices (planner seeds, put-down spots) when ``rng`` is not given.
+    rng : numpy.random.Generator, optional
+        The generator to draw from instead (a simulation may share one stream with its world).
+    params : MissionParams, optional
+        Overrides ``knowledge.mission``.
+    """
+
+    def __init__(self, knowledge: Knowledge, seed: int = 0, rng: np.random.Generator | None = None,
+                 params: MissionParams | None = None) -> None:
+        self.knowledge = knowledge
+        self.params = params or knowledge.mission
+        robot = knowledge.robot
+        check_step_bound(self.params, robot.radius, robot.v_max)
+        self.rng = rng if rng is not None else np.random.default_rng(int(seed))
         self.robot = robot
         self.camera = Camera.for_robot(robot)
-        self.belief = Belief.from_scenario(scenario)
-        self.names = scenario.object_names
-        self.radii = np.array([o.radius for o in scenario.objects])
-        self.true_positions = np.array([o.true_position for o in scenario.objects], dtype=float)
+        self.belief: Belief = knowledge.prior_belief()
+        self.names = knowledge.object_names
+        self.radii = np.array([o.radius for o in knowledge.objects])
         self.pose = np.array(robot.start_pose, dtype=float)
         self.time = 0.0
         self.holding: int | None = None
-        cparams = scenario.controller
-        self.controller = ReactiveController.from_robot(scenario.workspace, robot, cparams)
-        self.memory = SensorMemory(scenario, cparams.n_rays, robot.sensing_range)
-        self.truth_sight = SightChecker([o.geometry for o in scenario.all_obstacles])
+        self.controller = ReactiveController.from_robot(knowledge.workspace, robot, knowledge.controller)
+        self.memory = SensedMap(knowledge.workspace)
         self.refine_cache: InfoRefineSolverCache | None = None
         self.range_limit: dict[int, float] = {}
         # Waypoints are planned for the disk the reactive field steers (radius grown by its margin), so the
         # field can reach every waypoint the planner returns.
-        self._plan_radius = scenario.planning_radius
+        self.plan_radius = knowledge.planning_radius
         self.log = ActionLog()
         self.fixes: list[FixEvent] = []
         self.notes: list[str] = []
@@ -126,55 +191,102 @@ class MissionRunner:
         self.filter_failures = 0
         self.fix = FixMode(self)
         self.symbolic: SymbolicController | None = None
-        self.recorder = TraceRecorder(self.names, self.radii, robot.radius, scenario.workspace.boundary_geometry,
-                                      [o.name for o in scenario.all_obstacles],
-                                      [o.geometry for o in scenario.all_obstacles])
-        self.recorder.record(self.time, self.pose, self.log.current, self.holding, self.true_positions)
-        self.recorder.snapshot_belief(self.time, self.belief)
+        self.state = AgentState.READY
+        self.status: MissionStatus | None = None
+        self.reason = ""
+        self._observation: Observation | None = None
+        self._program: Act[None] | None = None
+        self._action_index: list[int] = [self.log.current]
+        self._belief_t: list[float] = []
+        self._belief_mean: list[np.ndarray] = []
+        self._belief_cov: list[np.ndarray] = []
+        self.planned_paths: list[tuple[float, np.ndarray]] = []
+        self._snapshot_belief()
+
+    # ------------------------------------------------------------------ the control period
+    def step(self, observation: Observation) -> Command | None:
+        """Take in ``observation`` and return the next command, or None once the mission is over
+        (:attr:`state` is then ``DONE`` and :attr:`status` says how it ended)."""
+        if self.state is AgentState.DONE:
+            return None
+        self._take(observation)
+        try:
+            if self._program is None:
+                self.state = AgentState.RUNNING
+                self._program = self._mission()
+                return next(self._program)
+            return self._program.send(observation)
+        except StopIteration:
+            self.state = AgentState.DONE
+            return None
+
+    def stop(self, status: MissionStatus, reason: str) -> None:
+        """End the mission from outside (e.g. the world reports a collision): no command follows."""
+        if self._program is not None:
+            self._program.close()
+        self.state = AgentState.DONE
+        self.status, self.reason = status, reason
+
+    def _take(self, observation: Observation) -> None:
+        previous = self._observation
+        self._observation = observation
+        pose = observation.pose
+        if previous is not None and observation.time > previous.time:
+            self.path_length += float(np.linalg.norm(pose[:2] - self.pose[:2]))
+        self.pose = pose
+        self.time = float(observation.time)
+        self.holding = None if observation.holding is None else self.names.index(observation.holding)
+
+    def report(self) -> AgentReport:
+        """The agent's part of the mission's result (:class:`AgentReport`)."""
+        return AgentReport(
+            status=self.status, reason=self.reason, task=self.knowledge.task, actions=self.log.records(),
+            replans=tuple(self.log.replans), fixes=tuple(self.fixes), word=tuple(self.log.word),
+            notes=tuple(self.notes), brakes=tuple(self.brakes), causes=tuple(self.log.causes),
+            filter_interventions=self.filter_interventions, filter_failures=self.filter_failures,
+            path_length=self.path_length, action_index=np.array(self._action_index, dtype=int),
+            belief_times=np.array(self._belief_t), belief_means=np.array(self._belief_mean),
+            belief_covariances=np.array(self._belief_cov), planned_paths=tuple(self.planned_paths),
+            sensed_obstacles=self.memory.shapes())
+
+    def _snapshot_belief(self) -> None:
+        self._belief_t.append(self.time)
+        self._belief_mean.append(np.array(self.belief.mean))
+        self._belief_cov.append(np.array(self.belief.covariance))
 
     @property
     def replans(self) -> list[ReplanEvent]:
         return self.log.replans
 
-    @property
-    def min_clearance(self) -> dict[str, float]:
-        return self.recorder.min_clearance
-
     # ------------------------------------------------------------------ sensing and motion
-    def _movable_view(self) -> tuple[np.ndarray, np.ndarray]:
-        keep = [j for j in range(len(self.names)) if j != self.holding]
-        return self.true_positions[keep], self.radii[keep]
+    def sense(self) -> SensedWorld:
+        """Take in the last observation's range scan (the sensed map grows) and return what the reactive
+        controller may use now."""
+        assert self._observation is not None
+        return self.memory.observe(self._observation)
 
-    def _sense(self) -> SensedWorld:
-        centers, radii = self._movable_view()
-        return self.memory.observe(self.pose, centers, radii)
-
-    def _apply(self, v: float, omega: float) -> None:
-        dt = self.params.dt
-        new_pose = integrate_unicycle(self.pose, (v, omega), dt)
-        new_pose[2] = math.atan2(math.sin(new_pose[2]), math.cos(new_pose[2]))
-        self.path_length += float(np.linalg.norm(new_pose[:2] - self.pose[:2]))
-        self.pose = new_pose
-        self.time += dt
-        if self.holding is not None:
-            self.true_positions[self.holding] = held_object_center(self.pose, self.robot.radius,
-                                                                 float(self.radii[self.holding]))
-        hit = self.recorder.record(self.time, self.pose, self.log.current, self.holding, self.true_positions)
-        if hit is not None:
-            raise MissionCollision(hit.describe())
+    def apply(self, v: float, omega: float) -> Act[None]:
+        """One control period of ``(v, ω)``; the time limit is checked after it."""
+        self._action_index.append(self.log.current)
+        yield Command(v, omega, self.params.dt)
         if self.time > self.params.time_limit:
             raise MissionTimeout(f"the simulated-time limit of {self.params.time_limit:.0f} s was reached")
 
-    def _controlled_point(self) -> np.ndarray:
+    def _request(self, command: Command) -> Act[Observation]:
+        """An instantaneous request (gripper or camera); returns the world's answer."""
+        observation = yield command
+        return observation
+
+    def controlled_point(self) -> np.ndarray:
         if self.holding is None:
             return self.pose[:2].copy()
         return gripped_disk(self.pose, self.robot.radius, float(self.radii[self.holding]))[0]
 
     def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float | None = None,
-              max_time: float | None = None, law: str = "field") -> Outcome:
+              max_time: float | None = None, law: str = "field") -> Act[Outcome]:
         """Follow ``targets`` (one point or a list) with the reactive controller until arrived or stuck."""
         targets = np.asarray(targets, dtype=float).reshape(-1, 2)
-        tol = self.scenario.controller.arrive_tolerance if tolerance is None else tolerance
+        tol = self.knowledge.controller.arrive_tolerance if tolerance is None else tolerance
         stall_time = self.params.stall_time if stall_time is None else stall_time
         max_time = self.params.max_drive_time if max_time is None else max_time
         holding = None if self.holding is None else float(self.radii[self.holding])
@@ -187,7 +299,7 @@ class MissionRunner:
         legs = np.r_[np.cumsum(np.linalg.norm(np.diff(targets, axis=0), axis=1)[::-1])[::-1], 0.0]
         index = 0
         while True:
-            point = self._controlled_point()
+            point = self.controlled_point()
             dist = float(np.linalg.norm(point - goal))
             if dist <= tol:
                 return Outcome.success()
@@ -201,7 +313,7 @@ class MissionRunner:
             if self.time - start > max_time:
                 return Outcome.failure(FailureKind.DRIVE_TIME_LIMIT,
                                        f"did not reach ({goal[0]:.2f}, {goal[1]:.2f}) within {max_time:.0f} s")
-            sensed = self._sense()
+            sensed = self.sense()
             step = self.controller.step(self.pose, sensed, targets, holding, law=law)
             index = step.waypoint_index
             if step.filter_active:
@@ -212,18 +324,18 @@ class MissionRunner:
                                               FilterStatus(step.filter_status)))
             if step.arrived:
                 return Outcome.success()
-            self._apply(float(step.command[0]), float(step.command[1]))
+            yield from self.apply(float(step.command[0]), float(step.command[1]))
 
-    def drive_routed(self, goal: np.ndarray, accept_within: float = 0.0) -> Outcome:
+    def drive_routed(self, goal: np.ndarray, accept_within: float = 0.0) -> Act[Outcome]:
         """:meth:`drive` to ``goal``; a stall within ``accept_within`` of it counts as arrived; a stall
         farther away follows a global grid route through the known and sensed map (other objects at
-        their estimated disks) and tries again (:mod:`rip_opt.sim.routing`)."""
-        first = self.drive(goal)
+        their estimated disks) and tries again (:mod:`rip_opt.agent.routing`)."""
+        first = yield from self.drive(goal)
         if first.ok:
             return first
-        if np.linalg.norm(self._controlled_point() - np.asarray(goal, dtype=float)) <= accept_within:
+        if np.linalg.norm(self.controlled_point() - np.asarray(goal, dtype=float)) <= accept_within:
             return Outcome.success()
-        cp = self.scenario.controller
+        cp = self.knowledge.controller
         # The route must leave the room the safety filter keeps (its margin), plus a little slack.
         if self.holding is None:
             body = self.robot.radius + max(cp.margin, cp.lookahead) + self.params.route_slack
@@ -231,36 +343,36 @@ class MissionRunner:
             body = self.robot.radius + float(self.radii[self.holding]) + cp.margin + self.params.route_slack
         others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
                   for j in range(len(self.names)) if j != self.holding]
-        free = self.scenario.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
-        route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float))
+        free = self.knowledge.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
+        route = grid_route(free, self.controlled_point(), np.asarray(goal, dtype=float))
         if route is None:  # a door only a little wider than the disk needs a finer grid
-            route = grid_route(free, self._controlled_point(), np.asarray(goal, dtype=float),
+            route = grid_route(free, self.controlled_point(), np.asarray(goal, dtype=float),
                                resolution=ROUTE_RESOLUTION)
         if route is None and self.holding is not None:  # the circumscribed disk does not fit: plan the footprint
-            return self._carry_footprint(goal, first)
+            return (yield from self._carry_footprint(goal, first))
         if route is None:
             return Outcome.failure(FailureKind.NO_ROUTE, f"{first.reason}; no route around the obstacles known so far")
         self.notes.append(f"t={self.time:.1f} s: drive stalled ({first.reason}); "
                           f"following a {len(route)}-waypoint route")
         # Along a route that is free in the map, a go-to-point input filtered by the CBF-QP is enough;
         # the filter keeps the robot safe where the field's separation assumptions break.
-        second = self.drive(route, law="direct")
+        second = yield from self.drive(route, law="direct")
         if second.ok:
             return second
         assert second.cause is not None
         if self.holding is not None:
-            return self._carry_footprint(goal, second)
+            return (yield from self._carry_footprint(goal, second))
         return Outcome.failure(second.cause, f"{first.reason}; the detour failed too: {second.reason}")
 
-    def _carry_footprint(self, goal: np.ndarray, failed: Outcome) -> Outcome:
-        """Fallback while carrying: a route for the real footprint with its heading (:mod:`rip_opt.sim.carry_route`)."""
-        outcome = carry_to(self, np.asarray(goal, dtype=float), self.scenario.controller.arrive_tolerance)
+    def _carry_footprint(self, goal: np.ndarray, failed: Outcome) -> Act[Outcome]:
+        """Fallback while carrying: a footprint route with its heading (:mod:`rip_opt.agent.carry_route`)."""
+        outcome = yield from carry_to(self, np.asarray(goal, dtype=float), self.knowledge.controller.arrive_tolerance)
         if outcome.ok:
             return outcome
         assert outcome.cause is not None
         return Outcome.failure(outcome.cause, f"{failed.reason}; {outcome.reason}")
 
-    def turn_towards(self, point: np.ndarray, tolerance: float = 0.05, max_time: float = 20.0) -> None:
+    def turn_towards(self, point: np.ndarray, tolerance: float = 0.05, max_time: float = 20.0) -> Act[None]:
         """Rotate in place until the heading points at ``point``."""
         start = self.time
         while self.time - start < max_time:
@@ -270,7 +382,7 @@ class MissionRunner:
             if abs(err) < tolerance:
                 return
             omega = float(np.clip(2.0 * err, -self.robot.omega_max, self.robot.omega_max))
-            self._apply(0.0, omega)
+            yield from self.apply(0.0, omega)
 
     # ------------------------------------------------------------------ planning
     def correlated_with(self, obj: int) -> list[int]:
@@ -286,7 +398,7 @@ class MissionRunner:
         limits = [(self.range_limit[j], j) for j in self.correlated_with(obj) if j in self.range_limit]
         return min(limits) if limits else None
 
-    def _planning_camera(self, obj: int) -> Camera:
+    def planning_camera(self, obj: int) -> Camera:
         """The camera the planner assumes for ``obj``: the real one, with its range shortened below every
         distance (to the estimate) from which ``obj``, or an object correlated with it whose reading the plan
         counted on, was expected but not seen (condition (i)).  One range serves every object of the plan,
@@ -300,11 +412,11 @@ class MissionRunner:
     def _assumptions(self, obj: int) -> str:
         """What a planner's verdict on ``obj`` rests on beyond the map: the grown disk, a shortened range."""
         notes = []
-        if self._plan_radius > self.robot.radius:
-            notes.append(f"for the planning disk of radius {self._plan_radius:g} m = robot radius "
+        if self.plan_radius > self.robot.radius:
+            notes.append(f"for the planning disk of radius {self.plan_radius:g} m = robot radius "
                          f"{self.robot.radius:g} + controller field_margin "
-                         f"{self.scenario.controller.field_margin:g} (a smaller field_margin opens narrower gaps)")
-        camera = self._planning_camera(obj)
+                         f"{self.knowledge.controller.field_margin:g} (a smaller field_margin opens narrower gaps)")
+        camera = self.planning_camera(obj)
         found = self._range_limit(obj)
         if camera.sensing_range < self.camera.sensing_range and found is not None:
             notes.append(f"with the sensing range assumed {camera.sensing_range:.2f} m instead of "
@@ -322,10 +434,10 @@ class MissionRunner:
     def _planner(self, obj: int, params: TreePlannerParams | None = None,
                  radius: float | None = None) -> InformativeTreePlanner:
         return InformativeTreePlanner(
-            self.scenario.workspace, self._planning_camera(obj),
-            params if params is not None else self.scenario.planner,
-            robot_radius=self._plan_radius if radius is None else radius,
-            object_radii={o.name: o.radius for o in self.scenario.objects},
+            self.knowledge.workspace, self.planning_camera(obj),
+            params if params is not None else self.knowledge.planner,
+            robot_radius=self.plan_radius if radius is None else radius,
+            object_radii={o.name: o.radius for o in self.knowledge.objects},
             sensed_obstacles=self.memory.planning_obstacles())
 
     def plan_for(self, obj: int) -> InformativePlan:
@@ -337,9 +449,9 @@ class MissionRunner:
         ``_PlannerCannotStart`` when every start is rejected.
         """
         seed = int(self.rng.integers(2**31 - 1))
-        base = self.scenario.planner
+        base = self.knowledge.planner
         relaxed = dataclasses.replace(base, objects_as_obstacles=False)
-        attempts = ((base, self._plan_radius), (relaxed, self._plan_radius), (relaxed, self.robot.radius))
+        attempts = ((base, self.plan_radius), (relaxed, self.plan_radius), (relaxed, self.robot.radius))
         error = ""
         for params, radius in attempts:
             planner = self._planner(obj, params, radius)
@@ -353,14 +465,14 @@ class MissionRunner:
             raise _PlannerCannotStart(f"the informative planner cannot start here: {error}")
         tree_cost, tree_time = plan.cost, plan.time
         refine_status, refine_time = "disabled", 0.0
-        if plan.succeeded and self.scenario.refine.enabled and plan.waypoints.shape[0] > 2:
+        if plan.succeeded and self.knowledge.refine.enabled and plan.waypoints.shape[0] > 2:
             plan, refine_status, refine_time = self._refine(planner, plan)
         self.log.plans.append(PlanRecord(
             time=self.time, object=self.names[obj], status=PlanStatus(plan.status), source=plan.source,
             n_waypoints=int(plan.waypoints.shape[0]), tree_cost=float(tree_cost), final_cost=float(plan.cost),
             tree_time=float(tree_time), refine_status=refine_status, refine_time=refine_time,
             iterations=plan.iterations, nodes=plan.nodes))
-        self.recorder.planned_path(self.time, plan.waypoints)
+        self.planned_paths.append((self.time, np.array(plan.waypoints)))
         return plan
 
     def _refine(self, planner: InformativeTreePlanner, plan: InformativePlan) -> tuple[InformativePlan, str, float]:
@@ -370,7 +482,7 @@ class MissionRunner:
         try:
             if self.refine_cache is None:
                 self.refine_cache = InfoRefineSolverCache()
-            refined = planner.refine(plan, self.belief, params=self.scenario.refine, cache=self.refine_cache)
+            refined = planner.refine(plan, self.belief, params=self.knowledge.refine, cache=self.refine_cache)
         except RipOptError as exc:
             self.notes.append(f"refinement failed ({exc}); the tree plan was used")
             return plan, "error", time.perf_counter() - t0
@@ -382,21 +494,30 @@ class MissionRunner:
         return refined, status, time.perf_counter() - t0
 
     # ------------------------------------------------------------------ actions
-    def measure(self) -> set[int]:
+    def measure(self) -> Act[set[int]]:
         """Camera readings from the current pose fused into the online belief; returns who was seen."""
-        readings = self.camera.measure(self.pose, self.true_positions, self.truth_sight, self.rng)
-        if self.holding is not None:
-            readings = tuple(m for m in readings if m.object_index != self.holding)
+        observation = yield from self._request(Command(read_camera=True))
+        pose = (float(observation.pose[0]), float(observation.pose[1]), float(observation.pose[2]))
+        readings = []
+        for reading in observation.camera:
+            if reading.name not in self.names:
+                logger.warning("camera reading of an unknown object %r ignored", reading.name)
+                continue
+            k = self.names.index(reading.name)
+            if k == self.holding:
+                continue
+            s2 = float(self.camera.noise_variance(float(np.hypot(*reading.position))))
+            readings.append(Measurement(k, reading.position, pose, ((s2, 0.0), (0.0, s2))))
         self.belief = self.belief.update(readings, self.camera)
-        self.recorder.snapshot_belief(self.time, self.belief)
+        self._snapshot_belief()
         return {m.object_index for m in readings}
 
-    def grasp(self, obj: int) -> Outcome:
-        """``GraspObject(i)``: localise (informative waypoints, replanning) then grasp if really there."""
+    def grasp(self, obj: int) -> Act[Outcome]:
+        """``GraspObject(i)``: localise (informative waypoints, replanning) then grasp."""
         if self.holding is not None:
             return Outcome.failure(FailureKind.ALREADY_HOLDING, f"the gripper already holds {self.names[self.holding]}")
         name = self.names[obj]
-        eps = self.scenario.planner.epsilon
+        eps = self.knowledge.planner.epsilon
         replans = 0
         guided = False
         while True:
@@ -408,7 +529,7 @@ class MissionRunner:
                 return Outcome.failure(FailureKind.PLANNER_CANNOT_START, str(exc))
             if not plan.succeeded and plan.status != PlanStatus.NO_GRASP_POINT and not guided:
                 guided = True  # once per grasp: a map route to where the object is in view, then a new tree
-                if route_to_view(self, obj).ok:
+                if (yield from route_to_view(self, obj)).ok:
                     continue
             if not plan.succeeded:
                 cause = (FailureKind.NO_GRASP_POINT if plan.status == PlanStatus.NO_GRASP_POINT
@@ -416,7 +537,7 @@ class MissionRunner:
                 status = PlanStatus(plan.status)
                 return Outcome.failure(cause, f"no informative path for {name}: {status.explanation} "
                                               f"({status.value}: {plan.stop_reason}){self._assumptions(obj)}")
-            followed = follow_plan(self, plan, obj)
+            followed = yield from follow_plan(self, plan, obj)
             if followed.condition is None and self.belief.marginal_det(obj) <= eps:
                 break
             condition, detail = followed.condition, followed.detail
@@ -433,19 +554,19 @@ class MissionRunner:
                 return Outcome.failure(FailureKind.NOT_LOCALISED,
                                        f"{name} was not localised after {replans - 1} replans; "
                                        f"last: ({condition.value}) {detail}")
-        return self._approach_and_grasp(obj)
+        return (yield from self._approach_and_grasp(obj))
 
     def grasp_free_space(self) -> FreeSpace:
         """Free space of the robot disk in the known and sensed map (grasp points, Fix spots)."""
-        return self.scenario.workspace.free_space(self.robot.radius, self.memory.planning_obstacles())
+        return self.knowledge.workspace.free_space(self.robot.radius, self.memory.planning_obstacles())
 
-    def _approach_and_grasp(self, obj: int) -> Outcome:
+    def _approach_and_grasp(self, obj: int) -> Act[Outcome]:
         """Drive to ``x*`` around the estimate, face it, read the camera at close range and re-aim.
 
         The close-range reading (σ = σ0 + κ(r + ρ)) refines the estimate; when it moves the mean by more
         than ``reaim_distance`` the grasp point is recomputed and approached again (at most
-        ``max_reaims`` times).  Then the grasp succeeds iff ``det Σ_i ≤ ε`` and the true object is
-        within ``grasp_tolerance`` of the gripper's contact point.
+        ``max_reaims`` times).  Then, when ``det Σ_i ≤ ε``, the gripper closes; the world says whether it
+        closed on the object (the arm reaches ``grasp_tolerance`` around its contact point).
         """
         name = self.names[obj]
         contact = self.robot.radius + float(self.radii[obj])
@@ -455,54 +576,57 @@ class MissionRunner:
             if target is None:
                 return Outcome.failure(FailureKind.NO_GRASP_POINT,
                                        f"no collision-free grasp point around the estimate of {name}")
-            reached = self.drive_routed(target, accept_within=self.params.grasp_tolerance)
+            reached = yield from self.drive_routed(target, accept_within=self.params.grasp_tolerance)
             if not reached.ok and np.linalg.norm(self.pose[:2] - target) > contact + self.params.grasp_tolerance:
                 return Outcome.failure(FailureKind.GRASP_POINT_UNREACHABLE,
                                        f"could not reach the grasp point of {name}: {reached.reason}")
-            self.turn_towards(mean)
-            self.measure()
+            yield from self.turn_towards(mean)
+            yield from self.measure()
             if np.linalg.norm(self.belief.marginal_mean(obj) - mean) <= self.params.reaim_distance:
                 break
         mean = self.belief.marginal_mean(obj)
-        self.turn_towards(mean)
-        gripper = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
-        miss = float(np.linalg.norm(self.true_positions[obj] - gripper))
+        yield from self.turn_towards(mean)
         det = self.belief.marginal_det(obj)
-        sigma = self.belief.marginal_cov(obj)
-        err = self.true_positions[obj] - mean
-        inside = bool(err @ np.linalg.solve(sigma, err) <= 9.0)
-        if det > self.scenario.planner.epsilon:
+        estimate = Estimate.of(mean, self.belief.marginal_cov(obj))
+        if det > self.knowledge.planner.epsilon:
             return Outcome.failure(FailureKind.NOT_LOCALISED, f"{name} is not localised (det Σ = {det:.2e} > ε)",
-                                   det, inside)
-        if miss > self.params.grasp_tolerance:
-            # The robot only observes that the gripper closed on nothing; the true miss is for the log.
-            logger.debug("grasp of %s missed: true centre %.3f m from the gripper (tolerance %.3f m)",
-                         name, miss, self.params.grasp_tolerance)
+                                   det, estimate)
+        answer = yield from self._request(Command(gripper=Grasp(name)))
+        if answer.gripper is not GripperResult.GRASPED or answer.holding != name:
             return Outcome.failure(FailureKind.OUT_OF_REACH,
                                    f"{name} was not found at its estimate ({mean[0]:.2f}, {mean[1]:.2f}): the "
-                                   f"gripper closed on nothing at the grasp point (det Σ = {det:.2e})", det, inside)
-        self.holding = obj
-        self.true_positions[obj] = gripper
+                                   f"gripper closed on nothing at the grasp point (det Σ = {det:.2e})", det, estimate)
+        gripper = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
         self.belief = self.belief.with_known_position(obj, gripper, self.params.released_floor)
-        self.recorder.snapshot_belief(self.time, self.belief)
-        return Outcome.success(det, inside)
+        self._snapshot_belief()
+        return Outcome.success(det, estimate)
 
-    def put_down(self) -> None:
+    def put_down(self) -> Act[None]:
         """Open the gripper (the object's position becomes known) and back off ``backoff_distance``."""
         obj = self.holding
         assert obj is not None
-        self.holding = None
-        self.belief = self.belief.with_known_position(obj, self.true_positions[obj], self.params.released_floor)
-        self.recorder.snapshot_belief(self.time, self.belief)
+        position = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
+        answer = yield from self._request(Command(gripper=Release()))
+        if answer.holding is not None:
+            raise MissionAborted(f"the gripper did not open on {self.names[obj]} ({answer.gripper})")
+        self.belief = self.belief.with_known_position(obj, position, self.params.released_floor)
+        self._snapshot_belief()
         # Back off so the released object is not in contact with the robot.
         for _ in range(int(self.params.backoff_distance / (0.5 * self.robot.v_max * self.params.dt)) + 1):
-            self._apply(-0.5 * self.robot.v_max, 0.0)
+            yield from self.apply(-0.5 * self.robot.v_max, 0.0)
 
-    def release(self, obj: int, region: str) -> Outcome:
+    def known_position(self, obj: int) -> np.ndarray:
+        """Where the robot knows object ``obj`` is: in the gripper's contact point while held, else the
+        estimate (exact for an object the robot put down)."""
+        if obj == self.holding:
+            return held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
+        return np.array(self.belief.mean[obj])
+
+    def release(self, obj: int, region: str) -> Act[Outcome]:
         """``ReleaseObject(i, ℓ)``: carry the combined disk to the region, Fix mode if blocked.
 
         The goal is the region's centroid when the combined disk fits there in the known and sensed map,
-        else a free spot of the region for the object's centre (:func:`~rip_opt.sim.placement.choose_release_spot`);
+        else a free spot of the region for the object's centre (:func:`~rip_opt.agent.placement.choose_release_spot`);
         a drive that fails is retried once at a new spot when the map has changed meanwhile.  A drive
         that fails with the object's centre already in ℓ and its disk free releases there.  On arrival
         the robot turns in place when that brings the object's centre into ℓ (:meth:`settle_in_region`).
@@ -520,15 +644,15 @@ class MissionRunner:
         while True:
             if self.fix.released_at is not None:
                 goal, self.fix.released_at = self.fix.released_at, None
-                outcome = self.drive_routed(goal)
-                if not outcome.ok and not self.settle_in_region(obj, region):
+                outcome = yield from self.drive_routed(goal)
+                if not outcome.ok and not (yield from self.settle_in_region(obj, region)):
                     return Outcome.failure(FailureKind.RELEASE_BLOCKED,
                                            f"release of {name} in {region} failed: {outcome.reason}")
                 break
             blocker = self.fix.blocker_at(obj, goal)
             if blocker is None:
-                outcome = self.drive_routed(goal)
-                if outcome.ok or self.settle_in_region(obj, region):
+                outcome = yield from self.drive_routed(goal)
+                if outcome.ok or (yield from self.settle_in_region(obj, region)):
                     break
                 blocker = self.fix.nearest_object(obj, within=self.params.blocker_distance)
                 if blocker is None:
@@ -552,23 +676,23 @@ class MissionRunner:
             if fixes > self.params.max_fixes:
                 return Outcome.failure(FailureKind.FIX_EXHAUSTED,
                                        f"Fix mode could not clear the way for {name} to {region}")
-            fixed = self.fix.run(obj, blocker, goal, reason, region)
+            fixed = yield from self.fix.run(obj, blocker, goal, reason, region)
             if not fixed.ok:
                 assert fixed.cause is not None
                 return Outcome.failure(fixed.cause, f"Fix mode failed: {fixed.reason}")
         # The release is the letter {release(i, ℓ)} only if the object's centre really ends in ℓ.
-        if not self.settle_in_region(obj, region):
+        if not (yield from self.settle_in_region(obj, region)):
             centre = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
             return Outcome.failure(FailureKind.NOT_IN_REGION,
                                    f"{name} would be released at ({centre[0]:.2f}, {centre[1]:.2f}), "
                                    f"outside {region}")
-        self.put_down()
+        yield from self.put_down()
         return Outcome.success()
 
     def _release_goal(self, obj: int, region: str, prefer_centroid: bool = True) -> np.ndarray | None:
         """The centroid of ``region`` if the combined disk fits there (known and sensed obstacles; other
         objects are Fix mode's business), else a free spot of the region for the object, or None."""
-        geometry = self.scenario.workspace.region(region)
+        geometry = self.knowledge.workspace.region(region)
         rho = float(self.radii[obj])
         free = self.grasp_free_space()
         if prefer_centroid:
@@ -579,7 +703,7 @@ class MissionRunner:
         return choose_release_spot(free, geometry.geometry, self.pose[:2], [self.belief.mean[j] for j in others],
                                    [float(self.radii[j]) for j in others], rho, self.rng)
 
-    def settle_in_region(self, obj: int, region: str, margin: float = 0.02) -> bool:
+    def settle_in_region(self, obj: int, region: str, margin: float = 0.02) -> Act[bool]:
         """True when the held object's centre is in ``region`` with its disk free, turning in place first if needed.
 
         The centre while turning is ``x + (r + ρ) e(ψ)`` with ``x`` fixed; the heading chosen is the one
@@ -587,12 +711,12 @@ class MissionRunner:
         object's disk stays free (known and sensed obstacles, other objects' estimates) at every 5° of
         the turn.
         """
-        geometry = self.scenario.workspace.region(region).geometry
+        geometry = self.knowledge.workspace.region(region).geometry
         rho = float(self.radii[obj])
         reach = self.robot.radius + rho
         others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
                   for j in range(len(self.names)) if j != obj]
-        free = self.scenario.workspace.free_space(rho, [*self.memory.planning_obstacles(), *others])
+        free = self.knowledge.workspace.free_space(rho, [*self.memory.planning_obstacles(), *others])
         x, psi = self.pose[:2].copy(), float(self.pose[2])
         centre = x + reach * np.array([math.cos(psi), math.sin(psi)])
         if geometry.covers(Point(float(centre[0]), float(centre[1]))) and bool(free.contains(centre)[0]):
@@ -609,24 +733,25 @@ class MissionRunner:
             path = x + reach * np.column_stack([np.cos(arc), np.sin(arc)])
             if not inside.contains(Point(float(path[-1, 0]), float(path[-1, 1]))) or not np.all(free.contains(path)):
                 continue
-            self.turn_towards(x + np.array([math.cos(target), math.sin(target)]), tolerance=0.02)
+            yield from self.turn_towards(x + np.array([math.cos(target), math.sin(target)]), tolerance=0.02)
             now = held_object_center(self.pose, self.robot.radius, rho)
             return bool(geometry.covers(Point(float(now[0]), float(now[1]))))
         return False
 
     # ------------------------------------------------------------------ the mission
-    def run(self) -> MissionResult:
-        """Run the mission to its end (module docstring); never raises our own errors."""
-        wall0 = time.perf_counter()
-        status, reason = MissionStatus.ERROR, ""
+    def _mission(self) -> Act[None]:
+        """The whole mission (module docstring); ends with :attr:`status` and :attr:`reason` set."""
         failures: list[str] = []
         try:
-            symbolic = SymbolicController(self.scenario.task, self.names, self.scenario.region_names)
+            symbolic = SymbolicController(self.knowledge.task, self.names, self.knowledge.region_names)
             self.symbolic = symbolic
         except TaskInfeasible as exc:
-            return self._result(MissionStatus.INFEASIBLE, f"the task cannot be done: {exc}", wall0)
+            self.status, self.reason = MissionStatus.INFEASIBLE, f"the task cannot be done: {exc}"
+            return
         except RipOptError as exc:
-            return self._result(MissionStatus.INVALID_TASK, f"the task cannot be used: {exc}", wall0)
+            self.status, self.reason = MissionStatus.INVALID_TASK, f"the task cannot be used: {exc}"
+            return
+        status, reason = MissionStatus.ERROR, ""
         try:
             while True:
                 if symbolic.is_satisfied(self.params.n_cycles):
@@ -636,7 +761,7 @@ class MissionRunner:
                 if action is None:
                     status, reason = MissionStatus.SUCCESS, "the task is satisfied"
                     break
-                outcome = self._execute(action)
+                outcome = yield from self._execute(action)
                 if outcome.ok:
                     self.log.letter(self.time, action.letter, self.log.last_index, fix=False)
                     symbolic.report_success(action)
@@ -647,8 +772,6 @@ class MissionRunner:
         except TaskInfeasible as exc:
             status, reason = MissionStatus.INFEASIBLE, f"the task cannot be done: {exc}" + (
                 f" (failed: {'; '.join(failures)})" if failures else "")
-        except MissionCollision as exc:
-            status, reason = MissionStatus.COLLISION, f"collision: {exc}"
         except MissionTimeout as exc:
             status, reason = MissionStatus.TIMEOUT, str(exc)
         except MissionAborted as exc:
@@ -659,35 +782,22 @@ class MissionRunner:
             status = MissionStatus.WORD_REJECTED
             reason = ("the controller's plan is done but the task's automaton does not accept the executed word "
                       + " ".join(str(w) for w in self.log.word))
-        return self._result(status, reason, wall0)
+        self.status, self.reason = status, reason
 
-    def _execute(self, action: Action) -> Outcome:
+    def _execute(self, action: Action) -> Act[Outcome]:
         obj = self.names.index(action.obj)
         index = self.log.begin()
         start_time = self.time
         mark = self.log.mark()
         if action.kind == "grasp":
-            outcome = self.grasp(obj)
+            outcome = yield from self.grasp(obj)
             self.log.end(index, self.log.grasp_record(index, action.atom, action.obj, start_time, self.time, outcome,
                                                       mark, fix=False))
         else:
             region = str(action.region)
-            outcome = self.release(obj, region)
+            outcome = yield from self.release(obj, region)
             self.log.end(index, ActionRecord(index, action.atom, ActionKind.RELEASE, action.obj, region,
                                              start_time, self.time, outcome.ok, outcome.reason))
         if not outcome.ok:
             self.log.failed(outcome)
         return outcome
-
-    def _result(self, status: MissionStatus, reason: str, wall0: float) -> MissionResult:
-        collision = self.recorder.collision
-        if collision is not None and status is not MissionStatus.COLLISION:
-            status, reason = MissionStatus.COLLISION, f"collision: {collision.describe()} (then: {reason})"
-        return MissionResult(
-            scenario=self.scenario.name, seed=self.seed, success=status is MissionStatus.SUCCESS, status=status,
-            reason=reason, actions=self.log.records(), replans=tuple(self.log.replans), fixes=tuple(self.fixes),
-            min_clearance=dict(self.recorder.min_clearance), path_length=self.path_length, sim_time=self.time,
-            wall_time=time.perf_counter() - wall0, trace=self.recorder.trace(sensed_shapes(self.memory)),
-            filter_interventions=self.filter_interventions, filter_failures=self.filter_failures,
-            notes=tuple(self.notes), word=tuple(self.log.word), collision=collision, brakes=tuple(self.brakes),
-            causes=tuple(self.log.causes), task=self.scenario.task)

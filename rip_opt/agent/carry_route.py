@@ -48,16 +48,20 @@ import dataclasses
 import enum
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
+from rip_opt.agent.knowledge import Knowledge
+from rip_opt.agent.messages import Command, Observation
+from rip_opt.agent.outcome import FailureKind, Outcome
+from rip_opt.agent.sensed_map import SensedMap
+from rip_opt.belief import Belief
 from rip_opt.errors import GeometryError
-from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.world.scenario import Scenario
+from rip_opt.params.mission import MissionParams
 from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
@@ -325,7 +329,7 @@ def plan_carry_route(robot_free: FreeSpace, object_free: FreeSpace, footprint: F
 def route_still_free(robot_free: FreeSpace, object_free: FreeSpace, footprint: Footprint, start_pose: object,
                      steps: tuple[CarryStep, ...]) -> bool:
     """Whether every step of ``steps`` from ``start_pose`` is still free in the given spaces."""
-    pose = np.asarray(start_pose, dtype=float).reshape(3)
+    pose: np.ndarray = np.asarray(start_pose, dtype=float).reshape(3)
     reach = footprint.reach
     for step in steps:
         end = np.asarray(step.end, dtype=float)
@@ -345,8 +349,8 @@ def route_still_free(robot_free: FreeSpace, object_free: FreeSpace, footprint: F
     return True
 
 
-def execute_step(step: CarryStep, apply: Callable[[float, float], None], dt: float, v_max: float,
-                 omega_max: float) -> None:
+def execute_step(step: CarryStep, runner: CarryRunner, dt: float, v_max: float,
+                 omega_max: float) -> Generator[Command, Observation, None]:
     """Drive or turn by exactly ``step.amount`` with commands within the limits (the last one shortened)."""
     remaining = abs(step.amount)
     sign = 1.0 if step.amount >= 0 else -1.0
@@ -354,30 +358,33 @@ def execute_step(step: CarryStep, apply: Callable[[float, float], None], dt: flo
     while remaining > 1e-12:
         rate = min(limit, remaining / dt)
         if step.kind is StepKind.TURN:
-            apply(0.0, sign * rate)
+            yield from runner.apply(0.0, sign * rate)
         else:
-            apply(sign * rate, 0.0)
+            yield from runner.apply(sign * rate, 0.0)
         remaining -= rate * dt
 
 
 class CarryRunner(Protocol):
-    """What :func:`carry_to` needs of the mission runner."""
+    """What :func:`carry_to` needs of the agent: its map, belief, pose and what it holds, a scan, a period."""
 
-    scenario: Scenario
+    knowledge: Knowledge
+    params: MissionParams
     pose: np.ndarray
     holding: int | None
     radii: np.ndarray
     names: tuple[str, ...]
     notes: list[str]
+    belief: Belief
+    memory: SensedMap
 
-    def _sense(self) -> object: ...
+    def sense(self) -> object: ...
 
-    def _apply(self, v: float, omega: float) -> None: ...
+    def apply(self, v: float, omega: float) -> Generator[Command, Observation, None]: ...
 
 
 def _spaces(runner: CarryRunner, footprint: Footprint) -> tuple[FreeSpace, FreeSpace, int]:
-    memory = runner.memory  # type: ignore[attr-defined]
-    belief = runner.belief  # type: ignore[attr-defined]
+    memory = runner.memory
+    belief = runner.belief
     # The route is executed without the safety filter watching the other objects, so each one is kept
     # out of its whole 3-σ disk: radius ρ_j + 3 √λ_max(Σ_j) around the estimate (an object the robot
     # has not localised blocks more room; a route that does not exist then sends the release to Fix mode).
@@ -385,20 +392,21 @@ def _spaces(runner: CarryRunner, footprint: Footprint) -> tuple[FreeSpace, FreeS
                              float(runner.radii[j]) + 3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
                                  belief.marginal_cov(j))[-1]), 0.0)))
               for j in range(len(runner.names)) if j != runner.holding]
-    obstacles = [o.geometry for o in (*runner.scenario.workspace.obstacles, *memory.planning_obstacles(), *others)]
-    robot_free, object_free = footprint_spaces(runner.scenario.workspace.boundary_geometry, obstacles, footprint)
+    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *others)]
+    robot_free, object_free = footprint_spaces(runner.knowledge.workspace.boundary_geometry, obstacles, footprint)
     return robot_free, object_free, int(memory.map_version)
 
 
-def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float, max_replans: int = 5) -> Outcome:
+def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
+             max_replans: int = 5) -> Generator[Command, Observation, Outcome]:
     """Carry the held object along a footprint route (module docstring) until ``x + ρ e(ψ)`` is within
     ``tolerance`` of ``goal``; replans when a newly sensed obstacle blocks the rest of the route."""
     assert runner.holding is not None
-    robot = runner.scenario.robot
-    margin = runner.scenario.controller.margin
+    robot = runner.knowledge.robot
+    margin = runner.knowledge.controller.margin
     footprint = Footprint(robot.radius, float(runner.radii[runner.holding]), margin)
     resolution = min(0.1, max(0.04, min(footprint.robot_radius, footprint.object_radius) / 2.0))
-    dt = runner.params.dt  # type: ignore[attr-defined]
+    dt = runner.params.dt
     tolerance = max(tolerance, resolution)
     for attempt in range(max_replans + 1):
         robot_free, object_free, version = _spaces(runner, footprint)
@@ -416,13 +424,13 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float, max_replan
                             f"({route.duration:.1f} s, attempt {attempt + 1})")
         blocked = False
         for index, step in enumerate(route.steps):
-            runner._sense()
-            if runner.memory.map_version != version:  # type: ignore[attr-defined]
+            runner.sense()
+            if runner.memory.map_version != version:
                 robot_free, object_free, version = _spaces(runner, footprint)
                 if not route_still_free(robot_free, object_free, footprint, runner.pose, route.steps[index:]):
                     blocked = True
                     break
-            execute_step(step, runner._apply, dt, robot.v_max, robot.omega_max)
+            yield from execute_step(step, runner, dt, robot.v_max, robot.omega_max)
         if not blocked:
             return Outcome.success()
     return Outcome.failure(FailureKind.NO_ROUTE, f"the footprint route was blocked {max_replans + 1} times")

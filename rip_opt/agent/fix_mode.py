@@ -4,7 +4,7 @@ Following the paper's rearrangement run, a Fix plan for the held object ``i`` bl
 
     put i down at x**  →  grasp(j)  →  put j down at x***  →  grasp(i),
 
-``x**`` and ``x***`` free spots off the path of the blocked release (:mod:`rip_opt.sim.placement`).
+``x**`` and ``x***`` free spots off the path of the blocked release (:mod:`rip_opt.agent.placement`).
 Every step is a letter of the task's word (DESIGN §7): ``grasp(o)`` is ``{grasp(o)}``, a put-down
 with the object's centre inside region ``r`` is ``{release(o, r)}``, outside every region ``∅``.  A Fix
 plan is run only if the symbolic controller admits its letters (the task stays satisfiable from the
@@ -29,25 +29,60 @@ controller (a recovery put-down included), so the word it judges is the word the
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import shapely
 from shapely.geometry import Point
 
+from rip_opt.agent.action_log import ActionLog
+from rip_opt.agent.knowledge import Knowledge
+from rip_opt.agent.messages import Command, Observation
+from rip_opt.agent.outcome import FailureKind, Outcome
+from rip_opt.agent.placement import choose_out_of_way_spot, choose_release_spot, choose_spot_in_region
+from rip_opt.agent.records import ActionKind, ActionRecord, FixEvent
+from rip_opt.belief import Belief
 from rip_opt.errors import RipOptError
-from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.sim.placement import choose_out_of_way_spot, choose_release_spot, choose_spot_in_region
-from rip_opt.sim.result import ActionKind, ActionRecord, FixEvent
+from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import WordStep
+from rip_opt.world.scenario import RobotSpec
+from rip_opt.world.workspace import FreeSpace
 
-if TYPE_CHECKING:
-    from rip_opt.sim.runner import MissionRunner
+Act = Generator[Command, Observation, Outcome]
 
 
 class MissionAborted(RipOptError):
-    """The simulated robot ended in a state the symbolic controller cannot know (e.g. lost its object)."""
+    """The robot ended in a state the symbolic controller cannot know (e.g. lost its object)."""
+
+
+class FixRunner(Protocol):
+    """What Fix mode needs of the agent: what it knows (map, regions, belief, what it holds), its log and
+    symbolic controller (every step is a letter), its generator, and the primitives it composes."""
+
+    knowledge: Knowledge
+    robot: RobotSpec
+    names: tuple[str, ...]
+    radii: np.ndarray
+    pose: np.ndarray
+    time: float
+    holding: int | None
+    belief: Belief
+    rng: np.random.Generator
+    log: ActionLog
+    fixes: list[FixEvent]
+    symbolic: SymbolicController | None
+
+    def grasp_free_space(self) -> FreeSpace: ...
+
+    def known_position(self, obj: int) -> np.ndarray: ...
+
+    def drive_routed(self, goal: np.ndarray, accept_within: float = 0.0) -> Act: ...
+
+    def grasp(self, obj: int) -> Act: ...
+
+    def put_down(self) -> Generator[Command, Observation, None]: ...
 
 
 @dataclass(frozen=True)
@@ -64,9 +99,9 @@ def release_letter(obj: str, region: str | None) -> frozenset[str]:
 
 
 class FixMode:
-    """Fix mode of one runner (uses its primitives; holds no state of its own)."""
+    """Fix mode of one agent (uses its primitives; holds no state of its own but :attr:`released_at`)."""
 
-    def __init__(self, runner: MissionRunner) -> None:
+    def __init__(self, runner: FixRunner) -> None:
         self.runner = runner
         self.released_at: np.ndarray | None = None
         """Set by :meth:`run` when plan 2 chose another release spot in the target region."""
@@ -76,13 +111,13 @@ class FixMode:
     def _spread(self) -> float:
         """How far the put-down object's centre may end from the spot the combined disk is driven to."""
         run = self.runner
-        return run.robot.radius + run.scenario.controller.arrive_tolerance + 0.02
+        return run.robot.radius + run.knowledge.controller.arrive_tolerance + 0.02
 
     def region_at(self, point: np.ndarray) -> str | None:
         """The region whose polygon covers ``point``, or None (regions do not overlap: the scenario
         loader refuses overlapping ones, so only a point on an edge shared by two could match both)."""
         p = Point(float(point[0]), float(point[1]))
-        for region in self.runner.scenario.workspace.regions:
+        for region in self.runner.knowledge.workspace.regions:
             if region.geometry.covers(p):
                 return region.name
         return None
@@ -130,7 +165,7 @@ class FixMode:
               exclude: int) -> np.ndarray | None:
         run = self.runner
         others = [j for j in range(len(run.names)) if j != exclude and j != run.holding]
-        regions = run.scenario.workspace.regions
+        regions = run.knowledge.workspace.regions
         keep = [r.centroid for r in regions]
         args = (run.grasp_free_space(), run.pose[:2], path_start, path_goal, [run.belief.mean[j] for j in others],
                 [float(run.radii[j]) for j in others], keep, disk_radius)
@@ -146,13 +181,13 @@ class FixMode:
 
     def _candidates(self, target: str) -> list[FixPlan | None]:
         """Fix plans in the order tried (module docstring); None stands for "release elsewhere in the target"."""
-        others = [r.name for r in self.runner.scenario.workspace.regions if r.name != target]
+        others = [r.name for r in self.runner.knowledge.workspace.regions if r.name != target]
         plans: list[FixPlan | None] = [FixPlan(), None]
         plans += [FixPlan(None, r) for r in others]
         plans += [FixPlan(d, a) for d in others for a in (None, *others)]
         return plans
 
-    def run(self, obj: int, blocker: int, goal: np.ndarray, reason: str, target: str) -> Outcome:
+    def run(self, obj: int, blocker: int, goal: np.ndarray, reason: str, target: str) -> Act:
         """Clear the release of the held ``obj`` in region ``target`` blocked by ``blocker`` (module docstring).
 
         Returns success when the release may go on (to ``goal``, or to the spot in
@@ -176,7 +211,7 @@ class FixMode:
                 if not admission.ok:
                     first_refusal = first_refusal or self._refusal(steps, target, admission.reason)
                     continue
-            outcome = self._run_plan(obj, blocker, goal, reason, plan)
+            outcome = yield from self._run_plan(obj, blocker, goal, reason, plan)
             if outcome.ok or outcome.cause is not FailureKind.FIX_NO_SPOT or run.holding != obj:
                 return outcome
             no_spot = no_spot or outcome.reason
@@ -202,7 +237,7 @@ class FixMode:
         region (the release checks that on arrival, turning in place if needed), the robot needs free space."""
         run = self.runner
         others = [j for j in range(len(run.names)) if j != obj]
-        return choose_release_spot(run.grasp_free_space(), run.scenario.workspace.region(region).geometry,
+        return choose_release_spot(run.grasp_free_space(), run.knowledge.workspace.region(region).geometry,
                                    run.pose[:2], [run.belief.mean[j] for j in others],
                                    [float(run.radii[j]) for j in others], float(run.radii[obj]), run.rng)
 
@@ -211,7 +246,7 @@ class FixMode:
         run = self.runner
         held = run.holding if exclude is None else exclude
         others = [j for j in range(len(run.names)) if j != held]
-        inside = run.scenario.workspace.region(region).geometry.buffer(-self._spread)
+        inside = run.knowledge.workspace.region(region).geometry.buffer(-self._spread)
         return choose_spot_in_region(run.grasp_free_space(), inside, run.pose[:2],
                                      [run.belief.mean[j] for j in others], [float(run.radii[j]) for j in others],
                                      run.robot.radius + float(run.radii[held if held is not None else obj]),
@@ -225,76 +260,76 @@ class FixMode:
             return self._spot(disk, path_start, goal, exclude=exclude)
         return self._region_spot(obj, region, exclude=exclude)
 
-    def _run_plan(self, obj: int, blocker: int, goal: np.ndarray, reason: str, plan: FixPlan) -> Outcome:
+    def _run_plan(self, obj: int, blocker: int, goal: np.ndarray, reason: str, plan: FixPlan) -> Act:
         run = self.runner
         atom = f"release({run.names[obj]}, ...)"
         drop = self._place(obj, plan.drop_region, run.pose[:2], goal, exclude=obj)
         if drop is None:
             return Outcome.failure(FailureKind.FIX_NO_SPOT, "no free spot to put the held object down")
-        ok = self._put_away(obj, drop, atom, reason)
+        ok = yield from self._put_away(obj, drop, atom, reason)
         if not ok.ok:
             return ok
-        grasped = self._grasp(blocker)
+        grasped = yield from self._grasp(blocker)
         if not grasped.ok:
-            return self._recover(obj, grasped)
-        away = self._place(blocker, plan.away_region, run.true_positions[obj], goal, exclude=blocker)
+            return (yield from self._recover(obj, grasped))
+        away = self._place(blocker, plan.away_region, run.known_position(obj), goal, exclude=blocker)
         if away is None:
-            return self._recover(obj, Outcome.failure(FailureKind.FIX_NO_SPOT,
-                                                      f"no free spot to move {run.names[blocker]} to"))
-        moved = self._put_away(blocker, away, atom, reason)
+            return (yield from self._recover(obj, Outcome.failure(FailureKind.FIX_NO_SPOT,
+                                                                  f"no free spot to move {run.names[blocker]} to")))
+        moved = yield from self._put_away(blocker, away, atom, reason)
         if not moved.ok:
             if run.holding is not None:
-                self.put_down_here()
-            return self._recover(obj, moved)
-        return self._grasp(obj)
+                yield from self.put_down_here()
+            return (yield from self._recover(obj, moved))
+        return (yield from self._grasp(obj))
 
-    def put_down_here(self) -> None:
+    def put_down_here(self) -> Generator[Command, Observation, None]:
         """Put the held object down where it is (a recovery step), as a letter of the word."""
         run = self.runner
         held = run.holding
         assert held is not None
         index = run.log.current
-        run.put_down()
-        self.record_step(index, release_letter(run.names[held], self.region_at(run.true_positions[held])), None)
+        yield from run.put_down()
+        self.record_step(index, release_letter(run.names[held], self.region_at(run.known_position(held))), None)
 
-    def _recover(self, obj: int, failure: Outcome) -> Outcome:
+    def _recover(self, obj: int, failure: Outcome) -> Act:
         """After a failed Fix step, grasp the originally held object again; a failure to do so aborts."""
         run = self.runner
         if run.holding is not None and run.holding != obj:
-            self.put_down_here()
+            yield from self.put_down_here()
         if run.holding != obj:
-            again = self._grasp(obj)
+            again = yield from self._grasp(obj)
             if not again.ok:
                 raise MissionAborted(f"Fix mode failed ({failure.reason}) and {run.names[obj]} could not be "
                                      f"grasped again: {again.reason}")
         return failure
 
     # ------------------------------------------------------------------ steps
-    def _put_away(self, obj: int, destination: np.ndarray, blocked: str, reason: str) -> Outcome:
+    def _put_away(self, obj: int, destination: np.ndarray, blocked: str, reason: str) -> Act:
         """``DisassembleObject(obj, destination)``: carry the held ``obj`` there and put it down."""
         run = self.runner
         start_time = run.time
-        start = run.true_positions[obj].copy()
+        start = run.known_position(obj)
         index = run.log.begin()
-        outcome = run.drive_routed(destination)
+        outcome = yield from run.drive_routed(destination)
         if outcome.ok:
-            run.put_down()
-            self.record_step(index, release_letter(run.names[obj], self.region_at(run.true_positions[obj])), None)
+            yield from run.put_down()
+            self.record_step(index, release_letter(run.names[obj], self.region_at(run.known_position(obj))), None)
         run.log.end(index, ActionRecord(index, f"disassemble({run.names[obj]}, x**)", ActionKind.DISASSEMBLE,
                                         run.names[obj], None, start_time, run.time, outcome.ok, outcome.reason,
                                         fix=True))
         if outcome.ok:
+            end = run.known_position(obj)
             run.fixes.append(FixEvent(start_time, blocked, run.names[obj], (float(start[0]), float(start[1])),
-                                      (float(run.true_positions[obj][0]), float(run.true_positions[obj][1])),
-                                      reason))
+                                      (float(end[0]), float(end[1])), reason))
         return outcome
 
-    def _grasp(self, obj: int) -> Outcome:
+    def _grasp(self, obj: int) -> Act:
         run = self.runner
         start_time = run.time
         index = run.log.begin()
         mark = run.log.mark()
-        outcome = run.grasp(obj)
+        outcome = yield from run.grasp(obj)
         run.log.end(index, run.log.grasp_record(index, f"grasp({run.names[obj]})", run.names[obj], start_time,
                                                 run.time, outcome, mark, fix=True))
         if outcome.ok:

@@ -16,17 +16,44 @@ holds for each correlated object whose reading the plan counted on there and tha
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
+from rip_opt.agent.knowledge import Knowledge
+from rip_opt.agent.messages import Command, Observation
+from rip_opt.agent.outcome import Outcome
+from rip_opt.agent.records import ReplanCondition
+from rip_opt.agent.sensed_map import SensedMap
+from rip_opt.belief import Belief, Camera
 from rip_opt.informative import InformativePlan
+from rip_opt.params.mission import MissionParams
 from rip_opt.reactive.replanning import check_replanning
-from rip_opt.sim.result import ReplanCondition
+from rip_opt.world.scenario import RobotSpec
 
-if TYPE_CHECKING:
-    from rip_opt.sim.runner import MissionRunner
+
+class Follower(Protocol):
+    """What :func:`follow_plan` needs of the agent: its pose, belief, map and parameters, the camera the
+    planner assumes, the range limits it learns, and two primitives (drive to a point, read the camera)."""
+
+    knowledge: Knowledge
+    params: MissionParams
+    robot: RobotSpec
+    pose: np.ndarray
+    belief: Belief
+    memory: SensedMap
+    range_limit: dict[int, float]
+
+    def planning_camera(self, obj: int) -> Camera: ...
+
+    def correlated_with(self, obj: int) -> list[int]: ...
+
+    def drive_routed(self, goal: np.ndarray, accept_within: float = 0.0) -> Generator[Command, Observation, Outcome]:
+        ...
+
+    def measure(self) -> Generator[Command, Observation, set[int]]: ...
 
 
 def _fmt(value: object) -> str:
@@ -47,11 +74,11 @@ class Followed:
     index: int
 
 
-def _learn_range_limits(runner: MissionRunner, plan: InformativePlan, obj: int, k: int, seen: set[int]) -> None:
+def _learn_range_limits(runner: Follower, plan: InformativePlan, obj: int, k: int, seen: set[int]) -> None:
     """Condition (i) fired at ``w(k)``: every object the plan counted on here and did not get — the target,
     and with a correlated prior each correlated object it expected to read (its estimate within the range
     the plan assumed) — gets the range limit ``d − range_backoff`` (module docstring)."""
-    assumed = runner._planning_camera(obj).sensing_range
+    assumed = runner.planning_camera(obj).sensing_range
     for j in runner.correlated_with(obj):
         if j in seen:
             continue
@@ -62,23 +89,23 @@ def _learn_range_limits(runner: MissionRunner, plan: InformativePlan, obj: int, 
         runner.range_limit[j] = min(runner.range_limit.get(j, math.inf), limit)
 
 
-def follow_plan(runner: MissionRunner, plan: InformativePlan, obj: int) -> Followed:
+def follow_plan(runner: Follower, plan: InformativePlan, obj: int) -> Generator[Command, Observation, Followed]:
     """Visit the plan's waypoints in order until a replanning condition fires (module docstring)."""
     waypoints = plan.waypoints
-    tolerance = 3 * runner.scenario.controller.arrive_tolerance
+    tolerance = 3 * runner.knowledge.controller.arrive_tolerance
     k = 0
     for k in range(waypoints.shape[0]):
         if k > 0:
-            outcome = runner.drive_routed(waypoints[k], accept_within=tolerance)
+            outcome = yield from runner.drive_routed(waypoints[k], accept_within=tolerance)
             if not outcome.ok:
                 return Followed(ReplanCondition.UNREACHABLE_WAYPOINT, f"waypoint {k} unreachable: {outcome.reason}",
                                 k)
-        seen = runner.measure()
+        seen = yield from runner.measure()
         next_point = waypoints[k + 1] if k + 1 < waypoints.shape[0] else plan.grasp_point
         decision = check_replanning(
             k, runner.belief, plan.offline_means[k + 1][obj], float(plan.dets[k + 1]),
             None if next_point is None else np.asarray(next_point),
-            runner.memory.planning_obstacles(), runner.robot.radius, runner.scenario.controller, obj=obj)
+            runner.memory.planning_obstacles(), runner.robot.radius, runner.knowledge.controller, obj=obj)
         for j in seen:
             # The object was seen: the estimate is fresh, earlier blind spots no longer apply.
             runner.range_limit.pop(j, None)

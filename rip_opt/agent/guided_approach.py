@@ -3,7 +3,7 @@
 Across rooms the tree, grown from the start with a budget of iterations, may not find a way through a
 narrow door to where the object can be seen (a node must land in the door's free band, a set of
 small measure for the sampled headings).  Then, before the grasp is reported failed, the runner
-follows a shortest route in the known + sensed map (:func:`rip_opt.sim.routing.grid_route`, cell
+follows a shortest route in the known + sensed map (:func:`rip_opt.agent.routing.grid_route`, cell
 ``ROUTE_RESOLUTION``, robot
 disk grown by the filter's margin and the route slack, the objects at their estimated disks) toward
 the object's mean and stops at the first point of the route from which the mean lies within
@@ -21,14 +21,21 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Any
+from collections.abc import Generator
+from typing import Protocol
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString
 
-from rip_opt.sim.outcome import FailureKind, Outcome
-from rip_opt.sim.routing import grid_route
+from rip_opt.agent.knowledge import Knowledge
+from rip_opt.agent.messages import Command, Observation
+from rip_opt.agent.outcome import FailureKind, Outcome
+from rip_opt.agent.routing import grid_route
+from rip_opt.agent.sensed_map import SensedMap
+from rip_opt.belief import Belief
+from rip_opt.params.mission import MissionParams
+from rip_opt.world.scenario import RobotSpec
 from rip_opt.world.shapes import CircleObstacle
 
 #: Grid cell of the route (m): fine enough for a door 0.1 m wider than the grown robot disk.
@@ -37,20 +44,38 @@ ROUTE_RESOLUTION = 0.05
 VIEW_FRACTION = 0.8
 
 
-def route_to_view(runner: Any, obj: int) -> Outcome:
+class Guide(Protocol):
+    """What :func:`route_to_view` needs of the agent: its map, belief, pose and a drive."""
+
+    knowledge: Knowledge
+    params: MissionParams
+    robot: RobotSpec
+    names: tuple[str, ...]
+    radii: np.ndarray
+    pose: np.ndarray
+    time: float
+    belief: Belief
+    memory: SensedMap
+    notes: list[str]
+
+    def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float | None = None,
+              max_time: float | None = None, law: str = "field") -> Generator[Command, Observation, Outcome]: ...
+
+
+def route_to_view(runner: Guide, obj: int) -> Generator[Command, Observation, Outcome]:
     """Drive along a map route until object ``obj``'s mean is in view (module docstring)."""
-    cp = runner.scenario.controller
+    cp = runner.knowledge.controller
     body = runner.robot.radius + max(cp.margin, cp.lookahead) + runner.params.route_slack
     mean = np.asarray(runner.belief.mean[obj], dtype=float)
     others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(runner.belief.mean[j]), float(runner.radii[j]))
               for j in range(len(runner.names)) if j != obj]
     sensed = list(runner.memory.planning_obstacles())
-    free = runner.scenario.workspace.free_space(body, [*sensed, *others])
+    free = runner.knowledge.workspace.free_space(body, [*sensed, *others])
     reach = runner.robot.radius + float(runner.radii[obj])
     route = grid_route(free, runner.pose[:2], mean, resolution=ROUTE_RESOLUTION, snap=max(0.6, reach + 0.4))
     if route is None:
         return Outcome.failure(FailureKind.NO_ROUTE, "no route toward the object's estimate in the known map")
-    walls = shapely.union_all([o.geometry for o in (*runner.scenario.workspace.obstacles, *sensed)])
+    walls = shapely.union_all([o.geometry for o in (*runner.knowledge.workspace.obstacles, *sensed)])
     limit = VIEW_FRACTION * runner.robot.sensing_range
     points = np.vstack([runner.pose[:2], route])
     dense = [points[0]]
@@ -68,6 +93,5 @@ def route_to_view(runner: Any, obj: int) -> Outcome:
         runner.notes.append(f"t={runner.time:.1f} s: no informative path from here; following a "
                             f"{len(targets)}-point map route to view {runner.names[obj]} from "
                             f"({p[0]:.2f}, {p[1]:.2f})")
-        outcome: Outcome = runner.drive(targets, law="direct")
-        return outcome
+        return (yield from runner.drive(targets, law="direct"))
     return Outcome.failure(FailureKind.NO_ROUTE, "no point of the map route sees the object's estimate")

@@ -1,4 +1,4 @@
-"""Outcomes of the runner's primitives (drive, grasp, release, Fix mode): success or a typed cause.
+"""Outcomes of the agent's primitives (drive, grasp, release, Fix mode): success or a typed cause.
 
 A failed primitive says *why* with a :class:`FailureKind` (what the caller branches on) and a
 message for people (what the log and the mission's reason show); nobody parses the message.
@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+
+import numpy as np
 
 
 class FailureKind(str, enum.Enum):
@@ -56,15 +58,17 @@ class FailureKind(str, enum.Enum):
 class Outcome:
     """Result of one primitive: ``ok``, else its ``cause`` and a ``message``.
 
-    A grasp also reports ``det_at_grasp`` (``det Σ_i`` at the grasp point) and ``truth_in_3sigma``
-    (whether the true centre lies in the 3-σ ellipse of the belief then) whenever it got that far.
+    A grasp also reports, whenever it got that far, ``det_at_grasp`` (``det Σ_i`` at the grasp point) and
+    the estimate then, ``estimate_at_grasp`` (the mean and the 2×2 covariance of the object's centre): the
+    robot's own numbers, which an audit holding the truth can check (e.g. whether the true centre lay in
+    the 3-σ ellipse).
     """
 
     ok: bool
     cause: FailureKind | None = None
     message: str = ""
     det_at_grasp: float | None = None
-    truth_in_3sigma: bool | None = None
+    estimate_at_grasp: Estimate | None = None
 
     def __post_init__(self) -> None:
         if self.ok != (self.cause is None):
@@ -76,10 +80,29 @@ class Outcome:
         return self.message
 
     @staticmethod
-    def success(det_at_grasp: float | None = None, truth_in_3sigma: bool | None = None) -> Outcome:
-        return Outcome(True, None, "", det_at_grasp, truth_in_3sigma)
+    def success(det_at_grasp: float | None = None, estimate_at_grasp: Estimate | None = None) -> Outcome:
+        return Outcome(True, None, "", det_at_grasp, estimate_at_grasp)
 
     @staticmethod
     def failure(cause: FailureKind, message: str, det_at_grasp: float | None = None,
-                truth_in_3sigma: bool | None = None) -> Outcome:
-        return Outcome(False, cause, message, det_at_grasp, truth_in_3sigma)
+                estimate_at_grasp: Estimate | None = None) -> Outcome:
+        return Outcome(False, cause, message, det_at_grasp, estimate_at_grasp)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The robot's estimate of an object's centre: ``mean`` and 2×2 ``covariance`` (plain tuples)."""
+
+    mean: tuple[float, float]
+    covariance: tuple[tuple[float, float], tuple[float, float]]
+
+    @classmethod
+    def of(cls, mean: object, covariance: object) -> Estimate:
+        m = [float(x) for x in np.asarray(mean, dtype=float).reshape(2)]
+        c = np.asarray(covariance, dtype=float).reshape(2, 2)
+        return cls((m[0], m[1]), ((float(c[0, 0]), float(c[0, 1])), (float(c[1, 0]), float(c[1, 1]))))
+
+    def contains(self, point: object, sigmas: float = 3.0) -> bool:
+        """Whether ``point`` lies in the ``sigmas``-σ ellipse: ``(p − μ)ᵀ Σ⁻¹ (p − μ) ≤ sigmas²``."""
+        err = np.asarray(point, dtype=float).reshape(2) - np.asarray(self.mean)
+        return bool(err @ np.linalg.solve(np.asarray(self.covariance), err) <= sigmas * sigmas)

@@ -1,10 +1,12 @@
-"""What the robot has learnt of the unknown obstacles, from its range sensor (DESIGN §3, §7).
+"""What the robot has learnt of the unknown obstacles from its range scans (docs/concepts/models.md#workspace).
 
-The true static world (known, familiar and convex obstacles) is stacked into one range sensor once per
-run; movable objects are scanned as exact disks.  Familiar polygons are identified and localised whole
-the moment any ray hits them.  Strongly convex
-obstacles are known only through range readings: the planner's map holds the convex hull of every
-point the rays hit on them (buffered by ``hull_margin``), which grows as the robot sees more of them.
+The robot's perception recognises the obstacle each beam hits (:class:`~rip_opt.agent.messages.RecognisedObstacle`).
+Familiar polygons join the map whole the moment any beam hits them.  Strongly convex obstacles are known
+only through range readings: the planner's map holds the convex hull of every point the beams hit on them
+(buffered by ``hull_margin``), which grows as the robot sees more of them.  The reactive controller uses the
+map, the convex obstacles and the movable objects hit by the current scan (:class:`SensedWorld`).
+
+No truth is read here: everything comes from observations (docs/concepts/agent-and-worlds.md#the-agent).
 """
 
 from __future__ import annotations
@@ -12,88 +14,102 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from shapely.geometry import MultiPoint
+from shapely.geometry.base import BaseGeometry
 
-from rip_opt.reactive.range_sensor import RangeSensor
-from rip_opt.reactive.sensed import SensedWorld, sense
-from rip_opt.world.scenario import Scenario
-from rip_opt.world.shapes import Obstacle, PolygonObstacle
+from rip_opt.agent.messages import MessageError, Observation, ObstacleKind
+from rip_opt.reactive.sensed import SensedWorld
+from rip_opt.world.shapes import CircleObstacle, Obstacle, PolygonObstacle
+from rip_opt.world.workspace import Workspace
 
 
-class SensorMemory:
-    """Range sensing of the true world plus the memory of what was seen (owned by one mission run)."""
+class SensedMap:
+    """The map the robot builds from its scans (owned by one agent)."""
 
-    def __init__(self, scenario: Scenario, n_rays: int, max_range: float, hull_margin: float = 0.05) -> None:
-        self.scenario = scenario
-        self.n_rays = n_rays
-        self.max_range = max_range
+    def __init__(self, workspace: Workspace, hull_margin: float = 0.05) -> None:
         self.hull_margin = hull_margin
-        self.known = [o.geometry for o in scenario.workspace.obstacles]
-        self.familiar = [o for o in scenario.unknown_obstacles if o.familiar]
-        self.convex = [o for o in scenario.unknown_obstacles if not o.familiar]
-        self._known_geoms = list(self.known)
-        self._familiar_geoms = [o.geometry for o in self.familiar]
-        self._convex_geoms = [o.geometry for o in self.convex]
-        # The true static world never changes: its edges are stacked once for every scan.
-        self._sensor = RangeSensor([*self._known_geoms, *self._familiar_geoms, *self._convex_geoms])
-        self.identified: set[int] = set()
-        self.convex_points: list[list[np.ndarray]] = [[] for _ in self.convex]
+        self._known_geoms = tuple(o.geometry for o in workspace.obstacles)
+        self._familiar: dict[int, Obstacle] = {}  # recognised id -> shape, identified whole
+        self._convex_names: dict[int, str] = {}
+        self.convex_points: dict[int, list[np.ndarray]] = {}
         self._map_version = 0
         self._planning_cache: tuple[int, tuple[Obstacle, ...]] | None = None
+        self._mapped_cache: tuple[int, tuple[BaseGeometry, ...]] | None = None
         # per convex obstacle: the vertices of the hull of its rounded hit points so far (as a set and in
         # the hull's order), how many chunks of convex_points they include, the sensed obstacle built last
-        self._hull_core: list[np.ndarray] = [np.empty((0, 2)) for _ in self.convex]
-        self._hull_ring: list[np.ndarray] = [np.empty((0, 2)) for _ in self.convex]
-        self._hull_chunks: list[int] = [0 for _ in self.convex]
-        self._hull_obstacle: list[PolygonObstacle | None] = [None for _ in self.convex]
+        self._hull_core: dict[int, np.ndarray] = {}
+        self._hull_ring: dict[int, np.ndarray] = {}
+        self._hull_chunks: dict[int, int] = {}
+        self._hull_obstacle: dict[int, PolygonObstacle] = {}
 
     @property
     def map_version(self) -> int:
         """Increases whenever the map (identified polygons, convex hulls) changes."""
         return self._map_version
 
-    def observe(self, pose: np.ndarray, movable_centers: np.ndarray, movable_radii: np.ndarray) -> SensedWorld:
-        """One scan from ``pose``; updates the memory and returns what the controller may use now."""
-        result = sense(
-            pose,
-            self._known_geoms,
-            self._familiar_geoms,
-            self._convex_geoms,
-            movable_centers,
-            movable_radii,
-            self.n_rays,
-            self.max_range,
-            already_identified=sorted(self.identified),
-            sensor=self._sensor,
-        )
-        if set(result.identified) != self.identified:
-            self.identified = set(result.identified)
-            self._map_version += 1
-        scan = result.world.scan
-        seen = result.world.convex_obstacles  # the convex obstacles some ray hit, in order
-        if scan is not None and seen:
-            offset = len(self.known) + len(self.familiar)
-            for k, geometry in enumerate(self._convex_geoms):
-                if not any(g is geometry for g in seen):
-                    continue  # no ray hit it: no points to add
-                hits = scan.points[scan.hit_index == offset + k]
-                if hits.size:
-                    self.convex_points[k].append(hits)
+    def observe(self, observation: Observation) -> SensedWorld:
+        """Take in ``observation``'s scan; returns what the reactive controller may use now.
+
+        Mapped polygons: the known ones, then the identified familiar ones by id; convex obstacles and
+        movable disks: those the scan hits, by id.
+        """
+        scan = observation.scan
+        recognised = observation.recognised
+        convex: list[tuple[int, BaseGeometry]] = []
+        movable: list[tuple[int, CircleObstacle]] = []
+        for k, seen in enumerate(recognised):
+            kind = seen.kind
+            if kind is ObstacleKind.FAMILIAR:
+                if seen.id not in self._familiar:
+                    self._familiar[seen.id] = seen.shape
                     self._map_version += 1
-        return result.world
+            elif kind is ObstacleKind.CONVEX:
+                convex.append((seen.id, seen.shape.geometry))
+                if scan is not None:
+                    self._add_hits(seen.id, seen.name, observation, k)
+            elif kind in (ObstacleKind.MOVABLE, ObstacleKind.ROBOT) and isinstance(seen.shape, CircleObstacle):
+                movable.append((seen.id, seen.shape))
+        convex.sort(key=lambda item: item[0])
+        movable.sort(key=lambda item: item[0])
+        centers = np.array([m.center for _, m in movable], dtype=float).reshape(-1, 2)
+        radii = np.array([m.radius for _, m in movable], dtype=float)
+        if not (np.all(np.isfinite(centers)) and np.all(radii > 0)):  # CircleObstacle checked each already
+            raise MessageError("a recognised disk has a non-finite centre or a non-positive radius")
+        # the shapes are the world's obstacle types (polygonal, non-empty) and the disks are checked above
+        return SensedWorld.from_checked_parts(self.mapped_polygons(), tuple(g for _, g in convex), centers, radii,
+                                              None)
+
+    def _add_hits(self, ident: int, name: str, observation: Observation, index: int) -> None:
+        scan = observation.scan
+        assert scan is not None
+        mask = scan.hit == index
+        if not mask.any():
+            return
+        angles = scan.angles[mask]
+        u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        hits = observation.pose[:2] + scan.ranges[mask][:, None] * u
+        self._convex_names[ident] = name
+        self.convex_points.setdefault(ident, []).append(hits)
+        self._map_version += 1
+
+    def mapped_polygons(self) -> tuple[BaseGeometry, ...]:
+        """The known polygons, then the identified familiar ones (by id): what the diffeomorphism maps."""
+        if self._mapped_cache is None or self._mapped_cache[0] != self._map_version:
+            geoms = (*self._known_geoms, *(self._familiar[k].geometry for k in sorted(self._familiar)))
+            self._mapped_cache = (self._map_version, geoms)
+        return self._mapped_cache[1]
 
     def identified_names(self) -> tuple[str, ...]:
-        names = [self.familiar[k].name for k in sorted(self.identified)]
-        names += [self.convex[k].name for k in range(len(self.convex)) if self.convex_points[k]]
+        names = [self._familiar[k].name for k in sorted(self._familiar)]
+        names += [self._convex_names[k] for k in sorted(self.convex_points)]
         return tuple(names)
 
     def planning_obstacles(self) -> tuple[Obstacle, ...]:
         """Sensed obstacles for the planners: identified familiar polygons and hulls of convex hits."""
         if self._planning_cache is not None and self._planning_cache[0] == self._map_version:
             return self._planning_cache[1]
-        out: list[Obstacle] = [self.familiar[k] for k in sorted(self.identified)]
-        for k, chunks in enumerate(self.convex_points):
-            if chunks:
-                out.append(self._convex_obstacle(k))
+        out: list[Obstacle] = [self._familiar[k] for k in sorted(self._familiar)]
+        for k in sorted(self.convex_points):
+            out.append(self._convex_obstacle(k))
         result = tuple(out)
         self._planning_cache = (self._map_version, result)
         return result
@@ -107,12 +123,12 @@ class SensorMemory:
         kept between calls, and the buffer is rebuilt only when they change.
         """
         chunks = self.convex_points[k]
-        seen = self._hull_chunks[k]
-        cached = self._hull_obstacle[k]
+        seen = self._hull_chunks.get(k, 0)
+        cached = self._hull_obstacle.get(k)
         if cached is not None and seen == len(chunks):
             return cached
         fresh = np.round(np.vstack(chunks[seen:]), 4)
-        pts = np.unique(np.vstack([self._hull_core[k], fresh]), axis=0)
+        pts = np.unique(np.vstack([self._hull_core.get(k, np.empty((0, 2))), fresh]), axis=0)
         hull = MultiPoint(pts).convex_hull
         ring = shapely.get_coordinates(hull)
         self._hull_chunks[k] = len(chunks)
@@ -122,13 +138,11 @@ class SensorMemory:
         self._hull_core[k] = np.unique(ring, axis=0)
         shape = shapely.simplify(hull.buffer(self.hull_margin, quad_segs=4), 0.005)
         coords = np.asarray(shape.exterior.coords)[:-1]
-        obstacle = PolygonObstacle(self.convex[k].name, tuple(map(tuple, coords)), familiar=False)
+        obstacle = PolygonObstacle(self._convex_names[k], tuple(map(tuple, coords)), familiar=False)
         self._hull_obstacle[k] = obstacle
         return obstacle
 
-
-def sensed_shapes(memory: SensorMemory) -> tuple[tuple[str, np.ndarray], ...]:
-    """Names and vertex arrays of the sensed obstacles (for the trace)."""
-    return tuple((o.name, np.asarray(o.vertices)) for o in memory.planning_obstacles()
-                 if isinstance(o, PolygonObstacle))
-
+    def shapes(self) -> tuple[tuple[str, np.ndarray], ...]:
+        """Names and vertex arrays of the sensed obstacles (for the trace)."""
+        return tuple((o.name, np.asarray(o.vertices)) for o in self.planning_obstacles()
+                     if isinstance(o, PolygonObstacle))

@@ -59,7 +59,7 @@ class SensedWorld:
 
 
     @classmethod
-    def _validated(cls, mapped_polygons: tuple[BaseGeometry, ...], convex_obstacles: tuple[BaseGeometry, ...],
+    def from_checked_parts(cls, mapped_polygons: tuple[BaseGeometry, ...], convex_obstacles: tuple[BaseGeometry, ...],
                    movable_centers: np.ndarray, movable_radii: np.ndarray, scan: RangeScan | None) -> SensedWorld:
         """A world from parts the caller has already checked as ``__post_init__`` would (polygonal
         non-empty geometries, ``(k, 2)`` finite centres, ``(k,)`` positive radii): :func:`sense` with a
@@ -131,7 +131,7 @@ def sense(
     seen_centers, seen_radii = centers[movable_seen], radii[movable_seen]
     if trusted and math.isfinite(float(seen_centers.sum() + seen_radii.sum())) and bool(np.all(seen_radii > 0)):
         # the geometries came through the sensor's checks and the disks through the two above
-        world = SensedWorld._validated(mapped, tuple(convex_seen), seen_centers, seen_radii, scan)
+        world = SensedWorld.from_checked_parts(mapped, tuple(convex_seen), seen_centers, seen_radii, scan)
     else:
         world = SensedWorld(mapped_polygons=mapped, convex_obstacles=tuple(convex_seen),
                             movable_centers=seen_centers, movable_radii=seen_radii, scan=scan)

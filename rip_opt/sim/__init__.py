@@ -1,21 +1,22 @@
-"""Simulation of the whole architecture (DESIGN §8), one room per job.
+"""Worlds for the agent, and running a mission in one (docs/concepts/agent-and-worlds.md#worlds).
 
-``runner`` the mission loop and the primitives (drive, grasp, release); ``following`` the
-waypoint-following loop with the replanning checks; ``fix_mode`` Fix mode; ``trace`` the trace, belief
-snapshots and clearance; ``action_log`` the action slots, planner calls, replans and executed word;
-``outcome`` the primitives' typed outcomes; ``result`` the value types of a finished mission;
-``placement``, ``routing`` and ``sensing`` the geometry helpers; ``mission`` the ``run_mission`` entry.
+``world`` the world interface and the audit every world keeps; ``builtin_world`` the built-in world (the
+scenario's truth, integration, range sensor, camera draws, gripper); ``irsim_world`` IR-SIM behind the same
+interface (extra ``irsim``); ``loop`` an agent stepped in a world and the result judged from both sides;
+``trace`` the world's clearance bookkeeping; ``result`` the value types of a finished mission; ``audit``
+independent checks of a result; ``mission`` the ``run_mission`` entry; ``runner`` an agent and the built-in
+world as one object.
 
-Importing the package loads the entry points and the result types; the runner (and with it the
-controller, the planners, the symbolic controller and the solvers) loads with the first mission or on
-first access to ``MissionRunner``.
+Importing the package loads the entry points and the result types; the agent (and with it the controller,
+the planners, the symbolic controller and the solvers) loads with the first mission or on first access to
+``MissionRunner``.
 """
 
 from typing import TYPE_CHECKING
 
 from rip_opt._lazy import lazy_exports
+from rip_opt.agent.outcome import FailureKind, Outcome
 from rip_opt.sim.mission import apply_overrides, run_mission
-from rip_opt.sim.outcome import FailureKind, Outcome
 from rip_opt.sim.result import (
     ActionKind,
     ActionRecord,

@@ -1,11 +1,11 @@
-"""``rip_opt.run_mission``: load a scenario, apply overrides, run it, never let an exception escape."""
+"""``rip_opt.run_mission``: load a scenario, apply overrides, run an agent in a world, never let an exception escape."""
 
 from __future__ import annotations
 
 import dataclasses
 import logging
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -120,8 +120,18 @@ def _name_of(scenario: object) -> str:
     return name if len(name) <= 120 else name[:117] + "..."
 
 
-def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any) -> MissionResult:
+#: The worlds :func:`run_mission` can run in: the built-in simulation and IR-SIM (extra ``irsim``).
+WORLDS = ("sim", "irsim")
+
+
+def run_mission(scenario: Scenario | str | Path, seed: int = 0, world: str = "sim", **overrides: Any) -> MissionResult:
     """Run the whole architecture on ``scenario`` (a :class:`Scenario`, built-in name or TOML path).
+
+    The robot's side (:class:`~rip_opt.agent.Agent`, built from the scenario's
+    :class:`~rip_opt.agent.Knowledge`) runs in ``world``: ``"sim"`` (the built-in world,
+    :class:`~rip_opt.sim.builtin_world.BuiltinWorld`) or ``"irsim"`` (IR-SIM, :mod:`rip_opt.sim.irsim_world`,
+    extra ``irsim``).  In the built-in world the agent and the world draw from one generator seeded with
+    ``seed``, as one simulated run; in IR-SIM the world's camera noise has its own generator.
 
     Returns a :class:`MissionResult` in every case: bad scenarios, bad tasks and bad overrides end
     with ``success = False``, status ``invalid_scenario`` (or ``invalid_task``) and a reason instead of
@@ -134,6 +144,8 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any
         The scenario, a built-in name or the path of a TOML file.
     seed : int
         Seed of every random choice of the run (non-negative); a seed reproduces a run exactly.
+    world : {"sim", "irsim"}
+        The world to run in.
     **overrides
         Parameter overrides, as in :func:`apply_overrides` (``planner=``, ``refine=``,
         ``controller=``, ``mission=``, ``robot=``, ``task=``, or ``[mission]`` fields).
@@ -143,21 +155,22 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any
     MissionResult
         Status, reason, action log with replanning and Fix events, clearances, times and the trace.
     """
-    from rip_opt.sim.runner import MissionRunner  # the whole architecture loads with the first mission
-
     wall0 = time.perf_counter()
     name = _name_of(scenario)
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= _MAX_SEED:
         return _failed(name, 0, MissionStatus.INVALID_SCENARIO,
                        f"seed must be an integer in [0, {_MAX_SEED}], got {_show(seed)}", wall0)
     seed = int(seed)
+    if world not in WORLDS:
+        return _failed(name, seed, MissionStatus.INVALID_SCENARIO,
+                       f"world must be one of {', '.join(WORLDS)}, got {_show(world)}", wall0)
     try:
         loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         if overrides:
             loaded = apply_overrides(loaded, overrides)
         elif isinstance(scenario, Scenario):
             validate_scenario(loaded)  # built in code: not checked by a loader yet
-        runner = MissionRunner(loaded, seed=seed)
+        run = _composition(loaded, seed, world)
     except (TaskError, LTLSyntaxError) as exc:
         return _failed(name, seed, MissionStatus.INVALID_TASK, f"the task cannot be used: {exc}", wall0)
     except RipOptError as exc:
@@ -165,6 +178,25 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, **overrides: Any
     except Exception as exc:  # an internal error must not escape: it becomes a result with status error
         return _internal(name, seed, exc, wall0)
     try:
-        return runner.run()
+        return run()
     except Exception as exc:
         return _internal(loaded.name, seed, exc, wall0)
+
+
+def _composition(scenario: Scenario, seed: int, world: str) -> Callable[[], MissionResult]:
+    """The agent and the world of one run, ready to go (the whole architecture loads here)."""
+    from rip_opt.agent import Agent, Knowledge
+    from rip_opt.sim.loop import run_agent
+
+    if world == "irsim":
+        from rip_opt.sim.irsim_world import IrSimWorld
+
+        irsim = IrSimWorld(scenario)
+        agent = Agent(Knowledge.from_scenario(scenario), seed=seed)
+        return lambda: run_agent(agent, irsim, np.random.default_rng([seed, 1]), scenario.name, seed)
+    from rip_opt.sim.builtin_world import BuiltinWorld
+
+    rng = np.random.default_rng(seed)
+    agent = Agent(Knowledge.from_scenario(scenario), rng=rng)
+    builtin = BuiltinWorld(scenario)
+    return lambda: run_agent(agent, builtin, rng, scenario.name, seed)

@@ -1,97 +1,24 @@
-"""Value types of a simulated mission: events, per-grasp statistics, the trace and the result (DESIGN §8)."""
+"""Value types of a finished mission: the trace, the collision and the result; the agent's records re-exported."""
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rip_opt.sim.outcome import FailureKind
-
-if TYPE_CHECKING:  # annotations only: importing the result types loads neither the filter nor the planner
-    from rip_opt.formulations.cbf_qp import FilterStatus
-    from rip_opt.informative.plan import PlanStatus
-
-
-class MissionStatus(str, enum.Enum):
-    """How a mission ended (``MissionResult.status``); a ``str`` so ``status == "success"`` works.
-
-    ``SUCCESS`` requires the automaton to accept the executed word and no collision; ``INFEASIBLE``:
-    the symbolic controller has no plan left (every failure is listed in the reason); ``COLLISION``:
-    the robot or the carried object had negative clearance (``MissionResult.collision`` says where and
-    when); ``TIMEOUT``: the simulated-time limit; ``ABORTED``: the robot ended in a state the symbolic
-    controller cannot know (e.g. it lost its object); ``INVALID_TASK`` / ``INVALID_SCENARIO``: bad
-    input; ``WORD_REJECTED``: the controller's plan is done but its automaton does not accept the
-    executed word (a guard against bookkeeping errors: never expected); ``ERROR``: an internal error.
-    """
-
-    SUCCESS = "success"
-    INFEASIBLE = "infeasible"
-    COLLISION = "collision"
-    TIMEOUT = "timeout"
-    ABORTED = "aborted"
-    INVALID_TASK = "invalid_task"
-    INVALID_SCENARIO = "invalid_scenario"
-    WORD_REJECTED = "word_rejected"
-    ERROR = "error"
-
-    def __str__(self) -> str:
-        return self.value
-
-
-class ActionKind(str, enum.Enum):
-    """Kind of an executed action: the symbolic ``grasp``/``release`` and Fix mode's put-down."""
-
-    GRASP = "grasp"
-    RELEASE = "release"
-    DISASSEMBLE = "disassemble"
-
-    def __str__(self) -> str:
-        return self.value
-
-
-class ReplanCondition(str, enum.Enum):
-    """Why the informative planner was asked again (paper §VI-B (i)–(iii), plus our own
-    ``UNREACHABLE_WAYPOINT``: the reactive controller made no progress toward ``w(k)``)."""
-
-    UNCERTAINTY = "uncertainty"
-    MEAN_SHIFT = "mean_shift"
-    INVALID_WAYPOINT = "invalid_waypoint"
-    UNREACHABLE_WAYPOINT = "unreachable_waypoint"
-
-    def __str__(self) -> str:
-        return self.value
-
-
-@dataclass(frozen=True)
-class ReplanEvent:
-    """The reactive layer asked the informative planner again.
-
-    ``condition`` is the paper's (i) ``"uncertainty"``, (ii) ``"mean_shift"`` or (iii) ``"invalid_waypoint"``,
-    or ``"unreachable_waypoint"`` (our addition: the reactive controller made no progress toward ``w(k)``).
-    """
-
-    time: float
-    object: str
-    condition: ReplanCondition
-    waypoint_index: int
-    position: tuple[float, float]
-    detail: str
-
-
-@dataclass(frozen=True)
-class FixEvent:
-    """Fix mode: ``blocker`` was moved from ``start`` to ``destination`` so ``blocked_action`` could go on."""
-
-    time: float
-    blocked_action: str
-    blocker: str
-    start: tuple[float, float]
-    destination: tuple[float, float]
-    reason: str
+from rip_opt.agent.outcome import FailureKind
+from rip_opt.agent.records import (
+    ActionKind,
+    ActionRecord,
+    BrakeEvent,
+    FixEvent,
+    MissionStatus,
+    PlanRecord,
+    ReplanCondition,
+    ReplanEvent,
+    WordLetter,
+)
 
 
 @dataclass(frozen=True)
@@ -109,68 +36,6 @@ class Collision:
     def describe(self) -> str:
         return (f"{self.body} overlaps {self.obstacle} by {-self.clearance:.3f} m at t={self.time:.2f} s, "
                 f"centre ({self.position[0]:.2f}, {self.position[1]:.2f})")
-
-
-@dataclass(frozen=True)
-class WordLetter:
-    """One letter of the executed word: the atoms true when the action at ``action_index`` finished at
-    ``time`` (``{grasp(o)}``, ``{release(o, r)}``, or ``∅`` for a put-down outside every region);
-    ``fix`` marks Fix-mode steps."""
-
-    time: float
-    letter: frozenset[str]
-    action_index: int
-    fix: bool = False
-
-    def __str__(self) -> str:
-        return "{" + ", ".join(sorted(self.letter)) + "}" if self.letter else "∅"
-
-
-@dataclass(frozen=True)
-class BrakeEvent:
-    """The safety filter's answer was refused (failed, non-finite or out of bounds) and the robot braked."""
-
-    time: float
-    position: tuple[float, float]
-    filter_status: FilterStatus
-
-
-@dataclass(frozen=True)
-class PlanRecord:
-    """One call of the informative planner (and its refinement) during a grasp."""
-
-    time: float
-    object: str
-    status: PlanStatus
-    source: str
-    n_waypoints: int
-    tree_cost: float
-    final_cost: float
-    tree_time: float
-    refine_status: str
-    refine_time: float
-    iterations: int
-    nodes: int
-
-
-@dataclass(frozen=True)
-class ActionRecord:
-    """One manipulation action as executed: symbolic actions and Fix mode's ``disassemble`` alike."""
-
-    index: int
-    atom: str
-    kind: ActionKind
-    object: str
-    region: str | None
-    start_time: float
-    end_time: float
-    success: bool
-    reason: str
-    fix: bool = False
-    replans: tuple[ReplanEvent, ...] = ()
-    plans: tuple[PlanRecord, ...] = ()
-    det_at_grasp: float | None = None
-    truth_in_3sigma: bool | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -210,7 +75,7 @@ class MissionResult:
     the run), ``word`` (the executed word, one letter per finished action), ``collision`` (the first
     negative clearance, if any), ``brakes`` (refused filter answers) and ``causes`` (kinds of the
     failures met); ``task`` (the LTL task that ran, overrides included; empty when the run never
-    started).
+    started); ``world`` (the world it ran in: ``"sim"``, the built-in one, or ``"irsim"``).
     """
 
     scenario: str
@@ -234,6 +99,7 @@ class MissionResult:
     brakes: tuple[BrakeEvent, ...] = ()
     causes: tuple[FailureKind, ...] = ()
     task: str = ""
+    world: str = "sim"
 
     def __post_init__(self) -> None:
         # A private copy (a plain dict so results stay picklable for process pools).
@@ -258,7 +124,8 @@ class MissionResult:
     def summary(self) -> str:
         """A human-readable multi-line summary."""
         lines = [
-            f"scenario {self.scenario} (seed {self.seed}): {'SUCCESS' if self.success else 'FAILED'} — {self.reason}",
+            f"scenario {self.scenario} (seed {self.seed}, world {self.world}): "
+            f"{'SUCCESS' if self.success else 'FAILED'} — {self.reason}",
             f"simulated {self.sim_time:.1f} s in {self.wall_time:.2f} s wall "
             f"({self.sim_time / max(self.wall_time, 1e-9):.0f}x real time), path {self.path_length:.2f} m",
             f"minimum clearance {self.min_clearance_overall:.3f} m"
@@ -280,3 +147,7 @@ class MissionResult:
                 lines.append(f"       replan ({ev.condition}) at waypoint {ev.waypoint_index} "
                              f"({ev.position[0]:.2f}, {ev.position[1]:.2f}): {ev.detail}")
         return "\n".join(lines)
+
+
+__all__ = ["ActionKind", "ActionRecord", "BrakeEvent", "Collision", "FailureKind", "FixEvent", "MissionResult",
+           "MissionStatus", "PlanRecord", "ReplanCondition", "ReplanEvent", "Trace", "WordLetter"]

@@ -1,4 +1,4 @@
-"""The trace recorder of a mission: sampled poses, belief snapshots and exact clearance bookkeeping.
+"""The world's trace recorder: sampled poses and true object positions with exact clearance bookkeeping.
 
 Every recorded sample (the start pose included) is checked against the true geometry: the robot disk
 ``B(x, r)`` and, while an object is held, its disk ``B(c_i, ρ_i)``, against the workspace boundary, every
@@ -30,8 +30,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from rip_opt.belief import Belief
-from rip_opt.sim.result import Collision, Trace
+from rip_opt.sim.result import Collision
 from rip_opt.world.geometry import boundary_clearance, obstacle_clearances
 
 COLLISION_TOLERANCE = 1e-9
@@ -41,7 +40,7 @@ BOUND_SLACK = 1e-9
 
 
 class TraceRecorder:
-    """Collects the trace and the clearance table of one run (owned by one runner, not shared)."""
+    """Collects the samples and the clearance table of one run (owned by one world, not shared)."""
 
     def __init__(self, object_names: Sequence[str], object_radii: np.ndarray, robot_radius: float,
                  boundary: BaseGeometry, obstacle_names: Sequence[str],
@@ -63,32 +62,18 @@ class TraceRecorder:
         self.collision: Collision | None = None
         self._t: list[float] = []
         self._pose: list[np.ndarray] = []
-        self._action: list[int] = []
         self._hold: list[int] = []
         self._obj: list[np.ndarray] = []
-        self._belief_t: list[float] = []
-        self._belief_mean: list[np.ndarray] = []
-        self._belief_cov: list[np.ndarray] = []
-        self.planned_paths: list[tuple[float, np.ndarray]] = []
 
     # ------------------------------------------------------------------ samples
-    def record(self, time: float, pose: np.ndarray, action: int, holding: int | None,
+    def record(self, time: float, pose: np.ndarray, holding: int | None,
                object_positions: np.ndarray) -> Collision | None:
         """Append one sample and check its clearance; returns the collision if this sample is the first."""
         self._t.append(time)
         self._pose.append(np.array(pose, dtype=float))
-        self._action.append(action)
         self._hold.append(-1 if holding is None else holding)
         self._obj.append(np.array(object_positions, dtype=float))
         return self._check(time, pose, holding, object_positions)
-
-    def snapshot_belief(self, time: float, belief: Belief) -> None:
-        self._belief_t.append(time)
-        self._belief_mean.append(np.array(belief.mean))
-        self._belief_cov.append(np.array(belief.covariance))
-
-    def planned_path(self, time: float, waypoints: np.ndarray) -> None:
-        self.planned_paths.append((time, np.array(waypoints)))
 
     # ------------------------------------------------------------------ clearance
     def _check(self, time: float, pose: np.ndarray, holding: int | None,
@@ -141,11 +126,9 @@ class TraceRecorder:
         anchors[1][rows] = [value for _name, value in out]
         return out
 
-    # ------------------------------------------------------------------ the trace
-    def trace(self, sensed_obstacles: tuple[tuple[str, np.ndarray], ...]) -> Trace:
-        return Trace(
-            times=np.array(self._t), poses=np.array(self._pose), action_index=np.array(self._action),
-            holding=np.array(self._hold), object_positions=np.array(self._obj), object_names=self.object_names,
-            belief_times=np.array(self._belief_t), belief_means=np.array(self._belief_mean),
-            belief_covariances=np.array(self._belief_cov), sensed_obstacles=sensed_obstacles,
-            planned_paths=tuple(self.planned_paths))
+    # ------------------------------------------------------------------ the samples
+    def samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``times (T,)``, ``poses (T, 3)``, ``holding (T,)`` (object index or −1), ``object_positions (T, N, 2)``."""
+        n = len(self.object_names)
+        return (np.array(self._t), np.array(self._pose).reshape(-1, 3), np.array(self._hold, dtype=int),
+                np.array(self._obj).reshape(-1, n, 2))

@@ -1,7 +1,7 @@
 """Soundness of whole missions on users' own tasks (issue 11): ``rip-opt bench soundness``,
 benchmarks/bench_soundness.py.
 
-Each trial is a seeded random mission with a random task (:func:`rip_opt.sim.random_tasks
+Each trial is a seeded random mission with a random task (:func:`rip_opt.sweep.random_tasks
 .soundness_mission`: a random variant of a family's scenario, a second object in the one-object
 families — half the time lying in the region another object must enter — and a task drawn from
 sequencing, disjunction, ordering, ``G !grasp(o)`` and ``G !release(o, r)`` templates).  A run is a
@@ -30,7 +30,7 @@ def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
     """One random mission with a random task, judged by the independent checks (module docstring)."""
     from rip_opt.sim.audit import task_accepts, trace_clearance
     from rip_opt.sim.mission import run_mission
-    from rip_opt.sim.random_tasks import soundness_mission
+    from rip_opt.sweep.random_tasks import soundness_mission
 
     p = take(params, {"family", "overrides"}, "soundness")
     mission = soundness_mission(str(p.get("family", "front")), seed)

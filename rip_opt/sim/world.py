@@ -1,0 +1,102 @@
+"""Worlds behind one small interface, and the audit every world keeps of what really happened.
+
+A world owns the truth the agent never sees (docs/concepts/agent-and-worlds.md#worlds): it integrates the
+robot's motion, casts the range sensor's beams, draws the camera's noise from the camera model, moves a
+carried object with the gripper, and keeps its own audit: the clearance of the robot and of the carried
+object to everything, the first collision, the sampled trajectory and every gripper event with where the
+object really was.  :func:`rip_opt.sim.loop.run_agent` composes an agent with a world.
+
+Protocol: ``reset(seed) -> Observation`` (``seed`` an integer or a ``numpy.random.Generator`` to draw the
+world's noise from), ``step(command, dt) -> Observation`` (``dt = command.duration``: 0 for an
+instantaneous gripper or camera request), ``collision()`` (the first collision so far, or None: cheap,
+asked after every control period), ``audit() -> WorldAudit``, ``close()``.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from rip_opt.agent.messages import Command, Observation
+from rip_opt.sim.result import Collision
+
+
+class GripperEventKind(str, enum.Enum):
+    """A gripper event the world saw: a grasp that closed on the object, one that missed, a release."""
+
+    GRASPED = "grasped"
+    MISSED = "missed"
+    RELEASED = "released"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class GripperEvent:
+    """At ``time`` the gripper did ``kind`` with object ``object`` whose true centre was ``position``; for a
+    release, ``region`` is the region whose polygon covers that centre (None outside every region)."""
+
+    time: float
+    kind: GripperEventKind
+    object: str
+    position: tuple[float, float]
+    region: str | None = None
+
+    @property
+    def letter(self) -> frozenset[str] | None:
+        """The letter of the task's word this event writes: ``{grasp(o)}``, ``{release(o, r)}`` or ``∅``
+        for a release outside every region; None for a missed grasp (nothing changed)."""
+        if self.kind is GripperEventKind.GRASPED:
+            return frozenset({f"grasp({self.object})"})
+        if self.kind is GripperEventKind.RELEASED:
+            return frozenset() if self.region is None else frozenset({f"release({self.object}, {self.region})"})
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class WorldAudit:
+    """What a world saw of a run: ``world`` (its name), the first ``collision`` (robot or carried object),
+    ``min_clearance`` per obstacle, object and the boundary, the samples (``times``, ``poses``, ``holding``
+    as object index or −1, true ``object_positions``; one at the reset and one after each control period)
+    and the gripper events in order."""
+
+    world: str
+    collision: Collision | None
+    min_clearance: Mapping[str, float]
+    times: np.ndarray
+    poses: np.ndarray
+    holding: np.ndarray
+    object_positions: np.ndarray
+    object_names: tuple[str, ...]
+    gripper_events: tuple[GripperEvent, ...] = field(default_factory=tuple)
+
+    def letters(self) -> tuple[frozenset[str], ...]:
+        """The word as the world saw it: one letter per successful grasp and per release."""
+        return tuple(letter for e in self.gripper_events if (letter := e.letter) is not None)
+
+    def true_position(self, name: str, time: float) -> np.ndarray:
+        """Where object ``name`` really was at ``time`` (the last sample at or before it)."""
+        k = self.object_names.index(name)
+        row = max(int(np.searchsorted(self.times, time, side="right")) - 1, 0)
+        return np.array(self.object_positions[row, k])
+
+
+class World(Protocol):
+    """A world an agent can run in (module docstring)."""
+
+    name: str
+
+    def reset(self, seed: int | np.random.Generator) -> Observation: ...
+
+    def step(self, command: Command, dt: float) -> Observation: ...
+
+    def collision(self) -> Collision | None: ...
+
+    def audit(self) -> WorldAudit: ...
+
+    def close(self) -> None: ...
