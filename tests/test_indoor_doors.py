@@ -15,8 +15,8 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from rip_opt.sim import run_mission
 from rip_opt.agent.carry_route import Footprint, StepKind, footprint_spaces, plan_carry_route
+from rip_opt.sim import run_mission
 from rip_opt.world import load_scenario
 from rip_opt.world.indoor import door_world
 from rip_opt.world.scenario import Scenario

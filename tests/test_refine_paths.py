@@ -18,12 +18,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_refine_plan import ROBOT_R, collision_free, kalman_dets, plan_from_path, run_refine
 
+from rip_opt.agent.routing import shortcut as route_shortcut
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import ParameterError
 from rip_opt.informative.refine import RefinementRecord, RefineOutcome, resample_path, shortcut_path, steps_lower_bound
 from rip_opt.informative.refine_instances import PlanningInstance
 from rip_opt.params.refine import RefineParams
-from rip_opt.agent.routing import shortcut as route_shortcut
 from rip_opt.world.workspace import FreeSpace, Workspace
 
 

@@ -13,11 +13,20 @@ runner was then re-recorded on the code of commit 824efa9 and the split runner r
 on that same code.  The file was regenerated again at commit 5cb85cf with the split runner, after
 further intended changes (seeded draws in blocks in the tree search, the footprint carry route, the
 controller's caches) moved the logs; from here it guards the runner against unintended changes.
+
+The numbers depend on the numerical libraries' versions (rearrangement/1 ended 0.4 s earlier under the
+packages of a fresh install than in the recording), so the file records the versions it was made under
+(``recorded_under``: the locked test environment of ``.ci/test.lock`` on CPython 3.11, where it was
+re-recorded with only rearrangement/1 changed), and the test is skipped, saying so, in an environment with
+other versions.  The split of the runner into an agent and a world (``rip_opt.agent``,
+``rip_opt.sim.builtin_world``) reproduces all 14 runs exactly.
 """
 
 from __future__ import annotations
 
 import json
+import sys
+from importlib.metadata import version
 from pathlib import Path
 
 import pytest
@@ -26,6 +35,14 @@ from rip_opt.sim import run_mission
 
 DATA = Path(__file__).resolve().parent / "data" / "mission_action_logs.json"
 RECORDED = json.loads(DATA.read_text(encoding="utf-8"))
+
+
+def _drift() -> list[str]:
+    """The recorded versions this environment does not have."""
+    here = {"python": f"{sys.version_info.major}.{sys.version_info.minor}"}
+    wanted = RECORDED["recorded_under"]
+    return [f"{name} {want} (here {here.get(name) or version(name)})" for name, want in wanted.items()
+            if (here.get(name) or version(name)) != want]
 
 
 def action_log(name: str, seed: int) -> dict:
@@ -41,6 +58,9 @@ def action_log(name: str, seed: int) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("key", sorted(RECORDED["runs"]))
 def test_action_log_matches_the_recorded_run(key: str) -> None:
+    drift = _drift()
+    if drift:
+        pytest.skip("the action logs were recorded under " + ", ".join(drift) + "; install .ci/test.lock to check them")
     name, seed = key.rsplit("/", 1)
     got = action_log(name, int(seed))
     expected = RECORDED["runs"][key]

@@ -54,12 +54,18 @@ class ObstacleKind(str, enum.Enum):
 @dataclass(frozen=True, eq=False)
 class RecognisedObstacle:
     """An obstacle some beam of this scan hit: ``id`` (stable over the run; worlds number their obstacles in
-    a fixed order), its ``name``, ``kind`` and ``shape`` (a polygon or a circle, world frame)."""
+    a fixed order), its ``name``, ``kind`` and ``shape`` (a polygon or a circle, world frame; None for the
+    workspace's outline, which a world's sensor may see).  Familiar, convex and movable obstacles always
+    carry their shape."""
 
     id: int
     name: str
     kind: ObstacleKind
-    shape: Obstacle
+    shape: Obstacle | None
+
+    def __post_init__(self) -> None:
+        if self.shape is None and self.kind not in (ObstacleKind.KNOWN, ObstacleKind.ROBOT):
+            raise MessageError(f"a recognised {self.kind} obstacle needs its shape ({self.name!r})")
 
 
 @dataclass(frozen=True, eq=False)

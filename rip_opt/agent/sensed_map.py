@@ -58,6 +58,8 @@ class SensedMap:
         movable: list[tuple[int, CircleObstacle]] = []
         for k, seen in enumerate(recognised):
             kind = seen.kind
+            if seen.shape is None or (kind is ObstacleKind.MOVABLE and seen.name == observation.holding):
+                continue  # the outline (part of the map) or the object in the gripper
             if kind is ObstacleKind.FAMILIAR:
                 if seen.id not in self._familiar:
                     self._familiar[seen.id] = seen.shape

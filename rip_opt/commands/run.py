@@ -25,6 +25,8 @@ def register(subparsers: Any) -> None:
                         help="run on a pyrobosim world file instead (extra: pyrobosim)")
     parser.add_argument("--task", help="the LTL task (replaces the scenario's; required with --pyrobosim)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    parser.add_argument("--world", choices=("sim", "irsim"), default="sim",
+                        help="the world the robot runs in: sim (built-in, default) or irsim (IR-SIM, extra irsim)")
     parser.add_argument("--out", default=".", help="folder for the figure (default: current folder)")
     parser.add_argument("--gif", action="store_true", help="also write an animation (GIF)")
     parser.add_argument("--html", metavar="FILE", help="also write the run as one self-contained HTML viewer page")
@@ -61,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     out = output_folder(args.out)
     stem = f"{safe_stem(scenario.name)}_seed{args.seed}"
     figure = inside(out, f"{stem}.png")
-    result = run_mission(scenario, seed=args.seed)
+    result = run_mission(scenario, seed=args.seed, world=args.world)
     if result.status in (MissionStatus.INVALID_SCENARIO, MissionStatus.INVALID_TASK):
         sys.stderr.write(f"rip-opt: error: {' '.join(result.reason.split())}\n")  # bad input: nothing to draw
         return EXIT_BAD_INPUT

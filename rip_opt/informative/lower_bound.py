@@ -558,8 +558,9 @@ class BoundModel:
         is split again up to ``splits`` times; at most ``max_tubes`` tubes of at most ``max_cells`` cells each
         are built, and, when ``max_seconds`` is given, within about that many seconds of wall clock (a tube cut
         short by the deadline is not used; the planner calls this only when the plain bound leaves a gap).
-        Without ``max_seconds`` the budget is the counts alone, so the bound is the same on a loaded machine.  ``base`` is :meth:`bound` for the same ``epsilon`` and ``max_depth`` when
-        the caller has it already.  The result is never below :meth:`bound`."""
+        Without ``max_seconds`` the budget is the counts alone, so the bound is the same on a loaded machine.
+        ``base`` is :meth:`bound` for the same ``epsilon`` and ``max_depth`` when the caller has it already.
+        The result is never below :meth:`bound`."""
         t0 = time.perf_counter()
         if (max_seconds is not None and not (math.isfinite(max_seconds) and max_seconds > 0)) or max_tubes < 0 \
                 or splits < 0:
