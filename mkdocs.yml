@@ -63,6 +63,7 @@ nav:
   - Concepts:
       - Architecture: concepts/architecture.md
       - Models: concepts/models.md
+      - The agent and the worlds: concepts/agent-and-worlds.md
   # The hook lists one page per built-in scenario here (rip_opt.builtin_scenarios()).
   - Scenarios:
       - scenarios/index.md
@@ -79,7 +80,8 @@ nav:
       - Symbolic controller: api/symbolic.md
       - Informative planner: api/informative.md
       - Reactive controller: api/reactive.md
-      - Missions: api/sim.md
+      - The agent: api/agent.md
+      - Worlds and missions: api/sim.md
       - Parameters: api/params.md
       - Viewers and plots: api/viz.md
       - Errors: api/errors.md

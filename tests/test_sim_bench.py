@@ -93,3 +93,15 @@ def test_bench_mission_speed_quick_factor_is_recomputed_from_its_rows(tmp_path: 
     factor = float(row["sim_s"]) / float(row["wall_s"])
     markdown = (tmp_path / "mission_speed_quick.md").read_text(encoding="utf-8")
     assert f"median {factor:.1f}× real time on wall clock" in markdown
+
+
+@pytest.mark.slow
+def test_bench_worlds_quick_runs_each_mission_in_both_worlds(tmp_path: Path) -> None:
+    pytest.importorskip("irsim")
+    assert _main("bench_worlds")(["--quick", "--out-dir", str(tmp_path)]) == 0
+    rows = _rows(tmp_path / "worlds_quick.csv")
+    assert sorted((r["mission"], r["world"]) for r in rows) == [("0", "irsim"), ("0", "sim"), ("1", "irsim"),
+                                                                 ("1", "sim")]
+    assert all(r["collision"] == "False" and r["false_success"] == "False" for r in rows)
+    markdown = (tmp_path / "worlds_quick.md").read_text(encoding="utf-8")
+    assert "| irsim | 2 |" in markdown and "| sim | 2 |" in markdown

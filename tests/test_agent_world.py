@@ -1,0 +1,204 @@
+"""The agent runs on observations alone: a world written here, whose truth differs from the agent's knowledge.
+
+``ScriptedWorld`` is a world of this file's own (not the built-in one): straight-line Euler integration, a
+range sensor that sees nothing (an empty room), noise-free camera readings of the true centres within
+range, and a gripper that closes on an object within the grasp tolerance.  Its truth is changed in
+controlled ways against the :class:`Knowledge` the agent gets — an object away from its prior mean, an
+object that is not there at all, a gripper that never closes, a release that does not land where the
+robot believes — and the result must follow the truth: success exactly when the world's own record agrees.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point
+
+from rip_opt.agent import Agent, Command, Grasp, GripperResult, Knowledge, Observation, Scan
+from rip_opt.agent.messages import CameraReading
+from rip_opt.sim.loop import run_agent
+from rip_opt.sim.result import Collision
+from rip_opt.sim.world import GripperEvent, GripperEventKind, WorldAudit
+from rip_opt.world.scenario import loads_scenario
+
+ROOM = """name = "room"
+[workspace]
+boundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0]]
+[[regions]]
+name = "l1"
+vertices = [[0.4, 4.4], [1.6, 4.4], [1.6, 5.6], [0.4, 5.6]]
+[[objects]]
+name = "m1"
+radius = 0.2
+position = [4.5, 4.0]
+prior_mean = [4.5, 4.0]
+prior_cov = [[0.2, 0.0], [0.0, 0.2]]
+[robot]
+start = [1.0, 1.0, 0.0]
+radius = 0.25
+v_max = 0.5
+omega_max = 1.5
+sensing_range = 3.0
+[task]
+ltl = "F(grasp(m1) & F release(m1, l1))"
+[mission]
+time_limit = 300.0
+"""
+
+
+class ScriptedWorld:
+    """A small world of its own (module docstring); ``truth`` maps object names to their true centres."""
+
+    name = "scripted"
+
+    def __init__(self, truth: dict[str, tuple[float, float]], radii: dict[str, float], robot_radius: float,
+                 start: tuple[float, float, float], sensing_range: float, regions: dict[str, object],
+                 grasp_tolerance: float = 0.3, gripper_works: bool = True, release_shift: float = 0.0) -> None:
+        self.truth = {k: np.array(v, dtype=float) for k, v in truth.items()}
+        self.radii = radii
+        self.r = robot_radius
+        self.start = np.array(start, dtype=float)
+        self.range = sensing_range
+        self.regions = regions
+        self.tolerance = grasp_tolerance
+        self.gripper_works = gripper_works
+        self.release_shift = release_shift
+        self.readings_asked = 0
+
+    def reset(self, seed: object) -> Observation:
+        self.pose = self.start.copy()
+        self.time = 0.0
+        self.holding: str | None = None
+        self.gripper = GripperResult.NONE
+        self.events: list[GripperEvent] = []
+        self.samples = [(0.0, self.pose.copy(), dict(self.truth))]
+        return self._observe(())
+
+    def _contact(self, name: str) -> np.ndarray:
+        return self.pose[:2] + (self.r + self.radii[name]) * np.array([math.cos(self.pose[2]), math.sin(self.pose[2])])
+
+    def step(self, command: Command, dt: float) -> Observation:
+        if isinstance(command.gripper, Grasp):
+            name = command.gripper.name
+            contact = self._contact(name)
+            if self.gripper_works and self.holding is None and np.linalg.norm(self.truth[name] - contact) <= self.tolerance:
+                self.holding, self.gripper = name, GripperResult.GRASPED
+                self.truth[name] = contact
+                self.events.append(GripperEvent(self.time, GripperEventKind.GRASPED, name, tuple(contact)))
+            else:
+                self.gripper = GripperResult.MISSED
+        elif command.gripper is not None and self.holding is not None:
+            name, self.holding = self.holding, None
+            self.truth[name] = self.truth[name] + np.array([self.release_shift, 0.0])
+            p = Point(*self.truth[name])
+            region = next((k for k, g in self.regions.items() if g.covers(p)), None)  # type: ignore[attr-defined]
+            self.gripper = GripperResult.RELEASED
+            self.events.append(GripperEvent(self.time, GripperEventKind.RELEASED, name, tuple(self.truth[name]),
+                                            region))
+        readings: tuple[CameraReading, ...] = ()
+        if command.read_camera:
+            self.readings_asked += 1
+            c, s = math.cos(self.pose[2]), math.sin(self.pose[2])
+            seen = []
+            for name, p in self.truth.items():
+                d = p - self.pose[:2]
+                if name != self.holding and np.linalg.norm(d) <= self.range:
+                    seen.append(CameraReading(name, (float(c * d[0] + s * d[1]), float(-s * d[0] + c * d[1]))))
+            readings = tuple(seen)
+        if dt > 0:
+            x, y, psi = self.pose
+            self.pose = np.array([x + command.v * dt * math.cos(psi), y + command.v * dt * math.sin(psi),
+                                  math.atan2(math.sin(psi + command.omega * dt), math.cos(psi + command.omega * dt))])
+            self.time += dt
+            if self.holding is not None:
+                self.truth[self.holding] = self._contact(self.holding)
+            self.samples.append((self.time, self.pose.copy(), dict(self.truth)))
+        return self._observe(readings)
+
+    def _observe(self, readings: tuple[CameraReading, ...]) -> Observation:
+        n = 36
+        scan = Scan(self.pose[2] + np.arange(n) * 2 * math.pi / n, np.full(n, self.range), np.full(n, -1), self.range)
+        return Observation(self.time, self.pose.copy(), scan, (), readings, self.holding, self.gripper)
+
+    def collision(self) -> Collision | None:
+        return None
+
+    def audit(self) -> WorldAudit:
+        names = tuple(self.truth)
+        times = np.array([t for t, _, _ in self.samples])
+        poses = np.array([p for _, p, _ in self.samples])
+        objects = np.array([[truth[k] for k in names] for _, _, truth in self.samples])
+        return WorldAudit(self.name, None, {}, times, poses, np.full(len(times), -1), objects, names,
+                          tuple(self.events))
+
+    def close(self) -> None:
+        pass
+
+
+def _run(truth: dict[str, tuple[float, float]], **world: object):
+    scenario = loads_scenario(ROOM)
+    knowledge = Knowledge.from_scenario(scenario)
+    regions = {r.name: r.geometry for r in scenario.workspace.regions}
+    scripted = ScriptedWorld(truth, {"m1": 0.2}, 0.25, tuple(scenario.robot.start_pose), 3.0, regions, **world)
+    result = run_agent(Agent(knowledge, seed=0), scripted, 0, "room", 0)
+    return result, scripted
+
+
+def test_knowledge_holds_nothing_of_the_truth() -> None:
+    scenario = loads_scenario(ROOM.replace("position = [4.5, 4.0]", "position = [4.9, 3.7]"))
+    knowledge = Knowledge.from_scenario(scenario)
+    fields = {f.name for f in dataclasses.fields(knowledge)} | {f.name for f in dataclasses.fields(knowledge.objects[0])}
+    assert not fields & {"unknown_obstacles", "true_position", "position"}
+    assert knowledge.objects[0].prior_mean == (4.5, 4.0)
+    assert (4.9, 3.7) not in [tuple(o.prior_mean) for o in knowledge.objects]
+
+
+def test_the_agent_localises_an_object_away_from_its_prior_and_the_world_agrees() -> None:
+    result, world = _run({"m1": (4.85, 3.7)})
+    assert result.success, result.summary()
+    assert world.readings_asked > 0
+    assert [e.kind for e in world.events] == [GripperEventKind.GRASPED, GripperEventKind.RELEASED]
+    assert world.events[-1].region == "l1"
+    grasp = result.actions[0]
+    assert grasp.estimate_at_grasp is not None
+    # noise-free readings pull the estimate from the prior (0.46 m off) onto the truth, up to the prior's weight
+    error = np.linalg.norm(np.subtract(grasp.estimate_at_grasp.mean, (4.85, 3.7)))
+    assert error < 0.01 * np.linalg.norm(np.subtract((4.5, 4.0), (4.85, 3.7)))
+    assert grasp.truth_in_3sigma is True
+
+
+def test_an_object_that_is_not_there_is_never_a_success() -> None:
+    result, world = _run({"m1": (5.6, 0.4)})  # far from the prior, out of every planned view
+    assert not result.success
+    assert result.status in ("infeasible", "timeout"), result.summary()
+    assert "m1" in result.reason
+    assert not world.events or all(e.kind is not GripperEventKind.RELEASED for e in world.events)
+
+
+def test_a_gripper_that_never_closes_is_reported_not_hidden() -> None:
+    result, world = _run({"m1": (4.5, 4.0)}, gripper_works=False)
+    assert not result.success
+    assert "closed on nothing" in result.reason
+    assert not any(e.kind is GripperEventKind.GRASPED for e in world.events)
+
+
+def test_a_release_that_lands_outside_the_region_is_caught_by_the_worlds_record() -> None:
+    """The robot believes m1 lands in l1; the world moves it 2 m on release.  The word the robot reports
+    says release(m1, l1), the world's record says the put-down was outside every region: no success."""
+    result, world = _run({"m1": (4.5, 4.0)}, release_shift=2.0)
+    assert world.events[-1].kind is GripperEventKind.RELEASED and world.events[-1].region is None
+    assert not result.success
+    assert result.status == "word_rejected"
+    assert "world's record" in result.reason
+
+
+@pytest.mark.parametrize("bad", [{"time": math.nan}, {"pose": [0.0, math.inf, 0.0]}, {"pose": [1.0, 2.0]}])
+def test_malformed_observations_are_refused(bad: dict[str, object]) -> None:
+    from rip_opt.agent import MessageError
+
+    args = {"time": 0.0, "pose": [0.0, 0.0, 0.0], **bad}
+    with pytest.raises(MessageError):
+        Observation(args["time"], np.asarray(args["pose"], dtype=float))  # type: ignore[arg-type]
