@@ -84,7 +84,8 @@ class ScriptedWorld:
         if isinstance(command.gripper, Grasp):
             name = command.gripper.name
             contact = self._contact(name)
-            if self.gripper_works and self.holding is None and np.linalg.norm(self.truth[name] - contact) <= self.tolerance:
+            reach = np.linalg.norm(self.truth[name] - contact)
+            if self.gripper_works and self.holding is None and reach <= self.tolerance:
                 self.holding, self.gripper = name, GripperResult.GRASPED
                 self.truth[name] = contact
                 self.events.append(GripperEvent(self.time, GripperEventKind.GRASPED, name, tuple(contact)))
@@ -150,7 +151,8 @@ def _run(truth: dict[str, tuple[float, float]], **world: object):
 def test_knowledge_holds_nothing_of_the_truth() -> None:
     scenario = loads_scenario(ROOM.replace("position = [4.5, 4.0]", "position = [4.9, 3.7]"))
     knowledge = Knowledge.from_scenario(scenario)
-    fields = {f.name for f in dataclasses.fields(knowledge)} | {f.name for f in dataclasses.fields(knowledge.objects[0])}
+    fields = {f.name for f in dataclasses.fields(knowledge)}
+    fields |= {f.name for f in dataclasses.fields(knowledge.objects[0])}
     assert not fields & {"unknown_obstacles", "true_position", "position"}
     assert knowledge.objects[0].prior_mean == (4.5, 4.0)
     assert (4.9, 3.7) not in [tuple(o.prior_mean) for o in knowledge.objects]

@@ -79,7 +79,7 @@ def test_irsim_ranges_agree_with_the_builtin_sensor_on_polygons() -> None:
     assert scan is not None
     offsets = scan.angles - obs.pose[2]
     ours = []
-    for k, angle in enumerate(offsets):
+    for angle in offsets:
         ray = sensor.scan(np.array([obs.pose[0], obs.pose[1], obs.pose[2] + angle]), 1, scan.max_range)
         ours.append((ray.ranges[0], ray.hit_index[0]))
     hit_polygon = [k for k, h in enumerate(scan.hit) if h >= 0 and obs.recognised[h].name in {o.name for o in polygons}]
