@@ -248,6 +248,15 @@ class MissionResult:
         return tuple(w.letter for w in self.word)
 
     @property
+    def fix_moves(self) -> int:
+        """Fix-mode moves: objects Fix mode carried somewhere and put down (one :class:`FixEvent` each).
+
+        The one count of Fix mode that the summary, the figures and the viewers show; each move takes a
+        grasp and a put-down, so the action log holds more Fix-mode actions than moves.
+        """
+        return len(self.fixes)
+
+    @property
     def min_clearance_overall(self) -> float:
         return min(self.min_clearance.values()) if self.min_clearance else float("inf")
 
@@ -255,17 +264,32 @@ class MissionResult:
     def grasps(self) -> tuple[ActionRecord, ...]:
         return tuple(a for a in self.actions if a.kind == "grasp" and a.success)
 
+    def _clearance_line(self) -> str:
+        """The smallest clearance to the world (boundary, obstacles) and to the movable objects, apart: a
+        clearance near 0 to an object is the gripper's contact with the object it grasps, not a near miss."""
+        objects = set(self.trace.object_names)
+        world = {k: v for k, v in self.min_clearance.items() if k not in objects}
+        movable = {k: v for k, v in self.min_clearance.items() if k in objects}
+        parts = []
+        if world:
+            name = min(world, key=world.__getitem__)
+            parts.append(f"{world[name]:.3f} m to the world (to {name})")
+        if movable:
+            name = min(movable, key=movable.__getitem__)
+            parts.append(f"{movable[name]:.3f} m to the movable objects (to {name}; about 0 is the gripper "
+                         "touching the object it grasps)")
+        return "minimum clearance " + ("; ".join(parts) if parts else "(no samples)")
+
     def summary(self) -> str:
         """A human-readable multi-line summary."""
         lines = [
             f"scenario {self.scenario} (seed {self.seed}): {'SUCCESS' if self.success else 'FAILED'} — {self.reason}",
             f"simulated {self.sim_time:.1f} s in {self.wall_time:.2f} s wall "
             f"({self.sim_time / max(self.wall_time, 1e-9):.0f}x real time), path {self.path_length:.2f} m",
-            f"minimum clearance {self.min_clearance_overall:.3f} m"
-            + (f" (to {min(self.min_clearance, key=self.min_clearance.__getitem__)})" if self.min_clearance else "")
+            self._clearance_line()
             + (f"; COLLISION: {self.collision.describe()}" if self.collision is not None else ""),
             "word: " + (" ".join(str(w) for w in self.word) if self.word else "(empty)"),
-            f"replans: {len(self.replans)}, Fix actions: {sum(1 for a in self.actions if a.fix)}, "
+            f"replans: {len(self.replans)}, Fix-mode moves: {self.fix_moves}, "
             f"safety-filter interventions: {self.filter_interventions}, solver failures: {self.filter_failures}"
             + (f", brakes: {len(self.brakes)}" if self.brakes else ""),
             "actions:",

@@ -11,6 +11,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 
 from rip_opt.errors import ScenarioError
@@ -19,6 +20,7 @@ from rip_opt.viz.style import (
     KNOWN_COLOR,
     OBJECT_COLOR,
     REGION_COLOR,
+    ROBOT_COLOR,
     UNKNOWN_COLOR,
     covariance_ellipse,
     draw_boundary,
@@ -30,29 +32,48 @@ from rip_opt.viz.timeline import MissionTimeline
 from rip_opt.world.scenario import Scenario
 
 ACTION_COLORS = {"grasp": "#1b9e77", "release": "#7570b3", "disassemble": "#e7298a", "idle": "#999999"}
+"""Path colour per action kind; every Fix-mode action (its grasps too) takes the ``"disassemble"`` colour."""
+
+FIX_LABEL = "Fix-mode moves"
+"""The legend's name of Fix mode's actions (the README's word)."""
+REPLAN_COLOR = "#d95f02"
+PLAN_COLOR = "#66a61e"
+LABEL_BOX = {"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.7, "edgecolor": "none"}
 
 
-def _draw_world(ax: Axes, scenario: Scenario, result: MissionResult) -> None:
+def _free_label_spot(x: float, y: float, avoid: list[tuple[float, float, float]], step: float) -> tuple[float, float]:
+    """``(x, y)`` moved down or up by multiples of ``step`` until no disk ``(cx, cy, r)`` of ``avoid`` covers it."""
+    for k in (0, -1, 1, -2, 2, -3, 3):
+        cy = y + k * step
+        if all(np.hypot(x - ax_, cy - ay) > r + 0.5 * step for ax_, ay, r in avoid):
+            return x, cy
+    return x, y
+
+
+def _draw_world(ax: Axes, scenario: Scenario, result: MissionResult,
+                avoid: list[tuple[float, float, float]] | None = None) -> None:
+    """Boundary, regions (labels kept off the disks ``avoid``), known, unknown and sensed obstacles."""
     draw_boundary(ax, scenario.workspace.boundary)
     for region in scenario.workspace.regions:
         draw_geometry(ax, region.geometry, facecolor=REGION_COLOR, alpha=0.45, edgecolor="none")
         c = region.centroid
-        ax.text(c[0], c[1] - 0.45, region.name, ha="center", fontsize=9, weight="bold")
+        x, y = _free_label_spot(float(c[0]), float(c[1]) - 0.45, avoid or [], 0.3)
+        ax.text(x, y, region.name, ha="center", va="center", fontsize=9, weight="bold", zorder=11, bbox=LABEL_BOX)
     for obstacle in scenario.workspace.obstacles:
         draw_geometry(ax, obstacle.geometry, facecolor=KNOWN_COLOR, edgecolor=KNOWN_COLOR)
-    sensed = {name for name, _ in result.trace.sensed_obstacles}
     for obstacle in scenario.unknown_obstacles:
         draw_geometry(ax, obstacle.geometry, facecolor=UNKNOWN_COLOR, alpha=0.35, edgecolor="#777777", linestyle="--")
     for name, vertices in result.trace.sensed_obstacles:
         ax.add_patch(Polygon(vertices, closed=True, facecolor="#444444", alpha=0.75, edgecolor="black", lw=1))
         cx, cy = vertices.mean(axis=0)
         ax.text(float(cx), float(cy), name, fontsize=7, color="white", ha="center", va="center")
-    del sensed
 
 
 def _action_kind(result: MissionResult, index: int) -> str:
+    """The colour key of the action at ``index`` of the log: ``"disassemble"`` for every Fix-mode action."""
     if 0 <= index < len(result.actions):
-        return result.actions[index].kind
+        action = result.actions[index]
+        return "disassemble" if action.fix else str(action.kind)
     return "idle"
 
 
@@ -66,9 +87,22 @@ def _axes(scenario: Scenario, ax: Axes | None, size: float = 7.0) -> tuple[plt.F
     return ax.figure, ax  # type: ignore[return-value]
 
 
+def mission_title(scenario: Scenario, result: MissionResult) -> str:
+    """The figure's title: verdict, actions, replans and Fix-mode moves (:attr:`MissionResult.fix_moves`)."""
+    verdict = "success" if result.success else f"failed ({getattr(result.status, 'value', result.status)})"
+    return (f"{scenario.name}, seed {result.seed}: {verdict} — {len(result.actions)} actions, "
+            f"{len(result.replans)} replans, {result.fix_moves} {FIX_LABEL}")
+
+
 def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | None = None,
                  ax: Axes | None = None) -> plt.Figure:
     """The whole run: path coloured by action, sensed obstacles, the prior and final belief ellipses, replanning.
+
+    The legend (right of the map, so it covers nothing) names only what is drawn: the action kinds the
+    path shows (Fix mode's as "Fix-mode moves"), replanning, planned waypoints, the prior (dotted) and
+    final (solid) 3-σ belief ellipses, the objects' start (dashed circle) and end (filled) disks and
+    the robot's disk at the end.  The title counts Fix mode as the summary does
+    (:attr:`~rip_opt.sim.result.MissionResult.fix_moves`).
 
     Parameters
     ----------
@@ -87,16 +121,28 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
         The figure.
     """
     own = ax is None
-    fig, ax = _axes(scenario, ax)
-    _draw_world(ax, scenario, result)
+    fig, ax = _axes(scenario, ax, size=8.5 if own else 7.0)
     trace = result.trace
+    robot_end = trace.poses[-1] if trace.poses.shape[0] else None
+    avoid = [] if robot_end is None else [(float(robot_end[0]), float(robot_end[1]), scenario.robot.radius)]
+    _draw_world(ax, scenario, result, avoid)
+    handles: list[Artist] = []
     if trace.poses.shape[0] > 1:
         pts = trace.poses[:, :2]
         segs = np.stack([pts[:-1], pts[1:]], axis=1)
-        colors = [ACTION_COLORS.get(_action_kind(result, int(a)), "#999999") for a in trace.action_index[1:]]
-        ax.add_collection(LineCollection(list(segs), colors=colors, linewidths=2.0, zorder=4))
-    for _, waypoints in trace.planned_paths:
-        ax.plot(waypoints[:, 0], waypoints[:, 1], "o", ms=3, color="#66a61e", alpha=0.6, zorder=5)
+        kinds = [_action_kind(result, int(a)) for a in trace.action_index[1:]]
+        ax.add_collection(LineCollection(list(segs), colors=[ACTION_COLORS.get(k, "#999999") for k in kinds],
+                                         linewidths=2.0, zorder=4))
+        names = {"grasp": "grasp (drive to the object)", "release": "release (carry to the region)",
+                 "disassemble": FIX_LABEL, "idle": "idle"}
+        for kind in ACTION_COLORS:
+            if kind in kinds:
+                handles.append(Line2D([], [], color=ACTION_COLORS[kind], lw=2, label=names[kind]))
+    if trace.planned_paths:
+        for _, waypoints in trace.planned_paths:
+            ax.plot(waypoints[:, 0], waypoints[:, 1], "o", ms=3, color=PLAN_COLOR, alpha=0.6, zorder=5)
+        handles.append(Line2D([], [], marker="o", ls="", ms=4, color=PLAN_COLOR, alpha=0.6,
+                              label="planned waypoints"))
     # Belief ellipses: the prior (first snapshot) and the final belief.
     if trace.belief_means.shape[0]:
         for snap, alpha, style in ((0, 0.5, ":"), (-1, 0.9, "-")):
@@ -105,26 +151,33 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
                 block = cov[2 * j:2 * j + 2, 2 * j:2 * j + 2]
                 ax.add_patch(covariance_ellipse(mean[j], block, 3.0, fill=False, edgecolor=OBJECT_COLOR,
                                                 linestyle=style, alpha=alpha, lw=1.5, zorder=6))
+        handles.append(Line2D([], [], color=OBJECT_COLOR, ls=":", alpha=0.5, lw=1.5, label="prior belief, 3σ"))
+        handles.append(Line2D([], [], color=OBJECT_COLOR, ls="-", alpha=0.9, lw=1.5, label="final belief, 3σ"))
     if trace.object_positions.shape[0]:
         for j, name in enumerate(trace.object_names):
             start, end = trace.object_positions[0, j], trace.object_positions[-1, j]
             rho = scenario.objects[j].radius
             ax.add_patch(Circle(start, rho, fill=False, edgecolor=OBJECT_COLOR, ls="--", zorder=6))
             ax.add_patch(Circle(end, rho, color=OBJECT_COLOR, zorder=7))
-            ax.text(end[0], end[1] + rho + 0.08, name, ha="center", fontsize=8, zorder=8)
-        draw_robot(ax, trace.poses[-1], scenario.robot.radius)
+            x, y = _free_label_spot(float(end[0]), float(end[1]) + rho + 0.12, avoid, 2 * rho + 0.24)
+            ax.text(x, y, name, ha="center", va="center", fontsize=8, zorder=11, bbox=LABEL_BOX)
+        handles.append(Line2D([], [], marker="o", ls="", mfc="none", mec=OBJECT_COLOR, ms=8,
+                              label="object at the start (true, dashed)"))
+        handles.append(Line2D([], [], marker="o", ls="", color=OBJECT_COLOR, ms=8, label="object at the end (true)"))
+    if robot_end is not None:
+        draw_robot(ax, robot_end, scenario.robot.radius)
+        handles.append(Line2D([], [], marker="o", ls="", color=ROBOT_COLOR, ms=9, label="robot at the end"))
     for ev in result.replans:
-        ax.plot(*ev.position, marker="*", ms=12, color="#d95f02", zorder=9)
-    handles = [plt.Line2D([], [], color=c, lw=2, label=k) for k, c in ACTION_COLORS.items() if k != "idle"]
-    handles.append(plt.Line2D([], [], marker="*", ls="", color="#d95f02", ms=10, label="replanning"))
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.8)
-    verdict = "success" if result.success else f"failed ({getattr(result.status, 'value', result.status)})"
-    ax.set_title(textwrap.fill(f"{scenario.name}, seed {result.seed}: {verdict} — {len(result.actions)} actions, "
-                               f"{len(result.replans)} replans, {len(result.fixes)} Fix moves", 90), fontsize=9)
+        ax.plot(*ev.position, marker="*", ms=12, color=REPLAN_COLOR, zorder=9)
+    if result.replans:
+        handles.append(Line2D([], [], marker="*", ls="", color=REPLAN_COLOR, ms=10, label="replanning"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=7,
+              framealpha=0.9)
+    ax.set_title(textwrap.fill(mission_title(scenario, result), 90), fontsize=9)
     if own:
         fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=120)
+        fig.savefig(path, dpi=120, bbox_inches="tight")
     return fig
 
 
@@ -221,11 +274,12 @@ def plot_snapshot(scenario: Scenario, result: MissionResult, time: float, ax: Ax
     fig, ax = _axes(scenario, ax, size=5.0)
     k = max(_latest(trace.times, time), 0)
     t = float(trace.times[k])
+    avoid = [(float(trace.poses[k, 0]), float(trace.poses[k, 1]), scenario.robot.radius)]
     draw_boundary(ax, scenario.workspace.boundary)
     for region in scenario.workspace.regions:
         draw_geometry(ax, region.geometry, facecolor=REGION_COLOR, alpha=0.45, edgecolor="none")
-        cx, cy = region.centroid
-        ax.text(float(cx), float(cy), region.name, ha="center", va="center", fontsize=8, weight="bold")
+        cx, cy = _free_label_spot(float(region.centroid[0]), float(region.centroid[1]), avoid, 0.3)
+        ax.text(cx, cy, region.name, ha="center", va="center", fontsize=8, weight="bold", zorder=11, bbox=LABEL_BOX)
     for obstacle in scenario.workspace.obstacles:
         draw_geometry(ax, obstacle.geometry, facecolor=KNOWN_COLOR, edgecolor=KNOWN_COLOR)
     for obstacle in scenario.unknown_obstacles:
@@ -249,7 +303,9 @@ def plot_snapshot(scenario: Scenario, result: MissionResult, time: float, ax: Ax
         centre = trace.object_positions[k, j]
         ax.add_patch(Circle(tuple(centre), scenario.objects[j].radius, color=OBJECT_COLOR, zorder=5,
                             ec="#d95f02" if j == held else OBJECT_COLOR, lw=2))
-        ax.text(centre[0], centre[1] + scenario.objects[j].radius + 0.08, name, ha="center", fontsize=7, zorder=7)
+        rho = scenario.objects[j].radius
+        x, y = _free_label_spot(float(centre[0]), float(centre[1]) + rho + 0.12, avoid, 2 * rho + 0.24)
+        ax.text(x, y, name, ha="center", va="center", fontsize=7, zorder=11, bbox=LABEL_BOX)
     for ev in result.replans:
         if ev.time <= t + 1e-9:
             ax.plot(*ev.position, marker="*", ms=11, color="#d95f02", zorder=8)
