@@ -8,6 +8,8 @@ Exit codes: ``0`` done (a mission or plan that succeeded); ``1`` the work failed
 that did not succeed, a task that cannot be done, a solver failure, an internal error); ``2`` bad
 input (a scenario, parameter, formula, option or output path to change; argparse's usage errors too).
 Errors are one line on stderr, ``rip-opt: error: …``; ``-v`` adds the traceback of internal errors.
+No command at all (``rip-opt``, ``python -m rip_opt``) is a usage error too: the usage line and the list of
+commands on stderr, exit code ``2``; ``rip-opt --help`` prints the help on stdout and exits ``0``.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         module.register(subparsers)
+    parser.set_defaults(commands=tuple(subparsers.choices))
     return parser
 
 
@@ -75,8 +78,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    if not getattr(args, "func", None):
-        parser.print_help()
+    if not getattr(args, "func", None):  # a usage error, as argparse reports them: usage on stderr, exit 2
+        parser.print_usage(sys.stderr)
+        commands = ", ".join(getattr(args, "commands", ()))
+        sys.stderr.write(f"rip-opt: error: give a command ({commands}); rip-opt --help explains each\n")
         return EXIT_BAD_INPUT
     try:
         return int(args.func(args))

@@ -135,7 +135,8 @@ class Belief:
         try:
             return self._index[name_or_index]
         except KeyError:
-            raise BeliefError(f"unknown object {name_or_index!r}; known objects: {list(self.names)}") from None
+            raise BeliefError(f"unknown object {name_or_index!r}; the objects are "
+                              f"{', '.join(self.names) or '(none)'}") from None
 
     def marginal_mean(self, obj: str | int) -> np.ndarray:
         return np.array(self.mean[self.index(obj)])

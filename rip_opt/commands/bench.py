@@ -9,6 +9,7 @@ skipped unless ``--rerun``) and a markdown report with machine, versions and dat
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -18,9 +19,15 @@ SUITES = ("cbf-qp", "refine", "planner", "ltl", "missions", "soundness")
 a test checks it against ``rip_opt.sweep.suites.SUITES``)."""
 
 
+def plain(text: str) -> str:
+    """Docstring text as a terminal shows it: reStructuredText literals ````x```` and roles ``:mod:`x``` unmarked."""
+    text = re.sub(r":[a-z]+:`~?([^`]*)`", r"\1", text)
+    return re.sub(r"``([^`]*)``", r"\1", text)
+
+
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser("bench", help="run a benchmark suite or the Monte Carlo mission study",
-                                   description=__doc__.split("\n\n")[0])
+                                   description=plain(__doc__.split("\n\n")[0]))
     parser.add_argument("suite", choices=SUITES, help="which benchmark to run")
     parser.add_argument("--quick", action="store_true", help="a few trials that finish in seconds")
     parser.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1, -1 = all cores)")

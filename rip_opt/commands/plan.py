@@ -19,7 +19,7 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from rip_opt.commands import EXIT_FAILED, EXIT_OK
-from rip_opt.commands._input import load_cli_scenario
+from rip_opt.commands._input import check_object, load_cli_scenario
 from rip_opt.output_paths import check_file, figure_formats, writing
 from rip_opt.params import from_table
 
@@ -64,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output is not None:
         check_file(args.output, figure_formats(), "figure")
     scenario = load_cli_scenario(args.scenario)
+    check_object(scenario, args.object)
     changes: dict[str, Any] = {}
     if args.seed is not None:
         changes["seed"] = args.seed
@@ -85,21 +86,22 @@ def run(args: argparse.Namespace) -> int:
     first = "none" if plan.time_to_first is None else f"{plan.time_to_first:.3f} s"
     grasp = "none" if plan.grasp_point is None else f"({plan.grasp_point[0]:.3f}, {plan.grasp_point[1]:.3f})"
     gap = plan.certified_gap
-    certified = (f"cost J = {plan.cost:.6g}, within {plan.gap_percent:.2f} % of optimal (certified: lower bound "
+    certified = (f"J is within {plan.gap_percent:.2f} % of optimal (certified: lower bound "
                  f"{plan.lower_bound:.6g}, at least {plan.min_horizon} moves)\n") if math.isfinite(gap) else (
                  f"no certificate: {plan.bound_reason}\n" if plan.bound_reason else "")
     sys.stdout.write(
         f"{scenario.name}: plan for {plan.object_id}: {plan.status.value}\n"
         f"  planned for the {disk}\n"
-        f"  {certified}"
         f"  horizon F = {plan.horizon}, cost J = {plan.cost:.6g}, log-det cost = {plan.log_det_cost:.6g}\n"
+        f"  {certified}"
         f"  det Σ_i at the end = {plan.final_det:.4e} (ε = {plan.epsilon:.1e}), grasp point {grasp}\n"
         f"  time {plan.time:.3f} s (first feasible {first}), {plan.iterations} iterations, {plan.nodes} nodes, "
         f"{plan.expansions} expansions, stop: {plan.stop_reason}, seed {plan.seed}\n"
     )
     if args.output is not None:
         with writing(args.output, "figure"):
-            fig = plot_plan(plan, scenario.workspace, args.output, title=f"{scenario.name}, object {plan.object_id}")
+            fig = plot_plan(plan, scenario.workspace, args.output, title=f"{scenario.name}, object {plan.object_id}",
+                            robot_radius=radius)
         plt.close(fig)
         sys.stdout.write(f"wrote {args.output}\n")
     return EXIT_OK if plan.succeeded else EXIT_FAILED

@@ -11,9 +11,16 @@ from rip_opt.output_paths import check_file, figure_formats, safe_stem, writing
 
 
 def register(subparsers: Any) -> None:
-    listing = subparsers.add_parser("list", help="list the built-in scenarios")
+    listing = subparsers.add_parser(
+        "list", help="list the built-in scenarios",
+        description="List the built-in scenarios, one line each: the name (give it to show, plan or run) and what "
+                    "the scenario is about.")
     listing.set_defaults(func=run_list)
-    show = subparsers.add_parser("show", help="draw a scenario (built-in name or TOML path)")
+    show = subparsers.add_parser(
+        "show", help="draw a scenario (built-in name or TOML path)",
+        description="Draw a scenario without running it: boundary, known obstacles (black), unknown obstacles "
+                    "(grey, hatched), regions, the objects with their prior 1-sigma and 3-sigma ellipses, the "
+                    "robot and its sensing range; print its size and task.")
     show.add_argument("scenario", help="built-in scenario name or path to a .toml file")
     show.add_argument("-o", "--output", default=None,
                       help="figure to write: .png, .pdf, .svg, ... (default: SCENARIO.png)")
