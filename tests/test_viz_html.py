@@ -171,3 +171,89 @@ def test_viewer_in_headless_chromium(browser: object, page: Path, result: Missio
     assert orange.sum() > 30
     errors = [entry for entry in driver.get_log("browser") if entry["level"] in ("SEVERE", "ERROR")]  # type: ignore[attr-defined]
     assert errors == [], errors
+
+
+def _show(driver: object, frame: int) -> None:
+    driver.execute_script(  # type: ignore[attr-defined]
+        "const s = document.getElementById('slider'); s.value = arguments[0];"
+        "s.dispatchEvent(new Event('input'));", frame)
+
+
+def _text(driver: object, element_id: str) -> str:
+    return driver.find_element("id", element_id).text  # type: ignore[attr-defined]
+
+
+def test_viewer_tells_the_remaining_obligations(browser: object, page: Path, result: MissionResult) -> None:
+    """The task panel names the atoms still to make true, drops each once its letter is executed, and
+    marks acceptance at the end; the reference is the executed word of the result."""
+    driver = browser
+    driver.get(page.as_uri())  # type: ignore[attr-defined]
+    atoms = [next(iter(w.letter)) for w in result.word]
+    assert atoms == ["grasp(m1)", "release(m1, l1)"]
+    times = result.trace.times
+    _show(driver, 0)
+    text = _text(driver, "obligations")
+    assert text.startswith("still to do:") and all(atom in text for atom in atoms)
+    assert not driver.find_element("id", "accepted").is_displayed()  # type: ignore[attr-defined]
+    assert "{" not in text  # words, not sets of automaton state numbers
+    for k, letter in enumerate(result.word):
+        frame = int(np.searchsorted(times, letter.time + 1e-9))  # the first sample after the letter
+        _show(driver, min(frame, len(times) - 1))
+        text = _text(driver, "obligations")
+        later = atoms[k + 1:]
+        assert all(atom not in text for atom in atoms[:k + 1]), text
+        assert all(atom in text for atom in later), text
+    _show(driver, len(times) - 1)
+    assert _text(driver, "obligations").startswith("task satisfied")
+    badge = driver.find_element("id", "accepted")  # type: ignore[attr-defined]
+    assert badge.is_displayed() and "accepted" in badge.text
+
+
+def test_viewer_at_the_start_and_in_the_event_list(browser: object, page: Path, result: MissionResult) -> None:
+    driver = browser
+    driver.get(page.as_uri())  # type: ignore[attr-defined]
+    first = result.actions[0]
+    assert first.start_time == pytest.approx(result.trace.times[0])
+    _show(driver, 0)
+    assert _text(driver, "action").startswith(first.atom)  # what started at t = 0, not "idle"
+    # Each planner call made by replanning is listed after the replan that caused it.
+    items = driver.execute_script(  # type: ignore[attr-defined]
+        "return Array.from(document.querySelectorAll('#events li'), li => li.textContent)")
+    replans = [i for i, text in enumerate(items) if " replan for " in text]
+    assert len(replans) == len(result.replans) > 0
+    caused = 0
+    for i in replans:
+        when = items[i].split(" s ", 1)[0]
+        same = [j for j, text in enumerate(items) if text.startswith(when + " s  plan for")]
+        assert all(j > i for j in same), (items[i], same)
+        caused += bool(same)
+    assert caused > 0
+
+
+def test_map_has_axes_and_the_timeline_is_above_the_fold(browser: object, page: Path) -> None:
+    driver = browser
+    driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",  # type: ignore[attr-defined]
+                           {"width": 1400, "height": 1000, "deviceScaleFactor": 1, "mobile": False})
+    try:
+        driver.get(page.as_uri())  # type: ignore[attr-defined]
+        height = driver.execute_script("return window.innerHeight")  # type: ignore[attr-defined]
+        assert height == 1000
+        box = driver.execute_script(  # type: ignore[attr-defined]
+            "return document.getElementById('timeline').getBoundingClientRect().toJSON()")
+        assert box["height"] > 20 and box["bottom"] <= height
+        ticks = [t.text for t in driver.find_elements("css selector", "#axes text.tick.x")]  # type: ignore[attr-defined]
+        x1 = rip_opt.load_scenario("front").workspace.bounds[2]
+        assert ticks[0] == "0" and float(ticks[-1]) <= x1 and len(ticks) >= 3
+        assert driver.find_element("id", "scalebar").text.endswith(" m")  # type: ignore[attr-defined]
+        assert any(t.text == "x [m]" for t in driver.find_elements("css selector", "#axes text"))  # type: ignore[attr-defined]
+    finally:
+        driver.execute_cdp_cmd("Emulation.clearDeviceMetricsOverride", {})  # type: ignore[attr-defined]
+
+
+def test_legend_names_only_what_is_drawn(browser: object, page: Path, result: MissionResult) -> None:
+    driver = browser
+    driver.get(page.as_uri())  # type: ignore[attr-defined]
+    assert not any(a.fix for a in result.actions)
+    legend = driver.find_element("css selector", ".legend").text  # type: ignore[attr-defined]
+    assert "Fix-mode moves" not in legend and "Fix" not in legend
+    assert ("replanning" in legend) == bool(result.replans)

@@ -5,8 +5,11 @@ the map (boundary, regions, known obstacles, the true unknown obstacles faint), 
 objects at the slider's time (the carried object moves with the gripper), the 3-σ belief ellipses of
 the latest belief snapshot at or before that time, each sensed obstacle from the first time a ray hit
 it, the planned waypoint paths (the newest bright), the path driven so far, and a timeline of the
-actions with the replanning and Fix events.  A panel shows the current action, the gripper and the
-automaton states (from :func:`rip_opt.viz.timeline.mission_timeline`).
+actions with the replanning and Fix events (at the top, so it stays in view).  The map has metre
+ticks on two edges and a scale bar.  A panel shows the current action (the one that starts at this
+instant included), the gripper and the task's progress in words: the atoms of the actions still to do,
+or "task satisfied (accepted)" with a mark once the executed word is accepted (from
+:func:`rip_opt.viz.timeline.mission_timeline`; the Büchi states are in the row's tooltip).
 """
 
 from __future__ import annotations
@@ -99,7 +102,9 @@ def viewer_data(timeline: MissionTimeline, max_frames: int = 2000) -> dict[str, 
         "events": [{"t": _r(e.time), "kind": e.kind, "level": e.level, "text": e.text,
                     "pos": None if e.position is None else [_r(e.position[0]), _r(e.position[1])]}
                    for e in timeline.events],
-        "automaton": [{"t": _r(s.time), "states": list(s.states), "holding": s.holding, "after": s.after}
+        "automaton": [{"t": _r(s.time), "states": list(s.states), "holding": s.holding, "after": s.after,
+                       "todo": list(s.todo), "cycle": list(s.cycle), "satisfied": s.satisfied,
+                       "infeasible": s.infeasible, "text": s.obligations()}
                       for s in timeline.automaton],
     }
 
@@ -147,6 +152,7 @@ _TEMPLATE = """<!DOCTYPE html>
 <style>__STYLE__</style></head>
 <body>
 <header><h1 id="title"></h1><div id="verdict"></div><div id="task"></div></header>
+<section id="timelinebox"><svg id="timeline" xmlns="http://www.w3.org/2000/svg" height="58"></svg></section>
 <main>
 <section id="mapbox"><svg id="map" xmlns="http://www.w3.org/2000/svg"></svg></section>
 <aside>
@@ -155,14 +161,15 @@ _TEMPLATE = """<!DOCTYPE html>
 <span id="clock">t = 0.0 s</span></div>
 <table id="status"><tr><th>action</th><td id="action">idle</td></tr>
 <tr><th>gripper</th><td id="holding">empty</td></tr>
-<tr><th>automaton states</th><td id="automaton">-</td></tr>
+<tr id="progress"><th>task progress</th><td><span id="accepted" hidden>&#10003; accepted</span>
+<span id="obligations">-</span><div id="automaton"></div></td></tr>
 <tr><th>last event</th><td id="lastevent">-</td></tr></table>
 <div class="legend"><span class="sw grasp"></span>grasp <span class="sw release"></span>release
-<span class="sw disassemble"></span>Fix <span class="sw replan"></span>replanning
+<span id="fixkey"><span class="sw disassemble"></span>Fix-mode moves</span>
+<span id="replankey"><span class="sw replan"></span>replanning</span>
 <span class="sw belief"></span>belief 3&sigma; <span class="sw plan"></span>planned path</div>
 <ol id="events"></ol>
 </aside></main>
-<section id="timelinebox"><svg id="timeline" xmlns="http://www.w3.org/2000/svg" height="58"></svg></section>
 <script id="mission-data" type="application/json">__DATA__</script>
 <script>__SCRIPT__</script>
 </body></html>
@@ -172,16 +179,19 @@ _STYLE = """
 body{font-family:system-ui,sans-serif;margin:0;padding:8px 14px;color:#222;background:#fafafa}
 header h1{font-size:18px;margin:2px 0}#verdict,#task{font-size:13px;color:#444}
 main{display:flex;gap:14px;align-items:flex-start}#mapbox{flex:3;min-width:300px}
-#map{width:100%;height:auto;background:#fff;border:1px solid #ccc}
+#map{display:block;width:100%;height:auto;max-height:calc(100vh - 170px);background:#fff;border:1px solid #ccc}
 aside{flex:2;min-width:260px;font-size:13px}.controls{display:flex;gap:8px;align-items:center}
 #slider{flex:1}#play{width:64px}table{border-collapse:collapse;margin:8px 0;width:100%}
 th{text-align:left;padding:2px 6px 2px 0;color:#555;font-weight:600;width:38%}td{padding:2px 0}
-#events{max-height:300px;overflow:auto;padding-left:22px;margin:6px 0}#events li{margin:2px 0;color:#999}
+#events{max-height:300px;overflow:auto;padding-left:32px;margin:6px 0}#events li{margin:2px 0;color:#999}
 #events li.past{color:#222}#events li.warning.past{color:#b35806}#events li.error.past{color:#c00}
 .legend{font-size:12px;color:#444}.sw{display:inline-block;width:12px;height:8px;margin:0 3px 0 8px}
 .sw.grasp{background:#1b9e77}.sw.release{background:#7570b3}.sw.disassemble{background:#e7298a}
 .sw.replan{background:#d95f02}.sw.belief{border:1px solid #2bb5c8}.sw.plan{background:#66a61e}
-#timelinebox{margin-top:8px}#timeline{width:100%;background:#fff;border:1px solid #ccc;cursor:pointer}
+#timelinebox{margin:6px 0}#timeline{display:block;width:100%;background:#fff;border:1px solid #ccc;cursor:pointer}
+#accepted{display:inline-block;background:#1b9e77;color:#fff;border-radius:3px;padding:0 5px;margin-right:4px;
+font-weight:600}#accepted[hidden]{display:none}#progress.infeasible #obligations{color:#c00}
+#automaton{font-size:11px;color:#777}
 """
 
 _SCRIPT = r"""
@@ -206,14 +216,42 @@ _SCRIPT = r"""
   document.getElementById("title").textContent = "Mission " + D.title;
   document.getElementById("verdict").textContent = D.verdict + " \u2014 " + D.reason;
   document.getElementById("task").textContent = "task: " + D.task;
+  // The legend names only what the page draws.
+  document.getElementById("fixkey").hidden = !D.actions.some(a => a.fix);
+  document.getElementById("replankey").hidden = !D.events.some(e => e.kind === "replan");
   const [x0, y0, x1, y1] = D.bounds, m = 0.3;
+  const span = Math.max(x1 - x0, y1 - y0), fs = Math.max(0.22, 0.025 * span);
+  const ml = m + 3.2 * fs, mt = m + 1.2 * fs;  // room for the tick labels (left, bottom) and the scale bar (top)
   const map = document.getElementById("map");
-  map.setAttribute("viewBox", (x0 - m) + " " + (-(y1 + m)) + " " + (x1 - x0 + 2 * m) + " " + (y1 - y0 + 2 * m));
+  map.setAttribute("viewBox", (x0 - ml) + " " + (-(y1 + mt)) + " " + (x1 - x0 + ml + m) + " " + (y1 - y0 + ml + mt));
   const world = el("g", {transform: "scale(1,-1)"}, map);
-  const labels = el("g", {"font-size": 0.22, "text-anchor": "middle"}, map);
+  const labels = el("g", {"font-size": fs, "text-anchor": "middle"}, map);
   function label(text, x, y, color) {
     const t = el("text", {x: x, y: -y, fill: color || "#222"}, labels); t.textContent = text; return t;
   }
+  // Axes: metre ticks along the bottom and left edges, and a scale bar above the map.
+  const step = [0.5, 1, 2, 5, 10, 20, 50].find(s => span / s <= 10) || 100;
+  const axes = el("g", {id: "axes", "font-size": fs, fill: "#555"}, map), tick = 0.4 * fs;
+  for (let v = Math.ceil(x0 / step) * step; v <= x1 + 1e-9; v += step) {
+    el("line", {x1: v, x2: v, y1: -y0, y2: -y0 + tick, stroke: "#555", "stroke-width": 0.02}, axes);
+    const t = el("text", {class: "tick x", x: v, y: -y0 + tick + fs, "text-anchor": "middle"}, axes);
+    t.textContent = String(+v.toFixed(2));
+  }
+  for (let v = Math.ceil(y0 / step) * step; v <= y1 + 1e-9; v += step) {
+    el("line", {x1: x0, x2: x0 - tick, y1: -v, y2: -v, stroke: "#555", "stroke-width": 0.02}, axes);
+    const t = el("text", {class: "tick y", x: x0 - tick - 0.2 * fs, y: -v + 0.35 * fs, "text-anchor": "end"}, axes);
+    t.textContent = String(+v.toFixed(2));
+  }
+  el("text", {x: (x0 + x1) / 2, y: -y0 + tick + 2.2 * fs, "text-anchor": "middle"}, axes).textContent = "x [m]";
+  const ly = [x0 - ml + 0.9 * fs, -(y0 + y1) / 2];
+  el("text", {x: ly[0], y: ly[1], "text-anchor": "middle", transform: "rotate(-90 " + ly[0] + " " + ly[1] + ")"},
+     axes).textContent = "y [m]";
+  const bar = el("g", {id: "scalebar"}, axes), by = -(y1 + 0.35 * fs);
+  el("line", {x1: x1 - step, x2: x1, y1: by, y2: by, stroke: "#222", "stroke-width": 0.05}, bar);
+  for (const bx of [x1 - step, x1]) el("line", {x1: bx, x2: bx, y1: by - 0.2 * fs, y2: by + 0.2 * fs,
+                                                 stroke: "#222", "stroke-width": 0.03}, bar);
+  el("text", {x: x1 - step - 0.6 * fs, y: by + 0.35 * fs, "text-anchor": "end", fill: "#222"}, bar)
+    .textContent = step + " m";
   function centroid(points) {
     let sx = 0, sy = 0; for (const p of points) { sx += p[0]; sy += p[1]; }
     return [sx / points.length, sy / points.length];
@@ -258,9 +296,10 @@ _SCRIPT = r"""
   const robot = el("circle", {id: "robot", r: D.robot_radius, fill: "#d95f02", "fill-opacity": 0.9}, world);
   const heading = el("line", {stroke: "#fff", "stroke-width": 0.04}, world);
   // Path segments coloured by action, built once, shown up to the current frame.
+  const colourKey = a => a.fix ? "disassemble" : a.kind;  // every Fix-mode action in Fix mode's colour
   const segs = [];
   for (let i = 1; i < N; i++) {
-    const a = F.action[i], kind = a >= 0 && a < D.actions.length ? D.actions[a].kind : "idle";
+    const a = F.action[i], kind = a >= 0 && a < D.actions.length ? colourKey(D.actions[a]) : "idle";
     segs.push(el("line", {x1: F.x[i - 1], y1: F.y[i - 1], x2: F.x[i], y2: F.y[i], stroke: COLORS[kind] || "#999",
                           "stroke-width": 0.035, "stroke-linecap": "round"}, driven));
   }
@@ -271,7 +310,7 @@ _SCRIPT = r"""
   const tx = t => (t - T0) / (T1 - T0) * W;
   for (const a of D.actions) {
     const r = el("rect", {x: tx(a.start), y: 6, width: Math.max(1, tx(a.end) - tx(a.start)), height: 20,
-                          fill: COLORS[a.kind] || "#999", "fill-opacity": a.success ? 0.85 : 0.35}, tl);
+                          fill: COLORS[colourKey(a)] || "#999", "fill-opacity": a.success ? 0.85 : 0.35}, tl);
     el("title", {}, r).textContent = a.atom + (a.fix ? " [Fix]" : "") + (a.success ? "" : " (failed)");
   }
   for (const e of D.events) {
@@ -322,13 +361,21 @@ _SCRIPT = r"""
     for (const r of replans) r.g.setAttribute("visibility", r.t <= t + 1e-9 ? "visible" : "hidden");
     segs.forEach((s, k) => s.setAttribute("visibility", k < frame ? "visible" : "hidden"));
     const a = F.action[frame];
-    const act = a >= 0 && a < D.actions.length ? D.actions[a] : null;
+    // The sample's action, or else the one that starts at this instant (the first sample of a run is
+    // taken before the first action is marked as running).
+    const act = a >= 0 && a < D.actions.length ? D.actions[a] :
+      (D.actions.find(q => q.start <= t + 1e-9 && t < q.end - 1e-9) || null);
     document.getElementById("action").textContent =
       act ? act.atom + (act.fix ? " [Fix]" : "") + " (" + act.kind + ")" : "idle";
     document.getElementById("holding").textContent = held >= 0 ? D.objects[held].name : "empty";
-    const s = lastAtOrBefore(D.automaton.map(q => q.t), t);
-    document.getElementById("automaton").textContent = s < 0 ? "-" :
-      "{" + D.automaton[s].states.join(", ") + "} after " + D.automaton[s].after;
+    const s = lastAtOrBefore(D.automaton.map(q => q.t), t), prog = s < 0 ? null : D.automaton[s];
+    document.getElementById("obligations").textContent = prog ? prog.text : "-";
+    document.getElementById("accepted").hidden = !(prog && prog.satisfied);
+    document.getElementById("progress").classList.toggle("infeasible", !!(prog && prog.infeasible));
+    const auto = document.getElementById("automaton");
+    auto.textContent = prog ? "after " + prog.after + "; " + prog.states.length + " automaton state" +
+      (prog.states.length === 1 ? "" : "s") : "";
+    auto.title = prog ? "Büchi states {" + prog.states.join(", ") + "}" : "";
     let last = null;
     for (const it of items) {
       const past = it.t <= t + 1e-9; it.li.classList.toggle("past", past); if (past) last = it;

@@ -14,7 +14,7 @@ topic                  schema                  content
 ``/tf``                ``foxglove.FrameTransform``  per sample: ``world → base_link``
 ``/scan``              ``foxglove.LaserScan``  per sample: the range scan in ``base_link``
 ``/events``            ``foxglove.Log``        actions (start, end), planner calls, replanning, Fix mode
-``/automaton``         ``foxglove.Log``        the automaton states after each symbolic action
+``/automaton``         ``foxglove.Log``        after each step: what is still to do, or that the task is accepted
 =====================  ======================  ==========================================================
 
 The JSON schemas below are written for the fields this module fills; they follow the field names and
@@ -249,8 +249,9 @@ def mission_messages(timeline: MissionTimeline) -> Iterator[tuple[str, float, di
         yield "/events", event.time, _log(event.time, event.level, event.text, event.kind)
     for step in timeline.automaton:
         holding = step.holding or "nothing"
-        yield "/automaton", step.time, _log(step.time, "info", f"states {{{', '.join(map(str, step.states))}}} "
-                                            f"holding {holding} after {step.after}", "automaton")
+        yield "/automaton", step.time, _log(step.time, "info", f"{step.obligations()} (after {step.after}, "
+                                            f"holding {holding}; automaton states "
+                                            f"{{{', '.join(map(str, step.states))}}})", "automaton")
 
 
 def mission_mcap(result: MissionResult, path: str | Path, scenario: Scenario | str | None = None) -> Path:

@@ -10,8 +10,10 @@ what the trace does not store itself:
   obstacle's true geometry (the trace keeps only the final shape the robot built of it);
 * **the automaton state over time** — the task's :class:`~rip_opt.symbolic.SymbolicController`
   replayed on the executed word (``report_success`` for the symbolic actions, ``execute`` for the
-  Fix-mode steps, ``report_failure`` for the failed actions), giving the set of Büchi states after
-  each step; a result without an executed word replays its symbolic actions and skips Fix mode.
+  Fix-mode steps, ``report_failure`` for the failed actions), giving after each step the remaining
+  plan (the obligations a user reads: the atoms still to make true), whether the word so far is
+  accepted, and the set of Büchi states; a result without an executed word replays its symbolic
+  actions and skips Fix mode.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
-from rip_opt.errors import RipOptError, ScenarioError
+from rip_opt.errors import RipOptError, ScenarioError, TaskInfeasible
 from rip_opt.sim.result import MissionResult
 from rip_opt.world.scenario import Scenario, load_scenario
 
@@ -57,12 +59,36 @@ class SensedShape:
 
 @dataclass(frozen=True)
 class AutomatonStep:
-    """The automaton states (sorted labels) and the gripper from ``time`` on, after the step ``after``."""
+    """The task's progress from ``time`` on, after the step ``after``.
+
+    ``todo`` and ``cycle`` are the atoms of the symbolic controller's remaining plan (the actions still
+    to do once, then those to repeat forever; an empty ``cycle`` means the robot may idle once ``todo``
+    is done); ``satisfied`` is whether the executed word is accepted: the prefix is done and, for a
+    task to repeat, the cycle was completed at least once (``SymbolicController.is_satisfied``);
+    ``infeasible`` is set when no plan is left.  ``states`` are the Büchi states (sorted labels) and
+    ``holding`` the gripper.
+    """
 
     time: float
     states: tuple[str, ...]
     holding: str | None
     after: str
+    todo: tuple[str, ...] = ()
+    cycle: tuple[str, ...] = ()
+    satisfied: bool = False
+    infeasible: bool = False
+
+    def obligations(self) -> str:
+        """The remaining obligations in words: what is still to do, or that the task is satisfied."""
+        if self.infeasible:
+            return "no plan left: the task cannot be satisfied any more"
+        repeat = f"repeat {' → '.join(self.cycle)}" if self.cycle else ""
+        if self.satisfied:
+            return ("task satisfied: the executed word is accepted"
+                    + (f"; keep going: {repeat}" if repeat else ""))
+        if self.todo:
+            return "still to do: " + " → ".join(self.todo) + (f", then {repeat}" if repeat else "")
+        return f"still to do: {repeat}" if repeat else "nothing left to do"
 
 
 @dataclass(frozen=True)
@@ -223,7 +249,16 @@ def _automaton(scenario: Scenario, result: MissionResult) -> tuple[AutomatonStep
         return ()
     word_step = getattr(controller_module, "WordStep", None)
     execute = getattr(controller, "execute", None)
-    steps = [AutomatonStep(0.0, _state_labels(controller.states), controller.holding, "start")]
+
+    def step(time: float, after: str, infeasible: bool = False) -> AutomatonStep:
+        states, holding = _state_labels(controller.states), controller.holding
+        if infeasible:
+            return AutomatonStep(time, states, holding, after, infeasible=True)
+        plan = controller.plan()
+        return AutomatonStep(time, states, holding, after, tuple(a.atom for a in plan.prefix),
+                             tuple(a.atom for a in plan.cycle), controller.is_satisfied())
+
+    steps = [step(0.0, "start")]
     for time, label, letter, fix, success in _replay_steps(result):
         atom = next(iter(letter)) if letter else label
         action = Action.from_atom(atom)
@@ -239,11 +274,14 @@ def _automaton(scenario: Scenario, result: MissionResult) -> tuple[AutomatonStep
                 controller.report_success(action)
             else:
                 controller.report_failure(action)
+        except TaskInfeasible as exc:
+            logger.info("automaton replay: no plan left after %s: %s", label, exc)
+            steps.append(step(time, label if success else f"{label} (failed)", infeasible=True))
+            break
         except RipOptError as exc:
             logger.info("automaton replay stopped at %s: %s", label, exc)
             break
-        steps.append(AutomatonStep(time, _state_labels(controller.states), controller.holding,
-                                   label if success else f"{label} (failed)"))
+        steps.append(step(time, label if success else f"{label} (failed)"))
     return tuple(steps)
 
 
@@ -281,7 +319,9 @@ def _events(result: MissionResult) -> tuple[TimelineEvent, ...]:
     if collision is not None:
         events.append(TimelineEvent(collision.time, "collision", "error", f"COLLISION: {collision.describe()}",
                                     (float(collision.position[0]), float(collision.position[1]))))
-    order = {"action_start": 0, "plan": 1, "replan": 2, "fix": 3, "brake": 4, "collision": 5, "action_end": 6}
+    # At one instant, in causal order: what ended (a collision, a brake, an action), then why a plan is
+    # made (replanning, Fix mode), the action that starts, and the planner call it makes.
+    order = {"collision": 0, "brake": 1, "action_end": 2, "replan": 3, "fix": 4, "action_start": 5, "plan": 6}
     events.sort(key=lambda e: (e.time, order[e.kind]))
     return tuple(events)
 
