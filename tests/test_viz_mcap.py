@@ -10,6 +10,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +38,7 @@ def log(result: MissionResult, tmp_path_factory: pytest.TempPathFactory) -> dict
     fix = FixEvent(time=float(result.trace.times[len(result.trace.times) // 2]), blocked_action="release(m1, l1)",
                    blocker="m9", start=(1.0, 2.0), destination=(2.0, 1.0), reason="test blocker")
     with_fix = dataclasses.replace(result, fixes=(fix,))
-    path = mission_mcap(with_fix, tmp_path_factory.mktemp("mcap") / "front.mcap")
+    path = mission_mcap(with_fix, tmp_path_factory.mktemp("mcap") / "front.mcap", start_time=START)
     out: dict = {"messages": {}, "schemas": {}, "encodings": set(), "result": with_fix}
     with Path(path).open("rb") as stream:
         reader = reader_module.make_reader(stream)
@@ -54,8 +56,13 @@ def log(result: MissionResult, tmp_path_factory: pytest.TempPathFactory) -> dict
     return out
 
 
+START = datetime(2026, 1, 1, 9, 0, tzinfo=timezone.utc)
+START_NS = 1_767_258_000 * 1_000_000_000  # 2026-01-01 09:00 UTC
+
+
 def _ns(t: float) -> int:
-    return round(t * 1e9)
+    """Log time of simulated time ``t``: the start plus ``t``."""
+    return START_NS + round(t * 1e9)
 
 
 def test_topics_and_schemas(log: dict) -> None:
@@ -171,3 +178,69 @@ def test_log_messages_for_actions_replans_and_fixes(log: dict) -> None:
     assert len(automaton) == expected
     assert [t for t, _ in automaton] == sorted(t for t, _ in automaton)
     assert log["metadata"]["rip_opt.mission"]["scenario"] == "front"
+
+
+def test_log_starts_at_its_start_time_and_keeps_sim_time(log: dict) -> None:
+    trace = log["result"].trace
+    first = min(t for msgs in log["messages"].values() for t, _ in msgs)
+    assert first == START_NS == round(START.timestamp()) * 1_000_000_000
+    meta = log["metadata"]["rip_opt.mission"]
+    assert meta["start_time"].startswith("2026-01-01T09:00:00") and int(meta["start_time_ns"]) == START_NS
+    clock = log["messages"]["/sim_time"]
+    assert [m["sim_time"] for _, m in clock] == pytest.approx(list(trace.times))
+    for log_time, m in clock:
+        assert log_time == _ns(m["sim_time"]) or abs(log_time - _ns(m["sim_time"])) <= 1000
+        assert m["timestamp"]["sec"] * 1_000_000_000 + m["timestamp"]["nsec"] == log_time
+    update = log["messages"]["/objects"][-1][1]
+    sim_time = {e["key"]: e["value"] for e in update["entities"][0]["metadata"]}["sim_time"]
+    assert float(sim_time) == pytest.approx(trace.times[-1], abs=1e-3)
+
+
+def test_default_start_is_now(result: MissionResult, tmp_path: Path) -> None:
+    before = time.time_ns()
+    path = mission_mcap(result, tmp_path / "now.mcap")
+    after = time.time_ns()
+    with path.open("rb") as stream:
+        reader = reader_module.make_reader(stream)
+        first = next(iter(reader.iter_messages(log_time_order=True)))[2].log_time
+    assert before - 1000 <= first <= after  # today, not 1970
+
+
+def test_robot_disk_and_carried_object_are_scene_entities(log: dict) -> None:
+    result: MissionResult = log["result"]
+    trace = result.trace
+    scenario = rip_opt.load_scenario("front")
+    updates = log["messages"]["/robot"]
+    assert len(updates) == trace.times.shape[0]
+    carried = 0
+    for k, (_, update) in enumerate(updates):
+        (entity,) = update["entities"]
+        disk = entity["cylinders"][0]
+        assert disk["size"]["x"] == pytest.approx(2 * scenario.robot.radius)
+        centre = disk["pose"]["position"]
+        assert (centre["x"], centre["y"]) == pytest.approx(tuple(trace.poses[k, :2]))
+        meta = {m["key"]: m["value"] for m in entity["metadata"]}
+        held = int(trace.holding[k])
+        if held >= 0:
+            carried += 1
+            assert meta["carried"] == trace.object_names[held] and len(entity["cylinders"]) == 2
+            obj = entity["cylinders"][1]
+            assert obj["size"]["x"] == pytest.approx(2 * scenario.objects[held].radius)
+            assert (obj["pose"]["position"]["x"], obj["pose"]["position"]["y"]) == pytest.approx(
+                tuple(trace.object_positions[k, held]))
+        else:
+            assert "carried" not in meta and len(entity["cylinders"]) == 1
+    assert carried > 0
+
+
+def test_run_takes_a_start_time(tmp_path: Path) -> None:
+    from rip_opt.cli import main
+
+    out = tmp_path / "run.mcap"
+    assert main(["run", "front", "--out", str(tmp_path), "--mcap", str(out), "--mcap-start",
+                 "2026-01-01T09:00:00Z"]) == 0
+    with out.open("rb") as stream:
+        reader = reader_module.make_reader(stream)
+        first = next(iter(reader.iter_messages(log_time_order=True)))[2].log_time
+    assert first == START_NS
+    assert main(["run", "front", "--out", str(tmp_path), "--mcap", str(out), "--mcap-start", "yesterday"]) == 2

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from datetime import datetime
 from typing import Any
 
 from rip_opt.commands import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
@@ -29,7 +30,25 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--gif", action="store_true", help="also write an animation (GIF)")
     parser.add_argument("--html", metavar="FILE", help="also write the run as one self-contained HTML viewer page")
     parser.add_argument("--mcap", metavar="FILE", help="also write the run as an MCAP log (Foxglove schemas)")
+    parser.add_argument("--mcap-start", metavar="TIME", default=None,
+                        help="wall-clock time of the MCAP log's start, ISO 8601 (2026-01-01T09:00:00Z) or Unix "
+                             "seconds (default: now); the simulated time stays in the log")
     parser.set_defaults(func=run)
+
+
+def _start_time(text: str | None) -> datetime | float | None:
+    """``--mcap-start``: Unix seconds or an ISO 8601 date-time (naive = UTC)."""
+    if text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    try:
+        return datetime.fromisoformat(text)
+    except ValueError:
+        raise ParameterError(f"--mcap-start {text!r} is neither an ISO 8601 date-time (e.g. 2026-01-01T09:00:00Z) "
+                             "nor Unix seconds") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     for extra, suffix in ((args.html, "html"), (args.mcap, "mcap")):
         if extra:
             check_file(extra, (suffix,), f"--{suffix} file")
+    start = _start_time(args.mcap_start)
     if (args.scenario is None) == (args.pyrobosim is None):
         raise ParameterError("give either a scenario or --pyrobosim WORLD.yaml (with --task), not both or neither")
     if args.task is not None and not args.task.strip():
@@ -82,6 +102,6 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(f"wrote {args.html}\n")
         if args.mcap:
             with writing(args.mcap, "--mcap file"):
-                mission_mcap(result, args.mcap, scenario)
+                mission_mcap(result, args.mcap, scenario, start_time=start)
             sys.stdout.write(f"wrote {args.mcap}\n")
     return EXIT_OK if result.success else EXIT_FAILED

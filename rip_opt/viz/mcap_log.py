@@ -1,6 +1,12 @@
 """A mission as an MCAP log with Foxglove's message schemas (JSON encoding), so it opens in Foxglove.
 
-Topics (log time = simulated time in ns, one message per trace sample where it says "per sample"):
+Times: the log starts at a wall-clock ``start_time`` (default: now), so Foxglove shows real dates; a
+message at simulated time ``t`` has log time, publish time and ``timestamp`` fields ``start_time + t``.
+The simulated time itself stays in the log: the ``/sim_time`` topic (one message per sample), the
+``sim_time`` metadata of every scene entity, and the file's ``rip_opt.mission`` metadata record
+(``start_time`` in ISO 8601 and in ns since the Unix epoch).
+
+Topics (one message per trace sample where it says "per sample"):
 
 =====================  ======================  ==========================================================
 topic                  schema                  content
@@ -10,11 +16,13 @@ topic                  schema                  content
 ``/objects``           ``foxglove.SceneUpdate``  per sample: the objects' true disks (cylinders)
 ``/beliefs``           ``foxglove.SceneUpdate``  per belief snapshot: 3-σ ellipses (flat cylinders)
 ``/planned_path``      ``foxglove.SceneUpdate``  per planner call: the waypoint path (line strip)
+``/robot``             ``foxglove.SceneUpdate``  per sample: the robot's disk and heading, and the carried object
 ``/robot/pose``        ``foxglove.PoseInFrame``  per sample: ``(x, y, ψ)`` in ``world``
 ``/tf``                ``foxglove.FrameTransform``  per sample: ``world → base_link``
 ``/scan``              ``foxglove.LaserScan``  per sample: the range scan in ``base_link``
 ``/events``            ``foxglove.Log``        actions (start, end), planner calls, replanning, Fix mode
 ``/automaton``         ``foxglove.Log``        after each step: what is still to do, or that the task is accepted
+``/sim_time``          ``rip_opt.SimTime``     per sample: the simulated time (s) of that instant
 =====================  ======================  ==========================================================
 
 The JSON schemas below are written for the fields this module fills; they follow the field names and
@@ -25,12 +33,15 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Iterator
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from rip_opt.errors import ParameterError
 from rip_opt.sim.result import MissionResult
 from rip_opt.viz.timeline import MissionTimeline, belief_ellipse, mission_timeline, rings
 from rip_opt.world.scenario import Scenario
@@ -106,6 +117,10 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                        "message": {"type": "string"}, "name": {"type": "string"}, "file": {"type": "string"},
                        "line": {"type": "integer", "minimum": 0}},
         "required": ["timestamp", "level", "message", "name", "file", "line"]},
+    "rip_opt.SimTime": {
+        "title": "rip_opt.SimTime", "type": "object",
+        "properties": {"timestamp": _TIME, "sim_time": {"type": "number", "minimum": 0}},
+        "required": ["timestamp", "sim_time"]},
 }
 
 TOPICS: dict[str, str] = {
@@ -114,11 +129,13 @@ TOPICS: dict[str, str] = {
     "/objects": "foxglove.SceneUpdate",
     "/beliefs": "foxglove.SceneUpdate",
     "/planned_path": "foxglove.SceneUpdate",
+    "/robot": "foxglove.SceneUpdate",
     "/robot/pose": "foxglove.PoseInFrame",
     "/tf": "foxglove.FrameTransform",
     "/scan": "foxglove.LaserScan",
     "/events": "foxglove.Log",
     "/automaton": "foxglove.Log",
+    "/sim_time": "rip_opt.SimTime",
 }
 
 # --------------------------------------------------------------------------- message builders
@@ -161,8 +178,9 @@ def _loop(points: np.ndarray, color: dict[str, float], thickness: float = 0.03, 
 
 def _entity(t: float, entity_id: str, *, lines: list | None = None, cylinders: list | None = None,
             texts: list | None = None, metadata: dict[str, str] | None = None) -> dict[str, Any]:
+    meta = {**(metadata or {}), "sim_time": f"{float(t):.3f}"}
     return {"timestamp": _time(t), "frame_id": WORLD, "id": entity_id, "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": False, "metadata": [{"key": k, "value": v} for k, v in (metadata or {}).items()],
+            "frame_locked": False, "metadata": [{"key": k, "value": v} for k, v in meta.items()],
             "arrows": [], "cubes": [], "spheres": [], "cylinders": cylinders or [], "lines": lines or [],
             "triangles": [], "texts": texts or [], "models": []}
 
@@ -222,6 +240,19 @@ def mission_messages(timeline: MissionTimeline) -> Iterator[tuple[str, float, di
             entities.append(_entity(t, f"object/{name}", cylinders=cylinders,
                                     metadata={"held": "true" if j == held else "false"}))
         yield "/objects", t, {"deletions": [], "entities": entities}
+        robot = [{"pose": _pose(x, y, psi, z=0.15), "size": _vec(2 * scen.robot.radius, 2 * scen.robot.radius, 0.3),
+                  "bottom_scale": 1.0, "top_scale": 1.0, "color": _color("#d95f02", 0.9)}]
+        carried = {}
+        if held >= 0:
+            px, py = trace.object_positions[k, held]
+            robot.append({"pose": _pose(px, py, z=0.2), "size": _vec(2 * radii[held], 2 * radii[held], 0.2),
+                          "bottom_scale": 1.0, "top_scale": 1.0, "color": _color("#d95f02", 0.6)})
+            carried = {"carried": trace.object_names[held]}
+        nose = np.array([[x, y], [x + scen.robot.radius * math.cos(psi), y + scen.robot.radius * math.sin(psi)]])
+        yield "/robot", t, {"deletions": [], "entities": [
+            _entity(t, "robot", cylinders=robot, lines=[_loop(nose, _color("#ffffff"), 0.04, LINE_STRIP, 0.31)],
+                    metadata={"radius": f"{scen.robot.radius:g}", **carried})]}
+        yield "/sim_time", t, {"timestamp": _time(t), "sim_time": t}
         yield "/robot/pose", t, {"timestamp": _time(t), "frame_id": WORLD, "pose": _pose(x, y, psi)}
         yield "/tf", t, {"timestamp": _time(t), "parent_frame_id": WORLD, "child_frame_id": BASE,
                          "translation": _vec(x, y), "rotation": _yaw(psi)}
@@ -254,7 +285,45 @@ def mission_messages(timeline: MissionTimeline) -> Iterator[tuple[str, float, di
                                             f"{{{', '.join(map(str, step.states))}}})", "automaton")
 
 
-def mission_mcap(result: MissionResult, path: str | Path, scenario: Scenario | str | None = None) -> Path:
+def start_nanoseconds(start_time: datetime | float | None) -> int:
+    """Nanoseconds since the Unix epoch of a log's start: a ``datetime`` (a naive one is taken as UTC),
+    Unix seconds, or None for now.
+
+    Raises
+    ------
+    ParameterError
+        For a time before 1970 or not finite.
+    """
+    if start_time is None:
+        return time.time_ns()
+    if isinstance(start_time, datetime):
+        moment = start_time if start_time.tzinfo is not None else start_time.replace(tzinfo=timezone.utc)
+        seconds = moment.timestamp()
+    else:
+        seconds = float(start_time)
+    if not math.isfinite(seconds) or seconds < 0:
+        raise ParameterError(f"the MCAP start time must be at or after 1970-01-01 UTC, got {start_time!r}")
+    return round(seconds * 1e6) * 1000
+
+
+def _shift(message: Any, start_ns: int) -> Any:
+    """``message`` with every ``timestamp`` field moved from simulated time to ``start_ns`` + simulated time."""
+    if isinstance(message, dict):
+        out = {}
+        for key, value in message.items():
+            if key == "timestamp" and isinstance(value, dict) and set(value) == {"sec", "nsec"}:
+                ns = start_ns + value["sec"] * 1_000_000_000 + value["nsec"]
+                out[key] = {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+            else:
+                out[key] = _shift(value, start_ns)
+        return out
+    if isinstance(message, list):
+        return [_shift(v, start_ns) for v in message]
+    return message
+
+
+def mission_mcap(result: MissionResult, path: str | Path, scenario: Scenario | str | None = None,
+                 start_time: datetime | float | None = None) -> Path:
     """Write ``result`` as an MCAP file (JSON messages with Foxglove's schemas; topics in the module docstring).
 
     Parameters
@@ -265,6 +334,9 @@ def mission_mcap(result: MissionResult, path: str | Path, scenario: Scenario | s
         The file to write (conventionally ``*.mcap``).
     scenario : Scenario or str, optional
         The scenario it ran on; by default the built-in scenario named ``result.scenario``.
+    start_time : datetime or float, optional
+        The wall-clock time of simulated time 0 (a ``datetime``, naive = UTC, or Unix seconds); by
+        default now.
 
     Returns
     -------
@@ -275,9 +347,12 @@ def mission_mcap(result: MissionResult, path: str | Path, scenario: Scenario | s
     ------
     ScenarioError
         When the scenario cannot be found or the trace is empty.
+    ParameterError
+        When ``start_time`` is before 1970.
     """
     from mcap.writer import Writer
 
+    start_ns = start_nanoseconds(start_time)
     timeline = mission_timeline(result, scenario)
     messages = sorted(mission_messages(timeline), key=lambda m: nanoseconds(m[1]))
     out = Path(path)
@@ -292,12 +367,16 @@ def mission_mcap(result: MissionResult, path: str | Path, scenario: Scenario | s
                     for topic, schema in TOPICS.items()}
         sequence = dict.fromkeys(TOPICS, 0)
         for topic, t, message in messages:
-            ns = nanoseconds(t)
+            ns = start_ns + nanoseconds(t)
             writer.add_message(channel_id=channels[topic], log_time=ns, publish_time=ns,
-                               data=json.dumps(message, allow_nan=False).encode(), sequence=sequence[topic])
+                               data=json.dumps(_shift(message, start_ns), allow_nan=False).encode(),
+                               sequence=sequence[topic])
             sequence[topic] += 1
         writer.add_metadata("rip_opt.mission", {"scenario": result.scenario, "seed": str(result.seed),
                                                 "status": str(getattr(result.status, "value", result.status)),
-                                                "reason": result.reason, "task": timeline.scenario.task})
+                                                "reason": result.reason, "task": timeline.scenario.task,
+                                                "start_time": datetime.fromtimestamp(start_ns / 1e9, timezone.utc)
+                                                .isoformat(timespec="microseconds"),
+                                                "start_time_ns": str(start_ns)})
         writer.finish()
     return out
