@@ -23,6 +23,7 @@ validation:
     unrecognized_links: warn
 theme:
   name: material
+  font: false  # system fonts: the site loads nothing from elsewhere, so it works offline
   features:
     - navigation.sections
     - navigation.indexes
@@ -36,8 +37,11 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.highlight
+  - pymdownx.arithmatex:
+      generic: true
 hooks:
   - docs/_hooks/scenarios.py
+  - docs/_hooks/mathjax.py
 plugins:
   - search
   - mkdocstrings:
@@ -55,6 +59,8 @@ plugins:
             heading_level: 3
             show_signature_annotations: true
             separate_signature: true
+            line_length: 72
+            signature_crossrefs: true
             merge_init_into_class: true
             filters: ["!^_"]
 nav:

@@ -30,9 +30,9 @@ def rotation(psi: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Measurement:
-    """One camera reading of object ``object_index`` taken from ``pose = (x, y, ψ)``.
+    r"""One camera reading of object ``object_index`` taken from ``pose`` $= (x, y, \psi)$.
 
-    ``value`` is the object's position in the robot frame; ``covariance`` is ``R_i`` (2×2).
+    ``value`` is the object's position in the robot frame; ``covariance`` is $R_i$ ($2\times 2$).
     """
 
     object_index: int
@@ -41,7 +41,7 @@ class Measurement:
     covariance: tuple[tuple[float, float], tuple[float, float]]
 
     def world_position(self) -> np.ndarray:
-        """The reading mapped back to the world frame: ``x + Rot(ψ) y``."""
+        r"""The reading mapped back to the world frame: $x + \mathrm{Rot}(\psi)\, y$."""
         x, y, psi = self.pose
         return np.array([x, y]) + rotation(psi) @ np.asarray(self.value)
 

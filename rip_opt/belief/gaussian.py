@@ -142,12 +142,12 @@ class Belief:
         return np.array(self.mean[self.index(obj)])
 
     def marginal_cov(self, obj: str | int) -> np.ndarray:
-        """The 2×2 marginal covariance ``Σ_i``."""
+        r"""The $2\times 2$ marginal covariance $\Sigma_i$."""
         k = self.index(obj)
         return np.array(self.covariance[2 * k:2 * k + 2, 2 * k:2 * k + 2])
 
     def marginal_det(self, obj: str | int) -> float:
-        """The uncertainty measure ``det Σ_i`` (DESIGN §3)."""
+        r"""The uncertainty measure $\det\Sigma_i$ (DESIGN §3)."""
         return float(np.linalg.det(self.marginal_cov(obj)))
 
     @property
@@ -166,13 +166,15 @@ class Belief:
         camera: Camera,
         reference_means: object | None = None,
     ) -> Belief:
-        """Posterior after fusing ``measurements`` one by one (Joseph form).
+        r"""Posterior after fusing ``measurements`` one by one (Joseph form).
 
-        Per reading of object ``i`` (world frame ``z = x + Rot(ψ) y``, ``H = [0 … I₂ … 0]``,
-        ``R = s² I``): ``S = HΣHᵀ + R``, ``K = ΣHᵀS⁻¹``, ``μ⁺ = μ + K(z − Hμ)``,
-        ``Σ⁺ = (I − KH)Σ(I − KH)ᵀ + KRKᵀ``.
+        Per reading of object $i$ (world frame $z = x + \mathrm{Rot}(\psi)\, y$,
+        $H = [0 \;\cdots\; I_2 \;\cdots\; 0]$, $R = s^2 I$):
 
-        ``reference_means`` (``(N, 2)``) is where ``R_i`` is evaluated; default: this belief's mean.
+        $$\begin{aligned} S &= H\Sigma H^\top + R, & K &= \Sigma H^\top S^{-1}, \\
+        \mu^+ &= \mu + K(z - H\mu), & \Sigma^+ &= (I - KH)\,\Sigma\,(I - KH)^\top + K R K^\top. \end{aligned}$$
+
+        ``reference_means`` (``(N, 2)``) is where $R_i$ is evaluated; default: this belief's mean.
         """
         if not measurements:
             return self

@@ -37,16 +37,16 @@ def riccati_map(
     camera: Camera,
     sight: SightChecker | None = None,
 ) -> np.ndarray:
-    """``ξ(w_k, Σ_k)`` for every waypoint: ``(n, 2N, 2N)`` from ``(2N, 2N)`` or ``(n, 2N, 2N)`` covariances.
+    r"""$\xi(w_k, \Sigma_k)$ for every waypoint: ``(n, 2N, 2N)`` from ``(2N, 2N)`` or ``(n, 2N, 2N)`` covariances.
 
     A single ``(2N, 2N)`` covariance is checked to be symmetric positive definite; a batch to be finite.
 
     Parameters
     ----------
     waypoints : array_like
-        ``(n, 2)`` measurement positions ``w_k``.
+        ``(n, 2)`` measurement positions $w_k$.
     covariances : numpy.ndarray
-        ``(2N, 2N)`` (one prior for every waypoint) or ``(n, 2N, 2N)`` covariances ``Σ_k``.
+        ``(2N, 2N)`` (one prior for every waypoint) or ``(n, 2N, 2N)`` covariances $\Sigma_k$.
     means : array_like
         ``(N, 2)`` object means at which range, sight and ``R`` are evaluated.
     camera : Camera

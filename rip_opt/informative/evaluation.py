@@ -36,7 +36,8 @@ class PathScore(NamedTuple):
 
 
 def path_cost(dets: object) -> np.ndarray | float:
-    """``J = Σ_{k=0}^{F} det Σ_i(k+1)`` from ``dets = [det Σ_i(0), …, det Σ_i(F+1)]`` (last axis).
+    r"""$J = \sum_{k=0}^{F} \det \Sigma_i(k+1)$ from ``dets`` $= [\det\Sigma_i(0), \dots, \det\Sigma_i(F+1)]$
+    (last axis).
 
     Parameters
     ----------
@@ -61,7 +62,7 @@ def path_cost(dets: object) -> np.ndarray | float:
 
 
 def log_det_cost(dets: object) -> np.ndarray | float:
-    """``Σ_{k=0}^{F} log det Σ_i(k+1)`` (the refinement's objective) from the same ``dets`` array."""
+    r"""$\sum_{k=0}^{F} \log\det\Sigma_i(k+1)$ (the refinement's objective) from the same ``dets`` array."""
     d = np.asarray(dets, dtype=float)
     if d.ndim == 0 or d.shape[-1] < 2:
         raise PlanningError("dets must hold det Σ_i(k) for k = 0..F+1 (at least the prior and one measurement)")
@@ -85,7 +86,7 @@ def evaluate_path(
     camera: Camera,
     sight: SightChecker | None = None,
 ) -> PathScore:
-    """Exact offline covariances, ``det Σ_i(k)`` (k = 0..F+1) and cost of one path (module docstring).
+    r"""Exact offline covariances, $\det\Sigma_i(k)$ ($k = 0, \dots, F+1$) and cost of one path (module docstring).
 
     Uses the block-diagonal Riccati map when the belief is block diagonal (then every block updates
     on its own) and the joint map otherwise.

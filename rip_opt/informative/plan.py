@@ -98,7 +98,7 @@ class PlannerTree:
 
 @dataclass(frozen=True, eq=False)
 class InformativePlan:
-    """Waypoints that localise ``object_id`` and the grasp point, with their offline statistics.
+    r"""Waypoints that localise ``object_id`` and the grasp point, with their offline statistics.
 
     Arrays (read-only), ``F`` = horizon = number of moves:
 
@@ -109,15 +109,16 @@ class InformativePlan:
     * ``history`` ``(h, 3)``: rows ``(iteration, seconds, cost)`` each time the best cost improved
       (the anytime curve).
 
-    ``cost = Σ_{k=0}^{F} det Σ_i(k+1)``, ``log_det_cost = Σ_{k=0}^{F} log det Σ_i(k+1)``.
-    ``lower_bound`` is the certified ``LB ≤ J*`` (``inf`` when no path can localise the target),
-    ``min_horizon`` the certified minimum number of moves, ``certified_gap = J / LB``;
+    ``cost`` is $J = \sum_{k=0}^{F} \det\Sigma_i(k+1)$, ``log_det_cost`` is
+    $\sum_{k=0}^{F} \log\det\Sigma_i(k+1)$.
+    ``lower_bound`` is the certified $LB \le J^*$ (``inf`` when no path can localise the target),
+    ``min_horizon`` the certified minimum number of moves, ``certified_gap`` $= J / LB$;
     ``escalations`` counts the budget escalations the run took.  When the
     status is ``NO_INFORMATIVE_PATH`` the waypoints are the tree's most informative branch (the node
-    with the smallest ``det Σ_i``) for information only; ``succeeded`` is then false.
+    with the smallest $\det\Sigma_i$) for information only; ``succeeded`` is then false.
 
     Other fields: ``object_index`` (the target's row in the belief), ``grasp_point`` (``x*``, ``None``
-    without one), ``epsilon`` (the localisation threshold ``ε``), ``status`` (:class:`PlanStatus`),
+    without one), ``epsilon`` (the localisation threshold $\varepsilon$), ``status`` (:class:`PlanStatus`),
     ``iterations``, ``nodes`` and ``expansions`` (search effort), ``time`` and ``time_to_first`` (s:
     the whole call, and until the first informative node), ``seed``, ``stop_reason`` (why the search
     stopped), ``tree`` (the search tree when kept, for plots), ``source`` (``"tree"`` or

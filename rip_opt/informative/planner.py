@@ -71,11 +71,11 @@ SEED_STAYS = 40
 
 
 class InformativeTreePlanner:
-    """Plans informative waypoints toward an object to grasp (module docstring).
+    r"""Plans informative waypoints toward an object to grasp, as :mod:`rip_opt.informative.planner` describes.
 
     ``workspace`` gives the boundary and the known obstacles; ``sensed_obstacles`` are the obstacles
     discovered so far (the planning map is known + sensed); ``robot_radius`` is ``r``;
-    ``object_radii`` maps each object name to ``ρ_j``; ``camera`` is the camera model the offline
+    ``object_radii`` maps each object name to $\rho_j$; ``camera`` is the camera model the offline
     Riccati map uses; ``params`` the tree's parameters (:class:`rip_opt.TreePlannerParams`, defaults
     when omitted).
     """

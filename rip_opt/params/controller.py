@@ -56,7 +56,7 @@ class DiffeoParams:
 
 @dataclass(frozen=True)
 class ControllerParams:
-    """Parameters of :class:`rip_opt.ReactiveController`.
+    r"""Parameters of :class:`rip_opt.ReactiveController`.
 
     Diffeomorphism (semnav defaults): ``p`` (R-function exponent), ``epsilon`` and ``varepsilon``
     (switch widths, m), ``mu_1``, ``mu_2``.  Field: gains ``k_linear``, ``k_angular``; range sensor with
@@ -69,8 +69,9 @@ class ControllerParams:
     extra radius the navigation field gives the robot, so the field's safe set lies inside the
     filter's (choose it at least ``lookahead + max(margin, lookahead)``) and the filter only acts where
     the field's assumptions break; ``heading_law``: ``"model"`` turns by the
-    semnav correction ``ω = (ω̂ − (∂ξ/∂x·e) v)/(dξ/dψ)``, ``"physical"`` aligns the heading
-    with ``Dh⁻¹`` of the model-space goal direction (same equilibria, robust where Dh is very
+    semnav correction $\omega = (\hat\omega - (\partial\xi/\partial x \cdot e)\, v) / (d\xi/d\psi)$,
+    ``"physical"`` aligns the heading
+    with $Dh^{-1}$ of the model-space goal direction (same equilibria, robust where Dh is very
     anisotropic), ``"adaptive"`` (default) uses the model law where the condition number of Dh is at most
     ``anisotropy_limit`` and the physical law elsewhere; ``nominal_saturation``: the nominal input is saturated to this
     fraction of ``v_max``/``omega_max`` (an interior-point QP needs many more iterations when its

@@ -10,25 +10,26 @@ from rip_opt.errors import ParameterError
 
 @dataclass(frozen=True)
 class TreePlannerParams:
-    """Parameters of :class:`rip_opt.InformativeTreePlanner`.
+    r"""Parameters of :class:`rip_opt.InformativeTreePlanner`.
 
-    Input set U: ``n_headings`` headings ``2πj / n_headings`` (j = 0…n−1) of length ``step``, plus the
+    Input set $U$: ``n_headings`` headings $2\pi j / n$ ($j = 0, \dots, n-1$, $n$ = ``n_headings``) of
+    length ``step``, plus the
     zero move "stay" when ``include_stay`` (another measurement from the same spot).  ``inputs``, when
     given, replaces the headings by an explicit list of moves ``[[dx, dy], ...]`` (``include_stay``
     still adds the zero move if it is not in the list).
 
-    Sampling: ``p_v``/``p_u`` are the biases of the densities f_V and f_U (both < 1, which is what
+    Sampling: ``p_v``/``p_u`` are the biases of the densities $f_V$ and $f_U$ (both $< 1$, which is what
     probabilistic completeness rests on); ``grid`` is the cell size that groups nodes into the sets
-    V_k (default ``step / 2``).
+    $V_k$ (default ``step / 2``).
 
     Budget: the run stops after ``max_iterations`` set expansions, or ``time_budget`` seconds when one
     is given (default ``None``: no clock, so a seed gives the same plan on any machine), or at the first
     feasible node when ``stop_at_first``, or when the tree holds ``max_nodes`` nodes, or as soon as the
     best cost is within ``gap_tolerance`` of the certified lower bound
-    (:mod:`rip_opt.informative.lower_bound`: ``J ≤ (1 + gap_tolerance) LB``).  ``max_depth`` caps the
-    horizon F (number of moves; ``None`` = no cap).
+    (:mod:`rip_opt.informative.lower_bound`: $J \le (1 + \mathtt{gap\_tolerance})\, LB$).  ``max_depth`` caps the
+    horizon $F$ (number of moves; ``None`` = no cap).
 
-    Escalation: when the budget ends with no feasible node, or with a certified gap ``J / LB`` above
+    Escalation: when the budget ends with no feasible node, or with a certified gap $J / LB$ above
     ``escalate_gap`` (default 1.05), the same tree grows on with the budget multiplied by
     ``escalation_factor``, at most ``escalation_rounds`` times (default ×4 twice: 2,000 → 8,000 → 32,000
     iterations).  With ``geodesic_seeds`` the seeds of :mod:`rip_opt.informative.geodesic` — shortest
@@ -46,14 +47,14 @@ class TreePlannerParams:
     ``goal_field`` steers the biased input of ``f_U`` by the grid geodesic distance to the target
     (cell ``step / 2``) instead of the straight-line distance.
 
-    ``epsilon`` is the localisation threshold on ``det Σ_i``; ``seed`` seeds the sampling.
+    ``epsilon`` is the localisation threshold $\varepsilon$ on $\det\Sigma_i$; ``seed`` seeds the sampling.
     ``objects_as_obstacles`` keeps the robot's waypoints and edges off the disks of the movable
     objects placed at their means (DESIGN §3: objects are obstacles while not held).
     ``grasp_samples`` is the number of points on the grasp circle searched when the nearest point of
     the circle is blocked.
 
-    ``prune_dominated`` stops extending a node when another node of its set V_k has no larger cost,
-    no larger ``det Σ_i`` (and, with a depth cap, no larger depth) and lies within
+    ``prune_dominated`` stops extending a node when another node of its set $V_k$ has no larger cost,
+    no larger $\det\Sigma_i$ (and, with a depth cap, no larger depth) and lies within
     ``dominance_radius`` of it (default: anywhere in the cell); without it the sets grow
     exponentially with the depth.  ``dominance_radius = 0`` restricts it to coincident positions,
     where it is exact.  ``batch_size`` iterations are drawn in a row and their expansions computed in

@@ -13,14 +13,15 @@ LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "s
 
 @dataclass(frozen=True)
 class RefineParams:
-    """Parameters of :func:`rip_opt.refine`.
+    r"""Parameters of :func:`rip_opt.refine`.
 
     ``enabled`` switches the refinement on.  NLP model: ``tau`` is the width (m) of the sigmoid that
     smooths the sensing-range indicator in the final solve; ``tau_start`` (m, ``None`` = off) starts a
     continuation ``tau_start → tau`` over ``continuation_stages`` solves (geometric), each warm-started
     from the previous one, so waypoints out of range still feel the pull of the range edge;
-    ``distance_smoothing`` is η of the smoothed distance ``sqrt(‖w − μ‖² + η²)``; ``epsilon_margin``
-    tightens the NLP's terminal bound to ``det Σ_i(F+1) ≤ ε (1 − epsilon_margin)``; ``step_max`` (m,
+    ``distance_smoothing`` is $\eta$ of the smoothed distance $\sqrt{\lVert w - \mu\rVert^2 + \eta^2}$;
+    ``epsilon_margin`` tightens the NLP's terminal bound to
+    $\det\Sigma_i(F+1) \le \varepsilon\,(1 - \mathtt{epsilon\_margin})$; ``step_max`` (m,
     ``None`` = the longest move of the tree path) bounds every move.
 
     Cells: each is the box around its tree segment grown by ``cell_margin`` (m), cut by half-planes

@@ -319,7 +319,7 @@ def plot_snapshot(scenario: Scenario, result: MissionResult, time: float, ax: Ax
 
 
 def plot_belief_dets(result: MissionResult, ax: Axes | None = None) -> plt.Figure:
-    """``det Σ_i`` of each object's belief over time (log scale), with replanning and Fix events marked.
+    r"""$\det\Sigma_i$ of each object's belief over time (log scale), with replanning and Fix events marked.
 
     Parameters
     ----------
