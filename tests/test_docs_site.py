@@ -107,3 +107,80 @@ def test_strict_mode_fails_on_a_broken_link(tmp_path: Path) -> None:
                                 str(tmp_path / "site")], cwd=tmp_path, capture_output=True, text=True,
                                timeout=300, check=False)
     assert completed.returncode != 0 and "nowhere.md" in completed.stderr
+
+
+MATH_PAGES = ("api/informative", "api/belief", "api/params", "scenarios/front", "scenarios/replan_occluded")
+
+
+def _outside_math(html: str) -> str:
+    """The page without its arithmatex spans and blocks and its scripts: what is not typeset as math."""
+    html = re.sub(r'<(span|div) class="arithmatex">.*?</\1>', "", html, flags=re.S)
+    return re.sub(r"<script.*?</script>", "", html, flags=re.S)
+
+
+def test_math_is_typeset_markup_served_from_the_site(site: Path) -> None:
+    for page in MATH_PAGES:
+        html = (site / page / "index.html").read_text(encoding="utf-8")
+        assert 'class="arithmatex"' in html, page
+        rest = _outside_math(html)
+        assert "^{" not in rest and "_{" not in rest, (page, re.findall(r".{40}[\^_]\{.{20}", rest)[:3])
+        scripts = re.findall(r'<script[^>]*\bsrc="([^"]+)"', html)
+        assert any(s.endswith("assets/mathjax/tex-chtml.js") for s in scripts), scripts
+        assert not [s for s in scripts if "://" in s or s.startswith("//")], scripts  # no CDN
+        assert "fonts.googleapis" not in html
+    assert (site / "assets" / "mathjax" / "tex-chtml.js").stat().st_size > 100_000
+    assert list((site / "assets" / "mathjax" / "output" / "chtml" / "fonts").rglob("*.woff"))
+
+
+def test_math_renders_in_a_browser(site: Path) -> None:
+    """MathJax, loaded from the built site over HTTP with no network, turns every marked formula into its
+    rendered element (``mjx-container``)."""
+    import functools
+    import http.server
+    import shutil
+    import tempfile
+    import threading
+    import time
+
+    chromium, driver_path = shutil.which("chromium") or shutil.which("chromium-browser"), shutil.which("chromedriver")
+    if chromium is None or driver_path is None:
+        pytest.skip("chromium and chromedriver are not installed (apt-get install chromium chromium-driver)")
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service
+
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Quiet, directory=str(site)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    profile = tempfile.mkdtemp(prefix="rip-opt-docs-")
+    options = webdriver.ChromeOptions()
+    options.binary_location = chromium
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
+                 "--disable-background-networking", f"--user-data-dir={profile}", "--window-size=1400,1000"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(executable_path=driver_path), options=options)
+    try:
+        for page in ("api/belief/", "scenarios/replan_occluded/"):
+            driver.get(f"http://127.0.0.1:{server.server_address[1]}/{page}")
+            marked = driver.execute_script("return document.querySelectorAll('.arithmatex').length")
+            assert marked > 0
+            deadline = time.monotonic() + 30
+            rendered = 0
+            while time.monotonic() < deadline:
+                rendered = driver.execute_script(
+                    "return document.querySelectorAll('.arithmatex mjx-container').length")
+                if rendered >= marked:
+                    break
+                time.sleep(0.2)
+            assert rendered >= marked, (page, rendered, marked)
+            errors = driver.execute_script("return document.querySelectorAll('mjx-merror').length")
+            assert errors == 0, page
+            failed = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+            assert failed == [], failed
+    finally:
+        driver.quit()
+        server.shutdown()
+        shutil.rmtree(profile, ignore_errors=True)

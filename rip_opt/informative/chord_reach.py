@@ -1,4 +1,4 @@
-"""Where a path of ``m`` short straight moves can be when it ends in a given set (issue 18).
+r"""Where a path of ``m`` short straight moves can be when it ends in a given set (issue 18).
 
 The lower bound of :mod:`rip_opt.informative.lower_bound` lets ``w(k)`` be any point of geodesic
 distance ``≤ k δ`` from the start.  A real path is ``k`` straight chords of length ``≤ δ``, and round a
@@ -10,18 +10,19 @@ an outer approximation of the chord reach, restricted to the paths that end in a
 **The tube.**  Paths ``w(0..m)``, ``w(0) = x0``, ``‖w(k) − w(k−1)‖ ≤ δ``, every chord ``[w(k−1), w(k)]``
 in ``D`` (the bound's domain, ``D ⊇ F``), ``w(m) ∈ S``.  Sets ``T_k ⊇ {w(k)}`` of every such path:
 
-    T_0 = {x0},    T_k = Z(T_{k−1}) ∩ F0 ∩ G_k ∩ (S ⊕ B_{(m−k) δ}),    T_m ⊆ S,
+$$T_0 = \{x_0\},\qquad T_k = Z(T_{k-1}) \cap F_0 \cap G_k \cap (S \oplus B_{(m-k)\delta}),\qquad T_m \subseteq S,$$
 
-then, backwards, ``T_k ← T_k ∩ (T_{k+1} ⊕ B_δ)`` (a move is at most ``δ`` long),
+then, backwards, $T_k \leftarrow T_k \cap (T_{k+1} \oplus B_\delta)$ (a move is at most $\delta$ long),
 
-with ``G_k`` the bound's geodesic reach at ``k`` (``∪_v Vis(v) ∩ B(v, k δ − g(v))``) and ``Z(P)`` an outer
+with $G_k$ the bound's geodesic reach at $k$ ($\bigcup_v \mathrm{Vis}(v) \cap B(v, k\delta - g(v))$) and $Z(P)$ an outer
 approximation of ``{z : ∃ y ∈ P, [y, z] ⊆ D, ‖z − y‖ ≤ δ}``:
 
 * ``T_1 = B(x0, δ) ∖ hidden(x0)`` (the bound's own visibility of the start).
-* For ``k ≥ 2``, ``T_{k−1}`` is split into its *far* part (farther than ``δ`` from every blocker of ``D``:
+* For $k \ge 2$, $T_{k-1}$ is split into its *far* part (farther than ``δ`` from every blocker of ``D``:
   a chord from there cannot meet one, so ``Z`` is the Minkowski sum ``far ⊕ B_δ`` exactly) and its
   *near* part, cut into cells ``P`` of side ``η``.  For a cell, ``Z(P) ⊆ (P ⊕ B_δ) ∖ ∪_O U_P(O)`` over the
-  convex blockers ``O``, with the *umbra* ``U_P(O) = ∩_{q ∈ vert(hull P)} shadow(q, O)``: for ``z ∉ O``
+  convex blockers ``O``, with the *umbra*
+  $U_P(O) = \bigcap_{q \in \mathrm{vert}(\mathrm{hull}\,P)} \mathrm{shadow}(q, O)$: for ``z ∉ O``
   the set ``{q : [q, z] meets O}`` is convex (``{z + t (o − z) : o ∈ O, t ≥ 1}``), so when it holds every
   vertex of ``hull P`` it holds all of ``P`` and no chord from ``P`` reaches ``z``.  ``shadow(q, O)`` is
   taken as the convex hull of ``O`` and ``q + T (O − q)`` (inside the true shadow, which is convex; ``T``

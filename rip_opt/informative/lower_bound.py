@@ -113,10 +113,10 @@ class BoundStatus(str, enum.Enum):
 
 @dataclass(frozen=True, eq=False)
 class LowerBound:
-    """The bound of the module docstring.
+    r"""The bound of the module docstring.
 
-    ``value`` = ``LB`` (``inf`` when infeasible), ``horizon`` = ``F_min`` (``None`` when infeasible),
-    ``per_step`` = ``L_0..L_{F_min}``, ``readings`` ``(F_min+1, N)`` = the ``ā_j(m)`` used.
+    ``value`` = $LB$ (``inf`` when infeasible), ``horizon`` = $F_\min$ (``None`` when infeasible),
+    ``per_step`` = $L_0, \dots, L_{F_\min}$, ``readings`` ``(F_min+1, N)`` = the $\bar a_j(m)$ used.
     """
 
     value: float
@@ -546,10 +546,10 @@ class BoundModel:
     def tighten(self, epsilon: float, *, max_depth: int | None = None, splits: int = 1, max_tubes: int = 4,
                 cell: float = CELL, max_cells: int = MAX_CELLS, max_seconds: float = 3.0,
                 base: LowerBound | None = None) -> LowerBound:
-        """The bound of :meth:`bound`, tightened at the target's first reading by the chord reach.
+        r"""The bound of :meth:`bound`, tightened at the target's first reading by the chord reach.
 
-        Let ``m₁`` be the first step at which the bound lets the target be read (``ā_i(m₁) > 0``).  Every
-        feasible path either reads the target at ``m₁`` or does not.  The tube ``T_1..T_{m₁}`` of
+        Let $m_1$ be the first step at which the bound lets the target be read ($\bar a_i(m_1) > 0$).  Every
+        feasible path either reads the target at $m_1$ or does not.  The tube $T_1, \dots, T_{m_1}$ of
         :mod:`rip_opt.informative.chord_reach` for ``S_i`` at ``m₁`` holds ``w(k)`` of every path of the first
         kind, so for those ``ā_j(k) ≤ a_j(dist(μ_j, S_j ∩ T_k))`` for ``k ≤ m₁`` and every object ``j``
         (case B); paths of the second kind have ``ā_i(m₁) = 0`` (case A).  Each case is a valid bound of
