@@ -184,3 +184,9 @@ def test_math_renders_in_a_browser(site: Path) -> None:
         driver.quit()
         server.shutdown()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def test_scenarios_index_has_a_gallery(site: Path) -> None:
+    html = (site / "scenarios" / "index.html").read_text(encoding="utf-8")
+    for name in rip_opt.builtin_scenarios():
+        assert re.search(rf'<a href="{name}/"><img alt="{name}" src="{name}.png"', html), name

@@ -5,7 +5,8 @@ navigation; ``on_files`` draws ``scenarios/<name>.png`` with :func:`rip_opt.viz.
 scenario without a hand-written ``scenarios/<name>.md``, generates a page from the scenario's own
 description, so a new built-in scenario can never be left without a page.  Likewise a public name
 (``rip_opt.__all__``, ``rip_opt.viz.__all__``) that no ``docs/api/*.md`` page lists yet gets its entry on
-a generated page "More public names".  ``on_page_content`` drops the Sphinx roles of the docstrings
+a generated page "More public names".  ``on_page_markdown`` fills the Scenarios index's gallery (every
+scenario's figure, linked to its page); ``on_page_content`` drops the Sphinx roles of the docstrings
 from the rendered reference.
 """
 
@@ -101,6 +102,26 @@ def on_files(files: Any, config: Any) -> Any:
 
 
 _ROLE = re.compile(r":(?:class|func|meth|mod|data|attr|exc|obj):(?=<code>)")
+
+
+_GALLERY = "<!-- The build hook (docs/_hooks/scenarios.py) puts one figure per built-in scenario here. -->"
+
+
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
+    """The Scenarios index: a gallery of every built-in scenario's figure, each linking to its page."""
+    if page.file.src_uri != "scenarios/index.md" or _GALLERY not in markdown:
+        return markdown
+    import rip_opt
+
+    rows = ["| | | |", "| --- | --- | --- |"]
+    cells = []
+    for name, description in rip_opt.builtin_scenarios().items():
+        short = description.split(": ")[0].split("; ")[0].rstrip(".")
+        cells.append(f"[![{name}]({name}.png)]({name}.md)<br>[`{name}`]({name}.md): {short}")
+    while len(cells) % 3:
+        cells.append("")
+    rows += ["| " + " | ".join(cells[k:k + 3]) + " |" for k in range(0, len(cells), 3)]
+    return markdown.replace(_GALLERY, "\n".join(rows))
 
 
 def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
