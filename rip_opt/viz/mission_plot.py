@@ -154,12 +154,14 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
         handles.append(Line2D([], [], color=OBJECT_COLOR, ls=":", alpha=0.5, lw=1.5, label="prior belief, 3σ"))
         handles.append(Line2D([], [], color=OBJECT_COLOR, ls="-", alpha=0.9, lw=1.5, label="final belief, 3σ"))
     if trace.object_positions.shape[0]:
+        placed: list[tuple[float, float, float]] = []  # labels drawn so far: the next one keeps off them
         for j, name in enumerate(trace.object_names):
             start, end = trace.object_positions[0, j], trace.object_positions[-1, j]
             rho = scenario.objects[j].radius
             ax.add_patch(Circle(start, rho, fill=False, edgecolor=OBJECT_COLOR, ls="--", zorder=6))
             ax.add_patch(Circle(end, rho, color=OBJECT_COLOR, zorder=7))
-            x, y = _free_label_spot(float(end[0]), float(end[1]) + rho + 0.12, avoid, 2 * rho + 0.24)
+            x, y = _free_label_spot(float(end[0]), float(end[1]) + rho + 0.12, avoid + placed, 2 * rho + 0.24)
+            placed.append((x, y, 0.02 * max(scenario.workspace.bounds[2] - scenario.workspace.bounds[0], 1.0)))
             ax.text(x, y, name, ha="center", va="center", fontsize=8, zorder=11, bbox=LABEL_BOX)
         handles.append(Line2D([], [], marker="o", ls="", mfc="none", mec=OBJECT_COLOR, ms=8,
                               label="object at the start (true, dashed)"))
@@ -221,8 +223,10 @@ def animate_mission(scenario: Scenario, result: MissionResult, path: str | Path,
         robot.center = tuple(trace.poses[k, :2])
         for j, patch in enumerate(objects):
             patch.center = tuple(trace.object_positions[k, j])
-        kind = _action_kind(result, int(trace.action_index[k]))
-        title.set_text(f"t = {trace.times[k]:.1f} s  {kind}")
+        index = int(trace.action_index[k])
+        action = result.actions[index] if 0 <= index < len(result.actions) else None
+        doing = "idle" if action is None else action.atom + (" [Fix]" if action.fix else "")
+        title.set_text(f"t = {trace.times[k]:.1f} s  {doing}")
         return [line, robot, *objects, title]
 
     anim = FuncAnimation(fig, update, frames=frames, blit=False)
