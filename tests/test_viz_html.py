@@ -257,3 +257,21 @@ def test_legend_names_only_what_is_drawn(browser: object, page: Path, result: Mi
     legend = driver.find_element("css selector", ".legend").text  # type: ignore[attr-defined]
     assert "Fix-mode moves" not in legend and "Fix" not in legend
     assert ("replanning" in legend) == bool(result.replans)
+
+
+def test_events_at_one_instant_are_in_causal_order() -> None:
+    """On a failed grasp the last replanning and its planner call come before the failure they caused,
+    and each action's own events lie between its start and its end (the action log is the reference)."""
+    failed = rip_opt.run_mission("failure_small_range", seed=0)
+    assert not failed.success
+    events = rip_opt.viz.mission_timeline(failed).events
+    texts = [e.text for e in events]
+    for action in failed.actions:
+        start = texts.index(f"start {action.atom}")
+        end = next(i for i, t in enumerate(texts) if t.startswith(f"{action.atom} ") and i > start)
+        for plan in action.plans:
+            own = [i for i, e in enumerate(events) if e.kind == "plan" and abs(e.time - plan.time) < 1e-9]
+            assert own and all(start < i < end for i in own)
+        for ev in action.replans:
+            own = [i for i, e in enumerate(events) if e.kind == "replan" and abs(e.time - ev.time) < 1e-9]
+            assert own and all(start < i < end for i in own)

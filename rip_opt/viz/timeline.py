@@ -290,40 +290,58 @@ def _text(value: object) -> str:
     return str(getattr(value, "value", value))
 
 
+def _running(result: MissionResult, time: float) -> int:
+    """Index of the latest-started action running at ``time`` (−1 when none)."""
+    running = [a.index for a in result.actions if a.start_time <= time + 1e-9 and time <= a.end_time + 1e-9]
+    return max(running) if running else -1
+
+
 def _events(result: MissionResult) -> tuple[TimelineEvent, ...]:
-    events: list[TimelineEvent] = []
+    """Every event, in causal order: by time, and at one instant by the action it belongs to (the action
+    log's order: an action ends before the next starts, a Fix action starts inside the one it helps)
+    and, within one action, start, Fix mode's reason, replanning, the planner call it causes, end."""
+    keyed: list[tuple[tuple[float, int, int], TimelineEvent]] = []
+
+    def add(index: int, phase: int, event: TimelineEvent) -> None:
+        keyed.append(((round(event.time, 6), index, phase), event))
+
     for a in result.actions:
         tag = " [Fix]" if a.fix else ""
-        events.append(TimelineEvent(a.start_time, "action_start", "info", f"start {a.atom}{tag}"))
+        add(a.index, 0, TimelineEvent(a.start_time, "action_start", "info", f"start {a.atom}{tag}"))
         verdict = "done" if a.success else f"FAILED: {a.reason}"
-        events.append(TimelineEvent(a.end_time, "action_end", "info" if a.success else "error",
-                                    f"{a.atom}{tag} {verdict}"))
+        add(a.index, 6, TimelineEvent(a.end_time, "action_end", "info" if a.success else "error",
+                                      f"{a.atom}{tag} {verdict}"))
         for p in a.plans:
-            events.append(TimelineEvent(p.time, "plan", "info",
-                                        f"plan for {p.object}: {_text(p.status)}, {p.n_waypoints} waypoints, "
-                                        f"cost {p.final_cost:.4g} ({p.source})"))
-    for ev in result.replans:
-        events.append(TimelineEvent(ev.time, "replan", "warning",
-                                    f"replan for {ev.object} ({_text(ev.condition)}) at waypoint {ev.waypoint_index}: "
-                                    f"{ev.detail}", (float(ev.position[0]), float(ev.position[1]))))
+            add(a.index, 3, TimelineEvent(p.time, "plan", "info",
+                                          f"plan for {p.object}: {_text(p.status)}, {p.n_waypoints} waypoints, "
+                                          f"cost {p.final_cost:.4g} ({p.source})"))
+        for ev in a.replans:
+            add(a.index, 2, TimelineEvent(ev.time, "replan", "warning",
+                                          f"replan for {ev.object} ({_text(ev.condition)}) at waypoint "
+                                          f"{ev.waypoint_index}: {ev.detail}",
+                                          (float(ev.position[0]), float(ev.position[1]))))
+    owned = {id(ev) for a in result.actions for ev in a.replans}
+    for ev in result.replans:  # replanning events the action log does not hold (none expected)
+        if id(ev) not in owned:
+            add(_running(result, ev.time), 2, TimelineEvent(
+                ev.time, "replan", "warning", f"replan for {ev.object} ({_text(ev.condition)}) at waypoint "
+                f"{ev.waypoint_index}: {ev.detail}", (float(ev.position[0]), float(ev.position[1]))))
     for fx in result.fixes:
-        events.append(TimelineEvent(fx.time, "fix", "warning",
-                                    f"Fix mode: move {fx.blocker} from ({fx.start[0]:.2f}, {fx.start[1]:.2f}) to "
-                                    f"({fx.destination[0]:.2f}, {fx.destination[1]:.2f}) so {fx.blocked_action} "
-                                    f"can go on: {fx.reason}", (float(fx.start[0]), float(fx.start[1]))))
+        add(_running(result, fx.time), 1, TimelineEvent(
+            fx.time, "fix", "warning", f"Fix mode: move {fx.blocker} from ({fx.start[0]:.2f}, {fx.start[1]:.2f}) to "
+            f"({fx.destination[0]:.2f}, {fx.destination[1]:.2f}) so {fx.blocked_action} can go on: {fx.reason}",
+            (float(fx.start[0]), float(fx.start[1]))))
     for brake in getattr(result, "brakes", ()):
-        events.append(TimelineEvent(brake.time, "brake", "warning",
-                                    f"safety filter answer refused ({_text(brake.filter_status)}): braked",
-                                    (float(brake.position[0]), float(brake.position[1]))))
+        add(_running(result, brake.time), 4, TimelineEvent(
+            brake.time, "brake", "warning", f"safety filter answer refused ({_text(brake.filter_status)}): braked",
+            (float(brake.position[0]), float(brake.position[1]))))
     collision = getattr(result, "collision", None)
     if collision is not None:
-        events.append(TimelineEvent(collision.time, "collision", "error", f"COLLISION: {collision.describe()}",
-                                    (float(collision.position[0]), float(collision.position[1]))))
-    # At one instant, in causal order: what ended (a collision, a brake, an action), then why a plan is
-    # made (replanning, Fix mode), the action that starts, and the planner call it makes.
-    order = {"collision": 0, "brake": 1, "action_end": 2, "replan": 3, "fix": 4, "action_start": 5, "plan": 6}
-    events.sort(key=lambda e: (e.time, order[e.kind]))
-    return tuple(events)
+        add(_running(result, collision.time), 5, TimelineEvent(
+            collision.time, "collision", "error", f"COLLISION: {collision.describe()}",
+            (float(collision.position[0]), float(collision.position[1]))))
+    keyed.sort(key=lambda item: item[0])
+    return tuple(event for _, event in keyed)
 
 
 def mission_timeline(result: MissionResult, scenario: Scenario | str | None = None,
