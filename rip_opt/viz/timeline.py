@@ -8,7 +8,7 @@ what the trace does not store itself:
   objects not held), which is deterministic, so the scan equals the one the robot had;
 * **when each sensed obstacle appeared** — the first trace time at which a ray of that scan hits the
   obstacle's true geometry (the trace keeps only the final shape the robot built of it);
-* **the automaton state over time** — the task's :class:`~rip_opt.symbolic.SymbolicController`
+* **the task's progress over time** — the task's :class:`~rip_opt.symbolic.SymbolicController`
   replayed on the executed word (``report_success`` for the symbolic actions, ``execute`` for the
   Fix-mode steps, ``report_failure`` for the failed actions), giving after each step the remaining
   plan (the obligations a user reads: the atoms still to make true), whether the word so far is
@@ -117,7 +117,8 @@ class MissionTimeline:
     sensed : tuple of SensedShape
         The sensed unknown obstacles with the time each was first hit by a ray.
     automaton : tuple of AutomatonStep
-        The automaton states after each symbolic action (empty when the task cannot be replayed).
+        The task's progress after each step of the executed word: the actions still to do, acceptance,
+        the automaton states (empty when the task cannot be replayed).
     events : tuple of TimelineEvent
         Actions, planner calls, replanning, Fix, braking and collision events in time order.
     """
