@@ -8,10 +8,12 @@ what the trace does not store itself:
   objects not held), which is deterministic, so the scan equals the one the robot had;
 * **when each sensed obstacle appeared** — the first trace time at which a ray of that scan hits the
   obstacle's true geometry (the trace keeps only the final shape the robot built of it);
-* **the automaton state over time** — the task's :class:`~rip_opt.symbolic.SymbolicController`
+* **the task's progress over time** — the task's :class:`~rip_opt.symbolic.SymbolicController`
   replayed on the executed word (``report_success`` for the symbolic actions, ``execute`` for the
-  Fix-mode steps, ``report_failure`` for the failed actions), giving the set of Büchi states after
-  each step; a result without an executed word replays its symbolic actions and skips Fix mode.
+  Fix-mode steps, ``report_failure`` for the failed actions), giving after each step the remaining
+  plan (the obligations a user reads: the atoms still to make true), whether the word so far is
+  accepted, and the set of Büchi states; a result without an executed word replays its symbolic
+  actions and skips Fix mode.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
-from rip_opt.errors import RipOptError, ScenarioError
+from rip_opt.errors import RipOptError, ScenarioError, TaskInfeasible
 from rip_opt.sim.result import MissionResult
 from rip_opt.world.scenario import Scenario, load_scenario
 
@@ -57,12 +59,36 @@ class SensedShape:
 
 @dataclass(frozen=True)
 class AutomatonStep:
-    """The automaton states (sorted labels) and the gripper from ``time`` on, after the step ``after``."""
+    """The task's progress from ``time`` on, after the step ``after``.
+
+    ``todo`` and ``cycle`` are the atoms of the symbolic controller's remaining plan (the actions still
+    to do once, then those to repeat forever; an empty ``cycle`` means the robot may idle once ``todo``
+    is done); ``satisfied`` is whether the executed word is accepted: the prefix is done and, for a
+    task to repeat, the cycle was completed at least once (``SymbolicController.is_satisfied``);
+    ``infeasible`` is set when no plan is left.  ``states`` are the Büchi states (sorted labels) and
+    ``holding`` the gripper.
+    """
 
     time: float
     states: tuple[str, ...]
     holding: str | None
     after: str
+    todo: tuple[str, ...] = ()
+    cycle: tuple[str, ...] = ()
+    satisfied: bool = False
+    infeasible: bool = False
+
+    def obligations(self) -> str:
+        """The remaining obligations in words: what is still to do, or that the task is satisfied."""
+        if self.infeasible:
+            return "no plan left: the task cannot be satisfied any more"
+        repeat = f"repeat {' → '.join(self.cycle)}" if self.cycle else ""
+        if self.satisfied:
+            return ("task satisfied: the executed word is accepted"
+                    + (f"; keep going: {repeat}" if repeat else ""))
+        if self.todo:
+            return "still to do: " + " → ".join(self.todo) + (f", then {repeat}" if repeat else "")
+        return f"still to do: {repeat}" if repeat else "nothing left to do"
 
 
 @dataclass(frozen=True)
@@ -91,7 +117,8 @@ class MissionTimeline:
     sensed : tuple of SensedShape
         The sensed unknown obstacles with the time each was first hit by a ray.
     automaton : tuple of AutomatonStep
-        The automaton states after each symbolic action (empty when the task cannot be replayed).
+        The task's progress after each step of the executed word: the actions still to do, acceptance,
+        the automaton states (empty when the task cannot be replayed).
     events : tuple of TimelineEvent
         Actions, planner calls, replanning, Fix, braking and collision events in time order.
     """
@@ -223,7 +250,16 @@ def _automaton(scenario: Scenario, result: MissionResult) -> tuple[AutomatonStep
         return ()
     word_step = getattr(controller_module, "WordStep", None)
     execute = getattr(controller, "execute", None)
-    steps = [AutomatonStep(0.0, _state_labels(controller.states), controller.holding, "start")]
+
+    def step(time: float, after: str, infeasible: bool = False) -> AutomatonStep:
+        states, holding = _state_labels(controller.states), controller.holding
+        if infeasible:
+            return AutomatonStep(time, states, holding, after, infeasible=True)
+        plan = controller.plan()
+        return AutomatonStep(time, states, holding, after, tuple(a.atom for a in plan.prefix),
+                             tuple(a.atom for a in plan.cycle), controller.is_satisfied())
+
+    steps = [step(0.0, "start")]
     for time, label, letter, fix, success in _replay_steps(result):
         atom = next(iter(letter)) if letter else label
         action = Action.from_atom(atom)
@@ -239,11 +275,14 @@ def _automaton(scenario: Scenario, result: MissionResult) -> tuple[AutomatonStep
                 controller.report_success(action)
             else:
                 controller.report_failure(action)
+        except TaskInfeasible as exc:
+            logger.info("automaton replay: no plan left after %s: %s", label, exc)
+            steps.append(step(time, label if success else f"{label} (failed)", infeasible=True))
+            break
         except RipOptError as exc:
             logger.info("automaton replay stopped at %s: %s", label, exc)
             break
-        steps.append(AutomatonStep(time, _state_labels(controller.states), controller.holding,
-                                   label if success else f"{label} (failed)"))
+        steps.append(step(time, label if success else f"{label} (failed)"))
     return tuple(steps)
 
 
@@ -252,38 +291,58 @@ def _text(value: object) -> str:
     return str(getattr(value, "value", value))
 
 
+def _running(result: MissionResult, time: float) -> int:
+    """Index of the latest-started action running at ``time`` (−1 when none)."""
+    running = [a.index for a in result.actions if a.start_time <= time + 1e-9 and time <= a.end_time + 1e-9]
+    return max(running) if running else -1
+
+
 def _events(result: MissionResult) -> tuple[TimelineEvent, ...]:
-    events: list[TimelineEvent] = []
+    """Every event, in causal order: by time, and at one instant by the action it belongs to (the action
+    log's order: an action ends before the next starts, a Fix action starts inside the one it helps)
+    and, within one action, start, Fix mode's reason, replanning, the planner call it causes, end."""
+    keyed: list[tuple[tuple[float, int, int], TimelineEvent]] = []
+
+    def add(index: int, phase: int, event: TimelineEvent) -> None:
+        keyed.append(((round(event.time, 6), index, phase), event))
+
     for a in result.actions:
         tag = " [Fix]" if a.fix else ""
-        events.append(TimelineEvent(a.start_time, "action_start", "info", f"start {a.atom}{tag}"))
+        add(a.index, 0, TimelineEvent(a.start_time, "action_start", "info", f"start {a.atom}{tag}"))
         verdict = "done" if a.success else f"FAILED: {a.reason}"
-        events.append(TimelineEvent(a.end_time, "action_end", "info" if a.success else "error",
-                                    f"{a.atom}{tag} {verdict}"))
+        add(a.index, 6, TimelineEvent(a.end_time, "action_end", "info" if a.success else "error",
+                                      f"{a.atom}{tag} {verdict}"))
         for p in a.plans:
-            events.append(TimelineEvent(p.time, "plan", "info",
-                                        f"plan for {p.object}: {_text(p.status)}, {p.n_waypoints} waypoints, "
-                                        f"cost {p.final_cost:.4g} ({p.source})"))
-    for ev in result.replans:
-        events.append(TimelineEvent(ev.time, "replan", "warning",
-                                    f"replan for {ev.object} ({_text(ev.condition)}) at waypoint {ev.waypoint_index}: "
-                                    f"{ev.detail}", (float(ev.position[0]), float(ev.position[1]))))
+            add(a.index, 3, TimelineEvent(p.time, "plan", "info",
+                                          f"plan for {p.object}: {_text(p.status)}, {p.n_waypoints} waypoints, "
+                                          f"cost {p.final_cost:.4g} ({p.source})"))
+        for ev in a.replans:
+            add(a.index, 2, TimelineEvent(ev.time, "replan", "warning",
+                                          f"replan for {ev.object} ({_text(ev.condition)}) at waypoint "
+                                          f"{ev.waypoint_index}: {ev.detail}",
+                                          (float(ev.position[0]), float(ev.position[1]))))
+    owned = {id(ev) for a in result.actions for ev in a.replans}
+    for ev in result.replans:  # replanning events the action log does not hold (none expected)
+        if id(ev) not in owned:
+            add(_running(result, ev.time), 2, TimelineEvent(
+                ev.time, "replan", "warning", f"replan for {ev.object} ({_text(ev.condition)}) at waypoint "
+                f"{ev.waypoint_index}: {ev.detail}", (float(ev.position[0]), float(ev.position[1]))))
     for fx in result.fixes:
-        events.append(TimelineEvent(fx.time, "fix", "warning",
-                                    f"Fix mode: move {fx.blocker} from ({fx.start[0]:.2f}, {fx.start[1]:.2f}) to "
-                                    f"({fx.destination[0]:.2f}, {fx.destination[1]:.2f}) so {fx.blocked_action} "
-                                    f"can go on: {fx.reason}", (float(fx.start[0]), float(fx.start[1]))))
+        add(_running(result, fx.time), 1, TimelineEvent(
+            fx.time, "fix", "warning", f"Fix mode: move {fx.blocker} from ({fx.start[0]:.2f}, {fx.start[1]:.2f}) to "
+            f"({fx.destination[0]:.2f}, {fx.destination[1]:.2f}) so {fx.blocked_action} can go on: {fx.reason}",
+            (float(fx.start[0]), float(fx.start[1]))))
     for brake in getattr(result, "brakes", ()):
-        events.append(TimelineEvent(brake.time, "brake", "warning",
-                                    f"safety filter answer refused ({_text(brake.filter_status)}): braked",
-                                    (float(brake.position[0]), float(brake.position[1]))))
+        add(_running(result, brake.time), 4, TimelineEvent(
+            brake.time, "brake", "warning", f"safety filter answer refused ({_text(brake.filter_status)}): braked",
+            (float(brake.position[0]), float(brake.position[1]))))
     collision = getattr(result, "collision", None)
     if collision is not None:
-        events.append(TimelineEvent(collision.time, "collision", "error", f"COLLISION: {collision.describe()}",
-                                    (float(collision.position[0]), float(collision.position[1]))))
-    order = {"action_start": 0, "plan": 1, "replan": 2, "fix": 3, "brake": 4, "collision": 5, "action_end": 6}
-    events.sort(key=lambda e: (e.time, order[e.kind]))
-    return tuple(events)
+        add(_running(result, collision.time), 5, TimelineEvent(
+            collision.time, "collision", "error", f"COLLISION: {collision.describe()}",
+            (float(collision.position[0]), float(collision.position[1]))))
+    keyed.sort(key=lambda item: item[0])
+    return tuple(event for _, event in keyed)
 
 
 def mission_timeline(result: MissionResult, scenario: Scenario | str | None = None,
