@@ -65,7 +65,7 @@ def summary(rows: list[dict]) -> list[str]:
                       sum(r["wall_s"] for r in sel) / max(sim, 1e-9)])
     body.append(markdown_table(["world", "missions", "success rate", "collisions", "false successes",
                                 "wall s per simulated s"], table))
-    pairs = {}
+    pairs: dict[int, dict[str, dict]] = {}
     for r in rows:
         pairs.setdefault(r["mission"], {})[r["world"]] = r
     both = [p for p in pairs.values() if p["sim"]["success"] and p["irsim"]["success"]]
