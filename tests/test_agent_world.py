@@ -204,3 +204,18 @@ def test_malformed_observations_are_refused(bad: dict[str, object]) -> None:
     args = {"time": 0.0, "pose": [0.0, 0.0, 0.0], **bad}
     with pytest.raises(MessageError):
         Observation(args["time"], np.asarray(args["pose"], dtype=float))  # type: ignore[arg-type]
+
+
+def test_the_trace_ends_in_the_state_the_word_claims_after_the_last_grasp() -> None:
+    """``F grasp(m1)`` is done the instant the gripper closes, with no motion after it: the last sample of the
+    trace holds m1 (before, the trace ended one state short, holding nothing), and the trace alone rebuilds
+    the word."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import word_from_trace
+
+    scenario = loads_scenario(ROOM.replace('ltl = "F(grasp(m1) & F release(m1, l1))"', 'ltl = "F grasp(m1)"'))
+    result = run_mission(scenario, seed=0)
+    assert result.success, result.summary()
+    assert result.trace.holding[-1] == scenario.object_names.index("m1")
+    assert result.trace.times[-1] == pytest.approx(result.actions[-1].end_time)
+    assert word_from_trace(scenario, result) == result.letters == (frozenset({"grasp(m1)"}),)

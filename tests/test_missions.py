@@ -15,6 +15,7 @@ from test_symbolic_oracle import holds
 
 from rip_opt.informative.plan import PlanStatus
 from rip_opt.sim import MissionResult, run_mission
+from rip_opt.sim.audit import word_from_trace
 from rip_opt.symbolic.parser import parse_ltl
 from rip_opt.world import load_scenario
 
@@ -32,6 +33,16 @@ def missions() -> dict[tuple[str, int], MissionResult]:
     keys = [(name, seed) for name in (*SUCCESSFUL, "failure_small_range") for seed in SEEDS]
     results = Parallel(n_jobs=2)(delayed(run_mission)(name, seed=seed) for name, seed in keys)
     return dict(zip(keys, results, strict=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name", (*SUCCESSFUL, "failure_small_range"))
+def test_the_trace_alone_rebuilds_the_reported_word(missions: dict, name: str, seed: int) -> None:
+    """Gripper transitions and put-downs inside regions, read off the trace's true positions, write the
+    word the robot reports: the trace ends in the state the word claims (also after a failed action)."""
+    result = missions[(name, seed)]
+    assert word_from_trace(load_scenario(name), result) == result.letters, result.summary()
 
 
 def trace_clearance(name: str, result: MissionResult) -> float:

@@ -15,7 +15,7 @@ import pytest
 from test_symbolic_oracle import holds
 
 from rip_opt.sim import FailureKind, MissionStatus, run_mission
-from rip_opt.sim.audit import trace_clearance, word_satisfies
+from rip_opt.sim.audit import trace_clearance, word_from_trace, word_satisfies
 from rip_opt.sweep.random_tasks import SOUNDNESS_FAMILIES, random_task, soundness_mission
 from rip_opt.symbolic.parser import parse_ltl
 
@@ -94,6 +94,8 @@ def _check_sound(family: str, seed: int) -> None:
     scenario = mission.scenario
     result = run_mission(scenario, seed=seed, **FAST)
     assert result.status != MissionStatus.ERROR, result.summary()
+    if result.status != MissionStatus.COLLISION:  # a collision stops the run mid-period
+        assert word_from_trace(scenario, result) == result.letters, result.summary()
     if result.success:
         assert semantics_accept(scenario.task, result.letters), (scenario.task, result.summary())
         assert trace_clearance(scenario, result) >= 0.0

@@ -273,7 +273,10 @@ class Agent:
             raise MissionTimeout(f"the simulated-time limit of {self.params.time_limit:.0f} s was reached")
 
     def _request(self, command: Command) -> Act[Observation]:
-        """An instantaneous request (gripper or camera); returns the world's answer."""
+        """An instantaneous request (gripper or camera); returns the world's answer.  A gripper request is a
+        sample of the trace (the world records the state after it), so the action index is kept for it too."""
+        if command.gripper is not None:
+            self._action_index.append(self.log.current)
         observation = yield command
         return observation
 

@@ -13,6 +13,8 @@
   prefix of ``c^ω`` (a pass in progress) such that ``u · c^ω`` satisfies the task — the robot could go
   on repeating ``c`` forever and the word it has executed is a prefix of that run.  Found by trying
   every split (``O(L²)`` lasso evaluations), again apart from the automaton.
+* :func:`word_from_trace`: the executed word read off the trace alone (gripper transitions and where the
+  object really was when put down), to compare with the word the robot reports.
 * :func:`is_false_success`: a success whose word neither reading accepts, or whose trace collides.
 """
 
@@ -134,6 +136,27 @@ def recurrence_satisfies(task: str, letters: Sequence[frozenset[str]]) -> bool:
 def task_accepts(task: str, letters: Sequence[frozenset[str]]) -> bool:
     """:func:`word_satisfies` or :func:`recurrence_satisfies`: the executed word is a run of the task."""
     return word_satisfies(task, letters) or recurrence_satisfies(task, letters)
+
+
+def word_from_trace(scenario: Scenario, result: MissionResult) -> tuple[frozenset[str], ...]:
+    """The executed word rebuilt from the trace alone: a sample holding object ``o`` after one holding
+    nothing is ``{grasp(o)}``; one holding nothing after one holding ``o`` is ``{release(o, r)}`` when the
+    object's true centre then lies in region ``r``, else ``∅`` (the robot's letters, read off the truth)."""
+    trace = result.trace
+    letters: list[frozenset[str]] = []
+    regions = scenario.workspace.regions
+    for k in range(1, len(trace.times)):
+        before, after = int(trace.holding[k - 1]), int(trace.holding[k])
+        if before == after:
+            continue
+        if before >= 0:
+            name = trace.object_names[before]
+            x, y = (float(v) for v in trace.object_positions[k, before])
+            inside = [r.name for r in regions if r.geometry.covers(shapely.points(x, y))]
+            letters.append(frozenset({f"release({name}, {inside[0]})"}) if inside else frozenset())
+        if after >= 0:
+            letters.append(frozenset({f"grasp({trace.object_names[after]})"}))
+    return tuple(letters)
 
 
 def is_false_success(scenario: Scenario, result: MissionResult) -> bool:

@@ -108,6 +108,8 @@ class BuiltinWorld:
         """Apply ``command``: the gripper request, the camera request, then ``(v, ω)`` for ``dt`` seconds."""
         if command.gripper is not None:
             self._gripper(command.gripper)
+            if dt <= 0:  # the state after the gripper acted is a sample too (same time): the trace ends in it
+                self.recorder.record(self.time, self.pose, self.holding, self.true_positions)
         readings: tuple[CameraReading, ...] = ()
         if command.read_camera:
             readings = self._camera()
@@ -187,9 +189,9 @@ class BuiltinWorld:
                 recognised.append(RecognisedObstacle(n_static + obj, name, ObstacleKind.MOVABLE,
                                                      CircleObstacle(name, (float(c[0]), float(c[1])),
                                                                     float(self.radii[obj]))))
-        slot = np.full(n_static + len(keep), -1, dtype=int)
+        slot = np.full(n_static + len(keep) + 1, -1, dtype=int)  # the last entry answers hit_index −1 (no hit)
         slot[list(hit_ids)] = np.arange(len(hit_ids))
-        hit = np.where(scan.hit_index >= 0, slot[scan.hit_index], -1)
+        hit = slot[scan.hit_index]
         holding = None if self.holding is None else self.names[self.holding]
         return Observation(self.time, self.pose.copy(), Scan(scan.angles, scan.ranges, hit, scan.max_range),
                            tuple(recognised), readings, holding, self.gripper)

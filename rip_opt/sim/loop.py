@@ -39,7 +39,7 @@ def run_agent(agent: Agent, world: World, seed: object, name: str, run_seed: int
             if command is None:
                 break
             observation = world.step(command, command.duration)
-            collision = world.collision() if command.moves else None
+            collision = world.collision()
             if collision is not None:
                 agent.stop(MissionStatus.COLLISION, f"collision: {collision.describe()}")
                 break

@@ -62,8 +62,9 @@ class GripperEvent:
 class WorldAudit:
     """What a world saw of a run: ``world`` (its name), the first ``collision`` (robot or carried object),
     ``min_clearance`` per obstacle, object and the boundary, the samples (``times``, ``poses``, ``holding``
-    as object index or −1, true ``object_positions``; one at the reset and one after each control period)
-    and the gripper events in order."""
+    as object index or −1, true ``object_positions``; one at the reset, one after each control period and
+    one after each gripper request, at the same time as the sample before it) and the gripper events in
+    order."""
 
     world: str
     collision: Collision | None
@@ -80,10 +81,13 @@ class WorldAudit:
         return tuple(letter for e in self.gripper_events if (letter := e.letter) is not None)
 
     def true_position(self, name: str, time: float) -> np.ndarray:
-        """Where object ``name`` really was at ``time`` (the last sample at or before it)."""
+        """Where object ``name`` really was at ``time``, before any gripper event at that time: the first
+        sample at ``time``, else the last one before it."""
         k = self.object_names.index(name)
-        row = max(int(np.searchsorted(self.times, time, side="right")) - 1, 0)
-        return np.array(self.object_positions[row, k])
+        row = int(np.searchsorted(self.times, time, side="left"))
+        if row == len(self.times) or self.times[row] > time:
+            row -= 1
+        return np.array(self.object_positions[max(row, 0), k])
 
 
 class World(Protocol):
