@@ -9,13 +9,12 @@ trace, recomputed with shapely, collides; must be 0), and wall time per simulate
 on the missions both finished successfully: the median ratio IR-SIM / built-in of path length and of mission
 time, and how many missions ended differently.
 
-    python benchmarks/bench_worlds.py [--quick] [--missions N] [--out-dir D]
+    python benchmarks/bench_worlds.py [--quick] [--missions N] [--jobs N] [--out-dir D]
 """
 
 from __future__ import annotations
 
 import argparse
-import logging
 import statistics
 import sys
 import time
@@ -34,24 +33,31 @@ CSV_COLUMNS = ["mission", "family", "seed", "template", "world", "status", "succ
                "false_success", "min_clearance", "path_m", "sim_s", "wall_s"]
 
 
-def run(missions: int) -> list[dict]:
+def one(k: int) -> list[dict]:
+    """Mission ``k`` in both worlds (its two rows)."""
+    family = SOUNDNESS_FAMILIES[k % len(SOUNDNESS_FAMILIES)]
+    seed = 1000 + k
+    mission = soundness_mission(family, seed)
     rows = []
-    for k in range(missions):
-        family = SOUNDNESS_FAMILIES[k % len(SOUNDNESS_FAMILIES)]
-        seed = 1000 + k
-        mission = soundness_mission(family, seed)
-        for world in ("sim", "irsim"):
-            wall = time.perf_counter()
-            result = run_mission(mission.scenario, seed=seed, world=world)
-            wall = time.perf_counter() - wall
-            clearance = trace_clearance(mission.scenario, result)
-            rows.append({"mission": k, "family": family, "seed": seed, "template": mission.template, "world": world,
-                         "status": str(result.status), "success": result.success,
-                         "collision": result.collision is not None or clearance < -1e-9,
-                         "false_success": is_false_success(mission.scenario, result), "min_clearance": clearance,
-                         "path_m": result.path_length, "sim_s": result.sim_time, "wall_s": wall})
-            logging.getLogger(__name__).info("mission %d %s %s: %s", k, family, world, result.status)
+    for world in ("sim", "irsim"):
+        wall = time.perf_counter()
+        result = run_mission(mission.scenario, seed=seed, world=world)
+        wall = time.perf_counter() - wall
+        clearance = trace_clearance(mission.scenario, result)
+        rows.append({"mission": k, "family": family, "seed": seed, "template": mission.template, "world": world,
+                     "status": str(result.status), "success": result.success,
+                     "collision": result.collision is not None or clearance < -1e-9,
+                     "false_success": is_false_success(mission.scenario, result), "min_clearance": clearance,
+                     "path_m": result.path_length, "sim_s": result.sim_time, "wall_s": wall})
     return rows
+
+
+def run(missions: int, jobs: int = 1) -> list[dict]:
+    """Every mission in both worlds, on ``jobs`` processes (wall times are then per process)."""
+    from joblib import Parallel, delayed
+
+    done = Parallel(n_jobs=jobs)(delayed(one)(k) for k in range(missions))
+    return [row for rows in done for row in rows]
 
 
 def summary(rows: list[dict]) -> list[str]:
@@ -87,14 +93,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="two missions")
     parser.add_argument("--missions", type=int, default=None, help="missions (default 100)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
     args = parser.parse_args(argv)
     missions = args.missions or (2 if args.quick else 100)
     if missions < 1:
         parser.error("--missions must be >= 1")
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
-    logging.getLogger("rip_opt").setLevel(logging.WARNING)
-    rows = run(missions)
+    rows = run(missions, max(1, args.jobs))
     stem = "worlds_quick" if args.quick else "worlds"
     csv_path = write_csv(args.out_dir / f"{stem}.csv", rows, CSV_COLUMNS)
     md = write_markdown(args.out_dir / f"{stem}.md", "The same missions in the built-in world and in IR-SIM",
