@@ -219,3 +219,50 @@ def test_the_trace_ends_in_the_state_the_word_claims_after_the_last_grasp() -> N
     assert result.trace.holding[-1] == scenario.object_names.index("m1")
     assert result.trace.times[-1] == pytest.approx(result.actions[-1].end_time)
     assert word_from_trace(scenario, result) == result.letters == (frozenset({"grasp(m1)"}),)
+
+
+TWO_IN_ONE_BIN = """name = "two_in_one_bin"
+[workspace]
+boundary = [[0.0, 0.0], [7.0, 0.0], [7.0, 6.0], [0.0, 6.0]]
+[[regions]]
+name = "bin"
+vertices = [[0.3, 3.6], [2.4, 3.6], [2.4, 5.7], [0.3, 5.7]]
+[[objects]]
+name = "a"
+radius = 0.2
+position = [5.0, 1.2]
+prior_mean = [5.0, 1.2]
+prior_cov = [[0.01, 0.0], [0.0, 0.01]]
+[[objects]]
+name = "b"
+radius = 0.2
+position = [5.5, 4.5]
+prior_mean = [5.5, 4.5]
+prior_cov = [[0.01, 0.0], [0.0, 0.01]]
+[robot]
+start = [3.0, 1.0, 0.0]
+radius = 0.25
+v_max = 0.5
+omega_max = 1.5
+sensing_range = 3.0
+[task]
+ltl = "F(grasp(a) & F(release(a, bin) & F(grasp(b) & F release(b, bin))))"
+"""
+
+
+def test_fix_mode_keeps_an_object_already_delivered_to_a_roomy_region() -> None:
+    """Two objects for one roomy bin: the second release finds the first at the bin's centroid.  Fix mode must
+    not take the delivered object back out (the word would still be accepted, but no user wants it): it
+    releases the second elsewhere in the bin, and both end inside it."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import word_from_trace
+
+    scenario = loads_scenario(TWO_IN_ONE_BIN)
+    result = run_mission(scenario, seed=0)
+    assert result.success, result.summary()
+    assert not [f for f in result.fixes if f.blocker == "a"], result.summary()
+    assert word_from_trace(scenario, result) == result.letters
+    bin_ = scenario.workspace.region("bin").geometry
+    for name in ("a", "b"):
+        x, y = result.trace.object_positions[-1, scenario.object_names.index(name)]
+        assert bin_.covers(Point(float(x), float(y))), name

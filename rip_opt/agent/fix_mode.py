@@ -12,7 +12,9 @@ automaton states they lead to).  Put-down spots are chosen so their letter is ce
 within ``r + arrive_tolerance`` of the spot the combined disk is driven to, so an ``∅`` spot keeps that
 distance from every region and a region spot lies in the region shrunk by it.
 
-Plans tried, in order (the first admissible one with free spots is run):
+Plans tried, in order (the first admissible one with free spots is run; when the blocker is an object the
+task already delivered, plan 2 comes first, so delivered work is undone only when no other spot exists, and
+the log says so):
 
 1. the paper's plan, both put-downs outside every region (letters ``∅, {grasp(j)}, ∅, {grasp(i)}``);
 2. no Fix at all: release ``i`` at another free spot of the target region (same letter as planned; only
@@ -63,6 +65,7 @@ class FixRunner(Protocol):
 
     knowledge: Knowledge
     robot: RobotSpec
+    notes: list[str]
     names: tuple[str, ...]
     radii: np.ndarray
     pose: np.ndarray
@@ -179,10 +182,27 @@ class FixMode:
             return spot
         return choose_out_of_way_spot(*args, run.rng, avoid=avoid)
 
-    def _candidates(self, target: str) -> list[FixPlan | None]:
-        """Fix plans in the order tried (module docstring); None stands for "release elsewhere in the target"."""
+    def delivered(self, obj: int) -> str | None:
+        """The region ``obj`` was delivered to — its last letter is a release into that region by the task's own
+        plan (not a Fix step) — or None."""
+        name = self.runner.names[obj]
+        for step in reversed(self.runner.log.word):
+            mine = [atom for atom in step.letter if f"({name}" in atom]
+            if mine:
+                atom = mine[0]
+                if atom.startswith("release(") and not step.fix:
+                    return atom[len(f"release({name}, "):-1]
+                return None
+        return None
+
+    def _candidates(self, target: str, blocker: int | None = None) -> list[FixPlan | None]:
+        """Fix plans in the order tried (module docstring); None stands for "release elsewhere in the target".
+        A blocker the task already delivered is moved only when no other spot of the target fits: then the
+        plan that leaves it in place comes first."""
         others = [r.name for r in self.runner.knowledge.workspace.regions if r.name != target]
         plans: list[FixPlan | None] = [FixPlan(), None]
+        if blocker is not None and self.delivered(blocker) is not None:
+            plans = [None, FixPlan()]
         plans += [FixPlan(None, r) for r in others]
         plans += [FixPlan(d, a) for d in others for a in (None, *others)]
         return plans
@@ -198,13 +218,17 @@ class FixMode:
         first_refusal = ""
         no_spot = ""
         symbolic = run.symbolic
-        for plan in self._candidates(target):
+        kept = self.delivered(blocker)
+        for plan in self._candidates(target, blocker):
             if plan is None:
                 spot = self._target_spot(obj, target)
                 if spot is None:
                     continue
                 self.released_at = spot
                 return Outcome.success()
+            if kept is not None and plan.drop_region is None and plan.away_region is None:
+                run.notes.append(f"t={run.time:.1f} s: Fix mode moves {run.names[blocker]}, delivered to {kept}, "
+                                 f"out of the way: no other spot of {target} fits {run.names[obj]}")
             if symbolic is not None:
                 steps = self.plan_steps(obj, blocker, plan)
                 admission = symbolic.admits(steps)
