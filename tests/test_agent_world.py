@@ -266,3 +266,67 @@ def test_fix_mode_keeps_an_object_already_delivered_to_a_roomy_region() -> None:
     for name in ("a", "b"):
         x, y = result.trace.object_positions[-1, scenario.object_names.index(name)]
         assert bin_.covers(Point(float(x), float(y))), name
+
+
+DOORWAY = """name = "doorway"
+[workspace]
+boundary = [[0.0, 0.0], [8.0, 0.0], [8.0, 5.0], [0.0, 5.0]]
+[[workspace.obstacles]]
+name = "wall_south"
+vertices = [[3.9, 0.0], [4.1, 0.0], [4.1, 2.05], [3.9, 2.05]]
+[[workspace.obstacles]]
+name = "wall_north"
+vertices = [[3.9, 2.95], [4.1, 2.95], [4.1, 5.0], [3.9, 5.0]]
+[[regions]]
+name = "l1"
+vertices = [[0.4, 3.6], [1.6, 3.6], [1.6, 4.6], [0.4, 4.6]]
+[[objects]]
+name = "m1"
+radius = 0.2
+position = [6.4, 2.8]
+prior_mean = [6.5, 2.5]
+prior_cov = [[0.1, 0.0], [0.0, 0.1]]
+[[objects]]
+name = "m2"
+radius = 0.2
+position = [4.0, 2.5]
+prior_mean = [4.0, 2.5]
+prior_cov = [[0.0001, 0.0], [0.0, 0.0001]]
+[robot]
+start = [1.0, 2.0, 0.0]
+radius = 0.25
+v_max = 0.5
+omega_max = 1.5
+sensing_range = 2.5
+[task]
+ltl = "F(grasp(m1) & F release(m1, l1))"
+"""
+
+
+def test_a_movable_object_in_the_only_doorway_is_moved_aside_not_certified_as_a_wall() -> None:
+    """m2 plugs the only door (0.9 m) to m1's room: the task is feasible by moving m2 first.  The plan with
+    the objects as obstacles finds nothing; the agent clears the way (grasp(m2), put it down off the way:
+    letters of the word the task admits) and then localises and delivers m1."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import task_accepts, word_from_trace
+
+    scenario = loads_scenario(DOORWAY)
+    result = run_mission(scenario, seed=0)
+    assert result.success, result.summary()
+    assert [f.blocker for f in result.fixes] == ["m2"] and result.fixes[0].blocked_action == "grasp(m1)"
+    assert task_accepts(result.task, result.letters)
+    assert word_from_trace(scenario, result) == result.letters
+    assert "certified" not in result.reason
+
+
+def test_a_blocker_the_task_forbids_to_move_is_named_with_the_assumption() -> None:
+    """The same door with ``G !grasp(m2)``: moving m2 would break the task, so the mission fails, and the reason
+    names the constraint and says the verdict assumes m2 where it is (never a bare "certified impossible")."""
+    from rip_opt.sim import run_mission
+
+    scenario = loads_scenario(DOORWAY.replace('ltl = "F(grasp(m1) & F release(m1, l1))"',
+                                              'ltl = "F(grasp(m1) & F release(m1, l1)) & G !grasp(m2)"'))
+    result = run_mission(scenario, seed=0)
+    assert not result.success
+    assert "m2 where it is" in result.reason and "forbids" in result.reason, result.reason
+    assert not result.fixes

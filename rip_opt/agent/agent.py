@@ -45,7 +45,7 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 import numpy as np
-from shapely.geometry import Point
+from shapely.geometry import LineString, Point
 
 from rip_opt.agent.action_log import ActionLog
 from rip_opt.agent.carry_route import carry_to
@@ -412,9 +412,45 @@ class Agent:
             return self.camera
         return Camera(max(found[0], 1e-3), self.camera.sigma0, self.camera.kappa)
 
-    def _assumptions(self, obj: int) -> str:
-        """What a planner's verdict on ``obj`` rests on beyond the map: the grown disk, a shortened range."""
+    def _blocker_of_the_way(self, obj: int, failed: InformativePlan) -> tuple[int | None, InformativePlan | None]:
+        """Whether a movable object is what stops the plan for ``obj``: the planner is asked again with the
+        objects ignored (same seed, no draw from the agent's generator); when that plan succeeds, the first
+        other object whose estimated disk its path crosses (grown by the planning disk) is the blocker.
+        Returns the blocker (or None) and the plan without objects (or None when not asked)."""
+        base = self.knowledge.planner
+        if not base.objects_as_obstacles or len(self.names) < 2 or self.holding is not None:
+            return None, None
+        relaxed = dataclasses.replace(base, objects_as_obstacles=False)
+        try:
+            plan = self._planner(obj, relaxed).plan(self.pose, self.belief, obj, seed=failed.seed)
+        except PlanningError:
+            return None, None
+        if not plan.succeeded:
+            return None, plan
+        points = [np.asarray(w, dtype=float) for w in plan.waypoints]
+        if plan.grasp_point is not None:
+            points.append(np.asarray(plan.grasp_point, dtype=float))
+        path = LineString(points) if len(points) > 1 else Point(*points[0])
+        crossed = []
+        for j in range(len(self.names)):
+            if j == obj:
+                continue
+            disk = Point(*self.belief.mean[j]).buffer(float(self.radii[j]) + self.plan_radius)
+            if path.intersects(disk):
+                crossed.append((path.project(Point(*self.belief.mean[j])) if len(points) > 1 else 0.0, j))
+        return (min(crossed)[1] if crossed else None), plan
+
+    def _assumptions(self, obj: int, relaxed: InformativePlan | None = None) -> str:
+        """What a planner's verdict on ``obj`` rests on beyond the map: the grown disk, a shortened range, the
+        other objects where they are believed to be (unless a plan that ignores them fails as well)."""
         notes = []
+        others = [self.names[j] for j in range(len(self.names)) if j != obj]
+        if self.knowledge.planner.objects_as_obstacles and others:
+            if relaxed is not None and not relaxed.succeeded:
+                notes.append("whatever the arrangement of the other objects (a plan that ignores them fails too)")
+            else:
+                notes.append(f"with {', '.join(others)} where the robot believes them to be (the planner keeps "
+                             "off their disks; moving them may open a way)")
         if self.plan_radius > self.robot.radius:
             notes.append(f"for the planning disk of radius {self.plan_radius:g} m = robot radius "
                          f"{self.robot.radius:g} + controller field_margin "
@@ -523,6 +559,7 @@ class Agent:
         eps = self.knowledge.planner.epsilon
         replans = 0
         guided = False
+        cleared = 0
         while True:
             if self.belief.marginal_det(obj) <= eps:
                 break
@@ -535,11 +572,22 @@ class Agent:
                 if (yield from route_to_view(self, obj)).ok:
                     continue
             if not plan.succeeded:
+                blocker, relaxed = self._blocker_of_the_way(obj, plan)
+                if blocker is not None and cleared < len(self.names) - 1:
+                    cleared += 1
+                    why = f"{self.names[blocker]} blocks the only informative way to {name}"
+                    outcome = yield from self.fix.clear_way(obj, blocker, why)
+                    if outcome.ok:
+                        continue
+                    assert outcome.cause is not None
+                    return Outcome.failure(outcome.cause, f"no informative path for {name} with "
+                                                          f"{self.names[blocker]} where it is, and clearing the way "
+                                                          f"failed: {outcome.reason}")
                 cause = (FailureKind.NO_GRASP_POINT if plan.status == PlanStatus.NO_GRASP_POINT
                          else FailureKind.NO_INFORMATIVE_PATH)
                 status = PlanStatus(plan.status)
                 return Outcome.failure(cause, f"no informative path for {name}: {status.explanation} "
-                                              f"({status.value}: {plan.stop_reason}){self._assumptions(obj)}")
+                                              f"({status.value}: {plan.stop_reason}){self._assumptions(obj, relaxed)}")
             followed = yield from follow_plan(self, plan, obj)
             if followed.condition is None and self.belief.marginal_det(obj) <= eps:
                 break

@@ -1,4 +1,4 @@
-"""Fix mode (``DisassembleObject``, DESIGN §7): clear a blocked release by moving the blocker away.
+"""Fix mode (``DisassembleObject``, DESIGN §7): clear a blocked release, or a blocked way, by moving the blocker.
 
 Following the paper's rearrangement run, a Fix plan for the held object ``i`` blocked by ``j`` is
 
@@ -21,6 +21,10 @@ the log says so):
    the object's centre must land in the region, checked on arrival, so the region is not shrunk);
 3. the blocker put down inside another region ``r'`` (``∅, {grasp(j)}, {release(j, r')}, {grasp(i)}``);
 4. the held object put down inside another region ``r''`` first, the blocker outside or in ``r'``.
+
+A movable object that blocks the way to an object to grasp (the informative planner finds a path only
+with the objects ignored, and the path crosses its disk) is cleared the same way, nothing held:
+``{grasp(j)}, ∅`` (:meth:`FixMode.clear_way`).
 
 When no plan is admissible the release fails with :attr:`FailureKind.FIX_FORBIDDEN` and the reason
 names the constraint ("clearing l1 needs grasp(m2), which the task forbids: …").  After a failed step
@@ -306,6 +310,37 @@ class FixMode:
                 yield from self.put_down_here()
             return (yield from self._recover(obj, moved))
         return (yield from self._grasp(obj))
+
+    def clear_way(self, target: int, blocker: int, reason: str) -> Act:
+        """Clear the way to ``target`` blocked by the movable ``blocker`` (nothing held): ``grasp(blocker)``,
+        then put it down at a free spot off the way, outside every region — the letters ``{grasp(j)}, ∅``,
+        run only when the symbolic controller admits them (else :attr:`FailureKind.FIX_FORBIDDEN` naming the
+        constraint).  The reactive rearrangement of Vasilopoulos et al. moves blockers of any navigation, not
+        only of a release; this is that rule for the informative approach to a grasp."""
+        run = self.runner
+        i, j = run.names[target], run.names[blocker]
+        steps = [WordStep(frozenset({f"grasp({j})"}), j), WordStep(frozenset(), None)]
+        if run.symbolic is not None:
+            admission = run.symbolic.admits(steps)
+            if not admission.ok:
+                return Outcome.failure(FailureKind.FIX_FORBIDDEN,
+                                       self._refusal(steps, f"the way to {i}", admission.reason))
+        grasped = yield from self._grasp(blocker)
+        if not grasped.ok:
+            assert grasped.cause is not None
+            return Outcome.failure(grasped.cause, f"could not grasp {j} to clear the way to {i}: {grasped.reason}")
+        spot = self._spot(run.robot.radius + float(run.radii[blocker]), run.pose[:2], run.known_position(target),
+                          exclude=blocker)
+        if spot is None:
+            yield from self.put_down_here()
+            return Outcome.failure(FailureKind.FIX_NO_SPOT, f"no free spot off the way to {i} to put {j} down")
+        moved = yield from self._put_away(blocker, spot, f"grasp({i})", reason)
+        if not moved.ok:
+            if run.holding is not None:
+                yield from self.put_down_here()
+            assert moved.cause is not None
+            return Outcome.failure(moved.cause, f"could not move {j} off the way to {i}: {moved.reason}")
+        return Outcome.success()
 
     def put_down_here(self) -> Generator[Command, Observation, None]:
         """Put the held object down where it is (a recovery step), as a letter of the word."""
