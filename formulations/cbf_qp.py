@@ -85,6 +85,7 @@ from typing import TYPE_CHECKING, Any, Final
 
 import daqp
 import numpy as np
+
 from rip_opt.formulations._validation import finite_array, frozen_copy, integer, positive
 
 if TYPE_CHECKING:  # cvxpy is imported only when the reference formulation is built

@@ -73,6 +73,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
 from rip_opt.formulations._validation import finite_array, integer, positive, readonly
 
 logger = logging.getLogger(__name__)

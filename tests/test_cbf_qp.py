@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from rip_opt.formulations import cbf_qp
 from rip_opt.formulations.cbf_qp import (
     CbfQpFastPath,

@@ -12,6 +12,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+
 from rip_opt.formulations import info_refine as ir
 
 BOX = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from rip_opt.formulations import cbf_qp
-from rip_opt.formulations.cbf_qp import CbfQpResult, FilterStatus
 from shapely.geometry import LineString, Point, box
 
 from rip_opt.belief import Belief
+from rip_opt.formulations import cbf_qp
+from rip_opt.formulations.cbf_qp import CbfQpResult, FilterStatus
 from rip_opt.params.controller import ControllerParams
 from rip_opt.reactive import (
     ReactiveController,

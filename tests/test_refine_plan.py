@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 import shapely
-from rip_opt.formulations.info_refine import InfoRefineSolverCache
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import ParameterError, PlanningError
+from rip_opt.formulations.info_refine import InfoRefineSolverCache
 from rip_opt.informative.evaluation import evaluate_path, log_det_cost
 from rip_opt.informative.plan import InformativePlan, PlanStatus
 from rip_opt.informative.planner import InformativeTreePlanner

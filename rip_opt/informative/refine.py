@@ -584,7 +584,7 @@ def _attempt(initial: np.ndarray, taus: Sequence[float], setup: _Setup, min_rows
     try:
         problem = ir.InfoRefineProblem(
             x0=initial[0], waypoints_init=initial[1:], prior_cov=belief.marginal_cov(target), mean=setup.mean,
-            cells=[(c.a, c.b) for c in built.cells], vis=built.vis, sensing_range=camera.sensing_range,
+            cells=tuple((c.a, c.b) for c in built.cells), vis=built.vis, sensing_range=camera.sensing_range,
             sigma0=camera.sigma0, kappa=camera.kappa, tau=taus[0], step_max=setup.step_max,
             epsilon=plan.epsilon * (1.0 - params.epsilon_margin), distance_smoothing=params.distance_smoothing)
     except ir.InfoRefineProblemError as exc:

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 from shapely import affinity
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
@@ -36,6 +36,11 @@ from rip_opt.errors import ScenarioError
 from rip_opt.sweep.errors import SweepError
 from rip_opt.world import Scenario, parse_scenario
 from rip_opt.world.scenario import SCENARIO_PACKAGE
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 
 @dataclass(frozen=True)
