@@ -87,6 +87,7 @@ import daqp
 import numpy as np
 
 from rip_opt.formulations._validation import finite_array, frozen_copy, integer, positive
+from rip_opt.formulations.errors import RipOptError
 
 if TYPE_CHECKING:  # cvxpy is imported only when the reference formulation is built
     import cvxpy as cp
@@ -145,7 +146,7 @@ iterations and put ``u`` within ~1e-8 of an exact active-set solution.  Stalled 
 """
 
 
-class CbfQpError(ValueError):
+class CbfQpError(RipOptError, ValueError):
     """Base class of the CBF-QP filter's errors about bad options or inputs."""
 
 

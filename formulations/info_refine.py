@@ -75,6 +75,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rip_opt.formulations._validation import finite_array, integer, positive, readonly
+from rip_opt.formulations.errors import RipOptError
 
 logger = logging.getLogger(__name__)
 
@@ -155,7 +156,7 @@ _X0_IN_CELL_TOL = 1e-6
 # --------------------------------------------------------------------------------------------------
 
 
-class InfoRefineError(ValueError):
+class InfoRefineError(RipOptError, ValueError):
     """Base class of the errors raised by this formulation (bad input, never a solver failure)."""
 
 

@@ -27,7 +27,6 @@ _EXPORTS: dict[str, str] = {
     "TaskError": "rip_opt.errors",
     "TaskInfeasible": "rip_opt.errors",
     "PlanningError": "rip_opt.errors",
-    "SolverFailure": "rip_opt.errors",
     "OutputError": "rip_opt.errors",
     # world
     "Workspace": "rip_opt.world",
@@ -90,7 +89,6 @@ if TYPE_CHECKING:  # the real types for type checkers and IDEs (``X as X`` re-ex
     from rip_opt.errors import PlanningError as PlanningError
     from rip_opt.errors import RipOptError as RipOptError
     from rip_opt.errors import ScenarioError as ScenarioError
-    from rip_opt.errors import SolverFailure as SolverFailure
     from rip_opt.errors import TaskError as TaskError
     from rip_opt.errors import TaskInfeasible as TaskInfeasible
     from rip_opt.informative import InformativePlan as InformativePlan

@@ -1,17 +1,34 @@
 """Exception types of rip_opt.
 
 Every error the library raises on bad input or an impossible request is one of these, with a
-message that says what to change.  They all derive from :class:`RipOptError`; the ones about bad
-values also derive from :class:`ValueError` so generic callers can catch them the usual way.  The
+message that says what to change.  They all derive from :class:`RipOptError` (so do the formulations'
+:class:`~rip_opt.formulations.cbf_qp.CbfQpError` and :class:`~rip_opt.formulations.info_refine.InfoRefineError`);
+the ones about bad values also derive from :class:`ValueError` so generic callers can catch them the
+usual way.  A solver that fails does not raise: it returns a result with a failure status (a tree
+plan kept, a braking command) that says why.  The
 command line exits with code 2 for those (bad input) and 1 for the others (a task that cannot be done,
 a planner or solver that failed).
 """
 
 from __future__ import annotations
 
+# The root lives in rip_opt.formulations (which may import nothing of rip_opt) so that the
+# formulations' errors derive from it too; this module is where callers import it from.
+from rip_opt.formulations.errors import RipOptError
 
-class RipOptError(Exception):
-    """Base class of every error raised by rip_opt."""
+__all__ = [
+    "AutomatonTooLarge",
+    "BeliefError",
+    "GeometryError",
+    "LTLSyntaxError",
+    "OutputError",
+    "ParameterError",
+    "PlanningError",
+    "RipOptError",
+    "ScenarioError",
+    "TaskError",
+    "TaskInfeasible",
+]
 
 
 class ScenarioError(RipOptError, ValueError):
@@ -59,7 +76,3 @@ class PlanningError(RipOptError):
 
 class OutputError(RipOptError, ValueError):
     """An output file cannot be written: its folder is missing, its format unknown, or writing failed."""
-
-
-class SolverFailure(RipOptError):
-    """A numerical solver failed; callers fall back (tree plan, brake) and record it."""

@@ -26,7 +26,6 @@ from rip_opt.errors import (
     ParameterError,
     PlanningError,
     ScenarioError,
-    SolverFailure,
     TaskError,
     TaskInfeasible,
 )
@@ -74,7 +73,7 @@ def test_python_dash_m_runs_the_command_line() -> None:
     (ScenarioError("x"), EXIT_BAD_INPUT), (GeometryError("x"), EXIT_BAD_INPUT), (BeliefError("x"), EXIT_BAD_INPUT),
     (ParameterError("x"), EXIT_BAD_INPUT), (LTLSyntaxError("x", "F (", 3), EXIT_BAD_INPUT),
     (TaskError("x"), EXIT_BAD_INPUT), (OutputError("x"), EXIT_BAD_INPUT),
-    (TaskInfeasible("x"), EXIT_FAILED), (PlanningError("x"), EXIT_FAILED), (SolverFailure("x"), EXIT_FAILED),
+    (TaskInfeasible("x"), EXIT_FAILED), (PlanningError("x"), EXIT_FAILED),
     (RuntimeError("x"), EXIT_FAILED), (ValueError("not ours"), EXIT_FAILED),
 ])
 def test_exit_codes_of_errors(error: Exception, code: int) -> None:
