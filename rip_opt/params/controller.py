@@ -6,26 +6,19 @@ import math
 from dataclasses import dataclass
 
 from rip_opt.errors import ParameterError
+from rip_opt.formulations import qp_solvers
 
-BUILTIN_QP_SOLVERS = ("DAQP", "CLARABEL")
-"""Safety-filter paths that need no cvxpy: the DAQP fast path (Clarabel as fallback) and Clarabel directly."""
+BUILTIN_QP_SOLVERS = tuple(qp_solvers.BUILTIN_BACKENDS)
+"""Safety-filter paths that need no cvxpy (read from :data:`rip_opt.formulations.qp_solvers.BUILTIN_BACKENDS`)."""
 
 
 def _check_qp_solver(name: object) -> None:
-    """``qp_solver`` is ``DAQP``, ``CLARABEL`` (any case) or a solver cvxpy has installed (the
-    reference formulation through cvxpy; cvxpy is imported only to check such a name)."""
-    if not isinstance(name, str) or not name.strip():
-        raise ParameterError(f"qp_solver must be a solver name such as 'DAQP', got {name!r}")
-    if name.upper() in BUILTIN_QP_SOLVERS:
-        return
+    """``qp_solver`` is a name of :mod:`rip_opt.formulations.qp_solvers` (which owns the names, their
+    case rule and their meaning; cvxpy is imported only to check a cvxpy solver's name)."""
     try:
-        import cvxpy
-        installed = [str(s) for s in cvxpy.installed_solvers()]
-    except ImportError:
-        installed = []
-    if name not in installed:
-        allowed = ", ".join([*BUILTIN_QP_SOLVERS, *(s for s in installed if s not in BUILTIN_QP_SOLVERS)])
-        raise ParameterError(f"qp_solver {name!r} is not available; allowed: {allowed}")
+        qp_solvers.check_solver_name(name)
+    except qp_solvers.QpSolverNameError as exc:
+        raise ParameterError(f"qp_solver: {exc}") from exc
 
 
 @dataclass(frozen=True)

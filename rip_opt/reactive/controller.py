@@ -49,6 +49,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError, ParameterError
+from rip_opt.formulations import qp_solvers
 from rip_opt.formulations.cbf_qp import (
     BRAKE_STATUSES,
     CbfQpClarabel,
@@ -136,14 +137,11 @@ def _control_step(**fields: Any) -> ControlStep:
 
 
 def _default_factory(solver: str) -> FilterFactory:
-    """``"DAQP"``: :class:`CbfQpFastPath` (DAQP, Clarabel as fallback); ``"CLARABEL"``: Clarabel called
-    directly; any other name: the cvxpy reference formulation with that cvxpy solver."""
-    name = solver.upper()
-    if name == "DAQP":
-        return lambda spec: CbfQpFastPath(spec)
-    if name == "CLARABEL":
-        return lambda spec: CbfQpClarabel(spec)
-    return lambda spec: CbfQpFilter(spec, solver)
+    """The filter the solver name selects (:func:`rip_opt.formulations.qp_solvers.make_filter`: ``"DAQP"``
+    the fast path, ``"CLARABEL"`` Clarabel called directly, ``"CVXPY:<solver>"`` or another cvxpy
+    solver's name the cvxpy reference formulation)."""
+    qp_solvers.check_solver_name(solver)
+    return lambda spec: qp_solvers.make_filter(spec, solver)
 
 
 def condition_at_most(jacobian: np.ndarray, limit: float) -> bool:
