@@ -53,8 +53,8 @@ __all__ = [
 
 
 class QpSolverNameError(RipOptError, ValueError):
-    """A QP solver name is not a registered backend or an installed cvxpy solver; the message lists
-    the names that are available."""
+    """A QP solver name is not a registered backend or an installed cvxpy solver; the message starts
+    with the name (callers prefix what it names, e.g. ``qp_solver``) and lists the allowed names."""
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ def canonical_solver_name(name: object) -> str:
         ``name`` is not a non-empty string, or ``CVXPY:`` names no solver.
     """
     if not isinstance(name, str) or not name.strip():
-        raise QpSolverNameError(f"a QP solver name must be a non-empty string such as 'DAQP', got {name!r}")
+        raise QpSolverNameError(f"must be a solver name such as 'DAQP', got {name!r}")
     upper = name.strip().upper()
     if upper in BUILTIN_BACKENDS:
         return upper
@@ -154,7 +154,7 @@ def check_solver_name(name: object) -> QpBackend:
     solver = canonical[len(CVXPY_PREFIX):]
     if solver not in _qp_capable_cvxpy_solvers():
         raise QpSolverNameError(
-            f"QP solver {name!r} is not available; available: {', '.join(available_solvers())}")
+            f"{name!r} is not available; allowed: {', '.join(available_solvers())}")
     return QpBackend(canonical, _CVXPY_BACKEND.filter_class, True, _CVXPY_BACKEND.summary)
 
 

@@ -18,7 +18,7 @@ def _check_qp_solver(name: object) -> None:
     try:
         qp_solvers.check_solver_name(name)
     except qp_solvers.QpSolverNameError as exc:
-        raise ParameterError(f"qp_solver: {exc}") from exc
+        raise ParameterError(f"qp_solver {exc}") from exc
 
 
 @dataclass(frozen=True)
