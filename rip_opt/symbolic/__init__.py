@@ -33,10 +33,10 @@ _EXPORTS: dict[str, str] = {
     "translate": "rip_opt.symbolic.translation",
     "BuchiAutomaton": "rip_opt.symbolic.buchi",
     "SymbolicController": "rip_opt.symbolic.controller",
-    "Action": "rip_opt.symbolic.controller",
-    "Plan": "rip_opt.symbolic.controller",
-    "WordStep": "rip_opt.symbolic.controller",
-    "Admission": "rip_opt.symbolic.controller",
+    "Action": "rip_opt.symbolic.actions",
+    "Plan": "rip_opt.symbolic.actions",
+    "WordStep": "rip_opt.symbolic.actions",
+    "Admission": "rip_opt.symbolic.actions",
 }
 
 __all__ = sorted(_EXPORTS)

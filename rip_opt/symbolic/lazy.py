@@ -62,6 +62,7 @@ from collections.abc import Hashable, Iterable, Sequence
 from typing import Any
 
 from rip_opt.errors import TaskError
+from rip_opt.symbolic.actions import Action, Node
 from rip_opt.symbolic.alternating import build_vwaa
 from rip_opt.symbolic.ast import TRUE, And, Formula, atoms_of, format_formula, to_nnf
 from rip_opt.symbolic.sccs import strongly_connected_components
@@ -362,11 +363,11 @@ class LazyComponent:
 class LazyProduct:
     """The product of the components' lazy automata with the gripper, and its two searches.
 
-    ``actions`` are the controller's actions (objects with ``.atom``, ``.letter``, ``.kind``,
-    ``.obj``); ``banned`` is the controller's set of ``(state, held, action)`` triples (read live).
+    ``actions`` are the controller's :class:`~rip_opt.symbolic.actions.Action` values; ``banned`` is
+    the controller's set of ``(state, held, action)`` triples (read live).
     """
 
-    def __init__(self, formula: Formula, actions: Sequence[Any], banned: set[tuple[Hashable, str | None, Any]],
+    def __init__(self, formula: Formula, actions: Sequence[Action], banned: set[tuple[Hashable, str | None, Action]],
                  node_limit: int = DEFAULT_NODE_LIMIT) -> None:
         groups = group_by_atoms(split_conjuncts(formula))
         self.components = [LazyComponent(balanced_and(group)) for group in groups]
@@ -382,7 +383,7 @@ class LazyProduct:
         self.node_limit = node_limit
         self.pruned_edges: list[tuple[int, int]] = []
         self.initial: frozenset[State] = frozenset(itertools.product(*(c.initial for c in self.components)))
-        self._moves: dict[str | None, list[Any]] = {None: [a for a in self.actions if a.kind == "grasp"]}
+        self._moves: dict[str | None, list[Action]] = {None: [a for a in self.actions if a.kind == "grasp"]}
         for a in self.actions:
             if a.kind == "release":
                 self._moves.setdefault(a.obj, []).append(a)
@@ -491,7 +492,7 @@ class LazyProduct:
         return all(c.accepts(prefix, cycle) for c in self.components)
 
     # ------------------------------------------------------------- searches
-    def _edges(self, node: PNode) -> list[tuple[Any, PNode, int]]:
+    def _edges(self, node: PNode) -> list[tuple[Action, PNode, int]]:
         state, held = node
         out = []
         for action in self._moves.get(held, ()):
@@ -508,12 +509,12 @@ class LazyProduct:
             "split the task into smaller ones or give fewer objects"
         )
 
-    def search_idle(self, starts: Sequence[PNode]) -> tuple[list[tuple[PNode, Any]], PNode] | None:
+    def search_idle(self, starts: Sequence[PNode]) -> tuple[list[tuple[PNode, Action]], PNode] | None:
         """A*: a shortest action sequence from one of ``starts`` to an idle-accepting node, or None."""
         counter = itertools.count()
         heap: list[tuple[float, int, int, PNode]] = []
         best: dict[PNode, int] = {}
-        parent: dict[PNode, tuple[PNode, Any] | None] = {}
+        parent: dict[PNode, tuple[PNode, Action] | None] = {}
         for node in starts:
             h = self.bound(node)
             if h < INF and node not in best:
@@ -527,7 +528,7 @@ class LazyProduct:
                 continue  # stale entry: the node was reached more cheaply since
             closed.add(node)
             if self.idle_accepting(node[0]):
-                steps: list[tuple[PNode, Any]] = []
+                steps: list[tuple[PNode, Action]] = []
                 current = node
                 while (link := parent[current]) is not None:
                     steps.append(link)
@@ -547,7 +548,7 @@ class LazyProduct:
                 heapq.heappush(heap, (g + h, -g, next(counter), nxt))
         return None
 
-    def search_lasso(self, starts: Sequence[PNode]) -> tuple[list[tuple[PNode, Any]], int, PNode] | None:
+    def search_lasso(self, starts: Sequence[PNode]) -> tuple[list[tuple[PNode, Action]], int, PNode] | None:
         """Least ``|prefix| + |cycle|`` plan (idling costs 0) on the explored, degeneralised product."""
         index: dict[PNode, int] = {}
         nodes: list[PNode] = []
@@ -555,7 +556,7 @@ class LazyProduct:
             if node not in index:
                 index[node] = len(nodes)
                 nodes.append(node)
-        rows: list[list[tuple[Any, int, int]]] = []
+        rows: list[list[tuple[Action, int, int]]] = []
         done = 0
         while done < len(nodes):
             if len(nodes) > self.node_limit:
@@ -579,12 +580,12 @@ class LazyProduct:
         levels = k + 1
         n = len(nodes) * levels
 
-        def dsucc(d: int) -> list[tuple[Any, int]]:
+        def dsucc(d: int) -> list[tuple[Action, int]]:
             i, level = divmod(d, levels)
             return [(a, j * levels + level_after(m, level)) for a, j, m in rows[i]]
 
-        def shortest_cycle(start: int) -> list[tuple[int, Any]] | None:
-            parent: dict[int, tuple[int, Any]] = {}
+        def shortest_cycle(start: int) -> list[tuple[int, Action]] | None:
+            parent: dict[int, tuple[int, Action]] = {}
             queue = deque([start])
             while queue:
                 d = queue.popleft()
@@ -601,7 +602,7 @@ class LazyProduct:
             return None
 
         goal_cost: dict[int, int] = {}
-        cycles: dict[int, list[tuple[int, Any]]] = {}
+        cycles: dict[int, list[tuple[int, Action]]] = {}
         for i, node in enumerate(nodes):
             if self.idle_accepting(node[0]):
                 for level in range(levels):
@@ -633,7 +634,7 @@ class LazyProduct:
         if not start_options:
             return None
         d = min(start_options, key=lambda s: (cost[s], s))
-        prefix: list[tuple[PNode, Any]] = []
+        prefix: list[tuple[PNode, Action]] = []
         while goal_cost.get(d) != cost[d]:
             action, e = next((a, e) for a, e in dsucc(d) if cost.get(e) == cost[d] - 1)
             prefix.append((nodes[d // levels], action))
@@ -660,3 +661,52 @@ class LazyProduct:
             "no sequence of single actions the gripper allows (grasp only when empty, release only the "
             "held object) is accepted"
         )
+
+
+class LazyEngine:
+    """:class:`LazyProduct` behind the controller's :class:`~rip_opt.symbolic.engine.ProductEngine` interface."""
+
+    def __init__(self, formula: Formula, actions: tuple[Action, ...],
+                 banned: set[tuple[Any, str | None, Action]], node_limit: int) -> None:
+        self.product = LazyProduct(formula, actions, banned, node_limit)
+        self.initial: frozenset[Any] = self.product.initial
+        self.pruned_edges: list[tuple[int, int]] = []
+
+    def refresh(self) -> None:
+        """Nothing to recompute: bans are read during every search."""
+
+    def _plan_from(self, starts: list[Node]) -> tuple[list[tuple[Node, Action]], int, Node] | None:
+        found = self.product.search_idle(starts)
+        if found is not None:
+            steps, goal = found
+            return steps, len(steps), goal
+        return self.product.search_lasso(starts)
+
+    def plan(self, starts: list[Node], aim: Any = None) -> tuple[list[tuple[Node, Action]], int, Node] | None:
+        """Plan that ends by idling (A*) if any, else the cheapest prefix–cycle plan; first into ``aim``."""
+        if aim is not None:
+            best: tuple[int, Action, tuple[list[tuple[Node, Action]], int, Node]] | None = None
+            for node in starts:
+                for action, nxt, _ in self.product._edges(node):
+                    if nxt[0] != aim:
+                        continue
+                    found = self._plan_from([nxt])
+                    if found is not None and (best is None or (len(found[0]), action) < best[:2]):
+                        steps, length, goal = found
+                        best = (len(steps), action, ([(node, action), *steps], length + 1, goal))
+            if best is not None:
+                return best[2]
+        return self._plan_from(starts)
+
+    def post(self, states: frozenset[Any], letter: frozenset[str]) -> frozenset[Any]:
+        return self.product.post(states, letter)
+
+    def viable(self, states: frozenset[Any], holding: str | None) -> bool:
+        return bool(states) and self._plan_from([(s, holding) for s in sorted(states)]) is not None
+
+    def accepts(self, prefix: Sequence[frozenset[str]], cycle: Sequence[frozenset[str]]) -> bool:
+        return self.product.accepts(prefix, cycle)
+
+    def why_unsatisfiable(self) -> str:
+        reason = self.product.why_unsatisfiable()
+        return (" " if reason.startswith("by ") else ": ") + reason
