@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Final
 
-from rip_opt.formulations.errors import RipOptError
+from rip_opt.formulations._qp_names import CVXPY_PREFIX, QpSolverNameError
 
 if TYPE_CHECKING:
     from rip_opt.formulations.cbf_qp import CbfQpClarabel, CbfQpFastPath, CbfQpFilter, CbfQpSpec
@@ -52,11 +52,6 @@ __all__ = [
 ]
 
 
-class QpSolverNameError(RipOptError, ValueError):
-    """A QP solver name is not a registered backend or an installed cvxpy solver; the message starts
-    with the name (callers prefix what it names, e.g. ``qp_solver``) and lists the allowed names."""
-
-
 @dataclass(frozen=True)
 class QpBackend:
     """A registered backend: its canonical ``name``, the filter class it builds (``filter_class``, a
@@ -67,9 +62,6 @@ class QpBackend:
     needs_cvxpy: bool
     summary: str
 
-
-CVXPY_PREFIX: Final = "CVXPY:"
-"""Prefix of the names that select the cvxpy reference formulation with a given cvxpy solver."""
 
 DEFAULT_SOLVER: Final = "DAQP"
 """The controller's default backend."""

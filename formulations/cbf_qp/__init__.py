@@ -2,8 +2,8 @@
 
 Layout.  :mod:`.spec` (specification, statuses, result), :mod:`.rows` (slot data), :mod:`.checks`
 (the command check), one module per backend (:mod:`.daqp_fast`, :mod:`.clarabel_direct`,
-:mod:`.cvxpy_reference`, :mod:`.closed_form`) and :mod:`.solvers`, the registry that owns the backend
-names.  Every name is importable from ``rip_opt.formulations.cbf_qp`` as before.
+:mod:`.cvxpy_reference`, :mod:`.closed_form`); :mod:`rip_opt.formulations.qp_solvers` is the registry
+that owns the backend names.  Every name is importable from ``rip_opt.formulations.cbf_qp`` as before.
 
 Model.  The robot state is ``(x, y, ψ)`` and its input ``u = (v, ω)``.  The look-ahead point
 ``p = (x, y) + d [cosψ, sinψ]`` moves with
@@ -79,6 +79,7 @@ from __future__ import annotations
 
 import daqp as daqp  # the fast path calls daqp.solve through this module (tests patch it here)
 
+from rip_opt.formulations._qp_names import QpSolverNameError as QpSolverNameError
 from rip_opt.formulations.cbf_qp.checks import (
     command_violation as command_violation,
 )
@@ -116,9 +117,6 @@ from rip_opt.formulations.cbf_qp.spec import CbfQpSpec as CbfQpSpec
 from rip_opt.formulations.cbf_qp.spec import CbfQpSpecError as CbfQpSpecError
 from rip_opt.formulations.cbf_qp.spec import FilterStatus as FilterStatus
 from rip_opt.formulations.cbf_qp.spec import lookahead_jacobian as lookahead_jacobian
-from rip_opt.formulations.qp_solvers import QpSolverNameError as QpSolverNameError
-from rip_opt.formulations.qp_solvers import available_solvers as available_solvers
-from rip_opt.formulations.qp_solvers import make_filter as make_filter
 
 __all__ = [
     "BRAKE_STATUSES",

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rip_opt.formulations._qp_names import CVXPY_PREFIX
 from rip_opt.formulations.cbf_qp.checks import _brake_result, _result_from_solution, _usable_solution
 from rip_opt.formulations.cbf_qp.daqp_fast import CbfQpFastPath
 from rip_opt.formulations.cbf_qp.rows import assemble_rows
@@ -23,7 +24,6 @@ from rip_opt.formulations.cbf_qp.spec import (
     CbfQpSpecError,
     FilterStatus,
 )
-from rip_opt.formulations.qp_solvers import CVXPY_PREFIX
 
 if TYPE_CHECKING:  # cvxpy is imported only when the reference formulation is built
     import cvxpy as cp

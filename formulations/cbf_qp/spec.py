@@ -10,9 +10,9 @@ from typing import Final
 
 import numpy as np
 
+from rip_opt.formulations._qp_names import QpSolverNameError
 from rip_opt.formulations._validation import frozen_copy, integer, positive
 from rip_opt.formulations.errors import RipOptError
-from rip_opt.formulations.qp_solvers import QpSolverNameError
 
 
 class FilterStatus(str, enum.Enum):

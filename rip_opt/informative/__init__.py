@@ -1,10 +1,12 @@
 """The informative planner (DESIGN §5): tree planner, plan record, exact path scoring, grasp point.
 
 The refinement (DESIGN §6, :mod:`rip_opt.informative.refine`, CasADi) loads on first use of
-``refine`` / ``RefinementRecord`` so importing the tree planner stays light.
+``refine`` so importing the tree planner stays light; its record (:class:`RefinementRecord`) lives
+beside the plan that carries it.
 """
 
 from rip_opt._lazy import lazy_exports
+from rip_opt.informative.context import PlanningContext
 from rip_opt.informative.evaluation import (
     PathScore,
     evaluate_path,
@@ -16,10 +18,10 @@ from rip_opt.informative.evaluation import (
 from rip_opt.informative.grasp import GraspCircle, grasp_point
 from rip_opt.informative.inputs import input_set
 from rip_opt.informative.lower_bound import BoundStatus, LowerBound, lower_bound
-from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus
+from rip_opt.informative.plan import InformativePlan, PlannerTree, PlanStatus, RefinementRecord, RefineOutcome
 from rip_opt.informative.planner import InformativeTreePlanner
 
-_LAZY = {"refine": "rip_opt.informative.refine", "RefinementRecord": "rip_opt.informative.refine"}
+_LAZY = {"refine": "rip_opt.informative.refine"}
 
 __all__ = [
     "BoundStatus",
@@ -30,6 +32,8 @@ __all__ = [
     "PathScore",
     "PlanStatus",
     "PlannerTree",
+    "PlanningContext",
+    "RefineOutcome",
     "RefinementRecord",
     "evaluate_path",
     "evaluate_paths",

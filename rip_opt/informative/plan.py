@@ -11,16 +11,16 @@ there.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from rip_opt.informative.refine import RefinementRecord
+from rip_opt.errors import PlanningError
+from rip_opt.formulations.info_refine import IpoptStatus
 
 
 class PlanStatus(str, enum.Enum):
@@ -248,3 +248,116 @@ class InformativePlan:
         return (f"{self.status.value}: object {self.object_id}, F = {self.horizon}, cost J = {cost}{cert}, "
                 f"det Σ_i(F+1) = {self.final_det:.3e} (ε = {self.epsilon:.1e}), {self.iterations} iterations, "
                 f"{self.nodes} nodes, {self.time:.3f} s (first feasible {first}), seed {self.seed}")
+
+
+class RefineOutcome(str, enum.Enum):
+    """What the refinement did with a tree plan."""
+
+    ACCEPTED = "accepted"
+    DISABLED = "disabled"
+    NOT_APPLICABLE = "not_applicable"
+    """The tree plan failed, or has no move to refine (F = 0)."""
+    NO_CELLS = "no_cells"
+    SOLVER_FAILED = "solver_failed"
+    COLLISION = "collision"
+    NOT_LOCALISED = "not_localised"
+    NOT_BETTER = "not_better"
+    NO_GRASP_POINT = "no_grasp_point"
+
+
+@dataclass(frozen=True, eq=False)
+class RefinementRecord:
+    """The record of one refinement (stored as ``InformativePlan.refinement``).
+
+    Costs of the tree path and of the refined candidate on the exact model: ``*_cost`` is the
+    paper's ``J = Σ_{k=0}^{F} det Σ_i(k+1)``, ``*_log_det_cost`` is ``Σ log det Σ_i(k+1)`` (the NLP's
+    objective); the candidate's are of the path after trailing waypoints were dropped, and
+    ``candidate_log_det_cost_full`` is that of the whole candidate at the tree's horizon (comparable
+    with ``tree_log_det_cost`` term for term).  ``nan`` where there is no candidate.
+    ``candidate_waypoints`` is the (cut) refined path ``(F'+1, 2)`` whether accepted or not.
+    The candidate and solver fields are those of the accepted solve (else of the first solve, from
+    the tree path); ``ipopt_time``, ``ipopt_iterations``, ``build_time`` and ``stages`` are summed
+    over every solve; ``reduction_solves`` counts the second-start solves (module docstring, step 5)
+    and ``reduced_horizon`` says whether the returned path came from one of them.
+    """
+
+    outcome: RefineOutcome
+    reason: str
+    source: str
+    tree_cost: float
+    tree_log_det_cost: float
+    tree_horizon: int
+    candidate_cost: float = math.nan
+    candidate_log_det_cost: float = math.nan
+    candidate_log_det_cost_full: float = math.nan
+    candidate_horizon: int = -1
+    candidate_final_det: float = math.nan
+    candidate_waypoints: np.ndarray | None = None
+    ipopt_status: IpoptStatus = IpoptStatus.NOT_SOLVED
+    """IPOPT's status of the accepted (else first) solve; ``NOT_SOLVED`` when no NLP was solved."""
+    ipopt_iterations: int = 0
+    ipopt_time: float = 0.0
+    build_time: float = 0.0
+    solver_reused: bool = False
+    stages: int = 0
+    nlp_objective: float = math.nan
+    cells_cut: int = 0
+    vis_dropped: int = 0
+    dropped_waypoints: int = 0
+    reduction_solves: int = 0
+    reduced_horizon: bool = False
+    total_time: float = 0.0
+    lower_bound: float = math.nan
+    """Certified ``LB ≤ J`` of every feasible path whose moves are at most the refinement's step
+    (:mod:`rip_opt.informative.lower_bound`; ``nan`` when not known).  IPOPT meets the step bound up
+    to its feasibility tolerance, so a refined path at the bound can show a gap of ``1 − 1e-9``."""
+    bound_time: float = 0.0
+
+    @property
+    def accepted(self) -> bool:
+        return self.outcome is RefineOutcome.ACCEPTED
+
+    @property
+    def returned_cost(self) -> float:
+        """``J`` of the plan refine returned: the candidate's when accepted, else the tree's."""
+        return self.candidate_cost if self.accepted else self.tree_cost
+
+    @property
+    def tree_gap(self) -> float:
+        """Certified gap of the tree plan, ``J_tree / LB`` (``nan`` without a bound)."""
+        return _gap(self.tree_cost, self.lower_bound)
+
+    @property
+    def certified_gap(self) -> float:
+        """Certified gap of the returned plan, ``J_returned / LB`` (≥ 1; ``nan`` without a bound)."""
+        return _gap(self.returned_cost, self.lower_bound)
+
+    @property
+    def ipopt_converged(self) -> bool:
+        """Whether IPOPT reported a solved NLP (:data:`rip_opt.formulations.info_refine.SUCCESS_STATUSES`)."""
+        return self.ipopt_status.converged
+
+    @property
+    def status_text(self) -> str:
+        """IPOPT's status as text, else the outcome's (what a log line or a CSV cell shows)."""
+        return self.ipopt_status.text or self.outcome.value
+
+    def as_mapping(self) -> dict[str, object]:
+        """The record as a plain mapping of strings and numbers (enums as their values, ``NOT_SOLVED`` as ``""``)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["outcome"] = self.outcome.value
+        out["ipopt_status"] = self.ipopt_status.text
+        out["accepted"] = self.accepted
+        return out
+
+    @classmethod
+    def of(cls, plan: InformativePlan) -> RefinementRecord:
+        """``plan.refinement``; raises if the plan never went through refine."""
+        record = plan.refinement
+        if record is None:
+            raise PlanningError("this plan carries no refinement record; pass it through rip_opt.refine first")
+        return record
+
+
+def _gap(cost: float, bound: float) -> float:
+    return float(cost / bound) if math.isfinite(cost) and math.isfinite(bound) and bound > 0 else math.nan

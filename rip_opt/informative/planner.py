@@ -47,6 +47,7 @@ import numpy as np
 
 from rip_opt.belief import Belief, Camera
 from rip_opt.errors import PlanningError
+from rip_opt.informative.context import PlanningContext
 from rip_opt.informative.evaluation import evaluate_path, log_det_cost
 from rip_opt.informative.geodesic import COMFORT_MARGIN, SEED_MARGIN, seed_paths
 from rip_opt.informative.grasp import GraspCircle
@@ -111,6 +112,12 @@ class InformativeTreePlanner:
         self.sensed_obstacles: tuple[Obstacle, ...] = tuple(sensed_obstacles)
         self.inputs, self.stay_index = input_set(self.params)
 
+    @property
+    def context(self) -> PlanningContext:
+        """The map, camera and radii this planner plans in (what the refinement of its plans needs)."""
+        return PlanningContext(self.workspace, self.camera, self.robot_radius, self.object_radii,
+                               self.sensed_obstacles, self.params.objects_as_obstacles)
+
     @classmethod
     def for_scenario(
         cls,
@@ -136,10 +143,10 @@ class InformativeTreePlanner:
     def refine(self, plan: InformativePlan, belief: Belief, *, params: RefineParams | None = None,
                cache: InfoRefineSolverCache | None = None) -> InformativePlan:
         """Refine ``plan`` (grown by this planner from ``belief``) by trajectory optimisation (DESIGN §6):
-        :func:`rip_opt.informative.refine.refine_with_planner` (CasADi loads on first use)."""
-        from rip_opt.informative.refine import refine_with_planner
+        :func:`rip_opt.informative.refine.refine_in_context` with :attr:`context` (CasADi loads on first use)."""
+        from rip_opt.informative.refine import refine_in_context
 
-        return refine_with_planner(self, plan, belief, params=params, cache=cache)
+        return refine_in_context(self.context, plan, belief, params=params, cache=cache)
 
     def plan(
         self,
