@@ -63,6 +63,10 @@ nav:
   - Concepts:
       - Architecture: concepts/architecture.md
       - Models: concepts/models.md
+      - Symbolic controller: concepts/symbolic-controller.md
+      - Informative planning: concepts/informative-planning.md
+      - Reactive control: concepts/reactive-control.md
+      - Missions, scenarios and studies: concepts/missions.md
   # The hook lists one page per built-in scenario here (rip_opt.builtin_scenarios()).
   - Scenarios:
       - scenarios/index.md

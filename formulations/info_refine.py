@@ -1,6 +1,7 @@
-"""CasADi/IPOPT NLP of the informative-path refinement (DESIGN §6).
+"""CasADi/IPOPT NLP of the informative-path refinement (docs/concepts/informative-planning.md#refinement).
 
-The tree planner (DESIGN §5) returns waypoints ``w(0..F)`` with ``w(0) = x0``.  This module refines
+The tree planner (docs/concepts/informative-planning.md#the-tree) returns waypoints ``w(0..F)`` with ``w(0) = x0``.
+This module refines
 ``w(1..F)`` for one target object ``i`` by solving
 
 .. math::
@@ -20,7 +21,7 @@ with the indexing of the paper (eq. Prob1): the measurement taken at waypoint ``
 ``Σ(k+1) = ξ(w(k), Σ(k))`` for ``k = 0..F``, so there are ``F + 1`` measurements and ``F + 1`` cost
 terms; ``w(0) = x0`` is fixed, so the first measurement (and the first cost term) is a constant.
 
-Camera model (DESIGN §3), evaluated at the offline mean ``μ`` (the prior mean, Assumption 1):
+Camera model (docs/concepts/models.md#camera), evaluated at the offline mean ``μ`` (the prior mean, Assumption 1):
 
 * distance ``d(w) = sqrt(‖w − μ‖² + η²)`` — the Euclidean distance smoothed at ``w = μ`` by
   ``η = distance_smoothing`` (``0 ≤ d − ‖w − μ‖ ≤ min(η, η²/(2‖w − μ‖))``, so the bias vanishes away
@@ -214,7 +215,7 @@ def _normalised_cell(cell: Any, k: int) -> tuple[FloatArray, FloatArray]:
 
 @dataclass(frozen=True, eq=False)
 class InfoRefineProblem:
-    """One refinement instance (numbers in metres; DESIGN §6).
+    """One refinement instance (numbers in metres; docs/concepts/informative-planning.md#refinement).
 
     ``x0`` (2,) is the fixed start ``w(0)``; ``waypoints_init`` (F, 2) the tree's ``w(1..F)`` (the warm
     start); ``prior_cov`` (2, 2) the target object's prior covariance ``Σ_i(0)`` (SPD); ``mean`` (2,)

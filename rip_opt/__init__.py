@@ -2,7 +2,7 @@
 
 A disk-shaped unicycle robot with a gripper and a noisy camera finishes pick-and-place tasks written
 in Linear Temporal Logic while it is unsure where the objects are and meets obstacles nobody mapped.
-The public API (DESIGN.md §10) is re-exported here; heavy parts (CasADi, cvxpy) load on first use.
+The public API (docs/api/index.md) is re-exported here; heavy parts (CasADi, cvxpy) load on first use.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Tests of the informative-refinement NLP (formulations/info_refine.py, DESIGN §6).
+"""Tests of the informative-refinement NLP (formulations/info_refine.py,
+docs/concepts/informative-planning.md#refinement).
 
 References: central finite differences of the numpy model (gradient), a covariance-form Kalman
 filter with a rotated measurement matrix (the Riccati map of the paper), an analytic optimum

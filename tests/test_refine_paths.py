@@ -1,4 +1,5 @@
-"""The second start of the refinement (shortcut, resampling, the bound on moves before range; DESIGN §6).
+"""The second start of the refinement (shortcut, resampling, the bound on moves before range;
+docs/concepts/informative-planning.md#the-second-start).
 
 References: shapely checks of the swept disk (a segment is free iff its buffer lies in the workspace
 and off every obstacle), a brute-force greedy shortcut written with them, arc lengths measured on

@@ -1,4 +1,4 @@
-"""The refinement wrapper rip_opt.informative.refine (DESIGN §6, issue 6).
+"""The refinement wrapper rip_opt.informative.refine (docs/concepts/informative-planning.md#refinement, issue 6).
 
 References: an analytic optimum (one object, no obstacles: run straight at full step to the nearest
 admissible spot and stay there), an independent covariance-form Kalman filter and shapely collision

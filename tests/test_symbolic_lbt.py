@@ -2,7 +2,8 @@
 
 ``lbt`` reads a formula in prefix notation on stdin and writes a state-based generalised Büchi
 automaton in the lbtt text format; this file parses that format and decides lasso acceptance with
-networkx, independently of rip_opt.  ``lbt`` is wrong on some formulas with negation (DESIGN §4),
+networkx, independently of rip_opt.  ``lbt`` is wrong on some formulas with negation
+(docs/concepts/symbolic-controller.md#from-formula-to-automaton),
 so only negation-free formulas are compared.  Skipped with a reason when ``lbt`` is missing, except
 in CI (``CI=true``), where a missing ``lbt`` is a failure.
 """

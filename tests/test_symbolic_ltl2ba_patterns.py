@@ -3,7 +3,8 @@
 The formulas are the three lists LTL translators are usually compared on: Dwyer, Avrunin & Corbett's
 property-specification patterns (55 formulas, ``dac``), Etessami & Holzmann's list (12, ``eh``) and
 Somenzi & Bloem's list (27, ``sb``), in the form Spot's ``genltl --dac-patterns --eh-patterns
---sb-patterns`` lists them, written in our syntax (DESIGN §4).  Weak until has no operator here:
+--sb-patterns`` lists them, written in our syntax (docs/concepts/symbolic-controller.md#task-syntax).  Weak until has no
+operator here:
 ``a W b`` is written ``(a U b) | G a``.
 
 The reference column is the number of states of the Büchi automaton (labels of the never claim)

@@ -1,4 +1,4 @@
-"""Parser, printer and negation normal form of the LTL syntax (DESIGN §4)."""
+"""Parser, printer and negation normal form of the LTL syntax (docs/concepts/symbolic-controller.md#task-syntax)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""CBF-QP safety filter for a unicycle through its look-ahead point (DESIGN §7).
+"""CBF-QP safety filter for a unicycle through its look-ahead point (docs/concepts/reactive-control.md#safety-filter).
 
 Layout.  :mod:`.spec` (specification, statuses, result), :mod:`.rows` (slot data), :mod:`.checks`
 (the command check), one module per backend (:mod:`.daqp_fast`, :mod:`.clarabel_direct`,

@@ -106,7 +106,8 @@ class CbfQpClarabel:
         prefix = f"{reason}; " if reason else ""
         try:
             solution = clarabel.DefaultSolver(self._P, q, G, rhs, self._cones, self._settings).solve()
-        except Exception as exc:  # any solver error must brake, never propagate (DESIGN §7)
+        # any solver error must brake, never propagate (docs/concepts/reactive-control.md#safety-filter)
+        except Exception as exc:
             return _brake_result(rows, CLARABEL_SOLVER_NAME, f"{prefix}{type(exc).__name__}: {exc}", started)
         status = solution.status
         if status == clarabel.SolverStatus.Solved:

@@ -146,7 +146,8 @@ class CbfQpFilter:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 self.problem.solve(solver=self.solver, **self.solver_options)
-        except Exception as exc:  # any solver error must brake, never propagate (DESIGN §7)
+        # any solver error must brake, never propagate (docs/concepts/reactive-control.md#safety-filter)
+        except Exception as exc:
             return _brake_result(rows, self.solver, f"{type(exc).__name__}: {exc}", started)
         for item in caught:  # cvxpy warns on inaccurate solutions; the status already says so
             logger.debug("cvxpy (%s): %s", self.solver, item.message)

@@ -190,7 +190,8 @@ class CbfQpFastPath:
                 else:
                     x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2,
                                                   primal_tol=self._primal_tol)
-            except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
+            # any solver error falls back, never propagates (docs/concepts/reactive-control.md#safety-filter)
+            except Exception as exc:
                 return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started,
                                            f"DAQP raised {type(exc).__name__}: {exc}", (u_nom, psi, h, grad_h))
             iterations = int(info["iterations"])
@@ -264,7 +265,8 @@ class CbfQpFastPath:
         f3 = np.array([float(f2[0]), float(f2[1]), spec.slack_penalty])
         try:
             x, _, flag, info = daqp.solve(self._H3, f3, C, bu3, bl3, sense3, **self.settings)
-        except Exception as exc:  # any solver error falls back, never propagates (DESIGN §7)
+        # any solver error falls back, never propagates (docs/concepts/reactive-control.md#safety-filter)
+        except Exception as exc:
             return np.zeros(2), 0.0, FilterStatus.SOLVER_FAILED, -1, f"raised {type(exc).__name__}: {exc}"
         iterations += int(info["iterations"])
         if flag != 1:

@@ -1,4 +1,5 @@
-"""Camera observation model, the joint Gaussian belief, Kalman update and Riccati map (DESIGN §3)."""
+"""Camera observation model, the joint Gaussian belief, Kalman update and Riccati map
+(docs/concepts/models.md#camera)."""
 
 from rip_opt.belief.camera import Camera, Measurement, rotation
 from rip_opt.belief.gaussian import Belief, check_covariance

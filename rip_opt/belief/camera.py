@@ -1,6 +1,7 @@
 """The camera: one observation model shared by the simulated truth, the filter and the planners.
 
-DESIGN §3.  Object ``i`` is measured from robot position ``x`` iff ``‖p_i − x‖ ≤ range`` and the segment
+docs/concepts/models.md#camera.  Object ``i`` is measured from robot position ``x`` iff ``‖p_i − x‖ ≤ range`` and the
+segment
 ``x → p_i`` crosses no obstacle.  The measurement is the object's position in the robot frame,
 
     y_i = Rot(ψ)ᵀ (p_i − x) + v_i,   v_i ~ N(0, R_i),   R_i = (σ0 + κ ‖p_i − x‖)² I₂.

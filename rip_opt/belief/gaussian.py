@@ -1,4 +1,4 @@
-"""The joint Gaussian belief over all object centres and its Kalman update (DESIGN §3).
+"""The joint Gaussian belief over all object centres and its Kalman update (docs/concepts/models.md#belief).
 
 State: ``p = [p_1ᵀ, …, p_Nᵀ]ᵀ ∈ R^{2N}``, belief ``N(μ, Σ)`` with mean stored as ``(N, 2)`` and the
 covariance as ``(2N, 2N)``.  A camera reading of object ``i`` from pose ``(x, ψ)`` is
@@ -146,7 +146,7 @@ class Belief:
         return np.array(self.covariance[2 * k:2 * k + 2, 2 * k:2 * k + 2])
 
     def marginal_det(self, obj: str | int) -> float:
-        """The uncertainty measure ``det Σ_i`` (DESIGN §3)."""
+        """The uncertainty measure ``det Σ_i`` (docs/concepts/models.md#belief)."""
         return float(np.linalg.det(self.marginal_cov(obj)))
 
     @property
@@ -205,7 +205,7 @@ class Belief:
         """The belief after object ``obj`` is placed at a known ``position`` (released by the robot).
 
         Its mean becomes ``position``, its correlations with the others vanish and its covariance
-        collapses to ``floor · I₂`` (DESIGN §3).
+        collapses to ``floor · I₂`` (docs/concepts/models.md#belief).
         """
         if not floor > 0:
             raise BeliefError("floor must be positive")

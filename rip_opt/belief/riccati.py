@@ -1,4 +1,5 @@
-"""The offline Riccati map ξ(w, Σ) of the informative planner (DESIGN §3, §5), vectorised.
+"""The offline Riccati map ξ(w, Σ) of the informative planner (docs/concepts/models.md#belief,
+docs/concepts/informative-planning.md#the-tree), vectorised.
 
 Visibility of object ``i`` from waypoint ``w`` is judged at the mean ``μ_i`` against a given obstacle
 set (known + sensed).  With ``V = diag(vis_i I₂)`` and ``S = diag(s_i² I₂)``, ``s_i = σ0 + κ‖μ_i − w‖``,

@@ -1,6 +1,8 @@
-"""The informative planner (DESIGN §5): tree planner, plan record, exact path scoring, grasp point.
+"""The informative planner (docs/concepts/informative-planning.md#grasp-point): tree planner, plan record, exact path
+scoring, grasp point.
 
-The refinement (DESIGN §6, :mod:`rip_opt.informative.refine`, CasADi) loads on first use of
+The refinement (docs/concepts/informative-planning.md#refinement, :mod:`rip_opt.informative.refine`, CasADi) loads on
+first use of
 ``refine`` so importing the tree planner stays light; its record (:class:`RefinementRecord`) lives
 beside the plan that carries it.
 """

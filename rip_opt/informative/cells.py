@@ -1,4 +1,4 @@
-"""Convex free-space cells around the segments of a tree path (DESIGN §6).
+"""Convex free-space cells around the segments of a tree path (docs/concepts/informative-planning.md#refinement).
 
 For the segment ``S_k = [w(k), w(k+1)]`` of the tree path the cell is a convex polygon
 

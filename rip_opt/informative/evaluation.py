@@ -1,4 +1,5 @@
-"""Exact scoring of waypoint sequences on the planner's model (DESIGN §3, §5).
+"""Exact scoring of waypoint sequences on the planner's model (docs/concepts/models.md#workspace,
+docs/concepts/informative-planning.md#the-tree).
 
 A path ``w(0..F)`` is scored by measuring at every waypoint (the paper's eq. Prob1):
 

@@ -1,4 +1,4 @@
-"""The grasp point ``x*`` (DESIGN §5, paper §V-A).
+"""The grasp point ``x*`` (docs/concepts/informative-planning.md#grasp-point, paper §V-A).
 
 ``x*`` is the collision-free point of the circle ``∂B(μ_i, r + ρ_i)`` nearest to a reference point
 (the last waypoint): the radial projection ``μ_i + (r + ρ_i)(w − μ_i)/‖w − μ_i‖`` when it is free,

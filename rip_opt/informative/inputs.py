@@ -1,4 +1,4 @@
-"""The finite input set U of the tree planner (DESIGN §5)."""
+"""The finite input set U of the tree planner (docs/concepts/informative-planning.md#growing-the-tree)."""
 
 from __future__ import annotations
 

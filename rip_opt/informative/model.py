@@ -1,4 +1,5 @@
-"""The planner's view of the world for one planning call (DESIGN §3, §5).
+"""The planner's view of the world for one planning call (docs/concepts/models.md#workspace,
+docs/concepts/informative-planning.md#the-tree).
 
 * Obstacles for planning: the known map plus the sensed obstacles handed to the planner.
 * Free space of the tree (waypoints and edges): those obstacles, plus — when

@@ -1,4 +1,4 @@
-"""The informative plan record and the tree it came from (DESIGN §5).
+"""The informative plan record and the tree it came from (docs/concepts/informative-planning.md#the-plan).
 
 Indexing (the paper's eq. Prob1): the waypoints are ``w(0..F)`` with ``w(0) = x0``; the robot measures
 at every waypoint, and the measurement at ``w(k)`` turns ``Σ(k)`` into ``Σ(k+1) = ξ(w(k), Σ(k))``.

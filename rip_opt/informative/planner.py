@@ -1,4 +1,5 @@
-"""The informative tree planner: sparse waypoints that localise one object, then the grasp point (DESIGN §5).
+"""The informative tree planner: sparse waypoints that localise one object, then the grasp point
+(docs/concepts/informative-planning.md#grasp-point).
 
 Problem (the paper's eq. Prob1), for the object ``i`` to grasp:
 
@@ -142,7 +143,8 @@ class InformativeTreePlanner:
 
     def refine(self, plan: InformativePlan, belief: Belief, *, params: RefineParams | None = None,
                cache: InfoRefineSolverCache | None = None) -> InformativePlan:
-        """Refine ``plan`` (grown by this planner from ``belief``) by trajectory optimisation (DESIGN §6):
+        """Refine ``plan`` (grown by this planner from ``belief``) by trajectory optimisation
+        (docs/concepts/informative-planning.md#refinement):
         :func:`rip_opt.informative.refine.refine_in_context` with :attr:`context` (CasADi loads on first use)."""
         from rip_opt.informative.refine import refine_in_context
 

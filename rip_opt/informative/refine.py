@@ -1,4 +1,5 @@
-"""Refinement of a tree plan by trajectory optimisation, accepted only when it is better (DESIGN §6).
+"""Refinement of a tree plan by trajectory optimisation, accepted only when it is better
+(docs/concepts/informative-planning.md#acceptance).
 
 ``refine(plan, workspace, camera, belief, ...)``:
 

@@ -1,4 +1,5 @@
-"""Growth of the informative tree (Kantaros et al.; Tzes et al.; DESIGN §5).
+"""Growth of the informative tree (Kantaros et al.; Tzes et al.;
+docs/concepts/informative-planning.md#growing-the-tree).
 
 Nodes are ``q = [x, Σ]``; node ``n`` stores its position, the covariance after the measurement taken
 there, its depth and its cost ``J(n) = J(parent) + det Σ_i(n)`` (``J(root) = det Σ_i(ξ(x0, Σ0))``,

@@ -1,4 +1,5 @@
-"""The line-of-sight region of one object mean, as a polygon (DESIGN §3, §6).
+"""The line-of-sight region of one object mean, as a polygon (docs/concepts/models.md#camera,
+docs/concepts/informative-planning.md#refinement).
 
 The camera sees object ``i`` from ``x`` only if the closed segment ``x → μ_i`` meets no obstacle
 (:class:`rip_opt.world.geometry.SightChecker`).  For an obstacle ``O`` with ``μ ∉ O`` the set of

@@ -1,4 +1,5 @@
-"""Parameters of the reactive controller, its diffeomorphism and its CBF-QP filter (DESIGN §7)."""
+"""Parameters of the reactive controller, its diffeomorphism and its CBF-QP filter
+(docs/concepts/reactive-control.md#safety-filter)."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ def _check_qp_solver(name: object) -> None:
 
 @dataclass(frozen=True)
 class DiffeoParams:
-    """Parameters of the diffeomorphism h (semnav defaults, DESIGN §7).
+    """Parameters of the diffeomorphism h (semnav defaults, docs/concepts/reactive-control.md#diffeomorphism).
 
     ``p``: R-function exponent (``p >= 1``); ``epsilon``: width of the β-switch (m);
     ``varepsilon``: collar dilation (m); ``mu_1``, ``mu_2``: switch sharpness (``mu_1 ≈ epsilon²``).

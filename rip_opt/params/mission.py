@@ -1,4 +1,4 @@
-"""Parameters of the mission runner and simulator (DESIGN §8)."""
+"""Parameters of the mission runner and simulator (docs/concepts/missions.md#the-mission-loop)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Parameters of the informative tree planner (DESIGN §5)."""
+"""Parameters of the informative tree planner (docs/concepts/informative-planning.md#the-tree)."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ class TreePlannerParams:
 
     ``epsilon`` is the localisation threshold on ``det Σ_i``; ``seed`` seeds the sampling.
     ``objects_as_obstacles`` keeps the robot's waypoints and edges off the disks of the movable
-    objects placed at their means (DESIGN §3: objects are obstacles while not held).
+    objects placed at their means (docs/concepts/models.md#workspace: objects are obstacles while not held).
     ``grasp_samples`` is the number of points on the grasp circle searched when the nearest point of
     the circle is blocked.
 

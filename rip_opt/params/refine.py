@@ -1,4 +1,4 @@
-"""Parameters of the CasADi/IPOPT refinement of informative paths (DESIGN §6)."""
+"""Parameters of the CasADi/IPOPT refinement of informative paths (docs/concepts/informative-planning.md#refinement)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Reactive layer: diffeomorphic sensor-based navigation, gripping, CBF-QP safety filter, replanning
-checks (DESIGN §7)."""
+checks (docs/concepts/reactive-control.md#reactive-control)."""
 
 from rip_opt.reactive.controller import ControlStep, ReactiveController, integrate_unicycle
 from rip_opt.reactive.diffeomorphism import (

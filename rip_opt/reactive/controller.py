@@ -1,4 +1,5 @@
-"""ReactiveController: diffeomorphic sensor-based field plus the CBF-QP safety filter (DESIGN §7).
+"""ReactiveController: diffeomorphic sensor-based field plus the CBF-QP safety filter
+(docs/concepts/reactive-control.md#safety-filter).
 
 One :meth:`ReactiveController.step`:
 
@@ -20,7 +21,7 @@ One :meth:`ReactiveController.step`:
    ``command_checked``, else here); if the solver fails or its answer fails the check the robot brakes
    (``v = ω = 0``) and the step says so (``filter_status`` ``"solver_failed"`` or ``"rejected"``).
 
-Carrying with ``carry_barriers`` (beyond the paper, DESIGN §7).  The object's centre
+Carrying with ``carry_barriers`` (beyond the paper, docs/concepts/reactive-control.md#gripping).  The object's centre
 ``p_o = x + (r + ρ) e(ψ)`` moves with ``ṗ_o = J(ψ, r + ρ) (v, ω)``, so its barriers
 ``h_o,j = sd_j(p_o) − (ρ + margin)`` enter the same QP as rows ``∇h_o,jᵀ J(ψ, r + ρ) u ≥ −α h_o,j``
 beside the robot's rows at ``p_r = x + d e(ψ)`` with radius ``r + max(margin, d)``.  Guarantee: while
@@ -172,7 +173,8 @@ def _held_radius(holding: object) -> float | None:
 
 
 class ReactiveController:
-    """Tracks a target or a list of waypoints among mapped and unmapped obstacles (DESIGN §7).
+    """Tracks a target or a list of waypoints among mapped and unmapped obstacles
+    (docs/concepts/reactive-control.md#reactive-control).
 
     Parameters
     ----------
@@ -411,7 +413,8 @@ class ReactiveController:
              holding: object = None, law: str = "field") -> ControlStep:
         """One control step from ``pose = (x, y, ψ)`` (see the module docstring).
 
-        ``law = "field"`` is the diffeomorphism-based field of DESIGN §7; ``law = "direct"`` a plain
+        ``law = "field"`` is the diffeomorphism-based field of docs/concepts/reactive-control.md#diffeomorphism; ``law =
+        "direct"`` a plain
         go-to-point input (:meth:`_direct_nominal`) for following a route that is free in the map, where
         the CBF-QP filter alone keeps the robot safe.
         """

@@ -1,4 +1,5 @@
-"""The change of coordinates h from the mapped free space to a model space of disks (DESIGN §7).
+"""The change of coordinates h from the mapped free space to a model space of disks
+(docs/concepts/reactive-control.md#diffeomorphism).
 
 Mapped obstacles (known walls and sensed familiar polygons) are dilated by the robot radius,
 overlapping ones are unioned and everything is clipped to the free workspace (the convex hull of

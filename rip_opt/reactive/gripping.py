@@ -1,4 +1,5 @@
-"""Gripping: the disk that holds robot and object, and its contact Jacobian (DESIGN §7).
+"""Gripping: the disk that holds robot and object, and its contact Jacobian
+(docs/concepts/reactive-control.md#gripping).
 
 The object (radius ρ) is held in front of the robot (radius r), touching it: its centre is
 ``x + (r + ρ)[cosψ, sinψ]``.  The smallest disk holding both has radius ``ρ + r`` and centre

@@ -1,4 +1,4 @@
-"""Model-space navigation laws and their pull-back to the robot (DESIGN §7).
+"""Model-space navigation laws and their pull-back to the robot (docs/concepts/reactive-control.md#unicycle-law).
 
 Fully actuated (Arslan & Koditschek): ``u = k (Π_LF(y*) − y)`` in the model space, pulled back to the
 physical space by ``ẋ = Dh⁻¹ u``.

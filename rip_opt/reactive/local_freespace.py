@@ -1,4 +1,5 @@
-"""The local free space LF in the model space and the projections the laws need (DESIGN §7).
+"""The local free space LF in the model space and the projections the laws need
+(docs/concepts/reactive-control.md#unicycle-law).
 
 Arslan & Koditschek's sensor-based cell: for the model position ``y`` and each sensed obstacle
 (already dilated into the robot's free-space obstacle) with nearest point ``qⱼ``, keep the half-plane

@@ -1,4 +1,5 @@
-"""The three replanning checks made on reaching waypoint w(k) (DESIGN §7, paper §VI-B).
+"""The three replanning checks made on reaching waypoint w(k) (docs/concepts/reactive-control.md#replanning-conditions,
+paper §VI-B).
 
 (i)   ``det Σ_i,online(k) > det Σ_i,offline(k) + ε_Σ``  — "uncertainty": the robot expected to see
       more of the object (typically an unknown obstacle blocked the view);

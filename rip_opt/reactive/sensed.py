@@ -1,4 +1,4 @@
-"""What the reactive controller sees at one control step (DESIGN §7).
+"""What the reactive controller sees at one control step (docs/concepts/reactive-control.md#model-space-field).
 
 ``mapped_polygons``: the known polygons and the familiar polygons sensed so far (undilated; they
 go into the diffeomorphism); ``convex_obstacles``: the unknown strongly convex obstacles the range

@@ -1,7 +1,7 @@
 """Symbolic layer: LTL parser, LTL → Büchi translation (LTL2BA pipeline), SymbolicController.
 
 Stands alone (imports nothing else of rip_opt but :mod:`rip_opt.errors` and the stdlib-only
-:mod:`rip_opt._lazy`).  See DESIGN §4.
+:mod:`rip_opt._lazy`).  See docs/concepts/symbolic-controller.md#symbolic-controller.
 """
 
 from __future__ import annotations

@@ -97,7 +97,8 @@ class SymbolicController:
     """Chooses the next manipulation action for an LTL task over grasp/release predicates.
 
     ``task`` is an LTL formula over the atoms ``grasp(o)`` and ``release(o, r)`` with ``o`` in
-    ``objects`` and ``r`` in ``regions``; ``X`` is not allowed (DESIGN §4), negation is.  Raises
+    ``objects`` and ``r`` in ``regions``; ``X`` is not allowed (docs/concepts/symbolic-controller.md#task-syntax),
+    negation is.  Raises
     :class:`~rip_opt.errors.TaskError` for an inadmissible task (also one larger than
     :data:`MAX_TASK_SIZE` operators and atoms, or nesting deeper than :data:`MAX_CONJUNCT_DEPTH`
     inside a top-level conjunct) and :class:`~rip_opt.errors.TaskInfeasible` when no action

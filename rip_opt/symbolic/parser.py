@@ -1,4 +1,5 @@
-"""Parser of the LTL syntax of DESIGN §4 (precedence climbing, no deep recursion).
+"""Parser of the LTL syntax of docs/concepts/symbolic-controller.md#task-syntax (precedence climbing, no deep
+recursion).
 
 Grammar (lowest precedence first; ``->`` and the binary temporal operators associate to the right,
 ``<->`` to the left; ``|`` and ``&`` are associative and a chain of them is stored as a balanced
@@ -330,7 +331,7 @@ class _Parser:
 
 
 def parse_ltl(text: str) -> Formula:
-    """Parse an LTL formula (DESIGN §4 syntax) into its frozen syntax tree.
+    """Parse an LTL formula (docs/concepts/symbolic-controller.md#task-syntax syntax) into its frozen syntax tree.
 
     Raises :class:`rip_opt.errors.LTLSyntaxError` (with the column and what was expected) on bad
     input, including input that is not a string, and on formulas beyond the documented limits

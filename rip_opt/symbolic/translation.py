@@ -1,4 +1,5 @@
-"""LTL → Büchi translation by the LTL2BA pipeline (Gastin & Oddoux, CAV 2001), DESIGN §4.
+"""LTL → Büchi translation by the LTL2BA pipeline (Gastin & Oddoux, CAV 2001),
+docs/concepts/symbolic-controller.md#from-formula-to-automaton.
 
     formula ──NNF──► rewriting (simplify_nnf) ──► very weak alternating automaton
             ──► generalised Büchi (transition-based) ──counter degeneralisation──► Büchi
@@ -24,7 +25,8 @@ logger = logging.getLogger(__name__)
 
 
 def translate(formula: str | Formula) -> BuchiAutomaton:
-    """The Büchi automaton of an LTL formula (text in DESIGN §4 syntax, or a parsed formula).
+    """The Büchi automaton of an LTL formula (text in docs/concepts/symbolic-controller.md#task-syntax syntax, or a
+    parsed formula).
 
     Full LTL is accepted, negation and ``X`` included.  The automaton's ``atoms`` are the atoms of
     the formula; letters may hold other atoms, which no guard reads.

@@ -1,4 +1,5 @@
-"""The shared world model: workspace, obstacles, regions, movable objects, scenarios (DESIGN §3, §9)."""
+"""The shared world model: workspace, obstacles, regions, movable objects, scenarios (docs/concepts/models.md#workspace,
+docs/concepts/missions.md#scenarios)."""
 
 from rip_opt.world.geometry import SightChecker, line_of_sight, signed_distance, signed_distances
 from rip_opt.world.scenario import (

@@ -3,7 +3,8 @@
 All functions take points as arrays of shape ``(n, 2)`` (a single point ``(2,)`` is accepted and
 promoted) and use shapely 2's vectorised predicates on prepared geometries.
 
-Signed distance of a point ``x`` to a closed set ``O`` (DESIGN §3, §7):
+Signed distance of a point ``x`` to a closed set ``O`` (docs/concepts/models.md#workspace,
+docs/concepts/reactive-control.md#safety-filter):
 ``sd(x, O) = dist(x, ∂O)`` if ``x ∉ O`` and ``−dist(x, ∂O)`` if ``x ∈ O``; its gradient is the unit
 vector from the nearest boundary point to ``x`` (pointing away from ``O``), i.e. ``∇sd = (x − π(x)) / sd``.
 """
@@ -109,7 +110,8 @@ class SightChecker:
     """Line-of-sight queries against a fixed set of obstacle geometries.
 
     ``visible(a, b)[k]`` is true iff the closed segment ``a[k] → b[k]`` meets no obstacle
-    (DESIGN §3: the camera sees object ``i`` from ``x`` iff the segment ``x → p_i`` crosses no obstacle).
+    (docs/concepts/models.md#camera: the camera sees object ``i`` from ``x`` iff the segment ``x → p_i`` crosses no
+    obstacle).
     """
 
     def __init__(self, geometries: Iterable[BaseGeometry]) -> None:

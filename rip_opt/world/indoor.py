@@ -1,4 +1,4 @@
-"""Indoor worlds built in code: the two-room door world of the door sweep (DESIGN §9).
+"""Indoor worlds built in code: the two-room door world of the door sweep (docs/concepts/missions.md#scenarios).
 
 :func:`door_world` is the 10 × 8 m world of two rooms joined by one door, used by the door-sweep
 tests and the indoor benchmark.  The dividing wall is the strip ``x ∈ [4.9, 5.1]``; it touches the

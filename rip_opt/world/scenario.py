@@ -1,4 +1,4 @@
-"""Scenarios: the whole problem instance, loaded from TOML with strict validation (DESIGN §9).
+"""Scenarios: the whole problem instance, loaded from TOML with strict validation (docs/concepts/missions.md#scenarios).
 
 A scenario file has the tables ``[workspace]`` (``boundary``, ``[[workspace.obstacles]]`` = the known
 map), ``[[unknown_obstacles]]`` (truth only), ``[[regions]]``, ``[[objects]]``, ``[robot]``,
@@ -34,7 +34,8 @@ integration step ``mission.dt``             ``dt ≤ DT_FRACTION · radius / v_m
 
 Known and unknown obstacles must overlap the workspace (one lying entirely outside is a typo), objects
 and the robot's start disk must lie inside it and in free space.  Regions must not overlap (one release
-letter per put-down, DESIGN §4) and each must hold a free placement of the smallest object; object and
+letter per put-down, docs/concepts/symbolic-controller.md#letters-and-feasible-edges) and each must hold a free
+placement of the smallest object; object and
 region names must be identifiers of the task syntax and not LTL keywords (``F``, ``G``, ``true``, ...).
 Numbers are plain floats in every message.
 

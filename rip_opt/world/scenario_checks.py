@@ -234,7 +234,8 @@ def _check_task_names(scenario: Scenario) -> None:
 
 
 def _check_regions(scenario: Scenario) -> None:
-    """Regions must not overlap (a put-down is one letter ``{release(o, r)}`` with one region, DESIGN §4)
+    """Regions must not overlap (a put-down is one letter ``{release(o, r)}`` with one region,
+    docs/concepts/symbolic-controller.md#letters-and-feasible-edges)
     and each must hold a free placement for the smallest object: a centre ``c`` in the region with
     ``B(c, ρ_min)`` inside the workspace and off every known obstacle."""
     regions = scenario.workspace.regions

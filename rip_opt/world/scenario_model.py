@@ -153,7 +153,8 @@ class PriorCorrelation:
     ``[[prior_correlations]]`` in a scenario file (``objects = ["a", "b"]``, ``cov = [[…], […]]``).  The
     joint prior is then ``Σ0 = [Σ_jk]`` with the objects' own ``prior_cov`` on the diagonal blocks, these
     blocks off it (``Σ_ba = Σ_abᵀ``) and zero elsewhere; it must be positive definite.  A correlated
-    prior is what lets a reading of one object inform another (DESIGN §5: the Riccati map is joint).
+    prior is what lets a reading of one object inform another (docs/concepts/informative-planning.md#the-tree: the
+    Riccati map is joint).
     """
 
     objects: tuple[str, str]

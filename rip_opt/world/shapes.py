@@ -1,4 +1,4 @@
-"""Obstacles, regions and movable objects: the values every part of rip_opt shares (DESIGN §3).
+"""Obstacles, regions and movable objects: the values every part of rip_opt shares (docs/concepts/models.md#workspace).
 
 Coordinates are metres.  Each shape is a frozen dataclass holding plain tuples (hashable, picklable)
 and exposes its shapely geometry through a cached property.  Polygons are *familiar* obstacles

@@ -1,4 +1,4 @@
-"""The workspace Ω and the free space of a disk-shaped robot (DESIGN §3).
+"""The workspace Ω and the free space of a disk-shaped robot (docs/concepts/models.md#workspace).
 
 Free space for a robot of radius ``r`` is ``F = {x : B(x, r) ⊆ Ω, B(x, r) ∩ O = ∅ for every obstacle O}``,
 computed once as the polygon ``erode(Ω, r) ∖ ⋃ dilate(O, r)``.  Disk buffers are polygonal; the radius
@@ -92,7 +92,7 @@ class Workspace:
 
 
 class FreeSpace:
-    """Prepared free space of a disk of radius ``r`` (DESIGN §3) with vectorised queries.
+    """Prepared free space of a disk of radius ``r`` (docs/concepts/models.md#workspace) with vectorised queries.
 
     Parameters
     ----------

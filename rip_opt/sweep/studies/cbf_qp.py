@@ -1,4 +1,5 @@
-"""CBF-QP safety filter solvers (DESIGN §7, §11): ``rip-opt bench cbf-qp``, benchmarks/bench_cbf_qp.py.
+"""CBF-QP safety filter solvers (docs/concepts/reactive-control.md#safety-filter, docs/concepts/missions.md#benchmarks):
+``rip-opt bench cbf-qp``, benchmarks/bench_cbf_qp.py.
 
 Seeded random filter problems (:mod:`rip_opt.sweep.cbf_instances`; 1, 4 and 12 barriers in a
 12-slot filter, heading random, nominal input mostly forward, obstacles mostly ahead) are solved by

@@ -7,7 +7,8 @@ sequenced patrolling ``GF(a & F(b & F c))``.
 
 One ``ltl`` trial translates one formula ``repeats`` times (median time) and checks the acceptance
 of a lasso of random letters drawn from the seed (prefix ≤ 3, cycle ≤ 3).  The report gives per
-instance the Büchi states and edges, the ltl2ba 1.3 state count where DESIGN §4 lists one and the
+instance the Büchi states and edges, the ltl2ba 1.3 state count where
+docs/concepts/symbolic-controller.md#from-formula-to-automaton lists one and the
 ratio, the median translation time and its ratio to the previous instance of the family, and the
 controller construction time (translation + product + first plan) over the translation time.
 Targets: pick-and-place-3 in ≤ 0.2 s with ≤ 40 states (ltl2ba), pick-and-place-4 in ≤ 2 s.
@@ -47,7 +48,7 @@ LTL2BA_STATES = {
     "sequencing-2": 3, "sequencing-3": 4, "recurrence-2": 3, "coverage-3": 8, "pick-and-place-2": 12,
     "pick-and-place-3": 40, "pick-and-place-4": 132, "patrolling-3": 9,
 }
-"""Büchi state counts of ltl2ba 1.3 (DESIGN §4)."""
+"""Büchi state counts of ltl2ba 1.3 (docs/concepts/symbolic-controller.md#from-formula-to-automaton)."""
 TARGET_SECONDS = {"pick-and-place-3": 0.2, "pick-and-place-4": 2.0}
 PATROLLING = "GF(a & F(b & F c))"
 

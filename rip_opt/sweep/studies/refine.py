@@ -1,4 +1,5 @@
-"""Refinement of informative tree plans (DESIGN §6, §11): ``rip-opt bench refine``, benchmarks/bench_refine.py.
+"""Refinement of informative tree plans (docs/concepts/informative-planning.md#refinement,
+docs/concepts/missions.md#benchmarks): ``rip-opt bench refine``, benchmarks/bench_refine.py.
 
 One trial (kind ``refine``) = one seeded corridor instance
 (:func:`rip_opt.informative.refine_instances.random_instance`; the object starts about
