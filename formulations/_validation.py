@@ -1,7 +1,11 @@
-"""Input checks shared by the formulations: finite arrays of a given shape, real numbers, integers.
+"""The input-check vocabulary of rip_opt: finite arrays of a given shape, real numbers, integers,
+table numbers, and :func:`show`, the one rendering of a bad value in a message.
 
-Each check raises the caller's own exception type (``error``, a subclass of ``ValueError``) with a
-message that names the input, what it must be and what it got.  numpy only.
+The formulations, the parameter tables (:mod:`rip_opt.params`) and the scenario reader
+(:mod:`rip_opt.world.scenario_reader`) all read these, which is why they live in
+``rip_opt.formulations`` (the package the others may import; it imports nothing of them).  Each check
+raises the caller's own exception type (``error``, a subclass of ``ValueError``) with a message that
+names the input, what it must be and what it got.  numpy only.
 """
 
 from __future__ import annotations
@@ -13,6 +17,44 @@ import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+
+
+def clip(text: str, limit: int = 80) -> str:
+    """``text`` cut to ``limit`` characters (an ellipsis marks the cut)."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def show(value: Any, limit: int = 80) -> str:
+    """A short plain rendering of ``value`` for a message (numpy scalars as plain numbers)."""
+    item = getattr(value, "item", None)
+    if callable(item) and getattr(value, "shape", None) == ():
+        value = item()
+    return clip(repr(value), limit)
+
+
+def table_number(value: Any, where: str, error: type[ValueError], *, limit: float = math.inf,
+                 positive: bool = False, numpy_scalars: bool = True) -> float:
+    """A number read from a table (TOML, a mapping) at ``where``, as a finite float.
+
+    Booleans are refused; numpy scalars are accepted when ``numpy_scalars``; an integer too large for a
+    float, a non-finite value, ``|value| > limit`` and (with ``positive``) ``value <= 0`` are refused.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise error(f"{where}: expected a number, got {show(value)}")
+    if not numpy_scalars and not isinstance(value, (int, float)):
+        raise error(f"{where}: expected a number, got {show(value)}")
+    try:
+        out = float(value)
+    except OverflowError:
+        bound = f" (at most {limit:g} in magnitude)" if math.isfinite(limit) else ""
+        raise error(f"{where}: {len(str(abs(int(value))))}-digit integer is too large{bound}") from None
+    if not math.isfinite(out):
+        raise error(f"{where}: must be finite, got {show(value)}")
+    if abs(out) > limit:
+        raise error(f"{where}: {out:g} is too large (at most {limit:g} in magnitude)")
+    if positive and out <= 0:
+        raise error(f"{where}: must be positive, got {out}")
+    return out
 
 
 def readonly(array: FloatArray) -> FloatArray:
@@ -71,4 +113,5 @@ def integer(value: Any, name: str, error: type[ValueError], low: int, high: int 
     return int(value)
 
 
-__all__ = ["finite_array", "frozen_copy", "integer", "positive", "readonly", "real_number"]
+__all__ = ["clip", "finite_array", "frozen_copy", "integer", "positive", "readonly", "real_number", "show",
+           "table_number"]

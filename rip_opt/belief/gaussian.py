@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -44,6 +45,25 @@ def check_covariance(cov: np.ndarray, what: str) -> np.ndarray:
     except np.linalg.LinAlgError:
         raise BeliefError(f"{what}: covariance must be positive definite") from None
     return sym
+
+
+class PriorObject(Protocol):
+    """What a prior needs of a movable object (:class:`~rip_opt.world.shapes.MovableObject` has it)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def prior_mean(self) -> tuple[float, float]: ...
+    @property
+    def prior_cov(self) -> tuple[tuple[float, float], tuple[float, float]]: ...
+
+
+class PriorScenario(Protocol):
+    """What a prior needs of a scenario (:class:`~rip_opt.world.scenario.Scenario` has it)."""
+
+    @property
+    def objects(self) -> Sequence[PriorObject]: ...
+    def prior_covariance(self) -> np.ndarray: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,21 +126,21 @@ class Belief:
         return cls(tuple(names), np.asarray(means, dtype=float).reshape(n, 2), cov)
 
     @classmethod
-    def from_objects(cls, objects: Sequence[object]) -> Belief:
+    def from_objects(cls, objects: Sequence[PriorObject]) -> Belief:
         """The prior belief of a scenario's movable objects (each has name, prior_mean, prior_cov)."""
         return cls.from_priors(
-            [o.name for o in objects],  # type: ignore[attr-defined]
-            [o.prior_mean for o in objects],  # type: ignore[attr-defined]
-            [o.prior_cov for o in objects],  # type: ignore[attr-defined]
+            [o.name for o in objects],
+            [o.prior_mean for o in objects],
+            [o.prior_cov for o in objects],
         )
 
     @classmethod
-    def from_scenario(cls, scenario: object) -> Belief:
+    def from_scenario(cls, scenario: PriorScenario) -> Belief:
         """The prior belief of a scenario: its objects' prior means with the joint prior covariance
         (``Scenario.prior_covariance``: the ``prior_cov`` blocks and the ``[[prior_correlations]]``)."""
-        objects = scenario.objects  # type: ignore[attr-defined]
+        objects = scenario.objects
         return cls(tuple(o.name for o in objects), np.array([o.prior_mean for o in objects], dtype=float),
-                   scenario.prior_covariance())  # type: ignore[attr-defined]
+                   scenario.prior_covariance())
 
     @property
     def n_objects(self) -> int:

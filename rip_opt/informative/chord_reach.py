@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -232,7 +233,8 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
 
 
 def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int, *, free: BaseGeometry,
-               start_hidden: BaseGeometry, geodesic_reach: object, blockers: tuple[BaseGeometry, ...],
+               start_hidden: BaseGeometry, geodesic_reach: Callable[[int, BaseGeometry], BaseGeometry],
+               blockers: tuple[BaseGeometry, ...],
                convex: np.ndarray, depth: float, cell: float = CELL, max_cells: int = MAX_CELLS,
                deadline: float = math.inf) -> ChordTube:
     """The tube ``T_1..T_moves`` of paths from ``start`` with moves ``≤ step`` that end in ``target`` at step
@@ -292,7 +294,7 @@ def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int,
             reach = shapely.union_all(pieces) if pieces else Polygon()
         current = reach.intersection(free).intersection(window)
         if not current.is_empty:
-            current = current.intersection(geodesic_reach(k, window))  # type: ignore[operator]
+            current = current.intersection(geodesic_reach(k, window))
         current = _polygonal(current)
         sets.append(current)
         if current.is_empty:

@@ -3,27 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import types
 import typing
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
 from rip_opt.errors import ParameterError
+from rip_opt.formulations._validation import show as _show
+from rip_opt.formulations._validation import table_number
 
 T = TypeVar("T")
 
 #: Largest magnitude of an integer parameter (iteration budgets, counts, seeds): 2³¹ − 1.
 MAX_INT = 2**31 - 1
-
-
-def _show(value: Any, limit: int = 80) -> str:
-    """A short plain rendering of ``value`` for a message (numpy scalars as plain numbers)."""
-    item = getattr(value, "item", None)
-    if callable(item) and getattr(value, "shape", None) == ():
-        value = item()
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def table_keys(cls: type) -> tuple[str, ...]:
@@ -34,15 +26,7 @@ def table_keys(cls: type) -> tuple[str, ...]:
 def _coerce(value: Any, annotation: Any, where: str) -> Any:
     origin = typing.get_origin(annotation)
     if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"{where}: expected a number, got {_show(value)}")
-        try:
-            out = float(value)
-        except OverflowError:
-            raise ParameterError(f"{where}: a {len(str(abs(int(value))))}-digit integer is too large") from None
-        if not math.isfinite(out):
-            raise ParameterError(f"{where}: must be finite, got {_show(value)}")
-        return out
+        return table_number(value, where, ParameterError, numpy_scalars=False)
     if annotation is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ParameterError(f"{where}: expected an integer, got {_show(value)}")

@@ -43,7 +43,7 @@ import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, SupportsFloat, cast
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -157,12 +157,25 @@ def condition_at_most(jacobian: np.ndarray, limit: float) -> bool:
     return frobenius2 <= (limit + 1.0 / limit) * abs(a * d - b * c)
 
 
+class RobotLimits(Protocol):
+    """What the controller needs of a robot (:class:`~rip_opt.world.scenario.RobotSpec` has it)."""
+
+    @property
+    def radius(self) -> float: ...
+    @property
+    def v_max(self) -> float: ...
+    @property
+    def omega_max(self) -> float: ...
+    @property
+    def sensing_range(self) -> float: ...
+
+
 def _held_radius(holding: object) -> float | None:
     if holding is None or holding is False:
         return None
     value = getattr(holding, "radius", holding)
     try:
-        rho = float(value)  # type: ignore[arg-type]
+        rho = float(cast("SupportsFloat", value))
     except (TypeError, ValueError) as exc:
         raise GeometryError(
             f"holding must be None, an object radius or an object with .radius, got {holding!r}"
@@ -234,11 +247,11 @@ class ReactiveController:
         self._index = 0
 
     @classmethod
-    def from_robot(cls, workspace: object, robot: object, params: ControllerParams | None = None,
+    def from_robot(cls, workspace: object, robot: RobotLimits, params: ControllerParams | None = None,
                    filter_factory: FilterFactory | None = None) -> ReactiveController:
         """Build from a scenario's ``RobotSpec`` (radius, v_max, omega_max, sensing_range)."""
-        return cls(workspace, robot.radius, robot.v_max, robot.omega_max,  # type: ignore[attr-defined]
-                   robot.sensing_range, params, filter_factory)  # type: ignore[attr-defined]
+        return cls(workspace, robot.radius, robot.v_max, robot.omega_max,
+                   robot.sensing_range, params, filter_factory)
 
     # ------------------------------------------------------------------------------------ caches
     def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:

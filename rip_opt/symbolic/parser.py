@@ -26,6 +26,7 @@ deep, and at most :data:`MAX_FORMULA_TEXT` characters.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from rip_opt.errors import LTLSyntaxError
@@ -119,7 +120,7 @@ _BINARY: dict[str, tuple[int, bool]] = {
     "U": (4, True),
     "R": (4, True),
 }
-_UNARY: dict[str, type[Formula]] = {"!": Not, "X": Next, "F": Finally, "G": Globally}
+_UNARY: dict[str, Callable[[Formula], Formula]] = {"!": Not, "X": Next, "F": Finally, "G": Globally}
 
 MAX_FORMULA_DEPTH = 100
 """Deepest nesting a formula may have: parentheses, unary operators (``! X F G``) and right-nested
@@ -149,12 +150,12 @@ def _limit_error(message: str, text: str, column: int) -> LTLSyntaxError:
     return error
 
 
-def _balanced(kind: type[Formula], operands: list[Formula]) -> Formula:
+def _balanced(kind: Callable[[Formula, Formula], Formula], operands: list[Formula]) -> Formula:
     """``o1 op o2 op … op on`` of an associative operator as a balanced tree (left half first)."""
     if len(operands) == 1:
         return operands[0]
     middle = (len(operands) + 1) // 2
-    return kind(_balanced(kind, operands[:middle]), _balanced(kind, operands[middle:]))  # type: ignore[call-arg]
+    return kind(_balanced(kind, operands[:middle]), _balanced(kind, operands[middle:]))
 
 
 class _Parser:
@@ -271,14 +272,14 @@ class _Parser:
                 node = Release(node, right)
 
     def unary(self) -> Formula:
-        prefix: list[type[Formula]] = []
+        prefix: list[Callable[[Formula], Formula]] = []
         while self.kind() in _UNARY:
             token = self.advance()
             self.enter(token)
             prefix.append(_UNARY[_NORMALISE.get(token.kind, token.kind)])
         node = self.primary()
         for operator in reversed(prefix):
-            node = operator(node)  # type: ignore[call-arg]
+            node = operator(node)
         self.depth -= len(prefix)
         return node
 

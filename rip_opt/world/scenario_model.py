@@ -4,7 +4,6 @@ checks :mod:`rip_opt.world.scenario_checks` (the limits are tabled in :mod:`rip_
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from typing import Any
@@ -12,6 +11,8 @@ from typing import Any
 import numpy as np
 
 from rip_opt.errors import ScenarioError
+from rip_opt.formulations._validation import show as _show
+from rip_opt.formulations._validation import table_number
 from rip_opt.params.controller import ControllerParams
 from rip_opt.params.mission import MissionParams
 from rip_opt.params.planner import TreePlannerParams
@@ -58,32 +59,8 @@ MAX_TASK_LENGTH = 10_000
 
 # Value checks shared by the reader and the model types.
 
-def _show(value: Any, limit: int = 80) -> str:
-    """A short plain rendering of a value for an error message (numpy scalars as plain numbers)."""
-    if isinstance(value, np.generic):
-        value = value.item()
-    return _clip(repr(value), limit)
-
-
-def _clip(text: str, limit: int = 80) -> str:
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _number(value: Any, where: str, positive: bool = False, limit: float = MAX_MAGNITUDE) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ScenarioError(f"{where}: expected a number, got {_show(value)}")
-    try:
-        out = float(value)
-    except OverflowError:
-        raise ScenarioError(f"{where}: {len(str(abs(int(value))))}-digit integer is too large "
-                            f"(at most {limit:g} in magnitude)") from None
-    if not math.isfinite(out):
-        raise ScenarioError(f"{where}: must be finite, got {_show(value)}")
-    if abs(out) > limit:
-        raise ScenarioError(f"{where}: {out:g} is too large (at most {limit:g} in magnitude)")
-    if positive and out <= 0:
-        raise ScenarioError(f"{where}: must be positive, got {out}")
-    return out
+    return table_number(value, where, ScenarioError, limit=limit, positive=positive)
 
 
 def _coordinate(value: float, where: str) -> float:

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from rip_opt.errors import GeometryError, ParameterError, ScenarioError
+from rip_opt.formulations._validation import clip as _clip
 from rip_opt.params import from_table
 from rip_opt.params.controller import ControllerParams
 from rip_opt.params.mission import MissionParams
@@ -30,7 +31,6 @@ from rip_opt.world.scenario_model import (
     PriorCorrelation,
     RobotSpec,
     Scenario,
-    _clip,
     _coordinate,
     _number,
     _show,
