@@ -63,7 +63,6 @@ This module imports only numpy and casadi (it is ``rip_opt.formulations.info_ref
 
 from __future__ import annotations
 
-import enum
 import logging
 import math
 import time
@@ -76,6 +75,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rip_opt.formulations._validation import finite_array, integer, positive, readonly
+from rip_opt.formulations.enums import TextEnum
 from rip_opt.formulations.errors import RipOptError
 
 logger = logging.getLogger(__name__)
@@ -84,7 +84,7 @@ FloatArray = NDArray[np.float64]
 
 
 
-class IpoptStatus(str, enum.Enum):
+class IpoptStatus(TextEnum):
     """IPOPT's ``return_status`` as CasADi reports it, plus ``casadi_error`` (CasADi raised during the
     solve), ``unknown`` (a status this list does not know; the raw text goes to the message) and
     ``not_solved`` (no solve happened).
@@ -121,9 +121,6 @@ class IpoptStatus(str, enum.Enum):
     def text(self) -> str:
         """IPOPT's status string; ``""`` for ``NOT_SOLVED`` (what CSV cells and old mappings hold)."""
         return "" if self is IpoptStatus.NOT_SOLVED else self.value
-
-    def __str__(self) -> str:
-        return self.value
 
     @property
     def converged(self) -> bool:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -12,10 +11,11 @@ import numpy as np
 
 from rip_opt.formulations._qp_names import QpSolverNameError
 from rip_opt.formulations._validation import frozen_copy, integer, positive
+from rip_opt.formulations.enums import TextEnum
 from rip_opt.formulations.errors import RipOptError
 
 
-class FilterStatus(str, enum.Enum):
+class FilterStatus(TextEnum):
     """Outcome of one filter call (compares equal to its string value).
 
     ``OPTIMAL`` / ``OPTIMAL_INACCURATE``: the solver's answer passed the command check and is applied;
@@ -31,9 +31,6 @@ class FilterStatus(str, enum.Enum):
     REJECTED = "rejected"
     NOT_APPLICABLE = "not_applicable"
     OFF = "off"
-
-    def __str__(self) -> str:
-        return str(self.value)
 
 
 STATUS_OPTIMAL: Final = FilterStatus.OPTIMAL
