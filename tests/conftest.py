@@ -120,3 +120,11 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if item.nodeid.split("[", 1)[0] in SLOW_TESTS or (
                 slow_fixture is not None and slow_fixture in getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture
+def scenario_template():
+    """:func:`scenario_template.scenario_toml`: the small table-room scenario as TOML text with slots."""
+    from scenario_template import scenario_toml
+
+    return scenario_toml

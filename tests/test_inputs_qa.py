@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+from scenario_template import scenario_toml
 from shapely.geometry import Polygon
 
 import rip_opt
@@ -18,41 +19,9 @@ from rip_opt.params.planner import TreePlannerParams
 from rip_opt.sim.result import MissionStatus
 from rip_opt.world.scenario import loads_scenario
 
-L1 = "[[0.5, 4.5], [1.7, 4.5], [1.7, 5.5], [0.5, 5.5]]"
-BASE = """name = "qa"
-[workspace]
-boundary = [[0.0, 0.0], [8.0, 0.0], [8.0, 6.0], [0.0, 6.0]]
-[[workspace.obstacles]]
-name = "table"
-vertices = [[3.5, 2.5], [4.5, 2.5], [4.5, 3.5], [3.5, 3.5]]
-[[regions]]
-name = "l1"
-vertices = L1
-[[regions]]
-name = "l2"
-vertices = [[6.3, 4.5], [7.5, 4.5], [7.5, 5.5], [6.3, 5.5]]
-{regions}
-[[objects]]
-name = "m1"
-radius = 0.2
-position = [6.0, 1.2]
-prior_mean = [6.0, 1.2]
-prior_cov = [[0.02, 0.0], [0.0, 0.02]]
-{objects}
-[robot]
-start = [1.0, 1.0, 0.0]
-radius = 0.25
-v_max = 0.5
-omega_max = 1.5
-sensing_range = 3.0
-[task]
-ltl = "F(grasp(m1) & F release(m1, l1))"
-{tail}
-"""
-
 
 def text(regions: str = "", objects: str = "", tail: str = "") -> str:
-    return BASE.replace("L1", L1).format(regions=regions, objects=objects, tail=tail)
+    return scenario_toml(regions=regions, objects=objects, tail=tail)
 
 
 def region(name: str, vertices: list[list[float]]) -> str:

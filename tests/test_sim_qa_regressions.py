@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scenario_template import scenario_toml
 from shapely.geometry import Point, Polygon
 from test_symbolic_oracle import holds
 
@@ -21,39 +22,6 @@ import rip_opt
 from rip_opt.sim.result import MissionResult, MissionStatus
 from rip_opt.symbolic.parser import parse_ltl
 from rip_opt.world.scenario import Scenario, loads_scenario
-
-BASE = """name = "{name}"
-[workspace]
-boundary = [[0.0, 0.0], [8.0, 0.0], [8.0, 6.0], [0.0, 6.0]]
-[[workspace.obstacles]]
-name = "table"
-vertices = [[3.5, 2.5], [4.5, 2.5], [4.5, 3.5], [3.5, 3.5]]
-{extra}
-[[regions]]
-name = "l1"
-vertices = [[0.5, 4.5], [1.7, 4.5], [1.7, 5.5], [0.5, 5.5]]
-[[regions]]
-name = "l2"
-vertices = [[6.3, 4.5], [7.5, 4.5], [7.5, 5.5], [6.3, 5.5]]
-{regions}
-[[objects]]
-name = "m1"
-radius = 0.2
-position = [6.0, 1.2]
-prior_mean = [6.0, 1.2]
-prior_cov = [[0.02, 0.0], [0.0, 0.02]]
-{objects}
-[robot]
-start = [1.0, 1.0, 0.0]
-radius = 0.25
-v_max = 0.5
-omega_max = 1.5
-sensing_range = 3.0
-sigma0 = 0.01
-kappa = 0.05
-[task]
-ltl = "{task}"
-"""
 
 M2_ON_L1 = """[[objects]]
 name = "m2"
@@ -65,7 +33,7 @@ prior_cov = [[0.001, 0.0], [0.0, 0.001]]
 
 
 def scenario(name: str, task: str, extra: str = "", regions: str = "", objects: str = "") -> Scenario:
-    return loads_scenario(BASE.format(name=name, task=task, extra=extra, regions=regions, objects=objects))
+    return loads_scenario(scenario_toml(name, task, extra=extra, regions=regions, objects=objects))
 
 
 def accepted(task: str, letters: tuple[frozenset[str], ...]) -> bool:
