@@ -15,7 +15,7 @@ from test_symbolic_oracle import holds
 
 from rip_opt.symbolic.parser import parse_ltl
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 def _main(name: str) -> Callable[[list[str]], int]:

@@ -6,7 +6,7 @@ import csv
 import sys
 from pathlib import Path
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 def test_bench_models_quick(tmp_path: Path) -> None:

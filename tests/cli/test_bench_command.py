@@ -15,7 +15,7 @@ from scipy.stats import gmean
 from rip_opt.cli import main
 from rip_opt.symbolic import translate
 
-BENCH_DIR = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCH_DIR = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 def _rows(path: Path) -> list[dict[str, str]]:

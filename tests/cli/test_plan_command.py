@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rip_opt.cli import main
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 def test_plan_command_prints_and_draws(tmp_path: Path, capsys) -> None:

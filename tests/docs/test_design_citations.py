@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from markdown.extensions.toc import slugify
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CITATION = re.compile(r"docs/concepts/([A-Za-z0-9_-]+\.md)#([A-Za-z0-9_-]+)")
 HEADING = re.compile(r"^(#{1,6})\s+(.+?)\s*#*\s*$")
 #: Files still citing "DESIGN §N" that are being rewritten elsewhere (the agent/world split);

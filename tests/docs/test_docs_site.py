@@ -19,7 +19,7 @@ import pytest
 import rip_opt
 import rip_opt.viz
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 
 

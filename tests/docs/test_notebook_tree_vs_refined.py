@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "tree_vs_refined.ipynb"
+NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "tree_vs_refined.ipynb"
 
 RUNNER = """
 import sys, nbformat

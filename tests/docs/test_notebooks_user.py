@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 # notebook -> (figures, markdown outputs) it must produce
 EXPECTED = {"replanning.ipynb": (1, 2), "rearrangement.ipynb": (3, 2), "solver_benchmarks.ipynb": (3, 1)}
 

@@ -24,7 +24,7 @@ import pytest
 
 from rip_opt.sim import run_mission
 
-DATA = Path(__file__).resolve().parent / "data" / "mission_action_logs.json"
+DATA = Path(__file__).resolve().parents[1] / "data" / "mission_action_logs.json"
 RECORDED = json.loads(DATA.read_text(encoding="utf-8"))
 
 

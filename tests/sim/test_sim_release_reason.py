@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from test_sim_qa_regressions import scenario
+from test_release_regressions import scenario
 
 import rip_opt
 from rip_opt.sim.audit import trace_clearance

@@ -1,6 +1,6 @@
 """Every executed action is a letter of the task's word, and success is checked on it (issue 11).
 
-The reference is the lasso semantics of ``tests/test_symbolic_oracle.py`` (``holds``), applied to the
+The reference is the lasso semantics of ``tests/symbolic/test_symbolic_oracle.py`` (``holds``), applied to the
 word the result carries (``w · ∅^ω`` for the co-safe tasks used here), independent of the symbolic
 controller's own bookkeeping and of the automaton pipeline.
 """

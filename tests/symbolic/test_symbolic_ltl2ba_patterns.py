@@ -10,7 +10,7 @@ operator here:
 The reference column is the number of states of the Büchi automaton (labels of the never claim)
 that ltl2ba 1.3 (Gastin & Oddoux), run as ``ltl2ba -f`` on the Spin-syntax text of the same
 formula (``[]``, ``<>``, ``V``, ``&&``, ``||``), printed.  The translation must never be larger,
-and its language must agree with the formula's own lasso semantics (tests/test_symbolic_oracle.py).
+and its language must agree with the formula's own lasso semantics (tests/symbolic/test_symbolic_oracle.py).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""LTL → Büchi translation against the lasso semantics of tests/test_symbolic_oracle.py, and sizes.
+"""LTL → Büchi translation against the lasso semantics of tests/symbolic/test_symbolic_oracle.py, and sizes.
 
 The ground truth is the formula's own semantics on lasso words (least / greatest fixpoints over the
 lasso positions).  Sizes are checked against the ltl2ba 1.3 state counts listed in

@@ -392,7 +392,7 @@ def test_the_limits_are_documented() -> None:
                  "MAX_VARIANCE", "MAX_VERTICES", "MAX_TOTAL_VERTICES", "MAX_OBSTACLES", "MAX_OBJECTS", "MAX_REGIONS",
                  "MAX_SCENARIO_NAME", "MAX_NAME", "MAX_DESCRIPTION", "MAX_TASK_LENGTH"):
         assert documented.get(name) == getattr(loader, name), name
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
     assert "eigenvalues in `[1e-12, 1e4]`" in readme and "≤ 1,000 vertices each, ≤ 5,000 in all" in readme
 
 

@@ -21,7 +21,7 @@ from shapely.geometry import Point, Polygon
 
 pyrobosim = pytest.importorskip("pyrobosim")
 
-from test_indoor_doors import trace_clearances  # noqa: E402
+from test_carry_through_doors import trace_clearances  # noqa: E402
 
 from rip_opt.cli import main  # noqa: E402
 from rip_opt.errors import ScenarioError  # noqa: E402
