@@ -70,6 +70,10 @@ nav:
       - Architecture: concepts/architecture.md
       - Models: concepts/models.md
       - The agent and the worlds: concepts/agent-and-worlds.md
+      - Symbolic controller: concepts/symbolic-controller.md
+      - Informative planning: concepts/informative-planning.md
+      - Reactive control: concepts/reactive-control.md
+      - Missions, scenarios and studies: concepts/missions.md
   # The hook lists one page per built-in scenario here (rip_opt.builtin_scenarios()).
   - Scenarios:
       - scenarios/index.md

@@ -1,6 +1,7 @@
-"""CasADi/IPOPT NLP of the informative-path refinement (DESIGN §6).
+"""CasADi/IPOPT NLP of the informative-path refinement (docs/concepts/informative-planning.md#refinement).
 
-The tree planner (DESIGN §5) returns waypoints ``w(0..F)`` with ``w(0) = x0``.  This module refines
+The tree planner (docs/concepts/informative-planning.md#the-tree) returns waypoints ``w(0..F)`` with ``w(0) = x0``.
+This module refines
 ``w(1..F)`` for one target object ``i`` by solving
 
 .. math::
@@ -20,7 +21,7 @@ with the indexing of the paper (eq. Prob1): the measurement taken at waypoint ``
 ``Σ(k+1) = ξ(w(k), Σ(k))`` for ``k = 0..F``, so there are ``F + 1`` measurements and ``F + 1`` cost
 terms; ``w(0) = x0`` is fixed, so the first measurement (and the first cost term) is a constant.
 
-Camera model (DESIGN §3), evaluated at the offline mean ``μ`` (the prior mean, Assumption 1):
+Camera model (docs/concepts/models.md#camera), evaluated at the offline mean ``μ`` (the prior mean, Assumption 1):
 
 * distance ``d(w) = sqrt(‖w − μ‖² + η²)`` — the Euclidean distance smoothed at ``w = μ`` by
   ``η = distance_smoothing`` (``0 ≤ d − ‖w − μ‖ ≤ min(η, η²/(2‖w − μ‖))``, so the bias vanishes away
@@ -62,7 +63,6 @@ This module imports only numpy and casadi (it is ``rip_opt.formulations.info_ref
 
 from __future__ import annotations
 
-import enum
 import logging
 import math
 import time
@@ -73,7 +73,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
 from rip_opt.formulations._validation import finite_array, integer, positive, readonly
+from rip_opt.formulations.enums import TextEnum
+from rip_opt.formulations.errors import RipOptError
 
 logger = logging.getLogger(__name__)
 
@@ -81,7 +84,7 @@ FloatArray = NDArray[np.float64]
 
 
 
-class IpoptStatus(str, enum.Enum):
+class IpoptStatus(TextEnum):
     """IPOPT's ``return_status`` as CasADi reports it, plus ``casadi_error`` (CasADi raised during the
     solve), ``unknown`` (a status this list does not know; the raw text goes to the message) and
     ``not_solved`` (no solve happened).
@@ -119,9 +122,6 @@ class IpoptStatus(str, enum.Enum):
         """IPOPT's status string; ``""`` for ``NOT_SOLVED`` (what CSV cells and old mappings hold)."""
         return "" if self is IpoptStatus.NOT_SOLVED else self.value
 
-    def __str__(self) -> str:
-        return self.value
-
     @property
     def converged(self) -> bool:
         """Whether IPOPT reports a solved NLP (:data:`SUCCESS_STATUSES`)."""
@@ -154,7 +154,7 @@ _X0_IN_CELL_TOL = 1e-6
 # --------------------------------------------------------------------------------------------------
 
 
-class InfoRefineError(ValueError):
+class InfoRefineError(RipOptError, ValueError):
     """Base class of the errors raised by this formulation (bad input, never a solver failure)."""
 
 
@@ -212,7 +212,7 @@ def _normalised_cell(cell: Any, k: int) -> tuple[FloatArray, FloatArray]:
 
 @dataclass(frozen=True, eq=False)
 class InfoRefineProblem:
-    """One refinement instance (numbers in metres; DESIGN §6).
+    """One refinement instance (numbers in metres; docs/concepts/informative-planning.md#refinement).
 
     ``x0`` (2,) is the fixed start ``w(0)``; ``waypoints_init`` (F, 2) the tree's ``w(1..F)`` (the warm
     start); ``prior_cov`` (2, 2) the target object's prior covariance ``Σ_i(0)`` (SPD); ``mean`` (2,)

@@ -1,12 +1,13 @@
-"""Fix mode (``DisassembleObject``, DESIGN §7): clear a blocked release, or a blocked way, by moving the blocker.
+"""Fix mode (``DisassembleObject``, docs/concepts/reactive-control.md#fix-mode): clear a blocked release or way.
 
 Following the paper's rearrangement run, a Fix plan for the held object ``i`` blocked by ``j`` is
 
     put i down at x**  →  grasp(j)  →  put j down at x***  →  grasp(i),
 
 ``x**`` and ``x***`` free spots off the path of the blocked release (:mod:`rip_opt.agent.placement`).
-Every step is a letter of the task's word (DESIGN §7): ``grasp(o)`` is ``{grasp(o)}``, a put-down
-with the object's centre inside region ``r`` is ``{release(o, r)}``, outside every region ``∅``.  A Fix
+Every step is a letter of the task's word (docs/concepts/reactive-control.md#fix-mode): ``grasp(o)`` is
+``{grasp(o)}``, a put-down with the object's centre inside region ``r`` is ``{release(o, r)}``, outside every
+region ``∅``.  A Fix
 plan is run only if the symbolic controller admits its letters (the task stays satisfiable from the
 automaton states they lead to).  Put-down spots are chosen so their letter is certain: the object ends
 within ``r + arrive_tolerance`` of the spot the combined disk is driven to, so an ``∅`` spot keeps that

@@ -1,4 +1,6 @@
-"""Where Fix mode puts an object out of the way: ``x**`` free and off the path (DESIGN §7, §8).
+"""Where Fix mode puts an object out of the way: ``x**`` free and off the path.
+
+See docs/concepts/reactive-control.md#fix-mode.
 
 Candidates are a seeded sample of the workspace; a candidate ``c`` for a carried disk of radius
 ``R = r + ρ`` is admissible when ``B(c, R)`` is in free space (known + sensed obstacles), keeps

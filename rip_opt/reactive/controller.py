@@ -1,4 +1,5 @@
-"""ReactiveController: diffeomorphic sensor-based field plus the CBF-QP safety filter (DESIGN §7).
+"""ReactiveController: diffeomorphic sensor-based field plus the CBF-QP safety filter
+(docs/concepts/reactive-control.md#safety-filter).
 
 One :meth:`ReactiveController.step`:
 
@@ -20,7 +21,7 @@ One :meth:`ReactiveController.step`:
    ``command_checked``, else here); if the solver fails or its answer fails the check the robot brakes
    (``v = ω = 0``) and the step says so (``filter_status`` ``"solver_failed"`` or ``"rejected"``).
 
-Carrying with ``carry_barriers`` (beyond the paper, DESIGN §7).  The object's centre
+Carrying with ``carry_barriers`` (beyond the paper, docs/concepts/reactive-control.md#gripping).  The object's centre
 ``p_o = x + (r + ρ) e(ψ)`` moves with ``ṗ_o = J(ψ, r + ρ) (v, ω)``, so its barriers
 ``h_o,j = sd_j(p_o) − (ρ + margin)`` enter the same QP as rows ``∇h_o,jᵀ J(ψ, r + ρ) u ≥ −α h_o,j``
 beside the robot's rows at ``p_r = x + d e(ψ)`` with radius ``r + max(margin, d)``.  Guarantee: while
@@ -42,13 +43,14 @@ import operator
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, SupportsFloat, cast
 
 import numpy as np
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError, ParameterError
+from rip_opt.formulations import qp_solvers
 from rip_opt.formulations.cbf_qp import (
     BRAKE_STATUSES,
     CbfQpClarabel,
@@ -136,14 +138,11 @@ def _control_step(**fields: Any) -> ControlStep:
 
 
 def _default_factory(solver: str) -> FilterFactory:
-    """``"DAQP"``: :class:`CbfQpFastPath` (DAQP, Clarabel as fallback); ``"CLARABEL"``: Clarabel called
-    directly; any other name: the cvxpy reference formulation with that cvxpy solver."""
-    name = solver.upper()
-    if name == "DAQP":
-        return lambda spec: CbfQpFastPath(spec)
-    if name == "CLARABEL":
-        return lambda spec: CbfQpClarabel(spec)
-    return lambda spec: CbfQpFilter(spec, solver)
+    """The filter the solver name selects (:func:`rip_opt.formulations.qp_solvers.make_filter`: ``"DAQP"``
+    the fast path, ``"CLARABEL"`` Clarabel called directly, ``"CVXPY:<solver>"`` or another cvxpy
+    solver's name the cvxpy reference formulation)."""
+    qp_solvers.check_solver_name(solver)
+    return lambda spec: qp_solvers.make_filter(spec, solver)
 
 
 def condition_at_most(jacobian: np.ndarray, limit: float) -> bool:
@@ -158,12 +157,25 @@ def condition_at_most(jacobian: np.ndarray, limit: float) -> bool:
     return frobenius2 <= (limit + 1.0 / limit) * abs(a * d - b * c)
 
 
+class RobotLimits(Protocol):
+    """What the controller needs of a robot (:class:`~rip_opt.world.scenario.RobotSpec` has it)."""
+
+    @property
+    def radius(self) -> float: ...
+    @property
+    def v_max(self) -> float: ...
+    @property
+    def omega_max(self) -> float: ...
+    @property
+    def sensing_range(self) -> float: ...
+
+
 def _held_radius(holding: object) -> float | None:
     if holding is None or holding is False:
         return None
     value = getattr(holding, "radius", holding)
     try:
-        rho = float(value)  # type: ignore[arg-type]
+        rho = float(cast("SupportsFloat", value))
     except (TypeError, ValueError) as exc:
         raise GeometryError(
             f"holding must be None, an object radius or an object with .radius, got {holding!r}"
@@ -174,7 +186,8 @@ def _held_radius(holding: object) -> float | None:
 
 
 class ReactiveController:
-    """Tracks a target or a list of waypoints among mapped and unmapped obstacles (DESIGN §7).
+    """Tracks a target or a list of waypoints among mapped and unmapped obstacles
+    (docs/concepts/reactive-control.md#reactive-control).
 
     Parameters
     ----------
@@ -234,11 +247,11 @@ class ReactiveController:
         self._index = 0
 
     @classmethod
-    def from_robot(cls, workspace: object, robot: object, params: ControllerParams | None = None,
+    def from_robot(cls, workspace: object, robot: RobotLimits, params: ControllerParams | None = None,
                    filter_factory: FilterFactory | None = None) -> ReactiveController:
         """Build from a scenario's ``RobotSpec`` (radius, v_max, omega_max, sensing_range)."""
-        return cls(workspace, robot.radius, robot.v_max, robot.omega_max,  # type: ignore[attr-defined]
-                   robot.sensing_range, params, filter_factory)  # type: ignore[attr-defined]
+        return cls(workspace, robot.radius, robot.v_max, robot.omega_max,
+                   robot.sensing_range, params, filter_factory)
 
     # ------------------------------------------------------------------------------------ caches
     def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:
@@ -413,7 +426,8 @@ class ReactiveController:
              holding: object = None, law: str = "field") -> ControlStep:
         """One control step from ``pose = (x, y, ψ)`` (see the module docstring).
 
-        ``law = "field"`` is the diffeomorphism-based field of DESIGN §7; ``law = "direct"`` a plain
+        ``law = "field"`` is the diffeomorphism-based field of docs/concepts/reactive-control.md#diffeomorphism; ``law =
+        "direct"`` a plain
         go-to-point input (:meth:`_direct_nominal`) for following a route that is free in the map, where
         the CBF-QP filter alone keeps the robot safe.
         """

@@ -1,7 +1,7 @@
 """Symbolic layer: LTL parser, LTL → Büchi translation (LTL2BA pipeline), SymbolicController.
 
 Stands alone (imports nothing else of rip_opt but :mod:`rip_opt.errors` and the stdlib-only
-:mod:`rip_opt._lazy`).  See DESIGN §4.
+:mod:`rip_opt._lazy`).  See docs/concepts/symbolic-controller.md#symbolic-controller.
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ _EXPORTS: dict[str, str] = {
     "translate": "rip_opt.symbolic.translation",
     "BuchiAutomaton": "rip_opt.symbolic.buchi",
     "SymbolicController": "rip_opt.symbolic.controller",
-    "Action": "rip_opt.symbolic.controller",
-    "Plan": "rip_opt.symbolic.controller",
-    "WordStep": "rip_opt.symbolic.controller",
-    "Admission": "rip_opt.symbolic.controller",
+    "Action": "rip_opt.symbolic.actions",
+    "Plan": "rip_opt.symbolic.actions",
+    "WordStep": "rip_opt.symbolic.actions",
+    "Admission": "rip_opt.symbolic.actions",
 }
 
 __all__ = sorted(_EXPORTS)
