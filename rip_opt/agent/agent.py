@@ -262,15 +262,24 @@ class Agent:
     def sense(self) -> SensedWorld:
         """Take in the last observation's range scan (the sensed map grows) and return what the reactive
         controller may use now."""
-        assert self._observation is not None
-        return self.memory.observe(self._observation)
+        observation = self._observation
+        assert observation is not None
+        if observation.scan is None:
+            raise RipOptError("the last observation has no range scan (the agent said it would not need it)")
+        return self.memory.observe(observation)
 
-    def apply(self, v: float, omega: float) -> Act[None]:
-        """One control period of ``(v, ω)``; the time limit is checked after it."""
+    def apply(self, v: float, omega: float, scan: bool = True) -> Act[None]:
+        """One control period of ``(v, ω)``; the time limit is checked after it.  ``scan`` False: this
+        period's range scan will not be used (the world may leave it out)."""
         self._action_index.append(self.log.current)
-        yield Command(v, omega, self.params.dt)
+        yield Command(v, omega, self.params.dt, scan=scan)
         if self.time > self.params.time_limit:
             raise MissionTimeout(f"the simulated-time limit of {self.params.time_limit:.0f} s was reached")
+
+    def _refresh(self) -> Act[None]:
+        """A fresh observation (with its scan) without moving, after periods that did without the scan."""
+        if self._observation is not None and self._observation.scan is None:
+            yield Command()
 
     def _request(self, command: Command) -> Act[Observation]:
         """An instantaneous request (gripper or camera); returns the world's answer.  A gripper request is a
@@ -383,9 +392,10 @@ class Agent:
             err = math.atan2(delta[1], delta[0]) - self.pose[2]
             err = math.atan2(math.sin(err), math.cos(err))
             if abs(err) < tolerance:
-                return
+                break
             omega = float(np.clip(2.0 * err, -self.robot.omega_max, self.robot.omega_max))
-            yield from self.apply(0.0, omega)
+            yield from self.apply(0.0, omega, scan=False)
+        yield from self._refresh()
 
     # ------------------------------------------------------------------ planning
     def correlated_with(self, obj: int) -> list[int]:
@@ -664,7 +674,8 @@ class Agent:
         self._snapshot_belief()
         # Back off so the released object is not in contact with the robot.
         for _ in range(int(self.params.backoff_distance / (0.5 * self.robot.v_max * self.params.dt)) + 1):
-            yield from self.apply(-0.5 * self.robot.v_max, 0.0)
+            yield from self.apply(-0.5 * self.robot.v_max, 0.0, scan=False)
+        yield from self._refresh()
 
     def known_position(self, obj: int) -> np.ndarray:
         """Where the robot knows object ``obj`` is: in the gripper's contact point while held, else the

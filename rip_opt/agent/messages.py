@@ -11,7 +11,7 @@ to another simulator or to a robot is a thin adapter (docs/concepts/agent-and-wo
   from the camera model) when the last command asked for them; the gripper's state and the outcome of the
   last gripper request.
 * :class:`Command` — ``(v, ω)`` for ``duration`` seconds, a gripper request (:class:`Grasp`,
-  :class:`Release` or none) and whether to read the camera.  A command of duration 0 only asks for the
+  :class:`Release` or none), whether to read the camera, and whether the range scan is needed.  A command of duration 0 only asks for the
   gripper or the camera and the world answers it without advancing time (grasping, releasing and reading
   the camera are instantaneous in the paper's model); a moving command lasts one control period.
 """
@@ -72,17 +72,22 @@ class RecognisedObstacle:
 class Scan:
     """One sweep of the range sensor: beam ``k`` left at world angle ``angles[k]`` and returned ``ranges[k]``
     (``max_range`` when nothing was hit); ``hit[k]`` is the index into :attr:`Observation.recognised` of the
-    obstacle it hit, or −1."""
+    obstacle it hit, or −1.  ``points`` (optional) are the beams' world-frame end points
+    ``x + r_k (cos θ_k, sin θ_k)`` when the world has them already; :meth:`end_points` computes them else."""
 
     angles: np.ndarray
     ranges: np.ndarray
     hit: np.ndarray
     max_range: float
+    points: np.ndarray | None = None
 
-    @property
-    def points(self) -> np.ndarray:
-        """The beams' end points ``(N, 2)`` given the sensor at the origin; add the position."""
-        return np.column_stack([self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)])
+    def end_points(self, position: np.ndarray, beams: np.ndarray | None = None) -> np.ndarray:
+        """World-frame end points of the beams (all, or those selected by ``beams``) from ``position``."""
+        if self.points is not None:
+            return self.points if beams is None else self.points[beams]
+        angles = self.angles if beams is None else self.angles[beams]
+        ranges = self.ranges if beams is None else self.ranges[beams]
+        return position + ranges[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
 @dataclass(frozen=True)
@@ -155,13 +160,18 @@ class Observation:
 
 @dataclass(frozen=True)
 class Command:
-    """``(v, ω)`` applied for ``duration`` seconds, an optional gripper request, and a camera request."""
+    """``(v, ω)`` applied for ``duration`` seconds, an optional gripper request, and a camera request.
+
+    ``scan`` False says the agent will not use the range scan of this period (it turns in place or backs
+    off); a world may then leave the scan out of the observation.  A command that asks for nothing (duration
+    0, no request) is a request for a fresh observation, scan included."""
 
     v: float = 0.0
     omega: float = 0.0
     duration: float = 0.0
     gripper: GripperRequest | None = None
     read_camera: bool = False
+    scan: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.v) and math.isfinite(self.omega) and math.isfinite(self.duration)

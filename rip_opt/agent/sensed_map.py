@@ -86,9 +86,7 @@ class SensedMap:
         mask = scan.hit == index
         if not mask.any():
             return
-        angles = scan.angles[mask]
-        u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        hits = observation.pose[:2] + scan.ranges[mask][:, None] * u
+        hits = scan.end_points(observation.pose[:2], mask)
         self._convex_names[ident] = name
         self.convex_points.setdefault(ident, []).append(hits)
         self._map_version += 1

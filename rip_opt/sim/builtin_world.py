@@ -122,6 +122,9 @@ class BuiltinWorld:
                 self.true_positions[self.holding] = held_object_center(self.pose, self.robot.radius,
                                                                        float(self.radii[self.holding]))
             self.recorder.record(self.time, self.pose, self.holding, self.true_positions)
+        if not command.scan:
+            holding = None if self.holding is None else self.names[self.holding]
+            return Observation(self.time, self.pose.copy(), None, (), readings, holding, self.gripper)
         return self._observe(readings)
 
     def collision(self) -> Collision | None:
@@ -193,7 +196,7 @@ class BuiltinWorld:
         slot[list(hit_ids)] = np.arange(len(hit_ids))
         hit = slot[scan.hit_index]
         holding = None if self.holding is None else self.names[self.holding]
-        return Observation(self.time, self.pose.copy(), Scan(scan.angles, scan.ranges, hit, scan.max_range),
+        return Observation(self.time, self.pose.copy(), Scan(scan.angles, scan.ranges, hit, scan.max_range, scan.points),
                            tuple(recognised), readings, holding, self.gripper)
 
 
