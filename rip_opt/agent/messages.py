@@ -11,9 +11,10 @@ to another simulator or to a robot is a thin adapter (docs/concepts/agent-and-wo
   from the camera model) when the last command asked for them; the gripper's state and the outcome of the
   last gripper request.
 * :class:`Command` — ``(v, ω)`` for ``duration`` seconds, a gripper request (:class:`Grasp`,
-  :class:`Release` or none), whether to read the camera, and whether the range scan is needed.  A command of duration 0 only asks for the
-  gripper or the camera and the world answers it without advancing time (grasping, releasing and reading
-  the camera are instantaneous in the paper's model); a moving command lasts one control period.
+  :class:`Release` or none), whether to read the camera, and whether the range scan is needed.  A command
+  of duration 0 only asks for the gripper or the camera and the world answers it without advancing time
+  (grasping, releasing and reading the camera are instantaneous in the paper's model); a moving command
+  lasts one control period.
 """
 
 from __future__ import annotations

@@ -196,8 +196,8 @@ class BuiltinWorld:
         slot[list(hit_ids)] = np.arange(len(hit_ids))
         hit = slot[scan.hit_index]
         holding = None if self.holding is None else self.names[self.holding]
-        return Observation(self.time, self.pose.copy(), Scan(scan.angles, scan.ranges, hit, scan.max_range, scan.points),
-                           tuple(recognised), readings, holding, self.gripper)
+        sweep = Scan(scan.angles, scan.ranges, hit, scan.max_range, scan.points)
+        return Observation(self.time, self.pose.copy(), sweep, tuple(recognised), readings, holding, self.gripper)
 
 
 def region_at(scenario: Scenario, point: np.ndarray) -> str | None:
