@@ -282,9 +282,9 @@ class Agent:
             yield Command()
 
     def _request(self, command: Command) -> Act[Observation]:
-        """An instantaneous request (gripper or camera); returns the world's answer.  A gripper request is a
+        """An instantaneous request (gripper or camera); returns the world's answer.  A grasp request is a
         sample of the trace (the world records the state after it), so the action index is kept for it too."""
-        if command.gripper is not None:
+        if isinstance(command.gripper, Grasp):
             self._action_index.append(self.log.current)
         observation = yield command
         return observation

@@ -266,7 +266,9 @@ class IrSimWorld:
         """Apply ``command``: the gripper request, the camera request, then one IR-SIM step of ``(v, ω)``."""
         if command.gripper is not None:
             self._gripper(command.gripper)
-            if dt <= 0:  # the state after the gripper acted is a sample too (same time): the trace ends in it
+            if dt <= 0 and isinstance(command.gripper, Grasp):
+                # the state after a grasp is a sample too (same time), so a trace ends in the state the word
+                # claims; a release is followed by the back-off's periods, which show it
                 self.recorder.record(self.time, self._pose(), self.holding, self._positions())
         readings: tuple[CameraReading, ...] = ()
         if command.read_camera:

@@ -63,7 +63,7 @@ class WorldAudit:
     """What a world saw of a run: ``world`` (its name), the first ``collision`` (robot or carried object),
     ``min_clearance`` per obstacle, object and the boundary, the samples (``times``, ``poses``, ``holding``
     as object index or −1, true ``object_positions``; one at the reset, one after each control period and
-    one after each gripper request, at the same time as the sample before it) and the gripper events in
+    one after each grasp request, at the same time as the sample before it) and the gripper events in
     order."""
 
     world: str

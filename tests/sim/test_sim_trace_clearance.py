@@ -83,7 +83,7 @@ def test_recorded_minima_and_collision_equal_the_exhaustive_check(name: str, see
                              scenario.robot.radius, scenario.workspace.boundary_geometry,
                              [o.name for o in scenario.all_obstacles], [o.geometry for o in scenario.all_obstacles])
     for time, pose, holding, positions in samples:
-        recorder.record(time, pose, 0, holding, positions)
+        recorder.record(time, pose, holding, positions)
     minima, first = _exhaustive(scenario, samples)
     assert recorder.min_clearance == minima  # exact, not approximate
     if first is None:
@@ -112,5 +112,5 @@ def test_the_bound_saves_shapely_calls_on_a_smooth_walk(monkeypatch: pytest.Monk
                              [o.name for o in scenario.all_obstacles], [o.geometry for o in scenario.all_obstacles])
     samples = [s for s in _walk(scenario, 5, 2000) if s[2] is None][:1000]
     for time, pose, _holding, positions in samples:
-        recorder.record(time, pose, 0, None, positions)
+        recorder.record(time, pose, None, positions)
     assert calls["n"] < 0.5 * len(samples) * len(scenario.all_obstacles)
