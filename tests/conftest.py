@@ -36,17 +36,53 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 
 #: Module fixtures that run whole missions (or the documentation build); every test using one is slow.
-SLOW_FIXTURES = {
+SLOW_FIXTURES: dict[str, str | tuple[str, ...]] = {
     "tests/sim/test_paper_missions.py": "missions",
     "tests/informative/test_informative_optimality.py": "results",
     "tests/docs/test_docs_site.py": "site",
     "tests/viz/test_viz_mcap.py": "result",
     "tests/viz/test_viz_html.py": "result",
     "tests/viz/test_viz_plots.py": "run",
+    "tests/viz/test_viz_figures_agree.py": ("rearrangement", "front"),
 }
 
-#: Test functions measured at 0.4 s or more (all parameters together) with ``--durations=0``.
+#: Test functions measured at 0.4 s or more (all parameters together) with ``--durations=0``, and those the
+#: fast subset measured at 1.6 s or more under a loaded two-core machine (the subset's budget is 60 s on two
+#: cores; no test of it takes 10 s on one quiet core).
 SLOW_TESTS = frozenset({
+    "tests/agent/test_agent_world.py::test_a_movable_object_in_the_only_doorway_is_moved_aside_not_certified_as_a_wall",
+    "tests/cli/test_plan_command.py::test_plan_command_prints_and_draws",
+    "tests/formulations/test_cbf_qp.py::test_daqp_fast_path_is_exact_whatever_its_previous_call",
+    "tests/informative/test_bound_geometry.py::test_a_shared_cache_reuses_the_domain_and_stays_below_brute_force",
+    "tests/informative/test_bound_geometry.py::test_hidden_regions_hold_only_hidden_points",
+    "tests/informative/test_bound_geometry.py::test_reach_and_visibility_contain_every_random_path",
+    "tests/informative/test_chord_reach.py::test_an_empty_tube_only_where_the_plain_reach_allows_a_reading",
+    "tests/informative/test_chord_reach.py::test_tightened_bound_certifies_the_wall_end_instances",
+    "tests/informative/test_chord_reach.py::test_tube_holds_every_random_path",
+    "tests/informative/test_chord_reach.py::test_tube_holds_random_paths_round_a_non_convex_blocker",
+    "tests/informative/test_informative_geodesic.py::test_forced_seeds_keep_exact_costs_and_the_bound",
+    "tests/informative/test_informative_geodesic.py::test_graft_refuses_moves_that_break_the_rules",
+    "tests/informative/test_informative_geodesic.py::test_seeds_close_the_certified_gap_on_a_wall_gap_instance",
+    "tests/informative/test_informative_maze.py::test_planner_finds_the_single_corridor_in_95_percent_of_seeds",
+    "tests/informative/test_informative_soundness.py::test_escalation_finds_what_the_first_budget_misses",
+    "tests/packaging/test_static_resolution.py::test_mypy_resolves_formulations_names",
+    "tests/sim/test_release_regressions.py::test_another_spot_beside_an_untouchable_blocker",
+    "tests/sim/test_release_regressions.py::test_centroid_under_an_unknown_obstacle",
+    "tests/sim/test_sim_audit_recurrence.py::test_the_audit_judges_the_task_that_ran",
+    "tests/sim/test_sim_caged_object.py::test_a_caged_object_fails_naming_the_sensed_walls",
+    "tests/sim/test_sim_release_reason.py::test_a_bin_covered_by_an_unmapped_crate_is_named",
+    "tests/sim/test_sim_safety.py::test_driving_into_the_wall_is_a_collision_with_where_and_when",
+    "tests/sim/test_sim_sensing_hull.py::test_sensed_hulls_equal_the_hull_of_all_points_along_random_scans",
+    "tests/sweep/test_sweep_dask.py::test_unreachable_scheduler_is_our_error",
+    "tests/symbolic/test_symbolic_size_limit.py::test_cli_ltl_refuses_with_exit_2",
+    "tests/symbolic/test_symbolic_size_limit.py::test_exploding_formulas_are_refused",
+    "tests/viz/test_viz_figures_agree.py::test_legend_lists_only_what_is_drawn",
+    "tests/viz/test_viz_figures_agree.py::test_plan_prints_the_cost_once_and_explains_its_figure",
+    "tests/viz/test_viz_figures_agree.py::test_title_and_summary_count_fix_moves_alike",
+    "tests/viz/test_viz_html.py::test_events_at_one_instant_are_in_causal_order",
+    "tests/viz/test_viz_mcap.py::test_run_takes_a_start_time",
+    "tests/world/test_hostile_inputs.py::test_junk_scenarios_into_run_mission_give_a_result",
+    "tests/world/test_prior_correlations.py::test_a_correlated_reading_that_does_not_come_is_learnt_not_replanned_forever",
     "tests/belief/test_belief.py::test_filter_is_consistent_chi_square",
     "tests/belief/test_belief.py::test_sequential_kalman_equals_batch_least_squares",
     "tests/cli/test_bench_command.py::test_cbf_qp_suite_reports_qpbenchmark_statistics",
@@ -127,9 +163,10 @@ SLOW_TESTS = frozenset({
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         path = item.nodeid.split("::", 1)[0]
-        slow_fixture = SLOW_FIXTURES.get(path)
-        if item.nodeid.split("[", 1)[0] in SLOW_TESTS or (
-                slow_fixture is not None and slow_fixture in getattr(item, "fixturenames", ())):
+        slow_fixture = SLOW_FIXTURES.get(path, ())
+        slow_fixtures = (slow_fixture,) if isinstance(slow_fixture, str) else slow_fixture
+        if item.nodeid.split("[", 1)[0] in SLOW_TESTS or any(
+                name in getattr(item, "fixturenames", ()) for name in slow_fixtures):
             item.add_marker(pytest.mark.slow)
 
 
