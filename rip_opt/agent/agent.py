@@ -61,7 +61,9 @@ from rip_opt.agent.records import (
     ActionRecord,
     BrakeEvent,
     FixEvent,
+    Latency,
     MissionStatus,
+    Pause,
     PlanRecord,
     ReplanCondition,
     ReplanEvent,
@@ -121,7 +123,8 @@ class AgentReport:
     :class:`~rip_opt.sim.result.MissionResult`): how it ended by its own account (``status``, ``reason``;
     ``RUNNING`` statuses are None), the action log, replanning and Fix events, the executed word, notes,
     the safety filter's brakes and counts, the failure causes met, the path length from the observed poses,
-    and the trace parts it recorded — the action index of every control period (``action_index``, the
+    the compute time of its control periods (``latency``) and its declared pauses, and the trace parts it
+    recorded — the action index of every control period (``action_index``, the
     first entry for the start), belief snapshots, planned paths and the shapes of the sensed obstacles."""
 
     status: MissionStatus | None
@@ -143,6 +146,8 @@ class AgentReport:
     belief_covariances: np.ndarray
     planned_paths: tuple[tuple[float, np.ndarray], ...]
     sensed_obstacles: tuple[tuple[str, np.ndarray], ...]
+    latency: Latency
+    pauses: tuple[Pause, ...]
 
 
 class Agent:
@@ -201,6 +206,9 @@ class Agent:
         self._belief_mean: list[np.ndarray] = []
         self._belief_cov: list[np.ndarray] = []
         self.planned_paths: list[tuple[float, np.ndarray]] = []
+        self.pauses: list[Pause] = []
+        self._period_times: list[float] = []
+        self._planned = 0.0
         self._snapshot_belief()
 
     # ------------------------------------------------------------------ the control period
@@ -210,15 +218,24 @@ class Agent:
         if self.state is AgentState.DONE:
             return None
         self._take(observation)
+        started = time.perf_counter()
+        self._planned = 0.0
         try:
             if self._program is None:
                 self.state = AgentState.RUNNING
                 self._program = self._mission()
-                return next(self._program)
-            return self._program.send(observation)
+                command: Command | None = next(self._program)
+            else:
+                command = self._program.send(observation)
         except StopIteration:
             self.state = AgentState.DONE
-            return None
+            command = None
+        spent = time.perf_counter() - started
+        if self._planned > 0.0:  # planning: the robot stands still while the planner runs (a declared pause)
+            self.pauses.append(Pause(self.time, spent, "informative planning"))
+        elif command is not None and command.moves:
+            self._period_times.append(spent)
+        return command
 
     def stop(self, status: MissionStatus, reason: str) -> None:
         """End the mission from outside (e.g. the world reports a collision): no command follows."""
@@ -245,6 +262,7 @@ class Agent:
             notes=tuple(self.notes), brakes=tuple(self.brakes), causes=tuple(self.log.causes),
             filter_interventions=self.filter_interventions, filter_failures=self.filter_failures,
             path_length=self.path_length, action_index=np.array(self._action_index, dtype=int),
+            latency=Latency.of(self._period_times, 0.5 * self.params.dt), pauses=tuple(self.pauses),
             belief_times=np.array(self._belief_t), belief_means=np.array(self._belief_mean),
             belief_covariances=np.array(self._belief_cov), planned_paths=tuple(self.planned_paths),
             sensed_obstacles=self.memory.shapes())
@@ -513,6 +531,7 @@ class Agent:
         else:
             raise _PlannerCannotStart(f"the informative planner cannot start here: {error}")
         tree_cost, tree_time = plan.cost, plan.time
+        self._planned += tree_time
         refine_status, refine_time = "disabled", 0.0
         if plan.succeeded and self.knowledge.refine.enabled and plan.waypoints.shape[0] > 2:
             plan, refine_status, refine_time = self._refine(planner, plan)

@@ -161,3 +161,43 @@ class ActionRecord:
     det_at_grasp: float | None = None
     truth_in_3sigma: bool | None = None
     estimate_at_grasp: Estimate | None = None
+
+
+@dataclass(frozen=True)
+class Pause:
+    """A declared pause: at ``time`` the robot stood still for ``duration`` s of compute while the agent did
+    ``what`` (the informative planner and its refinement, which the paper runs with the robot stopped)."""
+
+    time: float
+    duration: float
+    what: str
+
+
+@dataclass(frozen=True)
+class Latency:
+    """The compute time of the agent's control periods while moving (wall clock, s): ``periods`` counted,
+    the median ``p50``, ``p99`` and ``max``, how many exceeded the ``budget`` (default ``dt / 2``); pauses
+    (planning with the robot stopped) are left out and listed on their own."""
+
+    periods: int
+    p50: float
+    p99: float
+    max: float
+    budget: float
+    over_budget: int
+
+    @classmethod
+    def of(cls, samples: list[float], budget: float) -> Latency:
+        if not samples:
+            return cls(0, 0.0, 0.0, 0.0, budget, 0)
+        ordered = sorted(samples)
+        n = len(ordered)
+
+        def quantile(q: float) -> float:
+            return ordered[min(n - 1, max(0, round(q * (n - 1))))]
+
+        return cls(n, quantile(0.5), quantile(0.99), ordered[-1], budget, sum(1 for x in ordered if x > budget))
+
+    def describe(self) -> str:
+        return (f"{self.p50 * 1e3:.2f} ms median, {self.p99 * 1e3:.2f} ms p99, {self.max * 1e3:.1f} ms max over "
+                f"{self.periods} periods ({self.over_budget} above the {self.budget * 1e3:.0f} ms budget)")

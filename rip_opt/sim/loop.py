@@ -76,7 +76,8 @@ def mission_result(agent: Agent, audit: WorldAudit, name: str, seed: int, wall_t
         path_length=report.path_length, sim_time=float(audit.times[-1]) if len(audit.times) else 0.0,
         wall_time=wall_time, trace=trace, filter_interventions=report.filter_interventions,
         filter_failures=report.filter_failures, notes=report.notes, word=report.word, collision=collision,
-        brakes=report.brakes, causes=report.causes, task=report.task, world=audit.world)
+        brakes=report.brakes, causes=report.causes, task=report.task, world=audit.world, latency=report.latency,
+        pauses=report.pauses)
 
 
 def _with_truth(action: ActionRecord, audit: WorldAudit) -> ActionRecord:

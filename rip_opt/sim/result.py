@@ -13,7 +13,9 @@ from rip_opt.agent.records import (
     ActionRecord,
     BrakeEvent,
     FixEvent,
+    Latency,
     MissionStatus,
+    Pause,
     PlanRecord,
     ReplanCondition,
     ReplanEvent,
@@ -75,7 +77,9 @@ class MissionResult:
     the run), ``word`` (the executed word, one letter per finished action), ``collision`` (the first
     negative clearance, if any), ``brakes`` (refused filter answers) and ``causes`` (kinds of the
     failures met); ``task`` (the LTL task that ran, overrides included; empty when the run never
-    started); ``world`` (the world it ran in: ``"sim"``, the built-in one, or ``"irsim"``).
+    started); ``world`` (the world it ran in: ``"sim"``, the built-in one, or ``"irsim"``); ``latency`` (the
+    agent's compute per control period while moving: median, p99, max, periods above the budget) and
+    ``pauses`` (planning with the robot stopped).
     """
 
     scenario: str
@@ -100,6 +104,8 @@ class MissionResult:
     causes: tuple[FailureKind, ...] = ()
     task: str = ""
     world: str = "sim"
+    latency: Latency | None = None
+    pauses: tuple[Pause, ...] = ()
 
     def __post_init__(self) -> None:
         # A private copy (a plain dict so results stay picklable for process pools).
@@ -159,8 +165,12 @@ class MissionResult:
             f"replans: {len(self.replans)}, Fix-mode moves: {self.fix_moves}, "
             f"safety-filter interventions: {self.filter_interventions}, solver failures: {self.filter_failures}"
             + (f", brakes: {len(self.brakes)}" if self.brakes else ""),
-            "actions:",
         ]
+        if self.latency is not None and self.latency.periods:
+            planning = sum(p.duration for p in self.pauses)
+            lines.append(f"compute per control period: {self.latency.describe()}; pauses to plan: "
+                         f"{len(self.pauses)} ({planning:.2f} s in all)")
+        lines.append("actions:")
         for a in self.actions:
             mark = "ok " if a.success else "FAIL"
             tag = " [Fix]" if a.fix else ""
@@ -173,5 +183,6 @@ class MissionResult:
         return "\n".join(lines)
 
 
-__all__ = ["ActionKind", "ActionRecord", "BrakeEvent", "Collision", "FailureKind", "FixEvent", "MissionResult",
-           "MissionStatus", "PlanRecord", "ReplanCondition", "ReplanEvent", "Trace", "WordLetter"]
+__all__ = ["ActionKind", "ActionRecord", "BrakeEvent", "Collision", "FailureKind", "FixEvent", "Latency",
+           "MissionResult", "MissionStatus", "Pause", "PlanRecord", "ReplanCondition", "ReplanEvent", "Trace",
+           "WordLetter"]

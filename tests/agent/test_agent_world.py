@@ -330,3 +330,20 @@ def test_a_blocker_the_task_forbids_to_move_is_named_with_the_assumption() -> No
     assert not result.success
     assert "m2 where it is" in result.reason and "forbids" in result.reason, result.reason
     assert not result.fixes
+
+
+def test_the_result_reports_the_compute_of_each_control_period_and_the_pauses_to_plan() -> None:
+    """Latency in the result (issue 31): the agent times every call, keeps planning calls apart as pauses
+    (the robot stands still), and the summary gives median, p99 and max against the budget dt / 2."""
+    from rip_opt.agent.records import Latency
+
+    result, _ = _run({"m1": (4.85, 3.7)})
+    latency = result.latency
+    assert latency is not None and latency.periods > 100
+    assert 0.0 < latency.p50 <= latency.p99 <= latency.max
+    assert latency.budget == pytest.approx(0.025)
+    assert result.pauses and all(p.duration > 0 and p.what == "informative planning" for p in result.pauses)
+    assert len(result.pauses) <= sum(len(a.plans) for a in result.actions)
+    assert "compute per control period" in result.summary()
+    exact = Latency.of([0.001 * k for k in range(1, 101)], 0.05)
+    assert (exact.p50, exact.max, exact.over_budget) == (pytest.approx(0.0505, abs=6e-4), 0.1, 50)

@@ -72,7 +72,12 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "filter_interventions": int(result.filter_interventions),
                             "collision": bool(status == "collision" or clearance < 0.0),
                             "false_success": bool(is_false_success(scenario, result)),
-                            "trace_clearance": float(clearance), "brakes": len(result.brakes)},
+                            "trace_clearance": float(clearance), "brakes": len(result.brakes),
+                            "period_p50_ms": 1e3 * (result.latency.p50 if result.latency else math.nan),
+                            "period_p99_ms": 1e3 * (result.latency.p99 if result.latency else math.nan),
+                            "period_max_ms": 1e3 * (result.latency.max if result.latency else math.nan),
+                            "pauses": len(result.pauses),
+                            "pause_s": float(sum(p.duration for p in result.pauses))},
                     timings={"mission_s": float(result.wall_time)})
 
 
