@@ -115,10 +115,44 @@ def _check_sizes(scenario: Scenario) -> None:
                             f"may be at most {MAX_WORKSPACE_SIZE:g} m")
     if len(scenario.task) > MAX_TASK_LENGTH:
         raise ScenarioError(f"task.ltl: {len(scenario.task)} characters, at most {MAX_TASK_LENGTH} allowed")
+    _check_plausible_robot(scenario)
     try:
         check_step_bound(scenario.mission, scenario.robot.radius, scenario.robot.v_max)
     except ParameterError as exc:
         raise ScenarioError(f"mission.dt: {exc}") from exc
+
+
+MIN_SIZE = 1e-3
+"""Smallest robot radius, object radius and sensing range accepted (m): below a millimetre nothing here is
+physical, and the planners' grids and tolerances stop meaning anything."""
+CONTACT = 1e-9
+"""Clearance (m) at or below which two shapes touch: an object must keep more than this from the boundary,
+every obstacle and every other object at the start (the world's collision check counts ``−CONTACT`` as
+contact, the loader refuses contact itself)."""
+
+
+def _check_plausible_robot(scenario: Scenario) -> None:
+    """The robot must be able to do something within its mission: radii and sensing range of at least
+    :data:`MIN_SIZE`, and crossing the workspace — its bounding box's diagonal at ``v_max``, plus a half turn
+    at ``omega_max`` — must fit in ``time_limit``."""
+    robot = scenario.robot
+    for name in ("radius", "sensing_range"):
+        value = getattr(robot, name)
+        if value < MIN_SIZE:
+            raise ScenarioError(f"robot.{name} = {value:g} m is below the smallest accepted, {MIN_SIZE:g} m")
+    for k, obj in enumerate(scenario.objects):
+        if obj.radius < MIN_SIZE:
+            raise ScenarioError(f"objects[{k}] ({obj.name!r}): radius {obj.radius:g} m is below the smallest "
+                                f"accepted, {MIN_SIZE:g} m")
+    xmin, ymin, xmax, ymax = scenario.workspace.bounds
+    diagonal = math.hypot(xmax - xmin, ymax - ymin)
+    crossing = diagonal / robot.v_max + math.pi / robot.omega_max
+    limit = scenario.mission.time_limit
+    if crossing > limit:
+        raise ScenarioError(
+            f"robot: crossing the workspace once takes at least {crossing:.3g} s (its {diagonal:.3g} m diagonal at "
+            f"v_max = {robot.v_max:g} m/s plus a half turn at omega_max = {robot.omega_max:g} rad/s), more than the "
+            f"mission's time_limit of {limit:g} s; raise v_max or omega_max, or [mission] time_limit")
 
 
 def _bounds_text(geometry: Any) -> str:
@@ -165,18 +199,21 @@ def validate_scenario(scenario: Scenario) -> None:
                 raise ScenarioError(f"{label}[{k}] ({obstacle.name!r}) lies entirely outside the workspace "
                                     f"boundary {_bounds_text(outline)}; move it inside or remove it")
     for k, obj in enumerate(scenario.objects):
-        disk = obj.geometry
-        if not outline.contains(disk):
+        # one rule for touching (CONTACT): against the boundary, the obstacles and the other objects alike
+        centre = Point(*obj.true_position)
+        if not outline.contains(centre) or outline.exterior.distance(centre) - obj.radius <= CONTACT:
             raise ScenarioError(
-                f"objects[{k}] ({obj.name!r}): the object at {obj.true_position} is not inside the workspace")
+                f"objects[{k}] ({obj.name!r}): the object at {obj.true_position} is not strictly inside the "
+                "workspace (it touches or crosses the boundary)")
         for obstacle in obstacles:
-            if disk.intersects(obstacle.geometry):
+            if obstacle.geometry.distance(centre) - obj.radius <= CONTACT:
                 raise ScenarioError(
-                    f"objects[{k}] ({obj.name!r}): the object at {obj.true_position} overlaps obstacle "
+                    f"objects[{k}] ({obj.name!r}): the object at {obj.true_position} touches or overlaps obstacle "
                     f"{obstacle.name!r}; move it into free space")
         for other in scenario.objects[:k]:
-            if disk.intersects(other.geometry):
-                raise ScenarioError(f"objects[{k}] ({obj.name!r}) overlaps object {other.name!r}; separate them")
+            if centre.distance(Point(*other.true_position)) - obj.radius - other.radius <= CONTACT:
+                raise ScenarioError(f"objects[{k}] ({obj.name!r}) touches or overlaps object {other.name!r}; "
+                                    "separate them")
         _check_prior_mean(scenario, k, obj)
         reach = scenario.robot.radius + obj.radius
         if scenario.robot.sensing_range <= reach:

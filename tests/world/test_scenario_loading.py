@@ -106,7 +106,7 @@ def test_overlapping_objects_rejected() -> None:
     data = front_data()
     second = dict(data["objects"][0], name="m2", position=[8.2, 6.2])
     data["objects"].append(second)
-    with pytest.raises(ScenarioError, match=r"objects\[1\] \('m2'\) overlaps object 'm1'"):
+    with pytest.raises(ScenarioError, match=r"objects\[1\] \('m2'\) touches or overlaps object 'm1'"):
         parse_scenario(data)
 
 
