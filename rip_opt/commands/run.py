@@ -85,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
     figure = inside(out, f"{stem}.png")
     result = run_mission(scenario, seed=args.seed, world=args.world)
     if result.status in (MissionStatus.INVALID_SCENARIO, MissionStatus.INVALID_TASK):
-        sys.stderr.write(f"rip-opt: error: {' '.join(result.reason.split())}\n")  # bad input: nothing to draw
+        # bad input: nothing to draw; a positioned error keeps its caret line under the formula
+        lines = [line.rstrip() for line in result.reason.splitlines() if line.strip()]
+        sys.stderr.write("rip-opt: error: " + "\n".join(lines) + "\n")
         return EXIT_BAD_INPUT
     with writing(figure, "figure"):
         plt.close(plot_mission(scenario, result, figure))

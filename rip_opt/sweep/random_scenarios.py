@@ -35,6 +35,7 @@ from shapely.geometry.base import BaseGeometry
 from rip_opt.errors import ScenarioError
 from rip_opt.sweep.errors import SweepError
 from rip_opt.world import Scenario, parse_scenario
+from rip_opt.world.files import regular_file
 from rip_opt.world.scenario import SCENARIO_PACKAGE
 
 if sys.version_info >= (3, 11):
@@ -68,9 +69,7 @@ def base_document(base: str | Path) -> dict[str, Any]:
     """The parsed TOML document of a built-in scenario name or a scenario file."""
     path = Path(base)
     if path.suffix == ".toml":
-        if not path.is_file():
-            raise ScenarioError(f"scenario file {str(path)!r} does not exist")
-        text = path.read_text(encoding="utf-8")
+        text = regular_file(path).read_text(encoding="utf-8")
     else:
         resource = resources.files(SCENARIO_PACKAGE).joinpath(f"{base}.toml")
         if not resource.is_file():

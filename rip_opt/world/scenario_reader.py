@@ -17,6 +17,7 @@ from rip_opt.params.controller import ControllerParams
 from rip_opt.params.mission import MissionParams
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.params.refine import RefineParams
+from rip_opt.world.files import regular_file
 from rip_opt.world.scenario_checks import _check_spd, validate_scenario
 from rip_opt.world.scenario_model import (
     MAX_DESCRIPTION,
@@ -331,9 +332,8 @@ _BUILTIN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 
 
 def _read_file(path: Path) -> str:
+    regular_file(path)
     try:
-        if not path.is_file():
-            raise ScenarioError(f"scenario file {_show(str(path))} does not exist")
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
             raise ScenarioError(f"scenario file {_show(str(path))} has {size} bytes, at most {MAX_FILE_BYTES} allowed")
