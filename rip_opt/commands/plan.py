@@ -19,7 +19,7 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from rip_opt.commands import EXIT_FAILED, EXIT_OK
-from rip_opt.commands._input import load_cli_scenario
+from rip_opt.commands._input import add_pyrobosim_options, check_scenario_source, load_cli_scenario, load_pyrobosim_args
 from rip_opt.output_paths import check_file, figure_formats, writing
 from rip_opt.params import from_table
 
@@ -31,12 +31,13 @@ if TYPE_CHECKING:
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser("plan", help="plan informative waypoints toward an object and draw them")
-    parser.add_argument("scenario", help="built-in scenario name or path to a .toml file")
+    parser.add_argument("scenario", nargs="?", help="built-in scenario name or path to a .toml file")
     parser.add_argument("--object", required=True, help="name of the object to localise and grasp")
     parser.add_argument("-o", "--output", default=None, help="PNG file to write (default: no drawing)")
     parser.add_argument("--seed", type=int, default=None, help="sampling seed (default: the scenario's)")
     parser.add_argument("--iterations", type=int, default=None, help="iteration budget (default: the scenario's)")
     parser.add_argument("--time-budget", type=float, default=None, help="seconds (default: the scenario's)")
+    add_pyrobosim_options(parser)
     parser.set_defaults(func=run)
 
 
@@ -63,7 +64,11 @@ def run(args: argparse.Namespace) -> int:
 
     if args.output is not None:
         check_file(args.output, figure_formats(), "figure")
-    scenario = load_cli_scenario(args.scenario)
+    check_scenario_source(args)
+    if args.pyrobosim is not None:  # --seed also seeds pyrobosim's sampling
+        scenario = load_pyrobosim_args(args, None, 0 if args.seed is None else max(0, args.seed)).scenario
+    else:
+        scenario = load_cli_scenario(args.scenario)
     changes: dict[str, Any] = {}
     if args.seed is not None:
         changes["seed"] = args.seed

@@ -13,7 +13,7 @@ import sys
 from typing import Any
 
 from rip_opt.commands import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
-from rip_opt.commands._input import load_cli_scenario
+from rip_opt.commands._input import add_pyrobosim_options, check_scenario_source, load_cli_scenario, load_pyrobosim_args
 from rip_opt.errors import ParameterError
 from rip_opt.output_paths import check_file, inside, output_folder, safe_stem, writing
 
@@ -21,14 +21,15 @@ from rip_opt.output_paths import check_file, inside, output_folder, safe_stem, w
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser("run", help="run a mission on a scenario and draw it")
     parser.add_argument("scenario", nargs="?", help="built-in scenario name or path to a .toml file")
-    parser.add_argument("--pyrobosim", metavar="WORLD.yaml",
-                        help="run on a pyrobosim world file instead (extra: pyrobosim)")
     parser.add_argument("--task", help="the LTL task (replaces the scenario's; required with --pyrobosim)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     parser.add_argument("--out", default=".", help="folder for the figure (default: current folder)")
     parser.add_argument("--gif", action="store_true", help="also write an animation (GIF)")
     parser.add_argument("--html", metavar="FILE", help="also write the run as one self-contained HTML viewer page")
     parser.add_argument("--mcap", metavar="FILE", help="also write the run as an MCAP log (Foxglove schemas)")
+    add_pyrobosim_options(parser)
+    parser.add_argument("--world-out", metavar="FILE.yaml", default=None,
+                        help="with --pyrobosim: write the final state as a pyrobosim world file")
     parser.set_defaults(func=run)
 
 
@@ -43,17 +44,21 @@ def run(args: argparse.Namespace) -> int:
     for extra, suffix in ((args.html, "html"), (args.mcap, "mcap")):
         if extra:
             check_file(extra, (suffix,), f"--{suffix} file")
-    if (args.scenario is None) == (args.pyrobosim is None):
-        raise ParameterError("give either a scenario or --pyrobosim WORLD.yaml (with --task), not both or neither")
+    check_scenario_source(args)
+    if args.world_out is not None:
+        if args.pyrobosim is None:
+            raise ParameterError("--world-out only applies with --pyrobosim WORLD.yaml")
+        check_file(args.world_out, ("yaml", "yml"), "--world-out file")
     if args.task is not None and not args.task.strip():
         raise ParameterError('--task is empty; give an LTL task, e.g. --task "F(grasp(a) & F release(a, r1))", '
                              "or leave --task out to run the scenario's own task")
+    imported = None
     if args.pyrobosim is not None:
-        from rip_opt.world.pyrobosim_world import PyrobosimOptions, load_pyrobosim_world
-
         if not args.task:
-            raise ParameterError('--pyrobosim needs --task "…" (an LTL task over the world\'s objects and locations)')
-        scenario = load_pyrobosim_world(args.pyrobosim, PyrobosimOptions(task=args.task))
+            raise ParameterError('--pyrobosim needs --task "…" (an LTL task over the world\'s objects, categories, '
+                                 "locations and rooms)")
+        imported = load_pyrobosim_args(args, args.task, args.seed)
+        scenario = imported.scenario
     else:
         scenario = load_cli_scenario(args.scenario)
         if args.task is not None:
@@ -84,4 +89,27 @@ def run(args: argparse.Namespace) -> int:
             with writing(args.mcap, "--mcap file"):
                 mission_mcap(result, args.mcap, scenario)
             sys.stdout.write(f"wrote {args.mcap}\n")
+    if imported is not None and args.world_out is not None:
+        from rip_opt.world.pyrobosim_world import write_pyrobosim_world
+
+        with writing(args.world_out, "--world-out file"):
+            write_pyrobosim_world(imported, args.world_out, result.trace.poses[-1], released_objects(result))
+        sys.stdout.write(f"wrote {args.world_out}\n")
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+def released_objects(result: Any) -> dict[str, tuple[str, tuple[float, float]]]:
+    """Object → (region of its last release, final position), for the objects whose last action was a
+    successful release into a region (a :class:`~rip_opt.sim.MissionResult`)."""
+    last: dict[str, Any] = {}
+    for action in result.actions:
+        if action.success:
+            last[action.object] = action
+    names = list(result.trace.object_names)
+    final = result.trace.object_positions[-1]
+    out = {}
+    for name, action in last.items():
+        if action.kind == "release" and action.region and name in names:
+            x, y = final[names.index(name)]
+            out[name] = (str(action.region), (float(x), float(y)))
+    return out
