@@ -78,7 +78,6 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
-from shapely.ops import nearest_points
 
 from rip_opt.errors import ScenarioError
 from rip_opt.params.mission import DT_FRACTION
@@ -293,18 +292,17 @@ def _squares(points: Sequence[tuple[float, float]], size: float) -> BaseGeometry
     return shapely.union_all([box(x - h, y - h, x + h, y + h) for x, y in points]) if points else Polygon()
 
 
-def _solid(geom: BaseGeometry, near: BaseGeometry, keep_off: BaseGeometry) -> Polygon | None:
-    """The largest piece of ``geom`` touching ``near``, holes filled, still clear of ``keep_off``."""
+def _solid(geom: BaseGeometry, near: BaseGeometry, keep_off: BaseGeometry, inside: BaseGeometry) -> Polygon | None:
+    """The largest piece of ``geom`` touching ``near``, holes filled, inside ``inside`` and clear of ``keep_off``."""
     for _ in range(4):
         pieces = [p for p in _parts(geom) if p.intersects(near)]
         if not pieces:
             return None
-        piece = Polygon(max(pieces, key=lambda g: g.area).exterior).simplify(SIMPLIFY, preserve_topology=True)
-        if not piece.is_valid:
-            piece = shapely.make_valid(piece)
-            piece = max(_parts(piece), key=lambda g: g.area, default=None)
-            if piece is None:
-                return None
+        filled = Polygon(max(pieces, key=lambda g: g.area).exterior).simplify(SIMPLIFY, preserve_topology=True)
+        best = max(_parts(shapely.make_valid(filled).intersection(inside)), key=lambda g: g.area, default=None)
+        if best is None:
+            return None
+        piece = Polygon(best.exterior)
         if keep_off.is_empty or piece.intersection(keep_off).area <= 1e-9:
             return piece
         geom = piece.difference(keep_off)
@@ -534,6 +532,7 @@ def import_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = 
     aliases: dict[str, list[str]] = {}
     taken: BaseGeometry = Polygon()
     fits = floor.buffer(-opts.min_object_radius * 1.001)
+    inside = outline.buffer(-1e-6, join_style="mitre")  # regions strictly inside Ω, whatever the rounding
     for name, foot, loc in furniture:
         navs = _nav_points(loc)
         if not loc.is_open:
@@ -542,7 +541,7 @@ def import_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = 
             continue
         own = floor.union(foot)
         raw = _squares(navs, size).union(foot.buffer(size / 2, join_style="mitre")).intersection(own)
-        piece = _solid(raw.difference(taken), foot.buffer(size / 2), taken)
+        piece = _solid(raw.difference(taken), foot.buffer(size / 2), taken, inside)
         if piece is not None and piece.intersects(fits):
             regions.append({"name": name, "vertices": _ring(piece.exterior.coords)})
             region_locations[name] = name
@@ -576,7 +575,7 @@ def import_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = 
             (room.centroid[0], room.centroid[1]) if hasattr(room, "centroid") else
             (room.polygon.centroid.x, room.polygon.centroid.y)]
         raw = _squares(navs, size).intersection(floor).intersection(room.polygon)
-        piece = _solid(raw.difference(taken), shapely.MultiPoint(navs).buffer(size / 2), taken)
+        piece = _solid(raw.difference(taken), shapely.MultiPoint(navs).buffer(size / 2), taken, inside)
         members = [name for name, _, loc in furniture if name in region_locations and loc.parent is room]
         members += [a for name, _, loc in furniture if loc.parent is room for a in aliases.get(name, [])]
         if piece is not None and piece.intersects(fits):
@@ -736,8 +735,9 @@ def write_pyrobosim_world(imported: PyrobosimImport, out: str | Path, robot_pose
     The world is the file ``imported`` was read from (same seed, so pyrobosim's names and sampled
     poses are the same), with the robot at ``robot_pose`` and every object of ``released`` put on the
     location its region stands for (a room's region: the open location of that room nearest to the
-    object), at the point of that location's spawn nearest to the object's final position.  Objects
-    not released stay where the world file had them.
+    object), on that location's spawn nearest to the object's final position, at a pose pyrobosim samples
+    there (seeded; pyrobosim's loader rejects objects that overlap).  Objects not released stay where the
+    world file had them.
 
     Parameters
     ----------
@@ -771,21 +771,16 @@ def write_pyrobosim_world(imported: PyrobosimImport, out: str | Path, robot_pose
         for name, (region, position) in released.items():
             obj = world.get_object_by_name(name)
             target = imported.region_locations.get(region)
-            loc = world.get_location_by_name(target) if target is not None else None
-            if loc is None and target is not None:
-                room = world.get_room_by_name(target)
+            room = world.get_room_by_name(target) if target in world.get_room_names() else None
+            loc = world.get_location_by_name(target) if target is not None and room is None else None
+            if room is not None:
                 options = [lo for lo in world.locations if lo.parent is room and lo.is_open and lo.children]
                 loc = min(options, key=lambda lo: lo.polygon.distance(Point(position)), default=None)
             if obj is None or loc is None or not loc.children:
                 continue
             spawn = min(loc.children, key=lambda s: s.polygon.distance(Point(position)))
-            inner = spawn.polygon.buffer(-0.5 * float(shapely.minimum_bounding_radius(obj.raw_polygon)))
-            inner = inner if not inner.is_empty else spawn.polygon
-            q = nearest_points(inner, Point(position))[0]
-            with _seeded(imported.seed):
-                if not world.update_object(obj, loc=spawn, pose=Pose(x=float(q.x), y=float(q.y),
-                                                                       yaw=obj.pose.get_yaw())):
-                    world.update_object(obj, loc=spawn)
+            with _seeded(imported.seed):  # pyrobosim samples a pose on the spawn that its loader accepts
+                world.update_object(obj, loc=spawn)
         out = Path(out)
         WorldYamlWriter().to_file(world, out)
     finally:
