@@ -22,16 +22,17 @@ The reading, entity by entity:
   ``controller`` table sets them.  The planning disk is then ``R = r + field_margin``
   (``Scenario.planning_radius``); a hallway narrower than ``2R`` is named in a warning with the
   shortfall.
-* **Regions.**  Every open location is a region named after it: the union of the squares of side
-  ``region_size`` centred at *all* its navigation poses (the location's and its spawns') and of its
-  footprint grown by ``region_size / 2``, cut to the floor (its own footprint kept inside, walls,
-  other furniture and robots out), minus the regions made before it (regions must not overlap: one
-  put-down is one release letter); holes are filled.  A location whose piece holds no object is merged
-  into the region that covers it (``release(o, trash)`` reads as ``release(o, table0)``, in a
-  warning).  A closed location gets no region (warning).  Every room gets a region named after it from
-  the squares at its navigation poses, where the location regions leave room.
+* **Regions.**  Every open location is a region named after it: its footprint and the squares of side
+  ``region_size`` centred at *all* its navigation poses (the location's and its spawns'; the footprint
+  grown by ``region_size / 2`` when it has none), cut to the floor (its own footprint kept inside,
+  walls, other furniture and robots out), minus the regions made before it (regions must not overlap:
+  one put-down is one release letter); the piece joined to the footprint, holes filled.  A location
+  whose piece holds no object is merged into the region that covers its navigation pose
+  (``release(o, trash)`` reads as ``release(o, table0)``, in a warning).  A closed location gets no
+  region (warning).  Every room gets a region named after it from the squares at its navigation poses,
+  where the location regions leave room.
 * **Objects.**  pyrobosim's objects stand on a location, where our disks cannot be; each is placed on
-  the floor next to its location by *one placement rule* (:func:`_place`): on the rings
+  the floor next to its location by *one placement rule* (:class:`_Placer`): on the rings
   ``∂(footprint ⊕ B(ρ + g))``, ``g = gap, gap + 0.02, …``, the point nearest to pyrobosim's position
   where (a) the object's disk keeps ``gap`` from obstacles and other objects; (b) *the planner's grasp
   check* holds: some point of the circle ``∂B(p, R + ρ)`` is free for the planning disk ``R`` with the
@@ -40,7 +41,9 @@ The reading, entity by entity:
   standing at ``p + (r + ρ) u`` and turning with the object in its gripper sweeps the disk
   ``B(p + (r + ρ)u, r + 2ρ + turn_margin)``, which must be free of obstacles and other objects; (d)
   placing it keeps (b) for the objects placed before it and stays out of their swept disks; and, where
-  such a point exists, keeps off the robot's start and the locations' navigation poses.  ``ρ`` is the
+  such a point exists, keeps off the robot's start, the locations' regions (they stay free for
+  put-downs) and the open hallways grown by ``2R + ρ_max`` (their mouths stay free for the robot and
+  what it carries).  ``ρ`` is the
   radius of the circle circumscribing the object's footprint (at least ``min_object_radius``).  The
   prior is ``N(p, prior_std² I)``.  An object inside a closed location, or in a part of the world the
   robot cannot reach, is left out (warning).
@@ -540,8 +543,9 @@ def import_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = 
             unavailable[name] = f"location {name} is closed in the world file (is_open: false); open it there to use it"
             continue
         own = floor.union(foot)
-        raw = _squares(navs, size).union(foot.buffer(size / 2, join_style="mitre")).intersection(own)
-        piece = _solid(raw.difference(taken), foot.buffer(size / 2), taken, inside)
+        around = _squares(navs, size) if navs else foot.buffer(size / 2, join_style="mitre")
+        raw = around.union(foot).intersection(own)
+        piece = _solid(raw.difference(taken), foot.buffer(SIMPLIFY), taken, inside)
         if piece is not None and piece.intersects(fits):
             regions.append({"name": name, "vertices": _ring(piece.exterior.coords)})
             region_locations[name] = name
@@ -588,10 +592,10 @@ def import_pyrobosim_world(path: str | Path, options: PyrobosimOptions | None = 
             warn(f"room {room.name} has no region (no free spot at its navigation poses, no open location)")
 
     # ---------------------------------------------------------------- objects placed
-    nav_spots = [Point(p).buffer(plan_radius + rho_max + opts.gap) for name, _f, loc in furniture
-                 for p in _nav_points(loc)]
     start_disk = Point(start[:2]).buffer(plan_radius + opts.gap)
-    avoid = shapely.union_all([start_disk, *nav_spots])
+    doors = [h.polygon.buffer(2 * plan_radius + rho_max) for h in world.hallways if h.is_open]
+    put_downs = [Polygon(r["vertices"]).buffer(rho_max + opts.gap) for r in regions if r["name"] in location_names]
+    avoid = shapely.union_all([start_disk, *doors, *put_downs])
     placer = _Placer(outline, geoms, radius, plan_radius, opts.gap, opts.turn_margin)
     objects: list[dict[str, Any]] = []
     object_locations: dict[str, str] = {}
