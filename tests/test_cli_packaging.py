@@ -87,9 +87,7 @@ def test_exit_codes_of_commands(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert main(["ltl", "F(grasp(m1) &"]) == EXIT_BAD_INPUT
     assert main(["plan", "front", "--object", "m1", "--iterations", "-3"]) == EXIT_BAD_INPUT
     assert main([]) == EXIT_BAD_INPUT
-    with pytest.raises(SystemExit) as info:
-        main(["show"])  # argparse usage error: the scenario is missing
-    assert info.value.code == EXIT_BAD_INPUT
+    assert main(["show"]) == EXIT_BAD_INPUT  # the scenario (or --pyrobosim WORLD.yaml) is missing
     capsys.readouterr()
 
 
