@@ -180,6 +180,17 @@ def test_closed_hallways_are_obstacles_and_the_free_space_matches_pyrobosim(tmp_
         import_pyrobosim_world(path, PyrobosimOptions(task=TASK))
 
 
+def test_an_open_trash_can_beside_the_table_is_a_region_or_merged_never_dropped(tmp_path: Path) -> None:
+    # trash's navigation pose (0.9, 0.6) lies in the square at table0's (0.85, 0.25): it comes second
+    closed = "    is_open: False\n    is_locked: False\n"
+    path = _variant(tmp_path, {closed: closed.replace("False\n    is_locked", "True\n    is_locked")})
+    imported = import_pyrobosim_world(path, PyrobosimOptions(task="F(grasp(fuji) & F release(fuji, trash))"))
+    regions = imported.scenario.region_names
+    assert "fuji" in imported.scenario.object_names
+    assert "trash" in regions or any("trash" in w and "reads as" in w for w in imported.warnings)
+    assert "release(fuji, " in imported.scenario.task
+
+
 def test_a_hallway_too_narrow_for_the_planning_disk_is_named_with_the_shortfall(tmp_path: Path) -> None:
     path = _variant(tmp_path, {"    width: 0.5\n": "    width: 0.25\n"})
     imported = import_pyrobosim_world(path)

@@ -17,7 +17,7 @@ The reading, entity by entity:
   ``<location>_footprint``; every robot but the one used is a known obstacle ``<robot>_robot`` (its
   disk at its pose).
 * **Controller scale.**  The reactive field's margins scale with a small robot:
-  ``field_margin = min(0.1, r/2)``, ``lookahead = min(0.05, r/4)``, ``margin = min(0.02, r/10)`` (the
+  ``field_margin = min(0.1, r/2)``, ``lookahead = min(0.05, r/4)``, ``margin = min(0.02, r/4)`` (the
   defaults for ``r ≥ 0.2``; ``field_margin ≥ lookahead + max(margin, lookahead)`` holds), unless the
   ``controller`` table sets them.  The planning disk is then ``R = r + field_margin``
   (``Scenario.planning_radius``); a hallway narrower than ``2R`` is named in a warning with the
@@ -264,7 +264,7 @@ def read_pyrobosim(path: str | Path, seed: int = 0) -> Any:
 def scaled_controller(radius: float) -> dict[str, float]:
     """The reactive field's margins for a robot of ``radius`` (module docstring, "Controller scale")."""
     return {"field_margin": min(0.1, 0.5 * radius), "lookahead": min(0.05, 0.25 * radius),
-            "margin": min(0.02, 0.1 * radius)}
+            "margin": min(0.02, 0.25 * radius)}
 
 
 def free_floor(world: Any) -> BaseGeometry:
@@ -306,9 +306,9 @@ def _solid(geom: BaseGeometry, near: BaseGeometry, keep_off: BaseGeometry, insid
         if best is None:
             return None
         piece = Polygon(best.exterior)
-        if keep_off.is_empty or piece.intersection(keep_off).area <= 1e-9:
+        if keep_off.is_empty or not piece.relate_pattern(keep_off, "T********"):  # the scenario's overlap test
             return piece
-        geom = piece.difference(keep_off)
+        geom = piece.difference(keep_off.buffer(1e-6, join_style="mitre"))
     return None
 
 
