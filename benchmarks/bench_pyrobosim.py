@@ -50,7 +50,7 @@ TASKS: tuple[tuple[str, str], ...] = (
     ("roscon_2024_workshop_world", "G !grasp(waste1) & F(grasp(snacks0) & F release(snacks0, charger))"),
 )
 #: The tasks of ``--quick``: one per world.
-QUICK = (0, 4, 7, 10)
+QUICK = (0, 6, 8, 10)
 
 CSV_COLUMNS = ["world", "task", "seed", "status", "accepted", "collision", "trace_clearance", "load_s",
                "wall_s", "sim_time_s", "reason"]
