@@ -92,6 +92,7 @@ def test_every_example_world_loads_onto_its_floor(name: str) -> None:
         assert region.name in footprints or region.name in {r.name for r in world.rooms}
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 @pytest.mark.parametrize("name", PACKAGED)
 def test_every_location_is_a_usable_region_or_named_in_a_warning(name: str) -> None:
     imported = _imported(name)
@@ -117,6 +118,7 @@ def test_every_location_is_a_usable_region_or_named_in_a_warning(name: str) -> N
             assert table.buffer(1e-6).covers(Point(nav.x, nav.y))
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("name", PACKAGED)
 def test_every_object_is_graspable_at_the_start(name: str, seed: int) -> None:
@@ -139,6 +141,7 @@ def test_every_object_is_graspable_at_the_start(name: str, seed: int) -> None:
         assert shapely.intersects_xy(turn, stands[:, 0], stands[:, 1]).any(), obj.name
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_closed_locations_leave_their_objects_out_and_tasks_say_why() -> None:
     imported = _imported("test_world")
     assert "fuji" not in imported.scenario.object_names
@@ -161,6 +164,7 @@ def _variant(tmp_path: Path, replace: dict[str, str]) -> Path:
     return path
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_closed_hallways_are_obstacles_and_the_free_space_matches_pyrobosim(tmp_path: Path) -> None:
     # close both hallways into the bedroom: it falls off the robot's part of the world
     closed = ("    conn_angle: 0.0\n    offset: 0.8\n    is_open: True", "      - [2.5, 3.0]\n    is_open: True")
@@ -181,6 +185,7 @@ def test_closed_hallways_are_obstacles_and_the_free_space_matches_pyrobosim(tmp_
         import_pyrobosim_world(path, PyrobosimOptions(task=TASK))
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_an_open_trash_can_beside_the_table_is_a_region_or_merged_never_dropped(tmp_path: Path) -> None:
     # trash's navigation pose (0.9, 0.6) lies in the square at table0's (0.85, 0.25): it comes second
     closed = "    is_open: False\n    is_locked: False\n"
@@ -209,6 +214,7 @@ def test_margins_scale_with_a_small_robot() -> None:
     assert not any("hallway" in w for w in _imported("test_world").warnings)
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_other_robots_are_known_obstacles() -> None:
     scenario = _imported("test_world_multirobot").scenario
     world = _pyrobosim_world("test_world_multirobot.yaml")
@@ -293,6 +299,7 @@ def test_show_suggests_pyrobosim_for_a_yaml_file(capsys: pytest.CaptureFixture[s
     assert f"--pyrobosim {DATA / 'test_world.yaml'}" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_show_and_plan_read_pyrobosim_worlds(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     figure = tmp_path / "world.png"
     assert main(["show", "--pyrobosim", str(DATA / "test_world.yaml"), "--task", "F grasp(apple)",
