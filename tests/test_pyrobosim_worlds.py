@@ -210,6 +210,9 @@ def test_margins_scale_with_a_small_robot() -> None:
     assert scenario.controller.field_margin == pytest.approx(0.05)
     c = scenario.controller
     assert c.field_margin >= c.lookahead + max(c.margin, c.lookahead) - 1e-12
+    assert c.carry_barriers  # the pair passes the hallways it fits through
+    assert not load_pyrobosim_world(DATA / "test_world.yaml", tables={"controller": {"carry_barriers": False}}
+                                    ).controller.carry_barriers  # the table has the last word
     # the 0.5 m hallway fits the planning disk: no warning about it
     assert not any("hallway" in w for w in _imported("test_world").warnings)
 

@@ -18,7 +18,9 @@ The reading, entity by entity:
   disk at its pose).
 * **Controller scale.**  The reactive field's margins scale with a small robot:
   ``field_margin = min(0.1, r/2)``, ``lookahead = min(0.05, r/4)``, ``margin = min(0.02, r/4)`` (the
-  defaults for ``r ≥ 0.2``; ``field_margin ≥ lookahead + max(margin, lookahead)`` holds), unless the
+  defaults for ``r ≥ 0.2``; ``field_margin ≥ lookahead + max(margin, lookahead)`` holds), and
+  ``carry_barriers = true`` (robot and carried object each keep their own barrier, so the pair passes a
+  hallway it physically fits through instead of the disk circumscribing both), unless the
   ``controller`` table sets them.  The planning disk is then ``R = r + field_margin``
   (``Scenario.planning_radius``); a hallway narrower than ``2R`` is named in a warning with the
   shortfall.
@@ -261,10 +263,11 @@ def read_pyrobosim(path: str | Path, seed: int = 0) -> Any:
     return world
 
 
-def scaled_controller(radius: float) -> dict[str, float]:
-    """The reactive field's margins for a robot of ``radius`` (module docstring, "Controller scale")."""
+def scaled_controller(radius: float) -> dict[str, float | bool]:
+    """The reactive field's margins for a robot of ``radius`` and the carry barriers (module docstring,
+    "Controller scale")."""
     return {"field_margin": min(0.1, 0.5 * radius), "lookahead": min(0.05, 0.25 * radius),
-            "margin": min(0.02, 0.25 * radius)}
+            "margin": min(0.02, 0.25 * radius), "carry_barriers": True}
 
 
 def free_floor(world: Any) -> BaseGeometry:
