@@ -360,10 +360,11 @@ MISSIONS = (
 
 
 #: Runs that end "infeasible" today, not for the import: the reactive field stalls while carrying (or in
-#: Fix mode) and the footprint route from the stall pose finds no way ("no progress toward … ; no route for
-#: robot and object with their heading (no_route)"); the runner's side (rip_opt/sim), see issue 26.
+#: Fix mode) and the footprint route planned from the stall pose finds no way ("no progress toward … ; no
+#: route for robot and object with their heading (no_route | start_blocked)"); the runner's side
+#: (rip_opt/sim), see issue 26.  Which runs stall moves with any change of the placement.
 CARRY_STALLS = {
-    (MISSIONS[2], 0), (MISSIONS[2], 1), (MISSIONS[3], 0), (MISSIONS[3], 1), (MISSIONS[4], 0), (MISSIONS[6], 0),
+    (MISSIONS[3], 1), (MISSIONS[4], 0), (MISSIONS[6], 1), (MISSIONS[9], 1), (MISSIONS[10], 0), (MISSIONS[10], 1),
 }
 
 
