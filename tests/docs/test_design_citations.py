@@ -20,7 +20,7 @@ CITATION = re.compile(r"docs/concepts/([A-Za-z0-9_-]+\.md)#([A-Za-z0-9_-]+)")
 HEADING = re.compile(r"^(#{1,6})\s+(.+?)\s*#*\s*$")
 #: Files still citing "DESIGN §N" that are being rewritten elsewhere (the agent/world split);
 #: delete an entry once its file cites docs/concepts/ pages.
-PENDING = {"rip_opt/world/pyrobosim_world.py"}
+PENDING: set[str] = set()
 
 
 def _sources() -> list[Path]:
