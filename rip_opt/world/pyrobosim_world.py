@@ -1,4 +1,4 @@
-"""pyrobosim worlds as scenarios (optional extra ``pip install rip_opt[pyrobosim]``; docs/concepts/missions.md#scenarios).
+"""pyrobosim worlds as scenarios (extra ``pip install rip_opt[pyrobosim]``; docs/concepts/missions.md#scenarios).
 
 :func:`import_pyrobosim_world` reads a pyrobosim world YAML file with pyrobosim's own loader
 (``pyrobosim.core.WorldYamlLoader``), shuts the loaded world's robot and sensor threads down at once
