@@ -640,19 +640,32 @@ class Agent:
         """Free space of the robot disk in the known and sensed map (grasp points, Fix spots)."""
         return self.knowledge.workspace.free_space(self.robot.radius, self.memory.planning_obstacles())
 
+    def _turn_free_space(self, obj: int) -> FreeSpace:
+        """Stances from which the robot can turn with ``obj`` in the gripper: the disk ``B(x, r + 2ρ + m)``
+        (everything the held object sweeps in a full turn, with the filter's margin ``m``) clear of the known
+        and sensed map and of the other objects' estimated disks.  A grasp point there makes the grasp and
+        the first turn after it collision-free."""
+        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
+                  for j in range(len(self.names)) if j not in (obj, self.holding)]
+        body = self.robot.radius + 2.0 * float(self.radii[obj]) + self.knowledge.controller.margin
+        return self.knowledge.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
+
     def _approach_and_grasp(self, obj: int) -> Act[Outcome]:
         """Drive to ``x*`` around the estimate, face it, read the camera at close range and re-aim.
 
-        The close-range reading (σ = σ0 + κ(r + ρ)) refines the estimate; when it moves the mean by more
-        than ``reaim_distance`` the grasp point is recomputed and approached again (at most
-        ``max_reaims`` times).  Then, when ``det Σ_i ≤ ε``, the gripper closes; the world says whether it
+        The grasp point is taken where the robot can turn with the object (:meth:`_turn_free_space`), else
+        where its disk is free.  The close-range reading (σ = σ0 + κ(r + ρ)) refines the estimate; when it
+        moves the mean by more than ``reaim_distance`` the grasp point is recomputed and approached again (at
+        most ``max_reaims`` times).  Then, when ``det Σ_i ≤ ε``, the gripper closes; the world says whether it
         closed on the object (the arm reaches ``grasp_tolerance`` around its contact point).
         """
         name = self.names[obj]
         contact = self.robot.radius + float(self.radii[obj])
         for _ in range(self.params.max_reaims + 1):
             mean = self.belief.marginal_mean(obj)
-            target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
+            target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
+            if target is None:  # no stance with room to turn: the robot's disk alone, as before
+                target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
             if target is None:
                 return Outcome.failure(FailureKind.NO_GRASP_POINT,
                                        f"no collision-free grasp point around the estimate of {name}")

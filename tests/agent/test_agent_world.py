@@ -347,3 +347,18 @@ def test_the_result_reports_the_compute_of_each_control_period_and_the_pauses_to
     assert "compute per control period" in result.summary()
     exact = Latency.of([0.001 * k for k in range(1, 101)], 0.05)
     assert (exact.p50, exact.max, exact.over_budget) == (pytest.approx(0.0505, abs=6e-4), 0.1, 50)
+
+
+def test_the_grasp_stance_leaves_room_to_turn_with_the_object() -> None:
+    """A random rearrangement (generator seed 1004) where m3 lies next to m1: from the grasp point nearest the
+    robot, the first turn with m3 swept it into m1 (a collision, honestly reported).  The stance is now taken
+    where the disk the held object sweeps, ``r + 2ρ + m``, is clear of the map and the other estimates."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import task_accepts, trace_clearance
+    from rip_opt.sweep.random_tasks import soundness_mission
+
+    mission = soundness_mission("rearrangement", 1004)
+    result = run_mission(mission.scenario, seed=1004)
+    assert result.collision is None and result.success, result.summary()
+    assert trace_clearance(mission.scenario, result) >= 0.0
+    assert task_accepts(result.task, result.letters)

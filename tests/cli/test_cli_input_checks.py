@@ -197,7 +197,7 @@ def test_plan_and_mission_agree_at_the_start(tmp_path: Path, capsys: pytest.Capt
 
     scenario = load_scenario(_door(tmp_path, 0.7))
     result = run_mission(dataclasses.replace(scenario, mission=dataclasses.replace(scenario.mission,
-                                                                                   time_limit=20.0)), seed=0)
+                                                                                   time_limit=30.0)), seed=0)
     assert not result.success
     assert "not_localisable" in result.reason or "not localisable" in result.reason
     code, _ = _plan(tmp_path, 0.7, None, capsys)

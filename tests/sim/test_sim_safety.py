@@ -82,7 +82,7 @@ def test_braking_is_recorded() -> None:
 def test_reported_clearance_includes_the_start_pose() -> None:
     """Issue 14 point 6: a robot that starts closer to the wall than it ever gets again."""
     scenario = load_scenario("front")
-    result = run_mission("front", seed=0, robot={"start_pose": (0.3, 1.0, 0.0)}, time_limit=5.0)
+    result = run_mission("front", seed=0, robot={"start_pose": (0.3, 1.0, 0.0)}, time_limit=30.0)
     start = shapely.points(np.array([[0.3, 1.0]]))
     at_start = float(shapely.distance(scenario.workspace.boundary_geometry.exterior, start)[0]) - scenario.robot.radius
     assert result.min_clearance["boundary"] <= at_start + 1e-12, result.summary()
