@@ -349,6 +349,7 @@ def test_the_result_reports_the_compute_of_each_control_period_and_the_pauses_to
     assert (exact.p50, exact.max, exact.over_budget) == (pytest.approx(0.0505, abs=6e-4), 0.1, 50)
 
 
+@pytest.mark.slow
 def test_the_grasp_stance_leaves_room_to_turn_with_the_object() -> None:
     """A random rearrangement (generator seed 1004) where m3 lies next to m1: from the grasp point nearest the
     robot, the first turn with m3 swept it into m1 (a collision, honestly reported).  The stance is now taken
