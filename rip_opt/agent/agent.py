@@ -46,6 +46,7 @@ from typing import TypeVar
 
 import numpy as np
 from shapely.geometry import LineString, Point
+from shapely.ops import polylabel
 
 from rip_opt.agent.action_log import ActionLog
 from rip_opt.agent.carry_route import carry_to
@@ -86,6 +87,7 @@ from rip_opt.reactive.gripping import gripped_disk, held_object_center
 from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import Action
+from rip_opt.world.fitting import release_room
 from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
@@ -775,13 +777,46 @@ class Agent:
                 assert fixed.cause is not None
                 return Outcome.failure(fixed.cause, f"Fix mode failed: {fixed.reason}")
         # The release is the letter {release(i, ℓ)} only if the object's centre really ends in ℓ.
-        if not (yield from self.settle_in_region(obj, region)):
+        settled = (yield from self.settle_in_region(obj, region)) or (yield from self._place_from_stance(obj, region))
+        if not settled:
             centre = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
             return Outcome.failure(FailureKind.NOT_IN_REGION,
                                    f"{name} would be released at ({centre[0]:.2f}, {centre[1]:.2f}), "
                                    f"outside {region}")
         yield from self.put_down()
         return Outcome.success()
+
+    def _place_from_stance(self, obj: int, region: str) -> Act[bool]:
+        """Put the held object's centre on a usable spot of ``region`` (:func:`rip_opt.world.fitting.release_room`,
+        with what was sensed and the other objects' estimates) from a stance on its circle ``r + ρ``: drive the
+        combined disk's centre to ``x* + ρ e`` (``e`` from the stance ``x*`` to the spot), face the spot, check.
+        The fallback of a region narrower than the robot's reach, where driving to a spot and turning in place
+        leaves the object's centre outside."""
+        rho = float(self.radii[obj])
+        reach = self.robot.radius + rho
+        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
+                  for j in range(len(self.names)) if j != obj]
+        geometry = self.knowledge.workspace.region(region).geometry
+        room = release_room(self.knowledge.workspace, geometry, self.robot.radius, rho,
+                            [*self.memory.planning_obstacles(), *others])
+        inner = room.buffer(-0.01) if not room.is_empty else room
+        room = inner if not inner.is_empty else room
+        if room.is_empty:
+            return False
+        part = max(getattr(room, "geoms", [room]), key=lambda g: g.area)  # the spot deepest inside the room
+        spot = np.asarray(polylabel(part, tolerance=0.005).coords[0], dtype=float)
+        stance = grasp_point(spot, reach, self.pose[:2], self.grasp_free_space())
+        if stance is None:
+            return False
+        e = (spot - stance) / max(float(np.linalg.norm(spot - stance)), 1e-12)
+        self.notes.append(f"t={self.time:.1f} s: placing {self.names[obj]} in {region} from a stance at "
+                          f"({stance[0]:.2f}, {stance[1]:.2f})")
+        target = stance + rho * e
+        yield from self.drive_routed(target, accept_within=self.knowledge.controller.arrive_tolerance)
+        yield from self.drive(target, tolerance=0.02, law="direct")  # the last centimetres, at the spot's precision
+        yield from self.turn_towards(spot, tolerance=0.02)
+        now = held_object_center(self.pose, self.robot.radius, rho)
+        return bool(geometry.covers(Point(float(now[0]), float(now[1]))))
 
     def _release_goal(self, obj: int, region: str, prefer_centroid: bool = True) -> np.ndarray | None:
         """The centroid of ``region`` if the combined disk fits there (known and sensed obstacles; other

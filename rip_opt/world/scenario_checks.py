@@ -12,6 +12,7 @@ from shapely.geometry import Point
 
 from rip_opt.errors import ParameterError, ScenarioError
 from rip_opt.params.mission import check_step_bound
+from rip_opt.world.fitting import release_room
 from rip_opt.world.scenario_model import (
     MAX_COORDINATE,
     MAX_OBJECTS,
@@ -273,8 +274,8 @@ def _check_task_names(scenario: Scenario) -> None:
 def _check_regions(scenario: Scenario) -> None:
     """Regions must not overlap (a put-down is one letter ``{release(o, r)}`` with one region,
     docs/concepts/symbolic-controller.md#letters-and-feasible-edges)
-    and each must hold a free placement for the smallest object: a centre ``c`` in the region with
-    ``B(c, ρ_min)`` inside the workspace and off every known obstacle."""
+    and each must hold a usable release spot for the smallest object (:func:`rip_opt.world.fitting.release_room`:
+    its disk free and a free stance of the robot at ``r + ρ`` from it), the test the release uses."""
     regions = scenario.workspace.regions
     for k, region in enumerate(regions):
         for other in regions[:k]:
@@ -285,15 +286,11 @@ def _check_regions(scenario: Scenario) -> None:
     if not scenario.objects:
         return
     rho = min(o.radius for o in scenario.objects)
-    outline = scenario.workspace.boundary_geometry.buffer(-rho)
-    blocked = [o.geometry.buffer(rho) for o in scenario.workspace.obstacles]
+    r = scenario.robot.radius
     for k, region in enumerate(regions):
-        room = region.geometry.intersection(outline)
-        for grown in blocked:
-            if room.is_empty:
-                break
-            room = room.difference(grown)
+        room = release_room(scenario.workspace, region.geometry, r, rho)
         if room.is_empty or room.area <= 0.0:
             raise ScenarioError(
-                f"regions[{k}] ({region.name!r}): no object fits inside it (every spot is within {rho:g} m of a "
-                f"known obstacle or the boundary); move or enlarge the region")
+                f"regions[{k}] ({region.name!r}): no object can be released inside it: no spot of it keeps the "
+                f"smallest object (radius {rho:g} m) off the known obstacles and the boundary with a free stance "
+                f"for the robot (radius {r:g} m) at {r + rho:g} m from it; move or enlarge the region")

@@ -19,6 +19,7 @@ from shapely.geometry import Point
 
 from rip_opt.agent import Agent, Command, Grasp, GripperResult, Knowledge, Observation, Scan
 from rip_opt.agent.messages import CameraReading
+from rip_opt.errors import ScenarioError
 from rip_opt.sim.loop import run_agent
 from rip_opt.sim.result import Collision
 from rip_opt.sim.world import GripperEvent, GripperEventKind, WorldAudit
@@ -363,3 +364,65 @@ def test_the_grasp_stance_leaves_room_to_turn_with_the_object() -> None:
     assert result.collision is None and result.success, result.summary()
     assert trace_clearance(mission.scenario, result) >= 0.0
     assert task_accepts(result.task, result.letters)
+
+
+TINY_REGION = """name = "tiny_region"
+[workspace]
+boundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 5.0], [0.0, 5.0]]
+[[regions]]
+name = "bin"
+vertices = [[4.2, 3.2], [5.4, 3.2], [5.4, 4.4], [4.2, 4.4]]
+[[regions]]
+name = "tiny"
+vertices = [[1.9, 3.1], [2.16, 3.1], [2.16, 3.36], [1.9, 3.36]]
+[[objects]]
+name = "b"
+radius = 0.1
+position = [3.5, 1.2]
+prior_mean = [3.5, 1.2]
+prior_cov = [[0.001, 0.0], [0.0, 0.001]]
+[robot]
+start = [1.0, 1.0, 0.0]
+radius = 0.25
+v_max = 0.5
+omega_max = 1.5
+sensing_range = 3.0
+[task]
+ltl = "F(grasp(b) & F release(b, tiny))"
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["F(grasp(b) & F release(b, tiny))", "G F release(b, bin) & G F release(b, tiny)"])
+def test_a_region_the_loader_accepts_is_one_a_release_hits(task: str) -> None:
+    """A 0.26 m square region, smaller than the robot's reach (r + ρ = 0.35 m): the loader accepts it (one
+    definition of "fits": a spot whose disk is free with a free stance at r + ρ), and the release puts the
+    object's centre in it from such a stance (driving to the spot and turning in place cannot)."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import task_accepts, word_from_trace
+
+    scenario = loads_scenario(TINY_REGION.replace('ltl = "F(grasp(b) & F release(b, tiny))"', f'ltl = "{task}"'))
+    result = run_mission(scenario, seed=0)
+    assert result.success, result.summary()
+    assert task_accepts(result.task, result.letters)
+    assert word_from_trace(scenario, result) == result.letters
+
+
+def test_a_region_no_object_can_be_released_in_is_refused_with_the_numbers() -> None:
+    """A region at the end of a 0.3 m slot: the object's disk fits there, but no robot stance at r + ρ = 0.35 m
+    from any of its spots is free (the robot's centre stays 0.9 m away at the slot's mouth), so no release
+    can hit it: the loader refuses it and says why."""
+    text = TINY_REGION.replace("[[regions]]", """[[workspace.obstacles]]
+name = "below"
+vertices = [[1.5, 2.7], [2.8, 2.7], [2.8, 3.0], [1.5, 3.0]]
+[[workspace.obstacles]]
+name = "above"
+vertices = [[1.5, 3.3], [2.8, 3.3], [2.8, 3.6], [1.5, 3.6]]
+[[workspace.obstacles]]
+name = "cap"
+vertices = [[2.5, 3.0], [2.8, 3.0], [2.8, 3.3], [2.5, 3.3]]
+[[regions]]""", 1)
+    text = text.replace("vertices = [[1.9, 3.1], [2.16, 3.1], [2.16, 3.36], [1.9, 3.36]]",
+                        "vertices = [[2.2, 3.02], [2.45, 3.02], [2.45, 3.28], [2.2, 3.28]]")
+    with pytest.raises(ScenarioError, match=r"no object can be released inside it.*radius 0.1 m.*radius 0.25 m"):
+        loads_scenario(text)
