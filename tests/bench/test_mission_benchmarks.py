@@ -67,6 +67,8 @@ def test_bench_soundness_quick(tmp_path: Path) -> None:
     assert _main("bench_soundness")(["--quick", "--out-dir", str(tmp_path)]) == 0
     rows = _rows(tmp_path / "sweep_soundness_quick.csv")
     assert rows and all(r["status"] == "ok" for r in rows)
+    assert {r["feasible"] for r in rows} == {"True", "False"}  # the doorway family is feasible by construction
+    assert "Failures on feasible tasks" in (tmp_path / "sweep_soundness_quick.md").read_text(encoding="utf-8")
     for r in rows:
         if r["success"] == "True":
             assert holds(parse_ltl(r["task"]), _letters(r["word"]), [frozenset()]), r

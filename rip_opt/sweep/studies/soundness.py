@@ -9,8 +9,11 @@ sequencing, disjunction, ordering, ``G !grasp(o)`` and ``G !release(o, r)`` temp
 (:func:`rip_opt.sim.audit.task_accepts`: ``w · ∅^ω``, or ``u · c^ω`` for a recurrence) or its
 trace has negative clearance (:func:`rip_opt.sim.audit.trace_clearance`); *infeasible with reason*
 when it ends ``infeasible`` with the failed actions' typed causes; *unexpected* when it ends in any
-other failed status (timeout, aborted, collision, error, word_rejected).  Targets: 0 false successes.
-Full: 40 seeds × 5 families = 200 missions; ``quick``: 2 seeds of front.
+other failed status (timeout, aborted, collision, error, word_rejected).  The hard families of
+:mod:`rip_opt.sweep.hard_worlds` (a movable object in the only doorway or corridor, a region barely larger than
+the object, a robot near the plausibility limits) have tasks feasible by construction: each run that fails
+there is a *failure on a feasible task*, reported by cause.  Targets: 0 false successes, 0 failures on
+feasible tasks.  Full: 40 seeds × 9 families = 360 missions; ``quick``: 2 seeds of front and of doorway.
 """
 
 from __future__ import annotations
@@ -30,17 +33,25 @@ def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
     """One random mission with a random task, judged by the independent checks (module docstring)."""
     from rip_opt.sim.audit import task_accepts, trace_clearance
     from rip_opt.sim.mission import run_mission
+    from rip_opt.sweep.hard_worlds import HARD_FAMILIES, hard_mission
     from rip_opt.sweep.random_tasks import soundness_mission
 
     p = take(params, {"family", "overrides"}, "soundness")
-    mission = soundness_mission(str(p.get("family", "front")), seed)
-    scenario = mission.scenario
+    family = str(p.get("family", "front"))
+    feasible = family in HARD_FAMILIES
+    if feasible:  # a world where the task is feasible by construction (rip_opt.sweep.hard_worlds)
+        scenario, template, m2_in_region = hard_mission(family, seed), "feasible", False
+    else:
+        mission = soundness_mission(family, seed)
+        scenario, template, m2_in_region = mission.scenario, mission.template, mission.m2_in_region
     result = run_mission(scenario, seed=seed, **dict(p.get("overrides", {})))
     accepted = task_accepts(scenario.task, result.letters)
     clearance = trace_clearance(scenario, result)
     status = str(getattr(result.status, "value", result.status))
     return Measured(values={
-        "task": scenario.task, "template": mission.template, "m2_in_region": mission.m2_in_region,
+        "task": scenario.task, "template": template, "m2_in_region": m2_in_region, "feasible": feasible,
+        "failed_feasible": bool(feasible and not result.success),
+        "failure_cause": "" if result.success else (str(result.causes[-1]) if result.causes else status),
         "success": bool(result.success), "mission_status": status, "reason": result.reason,
         "word": " ".join(str(w) for w in result.word), "word_accepted": bool(accepted),
         "false_success": bool(result.success and (not accepted or clearance < 0.0)),
@@ -50,12 +61,13 @@ def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
         timings={"mission_s": float(result.wall_time)})
 
 
-FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint", "rearrangement")
+FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint", "rearrangement",
+            "doorway", "corridor", "tiny_region", "near_limits")
 
 
 def plan(settings: StudySettings) -> StudyPlan:
     """One config per family (quick: front only)."""
-    chosen = ("front",) if settings.quick else FAMILIES
+    chosen = ("front", "doorway") if settings.quick else FAMILIES
     configs = [TrialConfig.of("soundness", f"{f}/random-task", family=f) for f in chosen]
     seeds = settings.seed_range(2, 40)
     return StudyPlan.product(configs, seeds, f"{len(seeds)} seeds per family, each a random scenario variant with "
@@ -80,12 +92,18 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
                       ", ".join(f"{k}: {v}" for k, v in statuses.most_common())])
     false = sum(as_bool(r["false_success"]) for r in ran)
     raised = len(rows) - len(ran)
+    feasible = [r for r in ran if as_bool(r.get("feasible", "False"))]
+    failed = [r for r in feasible if as_bool(r["failed_feasible"])]
+    causes = Counter(r["failure_cause"] for r in failed)
     met = false == 0 and raised == 0
     blocks = (markdown_table(["family", "missions", "successes", "false successes", "infeasible with reason",
                               "unexpected failures", "worst trace clearance (m)", "failed statuses"], table),
               f"False successes: {false} (target 0) {verdict(false == 0)}; trials that raised: {raised} "
               f"{verdict(raised == 0)}.  (The informative half of issue 11, the hard planner instances, is appended "
-              "by benchmarks/bench_soundness.py from benchmarks/_hard_informative.py.)")
+              "by benchmarks/bench_soundness.py from benchmarks/_hard_informative.py.)",
+              f"Failures on feasible tasks (the hard families, feasible by construction): {len(failed)} of "
+              f"{len(feasible)} (target 0) {verdict(not failed)}"
+              + (": by cause " + ", ".join(f"{k}: {v}" for k, v in causes.most_common()) if failed else "") + ".")
     return StudyReport(blocks, targets_met=met)
 
 
