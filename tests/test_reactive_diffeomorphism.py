@@ -179,5 +179,5 @@ def test_cache_rebuilds_only_when_the_map_changes():
     b = cache.get(ws, [box(2, 2, 3, 3)], 0.2, prm)
     assert a is b and cache.builds == 1
     c = cache.get(ws, [*obstacles, box(6, 6, 7, 7)], 0.2, prm)
-    assert c is not a and cache.builds == 2
+    assert c is not a and cache.builds == 1 and cache.updates == 1  # updated from a, not rebuilt
     assert len(c.polygons) == 2

@@ -25,7 +25,7 @@ import logging
 import math
 from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -42,6 +42,7 @@ from rip_opt.reactive.convex import (
 )
 from rip_opt.reactive.polygon_decomposition import (
     ConvexPiece,
+    PieceTree,
     build_piece_tree,
     ccw_vertices,
     convex_decomposition,
@@ -99,6 +100,7 @@ class Diffeomorphism:
     free_workspace: np.ndarray
     robot_radius: float
     params: DiffeoParams
+    _record: _Record | None = field(default=None, repr=False, compare=False)
 
     @property
     def model_disks(self) -> tuple[np.ndarray, np.ndarray]:
@@ -263,21 +265,25 @@ def _buffer_vertices(v: np.ndarray, distance: float) -> np.ndarray:
     return ccw_vertices(poly)
 
 
+def _clip_to_workspace(collar: np.ndarray, free_ws: np.ndarray, free_normals: np.ndarray) -> np.ndarray:
+    for k in range(len(free_ws)):
+        collar = clip_halfplane(collar, free_ws[k], free_normals[k])
+    return collar
+
+
 def _finish_collar(
     collar: np.ndarray,
     inner: np.ndarray,
-    conflicts: Sequence[np.ndarray],
-    free_ws: np.ndarray,
+    conflicts: Sequence[tuple[np.ndarray, np.ndarray]],
     scale: float,
     what: str,
 ) -> np.ndarray:
-    fn = inward_normals(free_ws)
-    for k in range(len(free_ws)):
-        collar = clip_halfplane(collar, free_ws[k], fn[k])
+    """Cut the collar (already clipped to the free workspace) away from each conflicting convex piece
+    ``(vertices, inward normals)``, in order: a piece that overlaps the collar (area above
+    ``1e-10 scale²``) is excluded by the separating half-plane that keeps the most collar."""
     tol = 1e-9 * scale
-    for other in conflicts:
+    for other, on in conflicts:
         clipped = collar
-        on = inward_normals(other)
         for k in range(len(other)):
             clipped = clip_halfplane(clipped, other[k], on[k])
             if len(clipped) == 0:
@@ -320,15 +326,37 @@ def _make_map(
     )
 
 
+@dataclass(frozen=True)
+class _RawMap:
+    """A purging map before its collar is cut away from the other pieces (depends on its piece, its
+    parent, the free workspace and the parameters only); ``box`` bounds the collar so far."""
+
+    kind: int
+    center: np.ndarray
+    radius: float
+    edge_normal: np.ndarray
+    edge_offset: float
+    inner: np.ndarray
+    collar: np.ndarray
+    box: tuple[float, float, float, float]
+
+
+def _raw(kind: int, c: np.ndarray, radius: float, n_e: np.ndarray, k: float, inner: np.ndarray,
+         collar: np.ndarray, free_ws: np.ndarray, free_normals: np.ndarray) -> _RawMap:
+    collar = _clip_to_workspace(collar, free_ws, free_normals)
+    box = _box(collar) if len(collar) else (math.inf, math.inf, -math.inf, -math.inf)
+    return _RawMap(kind, c, float(radius), n_e, float(k), inner, collar, box)
+
+
 def _edge_purge(
     v: np.ndarray,
     parent: np.ndarray | None,
-    conflicts: Sequence[np.ndarray],
     free_ws: np.ndarray,
+    free_normals: np.ndarray,
     prm: DiffeoParams,
     scale: float,
     what: str,
-) -> PurgingMap:
+) -> _RawMap:
     """Purge the piece ``v`` (shared edge v0→v1) into its parent, or onto the boundary if None."""
     v0, v1 = v[0], v[1]
     n_e = inward_normals(v)[0]
@@ -356,20 +384,17 @@ def _edge_purge(
     collar = _buffer_vertices(inner, prm.varepsilon)
     collar = clip_halfplane(collar, c, cone[0])
     collar = clip_halfplane(collar, c, cone[1])
-    collar = _finish_collar(collar, inner, conflicts, free_ws, scale, what)
-    return _make_map(_EDGE, c, 0.0, n_e, k, inner, collar)
+    return _raw(_EDGE, c, 0.0, n_e, k, inner, collar, free_ws, free_normals)
 
 
-def _disk_map(
-    v: np.ndarray, conflicts: Sequence[np.ndarray], free_ws: np.ndarray, prm: DiffeoParams, scale: float, what: str
-) -> PurgingMap:
+def _disk_map(v: np.ndarray, free_ws: np.ndarray, free_normals: np.ndarray, prm: DiffeoParams,
+              what: str) -> _RawMap:
     c = v.mean(axis=0)
     dist = float(np.min(np.einsum("ij,ij->i", c - v, inward_normals(v))))
     if not dist > 0:
         raise GeometryError(f"{what}: the root piece is degenerate (its vertex mean is on its boundary)")
     collar = _buffer_vertices(v, prm.varepsilon)
-    collar = _finish_collar(collar, v, conflicts, free_ws, scale, what)
-    return _make_map(_DISK, c, 0.8 * dist, np.zeros(2), 0.0, v, collar)
+    return _raw(_DISK, c, 0.8 * dist, np.zeros(2), 0.0, v, collar, free_ws, free_normals)
 
 
 def _boundary_edges(v: np.ndarray, boundary: BaseGeometry, tol: float) -> list[tuple[int, float]]:
@@ -382,13 +407,59 @@ def _boundary_edges(v: np.ndarray, boundary: BaseGeometry, tol: float) -> list[t
     return out
 
 
-def build_diffeomorphism(
-    workspace: object,
-    obstacles: Sequence[object],
-    robot_radius: float,
-    params: DiffeoParams | None = None,
-) -> Diffeomorphism:
-    """Build h for the mapped ``obstacles`` (polygons, undilated) in ``workspace`` (a polygon)."""
+@dataclass(frozen=True)
+class _Frame:
+    """What every map of one build shares: the workspace, the body radius, the parameters and the
+    free workspace they give."""
+
+    workspace: BaseGeometry
+    robot_radius: float
+    params: DiffeoParams
+    free_poly: Polygon
+    free_ws: np.ndarray
+    free_normals: np.ndarray
+    scale: float
+
+
+@dataclass(frozen=True)
+class _Part:
+    """One mapped polygon (a part of a cluster's union), its piece tree and its raw maps.
+
+    ``sort_key`` = (bounds, normalised WKB) orders the parts of every map; ``boxes`` are the bounding
+    boxes of the pieces (index order), ``normals`` their inward normals, ``raw`` the raw maps in purge
+    order and ``raw_boxes`` their collar boxes, ``(k, 4)``."""
+
+    polygon: Polygon
+    sort_key: tuple[tuple[float, ...], bytes]
+    tree: PieceTree
+    touches: bool
+    boxes: np.ndarray
+    normals: tuple[np.ndarray, ...]
+    raw: tuple[_RawMap, ...]
+    raw_boxes: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Cluster:
+    """Mapped polygons whose dilations are connected (``members``: their keys) and the parts of their
+    union clipped to the free workspace."""
+
+    members: frozenset[bytes]
+    parts: tuple[_Part, ...]
+
+
+@dataclass(frozen=True)
+class _Record:
+    """How a map was built, so that the next map can reuse it (see the module docstring)."""
+
+    frame: _Frame
+    dilated: dict[bytes, BaseGeometry]
+    clusters: tuple[_Cluster, ...]
+    parts: tuple[_Part, ...]
+    polygons: tuple[PolygonDiffeo, ...]
+
+
+def _frame(workspace: object, robot_radius: float, params: DiffeoParams | None) -> _Frame:
     prm = params or DiffeoParams()
     if not (isinstance(robot_radius, (int, float)) and math.isfinite(robot_radius) and robot_radius >= 0):
         raise GeometryError(f"robot_radius must be a finite non-negative number, got {robot_radius!r}")
@@ -399,82 +470,299 @@ def build_diffeomorphism(
         raise GeometryError("the workspace is too small for the robot radius")
     free_ws = ccw_vertices(free_poly)
     scale = float(max(free_poly.bounds[2] - free_poly.bounds[0], free_poly.bounds[3] - free_poly.bounds[1]))
-    geoms: list[BaseGeometry] = []
+    return _Frame(ws, float(robot_radius), prm, free_poly, free_ws, inward_normals(free_ws), scale)
+
+
+def _dilate(frame: _Frame, g: BaseGeometry) -> BaseGeometry:
+    r = frame.robot_radius
+    return g.buffer(r, join_style="mitre", mitre_limit=2.0) if r > 0 else g
+
+
+def _pockets(frame: _Frame) -> dict[bytes, BaseGeometry]:
+    """The pockets of a non-convex workspace (obstacles touching the boundary), dilated, by key."""
+    ws = frame.workspace
+    hull = ws.convex_hull
+    out = {}
+    for g in shapely.get_parts(hull.difference(ws)):
+        if g.area > 1e-12 * frame.scale * frame.scale:
+            out[b"pocket:" + shapely.to_wkb(g)] = _dilate(frame, g)
+    return out
+
+
+def _obstacle_keys(obstacles: Sequence[object]) -> dict[bytes, BaseGeometry]:
+    out: dict[bytes, BaseGeometry] = {}
     for k, o in enumerate(obstacles):
-        geoms.append(_as_polygon(o, f"mapped obstacle {k}"))
-    pockets = [g for g in shapely.get_parts(hull.difference(ws)) if g.area > 1e-12 * scale * scale]
-    dilated = [
-        g.buffer(robot_radius, join_style="mitre", mitre_limit=2.0) if robot_radius > 0 else g
-        for g in [*geoms, *pockets]
-    ]
-    if dilated:
-        union = shapely.unary_union(dilated).intersection(free_poly)
-        parts = [g for g in shapely.get_parts(union) if g.geom_type == "Polygon" and g.area > 1e-10 * scale**2]
-    else:
-        parts = []
-    tol = 1e-7 * scale
-    trees = []
-    for idx, part in enumerate(parts):
-        if len(part.interiors) > 0:
-            logger.warning("mapped obstacle %d encloses free space; its holes are filled", idx)
-            part = Polygon(part.exterior)
-        pieces = convex_decomposition(part)
-        touches = part.distance(free_poly.exterior) < tol
-        root = None
-        if touches:
-            best = (-1.0, -1, -1)
-            touching = 0
-            for pid, pv in enumerate(pieces):
-                edges = _boundary_edges(pv, free_poly.exterior, tol)
-                if edges:
-                    touching += 1
-                for k, length in edges:
-                    if length > best[0]:
-                        best = (length, pid, k)
-            if best[1] < 0:
-                touches = False  # touches at a vertex only: treat it as interior
-            else:
-                root = best[1]
-                pieces[root] = np.roll(pieces[root], -best[2], axis=0)
-                if touching > 1:
-                    logger.warning(
-                        "mapped obstacle %d touches the workspace boundary with %d convex pieces; only the "
-                        "root is purged onto the boundary, the model space may have a dent there",
-                        idx,
-                        touching,
-                    )
-        trees.append((part, build_piece_tree(pieces, root=root), touches))
-    out = []
-    for idx, (part, tree, touches) in enumerate(trees):
-        others = [p.vertices for j, (_, t, _) in enumerate(trees) if j != idx for p in t.pieces]
-        maps = []
-        order = tree.purge_order
-        disk_c: np.ndarray | None = None
-        disk_r: float | None = None
-        for pos, pid in enumerate(order):
-            piece: ConvexPiece = tree.pieces[pid]
-            later = [tree.pieces[q].vertices for q in order[pos + 1 :] if q != piece.parent]
-            what = f"mapped obstacle {idx}, piece {pid}"
-            if piece.parent >= 0:
-                m = _edge_purge(piece.vertices, tree.pieces[piece.parent].vertices, later + others,
-                                free_ws, prm, scale, what)
-            elif touches:
-                m = _edge_purge(piece.vertices, None, others, free_ws, prm, scale, what)
-            else:
-                m = _disk_map(piece.vertices, others, free_ws, prm, scale, what)
-                disk_c, disk_r = m.center, m.radius
-            maps.append(m)
-        boxes = np.array([m.collar_box for m in maps])
-        box = (float(boxes[:, 0].min()), float(boxes[:, 1].min()), float(boxes[:, 2].max()), float(boxes[:, 3].max()))
-        out.append(PolygonDiffeo(part, tuple(maps), box, touches, disk_c, disk_r))
-    return Diffeomorphism(tuple(out), free_ws, float(robot_radius), prm)
+        g = _as_polygon(o, f"mapped obstacle {k}")
+        out.setdefault(shapely.to_wkb(g), g)
+    return out
+
+
+def _components(keys: Sequence[bytes], dilated: dict[bytes, BaseGeometry]) -> list[list[bytes]]:
+    """Connected components of the dilated polygons under ``intersects`` (each sorted by key)."""
+    if not keys:
+        return []
+    geoms = [dilated[k] for k in keys]
+    pairs = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+    root = list(range(len(keys)))
+
+    def find(i: int) -> int:
+        while root[i] != i:
+            root[i] = root[root[i]]
+            i = root[i]
+        return i
+
+    for a, b in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            root[max(ra, rb)] = min(ra, rb)
+    groups: dict[int, list[bytes]] = {}
+    for i, k in enumerate(keys):
+        groups.setdefault(find(i), []).append(k)
+    return [sorted(g) for g in groups.values()]
+
+
+def _cluster(frame: _Frame, members: list[bytes], dilated: dict[bytes, BaseGeometry]) -> _Cluster:
+    """The parts of one cluster: the union of its dilated members (in key order) clipped to the free
+    workspace, each normalised (GEOS ring order) so that it does not depend on other clusters."""
+    scale = frame.scale
+    union = shapely.unary_union([dilated[k] for k in members]).intersection(frame.free_poly)
+    polys = [shapely.normalize(g) for g in shapely.get_parts(union)
+             if g.geom_type == "Polygon" and g.area > 1e-10 * scale**2]
+    return _Cluster(frozenset(members), tuple(_part(frame, g) for g in polys))
+
+
+def _part(frame: _Frame, part: Polygon) -> _Part:
+    tol = 1e-7 * frame.scale
+    sort_key = (tuple(float(b) for b in part.bounds), shapely.to_wkb(part))
+    if len(part.interiors) > 0:
+        logger.warning("a mapped obstacle at %s encloses free space; its holes are filled", part.bounds)
+        part = Polygon(part.exterior)
+    pieces = convex_decomposition(part)
+    touches = part.distance(frame.free_poly.exterior) < tol
+    root = None
+    if touches:
+        best = (-1.0, -1, -1)
+        touching = 0
+        for pid, pv in enumerate(pieces):
+            edges = _boundary_edges(pv, frame.free_poly.exterior, tol)
+            if edges:
+                touching += 1
+            for k, length in edges:
+                if length > best[0]:
+                    best = (length, pid, k)
+        if best[1] < 0:
+            touches = False  # touches at a vertex only: treat it as interior
+        else:
+            root = best[1]
+            pieces[root] = np.roll(pieces[root], -best[2], axis=0)
+            if touching > 1:
+                logger.warning(
+                    "the mapped obstacle at %s touches the workspace boundary with %d convex pieces; only the "
+                    "root is purged onto the boundary, the model space may have a dent there",
+                    part.bounds,
+                    touching,
+                )
+    tree = build_piece_tree(pieces, root=root)
+    what = f"mapped obstacle at {tuple(round(b, 3) for b in part.bounds)}"
+    raw = []
+    for pid in tree.purge_order:
+        piece: ConvexPiece = tree.pieces[pid]
+        name = f"{what}, piece {pid}"
+        if piece.parent >= 0:
+            m = _edge_purge(piece.vertices, tree.pieces[piece.parent].vertices, frame.free_ws, frame.free_normals,
+                            frame.params, frame.scale, name)
+        elif touches:
+            m = _edge_purge(piece.vertices, None, frame.free_ws, frame.free_normals, frame.params, frame.scale, name)
+        else:
+            m = _disk_map(piece.vertices, frame.free_ws, frame.free_normals, frame.params, name)
+        raw.append(m)
+    boxes = np.array([_box(p.vertices) for p in tree.pieces], dtype=float).reshape(-1, 4)
+    return _Part(part, sort_key, tree, bool(touches), boxes, tuple(inward_normals(p.vertices) for p in tree.pieces),
+                 tuple(raw), np.array([m.box for m in raw], dtype=float).reshape(-1, 4))
+
+
+def _overlapping(boxes: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Which rows of ``boxes`` ``(n, 4)`` are not strictly separated from the box ``b``."""
+    return ~((boxes[:, 0] > b[2]) | (boxes[:, 2] < b[0]) | (boxes[:, 1] > b[3]) | (boxes[:, 3] < b[1]))
+
+
+class _Pieces:
+    """Every convex piece of a map, in the order the collars are cut by them (parts in order, pieces
+    by index), with their boxes: the conflicts of a collar are the pieces whose boxes meet its box."""
+
+    def __init__(self, parts: Sequence[_Part]) -> None:
+        self.parts = parts
+        self.boxes = np.vstack([p.boxes for p in parts]) if parts else np.empty((0, 4))
+        self.owner = np.concatenate([np.full(len(p.boxes), i) for i, p in enumerate(parts)]) if parts else \
+            np.empty(0, dtype=int)
+        self.index = np.concatenate([np.arange(len(p.boxes)) for p in parts]) if parts else np.empty(0, dtype=int)
+
+    def conflicts(self, i: int, box: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The pieces of the other parts whose boxes meet ``box``, in order."""
+        hit = np.flatnonzero(_overlapping(self.boxes, box) & (self.owner != i))
+        out = []
+        for j in hit.tolist():
+            part = self.parts[int(self.owner[j])]
+            k = int(self.index[j])
+            out.append((part.tree.pieces[k].vertices, part.normals[k]))
+        return out
+
+
+def _finish(frame: _Frame, part: _Part, i: int, pos: int, pieces: _Pieces) -> PurgingMap:
+    """The purging map at ``pos`` in the purge order of part ``i``: its raw collar cut away from the
+    pieces still to be purged in its own polygon (but its parent) and the pieces of the other parts,
+    each only if its box meets the collar's box (the others cannot cut it)."""
+    raw = part.raw[pos]
+    box = part.raw_boxes[pos]
+    order = part.tree.purge_order
+    pid = order[pos]
+    parent = part.tree.pieces[pid].parent
+    later = [(part.tree.pieces[q].vertices, part.normals[q]) for q in order[pos + 1:]
+             if q != parent and _overlapping(part.boxes[q:q + 1], box)[0]]
+    what = f"mapped obstacle at {tuple(round(b, 3) for b in part.polygon.bounds)}, piece {pid}"
+    collar = _finish_collar(raw.collar, raw.inner, later + pieces.conflicts(i, box), frame.scale, what)
+    return _make_map(raw.kind, raw.center, raw.radius, raw.edge_normal, raw.edge_offset, raw.inner, collar)
+
+
+def _polygon(part: _Part, maps: Sequence[PurgingMap]) -> PolygonDiffeo:
+    boxes = np.array([m.collar_box for m in maps])
+    box = (float(boxes[:, 0].min()), float(boxes[:, 1].min()), float(boxes[:, 2].max()), float(boxes[:, 3].max()))
+    root = maps[-1]
+    disk = root.kind == _DISK
+    return PolygonDiffeo(part.polygon, tuple(maps), box, part.touches, root.center if disk else None,
+                         root.radius if disk else None)
+
+
+def _assemble(frame: _Frame, dilated: dict[bytes, BaseGeometry], clusters: list[_Cluster],
+              previous: dict[int, tuple[PolygonDiffeo, _Part]], changed: np.ndarray) -> Diffeomorphism:
+    """Order the parts, build the maps of new parts and rebuild the maps of kept parts whose collar box
+    meets a ``changed`` box (a piece added or removed); keep the others."""
+    parts = sorted((p for c in clusters for p in c.parts), key=lambda p: p.sort_key)
+    pieces = _Pieces(parts)
+    polys = []
+    for i, part in enumerate(parts):
+        old = previous.get(id(part))
+        if old is None:
+            maps = [_finish(frame, part, i, pos, pieces) for pos in range(len(part.raw))]
+            polys.append(_polygon(part, maps))
+            continue
+        poly = old[0]
+        redo = [pos for pos in range(len(part.raw)) if _overlapping(changed, part.raw_boxes[pos]).any()]
+        if redo:
+            maps = list(poly.maps)
+            for pos in redo:
+                maps[pos] = _finish(frame, part, i, pos, pieces)
+            poly = _polygon(part, maps)
+        polys.append(poly)
+    record = _Record(frame, dilated, tuple(clusters), tuple(parts), tuple(polys))
+    return Diffeomorphism(tuple(polys), frame.free_ws, frame.robot_radius, frame.params, record)
+
+
+def build_diffeomorphism(
+    workspace: object,
+    obstacles: Sequence[object],
+    robot_radius: float,
+    params: DiffeoParams | None = None,
+) -> Diffeomorphism:
+    """Build h for the mapped ``obstacles`` (polygons, undilated) in ``workspace`` (a polygon).
+
+    Parameters
+    ----------
+    workspace : Workspace or shapely Polygon
+        The workspace (its ``boundary_geometry`` when it has one).
+    obstacles : sequence of shapely Polygon or (n, 2) vertex arrays
+        The mapped polygons, undilated (duplicates count once).
+    robot_radius : float
+        The radius every obstacle is dilated by (m), non-negative.
+    params : DiffeoParams, optional
+        The switches' parameters (defaults when omitted).
+
+    Returns
+    -------
+    Diffeomorphism
+        The composed map; it remembers how it was built, for :func:`update_diffeomorphism`.
+
+    Raises
+    ------
+    GeometryError
+        For invalid polygons, a workspace too small for the radius, or mapped polygons too close
+        together for their collars.
+    """
+    frame = _frame(workspace, robot_radius, params)
+    dilated = _pockets(frame)
+    for key, g in _obstacle_keys(obstacles).items():
+        dilated[key] = _dilate(frame, g)
+    clusters = [_cluster(frame, members, dilated) for members in _components(list(dilated), dilated)]
+    return _assemble(frame, dilated, clusters, {}, np.empty((0, 4)))
+
+
+def update_diffeomorphism(previous: Diffeomorphism, obstacles: Sequence[object]) -> Diffeomorphism:
+    """h for the mapped ``obstacles`` in the workspace, radius and parameters of ``previous``,
+    reusing what the change leaves as it was: equal to :func:`build_diffeomorphism` on the same input.
+
+    Parameters
+    ----------
+    previous : Diffeomorphism
+        A map built by :func:`build_diffeomorphism` or by this function.
+    obstacles : sequence of shapely Polygon or (n, 2) vertex arrays
+        The new set of mapped polygons, undilated (typically ``previous``'s plus the ones just
+        recognised; removed ones are handled too).
+
+    Returns
+    -------
+    Diffeomorphism
+        The map for ``obstacles``; only the clusters the added or removed polygons belong to are
+        rebuilt, and only the maps of the other polygons whose collars could meet a piece that
+        appeared or disappeared are cut again.
+
+    Raises
+    ------
+    GeometryError
+        As :func:`build_diffeomorphism` for the same input.
+    """
+    rec = previous._record
+    if rec is None:
+        raise GeometryError("previous was not built by build_diffeomorphism; build the map instead")
+    frame = rec.frame
+    new = _obstacle_keys(obstacles)
+    pockets = [k for k in rec.dilated if k.startswith(b"pocket:")]
+    wanted = set(new) | set(pockets)
+    removed = set(rec.dilated) - wanted
+    added = [k for k in new if k not in rec.dilated]
+    if not removed and not added:
+        return previous
+    dilated = {k: g for k, g in rec.dilated.items() if k not in removed}
+    for k in added:
+        dilated[k] = _dilate(frame, new[k])
+    touched = {i for i, c in enumerate(rec.clusters) if c.members & removed}
+    if added:
+        keys = [k for c in rec.clusters for k in c.members]
+        owner = [i for i, c in enumerate(rec.clusters) for _ in c.members]
+        if keys:
+            hits = shapely.STRtree([rec.dilated[k] for k in keys]).query([dilated[k] for k in added],
+                                                                           predicate="intersects")
+            touched |= {owner[j] for j in hits[1].tolist()}
+    regroup = sorted({k for i in touched for k in rec.clusters[i].members if k not in removed} | set(added))
+    kept = [c for i, c in enumerate(rec.clusters) if i not in touched]
+    clusters = kept + [_cluster(frame, members, dilated) for members in _components(regroup, dilated)]
+    gone = [p.boxes for i in touched for p in rec.clusters[i].parts]
+    fresh = [p.boxes for c in clusters[len(kept):] for p in c.parts]
+    changed = np.vstack([*gone, *fresh]) if gone or fresh else np.empty((0, 4))
+    previous_polys = {id(p): (poly, p) for p, poly in zip(rec.parts, rec.polygons, strict=True)}
+    try:
+        return _assemble(frame, dilated, clusters, previous_polys, changed)
+    except GeometryError:
+        # the full build reports the problem in its own terms (the same input fails there too)
+        return build_diffeomorphism(frame.workspace, obstacles, frame.robot_radius, frame.params)
 
 
 class DiffeomorphismCache:
-    """Rebuilds h only when the map (workspace, mapped polygons, radius, parameters) changes.
+    """Builds h when the map (workspace, mapped polygons, radius, parameters) changes, from the last
+    map of the same workspace, radius and parameters when there is one (:func:`update_diffeomorphism`).
 
     Keeps the ``capacity`` most recently used maps (a robot alternates between its own radius and the
-    radius of the disk that holds it and an object).
+    radius of the disk that holds it and an object).  ``builds`` counts full builds, ``updates``
+    incremental ones.
     """
 
     def __init__(self, capacity: int = 4) -> None:
@@ -483,6 +771,7 @@ class DiffeomorphismCache:
         self._capacity = capacity
         self._store: OrderedDict[tuple, Diffeomorphism] = OrderedDict()
         self.builds = 0
+        self.updates = 0
 
     @staticmethod
     def _key(workspace: object, obstacles: Sequence[object], radius: float, params: DiffeoParams) -> tuple:
@@ -493,13 +782,19 @@ class DiffeomorphismCache:
     def get(
         self, workspace: object, obstacles: Sequence[object], robot_radius: float, params: DiffeoParams
     ) -> Diffeomorphism:
+        """h for the map, from the store, updated from the last map of the same frame, or built."""
         key = self._key(workspace, obstacles, robot_radius, params)
         hit = self._store.get(key)
         if hit is not None:
             self._store.move_to_end(key)
             return hit
-        diffeo = build_diffeomorphism(workspace, obstacles, robot_radius, params)
-        self.builds += 1
+        base = next((d for k, d in reversed(self._store.items()) if k[0] == key[0] and k[2:] == key[2:]), None)
+        if base is not None and base._record is not None:
+            diffeo = update_diffeomorphism(base, obstacles)
+            self.updates += 1
+        else:
+            diffeo = build_diffeomorphism(workspace, obstacles, robot_radius, params)
+            self.builds += 1
         self._store[key] = diffeo
         if len(self._store) > self._capacity:
             self._store.popitem(last=False)
