@@ -490,8 +490,15 @@ def _pockets(frame: _Frame) -> dict[bytes, BaseGeometry]:
 
 
 def _obstacle_keys(obstacles: Sequence[object]) -> dict[bytes, BaseGeometry]:
+    """The mapped obstacles by key (their WKB), validated; duplicates count once."""
+    items = list(obstacles)
+    if items and all(isinstance(o, BaseGeometry) for o in items):
+        arr = np.array(items, dtype=object)
+        ok = shapely.is_valid(arr) & ~shapely.is_empty(arr)
+        if ok.all():  # the usual case, checked and keyed at once
+            return dict(zip(shapely.to_wkb(arr).tolist(), items, strict=True))
     out: dict[bytes, BaseGeometry] = {}
-    for k, o in enumerate(obstacles):
+    for k, o in enumerate(items):
         g = _as_polygon(o, f"mapped obstacle {k}")
         out.setdefault(shapely.to_wkb(g), g)
     return out
@@ -640,14 +647,22 @@ def _assemble(frame: _Frame, dilated: dict[bytes, BaseGeometry], clusters: list[
     parts = sorted((p for c in clusters for p in c.parts), key=lambda p: p.sort_key)
     pieces = _Pieces(parts)
     polys = []
+    hit: np.ndarray | None = None
+    if previous and len(changed):
+        raw = np.vstack([p.raw_boxes for p in parts])  # every collar box against every changed box
+        hit = ~((raw[:, None, 0] > changed[None, :, 2]) | (raw[:, None, 2] < changed[None, :, 0])
+                | (raw[:, None, 1] > changed[None, :, 3]) | (raw[:, None, 3] < changed[None, :, 1]))
+        hit = hit.any(axis=1)
+    end = 0
     for i, part in enumerate(parts):
+        start, end = end, end + len(part.raw)  # rows [start, end) of ``raw`` are this part's maps
         old = previous.get(id(part))
         if old is None:
             maps = [_finish(frame, part, i, pos, pieces) for pos in range(len(part.raw))]
             polys.append(_polygon(part, maps))
             continue
         poly = old[0]
-        redo = [pos for pos in range(len(part.raw)) if _overlapping(changed, part.raw_boxes[pos]).any()]
+        redo = [] if hit is None else np.flatnonzero(hit[start:end]).tolist()
         if redo:
             maps = list(poly.maps)
             for pos in redo:
