@@ -17,6 +17,36 @@ inward normal ``n``), ``σ`` the switch of :mod:`rip_opt.reactive.switches`, and
 support of σ) = the piece with its centre, dilated by ``varepsilon``, cut to the cone from ``c``
 through the shared edge, to the free workspace and away from every piece still to be purged.  The
 maps compose by the chain rule, second derivatives included (the unicycle law needs ∂(Dh)/∂x).
+
+Building the map (one definition, shared by the full build and the update).
+
+- *Clusters*: the connected components of the dilated mapped polygons (and workspace pockets) under
+  ``intersects``.  A cluster's *parts* are the polygons of the union of its members (in key order, a
+  member's key being its WKB) clipped to the free workspace, each normalised (GEOS ring order).  A
+  part therefore depends on its own cluster only — not on where the union of the whole map would
+  start its rings, which moves with every polygon added anywhere (and with the start of a ring, the
+  order in which the R-function folds the half-planes, hence β and γ).
+- *Order*: the parts are sorted by ``(bounds, normalised WKB)``; ``h`` composes them in that order
+  and the collars are cut in that order.
+- *Raw maps*: a part's piece tree, purging centres, inner polygons and collars clipped to the free
+  workspace depend on the part, the free workspace and the parameters only.
+- *Conflicts*: a raw collar ``C`` is then cut by the pieces still to be purged in its polygon (its
+  parent excepted) and by every piece of the other parts, in order, each whose bounding box meets
+  ``box(C)``.  A piece whose box is strictly separated from ``box(C)`` has an empty intersection with
+  every collar cut from ``C``, so the cut loop skips it anyway (its clipped area is zero up to
+  rounding, below ``1e-10 scale²``): the culling changes no collar (tested against the unculled loop)
+  and turns the quadratic cost of the loop into one box test per pair.
+
+Invariant of the update (:func:`update_diffeomorphism`, used by :class:`DiffeomorphismCache`).  Adding
+or removing mapped polygons changes only the clusters they touch (those whose members' dilations
+intersect an added one, those that lose a member); every other cluster keeps its parts, and their
+relative order (the sort key is the part's own).  The conflict list of a kept part's map changes
+only by the pieces that appeared (parts of the re-formed clusters) or disappeared (parts of the old
+ones) whose boxes meet its raw collar box, so a map whose box meets none of them is kept and the
+others are cut again from their raw collars.  The result is the map :func:`build_diffeomorphism`
+builds for the new set, array for array: the same ``h``, ``Dh``, ``D²h`` bit for bit (tested on
+random worlds and sequences against a full rebuild).  Cost: the re-formed clusters' decompositions
+and maps plus box tests of the changed pieces against every collar, instead of the whole map.
 """
 
 from __future__ import annotations
@@ -650,9 +680,9 @@ def _assemble(frame: _Frame, dilated: dict[bytes, BaseGeometry], clusters: list[
     hit: np.ndarray | None = None
     if previous and len(changed):
         raw = np.vstack([p.raw_boxes for p in parts])  # every collar box against every changed box
-        hit = ~((raw[:, None, 0] > changed[None, :, 2]) | (raw[:, None, 2] < changed[None, :, 0])
-                | (raw[:, None, 1] > changed[None, :, 3]) | (raw[:, None, 3] < changed[None, :, 1]))
-        hit = hit.any(axis=1)
+        apart = ((raw[:, None, 0] > changed[None, :, 2]) | (raw[:, None, 2] < changed[None, :, 0])
+                 | (raw[:, None, 1] > changed[None, :, 3]) | (raw[:, None, 3] < changed[None, :, 1]))
+        hit = np.asarray(~apart.all(axis=1))
     end = 0
     for i, part in enumerate(parts):
         start, end = end, end + len(part.raw)  # rows [start, end) of ``raw`` are this part's maps
