@@ -821,7 +821,7 @@ class DiffeomorphismCache:
     @staticmethod
     def _key(workspace: object, obstacles: Sequence[object], radius: float, params: DiffeoParams) -> tuple:
         ws = _as_polygon(getattr(workspace, "boundary_geometry", workspace), "workspace")
-        geoms = tuple(sorted(shapely.to_wkb(_as_polygon(o, "mapped obstacle")) for o in obstacles))
+        geoms = tuple(sorted(_obstacle_keys(obstacles)))
         return (shapely.to_wkb(ws), geoms, float(radius), params)
 
     def get(

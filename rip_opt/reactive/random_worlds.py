@@ -1,12 +1,13 @@
 """Seeded random worlds that satisfy the separation assumptions of the reactive controller.
 
-Used by the convergence tests and the benchmark.  A world is a square workspace with mapped polygons
-(random star-shaped, generally non-convex; optionally a rectangular wall standing on the boundary)
-and unknown strongly convex obstacles (disks and ellipses of bounded aspect ratio).  Every pair of
-obstacles, dilated by the robot radius, is at least ``2 (varepsilon + r) + gap`` apart, so the
-collars of the diffeomorphism are disjoint and no unknown obstacle enters one; the start and the
-goal keep a clearance from everything; ``field_margin`` is the extra radius the controller's field
-uses (ControllerParams.field_margin).
+Used by the convergence tests and the benchmarks (:func:`world_at_density` scales the workspace
+with the number of polygons, so worlds of 10 and 200 polygons are equally crowded).  A world is a
+square workspace with mapped polygons (random star-shaped, generally non-convex; optionally a
+rectangular wall standing on the boundary) and unknown strongly convex obstacles (disks and
+ellipses of bounded aspect ratio).  Every pair of obstacles, dilated by the robot radius, is at least
+``2 (varepsilon + r) + gap`` apart, so the collars of the diffeomorphism are disjoint and no unknown
+obstacle enters one; the start and the goal keep a clearance from everything; ``field_margin`` is the
+extra radius the controller's field uses (ControllerParams.field_margin).
 """
 
 from __future__ import annotations
@@ -141,3 +142,39 @@ def random_world(
     while np.linalg.norm(start - goal) < 0.3 * size:
         start = free_point(0.3)
     return RandomWorld(ws, tuple(familiar), tuple(convex), start, goal, robot_radius, seed)
+
+
+def world_at_density(seed: int, n_polygons: int, *, area_per_polygon: float = 25.0, n_convex: int = 2,
+                     wall_probability: float = 1.0, **kwargs: float) -> RandomWorld:
+    """A :func:`random_world` with ``n_polygons`` polygons in a square of side
+    ``sqrt(n_polygons · area_per_polygon)`` (at least 10 m): the same density whatever the count.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the world's generator.
+    n_polygons : int
+        Number of mapped polygons (besides the wall, if any).
+    area_per_polygon : float
+        Workspace area per polygon (m²); the default 25 m² places 200 polygons in about a second.
+    n_convex : int
+        Number of unknown convex obstacles.
+    wall_probability : float
+        Probability of a wall standing on the boundary.
+    **kwargs
+        Passed on to :func:`random_world`.
+
+    Returns
+    -------
+    RandomWorld
+        The world.
+
+    Raises
+    ------
+    GeometryError
+        If the polygons cannot be placed.
+    """
+    size = max(10.0, float(np.sqrt(n_polygons * area_per_polygon)))
+    tries = int(kwargs.pop("max_tries", 2000 + 400 * n_polygons))
+    return random_world(seed, size=size, n_polygons=n_polygons, n_convex=n_convex,
+                        wall_probability=wall_probability, max_tries=tries, **kwargs)

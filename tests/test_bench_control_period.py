@@ -1,0 +1,28 @@
+"""The control-period benchmark runs in --quick mode and writes its CSV, markdown and figure; the
+incremental map it times equals the full rebuild."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def test_quick_control_period_benchmark(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "bench_control_period.py"), "--quick", "--polygons", "5,10",
+         "--rounds", "2", "--poses", "5", "--out-dir", str(tmp_path)],
+        capture_output=True, text=True, timeout=300, check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "control_period_quick.csv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {int(r["n_polygons"]) for r in rows} == {5, 10}
+    assert {r["method"] for r in rows} == {"full_unculled", "full", "incremental", "step"}
+    assert all(float(r["time_s"]) > 0 for r in rows)
+    assert all(float(r["max_abs_diff"]) <= 1e-9 for r in rows if r["method"] == "incremental")
+    assert "update median" in (tmp_path / "control_period_quick.md").read_text(encoding="utf-8")
+    assert (tmp_path / "control_period_quick.png").stat().st_size > 0
