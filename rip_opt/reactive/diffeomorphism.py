@@ -54,7 +54,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Container, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -519,19 +519,30 @@ def _pockets(frame: _Frame) -> dict[bytes, BaseGeometry]:
     return out
 
 
-def _obstacle_keys(obstacles: Sequence[object]) -> dict[bytes, BaseGeometry]:
-    """The mapped obstacles by key (their WKB), validated; duplicates count once."""
+def _wkb_keys(obstacles: Sequence[object]) -> tuple[list[bytes], list[BaseGeometry]]:
+    """The mapped obstacles' keys (their WKB) and geometries, in order; not validated when they are
+    shapely geometries already (see :func:`_obstacle_keys`)."""
     items = list(obstacles)
-    if items and all(isinstance(o, BaseGeometry) for o in items):
-        arr = np.array(items, dtype=object)
-        ok = shapely.is_valid(arr) & ~shapely.is_empty(arr)
-        if ok.all():  # the usual case, checked and keyed at once
-            return dict(zip(shapely.to_wkb(arr).tolist(), items, strict=True))
-    out: dict[bytes, BaseGeometry] = {}
-    for k, o in enumerate(items):
-        g = _as_polygon(o, f"mapped obstacle {k}")
-        out.setdefault(shapely.to_wkb(g), g)
-    return out
+    if all(isinstance(o, BaseGeometry) for o in items):
+        geoms: list[BaseGeometry] = items
+    else:
+        geoms = [_as_polygon(o, f"mapped obstacle {k}") for k, o in enumerate(items)]
+    keys = shapely.to_wkb(np.array(geoms, dtype=object)).tolist() if geoms else []
+    return keys, geoms
+
+
+def _obstacle_keys(obstacles: Sequence[object], known: Container[bytes] = (),
+                   keyed: tuple[list[bytes], list[BaseGeometry]] | None = None) -> dict[bytes, BaseGeometry]:
+    """The mapped obstacles by key, each validated unless its key is ``known`` (validated when it was
+    first seen: the same WKB is the same polygon); duplicates count once."""
+    keys, geoms = keyed if keyed is not None else _wkb_keys(obstacles)
+    fresh = [i for i, k in enumerate(keys) if k not in known]
+    if fresh:
+        arr = np.array([geoms[i] for i in fresh], dtype=object)
+        if not (shapely.is_valid(arr) & ~shapely.is_empty(arr)).all():
+            for i in fresh:
+                _as_polygon(geoms[i], f"mapped obstacle {i}")  # raises, saying which
+    return dict(zip(keys, geoms, strict=True))
 
 
 def _components(keys: Sequence[bytes], dilated: dict[bytes, BaseGeometry]) -> list[list[bytes]]:
@@ -629,18 +640,25 @@ class _Pieces:
 
     def __init__(self, parts: Sequence[_Part]) -> None:
         self.parts = parts
-        self.boxes = np.vstack([p.boxes for p in parts]) if parts else np.empty((0, 4))
-        self.owner = np.concatenate([np.full(len(p.boxes), i) for i, p in enumerate(parts)]) if parts else \
-            np.empty(0, dtype=int)
-        self.index = np.concatenate([np.arange(len(p.boxes)) for p in parts]) if parts else np.empty(0, dtype=int)
+        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._arrays is None:  # built on the first query: an update that recuts nothing needs none
+            sizes = np.array([len(p.boxes) for p in self.parts], dtype=int)
+            boxes = np.vstack([p.boxes for p in self.parts]) if self.parts else np.empty((0, 4))
+            owner = np.repeat(np.arange(len(sizes)), sizes)
+            index = np.arange(len(owner)) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+            self._arrays = (boxes, owner, index)
+        return self._arrays
 
     def conflicts(self, i: int, box: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         """The pieces of the other parts whose boxes meet ``box``, in order."""
-        hit = np.flatnonzero(_overlapping(self.boxes, box) & (self.owner != i))
+        boxes, owner, index = self._index()
+        hit = np.flatnonzero(_overlapping(boxes, box) & (owner != i))
         out = []
         for j in hit.tolist():
-            part = self.parts[int(self.owner[j])]
-            k = int(self.index[j])
+            part = self.parts[int(owner[j])]
+            k = int(index[j])
             out.append((part.tree.pieces[k].vertices, part.normals[k]))
         return out
 
@@ -692,7 +710,7 @@ def _assemble(frame: _Frame, dilated: dict[bytes, BaseGeometry], clusters: list[
             polys.append(_polygon(part, maps))
             continue
         poly = old[0]
-        redo = [] if hit is None else np.flatnonzero(hit[start:end]).tolist()
+        redo = [] if hit is None or not hit[start:end].any() else np.flatnonzero(hit[start:end]).tolist()
         if redo:
             maps = list(poly.maps)
             for pos in redo:
@@ -768,8 +786,13 @@ def update_diffeomorphism(previous: Diffeomorphism, obstacles: Sequence[object])
     rec = previous._record
     if rec is None:
         raise GeometryError("previous was not built by build_diffeomorphism; build the map instead")
+    return _update(previous, rec, _wkb_keys(obstacles), obstacles)
+
+
+def _update(previous: Diffeomorphism, rec: _Record, keyed: tuple[list[bytes], list[BaseGeometry]],
+            obstacles: Sequence[object]) -> Diffeomorphism:
     frame = rec.frame
-    new = _obstacle_keys(obstacles)
+    new = _obstacle_keys(obstacles, rec.dilated, keyed)
     pockets = [k for k in rec.dilated if k.startswith(b"pocket:")]
     wanted = set(new) | set(pockets)
     removed = set(rec.dilated) - wanted
@@ -819,23 +842,24 @@ class DiffeomorphismCache:
         self.updates = 0
 
     @staticmethod
-    def _key(workspace: object, obstacles: Sequence[object], radius: float, params: DiffeoParams) -> tuple:
+    def _key(workspace: object, obstacles: Sequence[object], radius: float,
+             params: DiffeoParams) -> tuple[tuple, tuple[list[bytes], list[BaseGeometry]]]:
         ws = _as_polygon(getattr(workspace, "boundary_geometry", workspace), "workspace")
-        geoms = tuple(sorted(_obstacle_keys(obstacles)))
-        return (shapely.to_wkb(ws), geoms, float(radius), params)
+        keyed = _wkb_keys(obstacles)
+        return (shapely.to_wkb(ws), tuple(sorted(set(keyed[0]))), float(radius), params), keyed
 
     def get(
         self, workspace: object, obstacles: Sequence[object], robot_radius: float, params: DiffeoParams
     ) -> Diffeomorphism:
         """h for the map, from the store, updated from the last map of the same frame, or built."""
-        key = self._key(workspace, obstacles, robot_radius, params)
+        key, keyed = self._key(workspace, obstacles, robot_radius, params)
         hit = self._store.get(key)
         if hit is not None:
             self._store.move_to_end(key)
             return hit
         base = next((d for k, d in reversed(self._store.items()) if k[0] == key[0] and k[2:] == key[2:]), None)
         if base is not None and base._record is not None:
-            diffeo = update_diffeomorphism(base, obstacles)
+            diffeo = _update(base, base._record, keyed, obstacles)
             self.updates += 1
         else:
             diffeo = build_diffeomorphism(workspace, obstacles, robot_radius, params)
