@@ -172,9 +172,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--polygons", type=str, default=None)
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
     args = parser.parse_args(argv)
-    rounds = args.rounds or (3 if args.quick else 30)
+    rounds = args.rounds if args.rounds is not None else (3 if args.quick else 30)
     unculled = args.unculled_rounds if args.unculled_rounds is not None else (1 if args.quick else 3)
-    poses = args.poses or (20 if args.quick else 300)
+    poses = args.poses if args.poses is not None else (20 if args.quick else 300)
     counts = [int(c) for c in (args.polygons or ("10,50" if args.quick else "10,50,100,200")).split(",")
               if c.strip()]
     if rounds < 1 or poses < 1 or unculled < 0 or not counts or min(counts) < 1:

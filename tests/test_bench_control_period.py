@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
@@ -26,3 +28,11 @@ def test_quick_control_period_benchmark(tmp_path: Path) -> None:
     assert all(float(r["max_abs_diff"]) <= 1e-9 for r in rows if r["method"] == "incremental")
     assert "update median" in (tmp_path / "control_period_quick.md").read_text(encoding="utf-8")
     assert (tmp_path / "control_period_quick.png").stat().st_size > 0
+
+
+def test_bad_arguments_are_refused() -> None:
+    sys.path.insert(0, str(BENCHMARKS))
+    import bench_control_period
+
+    with pytest.raises(SystemExit):
+        bench_control_period.main(["--rounds", "0"])

@@ -19,7 +19,12 @@ packages of a fresh install than in the recording), so the file records the vers
 (``recorded_under``: the locked test environment of ``.ci/test.lock`` on CPython 3.11, where it was
 re-recorded with only rearrangement/1 changed), and the test is skipped, saying so, in an environment with
 other versions.  The split of the runner into an agent and a world (``rip_opt.agent``,
-``rip_opt.sim.builtin_world``) reproduces all 14 runs exactly.
+``rip_opt.sim.builtin_world``) reproduces all 14 runs exactly.  Issue 31 re-recorded rearrangement/1
+alone (same status and actions, one more replan, 11 s shorter): each mapped polygon's ring now starts
+where GEOS's normalised form puts it, computed from its own cluster, instead of wherever the union of the
+whole map started it — a start that moved with every polygon added anywhere and, through the order of
+the R-function fold, changed the field of polygons far away; that map is what the incremental update
+reproduces exactly.  The other 13 runs are unchanged.
 """
 
 from __future__ import annotations
