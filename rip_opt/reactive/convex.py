@@ -11,6 +11,11 @@ import math
 import numpy as np
 
 
+def _next(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, -1, axis=0)``: the same array, without ``roll``'s argument handling."""
+    return np.concatenate((a[1:], a[:1]))
+
+
 def vector_norm(v: np.ndarray) -> float:
     """``‖v‖ = sqrt(v·v)`` of a 1-D float vector: the same float as ``np.linalg.norm(v)`` (which computes
     exactly this) without its argument handling (a control step takes several)."""
@@ -65,7 +70,7 @@ def polygon_area(vertices: np.ndarray) -> float:
     if len(vertices) < 3:
         return 0.0
     x, y = vertices[:, 0], vertices[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, _next(y)) - np.dot(_next(x), y))
 
 
 def project_point(vertices: np.ndarray, q: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
@@ -75,7 +80,7 @@ def project_point(vertices: np.ndarray, q: np.ndarray, normals: np.ndarray | Non
     if np.all(np.einsum("ij,ij->i", q - vertices, n) >= 0):
         return q.copy()
     a = vertices
-    b = np.roll(vertices, -1, axis=0)
+    b = _next(vertices)
     ab = b - a
     denom = np.einsum("ij,ij->i", ab, ab)
     t = np.clip(np.einsum("ij,ij->i", q - a, ab) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)

@@ -51,9 +51,19 @@ class PieceTree:
     purge_order: tuple[int, ...]
 
 
+
+def _next(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, -1, axis=0)``: the same array, without ``roll``'s argument handling."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+def _prev(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, 1, axis=0)``: the same array, without ``roll``'s argument handling."""
+    return np.concatenate((a[-1:], a[:-1]))
+
 def _signed_area(v: np.ndarray) -> float:
     x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, _next(y)) - np.dot(_next(x), y))
 
 
 def ccw_vertices(polygon: Polygon) -> np.ndarray:
@@ -72,8 +82,8 @@ def _drop_collinear(v: np.ndarray) -> np.ndarray:
     for _ in range(len(v)):
         if len(v) <= 3:
             break
-        a = v - np.roll(v, 1, axis=0)
-        b = np.roll(v, -1, axis=0) - v
+        a = v - _prev(v)
+        b = _next(v) - v
         cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
         scale = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
         bad = np.abs(cross) <= 1e-9 * scale
@@ -85,8 +95,8 @@ def _drop_collinear(v: np.ndarray) -> np.ndarray:
 
 
 def _is_convex_ccw(v: np.ndarray) -> bool:
-    prev = np.roll(v, 1, axis=0)
-    nxt = np.roll(v, -1, axis=0)
+    prev = _prev(v)
+    nxt = _next(v)
     a = v - prev
     b = nxt - v
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
