@@ -7,6 +7,7 @@ from rip_opt.reactive.diffeomorphism import (
     Diffeomorphism,
     DiffeomorphismCache,
     build_diffeomorphism,
+    update_diffeomorphism,
 )
 from rip_opt.reactive.gripping import gripped_disk, gripping_inputs, gripping_jacobian, held_object_center
 from rip_opt.reactive.range_sensor import RangeScan, RangeSensor, simulate_range_scan
@@ -34,4 +35,5 @@ __all__ = [
     "integrate_unicycle",
     "sense",
     "simulate_range_scan",
+    "update_diffeomorphism",
 ]
