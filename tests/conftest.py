@@ -80,6 +80,7 @@ SLOW_TESTS = frozenset({
     "tests/test_reactive_incremental.py::test_an_update_keeps_the_polygons_it_does_not_touch",
     "tests/test_reactive_incremental.py::test_incremental_update_equals_a_full_rebuild",
     "tests/test_reactive_incremental.py::test_the_controller_commands_the_same_with_the_incremental_cache",
+    "tests/test_reactive_incremental.py::test_updates_in_a_non_convex_workspace_merge_with_its_pockets",
     "tests/test_reactive_sensing.py::test_scans_with_exact_disks_agree_with_the_old_polygon_disks_on_300_poses",
     "tests/test_refine_paths.py::test_second_start_reaches_the_bound_the_tree_path_cannot",
     "tests/test_refine_plan.py::test_never_worse_than_the_tree_over_seeded_instances",

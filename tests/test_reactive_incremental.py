@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely import affinity
-from shapely.geometry import box
+from shapely.geometry import Polygon, box
 
 from rip_opt.errors import GeometryError
 from rip_opt.params.controller import DiffeoParams
@@ -141,3 +141,20 @@ def test_the_controller_commands_the_same_with_the_incremental_cache() -> None:
                 deformed += not np.array_equal(a.model_position, pose[:2])
     assert deformed >= len(w.familiar)  # the poses beside the polygons see h at work
     assert inc.cache.updates == len(w.familiar) - 1 and inc.cache.builds == 1
+
+
+def test_updates_in_a_non_convex_workspace_merge_with_its_pockets() -> None:
+    """The pockets of a non-convex workspace are mapped obstacles that never leave: a polygon that
+    overlaps one merges with it, and the update still equals the full rebuild."""
+    ws = Polygon([(0, 0), (10, 0), (10, 10), (6, 10), (6, 7), (4, 7), (4, 10), (0, 10)])
+    seq = [box(2, 2, 3, 3), box(5.6, 6.2, 6.6, 6.9), box(7.5, 2, 8.5, 3.2)]  # the second meets the pocket
+    previous = build_diffeomorphism(ws, [], 0.2)
+    rng = np.random.default_rng(1)
+    for k in range(1, len(seq) + 1):
+        full = build_diffeomorphism(ws, seq[:k], 0.2)
+        inc = update_diffeomorphism(previous, seq[:k])
+        _assert_same_map(full, inc, _probe_points(full, 10.0, rng))
+        previous = inc
+    assert len(previous.polygons) == 3  # the second box and the pocket are one polygon
+    back = update_diffeomorphism(previous, seq[:1])
+    _assert_same_map(build_diffeomorphism(ws, seq[:1], 0.2), back, _probe_points(back, 10.0, rng))
