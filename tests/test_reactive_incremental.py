@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import Polygon, box
@@ -53,7 +53,10 @@ def _assert_same_map(full: dm.Diffeomorphism, inc: dm.Diffeomorphism, pts: np.nd
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 10_000), data=st.data())
 def test_incremental_update_equals_a_full_rebuild(seed: int, data: st.DataObject) -> None:
-    w = random_world(seed, n_polygons=5, n_convex=0, wall_probability=0.7)
+    try:
+        w = random_world(seed, n_polygons=5, n_convex=0, wall_probability=0.7)
+    except GeometryError:  # this seed's draws do not fit five polygons: not a case of this test
+        assume(False)
     size = float(w.workspace.bounds[2])
     rng = np.random.default_rng(seed)
     pool = list(w.familiar)
