@@ -30,9 +30,11 @@ def row_norms(m: np.ndarray) -> np.ndarray:
 
 def inward_normals(vertices: np.ndarray) -> np.ndarray:
     """Unit inward normals ``(m, 2)`` of the edges ``vᵢ → vᵢ₊₁`` of a CCW polygon (left normals)."""
-    t = np.concatenate([vertices[1:], vertices[:1]]) - vertices
-    n = np.stack([-t[:, 1], t[:, 0]], axis=1)
-    length = np.linalg.norm(n, axis=1, keepdims=True)
+    t = np.concatenate((vertices[1:], vertices[:1])) - vertices
+    n = np.empty_like(t)
+    n[:, 0] = -t[:, 1]
+    n[:, 1] = t[:, 0]
+    length = np.sqrt(np.add.reduce(n * n, axis=1))[:, None]  # np.linalg.norm(n, axis=1), the same floats
     return n / np.where(length > 0, length, 1.0)
 
 

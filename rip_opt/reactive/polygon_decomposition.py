@@ -166,14 +166,15 @@ def convex_decomposition(polygon: Polygon) -> list[np.ndarray]:
 
 
 def _shared_edge(p: np.ndarray, q: np.ndarray, tol: float) -> tuple[int, int] | None:
-    """Index ``k`` in ``p`` such that edge p[k]->p[k+1] is q's edge reversed (within ``tol``)."""
-    for k in range(len(p)):
-        a, b = p[k], p[(k + 1) % len(p)]
-        for j in range(len(q)):
-            c, d = q[j], q[(j + 1) % len(q)]
-            if np.linalg.norm(a - d) < tol and np.linalg.norm(b - c) < tol:
-                return k, j
-    return None
+    """The first ``(k, j)`` (in ``k``, then ``j``) such that edge p[k]->p[k+1] is q's edge q[j]->q[j+1]
+    reversed: ``‖p[k] − q[j+1]‖ < tol`` and ``‖p[k+1] − q[j]‖ < tol`` (all pairs at once)."""
+    a = p[:, None, :] - _next(q)[None, :, :]  # p[k] - q[j+1]
+    b = _next(p)[:, None, :] - q[None, :, :]  # p[k+1] - q[j]
+    hit = (np.sqrt(np.add.reduce(a * a, axis=2)) < tol) & (np.sqrt(np.add.reduce(b * b, axis=2)) < tol)
+    if not hit.any():
+        return None
+    k, j = np.unravel_index(int(np.argmax(hit)), hit.shape)
+    return int(k), int(j)
 
 
 def build_piece_tree(pieces: list[np.ndarray], root: int | None = None) -> PieceTree:
