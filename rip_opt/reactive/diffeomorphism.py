@@ -695,22 +695,27 @@ def _assemble(frame: _Frame, dilated: dict[bytes, BaseGeometry], clusters: list[
     parts = sorted((p for c in clusters for p in c.parts), key=lambda p: p.sort_key)
     pieces = _Pieces(parts)
     polys = []
-    hit: np.ndarray | None = None
+    recut: dict[int, list[int]] = {}  # part index -> positions of its maps whose collar box meets a change
     if previous and len(changed):
         raw = np.vstack([p.raw_boxes for p in parts])  # every collar box against every changed box
         apart = ((raw[:, None, 0] > changed[None, :, 2]) | (raw[:, None, 2] < changed[None, :, 0])
                  | (raw[:, None, 1] > changed[None, :, 3]) | (raw[:, None, 3] < changed[None, :, 1]))
-        hit = np.asarray(~apart.all(axis=1))
-    end = 0
+        rows = np.flatnonzero(~apart.all(axis=1))
+        if len(rows):
+            sizes = np.array([len(p.raw) for p in parts])
+            owner = np.repeat(np.arange(len(parts)), sizes)
+            first = np.cumsum(sizes) - sizes
+            for row in rows.tolist():
+                i = int(owner[row])
+                recut.setdefault(i, []).append(row - int(first[i]))
     for i, part in enumerate(parts):
-        start, end = end, end + len(part.raw)  # rows [start, end) of ``raw`` are this part's maps
         old = previous.get(id(part))
         if old is None:
             maps = [_finish(frame, part, i, pos, pieces) for pos in range(len(part.raw))]
             polys.append(_polygon(part, maps))
             continue
         poly = old[0]
-        redo = [] if hit is None or not hit[start:end].any() else np.flatnonzero(hit[start:end]).tolist()
+        redo = recut.get(i, [])
         if redo:
             maps = list(poly.maps)
             for pos in redo:
