@@ -161,3 +161,13 @@ def test_updates_in_a_non_convex_workspace_merge_with_its_pockets() -> None:
     assert len(previous.polygons) == 3  # the second box and the pocket are one polygon
     back = update_diffeomorphism(previous, seq[:1])
     _assert_same_map(build_diffeomorphism(ws, seq[:1], 0.2), back, _probe_points(back, 10.0, rng))
+
+
+def test_a_neighbour_whose_collar_meets_the_newcomer_is_cut_again() -> None:
+    ws = box(0, 0, 10, 10)
+    a, b = box(2, 2, 3, 3), box(3.6, 2, 4.6, 3)  # dilated by 0.2 they are 0.2 apart, less than varepsilon
+    before = build_diffeomorphism(ws, [a], 0.2)
+    inc = update_diffeomorphism(before, [a, b])
+    full = build_diffeomorphism(ws, [a, b], 0.2)
+    assert not np.array_equal(before.polygons[0].maps[0].collar, inc.polygons[0].maps[0].collar)
+    _assert_same_map(full, inc, _probe_points(full, 10.0, np.random.default_rng(2)))
