@@ -157,6 +157,11 @@ SLOW_TESTS = frozenset({
     "tests/viz/test_viz_html.py::test_viewer_in_headless_chromium",
     "tests/viz/test_viz_mcap.py::test_topics_and_schemas",
     "tests/viz/test_viz_plots.py::test_snapshot_draws_the_state_at_that_time",
+    "tests/bench/test_bench_control_period.py::test_quick_control_period_benchmark",
+    "tests/reactive/test_reactive_incremental.py::test_an_update_keeps_the_polygons_it_does_not_touch",
+    "tests/reactive/test_reactive_incremental.py::test_incremental_update_equals_a_full_rebuild",
+    "tests/reactive/test_reactive_incremental.py::test_the_controller_commands_the_same_with_the_incremental_cache",
+    "tests/reactive/test_reactive_incremental.py::test_updates_in_a_non_convex_workspace_merge_with_its_pockets",
 })
 
 

@@ -51,9 +51,19 @@ class PieceTree:
     purge_order: tuple[int, ...]
 
 
+
+def _next(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, -1, axis=0)``: the same array, without ``roll``'s argument handling."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+def _prev(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, 1, axis=0)``: the same array, without ``roll``'s argument handling."""
+    return np.concatenate((a[-1:], a[:-1]))
+
 def _signed_area(v: np.ndarray) -> float:
     x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, _next(y)) - np.dot(_next(x), y))
 
 
 def ccw_vertices(polygon: Polygon) -> np.ndarray:
@@ -72,8 +82,8 @@ def _drop_collinear(v: np.ndarray) -> np.ndarray:
     for _ in range(len(v)):
         if len(v) <= 3:
             break
-        a = v - np.roll(v, 1, axis=0)
-        b = np.roll(v, -1, axis=0) - v
+        a = v - _prev(v)
+        b = _next(v) - v
         cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
         scale = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
         bad = np.abs(cross) <= 1e-9 * scale
@@ -85,8 +95,8 @@ def _drop_collinear(v: np.ndarray) -> np.ndarray:
 
 
 def _is_convex_ccw(v: np.ndarray) -> bool:
-    prev = np.roll(v, 1, axis=0)
-    nxt = np.roll(v, -1, axis=0)
+    prev = _prev(v)
+    nxt = _next(v)
     a = v - prev
     b = nxt - v
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
@@ -156,14 +166,15 @@ def convex_decomposition(polygon: Polygon) -> list[np.ndarray]:
 
 
 def _shared_edge(p: np.ndarray, q: np.ndarray, tol: float) -> tuple[int, int] | None:
-    """Index ``k`` in ``p`` such that edge p[k]->p[k+1] is q's edge reversed (within ``tol``)."""
-    for k in range(len(p)):
-        a, b = p[k], p[(k + 1) % len(p)]
-        for j in range(len(q)):
-            c, d = q[j], q[(j + 1) % len(q)]
-            if np.linalg.norm(a - d) < tol and np.linalg.norm(b - c) < tol:
-                return k, j
-    return None
+    """The first ``(k, j)`` (in ``k``, then ``j``) such that edge p[k]->p[k+1] is q's edge q[j]->q[j+1]
+    reversed: ``‖p[k] − q[j+1]‖ < tol`` and ``‖p[k+1] − q[j]‖ < tol`` (all pairs at once)."""
+    a = p[:, None, :] - _next(q)[None, :, :]  # p[k] - q[j+1]
+    b = _next(p)[:, None, :] - q[None, :, :]  # p[k+1] - q[j]
+    hit = (np.sqrt(np.add.reduce(a * a, axis=2)) < tol) & (np.sqrt(np.add.reduce(b * b, axis=2)) < tol)
+    if not hit.any():
+        return None
+    k, j = np.unravel_index(int(np.argmax(hit)), hit.shape)
+    return int(k), int(j)
 
 
 def build_piece_tree(pieces: list[np.ndarray], root: int | None = None) -> PieceTree:
