@@ -1,6 +1,6 @@
 """``rip-opt plan SCENARIO --object NAME``: run the informative tree planner and draw its result.
 
-The planner plans for the disk a mission's runner plans for (:class:`rip_opt.sim.runner.MissionRunner`):
+The planner plans for the disk a mission's agent plans for (:class:`rip_opt.agent.Agent`):
 the robot's radius grown by the reactive field's margin, ``r_plan = r + field_margin`` (``[robot]
 radius`` and ``[controller] field_margin``), so a plan found here is one the field can follow; the
 output names that radius.  Like the runner's first planner call, it starts from the start pose with
