@@ -122,13 +122,8 @@ class FixMode:
         return run.robot.radius + run.knowledge.controller.arrive_tolerance + 0.02
 
     def region_at(self, point: np.ndarray) -> str | None:
-        """The region whose polygon covers ``point``, or None (regions do not overlap: the scenario
-        loader refuses overlapping ones, so only a point on an edge shared by two could match both)."""
-        p = Point(float(point[0]), float(point[1]))
-        for region in self.runner.knowledge.workspace.regions:
-            if region.geometry.covers(p):
-                return region.name
-        return None
+        """The region a put-down at ``point`` is a release into (:meth:`Workspace.region_at`), or None."""
+        return self.runner.knowledge.workspace.region_at(point)
 
     def plan_steps(self, obj: int, blocker: int, plan: FixPlan) -> list[WordStep]:
         run = self.runner

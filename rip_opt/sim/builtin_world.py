@@ -23,7 +23,6 @@ import logging
 import math
 
 import numpy as np
-from shapely.geometry import Point
 
 from rip_opt.agent.messages import (
     CameraReading,
@@ -43,7 +42,7 @@ from rip_opt.reactive.gripping import held_object_center
 from rip_opt.reactive.range_sensor import RangeSensor
 from rip_opt.sim.result import Collision
 from rip_opt.sim.trace import TraceRecorder
-from rip_opt.sim.world import GripperEvent, GripperEventKind, WorldAudit
+from rip_opt.sim.world import GripperEvent, WorldAudit, gripper_rule
 from rip_opt.world.geometry import SightChecker
 from rip_opt.world.scenario import Scenario
 from rip_opt.world.shapes import CircleObstacle, Obstacle
@@ -142,34 +141,16 @@ class BuiltinWorld:
 
     # ------------------------------------------------------------------ the parts
     def _gripper(self, request: Grasp | Release) -> None:
-        if isinstance(request, Grasp):
-            if self.holding is not None or request.name not in self.names:
-                self.gripper = GripperResult.REFUSED
-                return
-            obj = self.names.index(request.name)
-            contact = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
-            miss = float(np.linalg.norm(self.true_positions[obj] - contact))
-            position = (float(self.true_positions[obj][0]), float(self.true_positions[obj][1]))
-            if miss > self.grasp_tolerance:
-                logger.debug("grasp of %s missed: true centre %.3f m from the gripper (tolerance %.3f m)",
-                             request.name, miss, self.grasp_tolerance)
-                self.gripper = GripperResult.MISSED
-                self.events.append(GripperEvent(self.time, GripperEventKind.MISSED, request.name, position))
-                return
-            self.holding = obj
-            self.true_positions[obj] = contact
-            self.gripper = GripperResult.GRASPED
-            self.events.append(GripperEvent(self.time, GripperEventKind.GRASPED, request.name,
-                                            (float(contact[0]), float(contact[1]))))
-            return
-        if self.holding is None:
-            self.gripper = GripperResult.REFUSED
-            return
-        obj, self.holding = self.holding, None
-        p = self.true_positions[obj]
-        self.gripper = GripperResult.RELEASED
-        self.events.append(GripperEvent(self.time, GripperEventKind.RELEASED, self.names[obj],
-                                        (float(p[0]), float(p[1])), region_at(self.scenario, p)))
+        answer = gripper_rule(request, self.time, self.pose, self.true_positions, self.holding, self.names,
+                              self.radii, self.robot.radius, self.grasp_tolerance, self.scenario.workspace)
+        if answer.result is GripperResult.MISSED:
+            logger.debug("grasp of %s missed: its true centre is beyond the tolerance %.3f m of the gripper",
+                         getattr(request, "name", "?"), self.grasp_tolerance)
+        if answer.contact is not None and answer.holding is not None:
+            self.true_positions[answer.holding] = answer.contact
+        self.holding, self.gripper = answer.holding, answer.result
+        if answer.event is not None:
+            self.events.append(answer.event)
 
     def _camera(self) -> tuple[CameraReading, ...]:
         readings = self.camera.measure(self.pose, self.true_positions, self._sight, self._rng)
@@ -200,12 +181,3 @@ class BuiltinWorld:
         holding = None if self.holding is None else self.names[self.holding]
         sweep = Scan(scan.angles, scan.ranges, hit, scan.max_range, scan.points)
         return Observation(self.time, self.pose.copy(), sweep, tuple(recognised), readings, holding, self.gripper)
-
-
-def region_at(scenario: Scenario, point: np.ndarray) -> str | None:
-    """The region whose polygon covers ``point``, or None."""
-    p = Point(float(point[0]), float(point[1]))
-    for region in scenario.workspace.regions:
-        if region.geometry.covers(p):
-            return region.name
-    return None

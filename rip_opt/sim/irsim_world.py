@@ -61,10 +61,9 @@ from rip_opt.belief import Camera
 from rip_opt.errors import RipOptError
 from rip_opt.params.mission import MissionParams
 from rip_opt.reactive.gripping import held_object_center
-from rip_opt.sim.builtin_world import region_at
 from rip_opt.sim.result import Collision
 from rip_opt.sim.trace import TraceRecorder
-from rip_opt.sim.world import GripperEvent, GripperEventKind, WorldAudit
+from rip_opt.sim.world import GripperEvent, WorldAudit, gripper_rule
 from rip_opt.world.geometry import SightChecker
 from rip_opt.world.scenario import Scenario
 from rip_opt.world.shapes import CircleObstacle, Obstacle, PolygonObstacle
@@ -337,36 +336,18 @@ class IrSimWorld:
                 return
 
     def _gripper(self, request: Grasp | Release) -> None:
-        pose = self._pose()
-        positions = self._positions()
-        if isinstance(request, Grasp):
-            if self.holding is not None or request.name not in self.names:
-                self.gripper = GripperResult.REFUSED
-                return
-            obj = self.names.index(request.name)
-            contact = held_object_center(pose, self.robot.radius, float(self.radii[obj]))
-            position = (float(positions[obj][0]), float(positions[obj][1]))
-            if float(np.linalg.norm(positions[obj] - contact)) > self.params.grasp_tolerance:
-                self.gripper = GripperResult.MISSED
-                self.events.append(GripperEvent(self.time, GripperEventKind.MISSED, request.name, position))
-                return
-            self.holding = obj
-            mover = self._movables[obj]
+        held = self.holding
+        answer = gripper_rule(request, self.time, self._pose(), self._positions(), held, self.names, self.radii,
+                              self.robot.radius, self.params.grasp_tolerance, self.scenario.workspace)
+        if answer.contact is not None and answer.holding is not None:
+            mover = self._movables[answer.holding]
             mover.unobstructed = True  # carried: out of the lidar's sight and no collision with its carrier
-            mover.set_state([float(contact[0]), float(contact[1]), 0.0])
-            self.gripper = GripperResult.GRASPED
-            self.events.append(GripperEvent(self.time, GripperEventKind.GRASPED, request.name,
-                                            (float(contact[0]), float(contact[1]))))
-            return
-        if self.holding is None:
-            self.gripper = GripperResult.REFUSED
-            return
-        obj, self.holding = self.holding, None
-        self._movables[obj].unobstructed = False
-        p = positions[obj]
-        self.gripper = GripperResult.RELEASED
-        self.events.append(GripperEvent(self.time, GripperEventKind.RELEASED, self.names[obj],
-                                        (float(p[0]), float(p[1])), region_at(self.scenario, p)))
+            mover.set_state([float(answer.contact[0]), float(answer.contact[1]), 0.0])
+        elif answer.result is GripperResult.RELEASED and held is not None:
+            self._movables[held].unobstructed = False
+        self.holding, self.gripper = answer.holding, answer.result
+        if answer.event is not None:
+            self.events.append(answer.event)
 
     def _camera(self) -> tuple[CameraReading, ...]:
         readings = self.camera.measure(self._pose(), self._positions(), self._sight, self._rng)

@@ -21,8 +21,10 @@ from typing import Protocol
 
 import numpy as np
 
-from rip_opt.agent.messages import Command, Observation
+from rip_opt.agent.messages import Command, Grasp, GripperResult, Observation, Release
+from rip_opt.reactive.gripping import held_object_center
 from rip_opt.sim.result import Collision
+from rip_opt.world.workspace import Workspace
 
 
 class GripperEventKind(str, enum.Enum):
@@ -88,6 +90,46 @@ class WorldAudit:
         if row == len(self.times) or self.times[row] > time:
             row -= 1
         return np.array(self.object_positions[max(row, 0), k])
+
+
+@dataclass(frozen=True)
+class GripperAnswer:
+    """What a gripper request did: the object held after it (index or None), the result the robot observes,
+    the event for the audit (None for a refused request), and for a grasp that closed the contact point the
+    object now sits at."""
+
+    holding: int | None
+    result: GripperResult
+    event: GripperEvent | None
+    contact: np.ndarray | None = None
+
+
+def gripper_rule(request: Grasp | Release, time: float, pose: np.ndarray, positions: np.ndarray,
+                 holding: int | None, names: tuple[str, ...], radii: np.ndarray, robot_radius: float,
+                 tolerance: float, workspace: Workspace) -> GripperAnswer:
+    """The gripper every world shares.  A grasp of object ``o`` closes on it when nothing is held and its true
+    centre is within ``tolerance`` of the contact point ``x + (r + ρ) e(ψ)`` (the object then sits at the contact
+    point), else it misses; a release leaves the held object where it is, in the region that covers its centre
+    (:meth:`Workspace.region_at`).  A grasp while holding, of an unknown name, or a release with nothing held
+    is refused."""
+    if isinstance(request, Grasp):
+        if holding is not None or request.name not in names:
+            return GripperAnswer(holding, GripperResult.REFUSED, None)
+        obj = names.index(request.name)
+        contact = held_object_center(pose, robot_radius, float(radii[obj]))
+        if float(np.linalg.norm(positions[obj] - contact)) > tolerance:
+            position = (float(positions[obj][0]), float(positions[obj][1]))
+            return GripperAnswer(None, GripperResult.MISSED,
+                                 GripperEvent(time, GripperEventKind.MISSED, request.name, position))
+        return GripperAnswer(obj, GripperResult.GRASPED, GripperEvent(time, GripperEventKind.GRASPED, request.name,
+                                                                      (float(contact[0]), float(contact[1]))),
+                             contact)
+    if holding is None:
+        return GripperAnswer(None, GripperResult.REFUSED, None)
+    p = positions[holding]
+    return GripperAnswer(None, GripperResult.RELEASED,
+                         GripperEvent(time, GripperEventKind.RELEASED, names[holding], (float(p[0]), float(p[1])),
+                                      workspace.region_at(p)))
 
 
 class World(Protocol):

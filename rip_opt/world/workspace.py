@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
@@ -72,6 +72,16 @@ class Workspace:
             if region.name == name:
                 return region
         raise GeometryError(f"unknown region {name!r}; known regions: {[r.name for r in self.regions]}")
+
+    def region_at(self, point: object) -> str | None:
+        """The name of the region whose polygon covers ``point``, or None: the region a put-down there is a
+        release into (regions do not overlap: the loader refuses overlapping ones, so only a point on an edge
+        shared by two could match both, and the first listed wins)."""
+        x, y = (float(v) for v in np.asarray(point, dtype=float).reshape(2))
+        for region in self.regions:
+            if region.geometry.covers(Point(x, y)):
+                return region.name
+        return None
 
     def with_obstacles(self, extra: Iterable[Obstacle]) -> Workspace:
         """The same workspace with ``extra`` obstacles added to the map."""
