@@ -323,8 +323,8 @@ class IrSimWorld:
             return
         held = None if self.holding is None else self._movables[self.holding]
         bodies = [("robot", self._robot, held)]
-        if held is not None:
-            bodies.append((self.names[self.holding], held, self._robot))  # type: ignore[index]
+        if held is not None and self.holding is not None:
+            bodies.append((self.names[self.holding], held, self._robot))
         for body, obj, partner in bodies:
             others = [o for o in obj.collision_obj if partner is None or o.id != partner.id]
             if others:

@@ -18,6 +18,8 @@ import dataclasses
 import logging
 import time
 
+import numpy as np
+
 from rip_opt.agent import Agent
 from rip_opt.agent.records import ActionRecord, MissionStatus
 from rip_opt.sim.result import MissionResult, Trace
@@ -26,14 +28,14 @@ from rip_opt.sim.world import World, WorldAudit
 logger = logging.getLogger(__name__)
 
 
-def run_agent(agent: Agent, world: World, seed: object, name: str, run_seed: int) -> MissionResult:
+def run_agent(agent: Agent, world: World, seed: int | np.random.Generator, name: str, run_seed: int) -> MissionResult:
     """Step ``agent`` in ``world`` (reset with ``seed``: an integer or a generator) to the end of the mission.
 
     ``name`` and ``run_seed`` label the result.  The world is closed at the end, whatever happens.
     """
     wall0 = time.perf_counter()
     try:
-        observation = world.reset(seed)  # type: ignore[arg-type]
+        observation = world.reset(seed)
         while True:
             command = agent.step(observation)
             if command is None:
