@@ -251,7 +251,7 @@ class Agent:
         self._observation = observation
         pose = observation.pose
         if previous is not None and observation.time > previous.time:
-            self.path_length += float(np.linalg.norm(pose[:2] - self.pose[:2]))
+            self.path_length += math.hypot(float(pose[0] - self.pose[0]), float(pose[1] - self.pose[1]))
         self.pose = pose
         self.time = float(observation.time)
         self.holding = None if observation.holding is None else self.names.index(observation.holding)

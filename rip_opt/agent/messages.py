@@ -143,8 +143,13 @@ class Observation:
     gripper: GripperResult = GripperResult.NONE
 
     def __post_init__(self) -> None:
-        pose = np.asarray(self.pose, dtype=float).reshape(-1)
-        if pose.shape != (3,) or not bool(np.all(np.isfinite(pose))) or not math.isfinite(self.time):
+        pose = self.pose if type(self.pose) is np.ndarray and self.pose.dtype == float else np.asarray(
+            self.pose, dtype=float)
+        pose = pose.reshape(-1)
+        # one sum is finite exactly when every term is (barring overflow of huge terms: then test each)
+        finite = pose.shape == (3,) and (math.isfinite(float(pose[0]) + float(pose[1]) + float(pose[2]) + self.time)
+                                         or (bool(np.all(np.isfinite(pose))) and math.isfinite(self.time)))
+        if not finite:
             raise MessageError(f"an observation needs a finite time and pose (x, y, psi), got {self.time!r}, "
                                f"{self.pose!r}")
         object.__setattr__(self, "pose", pose)
@@ -175,8 +180,10 @@ class Command:
     scan: bool = True
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.v) and math.isfinite(self.omega) and math.isfinite(self.duration)
-                and self.duration >= 0):
+        # one sum is finite exactly when every term is (barring overflow of huge terms: then test each)
+        if not (math.isfinite(self.v + self.omega + self.duration) or (
+                math.isfinite(self.v) and math.isfinite(self.omega) and math.isfinite(self.duration))) \
+                or not self.duration >= 0:
             raise MessageError(f"a command needs finite (v, omega) and a non-negative duration, got "
                                f"({self.v!r}, {self.omega!r}) for {self.duration!r} s")
 

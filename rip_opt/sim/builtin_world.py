@@ -90,6 +90,7 @@ class BuiltinWorld:
         self.holding: int | None = None
         self.gripper = GripperResult.NONE
         self.events: list[GripperEvent] = []
+        self._disks: dict[int, CircleObstacle] = {}
         scenario = self.scenario
         self.recorder = TraceRecorder(self.names, self.radii, self.robot.radius,
                                       scenario.workspace.boundary_geometry, [o.name for o in scenario.all_obstacles],
@@ -157,6 +158,14 @@ class BuiltinWorld:
         return tuple(CameraReading(self.names[m.object_index], m.value) for m in readings
                      if m.object_index != self.holding)
 
+    def _disk(self, obj: int) -> CircleObstacle:
+        """Object ``obj`` as the obstacle its true disk is (made again only when the object has moved)."""
+        c = (float(self.true_positions[obj][0]), float(self.true_positions[obj][1]))
+        cached = self._disks.get(obj)
+        if cached is None or cached.center != c:
+            cached = self._disks[obj] = CircleObstacle(self.names[obj], c, float(self.radii[obj]))
+        return cached
+
     def _observe(self, readings: tuple[CameraReading, ...]) -> Observation:
         keep = [j for j in range(len(self.names)) if j != self.holding]
         centers, radii = self.true_positions[keep], self.radii[keep]
@@ -170,11 +179,8 @@ class BuiltinWorld:
                 recognised.append(RecognisedObstacle(ident, shape.name, kind, shape))
             else:
                 obj = keep[ident - n_static]
-                name = self.names[obj]
-                c = self.true_positions[obj]
-                recognised.append(RecognisedObstacle(n_static + obj, name, ObstacleKind.MOVABLE,
-                                                     CircleObstacle(name, (float(c[0]), float(c[1])),
-                                                                    float(self.radii[obj]))))
+                recognised.append(RecognisedObstacle(n_static + obj, self.names[obj], ObstacleKind.MOVABLE,
+                                                     self._disk(obj)))
         slot = np.full(n_static + len(keep) + 1, -1, dtype=int)  # the last entry answers hit_index −1 (no hit)
         slot[list(hit_ids)] = np.arange(len(hit_ids))
         hit = slot[scan.hit_index]
