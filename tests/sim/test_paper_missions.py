@@ -157,7 +157,10 @@ def test_online_belief_is_honest_at_every_grasp(missions: dict) -> None:
             before = snaps[-2]  # the last snapshot is the collapse onto the gripper at the grasp itself
             mean = trace.belief_means[before, j]
             cov = trace.belief_covariances[before, 2 * j:2 * j + 2, 2 * j:2 * j + 2]
-            row = np.flatnonzero(trace.times <= action.end_time + 1e-9)[-1]
+            # the first sample at the grasp's time: the state before the gripper closed (the sample after it,
+            # at the same time, has the object in the gripper)
+            at = np.flatnonzero(np.abs(trace.times - action.end_time) <= 1e-9)
+            row = int(at[0]) if at.size else int(np.flatnonzero(trace.times <= action.end_time)[-1])
             err = trace.object_positions[row, j] - mean
             assert float(err @ np.linalg.solve(cov, err)) <= 9.0, (name, action.atom, err, cov)
             assert np.linalg.det(cov) <= eps, (name, action.atom)

@@ -265,8 +265,9 @@ def test_safe_stem_property(name: str) -> None:
 
 
 def test_run_writes_inside_out_whatever_the_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    # A one-second time limit makes the mission end quickly (timeout, exit 1); it still draws its figure.
-    text = FRONT.replace('name = "front"', 'name = "../escaped_by_name"') + "\n[mission]\ntime_limit = 1.0\n"
+    # A 30 s time limit (the least the plausibility check allows here) ends the mission early (timeout, exit 1);
+    # it still draws its figure.
+    text = FRONT.replace('name = "front"', 'name = "../escaped_by_name"') + "\n[mission]\ntime_limit = 30.0\n"
     path = write(tmp_path, text, "evil.toml")
     out = tmp_path / "out" / "deeper"
     assert main(["run", str(path), "--out", str(out)]) == 1

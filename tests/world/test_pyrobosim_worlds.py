@@ -408,7 +408,7 @@ def test_test_world_moves_an_object_between_rooms() -> None:
 
 @pytest.mark.slow
 def test_bench_pyrobosim_quick(tmp_path: Path) -> None:
-    from test_sim_bench import _main
+    from test_mission_benchmarks import _main
 
     assert _main("bench_pyrobosim")(["--quick", "--out-dir", str(tmp_path)]) == 0
     with (tmp_path / "pyrobosim_quick.csv").open(newline="", encoding="utf-8") as handle:

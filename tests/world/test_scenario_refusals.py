@@ -65,7 +65,7 @@ def test_region_needs_a_free_placement(vertices: list[list[float]], fits: bool) 
     if fits:
         assert "l3" in loads_scenario(source).region_names
     else:
-        with pytest.raises(ScenarioError, match=r"'l3'.*no object fits"):
+        with pytest.raises(ScenarioError, match=r"'l3'.*no object can be released inside it"):
             loads_scenario(source)
 
 
