@@ -658,12 +658,15 @@ class Agent:
         The grasp point is taken where the robot can turn with the object (:meth:`_turn_free_space`), else
         where its disk is free.  The close-range reading (σ = σ0 + κ(r + ρ)) refines the estimate; when it
         moves the mean by more than ``reaim_distance`` the grasp point is recomputed and approached again (at
-        most ``max_reaims`` times).  Then, when ``det Σ_i ≤ ε``, the gripper closes; the world says whether it
+        most ``max_reaims`` times).  A movable object that stops the approach is moved aside once (Fix mode,
+        :meth:`FixMode.clear_way`).  Then, when ``det Σ_i ≤ ε``, the gripper closes; the world says whether it
         closed on the object (the arm reaches ``grasp_tolerance`` around its contact point).
         """
         name = self.names[obj]
         contact = self.robot.radius + float(self.radii[obj])
-        for _ in range(self.params.max_reaims + 1):
+        cleared = False
+        aims = 0
+        while aims <= self.params.max_reaims:  # the approach and its re-aims (clearing the way is not one)
             mean = self.belief.marginal_mean(obj)
             target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
             if target is None:  # no stance with room to turn: the robot's disk alone, as before
@@ -673,12 +676,23 @@ class Agent:
                                        f"no collision-free grasp point around the estimate of {name}")
             reached = yield from self.drive_routed(target, accept_within=self.params.grasp_tolerance)
             if not reached.ok and np.linalg.norm(self.pose[:2] - target) > contact + self.params.grasp_tolerance:
+                blocker = self.fix.nearest_object(obj, within=self.params.blocker_distance)
+                if blocker is not None and not cleared:  # a movable object in the way: move it aside, once
+                    cleared = True
+                    why = f"{self.names[blocker]} stops the approach to {name} ({reached.reason})"
+                    moved = yield from self.fix.clear_way(obj, blocker, why)
+                    if moved.ok:
+                        continue
+                    assert moved.cause is not None
+                    return Outcome.failure(moved.cause, f"could not reach the grasp point of {name}: "
+                                                        f"{reached.reason}; clearing the way failed: {moved.reason}")
                 return Outcome.failure(FailureKind.GRASP_POINT_UNREACHABLE,
                                        f"could not reach the grasp point of {name}: {reached.reason}")
             yield from self.turn_towards(mean)
             yield from self.measure()
             if np.linalg.norm(self.belief.marginal_mean(obj) - mean) <= self.params.reaim_distance:
                 break
+            aims += 1
         mean = self.belief.marginal_mean(obj)
         yield from self.turn_towards(mean)
         det = self.belief.marginal_det(obj)

@@ -426,3 +426,20 @@ vertices = [[2.5, 3.0], [2.8, 3.0], [2.8, 3.3], [2.5, 3.3]]
                         "vertices = [[2.2, 3.02], [2.45, 3.02], [2.45, 3.28], [2.2, 3.28]]")
     with pytest.raises(ScenarioError, match=r"no object can be released inside it.*radius 0.1 m.*radius 0.25 m"):
         loads_scenario(text)
+
+
+@pytest.mark.slow
+def test_a_movable_object_that_stops_the_approach_to_a_grasp_is_moved_aside() -> None:
+    """The soundness study's corridor world, seed 20: m1 is in view through the corridor (the informative plan
+    succeeds), but m2 inside the corridor stops the drive to m1's grasp point and no route passes it.  Before,
+    the grasp failed 'could not reach the grasp point'; now the agent clears the way once (Fix mode) and goes
+    on."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import task_accepts, word_from_trace
+    from rip_opt.sweep.hard_worlds import hard_mission
+
+    scenario = hard_mission("corridor", 20)
+    result = run_mission(scenario, seed=20)
+    assert result.success, result.summary()
+    assert [(f.blocker, f.blocked_action) for f in result.fixes] == [("m2", "grasp(m1)")]
+    assert task_accepts(result.task, result.letters) and word_from_trace(scenario, result) == result.letters
