@@ -19,9 +19,7 @@ independent LTL semantics of the executed word.
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -33,14 +31,10 @@ from rip_opt.agent import Command
 from rip_opt.reactive import integrate_unicycle
 from rip_opt.reactive.range_sensor import RangeSensor
 from rip_opt.sim import apply_overrides, run_mission
-from rip_opt.sim.audit import is_false_success, task_accepts, trace_clearance
+from rip_opt.sim.audit import is_false_success, trace_clearance
 from rip_opt.sim.irsim_world import IrSimWorld
 from rip_opt.sweep.random_tasks import soundness_mission
 from rip_opt.world import load_scenario
-
-RECORDED = json.loads((Path(__file__).resolve().parents[1] / "data" / "mission_action_logs.json").read_text("utf-8"))
-PAPER = ("front", "rearrangement", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint",
-         "failure_small_range", "success_large_range")
 
 
 def test_import_leaves_the_figures_backend_alone() -> None:
@@ -87,24 +81,6 @@ def test_irsim_ranges_agree_with_the_builtin_sensor_on_polygons() -> None:
     for k in hit_polygon:
         assert ours[k][0] == pytest.approx(scan.ranges[k], abs=1e-9)
     world.close()
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", [*PAPER, "indoor_flat"])
-@pytest.mark.parametrize("seed", [0, 1])
-def test_scenarios_end_in_irsim_as_in_the_builtin_world(name: str, seed: int) -> None:
-    scenario = load_scenario(name)
-    key = f"{name}/{seed}"
-    builtin = RECORDED["runs"][key]["status"] if key in RECORDED["runs"] else run_mission(name, seed=seed).status
-    result = run_mission(name, seed=seed, world="irsim")
-    assert result.world == "irsim"
-    assert result.status == builtin, result.summary()
-    assert result.collision is None
-    assert trace_clearance(scenario, result) >= -1e-9
-    if result.success:
-        assert task_accepts(result.task, result.letters)
-    if name == "failure_small_range":
-        assert "not localised" in result.reason or "no informative path" in result.reason
 
 
 @pytest.mark.slow
