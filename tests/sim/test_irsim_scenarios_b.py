@@ -6,18 +6,12 @@ tests/sim/test_irsim_world.py for what differs between the worlds and how every 
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import pytest
 
 pytest.importorskip("irsim")
 
-from rip_opt.sim import run_mission
-from rip_opt.sim.audit import task_accepts, trace_clearance
-from rip_opt.world import load_scenario
+from irsim_scenario_check import check_scenario_in_irsim
 
-RECORDED = json.loads((Path(__file__).resolve().parents[1] / "data" / "mission_action_logs.json").read_text("utf-8"))
 SCENARIOS = ("replan_invalid_waypoint", "failure_small_range", "success_large_range", "indoor_flat")
 
 
@@ -25,15 +19,4 @@ SCENARIOS = ("replan_invalid_waypoint", "failure_small_range", "success_large_ra
 @pytest.mark.parametrize("name", SCENARIOS)
 @pytest.mark.parametrize("seed", [0, 1])
 def test_scenarios_end_in_irsim_as_in_the_builtin_world(name: str, seed: int) -> None:
-    scenario = load_scenario(name)
-    key = f"{name}/{seed}"
-    builtin = RECORDED["runs"][key]["status"] if key in RECORDED["runs"] else run_mission(name, seed=seed).status
-    result = run_mission(name, seed=seed, world="irsim")
-    assert result.world == "irsim"
-    assert result.status == builtin, result.summary()
-    assert result.collision is None
-    assert trace_clearance(scenario, result) >= -1e-9
-    if result.success:
-        assert task_accepts(result.task, result.letters)
-    if name == "failure_small_range":
-        assert "not localised" in result.reason or "no informative path" in result.reason
+    check_scenario_in_irsim(name, seed)
