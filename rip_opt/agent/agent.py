@@ -638,6 +638,15 @@ class Agent:
                                        f"last: ({condition.value}) {detail}")
         return (yield from self._approach_and_grasp(obj))
 
+    def clear_the_way(self, obj: int, goal: np.ndarray, reason: str) -> Act[Outcome | None]:
+        """Move aside the movable object that stops the drive to ``goal`` on the way to grasp ``obj``
+        (:meth:`FixMode.route_blocker`, :meth:`FixMode.clear_way`); None when no object is to blame."""
+        blocker = self.fix.route_blocker(obj, goal, within=self.params.blocker_distance)
+        if blocker is None:
+            return None
+        return (yield from self.fix.clear_way(obj, blocker, f"{self.names[blocker]} stops the way to "
+                                                            f"{self.names[obj]} ({reason})"))
+
     def grasp_free_space(self) -> FreeSpace:
         """Free space of the robot disk in the known and sensed map (grasp points, Fix spots)."""
         return self.knowledge.workspace.free_space(self.robot.radius, self.memory.planning_obstacles())
@@ -676,7 +685,7 @@ class Agent:
                                        f"no collision-free grasp point around the estimate of {name}")
             reached = yield from self.drive_routed(target, accept_within=self.params.grasp_tolerance)
             if not reached.ok and np.linalg.norm(self.pose[:2] - target) > contact + self.params.grasp_tolerance:
-                blocker = self.fix.nearest_object(obj, within=self.params.blocker_distance)
+                blocker = self.fix.route_blocker(obj, target, within=self.params.blocker_distance)
                 if blocker is not None and not cleared:  # a movable object in the way: move it aside, once
                     cleared = True
                     why = f"{self.names[blocker]} stops the approach to {name} ({reached.reason})"
@@ -756,15 +765,17 @@ class Agent:
                 goal, self.fix.released_at = self.fix.released_at, None
                 outcome = yield from self.drive_routed(goal)
                 if not outcome.ok and not (yield from self.settle_in_region(obj, region)):
+                    refused = f"; moving the blocker was refused: {self.fix.refused}" if self.fix.refused else ""
                     return Outcome.failure(FailureKind.RELEASE_BLOCKED,
-                                           f"release of {name} in {region} failed: {outcome.reason}")
+                                           f"release of {name} in {region} at another spot failed: "
+                                           f"{outcome.reason}{refused}")
                 break
             blocker = self.fix.blocker_at(obj, goal)
             if blocker is None:
                 outcome = yield from self.drive_routed(goal)
                 if outcome.ok or (yield from self.settle_in_region(obj, region)):
                     break
-                blocker = self.fix.nearest_object(obj, within=self.params.blocker_distance)
+                blocker = self.fix.route_blocker(obj, goal, within=self.params.blocker_distance)
                 if blocker is None:
                     again = self._release_goal(obj, region, prefer_centroid=False) if respots < 1 else None
                     if again is not None and np.linalg.norm(again - goal) > 0.05:

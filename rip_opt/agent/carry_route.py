@@ -32,9 +32,10 @@ heading before a narrow passage because only straight drives fit through it.
 
 Guarantee.  Every pose of the returned route and every pose swept between two of them keeps both
 disks at least ``m`` away from every obstacle of the map the route was planned in.  The executor
-(:func:`follow_carry_route`) senses before every lattice step and, when the sensed map changed,
-checks the rest of the route again and replans from where it stands; so every step it executes is
-collision-free with margin ``m`` against everything sensed before the step starts (margin 0 when the
+(:func:`carry_to`) senses before every lattice step and, when the sensed map changed or the
+scan recognises a movable disk (another object, another robot) not yet kept clear of, checks the rest
+of the route again and replans from where it stands; so every step it executes is collision-free with
+margin ``m`` against everything sensed before the step starts (margin 0 when the
 pair already stands within ``m`` of an obstacle at the start, e.g. after a stalled drive).  It is complete
 up to the lattice: a passage the pair fits through only off the lattice's headings or cells is missed
 (cell ``h ≤ 0.1`` m; a door of width ``w`` needs ``w ≥ 2(max(r, ρ) + m) + h`` to be found surely).
@@ -382,17 +383,31 @@ class CarryRunner(Protocol):
     def apply(self, v: float, omega: float) -> Generator[Command, Observation, None]: ...
 
 
-def _spaces(runner: CarryRunner, footprint: Footprint) -> tuple[FreeSpace, FreeSpace, int]:
+def _scanned_disks(sensed: object) -> tuple[tuple[float, float, float], ...]:
+    """The movable disks (other objects, other robots) the current scan recognises, rounded to 1 mm:
+    ``(x, y, radius)`` each, sorted — what the route must keep clear of besides the map."""
+    centers = np.asarray(getattr(sensed, "movable_centers", np.empty((0, 2))), dtype=float).reshape(-1, 2)
+    radii = np.asarray(getattr(sensed, "movable_radii", np.empty(0)), dtype=float).reshape(-1)
+    return tuple(sorted((round(float(c[0]), 3), round(float(c[1]), 3), round(float(r), 3))
+                        for c, r in zip(centers, radii, strict=True)))
+
+
+def _spaces(runner: CarryRunner, footprint: Footprint,
+            scanned: tuple[tuple[float, float, float], ...]) -> tuple[FreeSpace, FreeSpace, int]:
     memory = runner.memory
     belief = runner.belief
     # The route is executed without the safety filter watching the other objects, so each one is kept
     # out of its whole 3-σ disk: radius ρ_j + 3 √λ_max(Σ_j) around the estimate (an object the robot
-    # has not localised blocks more room; a route that does not exist then sends the release to Fix mode).
+    # has not localised blocks more room; a route that does not exist then sends the release to Fix mode),
+    # and out of the disk the range scan recognises now, wherever the estimate puts it (an object found
+    # away from its estimate, beyond the 3-σ disk, is where the scan says).
     others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(belief.mean[j]),
                              float(runner.radii[j]) + 3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
                                  belief.marginal_cov(j))[-1]), 0.0)))
               for j in range(len(runner.names)) if j != runner.holding]
-    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *others)]
+    seen = [CircleObstacle(f"scanned disk {k}", (x, y), r + 0.001) for k, (x, y, r) in enumerate(scanned)]
+    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *others,
+                                      *seen)]
     robot_free, object_free = footprint_spaces(runner.knowledge.workspace.boundary_geometry, obstacles, footprint)
     return robot_free, object_free, int(memory.map_version)
 
@@ -408,8 +423,9 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
     resolution = min(0.1, max(0.04, min(footprint.robot_radius, footprint.object_radius) / 2.0))
     dt = runner.params.dt
     tolerance = max(tolerance, resolution)
+    scanned = _scanned_disks(runner.sense())
     for attempt in range(max_replans + 1):
-        robot_free, object_free, version = _spaces(runner, footprint)
+        robot_free, object_free, version = _spaces(runner, footprint, scanned)
         route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
                                  robot.v_max, robot.omega_max, resolution)
         if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
@@ -424,9 +440,10 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
                             f"({route.duration:.1f} s, attempt {attempt + 1})")
         blocked = False
         for index, step in enumerate(route.steps):
-            runner.sense()
-            if runner.memory.map_version != version:
-                robot_free, object_free, version = _spaces(runner, footprint)
+            now = _scanned_disks(runner.sense())
+            if runner.memory.map_version != version or not set(now) <= set(scanned):
+                scanned = now
+                robot_free, object_free, version = _spaces(runner, footprint, scanned)
                 if not route_still_free(robot_free, object_free, footprint, runner.pose, route.steps[index:]):
                     blocked = True
                     break

@@ -50,11 +50,14 @@ from rip_opt.agent.messages import Command, Observation
 from rip_opt.agent.outcome import FailureKind, Outcome
 from rip_opt.agent.placement import choose_out_of_way_spot, choose_release_spot, choose_spot_in_region
 from rip_opt.agent.records import ActionKind, ActionRecord, FixEvent
+from rip_opt.agent.routing import blocking_object
+from rip_opt.agent.sensed_map import SensedMap
 from rip_opt.belief import Belief
 from rip_opt.errors import RipOptError
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import WordStep
 from rip_opt.world.scenario import RobotSpec
+from rip_opt.world.shapes import CircleObstacle, Obstacle
 from rip_opt.world.workspace import FreeSpace
 
 Act = Generator[Command, Observation, Outcome]
@@ -77,6 +80,7 @@ class FixRunner(Protocol):
     time: float
     holding: int | None
     belief: Belief
+    memory: SensedMap
     rng: np.random.Generator
     log: ActionLog
     fixes: list[FixEvent]
@@ -107,12 +111,16 @@ def release_letter(obj: str, region: str | None) -> frozenset[str]:
 
 
 class FixMode:
-    """Fix mode of one agent (uses its primitives; holds no state of its own but :attr:`released_at`)."""
+    """Fix mode of one agent (uses its primitives; holds no state of its own but :attr:`released_at` and
+    :attr:`refused`)."""
 
     def __init__(self, runner: FixRunner) -> None:
         self.runner = runner
         self.released_at: np.ndarray | None = None
         """Set by :meth:`run` when plan 2 chose another release spot in the target region."""
+        self.refused = ""
+        """Set with :attr:`released_at`: why the plans that move the blocker were refused (empty if none was),
+        so a failed release at the other spot can name the constraint."""
 
     # ------------------------------------------------------------------ letters
     @property
@@ -152,16 +160,54 @@ class FixMode:
         return None
 
     def nearest_object(self, obj: int, within: float) -> int | None:
-        """The object (other than ``obj``) whose estimated disk is nearest to the robot, within ``within``."""
+        """The object (other than ``obj`` and the one held) nearest to the robot, within ``within``: by its
+        estimated disk, or by the disk the last range scan recognised (an object found away from its
+        estimate is where the scan saw it)."""
         run = self.runner
+        scanned = run.memory.scanned_objects()
         best, best_d = None, within
         for j in range(len(run.names)):
-            if j == obj:
+            if j in (obj, run.holding):
                 continue
             d = float(np.linalg.norm(run.belief.mean[j] - run.pose[:2])) - run.radii[j]
+            seen = scanned.get(run.names[j])
+            if seen is not None:
+                d = min(d, float(np.linalg.norm(np.asarray(seen.center) - run.pose[:2])) - seen.radius)
             if d < best_d:
                 best, best_d = j, d
         return best
+
+    def route_blocker(self, obj: int, goal: np.ndarray, within: float) -> int | None:
+        """The movable object that stops the way to ``goal``: one within ``within`` of the robot
+        (:meth:`nearest_object`), else the one whose disk alone separates the robot from ``goal``
+        (:func:`~rip_opt.agent.routing.blocking_object`) for its narrowest body: ``r + m`` with nothing held,
+        ``max(r, ρ) + m`` carrying an object of radius ρ (the pair passes straight through a gap wider than
+        ``2 max(r, ρ)``, :mod:`rip_opt.agent.carry_route`), ``m`` the safety filter's margin.  ``obj`` (the
+        object to grasp or the one held) is never the blocker."""
+        near = self.nearest_object(obj, within)
+        if near is not None:
+            return near
+        run = self.runner
+        scanned = run.memory.scanned_objects()
+        held = 0.0 if run.holding is None else float(run.radii[run.holding])
+        body = max(run.robot.radius, held) + run.knowledge.controller.margin
+        movable: dict[int, list[Obstacle]] = {}
+        for j in range(len(run.names)):
+            if j in (obj, run.holding):
+                continue
+            disks: list[Obstacle] = [CircleObstacle(f"estimate of {run.names[j]}", tuple(run.belief.mean[j]),
+                                                    float(run.radii[j]))]
+            if run.names[j] in scanned:
+                disks.append(scanned[run.names[j]])
+            movable[j] = disks
+
+        def distance(j: int) -> float:
+            return min(float(np.linalg.norm(np.asarray(d.center) - run.pose[:2])) for d in movable[j]
+                       if isinstance(d, CircleObstacle))
+
+        ordered = {j: movable[j] for j in sorted(movable, key=distance)}
+        return blocking_object(run.knowledge.workspace, run.memory.planning_obstacles(), ordered, body,
+                               run.pose[:2], np.asarray(goal, dtype=float))
 
     # ------------------------------------------------------------------ the plan
     def _spot(self, disk_radius: float, path_start: np.ndarray, path_goal: np.ndarray,
@@ -215,6 +261,7 @@ class FixMode:
         """
         run = self.runner
         self.released_at = None
+        self.refused = ""
         first_refusal = ""
         no_spot = ""
         symbolic = run.symbolic
@@ -225,6 +272,7 @@ class FixMode:
                 if spot is None:
                     continue
                 self.released_at = spot
+                self.refused = first_refusal
                 return Outcome.success()
             if kept is not None and plan.drop_region is None and plan.away_region is None:
                 run.notes.append(f"t={run.time:.1f} s: Fix mode moves {run.names[blocker]}, delivered to {kept}, "

@@ -7,7 +7,11 @@ measuring there, ``μ_offline(k+1)`` and ``det Σ_offline(k+1)``:
     (i)   det Σ_i,online > det Σ_i,offline + ε_Σ,   (ii)  ‖μ_i,online − μ_i,offline‖ > ε_μ,
     (iii) w(k+1) (or the grasp point after the last waypoint) lies in a sensed obstacle,
 
-plus ``unreachable_waypoint`` when the drive to ``w(k)`` fails.  When (i) fires at a spot from which
+plus ``unreachable_waypoint`` when the drive to ``w(k)`` fails.  Before that condition fires, a movable
+object that stops the drive (near the robot, or alone separating it from ``w(k)``) is moved aside once per
+waypoint (Fix mode, :meth:`FixMode.clear_way`: the letters ``{grasp(j)}, ∅``, run only when the task admits
+them) and the drive is tried again — the reactive rearrangement of Vasilopoulos et al. clears the way of
+any navigation, the informative one included.  When (i) fires at a spot from which
 the object was expected but not seen at distance ``d``, the planner's camera range for that object is
 shortened to ``d − range_backoff`` (:attr:`FollowingState.range_limit`); with a correlated prior the same
 holds for each correlated object whose reading the plan counted on there and that did not come.
@@ -55,6 +59,9 @@ class Follower(Protocol):
 
     def measure(self) -> Generator[Command, Observation, set[int]]: ...
 
+    def clear_the_way(self, obj: int, goal: np.ndarray, reason: str) -> Generator[Command, Observation, Outcome | None]:
+        ...
+
 
 def _fmt(value: object) -> str:
     if isinstance(value, float):
@@ -97,6 +104,10 @@ def follow_plan(runner: Follower, plan: InformativePlan, obj: int) -> Generator[
     for k in range(waypoints.shape[0]):
         if k > 0:
             outcome = yield from runner.drive_routed(waypoints[k], accept_within=tolerance)
+            if not outcome.ok:
+                cleared = yield from runner.clear_the_way(obj, waypoints[k], f"waypoint {k}: {outcome.reason}")
+                if cleared is not None and cleared.ok:
+                    outcome = yield from runner.drive_routed(waypoints[k], accept_within=tolerance)
             if not outcome.ok:
                 return Followed(ReplanCondition.UNREACHABLE_WAYPOINT, f"waypoint {k} unreachable: {outcome.reason}",
                                 k)

@@ -12,11 +12,14 @@ skip.  The reactive controller follows the route's waypoints.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+from shapely.geometry import Point
 
 from rip_opt.informative.shortcut import shortcut_path
-from rip_opt.world.workspace import FreeSpace
+from rip_opt.world.shapes import Obstacle
+from rip_opt.world.workspace import FreeSpace, Workspace
 
 
 def grid_route(free: FreeSpace, start: np.ndarray, goal: np.ndarray, resolution: float = 0.2,
@@ -80,3 +83,39 @@ def shortcut(free: FreeSpace, route: np.ndarray) -> np.ndarray:
     """Greedy shortcutting (:func:`rip_opt.informative.shortcut.shortcut_path`), without the first waypoint."""
     kept = shortcut_path(route, free)
     return kept[1:] if kept.shape[0] > 1 else route[-1:]
+
+
+def _same_component(free: FreeSpace, start: np.ndarray, goal: np.ndarray, snap: float) -> bool:
+    """Whether ``start`` and ``goal`` lie (each within ``snap``) in one connected part of ``free``: a disk of the
+    free space's radius can then move from one to the other."""
+    if free.is_empty:
+        return False
+    parts = list(getattr(free.region, "geoms", [free.region]))
+
+    def part_of(point: np.ndarray) -> set[int]:
+        p = Point(float(point[0]), float(point[1]))
+        return {k for k, g in enumerate(parts) if g.distance(p) <= snap}
+
+    return bool(part_of(start) & part_of(goal))
+
+
+def blocking_object(workspace: Workspace, fixed: Sequence[Obstacle], movable: Mapping[int, Sequence[Obstacle]],
+                    body: float, start: np.ndarray, goal: np.ndarray, snap: float = 0.3) -> int | None:
+    """The movable object that alone separates ``start`` from ``goal`` for a disk of radius ``body``.
+
+    With ``F_b(O)`` the free space of the disk among obstacles ``O`` (the map ``fixed`` plus the disks of the
+    movable objects, ``movable[j]``: where the robot estimates and where its scan saw object ``j``), the
+    answer is the first ``j`` (in the order given, nearest first) such that ``start`` and ``goal`` are
+    disconnected in ``F_b(O)`` and connected in ``F_b(O ∖ movable[j])``; None when they are connected with
+    every object in place (nothing blocks) or no single object's removal connects them.  Connectivity is
+    exact for the disk (connected parts of the shapely free region), so a door a disk fits through counts
+    as open whatever a grid would make of it.
+    """
+    everything = [*fixed, *(o for disks in movable.values() for o in disks)]
+    if _same_component(workspace.free_space(body, everything), start, goal, snap):
+        return None
+    for j in movable:
+        rest = [*fixed, *(o for k, disks in movable.items() if k != j for o in disks)]
+        if _same_component(workspace.free_space(body, rest), start, goal, snap):
+            return j
+    return None

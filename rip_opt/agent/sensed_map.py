@@ -40,6 +40,7 @@ class SensedMap:
         self._hull_ring: dict[int, np.ndarray] = {}
         self._hull_chunks: dict[int, int] = {}
         self._hull_obstacle: dict[int, PolygonObstacle] = {}
+        self._scanned_objects: dict[str, CircleObstacle] = {}
 
     @property
     def map_version(self) -> int:
@@ -56,6 +57,7 @@ class SensedMap:
         recognised = observation.recognised
         convex: list[tuple[int, BaseGeometry]] = []
         movable: list[tuple[int, CircleObstacle]] = []
+        scanned_objects: dict[str, CircleObstacle] = {}
         for k, seen in enumerate(recognised):
             kind = seen.kind
             if seen.shape is None or (kind is ObstacleKind.MOVABLE and seen.name == observation.holding):
@@ -70,12 +72,15 @@ class SensedMap:
                     self._add_hits(seen.id, seen.name, observation, k)
             elif kind in (ObstacleKind.MOVABLE, ObstacleKind.ROBOT) and isinstance(seen.shape, CircleObstacle):
                 movable.append((seen.id, seen.shape))
+                if kind is ObstacleKind.MOVABLE:
+                    scanned_objects[seen.name] = seen.shape
         convex.sort(key=lambda item: item[0])
         movable.sort(key=lambda item: item[0])
         centers = np.array([m.center for _, m in movable], dtype=float).reshape(-1, 2)
         radii = np.array([m.radius for _, m in movable], dtype=float)
         if not (np.all(np.isfinite(centers)) and np.all(radii > 0)):  # CircleObstacle checked each already
             raise MessageError("a recognised disk has a non-finite centre or a non-positive radius")
+        self._scanned_objects = scanned_objects
         # the shapes are the world's obstacle types (polygonal, non-empty) and the disks are checked above
         return SensedWorld.from_checked_parts(self.mapped_polygons(), tuple(g for _, g in convex), centers, radii,
                                               None)
@@ -90,6 +95,11 @@ class SensedMap:
         self._convex_names[ident] = name
         self.convex_points.setdefault(ident, []).append(hits)
         self._map_version += 1
+
+    def scanned_objects(self) -> dict[str, CircleObstacle]:
+        """The movable objects the last scan recognised, by name, with the disks it saw (range sensing sees
+        an object wherever it is, also where the camera's belief does not expect it)."""
+        return dict(self._scanned_objects)
 
     def mapped_polygons(self) -> tuple[BaseGeometry, ...]:
         """The known polygons, then the identified familiar ones (by id): what the diffeomorphism maps."""

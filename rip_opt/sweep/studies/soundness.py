@@ -11,9 +11,11 @@ trace has negative clearance (:func:`rip_opt.sim.audit.trace_clearance`); *infea
 when it ends ``infeasible`` with the failed actions' typed causes; *unexpected* when it ends in any
 other failed status (timeout, aborted, collision, error, word_rejected).  The hard families of
 :mod:`rip_opt.sweep.hard_worlds` (a movable object in the only doorway or corridor, a region barely larger than
-the object, a robot near the plausibility limits) have tasks feasible by construction: each run that fails
-there is a *failure on a feasible task*, reported by cause.  Targets: 0 false successes, 0 failures on
-feasible tasks.  Full: 40 seeds × 9 families = 360 missions; ``quick``: 2 seeds of front and of doorway.
+the object, a robot near the plausibility limits, a movable object in the door that only the range scan
+finds) have tasks feasible by construction: each run that fails there is a *failure on a feasible task*,
+reported by cause.  Targets: 0 false successes, 0 failures on feasible tasks.  Full: 40 seeds × 10
+families = 400 missions (200 of them on the five hard families, also run alone by
+benchmarks/bench_hard_families.py); ``quick``: 2 seeds of front and of doorway.
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ def soundness_trial(params: Mapping[str, Any], seed: int) -> Measured:
 
 
 FAMILIES = ("front", "replan_occluded", "replan_mean_shift", "replan_invalid_waypoint", "rearrangement",
-            "doorway", "corridor", "tiny_region", "near_limits")
+            "doorway", "corridor", "tiny_region", "near_limits", "hidden_blocker")
 
 
 def plan(settings: StudySettings) -> StudyPlan:
