@@ -211,6 +211,8 @@ class Agent:
         self.pauses: list[Pause] = []
         self._period_times: list[float] = []
         self._planned = 0.0
+        self._moving = False  # whether the last command was a control period (the robot moves meanwhile)
+        self._pausing: list[str] = []  # the work declared as a pause in this call
         self._snapshot_belief()
 
     # ------------------------------------------------------------------ the control period
@@ -222,6 +224,7 @@ class Agent:
         self._take(observation)
         started = time.perf_counter()
         self._planned = 0.0
+        moving, self._pausing = self._moving, []
         try:
             if self._program is None:
                 self.state = AgentState.RUNNING
@@ -233,11 +236,28 @@ class Agent:
             self.state = AgentState.DONE
             command = None
         spent = time.perf_counter() - started
-        if self._planned > 0.0:  # planning: the robot stands still while the planner runs (a declared pause)
-            self.pauses.append(Pause(self.time, spent, "informative planning"))
-        elif command is not None and command.moves:
+        self._moving = command is not None and command.moves
+        if self._planned > 0.0 and "informative planning" not in self._pausing:
+            self._pausing.append("informative planning")  # the robot stands still while the planner runs
+        if self._pausing:
+            self.pauses.append(Pause(self.time, spent, "; ".join(self._pausing)))
+        elif moving:  # a control period: the robot moved on the last command while the agent computed
             self._period_times.append(spent)
+        elif spent > 0.5 * self.params.dt:  # after a request the robot stands: long compute is a pause too
+            self.pauses.append(Pause(self.time, spent, "computing with the robot stopped"))
         return command
+
+    def pause(self, what: str) -> Act[bool]:
+        """Declare the work that follows, up to the next command, a pause for ``what``: a moving robot is
+        stopped first (a pausing :class:`Command`; returns True, the observation is then a fresh one), a
+        robot that stands (after a request) stays so (returns False).  The call is recorded as a
+        :class:`Pause`, not as a control period (docs/concepts/agent-and-worlds.md#latency-and-pauses)."""
+        stopped = False
+        if self._moving:
+            yield Command(pausing=True)
+            stopped = True
+        self._pausing.append(what)
+        return stopped
 
     def stop(self, status: MissionStatus, reason: str) -> None:
         """End the mission from outside (e.g. the world reports a collision): no command follows."""
@@ -346,6 +366,10 @@ class Agent:
                 return Outcome.failure(FailureKind.DRIVE_TIME_LIMIT,
                                        f"did not reach ({goal[0]:.2f}, {goal[1]:.2f}) within {max_time:.0f} s")
             sensed = self.sense()
+            if law == "field":  # map work beyond the period's budget goes to a pause
+                work = self.controller.map_work(sensed, holding)
+                if work > self.params.map_work_budget and (yield from self.pause(f"map update ({work} polygons)")):
+                    sensed = self.sense()
             step = self.controller.step(self.pose, sensed, targets, holding, law=law)
             index = step.waypoint_index
             if step.filter_active:
@@ -367,6 +391,7 @@ class Agent:
             return first
         if np.linalg.norm(self.controlled_point() - np.asarray(goal, dtype=float)) <= accept_within:
             return Outcome.success()
+        yield from self.pause("route around the obstacles")
         cp = self.knowledge.controller
         # The route must leave the room the safety filter keeps (its margin), plus a little slack.
         if self.holding is None:
@@ -398,6 +423,7 @@ class Agent:
 
     def _carry_footprint(self, goal: np.ndarray, failed: Outcome) -> Act[Outcome]:
         """Fallback while carrying: a footprint route with its heading (:mod:`rip_opt.agent.carry_route`)."""
+        yield from self.pause("footprint route")
         outcome = yield from carry_to(self, np.asarray(goal, dtype=float), self.knowledge.controller.arrive_tolerance)
         if outcome.ok:
             return outcome
@@ -594,6 +620,7 @@ class Agent:
         while True:
             if self.belief.marginal_det(obj) <= eps:
                 break
+            yield from self.pause("informative planning")
             try:
                 plan = self.plan_for(obj)
             except _PlannerCannotStart as exc:
@@ -810,6 +837,7 @@ class Agent:
         reach = self.robot.radius + rho
         others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
                   for j in range(len(self.names)) if j != obj]
+        yield from self.pause("release spot")
         geometry = self.knowledge.workspace.region(region).geometry
         room = release_room(self.knowledge.workspace, geometry, self.robot.radius, rho,
                             [*self.memory.planning_obstacles(), *others])
@@ -854,6 +882,7 @@ class Agent:
         object's disk stays free (known and sensed obstacles, other objects' estimates) at every 5° of
         the turn.
         """
+        yield from self.pause("release spot")
         geometry = self.knowledge.workspace.region(region).geometry
         rho = float(self.radii[obj])
         reach = self.robot.radius + rho

@@ -14,7 +14,9 @@ to another simulator or to a robot is a thin adapter (docs/concepts/agent-and-wo
   :class:`Release` or none), whether to read the camera, and whether the range scan is needed.  A command
   of duration 0 only asks for the gripper or the camera and the world answers it without advancing time
   (grasping, releasing and reading the camera are instantaneous in the paper's model); a moving command
-  lasts one control period.
+  lasts one control period.  A *pausing* command (``pausing`` True: no motion, duration 0) declares a pause:
+  the robot stands still while the agent does work that does not fit in a control period (a replan, a big
+  map update, a route); the world answers it at once, and the next command may come later than a period.
 """
 
 from __future__ import annotations
@@ -170,7 +172,9 @@ class Command:
 
     ``scan`` False says the agent will not use the range scan of this period (it turns in place or backs
     off); a world may then leave the scan out of the observation.  A command that asks for nothing (duration
-    0, no request) is a request for a fresh observation, scan included."""
+    0, no request) is a request for a fresh observation, scan included.  ``pausing`` True says the robot
+    stops and the agent computes for longer than a control period before its next command (a declared
+    pause, module docstring): such a command asks for nothing else."""
 
     v: float = 0.0
     omega: float = 0.0
@@ -178,6 +182,7 @@ class Command:
     gripper: GripperRequest | None = None
     read_camera: bool = False
     scan: bool = True
+    pausing: bool = False
 
     def __post_init__(self) -> None:
         # one sum is finite exactly when every term is (barring overflow of huge terms: then test each)
@@ -186,9 +191,17 @@ class Command:
                 or not self.duration >= 0:
             raise MessageError(f"a command needs finite (v, omega) and a non-negative duration, got "
                                f"({self.v!r}, {self.omega!r}) for {self.duration!r} s")
+        if self.pausing and (self.v or self.omega or self.duration or self.gripper is not None or self.read_camera):
+            raise MessageError("a pausing command stops the robot and asks for nothing else (v = omega = 0, "
+                               "duration 0, no gripper or camera request)")
 
     @property
     def moves(self) -> bool:
         """Whether the command advances time (a control period); else it is an instantaneous request."""
         return self.duration > 0
+
+    @property
+    def mode(self) -> str:
+        """``"moving"`` (a control period), ``"pausing"`` (a declared pause) or ``"request"`` (instantaneous)."""
+        return "moving" if self.duration > 0 else "pausing" if self.pausing else "request"
 

@@ -32,7 +32,11 @@ class MissionParams:
     grown by the safety filter's margin plus ``route_slack`` (m).  A drive has stalled after
     ``stall_time`` s without 5 cm of progress and gives up after ``max_drive_time`` s; after a release
     the robot backs off ``backoff_distance`` m; a stalled release blames the nearest object within
-    ``blocker_distance`` m of the robot (Fix mode), at most ``max_fixes`` times per release.
+    ``blocker_distance`` m of the robot (Fix mode), at most ``max_fixes`` times per release.  While the
+    robot moves, a control period (re)builds the reactive field's map for at most ``map_work_budget``
+    mapped polygons (the unit of :meth:`~rip_opt.reactive.ReactiveController.map_work`); more map work,
+    like a replan or a route, is done in a declared pause with the robot stopped
+    (docs/concepts/agent-and-worlds.md#latency-and-pauses).
     """
 
     dt: float = 0.05
@@ -50,6 +54,7 @@ class MissionParams:
     backoff_distance: float = 0.15
     blocker_distance: float = 1.0
     max_fixes: int = 3
+    map_work_budget: int = 2
 
     def __post_init__(self) -> None:
         if not self.dt > 0:
@@ -59,6 +64,8 @@ class MissionParams:
         if self.n_cycles < 1:
             raise ParameterError(f"n_cycles must be at least 1 (the number of accepting cycles a recurrence task "
                                  f"must run before the mission ends), got {self.n_cycles!r}")
+        if self.map_work_budget < 0:
+            raise ParameterError("map_work_budget must be non-negative")
         if self.max_replans < 0:
             raise ParameterError("max_replans must be non-negative")
         for name in ("stall_time", "max_drive_time", "backoff_distance", "blocker_distance", "route_slack",

@@ -273,6 +273,28 @@ class ReactiveController:
             lambda: self.cache.get(self.workspace, sensed.mapped_polygons, body_radius, self.params.diffeo),
         )
 
+    def field_radius(self, holding: object = None) -> float:
+        """The radius of the body the field steers: the robot's, or while holding the gripped disk's
+        (``max(r, ρ)`` with ``carry_barriers``), plus ``field_margin`` (module docstring, step 1)."""
+        rho = _held_radius(holding)
+        if rho is None:
+            body = self.robot_radius
+        else:
+            body = rho + self.robot_radius  # as gripped_disk adds them: the same float, the same cached map
+            if self.params.carry_barriers:
+                body = max(self.robot_radius, rho)
+        return body + self.params.field_margin
+
+    def map_work(self, sensed: SensedWorld, holding: object = None) -> int:
+        """The map work the next field step with ``sensed`` and ``holding`` would do, in mapped polygons
+        (re)built (:meth:`DiffeomorphismCache.work`): 0 when its map is ready."""
+        body = self.field_radius(holding)
+        key_objs = sensed.mapped_polygons
+        hit = self._ids.get((f"diffeo:{body!r}", tuple(map(id, key_objs))))
+        if hit is not None and all(map(operator.is_, hit[0], key_objs)):
+            return 0
+        return self.cache.work(self.workspace, key_objs, body, self.params.diffeo)
+
     def _model_goal(self, diffeo: Diffeomorphism, target: np.ndarray) -> np.ndarray:
         """``h(target)``, kept while the map and the target stay the same."""
         key = target.tobytes()
@@ -445,13 +467,8 @@ class ReactiveController:
             raise GeometryError("target_or_waypoints must be a finite point (2,) or waypoints (n, 2)")
         psi = float(q[2])
         rho = _held_radius(holding)
-        if rho is None:
-            controlled, body = q[:2].copy(), self.robot_radius
-        else:
-            controlled, body = gripped_disk(q, self.robot_radius, rho)
-            if self.params.carry_barriers:  # the field keeps only the pair's half-width clear
-                body = max(self.robot_radius, rho)
-        body += self.params.field_margin
+        controlled = q[:2].copy() if rho is None else gripped_disk(q, self.robot_radius, rho)[0]
+        body = self.field_radius(rho)  # with carry_barriers the field keeps only the pair's half-width clear
         v_lim = self.params.nominal_saturation * self.v_max
         w_lim = self.params.nominal_saturation * self.omega_max
         target, index, done = self._current_target(controlled, targets)

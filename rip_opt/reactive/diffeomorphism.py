@@ -830,13 +830,23 @@ def _update(previous: Diffeomorphism, rec: _Record, keyed: tuple[list[bytes], li
         return build_diffeomorphism(frame.workspace, obstacles, frame.robot_radius, frame.params)
 
 
+def _work_units(base: Diffeomorphism | None, keys: Sequence[bytes]) -> int:
+    """Mapped polygons (re)built for the map of ``keys``: added and removed ones when ``base`` is updated,
+    all of them (at least 1, the frame) when it is built (:meth:`DiffeomorphismCache.work`)."""
+    wanted = set(keys)
+    if base is None or base._record is None:
+        return max(1, len(wanted))
+    have = {k for k in base._record.dilated if not k.startswith(b"pocket:")}
+    return len(wanted - have) + len(have - wanted)
+
+
 class DiffeomorphismCache:
     """Builds h when the map (workspace, mapped polygons, radius, parameters) changes, from the last
     map of the same workspace, radius and parameters when there is one (:func:`update_diffeomorphism`).
 
     Keeps the ``capacity`` most recently used maps (a robot alternates between its own radius and the
     radius of the disk that holds it and an object).  ``builds`` counts full builds, ``updates``
-    incremental ones.
+    incremental ones, ``work_done`` the map work of both in the unit of :meth:`work`.
     """
 
     def __init__(self, capacity: int = 4) -> None:
@@ -846,6 +856,24 @@ class DiffeomorphismCache:
         self._store: OrderedDict[tuple, Diffeomorphism] = OrderedDict()
         self.builds = 0
         self.updates = 0
+        self.work_done = 0
+
+    def _base(self, key: tuple) -> Diffeomorphism | None:
+        """The most recently used map of the same workspace, radius and parameters that can be updated."""
+        base = next((d for k, d in reversed(self._store.items()) if k[0] == key[0] and k[2:] == key[2:]), None)
+        return base if base is not None and base._record is not None else None
+
+    def work(self, workspace: object, obstacles: Sequence[object], robot_radius: float,
+             params: DiffeoParams) -> int:
+        """The map work :meth:`get` would do for this map, in mapped polygons (re)built: 0 when the map is
+        stored, the polygons added and removed when it is updated from a stored map, every polygon (at
+        least 1, the frame) when it is built.  A count, not a time: the same for the same maps on any
+        machine (a control period's map budget is set in this unit,
+        docs/concepts/agent-and-worlds.md#latency-and-pauses)."""
+        key, keyed = self._key(workspace, obstacles, robot_radius, params)
+        if key in self._store:
+            return 0
+        return _work_units(self._base(key), keyed[0])
 
     @staticmethod
     def _key(workspace: object, obstacles: Sequence[object], radius: float,
@@ -863,7 +891,8 @@ class DiffeomorphismCache:
         if hit is not None:
             self._store.move_to_end(key)
             return hit
-        base = next((d for k, d in reversed(self._store.items()) if k[0] == key[0] and k[2:] == key[2:]), None)
+        base = self._base(key)
+        self.work_done += _work_units(base, keyed[0])
         if base is not None and base._record is not None:
             diffeo = _update(base, base._record, keyed, obstacles)
             self.updates += 1

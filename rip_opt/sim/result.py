@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections import Counter
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,6 +63,13 @@ class Trace:
     belief_covariances: np.ndarray
     sensed_obstacles: tuple[tuple[str, np.ndarray], ...] = ()
     planned_paths: tuple[tuple[float, np.ndarray], ...] = ()
+
+
+def describe_pauses(pauses: Sequence[Pause]) -> str:
+    """``pauses: n (t s in all; what: count, …)`` — the declared pauses by what they were for."""
+    kinds = Counter(what.split(" (")[0] for p in pauses for what in p.what.split("; "))
+    parts = ", ".join(f"{what}: {n}" for what, n in kinds.most_common())
+    return f"pauses: {len(pauses)} ({sum(p.duration for p in pauses):.2f} s in all" + (f"; {parts})" if parts else ")")
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,9 +175,8 @@ class MissionResult:
             + (f", brakes: {len(self.brakes)}" if self.brakes else ""),
         ]
         if self.latency is not None and self.latency.periods:
-            planning = sum(p.duration for p in self.pauses)
-            lines.append(f"compute per control period: {self.latency.describe()}; pauses to plan: "
-                         f"{len(self.pauses)} ({planning:.2f} s in all)")
+            lines.append(f"compute per control period while moving: {self.latency.describe()}; "
+                         f"{describe_pauses(self.pauses)}")
         lines.append("actions:")
         for a in self.actions:
             mark = "ok " if a.success else "FAIL"
