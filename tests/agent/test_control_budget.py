@@ -1,0 +1,147 @@
+"""The budget of a control period (docs/concepts/agent-and-worlds.md#latency-and-pauses), in work units.
+
+No wall clock decides anything here: the map work of every call is counted in the unit the budget is set in
+(mapped polygons the field's diffeomorphism (re)builds, ``DiffeomorphismCache.work_done``), so the verdicts are
+the same on any machine and under any load.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from shapely.geometry import box
+
+from rip_opt.agent import Agent, Command, Knowledge, Observation
+from rip_opt.agent.messages import MessageError, ObstacleKind, RecognisedObstacle, Scan
+from rip_opt.reactive import ReactiveController
+from rip_opt.reactive.sensed import SensedWorld
+from rip_opt.sim.builtin_world import BuiltinWorld
+from rip_opt.sim.loop import run_agent
+from rip_opt.sim.result import Collision
+from rip_opt.sim.world import WorldAudit
+from rip_opt.world.scenario import loads_scenario
+from rip_opt.world.shapes import PolygonObstacle
+
+SHELF = 0.3  # side of the small familiar polygons (m)
+
+
+def _room(n_polygons: int) -> str:
+    """A 12 × 8 m room; ``n_polygons`` small familiar squares in a row along the north wall, away from the way
+    from the start to the object and to the region."""
+    lines = ['name = "burst"', "[workspace]", "boundary = [[0.0, 0.0], [12.0, 0.0], [12.0, 8.0], [0.0, 8.0]]"]
+    for k in range(n_polygons):
+        x = 0.8 + 0.75 * k
+        lines += ["[[unknown_obstacles]]", f'name = "shelf{k}"', 'type = "polygon"',
+                  f"vertices = [[{x}, 6.6], [{x + SHELF}, 6.6], [{x + SHELF}, {6.6 + SHELF}], [{x}, {6.6 + SHELF}]]"]
+    lines += ["[[regions]]", 'name = "l1"', "vertices = [[10.4, 0.4], [11.6, 0.4], [11.6, 1.6], [10.4, 1.6]]",
+              "[[objects]]", 'name = "m1"', "radius = 0.2", "position = [6.0, 3.0]", "prior_mean = [6.2, 2.8]",
+              "prior_cov = [[0.1, 0.0], [0.0, 0.1]]",
+              "[robot]", "start = [1.0, 1.0, 0.0]", "radius = 0.25", "v_max = 0.5", "omega_max = 1.5",
+              "sensing_range = 3.0",
+              "[task]", 'ltl = "F(grasp(m1) & F release(m1, l1))"', "[mission]", "time_limit = 300.0"]
+    return "\n".join(lines) + "\n"
+
+
+class BurstWorld:
+    """The built-in world whose perception recognises every familiar polygon at once at time ``at`` (as if a
+    map arrived), and none before; it records, for each command it is given, the agent's map work so far and
+    its pauses so far (``log``)."""
+
+    name = "burst"
+
+    def __init__(self, world: BuiltinWorld, at: float) -> None:
+        self.world, self.at = world, at
+        scenario = world.scenario
+        first = len(scenario.workspace.obstacles)  # worlds number known, then familiar obstacles
+        self.familiar = [RecognisedObstacle(first + k, o.name, ObstacleKind.FAMILIAR, o)
+                         for k, o in enumerate(o for o in scenario.unknown_obstacles if o.familiar)]
+        self.agent: Agent | None = None
+        self.log: list[tuple[Command, float, int, int]] = []  # command, time, work done, pauses so far
+
+    def _filter(self, obs: Observation) -> Observation:
+        if obs.scan is None:
+            return obs
+        keep = [k for k, r in enumerate(obs.recognised) if r.kind is not ObstacleKind.FAMILIAR]
+        slot = np.full(len(obs.recognised) + 1, -1, dtype=int)
+        slot[keep] = np.arange(len(keep))
+        recognised = [obs.recognised[k] for k in keep]
+        if obs.time >= self.at:
+            recognised += self.familiar
+        scan = Scan(obs.scan.angles, obs.scan.ranges, slot[obs.scan.hit], obs.scan.max_range)
+        return Observation(obs.time, obs.pose, scan, tuple(recognised), obs.camera, obs.holding, obs.gripper)
+
+    def reset(self, seed: int | np.random.Generator) -> Observation:
+        return self._filter(self.world.reset(seed))
+
+    def step(self, command: Command, dt: float) -> Observation:
+        assert self.agent is not None
+        self.log.append((command, self.world.time, self.agent.controller.cache.work_done, len(self.agent.pauses)))
+        return self._filter(self.world.step(command, dt))
+
+    def collision(self) -> Collision | None:
+        return self.world.collision()
+
+    def audit(self) -> WorldAudit:
+        return self.world.audit()
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def test_obstacles_recognised_at_once_go_to_a_pause_and_no_moving_period_exceeds_the_budget() -> None:
+    scenario = loads_scenario(_room(14))
+    agent = Agent(Knowledge.from_scenario(scenario), seed=0)
+    world = BurstWorld(BuiltinWorld(scenario), at=3.0)
+    world.agent = agent
+    result = run_agent(agent, world, 0, "burst", 0)
+    assert result.success, result.reason
+    budget = agent.params.map_work_budget
+    log = world.log
+    moving_calls = 0
+    # the call that produced command k ran between log entries k - 1 and k
+    for k in range(1, len(log)):
+        previous, (_, _, work, pauses) = log[k - 1], log[k]
+        if previous[0].moves and pauses == previous[3]:  # the robot moved meanwhile and no pause was declared
+            moving_calls += 1
+            assert work - previous[2] <= budget, f"a moving period did {work - previous[2]} polygons of map work"
+    assert moving_calls > 100
+    burst = [p for p in result.pauses if p.time >= 3.0 and "map update (14 polygons)" in p.what]
+    assert burst, [p.what for p in result.pauses]
+    # the robot was driving when the map came: it was stopped first by a pausing command, which asked for nothing
+    reveal = next(k for k, entry in enumerate(log) if entry[1] >= 3.0)
+    stops = [c for c, t, _, _ in log[reveal:reveal + 3] if c.mode == "pausing"]
+    assert stops and all(c.v == c.omega == c.duration == 0 and c.gripper is None for c in stops)
+    assert result.latency is not None and result.latency.periods > 100
+    assert "map update: " in result.summary()
+
+
+def test_map_work_counts_the_polygons_a_step_would_rebuild() -> None:
+    square = [(0.0, 0.0), (0.4, 0.0), (0.4, 0.4), (0.0, 0.4)]
+    shapes = [PolygonObstacle(f"p{k}", [(x + 1.0 + 1.2 * k, y + 3.0) for x, y in square]).geometry for k in range(5)]
+    controller = ReactiveController(box(0.0, 0.0, 10.0, 6.0), 0.25, 0.5, 1.5, 3.0)
+    pose, goal = np.array([1.0, 1.0, 0.0]), np.array([8.0, 1.0])
+
+    def sensed(n: int) -> SensedWorld:
+        return SensedWorld(mapped_polygons=tuple(shapes[:n]))
+
+    assert controller.map_work(sensed(3)) == 3  # nothing built yet: every polygon
+    world = sensed(3)
+    controller.step(pose, world, goal)
+    assert controller.map_work(world) == 0  # ready
+    assert controller.map_work(sensed(5)) == 2  # an update from the stored map: the two added
+    assert controller.map_work(sensed(1)) == 2  # the two removed
+    assert controller.map_work(world, holding=0.2) == 3  # another body radius: a full build
+    before = controller.cache.work_done
+    controller.step(pose, sensed(5), goal)
+    assert controller.cache.work_done - before == 2
+
+
+def test_a_pausing_command_asks_for_nothing_else() -> None:
+    assert Command(pausing=True).mode == "pausing"
+    assert Command(0.1, 0.0, 0.05).mode == "moving"
+    assert Command(read_camera=True).mode == "request"
+    for bad in ({"v": 0.1}, {"duration": 0.05}, {"read_camera": True}):
+        try:
+            Command(pausing=True, **bad)
+        except MessageError:
+            continue
+        raise AssertionError(f"a pausing command with {bad} was accepted")
