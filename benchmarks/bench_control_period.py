@@ -1,5 +1,12 @@
-"""Compute per control period in big maps: the diffeomorphism's update when one more polygon is
-recognised, against a full rebuild, and the controller step with the map fixed (issue 31).
+"""Compute per control period in big maps (issue 31): whole missions, and the parts — the diffeomorphism's
+update when one more polygon is recognised, against a full rebuild, and the controller step with the map fixed.
+
+Missions (``--missions K`` seeds per count, default 1): the same worlds as below, half of the polygons
+known and half unknown familiar ones (recognised on the way, so the map grows while the robot drives); one
+object at the world's goal (prior mean 0.25 m off), to be released in a 1 m square around the start.  Each
+runs through :func:`rip_opt.run_mission` and reports the agent's compute per control period while the robot
+moves (:class:`~rip_opt.sim.result.MissionResult` ``latency``: p50, p99, max, periods over ``dt / 2``),
+its declared pauses (how many, how long, what for) and the real-time factor (simulated / wall time).
 
 For each polygon count (default 10, 50, 100, 200) a seeded world at the same density
 (:func:`~rip_opt.reactive.random_worlds.world_at_density`: 25 m² per polygon, a wall on the boundary,
@@ -18,7 +25,7 @@ The incremental map is checked against the full one at random points (``max_abs_
 while moving with 100 polygons and p99 ≤ 5 ms, here for the map update plus a step.
 
     python benchmarks/bench_control_period.py [--quick] [--rounds N] [--poses N] [--seed S]
-        [--polygons 10,50,100,200] [--unculled-rounds N] [--out-dir D]
+        [--polygons 10,50,100,200] [--unculled-rounds N] [--missions K] [--out-dir D]
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import argparse
 import logging
 import sys
 import time
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -36,22 +44,108 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import shapely
-from shapely.geometry import Point
+from shapely.geometry import Point, Polygon
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _report import RESULTS_DIR, markdown_table, run_header, write_csv, write_markdown
 
+from rip_opt.agent import Agent, Command, Knowledge, Observation
 from rip_opt.params.controller import DiffeoParams
 from rip_opt.reactive import ReactiveController, SensedWorld
 from rip_opt.reactive import diffeomorphism as dm
 from rip_opt.reactive.random_worlds import RandomWorld, world_at_density
+from rip_opt.sim.builtin_world import BuiltinWorld
+from rip_opt.sim.loop import run_agent
+from rip_opt.world.scenario import loads_scenario
 
 TARGET_POLYGONS = 100
 TARGET_MAX_S = 25e-3
 TARGET_P99_S = 5e-3
 METHODS = ("full_unculled", "full", "incremental", "step")
 CSV_COLUMNS = ["n_polygons", "method", "round", "time_s", "world_seed", "max_abs_diff"]
+MISSION_COLUMNS = ["n_polygons", "world_seed", "success", "status", "sim_time_s", "wall_time_s", "real_time_factor",
+                   "periods", "period_p50_ms", "period_p99_ms", "period_max_ms", "over_budget", "cpu_p50_ms",
+                   "cpu_p99_ms", "cpu_max_ms", "cpu_over_budget", "pauses", "pause_s", "pause_max_s", "pauses_by_kind"]
+
+
+class _TimedAgent(Agent):
+    """The agent, with the CPU time of this thread (``time.thread_time``) of every call that the agent counts
+    as a control period (the call after a moving command that declared no pause) kept in ``cpu``: on a shared
+    machine the wall clock also counts the time other processes held the core."""
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        self.cpu: list[float] = []
+        self._last_moved = False
+
+    def step(self, observation: Observation) -> Command | None:
+        pauses = len(self.pauses)
+        t0 = time.thread_time()
+        command = super().step(observation)
+        spent = time.thread_time() - t0
+        if self._last_moved and len(self.pauses) == pauses:
+            self.cpu.append(spent)
+        self._last_moved = command is not None and command.moves
+        return command
+
+
+def mission_scenario(world: RandomWorld, name: str) -> str:
+    """The TOML text of a mission in ``world`` (module docstring): polygons 0, 2, 4, … (the wall first) known,
+    the others unknown familiar ones."""
+    def ring(g: Polygon) -> str:
+        return "[" + ", ".join(f"[{x!r}, {y!r}]" for x, y in list(g.exterior.coords)[:-1]) + "]"
+
+    size = float(world.workspace.bounds[2])
+    lines = [f'name = "{name}"', "[workspace]", f"boundary = [[0.0, 0.0], [{size!r}, 0.0], [{size!r}, {size!r}], "
+             f"[0.0, {size!r}]]"]
+    for k, g in enumerate(world.familiar):
+        if k % 2 == 0:
+            lines += ["[[workspace.obstacles]]", f'name = "known{k}"', f"vertices = {ring(g)}"]
+    for k, g in enumerate(world.familiar):
+        if k % 2 == 1:
+            lines += ["[[unknown_obstacles]]", f'name = "unknown{k}"', 'type = "polygon"', f"vertices = {ring(g)}"]
+    (sx, sy), (gx, gy) = world.start.tolist(), world.goal.tolist()
+    lines += ["[[regions]]", 'name = "home"',
+              f"vertices = [[{sx - 0.5!r}, {sy - 0.5!r}], [{sx + 0.5!r}, {sy - 0.5!r}], [{sx + 0.5!r}, {sy + 0.5!r}], "
+              f"[{sx - 0.5!r}, {sy + 0.5!r}]]",
+              "[[objects]]", 'name = "m1"', "radius = 0.2", f"position = [{gx!r}, {gy!r}]",
+              f"prior_mean = [{gx + 0.2!r}, {gy - 0.15!r}]", "prior_cov = [[0.1, 0.0], [0.0, 0.1]]",
+              "[robot]", f"start = [{sx!r}, {sy!r}, 0.0]", f"radius = {world.robot_radius!r}", "v_max = 0.5",
+              "omega_max = 1.5", "sensing_range = 3.0",
+              "[mission]", "time_limit = 3000.0",
+              "[task]", 'ltl = "F(grasp(m1) & F release(m1, home))"']
+    return "\n".join(lines) + "\n"
+
+
+def run_missions(counts: Sequence[int], missions: int, seed: int) -> list[dict]:
+    """One row per mission (module docstring)."""
+    rows: list[dict] = []
+    for n in counts:
+        for k in range(missions):
+            wseed = seed + n + 1000 * k
+            world = world_at_density(wseed, n, n_convex=0)
+            scenario = loads_scenario(mission_scenario(world, f"density_{n}_{wseed}"))
+            rng = np.random.default_rng(wseed)  # one stream for the agent and the world, as run_mission
+            agent = _TimedAgent(Knowledge.from_scenario(scenario), rng=rng)
+            result = run_agent(agent, BuiltinWorld(scenario), rng, scenario.name, wseed)
+            lat = result.latency
+            cpu = _stats(agent.cpu)
+            budget = 0.5 * scenario.mission.dt
+            kinds = Counter(w.split(" (")[0] for p in result.pauses for w in p.what.split("; "))
+            rows.append({
+                "n_polygons": n, "world_seed": wseed, "success": result.success, "status": result.status.value,
+                "sim_time_s": result.sim_time, "wall_time_s": result.wall_time,
+                "real_time_factor": result.sim_time / max(result.wall_time, 1e-9),
+                "periods": lat.periods if lat else 0, "period_p50_ms": 1e3 * lat.p50 if lat else "",
+                "period_p99_ms": 1e3 * lat.p99 if lat else "", "period_max_ms": 1e3 * lat.max if lat else "",
+                "over_budget": lat.over_budget if lat else "", "cpu_p50_ms": 1e3 * cpu[0], "cpu_p99_ms": 1e3 * cpu[1],
+                "cpu_max_ms": 1e3 * cpu[2], "cpu_over_budget": sum(1 for x in agent.cpu if x > budget),
+                "pauses": len(result.pauses),
+                "pause_s": sum(p.duration for p in result.pauses),
+                "pause_max_s": max((p.duration for p in result.pauses), default=0.0),
+                "pauses_by_kind": "; ".join(f"{w}: {c}" for w, c in kinds.most_common())})
+    return rows
 
 
 def _unculled(boxes: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -134,8 +228,25 @@ def _stats(values: Sequence[float]) -> tuple[float, float, float]:
     return float(np.median(a)), float(np.percentile(a, 99)), float(a.max())
 
 
-def _figure(path: Path, counts: Sequence[int], stats: dict) -> Path:
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+def _figure(path: Path, counts: Sequence[int], stats: dict, missions: Sequence[dict]) -> Path:
+    fig, (ax, mx) = plt.subplots(1, 2, figsize=(12.0, 4.6))
+    ns = sorted({int(r["n_polygons"]) for r in missions})
+    for key, marker, label in (("p50", "o", "median"), ("p99", "s", "p99"), ("max", "^", "max")):
+        if not ns:
+            break
+        wall = [max(float(r[f"period_{key}_ms"]) for r in missions if r["n_polygons"] == n) for n in ns]
+        cpu = [max(float(r[f"cpu_{key}_ms"]) for r in missions if r["n_polygons"] == n) for n in ns]
+        (line,) = mx.plot(ns, cpu, marker=marker, label=f"{label}, CPU time")
+        mx.plot(ns, wall, marker=marker, linestyle=":", color=line.get_color(), label=f"{label}, wall clock")
+    for axis in (ax, mx):
+        axis.axhline(TARGET_MAX_S * 1e3, color="grey", linestyle="--", linewidth=0.8)
+        axis.axhline(TARGET_P99_S * 1e3, color="grey", linestyle="-.", linewidth=0.8)
+        axis.set_xscale("log")
+        axis.set_yscale("log")
+        axis.set_xlabel("polygons in the world")
+    mx.set_ylabel("compute per control period while moving (ms)")
+    mx.set_title("Missions: the agent's period (worst over seeds)")
+    mx.legend(fontsize=7)
     labels = {"full_unculled": "full rebuild, unculled conflicts (before)", "full": "full rebuild",
               "incremental": "incremental update (cache)", "step": "controller step, map fixed"}
     for method, marker in zip(METHODS, "sox^", strict=True):
@@ -150,9 +261,6 @@ def _figure(path: Path, counts: Sequence[int], stats: dict) -> Path:
     ax.axhline(TARGET_P99_S * 1e3, color="grey", linestyle="-.", linewidth=0.8)
     ax.text(counts[0], TARGET_MAX_S * 1e3 * 1.08, "25 ms (max target)", fontsize=7, color="grey")
     ax.text(counts[0], TARGET_P99_S * 1e3 * 1.08, "5 ms (p99 target)", fontsize=7, color="grey")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("sensed polygons")
     ax.set_ylabel("time (ms); solid median, dotted p99")
     ax.set_title("Map update vs full rebuild, same density")
     ax.legend(fontsize=7)
@@ -160,6 +268,50 @@ def _figure(path: Path, counts: Sequence[int], stats: dict) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _mission_body(missions: Sequence[dict], per_count: int) -> list[str]:
+    """The missions' paragraph, table and target lines (empty without missions)."""
+    if not missions:
+        return []
+    table = []
+    for n in sorted({int(r["n_polygons"]) for r in missions}):
+        mine = [r for r in missions if r["n_polygons"] == n]
+        kinds: Counter[str] = Counter()
+        for r in mine:
+            for part in filter(None, str(r["pauses_by_kind"]).split("; ")):
+                what, count = part.rsplit(": ", 1)
+                kinds[what] += int(count)
+        table.append([n, f"{sum(bool(r['success']) for r in mine)}/{len(mine)}", sum(r["periods"] for r in mine),
+                      float(np.median([r["period_p50_ms"] for r in mine])), max(r["period_p99_ms"] for r in mine),
+                      max(r["period_max_ms"] for r in mine), sum(r["over_budget"] for r in mine),
+                      float(np.median([r["cpu_p50_ms"] for r in mine])), max(r["cpu_p99_ms"] for r in mine),
+                      max(r["cpu_max_ms"] for r in mine), sum(r["cpu_over_budget"] for r in mine),
+                      sum(r["pauses"] for r in mine), sum(r["pause_s"] for r in mine),
+                      max(r["pause_max_s"] for r in mine),
+                      ", ".join(f"{w} {c}" for w, c in kinds.most_common()),
+                      float(np.median([r["real_time_factor"] for r in mine]))])
+    lines = [
+        f"**Missions** ({per_count} seed(s) per count; same worlds, half the polygons known, half recognised on "
+        "the way; grasp one object at the goal, release it at the start): the agent's compute per control "
+        "period while the robot moves, wall clock (as `MissionResult.latency`) and this thread's CPU time (the "
+        "wall clock also counts the time other processes held the core on a shared machine); the budget is "
+        "dt/2 = 25 ms. Pauses: the declared ones (the robot stopped), by what they were for. p99 and max are "
+        "the worst over the seeds.",
+        markdown_table(["polygons", "success", "periods", "wall p50 (ms)", "wall p99 (ms)", "wall max (ms)",
+                        "wall > budget", "CPU p50 (ms)", "CPU p99 (ms)", "CPU max (ms)", "CPU > budget", "pauses",
+                        "pause total (s)", "longest pause (s)", "pauses by kind", "real-time factor"], table),
+    ]
+    at = [row for row in table if row[0] == TARGET_POLYGONS]
+    if at:
+        row = at[0]
+        lines.append(f"Targets at {TARGET_POLYGONS} polygons, moving: max ≤ {TARGET_MAX_S * 1e3:.0f} ms — CPU "
+                     f"{row[9]:.2f} ms ({'met' if row[9] <= TARGET_MAX_S * 1e3 else 'NOT met'}), wall {row[5]:.2f} "
+                     f"ms ({'met' if row[5] <= TARGET_MAX_S * 1e3 else 'NOT met'}); p99 ≤ {TARGET_P99_S * 1e3:.0f} ms "
+                     f"— CPU {row[8]:.2f} ms ({'met' if row[8] <= TARGET_P99_S * 1e3 else 'NOT met'}), wall "
+                     f"{row[4]:.2f} ms ({'met' if row[4] <= TARGET_P99_S * 1e3 else 'NOT met'}).")
+    lines.append("**Parts** of a period, timed alone:")
+    return lines
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -170,6 +322,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--poses", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--polygons", type=str, default=None)
+    parser.add_argument("--missions", type=int, default=1, help="mission seeds per count (0: none)")
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
     args = parser.parse_args(argv)
     rounds = args.rounds if args.rounds is not None else (3 if args.quick else 30)
@@ -177,9 +330,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     poses = args.poses if args.poses is not None else (20 if args.quick else 300)
     counts = [int(c) for c in (args.polygons or ("10,50" if args.quick else "10,50,100,200")).split(",")
               if c.strip()]
-    if rounds < 1 or poses < 1 or unculled < 0 or not counts or min(counts) < 1:
-        parser.error("--rounds and --poses must be >= 1, --unculled-rounds >= 0, --polygons positive integers")
+    if rounds < 1 or poses < 1 or unculled < 0 or args.missions < 0 or not counts or min(counts) < 1:
+        parser.error("--rounds and --poses must be >= 1, --unculled-rounds and --missions >= 0, --polygons "
+                     "positive integers")
     logging.disable(logging.WARNING)
+    missions = run_missions(counts, args.missions, args.seed)
     rows = run(counts, rounds, unculled, poses, args.seed)
     stats = {(n, m): _stats([r["time_s"] for r in rows if r["n_polygons"] == n and r["method"] == m])
              for n in counts for m in METHODS}
@@ -196,8 +351,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                       pp[1] * 1e3, pp[2] * 1e3, max(diffs)])
     stem = "control_period_quick" if args.quick else "control_period"
     csv_path = write_csv(args.out_dir / f"{stem}.csv", rows, CSV_COLUMNS)
-    fig_path = _figure(args.out_dir / f"{stem}.png", counts, stats)
+    mission_csv = write_csv(args.out_dir / f"{stem}_missions.csv", missions, MISSION_COLUMNS)
+    fig_path = _figure(args.out_dir / f"{stem}.png", counts, stats, missions)
     body = [
+        *_mission_body(missions, args.missions),
         f"Worlds at 25 m² per polygon (seed {args.seed} + n), {rounds} rounds per count (the polygon "
         f"recognised last drawn at random), {unculled} round(s) of the unculled build, {poses} controller "
         "steps at random free poses with the map fixed. Wall-clock times in ms; ratios of medians measured "
@@ -218,9 +375,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"step): max ≤ {TARGET_MAX_S * 1e3:.0f} ms: {row[12]:.2f} ms ({'met' if ok_max else 'NOT met'}); "
                     f"p99 ≤ {TARGET_P99_S * 1e3:.0f} ms: {row[11]:.2f} ms ({'met' if ok_p99 else 'NOT met'}).")
     body.append(f"Figure: {fig_path.name} (log-log).")
-    md = write_markdown(args.out_dir / f"{stem}.md", "Control period: map update and step",
+    md = write_markdown(args.out_dir / f"{stem}.md", "Control period: missions, map update and step",
                         run_header(("numpy", "shapely", "daqp")), body)
-    sys.stdout.write(md.read_text(encoding="utf-8") + f"\nCSV: {csv_path}\n")
+    sys.stdout.write(md.read_text(encoding="utf-8") + f"\nCSV: {csv_path}, {mission_csv}\n")
     return 0
 
 
