@@ -91,9 +91,13 @@ from rip_opt.world.fitting import release_room
 from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
-__all__ = ["Act", "Agent", "AgentReport", "AgentState", "MissionAborted", "MissionTimeout"]
+__all__ = ["STOPPED_COMPUTE", "Act", "Agent", "AgentReport", "AgentState", "MissionAborted", "MissionTimeout"]
 
 logger = logging.getLogger(__name__)
+
+STOPPED_COMPUTE = "computing with the robot stopped"
+"""What a :class:`Pause` that was not declared is for: a call after a request (the robot stands) that took
+longer than ``dt / 2``.  Its count depends on the machine, unlike the declared pauses'."""
 
 T = TypeVar("T")
 Act = Generator[Command, Observation, T]
@@ -244,7 +248,7 @@ class Agent:
         elif moving:  # a control period: the robot moved on the last command while the agent computed
             self._period_times.append(spent)
         elif spent > 0.5 * self.params.dt:  # after a request the robot stands: long compute is a pause too
-            self.pauses.append(Pause(self.time, spent, "computing with the robot stopped"))
+            self.pauses.append(Pause(self.time, spent, STOPPED_COMPUTE))
         return command
 
     def pause(self, what: str) -> Act[bool]:

@@ -8,6 +8,7 @@ the same on any machine and under any load.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from shapely.geometry import box
 
 from rip_opt.agent import Agent, Command, Knowledge, Observation
@@ -87,6 +88,7 @@ class BurstWorld:
         self.world.close()
 
 
+@pytest.mark.slow
 def test_obstacles_recognised_at_once_go_to_a_pause_and_no_moving_period_exceeds_the_budget() -> None:
     scenario = loads_scenario(_room(14))
     agent = Agent(Knowledge.from_scenario(scenario), seed=0)

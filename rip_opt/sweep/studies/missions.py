@@ -43,6 +43,7 @@ REPLAN_CONDITIONS = ("uncertainty", "mean_shift", "invalid_waypoint")
 
 def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
     """One mission; with ``random`` the scenario is the seeded random variant of ``scenario``."""
+    from rip_opt.agent.agent import STOPPED_COMPUTE
     from rip_opt.sim.audit import is_false_success, trace_clearance
     from rip_opt.sim.mission import run_mission
     from rip_opt.sweep.random_scenarios import random_scenario
@@ -58,6 +59,7 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
     counts = {c: sum(1 for r in result.replans if r.condition == c) for c in REPLAN_CONDITIONS}
     clearance = trace_clearance(scenario, result)
     status = str(getattr(result.status, "value", result.status))
+    latency = result.latency
     return Measured(values={"scenario": result.scenario, "success": bool(result.success),
                             "mission_status": str(getattr(result.status, "value", result.status)),
                             "reason": result.reason, "actions": len(result.actions),
@@ -73,12 +75,13 @@ def mission_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "collision": bool(status == "collision" or clearance < 0.0),
                             "false_success": bool(is_false_success(scenario, result)),
                             "trace_clearance": float(clearance), "brakes": len(result.brakes),
-                            "period_p50_ms": 1e3 * (result.latency.p50 if result.latency else math.nan),
-                            "period_p99_ms": 1e3 * (result.latency.p99 if result.latency else math.nan),
-                            "period_max_ms": 1e3 * (result.latency.max if result.latency else math.nan),
-                            "pauses": len(result.pauses),
-                            "pause_s": float(sum(p.duration for p in result.pauses))},
-                    timings={"mission_s": float(result.wall_time)})
+                            "pauses": sum(1 for p in result.pauses if p.what != STOPPED_COMPUTE)},
+                    # the agent's compute is wall clock: timings (wall_* columns), not values
+                    timings={"mission_s": float(result.wall_time),
+                             "period_p50_s": latency.p50 if latency else math.nan,
+                             "period_p99_s": latency.p99 if latency else math.nan,
+                             "period_max_s": latency.max if latency else math.nan,
+                             "pause_s": float(sum(p.duration for p in result.pauses))})
 
 
 def _scenario_names() -> tuple[str, ...]:
