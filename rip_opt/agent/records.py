@@ -165,8 +165,9 @@ class ActionRecord:
 
 @dataclass(frozen=True)
 class Pause:
-    """A declared pause: at ``time`` the robot stood still for ``duration`` s of compute while the agent did
-    ``what`` (the informative planner and its refinement, which the paper runs with the robot stopped)."""
+    """A pause: at ``time`` the robot stood still for ``duration`` s of compute while the agent did ``what``
+    (the informative planner and its refinement, which the paper runs with the robot stopped; a map update
+    beyond a period's budget; a route; several joined by ``"; "``)."""
 
     time: float
     duration: float
@@ -177,7 +178,7 @@ class Pause:
 class Latency:
     """The compute time of the agent's control periods while moving (wall clock, s): ``periods`` counted,
     the median ``p50``, ``p99`` and ``max``, how many exceeded the ``budget`` (default ``dt / 2``); pauses
-    (planning with the robot stopped) are left out and listed on their own."""
+    (work done with the robot stopped) are left out and listed on their own."""
 
     periods: int
     p50: float

@@ -87,7 +87,7 @@ class MissionResult:
     failures met); ``task`` (the LTL task that ran, overrides included; empty when the run never
     started); ``world`` (the world it ran in: ``"sim"``, the built-in one, or ``"irsim"``); ``latency`` (the
     agent's compute per control period while moving: median, p99, max, periods above the budget) and
-    ``pauses`` (planning with the robot stopped).
+    ``pauses`` (work done with the robot stopped: planning, map updates beyond the budget, routes).
     """
 
     scenario: str
