@@ -1,7 +1,8 @@
 """Compute per control period in big maps (issue 31): whole missions, and the parts — the diffeomorphism's
 update when one more polygon is recognised, against a full rebuild, and the controller step with the map fixed.
 
-Missions (``--missions K`` seeds per count, default 1): the same worlds as below, half of the polygons
+Missions (``--missions K`` seeds per count, default 1): worlds of the same density with ``n`` polygons in
+all (the wall included: a scenario holds at most 100 known and 100 unknown obstacles), half of them
 known and half unknown familiar ones (recognised on the way, so the map grows while the robot drives); one
 object at the world's goal (prior mean 0.25 m off), to be released in a 1 m square around the start.  Each
 runs through :func:`rip_opt.run_mission` and reports the agent's compute per control period while the robot
@@ -92,7 +93,9 @@ class _TimedAgent(Agent):
 
 def mission_scenario(world: RandomWorld, name: str) -> str:
     """The TOML text of a mission in ``world`` (module docstring): polygons 0, 2, 4, … (the wall first) known,
-    the others unknown familiar ones."""
+    the others unknown familiar ones (at most 100 of each)."""
+    if len(world.familiar) > 200:
+        raise ValueError(f"a scenario holds at most 200 polygons, the world has {len(world.familiar)}")
     def ring(g: Polygon) -> str:
         return "[" + ", ".join(f"[{x!r}, {y!r}]" for x, y in list(g.exterior.coords)[:-1]) + "]"
 
@@ -124,7 +127,7 @@ def run_missions(counts: Sequence[int], missions: int, seed: int) -> list[dict]:
     for n in counts:
         for k in range(missions):
             wseed = seed + n + 1000 * k
-            world = world_at_density(wseed, n, n_convex=0)
+            world = world_at_density(wseed, max(n - 1, 1), n_convex=0)  # n with the wall
             scenario = loads_scenario(mission_scenario(world, f"density_{n}_{wseed}"))
             rng = np.random.default_rng(wseed)  # one stream for the agent and the world, as run_mission
             agent = _TimedAgent(Knowledge.from_scenario(scenario), rng=rng)
