@@ -64,7 +64,7 @@ TARGET_POLYGONS = 100
 TARGET_MAX_S = 25e-3
 TARGET_P99_S = 5e-3
 METHODS = ("full_unculled", "full", "incremental", "step")
-CSV_COLUMNS = ["n_polygons", "method", "round", "time_s", "world_seed", "max_abs_diff"]
+CSV_COLUMNS = ["n_polygons", "method", "round", "time_s", "cpu_s", "world_seed", "max_abs_diff"]
 MISSION_COLUMNS = ["n_polygons", "world_seed", "success", "status", "sim_time_s", "wall_time_s", "real_time_factor",
                    "periods", "period_p50_ms", "period_p99_ms", "period_max_ms", "over_budget", "cpu_p50_ms",
                    "cpu_p99_ms", "cpu_max_ms", "cpu_over_budget", "pauses", "pause_s", "pause_max_s", "pauses_by_kind"]
@@ -174,6 +174,17 @@ def _free_poses(world: RandomWorld, body: float, count: int, rng: np.random.Gene
     return out
 
 
+def _now() -> tuple[float, float]:
+    """The wall clock and this thread's CPU time (s)."""
+    return time.perf_counter(), time.thread_time()
+
+
+def _since(t0: tuple[float, float]) -> dict[str, float]:
+    """``time_s`` (wall clock) and ``cpu_s`` (this thread's CPU time) since ``t0``."""
+    wall, cpu = _now()
+    return {"time_s": wall - t0[0], "cpu_s": cpu - t0[1]}
+
+
 def run(counts: Sequence[int], rounds: int, unculled_rounds: int, poses: int, seed: int) -> list[dict]:
     rows: list[dict] = []
     prm = DiffeoParams()
@@ -189,25 +200,25 @@ def run(counts: Sequence[int], rounds: int, unculled_rounds: int, poses: int, se
         picks = rng.permutation(len(mapped))[:rounds]
         for k, pick in enumerate(picks.tolist()):
             others = mapped[:pick] + mapped[pick + 1:]
-            t0 = time.perf_counter()
+            t0 = _now()
             rebuilt = dm.build_diffeomorphism(ws, mapped, r, prm)
-            rows.append({"n_polygons": n, "method": "full", "round": k, "time_s": time.perf_counter() - t0,
+            rows.append({"n_polygons": n, "method": "full", "round": k, **_since(t0),
                          "world_seed": wseed, "max_abs_diff": ""})
             cache.get(ws, others, r, prm)  # the map before the polygon is recognised (not timed)
-            t0 = time.perf_counter()
+            t0 = _now()
             updated = cache.get(ws, mapped, r, prm)
-            elapsed = time.perf_counter() - t0
+            elapsed = _since(t0)
             diff = _max_diff(rebuilt, updated, rng.uniform(0.0, size, (60, 2)))
-            rows.append({"n_polygons": n, "method": "incremental", "round": k, "time_s": elapsed,
+            rows.append({"n_polygons": n, "method": "incremental", "round": k, **elapsed,
                          "world_seed": wseed, "max_abs_diff": diff})
         original = dm._overlapping
         dm._overlapping = _unculled
         try:
             for k in range(unculled_rounds):
-                t0 = time.perf_counter()
+                t0 = _now()
                 dm.build_diffeomorphism(ws, mapped, r, prm)
-                rows.append({"n_polygons": n, "method": "full_unculled", "round": k,
-                             "time_s": time.perf_counter() - t0, "world_seed": wseed, "max_abs_diff": ""})
+                rows.append({"n_polygons": n, "method": "full_unculled", "round": k, **_since(t0),
+                             "world_seed": wseed, "max_abs_diff": ""})
         finally:
             dm._overlapping = original
         controller = ReactiveController(ws, r, 0.5, 1.5, 3.0)
@@ -217,9 +228,9 @@ def run(counts: Sequence[int], rounds: int, unculled_rounds: int, poses: int, se
         controller.step(free[0], sensed, free[0][:2])  # builds the map once: the steps below reuse it
         for k, pose in enumerate(free[1:]):
             goal = pose[:2] + rng.uniform(-3.0, 3.0, 2)
-            t0 = time.perf_counter()
+            t0 = _now()
             controller.step(pose, sensed, goal)
-            rows.append({"n_polygons": n, "method": "step", "round": k, "time_s": time.perf_counter() - t0,
+            rows.append({"n_polygons": n, "method": "step", "round": k, **_since(t0),
                          "world_seed": wseed, "max_abs_diff": ""})
     return rows
 
@@ -345,13 +356,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     for n in counts:
         inc, full, old, step = (stats[(n, m)] for m in ("incremental", "full", "full_unculled", "step"))
         diffs = [r["max_abs_diff"] for r in rows if r["n_polygons"] == n and r["method"] == "incremental"]
-        per_period = [a + b for a, b in zip(
-            [r["time_s"] for r in rows if r["n_polygons"] == n and r["method"] == "incremental"],
-            [r["time_s"] for r in rows if r["n_polygons"] == n and r["method"] == "step"], strict=False)]
-        pp = _stats(per_period)
+        pp, cpu = (_stats([a + b for a, b in zip(
+            [r[col] for r in rows if r["n_polygons"] == n and r["method"] == "incremental"],
+            [r[col] for r in rows if r["n_polygons"] == n and r["method"] == "step"], strict=False)])
+            for col in ("time_s", "cpu_s"))
         table.append([n, old[0] * 1e3, full[0] * 1e3, inc[0] * 1e3, inc[1] * 1e3, inc[2] * 1e3,
                       old[0] / inc[0], full[0] / inc[0], step[0] * 1e3, step[1] * 1e3, step[2] * 1e3,
-                      pp[1] * 1e3, pp[2] * 1e3, max(diffs)])
+                      pp[1] * 1e3, pp[2] * 1e3, cpu[1] * 1e3, cpu[2] * 1e3, max(diffs)])
     stem = "control_period_quick" if args.quick else "control_period"
     csv_path = write_csv(args.out_dir / f"{stem}.csv", rows, CSV_COLUMNS)
     mission_csv = write_csv(args.out_dir / f"{stem}_missions.csv", missions, MISSION_COLUMNS)
@@ -363,20 +374,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         "steps at random free poses with the map fixed. Wall-clock times in ms; ratios of medians measured "
         "in this run. \"before\" = full rebuild with every collar cut by every piece (the conflict loop "
         "before the box culling, the rest of the build as now). \"update + step\" pairs each update "
-        "with one step, the period in which a polygon is recognised. max abs diff = largest difference of h "
+        "with one step, the period in which a polygon is recognised; its CPU columns are this thread's CPU "
+        "time. max abs diff = largest difference of h "
         "and Dh between the updated and the rebuilt map at 60 random points per round.",
         markdown_table(["polygons", "before (ms)", "full (ms)", "update median (ms)", "update p99 (ms)",
                         "update max (ms)", "before / update", "full / update", "step median (ms)",
                         "step p99 (ms)", "step max (ms)", "update + step p99 (ms)",
-                        "update + step max (ms)", "max abs diff"], table),
+                        "update + step max (ms)", "update + step CPU p99 (ms)", "update + step CPU max (ms)",
+                        "max abs diff"], table),
     ]
     if TARGET_POLYGONS in counts:
         row = table[counts.index(TARGET_POLYGONS)]
         ok_max = row[12] <= TARGET_MAX_S * 1e3
         ok_p99 = row[11] <= TARGET_P99_S * 1e3
         body.append(f"Targets at {TARGET_POLYGONS} polygons (the map update part of a period: update + "
-                    f"step): max ≤ {TARGET_MAX_S * 1e3:.0f} ms: {row[12]:.2f} ms ({'met' if ok_max else 'NOT met'}); "
-                    f"p99 ≤ {TARGET_P99_S * 1e3:.0f} ms: {row[11]:.2f} ms ({'met' if ok_p99 else 'NOT met'}).")
+                    f"step, wall clock): max ≤ {TARGET_MAX_S * 1e3:.0f} ms: {row[12]:.2f} ms "
+                    f"({'met' if ok_max else 'NOT met'}); p99 ≤ {TARGET_P99_S * 1e3:.0f} ms: {row[11]:.2f} ms "
+                    f"({'met' if ok_p99 else 'NOT met'}); CPU time max {row[14]:.2f} ms, p99 {row[13]:.2f} ms.")
     body.append(f"Figure: {fig_path.name} (log-log).")
     md = write_markdown(args.out_dir / f"{stem}.md", "Control period: missions, map update and step",
                         run_header(("numpy", "shapely", "daqp")), body)
