@@ -334,8 +334,9 @@ def test_a_blocker_the_task_forbids_to_move_is_named_with_the_assumption() -> No
 
 
 def test_the_result_reports_the_compute_of_each_control_period_and_the_pauses_to_plan() -> None:
-    """Latency in the result (issue 31): the agent times every call, keeps planning calls apart as pauses
-    (the robot stands still), and the summary gives median, p99 and max against the budget dt / 2."""
+    """Latency in the result (issue 31): the agent times every call, keeps planning calls (and the other work
+    done with the robot stopped) apart as pauses, and the summary gives median, p99 and max against the
+    budget dt / 2."""
     from rip_opt.agent.records import Latency
 
     result, _ = _run({"m1": (4.85, 3.7)})
@@ -343,8 +344,13 @@ def test_the_result_reports_the_compute_of_each_control_period_and_the_pauses_to
     assert latency is not None and latency.periods > 100
     assert 0.0 < latency.p50 <= latency.p99 <= latency.max
     assert latency.budget == pytest.approx(0.025)
-    assert result.pauses and all(p.duration > 0 and p.what == "informative planning" for p in result.pauses)
-    assert len(result.pauses) <= sum(len(a.plans) for a in result.actions)
+    assert all(p.duration > 0 for p in result.pauses)
+    planning = [p for p in result.pauses if "informative planning" in p.what]
+    assert planning and len(planning) <= sum(len(a.plans) for a in result.actions)
+    # the other pauses are declared work with the robot stopped (docs/concepts/agent-and-worlds.md#latency-and-pauses)
+    kinds = {"informative planning", "release spot", "route around the obstacles", "footprint route", "map update",
+             "computing with the robot stopped"}
+    assert all(w.split(" (")[0] in kinds for p in result.pauses for w in p.what.split("; "))
     assert "compute per control period" in result.summary()
     exact = Latency.of([0.001 * k for k in range(1, 101)], 0.05)
     assert (exact.p50, exact.max, exact.over_budget) == (pytest.approx(0.0505, abs=6e-4), 0.1, 50)
