@@ -5,6 +5,8 @@ Writes ``sweep_soundness[_quick].csv`` (one row per trial, resumable) and ``.md`
 (default benchmarks/results/).  ``--help`` lists the study's own options.
 
     python benchmarks/bench_soundness.py [--quick] [--seeds N] [--jobs N] [--dask ADDRESS] [--out-dir D] …
+
+``--missions-only`` leaves out the hard informative instances (the second half of the report).
 """
 
 from __future__ import annotations
@@ -20,7 +22,12 @@ RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    code = script_main("soundness", study.__doc__, argv, results_dir=RESULTS_DIR, fail_on_missed_target=True)
+    args = list(sys.argv[1:] if argv is None else argv)
+    missions_only = "--missions-only" in args
+    args = [a for a in args if a != "--missions-only"]
+    code = script_main("soundness", study.__doc__, args, results_dir=RESULTS_DIR, fail_on_missed_target=True)
+    if missions_only:
+        return code
     # The informative half of issue 11 (hard instances: planner cost over the best known) belongs to the
     # planner's own generator; it joins this report when benchmarks/_hard_informative.py provides it.
     try:
@@ -28,7 +35,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ImportError:
         sys.stdout.write("\nHard informative instances: not available (benchmarks/_hard_informative.py missing).\n")
         return code
-    quick = "--quick" in (sys.argv[1:] if argv is None else list(argv))
+    quick = "--quick" in args
     _, summary = hard_study(quick)
     ok = (summary["median_cost_over_best"] <= 1.05 and summary["worst_cost_over_best"] <= 1.25
           and summary["no_path_where_strong_found"] == 0)

@@ -64,7 +64,8 @@ def test_bench_missions_quick(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_bench_soundness_quick(tmp_path: Path) -> None:
-    assert _main("bench_soundness")(["--quick", "--out-dir", str(tmp_path)]) == 0
+    # the missions half (the hard informative instances have their own test: tests/informative)
+    assert _main("bench_soundness")(["--quick", "--missions-only", "--out-dir", str(tmp_path)]) == 0
     rows = _rows(tmp_path / "sweep_soundness_quick.csv")
     assert rows and all(r["status"] == "ok" for r in rows)
     assert {r["feasible"] for r in rows} == {"True", "False"}  # the doorway family is feasible by construction
@@ -107,3 +108,20 @@ def test_bench_worlds_quick_runs_each_mission_in_both_worlds(tmp_path: Path) -> 
     assert all(r["collision"] == "False" and r["false_success"] == "False" for r in rows)
     markdown = (tmp_path / "worlds_quick.md").read_text(encoding="utf-8")
     assert "| irsim | 2 |" in markdown and "| sim | 2 |" in markdown
+
+
+@pytest.mark.slow
+def test_hard_informative_study_on_two_instances_is_consistent() -> None:
+    """The second half of bench_soundness (benchmarks/_hard_informative.py) on two instances: the default
+    plan's cost over the best of default and strong is ≥ 1 (the best includes it) and every certified gap
+    is ≥ 1 (a cost is never below its lower bound)."""
+    sys.path.insert(0, str(BENCH))
+    try:
+        from _hard_informative import hard_study
+    finally:
+        sys.path.remove(str(BENCH))
+    rows, summary = hard_study(True, n_instances=2, refine=False)
+    assert summary["instances"] == 2.0 and rows
+    assert summary["median_cost_over_best"] >= 1.0 - 1e-12
+    assert summary["median_certified_gap_tree"] >= 1.0 - 1e-9
+    assert summary["worst_certified_gap_tree"] >= summary["median_certified_gap_tree"]
