@@ -104,6 +104,10 @@ Act = Generator[Command, Observation, T]
 """A behaviour of the agent: yields commands, receives observations, returns its value."""
 
 
+#: Camera readings taken in place, at most, when the estimate leaves no free grasp point (:meth:`Agent.grasp`).
+MAX_REREADS = 8
+
+
 class MissionTimeout(RipOptError):
     """The mission's time limit (``mission.time_limit``) was reached."""
 
@@ -621,7 +625,9 @@ class Agent:
         replans = 0
         guided = False
         cleared = 0
+        rereads = 0
         while True:
+            yield from self._look_where_scanned(obj)
             if self.belief.marginal_det(obj) <= eps:
                 break
             yield from self.pause("informative planning")
@@ -629,6 +635,14 @@ class Agent:
                 plan = self.plan_for(obj)
             except _PlannerCannotStart as exc:
                 return Outcome.failure(FailureKind.PLANNER_CANNOT_START, str(exc))
+            if plan.status == PlanStatus.NO_GRASP_POINT and rereads < MAX_REREADS:
+                # The estimate sits where no grasp point is free (a wrong prior pulls the posterior of a far
+                # reading into a wall): while the camera sees the object from here, more readings pull the
+                # estimate to where it is (the prior's weight is fixed, the readings' grows), then plan again.
+                rereads += 1
+                if obj in (yield from self.measure()):
+                    continue
+                rereads = MAX_REREADS
             if not plan.succeeded and plan.status != PlanStatus.NO_GRASP_POINT and not guided:
                 guided = True  # once per grasp: a map route to where the object is in view, then a new tree
                 if (yield from route_to_view(self, obj)).ok:
@@ -677,6 +691,36 @@ class Agent:
             return None
         return (yield from self.fix.clear_way(obj, blocker, f"{self.names[blocker]} stops the way to "
                                                             f"{self.names[obj]} ({reason})"))
+
+    def _look_where_scanned(self, obj: int) -> Act[None]:
+        """Before each plan to localise ``obj``: if a range scan recognised it outside the 3-σ ellipse of the
+        belief (Mahalanobis distance > 3 of the seen centre), turn there and read the camera.  The scan
+        names an object wherever it lies, the camera's belief may not expect it there (a wrong prior); a
+        reading fuses it in the usual way (no range reading enters the belief) and clears the range limit
+        learnt where the object was expected and not seen.  Nothing is done when no scan saw it, or it was
+        seen where the belief expects it."""
+        seen = self.memory.last_seen_object(self.names[obj])
+        if seen is None:
+            return
+        centre = np.asarray(seen.center, dtype=float)
+        delta = centre - self.belief.marginal_mean(obj)
+        cov = self.belief.marginal_cov(obj)
+        if float(delta @ np.linalg.solve(cov, delta)) <= 9.0:
+            return
+        self.notes.append(f"t={self.time:.1f} s: the scan saw {self.names[obj]} at ({centre[0]:.2f}, {centre[1]:.2f}), "
+                          f"outside its estimate's 3-σ ellipse: looking there with the camera")
+        yield from self.turn_towards(centre)
+        seen_now = yield from self.measure()
+        if obj not in seen_now:  # out of the camera's view from here: come within half its range, look again
+            away = self.pose[:2] - centre
+            distance = float(np.linalg.norm(away))
+            near = 0.5 * self.camera.sensing_range
+            if distance > near:
+                yield from self.drive_routed(centre + away * (near / distance), accept_within=0.25 * near)
+                yield from self.turn_towards(centre)
+                seen_now = yield from self.measure()
+        if obj in seen_now:
+            self.range_limit.pop(obj, None)
 
     def grasp_free_space(self) -> FreeSpace:
         """Free space of the robot disk in the known and sensed map (grasp points, Fix spots)."""
@@ -747,6 +791,7 @@ class Agent:
                                    f"gripper closed on nothing at the grasp point (det Σ = {det:.2e})", det, estimate)
         gripper = held_object_center(self.pose, self.robot.radius, float(self.radii[obj]))
         self.belief = self.belief.with_known_position(obj, gripper, self.params.released_floor)
+        self.memory.forget_object(name)
         self._snapshot_belief()
         return Outcome.success(det, estimate)
 

@@ -41,6 +41,7 @@ class SensedMap:
         self._hull_chunks: dict[int, int] = {}
         self._hull_obstacle: dict[int, PolygonObstacle] = {}
         self._scanned_objects: dict[str, CircleObstacle] = {}
+        self._last_seen_objects: dict[str, CircleObstacle] = {}
 
     @property
     def map_version(self) -> int:
@@ -81,6 +82,7 @@ class SensedMap:
         if not (np.all(np.isfinite(centers)) and np.all(radii > 0)):  # CircleObstacle checked each already
             raise MessageError("a recognised disk has a non-finite centre or a non-positive radius")
         self._scanned_objects = scanned_objects
+        self._last_seen_objects.update(scanned_objects)
         # the shapes are the world's obstacle types (polygonal, non-empty) and the disks are checked above
         return SensedWorld.from_checked_parts(self.mapped_polygons(), tuple(g for _, g in convex), centers, radii,
                                               None)
@@ -100,6 +102,14 @@ class SensedMap:
         """The movable objects the last scan recognised, by name, with the disks it saw (range sensing sees
         an object wherever it is, also where the camera's belief does not expect it)."""
         return dict(self._scanned_objects)
+
+    def last_seen_object(self, name: str) -> CircleObstacle | None:
+        """The disk of movable object ``name`` as the last scan that recognised it saw it, or None."""
+        return self._last_seen_objects.get(name)
+
+    def forget_object(self, name: str) -> None:
+        """Drop what the scans saw of ``name`` (it was grasped: where it lay is no longer where it is)."""
+        self._last_seen_objects.pop(name, None)
 
     def mapped_polygons(self) -> tuple[BaseGeometry, ...]:
         """The known polygons, then the identified familiar ones (by id): what the diffeomorphism maps."""

@@ -186,3 +186,59 @@ def test_only_the_object_that_separates_is_named_and_a_wall_is_never_blamed_on_o
     wall = PolygonObstacle("plug", ((2.8, 1.0), (3.2, 1.0), (3.2, 3.0), (2.8, 3.0)))
     assert blocking_object(workspace, (wall,), {1: [near], 2: [in_door]}, 0.25, start, goal) is None
     assert blocking_object(workspace, (), {1: [near]}, 0.6, start, goal) is None
+
+
+WRONG_PRIOR = """name = "wrong_prior"
+[workspace]
+boundary = [[0.0, 0.0], [8.0, 0.0], [8.0, 6.0], [0.0, 6.0]]
+[[workspace.obstacles]]
+name = "block"
+vertices = [[3.5, 2.0], [4.5, 2.0], [4.5, 4.0], [3.5, 4.0]]
+[[regions]]
+name = "l1"
+vertices = [[0.4, 4.4], [1.6, 4.4], [1.6, 5.6], [0.4, 5.6]]
+[[objects]]
+name = "m1"
+radius = 0.2
+position = [2.5, 1.0]
+prior_mean = [6.5, 4.5]
+prior_cov = [[0.2, 0.0], [0.0, 0.2]]
+[robot]
+start = [1.0, 1.0, 0.0]
+radius = 0.25
+v_max = 0.5
+omega_max = 1.5
+sensing_range = 2.5
+[task]
+ltl = "F(grasp(m1) & F release(m1, l1))"
+[mission]
+time_limit = 600.0
+"""
+
+
+def test_a_prior_far_off_that_a_first_reading_pulls_into_a_wall_is_read_again_not_given_up() -> None:
+    """m1's prior is 5 m (8 σ) from the truth; the first reading pulls the posterior between them, inside the
+    block, where no grasp point is free.  The agent reads the camera again in place (the prior's weight is
+    fixed, the readings' grows) until the estimate leaves the block, then localises and delivers m1."""
+    from rip_opt.sim import run_mission
+
+    result = run_mission(loads_scenario(WRONG_PRIOR), seed=0)
+    assert result.success, result.summary()
+    _check_honest(WRONG_PRIOR, result)
+
+
+@pytest.mark.slow
+def test_a_blocker_seen_only_by_the_scan_is_looked_at_before_it_is_grasped() -> None:
+    """hidden_blocker seed 11: Fix mode must grasp m2, whose prior is beyond its 3-σ disk; planning from the
+    belief alone fails (the camera never saw m2 where the prior put it).  The agent looks with the camera
+    where the scan saw m2 first, and the mission succeeds."""
+    from rip_opt.sim import run_mission
+    from rip_opt.sim.audit import task_accepts, trace_clearance, word_from_trace
+    from rip_opt.sweep.hard_worlds import hard_mission
+
+    scenario = hard_mission("hidden_blocker", 11)
+    result = run_mission(scenario, seed=11)
+    assert result.success, result.summary()
+    assert any("the scan saw m2" in note for note in result.notes)
+    assert task_accepts(result.task, result.letters) and word_from_trace(scenario, result) == result.letters
+    assert trace_clearance(scenario, result) >= 0.0
