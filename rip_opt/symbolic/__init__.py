@@ -37,6 +37,9 @@ _EXPORTS: dict[str, str] = {
     "Plan": "rip_opt.symbolic.actions",
     "WordStep": "rip_opt.symbolic.actions",
     "Admission": "rip_opt.symbolic.actions",
+    "TeamController": "rip_opt.symbolic.team",
+    "TeamAction": "rip_opt.symbolic.team",
+    "parse_team_task": "rip_opt.symbolic.team",
 }
 
 __all__ = sorted(_EXPORTS)
