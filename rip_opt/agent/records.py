@@ -27,7 +27,9 @@ class MissionStatus(str, enum.Enum):
     when); ``TIMEOUT``: the simulated-time limit; ``ABORTED``: the robot ended in a state the symbolic
     controller cannot know (e.g. it lost its object); ``INVALID_TASK`` / ``INVALID_SCENARIO``: bad
     input; ``WORD_REJECTED``: the controller's plan is done but its automaton does not accept the
-    executed word (a guard against bookkeeping errors: never expected); ``ERROR``: an internal error.
+    executed word (a guard against bookkeeping errors: never expected); ``DEADLOCK``: a team's robots blocked
+    each other (no progress) and no other allocation was left (docs/concepts/teams.md#deadlocks); ``ERROR``: an
+    internal error.
     """
 
     SUCCESS = "success"
@@ -38,6 +40,7 @@ class MissionStatus(str, enum.Enum):
     INVALID_TASK = "invalid_task"
     INVALID_SCENARIO = "invalid_scenario"
     WORD_REJECTED = "word_rejected"
+    DEADLOCK = "deadlock"
     ERROR = "error"
 
     def __str__(self) -> str:

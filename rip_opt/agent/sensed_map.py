@@ -56,6 +56,7 @@ class SensedMap:
         recognised = observation.recognised
         convex: list[tuple[int, BaseGeometry]] = []
         movable: list[tuple[int, CircleObstacle]] = []
+        robots: set[int] = set()
         for k, seen in enumerate(recognised):
             kind = seen.kind
             if seen.shape is None or (kind is ObstacleKind.MOVABLE and seen.name == observation.holding):
@@ -70,15 +71,20 @@ class SensedMap:
                     self._add_hits(seen.id, seen.name, observation, k)
             elif kind in (ObstacleKind.MOVABLE, ObstacleKind.ROBOT) and isinstance(seen.shape, CircleObstacle):
                 movable.append((seen.id, seen.shape))
+                if kind is ObstacleKind.ROBOT:
+                    robots.add(seen.id)
         convex.sort(key=lambda item: item[0])
         movable.sort(key=lambda item: item[0])
         centers = np.array([m.center for _, m in movable], dtype=float).reshape(-1, 2)
         radii = np.array([m.radius for _, m in movable], dtype=float)
+        share = None
+        if robots:  # teammates filter too: each of a pair takes half the barrier (docs/concepts/teams.md)
+            share = np.array([0.5 if ident in robots else 1.0 for ident, _ in movable])
         if not (np.all(np.isfinite(centers)) and np.all(radii > 0)):  # CircleObstacle checked each already
             raise MessageError("a recognised disk has a non-finite centre or a non-positive radius")
         # the shapes are the world's obstacle types (polygonal, non-empty) and the disks are checked above
         return SensedWorld.from_checked_parts(self.mapped_polygons(), tuple(g for _, g in convex), centers, radii,
-                                              None)
+                                              None, share)
 
     def _add_hits(self, ident: int, name: str, observation: Observation, index: int) -> None:
         scan = observation.scan

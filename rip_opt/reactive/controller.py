@@ -358,7 +358,10 @@ class ReactiveController:
             return sd - radius, grad  # both fresh arrays of this query
         gap = point - sensed.movable_centers
         dist = row_norms(gap)
-        return (np.concatenate([sd - radius, dist - sensed.movable_radii - radius]),
+        disks = dist - sensed.movable_radii - radius
+        if sensed.movable_share is not None:  # a teammate's disk: this robot takes its share of the pair's barrier
+            disks = disks * sensed.movable_share
+        return (np.concatenate([sd - radius, disks]),
                 np.vstack([grad, gap / np.where(dist > 0, dist, 1.0)[:, None]]))
 
     def _direct_nominal(self, controlled: np.ndarray, psi: float, target: np.ndarray, rho: float | None,

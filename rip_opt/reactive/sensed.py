@@ -33,13 +33,20 @@ def _geometry(obj: object, what: str) -> BaseGeometry:
 
 @dataclass(frozen=True)
 class SensedWorld:
-    """The sensed world of one control step; movable disks as ``centers (k, 2)``, ``radii (k,)``."""
+    """The sensed world of one control step; movable disks as ``centers (k, 2)``, ``radii (k,)``.
+
+    ``movable_share`` (optional, ``(k,)``): the share of each disk's barrier this robot takes — 1 for an
+    obstacle that does not move by itself, ½ for a teammate that filters too (the reciprocal safety barrier
+    certificates of Wang, Ames and Egerstedt: each robot of a pair keeps ``∇h·ṗ ≥ −α h / 2``, so the pair
+    keeps ``ḣ ≥ −α h``; docs/concepts/teams.md#safety-between-robots).  None: all 1.
+    """
 
     mapped_polygons: tuple[BaseGeometry, ...] = ()
     convex_obstacles: tuple[BaseGeometry, ...] = ()
     movable_centers: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     movable_radii: np.ndarray = field(default_factory=lambda: np.empty(0))
     scan: RangeScan | None = None
+    movable_share: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         mapped = tuple(_geometry(g, f"mapped polygon {k}") for k, g in enumerate(self.mapped_polygons))
@@ -56,11 +63,17 @@ class SensedWorld:
         object.__setattr__(self, "convex_obstacles", convex)
         object.__setattr__(self, "movable_centers", centers)
         object.__setattr__(self, "movable_radii", radii)
+        if self.movable_share is not None:
+            share = np.asarray(self.movable_share, dtype=float).reshape(-1)
+            if share.shape != radii.shape or not np.all((share > 0) & (share <= 1)):
+                raise GeometryError("movable_share needs one share in (0, 1] per movable disk")
+            object.__setattr__(self, "movable_share", share)
 
 
     @classmethod
     def from_checked_parts(cls, mapped_polygons: tuple[BaseGeometry, ...], convex_obstacles: tuple[BaseGeometry, ...],
-                   movable_centers: np.ndarray, movable_radii: np.ndarray, scan: RangeScan | None) -> SensedWorld:
+                   movable_centers: np.ndarray, movable_radii: np.ndarray, scan: RangeScan | None,
+                   movable_share: np.ndarray | None = None) -> SensedWorld:
         """A world from parts the caller has already checked as ``__post_init__`` would (polygonal
         non-empty geometries, ``(k, 2)`` finite centres, ``(k,)`` positive radii): :func:`sense` with a
         sensor built from these very geometries, at every control step."""
@@ -70,6 +83,7 @@ class SensedWorld:
         object.__setattr__(world, "movable_centers", movable_centers)
         object.__setattr__(world, "movable_radii", movable_radii)
         object.__setattr__(world, "scan", scan)
+        object.__setattr__(world, "movable_share", movable_share)
         return world
 
 

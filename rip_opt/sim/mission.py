@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from rip_opt.errors import LTLSyntaxError, ParameterError, RipOptError, TaskError
+from rip_opt.errors import LTLSyntaxError, ParameterError, RipOptError, ScenarioError, TaskError, TaskInfeasible
 from rip_opt.params import from_table
 from rip_opt.sim.result import MissionResult, MissionStatus, Trace
 from rip_opt.world.scenario import RobotSpec, Scenario, load_scenario, validate_scenario
@@ -28,7 +28,8 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenari
     """A copy of ``scenario`` with parameter overrides.
 
     ``planner=``, ``refine=``, ``controller=``, ``mission=`` take mappings of that table's keys;
-    ``robot=`` a mapping of robot fields (e.g. ``sensing_range``); ``task=`` a new LTL string; any other
+    ``robot=`` a mapping of robot fields (e.g. ``sensing_range``; in a team, for every robot); ``team_size=``
+    how many of a team's listed robots run (docs/concepts/teams.md#scenarios); ``task=`` a new LTL string; any other
     keyword must be a field of the ``[mission]`` table (e.g. ``time_limit=120``).
 
     Parameters
@@ -74,6 +75,13 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenari
                 raise ParameterError(f"robot: unknown field(s) {', '.join(unknown)}; "
                                      f"allowed: {', '.join(sorted(_ROBOT_FIELDS))}")
             changes["robot"] = dataclasses.replace(scenario.robot, **dict(value))  # RobotSpec validates
+            if scenario.robots:  # a team: every robot gets the change
+                changes["robots"] = tuple(dataclasses.replace(m, spec=dataclasses.replace(m.spec, **dict(value)))
+                                          for m in scenario.robots)
+        elif key == "team_size":
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ParameterError(f"team_size: expected an integer, got {_show(value)}")
+            changes["team_size"] = int(value)
         elif key == "task":
             if not isinstance(value, str) or not value.strip():
                 raise TaskError(f"task: expected an LTL formula (a non-empty string), got {_show(value)}")
@@ -173,6 +181,8 @@ def run_mission(scenario: Scenario | str | Path, seed: int = 0, world: str = "si
         run = _composition(loaded, seed, world)
     except (TaskError, LTLSyntaxError) as exc:
         return _failed(name, seed, MissionStatus.INVALID_TASK, f"the task cannot be used: {exc}", wall0)
+    except TaskInfeasible as exc:
+        return _failed(name, seed, MissionStatus.INFEASIBLE, f"the task cannot be done: {exc}", wall0)
     except RipOptError as exc:
         return _failed(name, seed, MissionStatus.INVALID_SCENARIO, f"the scenario cannot be used: {exc}", wall0)
     except Exception as exc:  # an internal error must not escape: it becomes a result with status error
@@ -187,6 +197,15 @@ def _composition(scenario: Scenario, seed: int, world: str) -> Callable[[], Miss
     """The agent and the world of one run, ready to go (the whole architecture loads here)."""
     from rip_opt.agent import Agent, Knowledge
     from rip_opt.sim.loop import run_agent
+
+    if scenario.robots:  # a team (also a team of one listed with [[robots]]): docs/concepts/teams.md
+        if world == "irsim":
+            raise ScenarioError("teams run in the built-in world only (--world sim); IR-SIM teams are not "
+                                "supported yet")
+        from rip_opt.sim.team_loop import run_team, team_controller
+
+        controller = team_controller(scenario)  # a bad team task fails here, before the run (invalid_task)
+        return lambda: run_team(scenario, seed, controller)
 
     if world == "irsim":
         from rip_opt.sim.irsim_world import IrSimWorld

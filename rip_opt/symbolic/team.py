@@ -468,6 +468,46 @@ class TeamController:
                     return Admission(False, f"after {text} the task can no longer be satisfied")
         return Admission(True)
 
+    def admits_private(self, robot: str, moves: Sequence[Action | None]) -> Admission:
+        """Whether robot ``robot`` may do ``moves`` (its own steps outside the allocation, Fix mode; None is a
+        put-down outside every region, the empty letter) while its teammates' actions run: the moves are read
+        after every prefix of every completion order of the teammates' running actions, and before them, and
+        the task must stay satisfiable after each.  Nothing is changed."""
+        k = self._robot(robot)
+        others = [TeamAction(r, a) for r, a in self.running.items() if r != robot]
+        orders = {(): None, **{tuple(p[:n]): None for p in itertools.permutations(others)
+                               for n in range(1, len(p) + 1)}}
+        for before in orders:
+            for first in (True, False):
+                states, holdings, refusal = (self.states, self.holdings, "")
+                if first:
+                    states, holdings, refusal = self._apply(states, holdings, before)
+                if refusal:
+                    continue  # that teammate order cannot happen
+                for move in moves:
+                    held = holdings[k]
+                    if move is None:
+                        if held is None:
+                            return Admission(False, f"{robot} holds nothing to put down")
+                        states = self.read(states, frozenset())
+                        holdings = _hold(holdings, k, Action("release", held, "outside"))
+                    else:
+                        if move not in self.moves(holdings, k):
+                            return Admission(False, f"{move}@{robot} is not possible with the grippers holding "
+                                                    f"{holdings} (a teammate may hold the object)")
+                        states = self.read(states, team_letter(move, robot))
+                        holdings = _hold(holdings, k, move)
+                    if not states:
+                        return Admission(False, f"{move or 'a put-down outside every region'} by {robot} is "
+                                                "forbidden by the task")
+                if not first:
+                    states, holdings, refusal = self._apply(states, holdings, before)
+                    if refusal:
+                        continue
+                if not self.viable(states, holdings):
+                    return Admission(False, f"after these steps of {robot} the task can no longer be satisfied")
+        return Admission(True)
+
     def worst_distance(self, actions: Sequence[TeamAction]) -> float:
         """The largest ``d`` over every completion order of ``actions`` (inf when one is not viable)."""
         worst = 0.0
@@ -525,15 +565,17 @@ class TeamController:
         return chosen
 
     # ------------------------------------------------------------------ execution
-    def complete(self, robot: str, action: Action) -> None:
+    def complete(self, robot: str, action: Action, planned: bool = True) -> None:
         """Robot ``robot`` completed ``action``: the team's word gets ``{a, a@robot}``.
 
+        ``planned`` False: a step outside the allocation (Fix mode) — the robot's running action stays.
         Raises :class:`TaskInfeasible` when the word leaves no run of the task's automaton.
         """
         k = self._robot(robot)
         if action not in self.moves(self.holdings, k):
             raise TaskError(f"{action}@{robot} cannot have completed with the grippers holding {self.holdings}")
-        self.running.pop(robot, None)
+        if planned:
+            self.running.pop(robot, None)
         letter = team_letter(action, robot)
         self.word.append(letter)
         self.completed.append(TeamAction(robot, action))
@@ -542,17 +584,18 @@ class TeamController:
         if not self.states:
             raise TaskInfeasible(f"task {self.task!r} is violated by the team's word: no automaton run is left")
 
-    def put_down(self, robot: str, region: str | None) -> None:
+    def put_down(self, robot: str, region: str | None, planned: bool = False) -> None:
         """Robot ``robot`` put its object down outside the plan: in ``region`` (the release letter) or outside
-        every region (the empty letter)."""
+        every region (the empty letter).  ``planned`` True ends the robot's running action."""
         k = self._robot(robot)
         held = self.holdings[k]
         if held is None:
             raise TaskError(f"robot {robot} holds nothing to put down")
         if region is not None:
-            self.complete(robot, Action("release", held, region))
+            self.complete(robot, Action("release", held, region), planned)
             return
-        self.running.pop(robot, None)
+        if planned:
+            self.running.pop(robot, None)
         self.word.append(frozenset())
         self.states = self.read(self.states, frozenset())
         self.holdings = _hold(self.holdings, k, Action("release", held, "outside"))
@@ -568,6 +611,14 @@ class TeamController:
             self._banned.add((s, self.holdings, robot, action))
         self._distance.clear()
         self._within.clear()
+
+    def accepts(self, word: Sequence[Letter]) -> bool:
+        """Whether the automaton accepts ``word · ∅^ω`` (read letter by letter from the initial states: a second
+        reading of the word, independent of the tracked state)."""
+        states = self.steps.initial
+        for letter in word:
+            states = self.read(states, frozenset(letter))
+        return any(self.steps.idle(s) for s in states)
 
     def satisfied(self) -> bool:
         """Whether the team may stop: nothing runs and the word so far followed by ``∅^ω`` is accepted."""

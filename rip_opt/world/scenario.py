@@ -67,6 +67,7 @@ from rip_opt.world.scenario_model import MIN_VARIANCE as MIN_VARIANCE
 from rip_opt.world.scenario_model import PriorCorrelation as PriorCorrelation
 from rip_opt.world.scenario_model import RobotSpec as RobotSpec
 from rip_opt.world.scenario_model import Scenario as Scenario
+from rip_opt.world.scenario_model import TeamRobot as TeamRobot
 from rip_opt.world.scenario_reader import SCENARIO_PACKAGE as SCENARIO_PACKAGE
 from rip_opt.world.scenario_reader import builtin_scenarios as builtin_scenarios
 from rip_opt.world.scenario_reader import load_scenario as load_scenario
@@ -94,6 +95,7 @@ __all__ = [
     "PriorCorrelation",
     "RobotSpec",
     "Scenario",
+    "TeamRobot",
     "builtin_scenarios",
     "load_scenario",
     "loads_scenario",

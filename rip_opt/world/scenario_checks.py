@@ -24,6 +24,7 @@ from rip_opt.world.scenario_model import (
     MAX_VARIANCE,
     MAX_WORKSPACE_SIZE,
     MIN_VARIANCE,
+    RobotSpec,
     Scenario,
     _show,
 )
@@ -121,6 +122,12 @@ def _check_sizes(scenario: Scenario) -> None:
         check_step_bound(scenario.mission, scenario.robot.radius, scenario.robot.v_max)
     except ParameterError as exc:
         raise ScenarioError(f"mission.dt: {exc}") from exc
+    for k, member in enumerate(scenario.robots):
+        _check_plausible_robot(scenario, member.spec, f"robots[{k}]")
+        try:
+            check_step_bound(scenario.mission, member.spec.radius, member.spec.v_max)
+        except ParameterError as exc:
+            raise ScenarioError(f"mission.dt (robots[{k}]): {exc}") from exc
 
 
 MIN_SIZE = 1e-3
@@ -132,15 +139,15 @@ every obstacle and every other object at the start (the world's collision check 
 contact, the loader refuses contact itself)."""
 
 
-def _check_plausible_robot(scenario: Scenario) -> None:
+def _check_plausible_robot(scenario: Scenario, robot: RobotSpec | None = None, label: str = "robot") -> None:
     """The robot must be able to do something within its mission: radii and sensing range of at least
     :data:`MIN_SIZE`, and crossing the workspace — its bounding box's diagonal at ``v_max``, plus a half turn
     at ``omega_max`` — must fit in ``time_limit``."""
-    robot = scenario.robot
+    robot = scenario.robot if robot is None else robot
     for name in ("radius", "sensing_range"):
         value = getattr(robot, name)
         if value < MIN_SIZE:
-            raise ScenarioError(f"robot.{name} = {value:g} m is below the smallest accepted, {MIN_SIZE:g} m")
+            raise ScenarioError(f"{label}.{name} = {value:g} m is below the smallest accepted, {MIN_SIZE:g} m")
     for k, obj in enumerate(scenario.objects):
         if obj.radius < MIN_SIZE:
             raise ScenarioError(f"objects[{k}] ({obj.name!r}): radius {obj.radius:g} m is below the smallest "
@@ -151,7 +158,7 @@ def _check_plausible_robot(scenario: Scenario) -> None:
     limit = scenario.mission.time_limit
     if crossing > limit:
         raise ScenarioError(
-            f"robot: crossing the workspace once takes at least {crossing:.3g} s (its {diagonal:.3g} m diagonal at "
+            f"{label}: crossing the workspace once takes at least {crossing:.3g} s (its {diagonal:.3g} m diagonal at "
             f"v_max = {robot.v_max:g} m/s plus a half turn at omega_max = {robot.omega_max:g} rad/s), more than the "
             f"mission's time_limit of {limit:g} s; raise v_max or omega_max, or [mission] time_limit")
 
@@ -223,17 +230,11 @@ def validate_scenario(scenario: Scenario) -> None:
                 f"objects[{k}] ({obj.name!r}): robot radius + object radius = {reach:g} m, so the camera could "
                 "never see it from where the gripper can take it; increase sensing_range")
     _check_correlations(scenario)
-    x, y, _ = scenario.robot.start_pose
-    robot_disk = Point(x, y).buffer(scenario.robot.radius)
-    if not outline.contains(robot_disk) or outline.exterior.distance(Point(x, y)) <= scenario.robot.radius:
-        raise ScenarioError(f"robot.start: the robot disk at ({x}, {y}) (radius {scenario.robot.radius}) is not "
-                            "strictly inside the workspace; move the start away from the boundary")
-    for obstacle in obstacles:
-        if robot_disk.intersects(obstacle.geometry):
-            raise ScenarioError(f"robot.start: the robot at ({x}, {y}) overlaps obstacle {obstacle.name!r}")
-    for obj in scenario.objects:
-        if robot_disk.intersects(obj.geometry):
-            raise ScenarioError(f"robot.start: the robot at ({x}, {y}) overlaps object {obj.name!r}")
+    members = [(scenario.robot, "robot")] if not scenario.robots else [
+        (m.spec, f"robots[{k}]") for k, m in enumerate(scenario.robots)]
+    for spec, label in members:
+        _check_start(scenario, spec, label, outline, obstacles)
+    _check_team(scenario)
 
 
 def _check_prior_mean(scenario: Scenario, k: int, obj: MovableObject) -> None:
@@ -294,3 +295,50 @@ def _check_regions(scenario: Scenario) -> None:
                 f"regions[{k}] ({region.name!r}): no object can be released inside it: no spot of it keeps the "
                 f"smallest object (radius {rho:g} m) off the known obstacles and the boundary with a free stance "
                 f"for the robot (radius {r:g} m) at {r + rho:g} m from it; move or enlarge the region")
+
+
+def _check_start(scenario: Scenario, robot: RobotSpec, label: str, outline: Any, obstacles: Any) -> None:
+    """A robot's start disk lies strictly inside the workspace, off every obstacle and object."""
+    x, y, _ = robot.start_pose
+    robot_disk = Point(x, y).buffer(robot.radius)
+    if not outline.contains(robot_disk) or outline.exterior.distance(Point(x, y)) <= robot.radius:
+        raise ScenarioError(f"{label}.start: the robot disk at ({x}, {y}) (radius {robot.radius}) is not "
+                            "strictly inside the workspace; move the start away from the boundary")
+    for obstacle in obstacles:
+        if robot_disk.intersects(obstacle.geometry):
+            raise ScenarioError(f"{label}.start: the robot at ({x}, {y}) overlaps obstacle {obstacle.name!r}")
+    for obj in scenario.objects:
+        if robot_disk.intersects(obj.geometry):
+            raise ScenarioError(f"{label}.start: the robot at ({x}, {y}) overlaps object {obj.name!r}")
+
+
+def _check_team(scenario: Scenario) -> None:
+    """A team's robots have unique identifier names and start apart; ``team_size`` counts some of them;
+    ``robot`` is the first team robot's spec (docs/concepts/teams.md#scenarios)."""
+    robots = scenario.robots
+    if not robots:
+        if scenario.team_size not in (None, 1):
+            raise ScenarioError(f"team_size: a scenario with one [robot] runs a team of one, got {scenario.team_size}")
+        return
+    if scenario.robot != robots[0].spec:
+        raise ScenarioError("robot: with [[robots]], the robot is the first team robot's spec")
+    seen: set[str] = set()
+    for k, member in enumerate(robots):
+        name = member.name
+        if not isinstance(name, str) or not (name[:1].isalpha() or name[:1] == "_") or not all(
+                c.isalnum() or c == "_" for c in name) or name in LTL_KEYWORDS or set(name) <= {"X", "F", "G"}:
+            raise ScenarioError(f"robots[{k}].name: {_show(name)} is not usable in a task formula (grasp(o)@name); "
+                                "use letters, digits and '_', starting with a letter (e.g. 'r1')")
+        if name in seen:
+            raise ScenarioError(f"robots[{k}].name: duplicate robot name {name!r}")
+        seen.add(name)
+        x, y, _ = member.spec.start_pose
+        for j, other in enumerate(robots[:k]):
+            ox, oy, _ = other.spec.start_pose
+            if math.hypot(x - ox, y - oy) <= member.spec.radius + other.spec.radius + CONTACT:
+                raise ScenarioError(f"robots[{k}].start: robot {name!r} overlaps robot {other.name!r} "
+                                    f"(robots[{j}]) at the start; separate them")
+    size = scenario.team_size
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or not 1 <= size <= len(robots)):
+        raise ScenarioError(f"team_size: expected an integer from 1 to {len(robots)} (the robots listed), "
+                            f"got {_show(size)}")

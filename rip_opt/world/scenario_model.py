@@ -53,6 +53,8 @@ MAX_REGIONS = 50
 MAX_SCENARIO_NAME = 100
 MAX_NAME = 64
 MAX_DESCRIPTION = 10_000
+#: Most robots in a team (``[[robots]]``).
+MAX_ROBOTS = 8
 #: Longest task formula (characters).
 MAX_TASK_LENGTH = 10_000
 
@@ -124,6 +126,17 @@ class RobotSpec:
 
 
 @dataclass(frozen=True)
+class TeamRobot:
+    """A robot of a team: its ``name`` (used by robot-qualified atoms such as ``grasp(o)@r1``) and ``spec``.
+
+    ``[[robots]]`` in a scenario file: ``name`` and the keys of ``[robot]`` (docs/concepts/teams.md#scenarios).
+    """
+
+    name: str
+    spec: RobotSpec
+
+
+@dataclass(frozen=True)
 class PriorCorrelation:
     """The cross-covariance ``Σ_ab = E[(p_a − μ_a)(p_b − μ_b)ᵀ]`` (2×2, m²) of two objects' prior positions.
 
@@ -162,6 +175,11 @@ class Scenario:
         The parameter tables.
     prior_correlations : tuple of PriorCorrelation
         Cross-covariances between objects' priors (default none: independent priors).
+    robots : tuple of TeamRobot
+        The team (``[[robots]]``); empty for a scenario with one ``[robot]`` (a team of one named ``r1``).
+        ``robot`` is then the first team robot's spec.
+    team_size : int, optional
+        How many of ``robots`` run (the first ones; default all).
     """
 
     name: str
@@ -176,6 +194,15 @@ class Scenario:
     controller: ControllerParams = field(default_factory=ControllerParams)
     mission: MissionParams = field(default_factory=MissionParams)
     prior_correlations: tuple[PriorCorrelation, ...] = ()
+    robots: tuple[TeamRobot, ...] = ()
+    team_size: int | None = None
+
+    @property
+    def team(self) -> tuple[TeamRobot, ...]:
+        """The robots that run: the first ``team_size`` of ``robots``, or ``robot`` alone as ``r1``."""
+        if not self.robots:
+            return (TeamRobot("r1", self.robot),)
+        return self.robots if self.team_size is None else self.robots[: self.team_size]
 
     def prior_covariance(self) -> np.ndarray:
         """The joint prior covariance ``Σ0`` ``(2N, 2N)`` of the objects (:class:`PriorCorrelation`)."""

@@ -26,12 +26,14 @@ from rip_opt.world.scenario_model import (
     MAX_OBJECTS,
     MAX_OBSTACLES,
     MAX_REGIONS,
+    MAX_ROBOTS,
     MAX_SCENARIO_NAME,
     MAX_TASK_LENGTH,
     MAX_VERTICES,
     PriorCorrelation,
     RobotSpec,
     Scenario,
+    TeamRobot,
     _coordinate,
     _number,
     _show,
@@ -54,7 +56,7 @@ else:  # pragma: no cover
 
 
 _TOP_KEYS = {"name", "description", "workspace", "unknown_obstacles", "regions", "objects", "robot", "task",
-             "planner", "refine", "controller", "mission", "prior_correlations"}
+             "planner", "refine", "controller", "mission", "prior_correlations", "robots", "team_size"}
 _TOP_REQUIRED = {"workspace", "objects", "robot", "task"}
 
 
@@ -164,7 +166,12 @@ def _params(cls: type, data: Mapping[str, Any], key: str) -> Any:
 
 def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> Scenario:
     """Build and validate a :class:`Scenario` from a parsed TOML document."""
-    _keys(data, "scenario", _TOP_REQUIRED, _TOP_KEYS - _TOP_REQUIRED)
+    if "robots" in data and "robot" not in data:  # a team: [[robots]] stands for [robot]
+        _keys(data, "scenario", _TOP_REQUIRED - {"robot"}, _TOP_KEYS - _TOP_REQUIRED)
+    else:
+        _keys(data, "scenario", _TOP_REQUIRED, _TOP_KEYS - _TOP_REQUIRED)
+    if "robots" in data and "robot" in data:
+        raise ScenarioError("scenario: give either one [robot] or a team of [[robots]], not both")
     name = _string(data.get("name", default_name), "name", MAX_SCENARIO_NAME)
     description = data.get("description", "")
     if not isinstance(description, str):
@@ -234,20 +241,18 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
             raise ScenarioError(f"{where}.cov: expected a 2x2 matrix [[a, b], [c, d]] (the cross-covariance)")
         correlations.append(PriorCorrelation(names_pair, _matrix2(block, f"{where}.cov")))
 
-    robot_table = _table(data["robot"], "robot")
-    _keys(robot_table, "robot", {"start", "radius", "v_max", "omega_max", "sensing_range"}, {"sigma0", "kappa"})
-    if not isinstance(robot_table["start"], list):
-        raise ScenarioError(
-            f"robot.start: expected a list of 3 numbers [x, y, heading], got {_show(robot_table['start'])}")
-    robot = RobotSpec(
-        start_pose=tuple(robot_table["start"]),
-        radius=robot_table["radius"],
-        v_max=robot_table["v_max"],
-        omega_max=robot_table["omega_max"],
-        sensing_range=robot_table["sensing_range"],
-        sigma0=robot_table.get("sigma0", 0.01),
-        kappa=robot_table.get("kappa", 0.05),
-    )
+    team: tuple[TeamRobot, ...] = ()
+    if "robots" in data:
+        entries = data["robots"]
+        if not isinstance(entries, list) or not entries:
+            raise ScenarioError("robots: expected one or more [[robots]] tables")
+        if len(entries) > MAX_ROBOTS:
+            raise ScenarioError(f"robots: {len(entries)} robots, at most {MAX_ROBOTS} allowed")
+        team = tuple(_team_robot(entry, f"robots[{k}]") for k, entry in enumerate(entries))
+        robot = team[0].spec
+    else:
+        robot = _robot(_table(data["robot"], "robot"), "robot")
+    team_size = data.get("team_size")
 
     task_table = _table(data["task"], "task")
     _keys(task_table, "task", {"ltl"}, set())
@@ -266,11 +271,43 @@ def parse_scenario(data: Mapping[str, Any], default_name: str = "scenario") -> S
         controller=_params(ControllerParams, data, "controller"),
         mission=_params(MissionParams, data, "mission"),
         prior_correlations=tuple(correlations),
+        robots=team,
+        team_size=team_size,
     )
     validate_scenario(scenario)
     return scenario
 
 
+
+
+def _robot(robot_table: Mapping[str, Any], where: str) -> RobotSpec:
+    _keys(robot_table, where, {"start", "radius", "v_max", "omega_max", "sensing_range"}, {"sigma0", "kappa"})
+    if not isinstance(robot_table["start"], list):
+        raise ScenarioError(
+            f"{where}.start: expected a list of 3 numbers [x, y, heading], got {_show(robot_table['start'])}")
+    try:
+        return RobotSpec(
+            start_pose=tuple(robot_table["start"]),
+            radius=robot_table["radius"],
+            v_max=robot_table["v_max"],
+            omega_max=robot_table["omega_max"],
+            sensing_range=robot_table["sensing_range"],
+            sigma0=robot_table.get("sigma0", 0.01),
+            kappa=robot_table.get("kappa", 0.05),
+        )
+    except ScenarioError as exc:
+        if where == "robot":
+            raise
+        raise ScenarioError(str(exc).replace("robot.", f"{where}.", 1)) from exc
+
+
+def _team_robot(entry: Any, where: str) -> TeamRobot:
+    """One ``[[robots]]`` table: ``name`` and the keys of ``[robot]``."""
+    table = dict(_table(entry, where))
+    if "name" not in table:
+        raise ScenarioError(f"{where}: missing required key(s) name")
+    name = _string(table.pop("name"), f"{where}.name", MAX_NAME)
+    return TeamRobot(name, _robot(table, where))
 
 
 SCENARIO_PACKAGE = "rip_opt.world.scenarios"
