@@ -24,6 +24,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("scenario", nargs="?", help="built-in scenario name or path to a .toml file")
     parser.add_argument("--task", help="the LTL task (replaces the scenario's; required with --pyrobosim)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    parser.add_argument("--team-size", type=int, default=None, metavar="N",
+                        help="a team scenario ([[robots]]): run its first N robots (default: its team_size)")
     parser.add_argument("--world", choices=("sim", "irsim"), default="sim",
                         help="the world the robot runs in: sim (built-in, default) or irsim (IR-SIM, extra irsim)")
     parser.add_argument("--out", default=".", help="folder for the figure (default: current folder)")
@@ -85,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         scenario = load_cli_scenario(args.scenario)
         if args.task is not None:
             scenario = apply_overrides(scenario, {"task": args.task})  # validated like any override
+        if args.team_size is not None:
+            scenario = apply_overrides(scenario, {"team_size": args.team_size})
     out = output_folder(args.out)
     stem = f"{safe_stem(scenario.name)}_seed{args.seed}"
     figure = inside(out, f"{stem}.png")
