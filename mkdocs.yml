@@ -74,6 +74,7 @@ nav:
       - Informative planning: concepts/informative-planning.md
       - Reactive control: concepts/reactive-control.md
       - Missions, scenarios and studies: concepts/missions.md
+      - Teams: concepts/teams.md
   # The hook lists one page per built-in scenario here (rip_opt.builtin_scenarios()).
   - Scenarios:
       - scenarios/index.md

@@ -350,18 +350,28 @@ def route_still_free(robot_free: FreeSpace, object_free: FreeSpace, footprint: F
 
 
 def execute_step(step: CarryStep, runner: CarryRunner, dt: float, v_max: float,
-                 omega_max: float) -> Generator[Command, Observation, None]:
-    """Drive or turn by exactly ``step.amount`` with commands within the limits (the last one shortened)."""
+                 omega_max: float, hold_limit: float = math.inf) -> Generator[Command, Observation, bool]:
+    """Drive or turn by exactly ``step.amount`` with commands within the limits (the last one shortened).
+
+    A period the runner held back (``runner.held_back``: a team robot's guard braked it, docs/concepts/teams.md)
+    does not count; after ``hold_limit`` seconds held back the step gives up and returns False."""
     remaining = abs(step.amount)
     sign = 1.0 if step.amount >= 0 else -1.0
     limit = omega_max if step.kind is StepKind.TURN else v_max
+    held = 0.0
     while remaining > 1e-12:
         rate = min(limit, remaining / dt)
         if step.kind is StepKind.TURN:
             yield from runner.apply(0.0, sign * rate)
         else:
             yield from runner.apply(sign * rate, 0.0)
+        if getattr(runner, "held_back", False):
+            held += dt
+            if held > hold_limit:
+                return False
+            continue
         remaining -= rate * dt
+    return True
 
 
 class CarryRunner(Protocol):
@@ -430,7 +440,10 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
                 if not route_still_free(robot_free, object_free, footprint, runner.pose, route.steps[index:]):
                     blocked = True
                     break
-            yield from execute_step(step, runner, dt, robot.v_max, robot.omega_max)
+            done = yield from execute_step(step, runner, dt, robot.v_max, robot.omega_max, runner.params.stall_time)
+            if not done:
+                blocked = True
+                break
         if not blocked:
             return Outcome.success()
     return Outcome.failure(FailureKind.NO_ROUTE, f"the footprint route was blocked {max_replans + 1} times")

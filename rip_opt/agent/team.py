@@ -5,7 +5,9 @@
   camera), so two robots reading an object give the posterior one robot taking both readings would.
 * :class:`TeamMember` — an :class:`~rip_opt.agent.Agent` whose actions come from the coordinator instead
   of its own symbolic controller, whose ``belief`` is the team's, and whose Fix-mode steps are letters of
-  the team's word (``{a, a@robot}``).  Between actions it stands still, or backs away from a teammate that
+  the team's word (``{a, a@robot}``).  It sees a teammate (and what the teammate carries) as a disk grown by
+  the distance a teammate can move in one period, and takes half of the pair's barrier (the other half is
+  the teammate's).  Between actions it stands still, or backs away from a teammate that
   comes closer than :data:`YIELD_DISTANCE` (the idle robot yields).
 * :class:`TeamCoordinator` — holds the :class:`~rip_opt.symbolic.team.TeamController`, gives actions to
   idle robots (the greedy auction on estimated finish time: travel at ``v_max`` to the object's estimate
@@ -29,15 +31,22 @@ import numpy as np
 from rip_opt.agent.agent import Act, Agent, MissionTimeout
 from rip_opt.agent.fix_mode import MissionAborted
 from rip_opt.agent.knowledge import Knowledge
+from rip_opt.agent.messages import Observation, ObstacleKind
 from rip_opt.agent.outcome import FailureKind, Outcome
 from rip_opt.agent.records import ActionKind, ActionRecord, MissionStatus
 from rip_opt.belief import Belief
 from rip_opt.errors import RipOptError, TaskInfeasible
+from rip_opt.reactive import integrate_unicycle
+from rip_opt.reactive.gripping import held_object_center
+from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.symbolic.actions import Action, Admission, WordStep
 from rip_opt.symbolic.team import TeamAction, TeamController
+from rip_opt.world.shapes import CircleObstacle
 
 PLANNING_ESTIMATE = 10.0
 """Seconds added to the estimate of a grasp whose object still needs localising (``det Σ > ε``)."""
+GUARD = 0.02
+"""Clearance (m) to a teammate's grown disk below which a period that closes in further is braked."""
 YIELD_DISTANCE = 0.6
 """An idle robot backs away from a teammate whose disk comes closer than this (m, between the disks)."""
 
@@ -70,7 +79,51 @@ class TeamMember(Agent):
         self.coordinator = coordinator
         self.shared = coordinator.shared
         super().__init__(knowledge, rng=rng)
-        self.teammates: dict[str, np.ndarray] = {}
+        self.lag = 0.0  # set by the coordinator: how far a teammate may move in one period (m)
+        self.teammate_disks: list[tuple[np.ndarray, float]] = []
+        self.team_brakes = 0
+        self.held_back = False
+
+    def _take(self, observation: Observation) -> None:
+        super()._take(observation)
+        if observation.scan is not None:
+            self.teammate_disks = [(np.array(seen.shape.center, dtype=float), float(seen.shape.radius))
+                                   for seen in observation.recognised
+                                   if seen.kind is ObstacleKind.ROBOT and isinstance(seen.shape, CircleObstacle)]
+
+    def _team_clearance(self, pose: np.ndarray) -> float:
+        """Smallest clearance of this robot's disk and carried object to the teammates' disks grown by the lag."""
+        bodies = [(pose[:2], self.robot.radius)]
+        if self.holding is not None:
+            rho = float(self.radii[self.holding])
+            bodies.append((held_object_center(pose, self.robot.radius, rho), rho))
+        return min((float(np.linalg.norm(c - b)) - rb - rt - self.lag for b, rb in bodies
+                    for c, rt in self.teammate_disks), default=np.inf)
+
+    def apply(self, v: float, omega: float, scan: bool = True) -> Act[None]:
+        """:meth:`Agent.apply` behind the team's last guard: a period that would bring this robot or what it
+        carries closer than :data:`GUARD` to a teammate's grown disk, and closer than now, is braked (open-loop
+        manoeuvres such as a planned carry through a door do not pass the safety filter)."""
+        self.held_back = False
+        if (v or omega) and self.teammate_disks:
+            after = integrate_unicycle(self.pose, (v, omega), self.params.dt)
+            now, then = self._team_clearance(self.pose), self._team_clearance(after)
+            if then < GUARD and then < now:
+                self.team_brakes += 1
+                self.held_back = True
+                v, omega = 0.0, 0.0
+        yield from super().apply(v, omega, scan)
+
+    def sense(self) -> SensedWorld:
+        """:meth:`Agent.sense`, with every teammate's disk (and what it carries) grown by :attr:`lag`: the scan
+        shows it where it was, and it moves during the period too (docs/concepts/teams.md#safety-between-robots)."""
+        sensed = super().sense()
+        share = sensed.movable_share
+        if share is None or self.lag <= 0.0:
+            return sensed
+        grown = sensed.movable_radii + np.where(share < 1.0, self.lag, 0.0)
+        return SensedWorld.from_checked_parts(sensed.mapped_polygons, sensed.convex_obstacles,
+                                              sensed.movable_centers, grown, sensed.scan, share)
 
     @property
     def belief(self) -> Belief:
@@ -219,6 +272,9 @@ class TeamCoordinator:
 
     def join(self, member: TeamMember) -> None:
         self.members[member.name] = member
+        fastest = max(m.robot.v_max for m in self.members.values())
+        for m in self.members.values():
+            m.lag = 2.0 * fastest * m.params.dt  # the teammate's period and its reaction to this one
 
     def now(self) -> float:
         return max((m.time for m in self.members.values()), default=0.0)

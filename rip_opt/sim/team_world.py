@@ -4,7 +4,8 @@ Each robot has a view (:class:`~rip_opt.sim.builtin_world.BuiltinWorld` over the
 and every view shares one array of true object positions, so an object one robot carries is where the others
 see it.  A control period moves every robot first (exact arcs), then observes every robot: each range scan
 sees the other robots as disks (recognised obstacles of kind ``robot``, ids after the objects'), and the
-objects they carry as movable disks.  A grasp of an object a teammate holds is refused.
+objects they carry as part of them (kind ``robot``, the object's name and disk).  A grasp of an object a
+teammate holds is refused.
 
 Audit: every view's recorder checks its robot and carried object against the true obstacles, the boundary
 and every object (teammates' carried objects included); the team world checks every pair of robot disks
@@ -99,8 +100,9 @@ class _View(BuiltinWorld):
                 recognised.append(RecognisedObstacle(ident, shape.name, kind, shape))
             elif ident < n_static + len(keep):
                 obj = keep[ident - n_static]
-                recognised.append(RecognisedObstacle(n_static + obj, self.names[obj], ObstacleKind.MOVABLE,
-                                                     self._disk(obj)))
+                # an object a teammate carries is seen as part of that teammate: it moves with it
+                kind = ObstacleKind.ROBOT if any(v.holding == obj for v in others) else ObstacleKind.MOVABLE
+                recognised.append(RecognisedObstacle(n_static + obj, self.names[obj], kind, self._disk(obj)))
             else:
                 other = others[ident - n_static - len(keep)]
                 disk = CircleObstacle(other.team.names[other.index],
