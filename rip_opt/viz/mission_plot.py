@@ -169,6 +169,7 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
     if robot_end is not None:
         draw_robot(ax, robot_end, scenario.robot.radius)
         handles.append(Line2D([], [], marker="o", ls="", color=ROBOT_COLOR, ms=9, label="robot at the end"))
+    _draw_teammates(ax, scenario, result)
     for ev in result.replans:
         ax.plot(*ev.position, marker="*", ms=12, color=REPLAN_COLOR, zorder=9)
     if result.replans:
@@ -181,6 +182,28 @@ def plot_mission(scenario: Scenario, result: MissionResult, path: str | Path | N
     if path is not None:
         fig.savefig(path, dpi=120, bbox_inches="tight")
     return fig
+
+
+def _draw_teammates(ax: Axes, scenario: Scenario, result: MissionResult) -> None:
+    """A team's other robots (docs/concepts/teams.md#running-a-team): each path coloured by its own actions, its
+    disk at the end, every robot named."""
+    if not result.members:
+        return
+    for k, (member, robot) in enumerate(zip(result.members, scenario.team, strict=False)):
+        trace = member.trace
+        if not trace.poses.shape[0]:
+            continue
+        if k > 0 and trace.poses.shape[0] > 1:
+            pts = trace.poses[:, :2]
+            segs = np.stack([pts[:-1], pts[1:]], axis=1)
+            kinds = [_action_kind(member, int(a)) for a in trace.action_index[1:]]
+            ax.add_collection(LineCollection(list(segs), colors=[ACTION_COLORS.get(c, "#999999") for c in kinds],
+                                             linewidths=2.0, zorder=4, linestyles="--"))
+        end = trace.poses[-1]
+        if k > 0:
+            draw_robot(ax, end, robot.spec.radius)
+        ax.text(float(end[0]), float(end[1]) - robot.spec.radius - 0.2, robot.name, ha="center", va="center",
+                fontsize=8, zorder=11, bbox=LABEL_BOX)
 
 
 def animate_mission(scenario: Scenario, result: MissionResult, path: str | Path, fps: int = 12,

@@ -242,3 +242,53 @@ def test_random_team_missions_are_sound(seed: int) -> None:
 @pytest.mark.parametrize("seed", [1, 3, 4, 5, 6, 7])
 def test_more_random_team_missions_are_sound(seed: int) -> None:
     test_random_team_missions_are_sound(seed)
+
+
+class _Stub:
+    """A team member as the coordinator sees it: a name, a clock and a bid."""
+
+    def __init__(self, name: str) -> None:
+        self.name, self.time = name, 0.0
+
+    def estimate(self, action: object) -> float:
+        return 1.0
+
+
+def test_robots_that_stall_with_nothing_left_end_in_a_typed_deadlock() -> None:
+    from rip_opt.agent.outcome import FailureKind, Outcome
+    from rip_opt.symbolic.team import TeamController
+
+    team = TeamController("F grasp(m1)", ("m1",), ("A",), ("r1", "r2"))
+    prior = _room("F grasp(m1)").objects[0]
+    from rip_opt.belief import Belief
+
+    coordinator = TeamCoordinator(team, Belief(("m1",), np.array([prior.prior_mean]), np.array(prior.prior_cov)))
+    coordinator.members = {"r1": _Stub("r1"), "r2": _Stub("r2")}  # type: ignore[dict-item]
+    first = coordinator.assignment("r1")
+    assert first is not None and coordinator.end is None
+    coordinator.failed("r1", first, Outcome.failure(FailureKind.STALLED, "no progress for 10 s"))
+    second = coordinator.assignment("r2")
+    assert second is not None and coordinator.end is None
+    coordinator.failed("r2", second, Outcome.failure(FailureKind.STALLED, "no progress for 10 s"))
+    assert coordinator.end is not None
+    status, reason = coordinator.end
+    assert status is MissionStatus.DEADLOCK and "r1, r2 made no progress" in reason
+
+
+def test_fix_steps_of_one_robot_are_admitted_only_when_every_teammate_order_allows_them() -> None:
+    from rip_opt.symbolic.actions import Action
+    from rip_opt.symbolic.team import TeamController
+
+    team = TeamController("(!release(m2, B) U release(m1, A)) & F release(m2, B) & G !grasp(m3)@r1",
+                          ("m1", "m2", "m3"), ("A", "B"), ("r1", "r2"))
+    team.complete("r1", Action("grasp", "m1"))
+    team.running["r1"] = Action("release", "m1", "A")
+    # r2 may move m2 aside (outside every region) while r1 delivers m1, but not put it into B
+    assert team.admits_private("r2", [Action("grasp", "m2"), None]).ok
+    assert not team.admits_private("r2", [Action("grasp", "m2"), Action("release", "m2", "B")]).ok
+    # r2 must not take what r1 holds; r1 must not grasp m3
+    assert not team.admits_private("r2", [Action("grasp", "m1")]).ok
+    team.running.clear()
+    team.complete("r1", Action("release", "m1", "A"))
+    assert not team.admits_private("r1", [Action("grasp", "m3")]).ok
+    assert team.admits_private("r2", [Action("grasp", "m3")]).ok
