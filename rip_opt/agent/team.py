@@ -269,6 +269,7 @@ class TeamCoordinator:
         self.events: list[TeamEvent] = []
         self.completion_times: list[float] = []
         self._last_failure: dict[str, FailureKind | None] = {}
+        self._tried: tuple[int, int, tuple[str, ...]] | None = None
 
     def join(self, member: TeamMember) -> None:
         self.members[member.name] = member
@@ -279,18 +280,27 @@ class TeamCoordinator:
     def now(self) -> float:
         return max((m.time for m in self.members.values()), default=0.0)
 
+    def _key(self) -> tuple[int, int, tuple[str, ...]]:
+        """What an allocation depends on: the team's word, its failures and who runs what (not the poses)."""
+        return len(self.team.word), len(self.team.failures), tuple(sorted(self.team.running))
+
     def assignment(self, robot: str) -> Action | None:
-        """The action robot ``robot`` runs now (allocating first when it has none)."""
-        if robot not in self.team.running and self.end is None:
+        """The action robot ``robot`` runs now (allocating first when it has none and the team's state changed
+        since the last allocation: nothing else can make a new action admissible)."""
+        if robot not in self.team.running and self.end is None and self._key() != self._tried:
             self._allocate()
         return self.team.running.get(robot)
 
     def _allocate(self) -> None:
         idle = [r for r in self.team.robots if r not in self.team.running]
         picked = self.team.allocate(idle, lambda robot, action: self.members[robot].estimate(action))
+        self._record(picked)
+        self._check_end()
+        self._tried = self._key()
+
+    def _record(self, picked: Sequence[TeamAction]) -> None:
         for chosen in picked:
             self.events.append(TeamEvent(self.now(), chosen.robot, chosen.action.atom, "assigned"))
-        self._check_end()
 
     def _check_end(self) -> None:
         if self.end is not None or self.team.running:
@@ -298,8 +308,9 @@ class TeamCoordinator:
         if self.team.satisfied():
             self.end = (MissionStatus.SUCCESS, "the team's word satisfies the task")
             return
-        idle = list(self.team.robots)
-        if self.team.allocate(idle, lambda robot, action: self.members[robot].estimate(action)):
+        picked = self.team.allocate(list(self.team.robots), lambda robot, action: self.members[robot].estimate(action))
+        if picked:
+            self._record(picked)
             return
         stalls = [r for r, kind in self._last_failure.items() if kind is FailureKind.STALLED]
         if stalls:
