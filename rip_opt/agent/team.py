@@ -24,7 +24,7 @@ so replanning conditions see them.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -169,16 +169,12 @@ class TeamMember(Agent):
 
     def _wait(self) -> Act[None]:
         """One period idle: stand still, or back away from a teammate closer than :data:`YIELD_DISTANCE`."""
-        observation = self._observation
-        assert observation is not None
         me = self.pose[:2]
         nearest: tuple[float, np.ndarray] | None = None
-        for seen in observation.recognised:
-            if seen.kind.value == "robot" and seen.shape is not None:
-                centre = np.array(seen.shape.geometry.centroid.coords[0])
-                gap = float(np.linalg.norm(centre - me)) - self.robot.radius - float(getattr(seen.shape, "radius", 0.0))
-                if gap < YIELD_DISTANCE and (nearest is None or gap < nearest[0]):
-                    nearest = (gap, centre)
+        for centre, radius in self.teammate_disks:
+            gap = float(np.linalg.norm(centre - me)) - self.robot.radius - radius
+            if gap < YIELD_DISTANCE and (nearest is None or gap < nearest[0]):
+                nearest = (gap, centre)
         if nearest is None:
             yield from self.apply(0.0, 0.0, scan=True)
             return
@@ -257,8 +253,6 @@ class TeamCoordinator:
         The team's task controller.
     belief : Belief
         The prior (becomes the :class:`SharedBelief`).
-    n_cycles : int
-        Unused for tasks that end by idling; a team's task must end by idling.
     """
 
     def __init__(self, team: TeamController, belief: Belief) -> None:
@@ -344,8 +338,6 @@ class TeamCoordinator:
 
 def team_action_record(member: str, record: ActionRecord) -> ActionRecord:
     """``record`` with the robot's name in its atom (``grasp(m1)@r1``), for the team's action log."""
-    from dataclasses import replace
-
     if record.kind in (ActionKind.GRASP, ActionKind.RELEASE) and "@" not in record.atom:
         return replace(record, atom=f"{record.atom}@{member}")
     return record
