@@ -124,36 +124,26 @@ def team_tasks(draw: st.DrawFn) -> str:
     return " & ".join(parts)
 
 
-@st.composite
-def team_runs(draw: st.DrawFn) -> tuple[str, list[TeamAction], list[TeamAction]]:
-    task = draw(team_tasks())
-    history = []
-    for _ in range(draw(st.integers(0, 3))):
-        robot = draw(st.sampled_from(ROBOTS))
-        history.append(TeamAction(robot, Action("grasp", draw(st.sampled_from(OBJECTS)))))
-    concurrent = [TeamAction(r, Action(draw(st.sampled_from(["grasp", "release"])), draw(st.sampled_from(OBJECTS)),
-                                       draw(st.sampled_from(REGIONS)))) for r in ROBOTS]
-    concurrent = [TeamAction(a.robot, Action("grasp", a.action.obj) if a.action.kind == "grasp" else a.action)
-                  for a in concurrent]
-    return task, history, concurrent
-
-
-@settings(max_examples=60, deadline=None)
-@given(team_runs())
-def test_every_completion_order_of_an_admitted_set_stays_satisfiable(run: tuple[str, list[TeamAction],
-                                                                                 list[TeamAction]]) -> None:
-    task, history, concurrent = run
+@settings(max_examples=80, deadline=None)
+@given(team_tasks(), st.data())
+def test_every_completion_order_of_an_admitted_set_stays_satisfiable(task: str, data: st.DataObject) -> None:
     try:
         team = TeamController(task, OBJECTS, REGIONS, ROBOTS)
     except TaskInfeasible:
         return
-    for done in history:  # a reachable team state: the history's admissible, viable steps
-        k = team.robots.index(done.robot)
-        if done.action in team.moves(team.holdings, k) and team.admits([done]).ok:
-            team.complete(done.robot, done.action)
-    moves = [a for a in concurrent if a.action in team.moves(team.holdings, team.robots.index(a.robot))]
-    admission = team.admits(moves)
-    if not admission.ok:
+    for _ in range(data.draw(st.integers(0, 3), label="history")):  # a reachable team state
+        robot = data.draw(st.sampled_from(ROBOTS))
+        options = [a for a in team.moves(team.holdings, team.robots.index(robot)) if team.admits(
+            [TeamAction(robot, a)]).ok]
+        if options:
+            team.complete(robot, data.draw(st.sampled_from(options)))
+    moves = []
+    for k, robot in enumerate(ROBOTS):  # one possible action per robot (distinct objects)
+        taken = {m.action.obj for m in moves}
+        options = [a for a in team.moves(team.holdings, k) if a.obj not in taken]
+        if options:
+            moves.append(TeamAction(robot, data.draw(st.sampled_from(options))))
+    if not team.admits(moves).ok:
         return
     for order in itertools.permutations(moves):
         for length in range(len(order) + 1):
