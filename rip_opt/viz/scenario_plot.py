@@ -58,7 +58,14 @@ def plot_scenario(scenario: Scenario, path: str | Path | None = None) -> plt.Fig
                                             edgecolor=OBJECT_COLOR, zorder=3))
         ax.plot(*obj.prior_mean, "+", color=OBJECT_COLOR, ms=10, mew=2, zorder=4)
         ax.text(obj.true_position[0], obj.true_position[1] + obj.radius + 0.1, obj.name, ha="center", fontsize=9)
-    draw_robot(ax, scenario.robot.start_pose, scenario.robot.radius, scenario.robot.sensing_range)
+    if scenario.robots:  # a team (docs/concepts/teams.md#scenarios): every robot that runs, named
+        for member in scenario.team:
+            spec = member.spec
+            draw_robot(ax, spec.start_pose, spec.radius, spec.sensing_range)
+            ax.text(spec.start_pose[0], spec.start_pose[1] - spec.radius - 0.25, member.name, ha="center",
+                    fontsize=9)
+    else:
+        draw_robot(ax, scenario.robot.start_pose, scenario.robot.radius, scenario.robot.sensing_range)
     ax.set_title(textwrap.fill(f"{scenario.name}: {scenario.task}", 80), fontsize=9)
     fig.tight_layout()
     if path is not None:
