@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from rip_opt.errors import LTLSyntaxError, ParameterError, RipOptError, ScenarioError, TaskError, TaskInfeasible
+from rip_opt.errors import LTLSyntaxError, ParameterError, RipOptError, TaskError, TaskInfeasible
 from rip_opt.params import from_table
 from rip_opt.sim.result import MissionResult, MissionStatus, Trace
 from rip_opt.world.scenario import RobotSpec, Scenario, load_scenario, validate_scenario
@@ -199,13 +199,14 @@ def _composition(scenario: Scenario, seed: int, world: str) -> Callable[[], Miss
     from rip_opt.sim.loop import run_agent
 
     if scenario.robots:  # a team (also a team of one listed with [[robots]]): docs/concepts/teams.md
-        if world == "irsim":
-            raise ScenarioError("teams run in the built-in world only (--world sim); IR-SIM teams are not "
-                                "supported yet")
         from rip_opt.sim.team_loop import run_team, team_controller
 
         controller = team_controller(scenario)  # a bad team task fails here, before the run (invalid_task)
-        return lambda: run_team(scenario, seed, controller)
+        if world == "irsim":
+            from rip_opt.sim.irsim_world import _import_irsim
+
+            _import_irsim()  # a missing extra fails here, as for one robot
+        return lambda: run_team(scenario, seed, controller, world)
 
     if world == "irsim":
         from rip_opt.sim.irsim_world import IrSimWorld

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,6 +30,9 @@ from rip_opt.sim.team_world import TeamWorld
 from rip_opt.symbolic.team import TeamController
 from rip_opt.world.scenario import Scenario
 
+if TYPE_CHECKING:
+    from rip_opt.sim.irsim_team_world import IrSimTeamWorld
+
 MAX_REQUESTS = 10_000
 """Most instantaneous requests one robot may make in a row (a guard: the agent's requests end in a period)."""
 
@@ -39,9 +43,12 @@ def team_controller(scenario: Scenario) -> TeamController:
                           [m.name for m in scenario.team])
 
 
-def run_team(scenario: Scenario, seed: int, controller: TeamController | None = None) -> MissionResult:
-    """Run ``scenario``'s team in the built-in team world with seed ``seed`` (module docstring); ``controller``
-    is the team task's controller when the caller has built it already (:func:`team_controller`)."""
+def run_team(scenario: Scenario, seed: int, controller: TeamController | None = None,
+             world_name: str = "sim") -> MissionResult:
+    """Run ``scenario``'s team with seed ``seed`` (module docstring) in the built-in team world (``"sim"``: the
+    agents and the world draw from one generator) or in IR-SIM (``"irsim"``: the world's camera noise has its
+    own generator); ``controller`` is the team task's controller when the caller has built it already
+    (:func:`team_controller`)."""
     wall0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     controller = controller or team_controller(scenario)  # run_mission turns TaskError / TaskInfeasible into a result
@@ -51,9 +58,24 @@ def run_team(scenario: Scenario, seed: int, controller: TeamController | None = 
                for m in scenario.team]
     for member in members:
         coordinator.join(member)
-    world = TeamWorld(scenario)
+    world: TeamWorld | IrSimTeamWorld
+    if world_name == "irsim":
+        from rip_opt.sim.irsim_team_world import IrSimTeamWorld
+
+        world = IrSimTeamWorld(scenario)
+        world_rng = np.random.default_rng([seed, 1])
+    else:
+        world, world_rng = TeamWorld(scenario), rng
+    try:
+        return _loop(scenario, seed, coordinator, members, world, world_rng, wall0)
+    finally:
+        world.close()
+
+
+def _loop(scenario: Scenario, seed: int, coordinator: TeamCoordinator, members: list[TeamMember],
+          world: TeamWorld | IrSimTeamWorld, world_rng: np.random.Generator, wall0: float) -> MissionResult:
     dt = scenario.mission.dt
-    observations = world.reset(rng)
+    observations = world.reset(world_rng)
     done = [False] * len(members)
     while not all(done):
         commands = {}
@@ -88,7 +110,7 @@ def run_team(scenario: Scenario, seed: int, controller: TeamController | None = 
     return _team_result(scenario, seed, coordinator, world, parts, wall)
 
 
-def _team_result(scenario: Scenario, seed: int, coordinator: TeamCoordinator, world: TeamWorld,
+def _team_result(scenario: Scenario, seed: int, coordinator: TeamCoordinator, world: TeamWorld | IrSimTeamWorld,
                  parts: list[MissionResult], wall: float) -> MissionResult:
     team = coordinator.team
     collision = world.first_collision()
