@@ -9,7 +9,8 @@ carried object and the world; must be 0); collisions (must be 0); deadlocks (typ
 Makespan: ``warehouse_team`` with ``team_size`` 1, 2 and 3 on the same seeds; the simulated time of the
 team's mission, and the ratios 2/1 and 3/1 (targets ≤ 0.6 and ≤ 0.45).
 
-    python benchmarks/bench_teams.py [--quick] [--missions N] [--first K] [--seeds N] [--jobs N] [--out-dir D]
+    python benchmarks/bench_teams.py [--quick] [--missions N] [--first K] [--seeds N] [--world W] [--jobs N]
+                                       [--out-dir D]
 
 ``--quick``: 4 random missions and one warehouse seed.  Full: 200 random missions and 3 warehouse seeds.
 """
@@ -73,12 +74,12 @@ def recomputed_clearance(scenario: Scenario, result: MissionResult) -> float:
     return float(worst)
 
 
-def one_random(seed: int) -> dict:
+def one_random(seed: int, world: str = "sim") -> dict:
     from test_symbolic_oracle import holds
 
     scenario = random_team_scenario(seed)
     wall = time.perf_counter()
-    result = run_mission(scenario, seed=seed)
+    result = run_mission(scenario, seed=seed, world=world)
     wall = time.perf_counter() - wall
     clearance = recomputed_clearance(scenario, result) if result.members else float("nan")
     false = False
@@ -102,10 +103,10 @@ def one_warehouse(seed: int, size: int) -> dict:
             "sim_s": result.sim_time, "wall_s": wall}
 
 
-def run(missions: int, seeds: int, jobs: int = 1, first: int = 0) -> list[dict]:
+def run(missions: int, seeds: int, jobs: int = 1, first: int = 0, world: str = "sim") -> list[dict]:
     from joblib import Parallel, delayed
 
-    calls = [delayed(one_random)(2700 + k) for k in range(first, first + missions)]
+    calls = [delayed(one_random)(2700 + k, world) for k in range(first, first + missions)]
     calls += [delayed(one_warehouse)(s, n) for s in range(seeds) for n in (1, 2, 3)]
     return list(Parallel(n_jobs=jobs)(calls))
 
@@ -159,13 +160,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=None, help="warehouse_team seeds (default 3)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--first", type=int, default=0, help="index of the first random mission (default 0)")
+    parser.add_argument("--world", choices=("sim", "irsim"), default="sim",
+                        help="the world of the random missions (default sim; the warehouse runs in sim)")
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
     args = parser.parse_args(argv)
     missions = args.missions if args.missions is not None else (4 if args.quick else 200)
     seeds = args.seeds if args.seeds is not None else (1 if args.quick else 3)
     if missions < 0 or seeds < 0 or missions + seeds == 0:
         parser.error("--missions and --seeds must be >= 0, not both 0")
-    rows = run(missions, seeds, max(1, args.jobs), max(0, args.first))
+    rows = run(missions, seeds, max(1, args.jobs), max(0, args.first), args.world)
     stem = "teams_quick" if args.quick else "teams"
     csv_path = write_csv(args.out_dir / f"{stem}.csv", rows, CSV_COLUMNS)
     md = write_markdown(args.out_dir / f"{stem}.md", "Teams: soundness and makespan",
