@@ -12,7 +12,8 @@
 * :class:`TeamCoordinator` — holds the :class:`~rip_opt.symbolic.team.TeamController`, gives actions to
   idle robots (the greedy auction on estimated finish time: travel at ``v_max`` to the object's estimate
   or the region, plus :data:`PLANNING_ESTIMATE` when the object still needs localising), takes their
-  reports, re-allocates a failed action, and ends the team's mission: success when the team's word is
+  reports, re-allocates a failed action, and ends the team's mission (a robot still busy then stops at its
+  next period): success when the team's word is
   accepted, ``deadlock`` when nothing is left to allocate and a robot's last failure was a stall (no
   progress), ``infeasible`` otherwise — a typed end, never a hang.
 
@@ -49,6 +50,11 @@ GUARD = 0.02
 """Clearance (m) to a teammate's grown disk below which a period that closes in further is braked."""
 YIELD_DISTANCE = 0.6
 """An idle robot backs away from a teammate whose disk comes closer than this (m, between the disks)."""
+
+
+class TeamStopped(RipOptError):
+    """The coordinator ended the team's mission (a teammate's failure, timeout or error) while this robot was
+    busy: it stops at its next period."""
 
 
 class SharedBelief:
@@ -104,6 +110,8 @@ class TeamMember(Agent):
         """:meth:`Agent.apply` behind the team's last guard: a period that would bring this robot or what it
         carries closer than :data:`GUARD` to a teammate's grown disk, and closer than now, is braked (open-loop
         manoeuvres such as a planned carry through a door do not pass the safety filter)."""
+        if self.coordinator.end is not None:
+            raise TeamStopped(self.coordinator.end[1])
         self.held_back = False
         if (v or omega) and self.teammate_disks:
             after = integrate_unicycle(self.pose, (v, omega), self.params.dt)
@@ -153,6 +161,9 @@ class TeamMember(Agent):
                     self.coordinator.completed(self.name, action)
                 else:
                     self.coordinator.failed(self.name, action, outcome)
+        except TeamStopped:
+            assert self.coordinator.end is not None
+            status, reason = self.coordinator.end
         except TaskInfeasible as exc:
             status, reason = MissionStatus.INFEASIBLE, f"the task cannot be done: {exc}"
             self.coordinator.stop(status, f"{self.name}: {reason}")

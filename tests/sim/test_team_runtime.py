@@ -292,3 +292,11 @@ def test_fix_steps_of_one_robot_are_admitted_only_when_every_teammate_order_allo
     team.complete("r1", Action("release", "m1", "A"))
     assert not team.admits_private("r1", [Action("grasp", "m3")]).ok
     assert team.admits_private("r2", [Action("grasp", "m3")]).ok
+
+
+def test_the_time_limit_ends_every_robot_together() -> None:
+    scenario = _room("F(grasp(m1)@r2 & F release(m1, A))")
+    result = run_mission(scenario, seed=0, time_limit=18.0)
+    assert result.status is MissionStatus.TIMEOUT, result.reason
+    assert all(m.status is MissionStatus.TIMEOUT for m in result.members)
+    assert result.sim_time <= 18.0 + 2 * scenario.mission.dt
