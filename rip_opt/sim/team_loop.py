@@ -25,7 +25,7 @@ from rip_opt.agent.records import MissionStatus, WordLetter
 from rip_opt.agent.team import TeamCoordinator, TeamMember, team_action_record
 from rip_opt.errors import RipOptError
 from rip_opt.sim.loop import mission_result
-from rip_opt.sim.result import MissionResult
+from rip_opt.sim.result import MissionResult, Trace
 from rip_opt.sim.team_world import TeamWorld
 from rip_opt.symbolic.team import TeamController
 from rip_opt.world.scenario import Scenario
@@ -134,14 +134,26 @@ def _team_result(scenario: Scenario, seed: int, coordinator: TeamCoordinator, wo
                       for a in p.actions), key=lambda a: (a.end_time, a.start_time))
     times = coordinator.completion_times
     word = tuple(WordLetter(times[i] if i < len(times) else 0.0, letter, i) for i, letter in enumerate(team.word))
-    first = parts[0]
+    trace = _shared_belief_trace(parts)
     return MissionResult(
         scenario=scenario.name, seed=seed, success=status is MissionStatus.SUCCESS, status=status, reason=reason,
         actions=tuple(actions), replans=tuple(r for p in parts for r in p.replans),
         fixes=tuple(f for p in parts for f in p.fixes), min_clearance=clearance,
         path_length=float(sum(p.path_length for p in parts)), sim_time=max(p.sim_time for p in parts),
-        wall_time=wall, trace=first.trace, filter_interventions=sum(p.filter_interventions for p in parts),
+        wall_time=wall, trace=trace, filter_interventions=sum(p.filter_interventions for p in parts),
         filter_failures=sum(p.filter_failures for p in parts), notes=tuple(n for p in parts for n in p.notes),
         word=word, collision=collision, brakes=tuple(b for p in parts for b in p.brakes),
         causes=tuple(c for p in parts for c in p.causes), task=scenario.task, world=world.name,
         robots=world.names, members=tuple(parts))
+
+
+def _shared_belief_trace(parts: list[MissionResult]) -> Trace:
+    """The first robot's trace with the snapshots of the one shared belief every robot took, in time order."""
+    first = parts[0].trace
+    times = np.concatenate([p.trace.belief_times for p in parts])
+    if not len(times):
+        return first
+    order = np.argsort(times, kind="stable")
+    means = np.concatenate([p.trace.belief_means for p in parts if len(p.trace.belief_times)])[order]
+    covs = np.concatenate([p.trace.belief_covariances for p in parts if len(p.trace.belief_times)])[order]
+    return dataclasses.replace(first, belief_times=times[order], belief_means=means, belief_covariances=covs)
