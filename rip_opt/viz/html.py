@@ -83,6 +83,7 @@ def viewer_data(timeline: MissionTimeline, max_frames: int = 2000) -> dict[str, 
         "robot_radius": _r(scen.robot.radius),
         "sensing_range": _r(scen.robot.sensing_range),
         "objects": [{"name": o.name, "radius": _r(o.radius)} for o in scen.objects],
+        "teammates": _teammates(result, scen, trace.times[keep]),
         "frames": {
             "t": [_r(trace.times[k]) for k in keep],
             "x": [_r(trace.poses[k, 0]) for k in keep],
@@ -107,6 +108,23 @@ def viewer_data(timeline: MissionTimeline, max_frames: int = 2000) -> dict[str, 
                        "infeasible": s.infeasible, "text": s.obligations()}
                       for s in timeline.automaton],
     }
+
+
+def _teammates(result: MissionResult, scen: Scenario, times: np.ndarray) -> list[dict[str, Any]]:
+    """A team's other robots (docs/concepts/teams.md#running-a-team) at the viewer's frame times: each robot's
+    name, radius and pose at the last sample of its own trace at or before every frame time (its trace is
+    its own world's record); empty for one robot."""
+    out: list[dict[str, Any]] = []
+    team = scen.team
+    for member, robot in zip(result.members[1:], team[1:], strict=False):
+        own = member.trace
+        if own.times.shape[0] == 0:
+            continue
+        index = np.clip(np.searchsorted(own.times, times, side="right") - 1, 0, own.times.shape[0] - 1)
+        out.append({"name": robot.name, "radius": _r(robot.spec.radius),
+                    "x": [_r(own.poses[k, 0]) for k in index], "y": [_r(own.poses[k, 1]) for k in index],
+                    "psi": [_r(own.poses[k, 2]) for k in index]})
+    return out
 
 
 def mission_html(result: MissionResult, scenario: Scenario | str | None = None, path: str | Path | None = None,
@@ -295,6 +313,11 @@ _SCRIPT = r"""
                               "stroke-dasharray": "0.1 0.06"}, world);
   const robot = el("circle", {id: "robot", r: D.robot_radius, fill: "#d95f02", "fill-opacity": 0.9}, world);
   const heading = el("line", {stroke: "#fff", "stroke-width": 0.04}, world);
+  // A team's other robots: a disk, a heading and the name of each, moved with the frames.
+  const mates = D.teammates.map(m => ({m: m, disk: el("circle", {r: m.radius, fill: "#7570b3", "fill-opacity": 0.85,
+                                                                   class: "teammate"}, world),
+                                        head: el("line", {stroke: "#fff", "stroke-width": 0.04}, world),
+                                        name: label(m.name, 0, 0, "#54278f")}));
   // Path segments coloured by action, built once, shown up to the current frame.
   const colourKey = a => a.fix ? "disassemble" : a.kind;  // every Fix-mode action in Fix mode's colour
   const segs = [];
@@ -336,6 +359,14 @@ _SCRIPT = r"""
     heading.setAttribute("x1", x); heading.setAttribute("y1", y);
     heading.setAttribute("x2", x + D.robot_radius * Math.cos(psi));
     heading.setAttribute("y2", y + D.robot_radius * Math.sin(psi));
+    for (const q of mates) {
+      const mx = q.m.x[frame], my = q.m.y[frame], mp = q.m.psi[frame];
+      q.disk.setAttribute("cx", mx); q.disk.setAttribute("cy", my);
+      q.head.setAttribute("x1", mx); q.head.setAttribute("y1", my);
+      q.head.setAttribute("x2", mx + q.m.radius * Math.cos(mp));
+      q.head.setAttribute("y2", my + q.m.radius * Math.sin(mp));
+      q.name.setAttribute("x", mx); q.name.setAttribute("y", -(my + q.m.radius + 0.08));
+    }
     const held = F.holding[frame];
     D.objects.forEach((o, j) => {
       const p = F.objects[frame][j];

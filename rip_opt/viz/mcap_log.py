@@ -18,6 +18,7 @@ topic                  schema                  content
 ``/planned_path``      ``foxglove.SceneUpdate``  per planner call: the waypoint path (line strip)
 ``/robot``             ``foxglove.SceneUpdate``  per sample: the robot's disk and heading, and the carried object
 ``/robot/pose``        ``foxglove.PoseInFrame``  per sample: ``(x, y, ψ)`` in ``world``
+``/teammates``         ``foxglove.SceneUpdate``  per sample of each other robot of a team: its disk, heading, load
 ``/tf``                ``foxglove.FrameTransform``  per sample: ``world → base_link``
 ``/scan``              ``foxglove.LaserScan``  per sample: the range scan in ``base_link``
 ``/events``            ``foxglove.Log``        actions (start, end), planner calls, replanning, Fix mode
@@ -131,6 +132,7 @@ TOPICS: dict[str, str] = {
     "/planned_path": "foxglove.SceneUpdate",
     "/robot": "foxglove.SceneUpdate",
     "/robot/pose": "foxglove.PoseInFrame",
+    "/teammates": "foxglove.SceneUpdate",
     "/tf": "foxglove.FrameTransform",
     "/scan": "foxglove.LaserScan",
     "/events": "foxglove.Log",
@@ -256,6 +258,7 @@ def mission_messages(timeline: MissionTimeline) -> Iterator[tuple[str, float, di
         yield "/robot/pose", t, {"timestamp": _time(t), "frame_id": WORLD, "pose": _pose(x, y, psi)}
         yield "/tf", t, {"timestamp": _time(t), "parent_frame_id": WORLD, "child_frame_id": BASE,
                          "translation": _vec(x, y), "rotation": _yaw(psi)}
+    yield from _teammate_messages(result, scen)
     for scan in timeline.scans:
         k = int(np.searchsorted(trace.times, scan.time))
         psi = float(trace.poses[k, 2])
@@ -283,6 +286,31 @@ def mission_messages(timeline: MissionTimeline) -> Iterator[tuple[str, float, di
         yield "/automaton", step.time, _log(step.time, "info", f"{step.obligations()} (after {step.after}, "
                                             f"holding {holding}; automaton states "
                                             f"{{{', '.join(map(str, step.states))}}})", "automaton")
+
+
+def _teammate_messages(result: MissionResult, scen: Scenario) -> Iterator[tuple[str, float, dict[str, Any]]]:
+    """``/teammates``: each other robot of a team (docs/concepts/teams.md#running-a-team) at every sample of its
+    own trace (its world's record), entity ``robot/<name>``: its disk, heading and the object it carries."""
+    radii = [o.radius for o in scen.objects]
+    for member, robot in zip(result.members[1:], scen.team[1:], strict=False):
+        own, r = member.trace, robot.spec.radius
+        for k, t in enumerate(own.times):
+            t = float(t)
+            x, y, psi = (float(v) for v in own.poses[k])
+            held = int(own.holding[k])
+            body = [{"pose": _pose(x, y, psi, z=0.15), "size": _vec(2 * r, 2 * r, 0.3), "bottom_scale": 1.0,
+                     "top_scale": 1.0, "color": _color("#7570b3", 0.9)}]
+            carried = {}
+            if held >= 0:
+                px, py = own.object_positions[k, held]
+                body.append({"pose": _pose(px, py, z=0.2), "size": _vec(2 * radii[held], 2 * radii[held], 0.2),
+                             "bottom_scale": 1.0, "top_scale": 1.0, "color": _color("#7570b3", 0.6)})
+                carried = {"carried": own.object_names[held]}
+            nose = np.array([[x, y], [x + r * math.cos(psi), y + r * math.sin(psi)]])
+            yield "/teammates", t, {"deletions": [], "entities": [
+                _entity(t, f"robot/{robot.name}", cylinders=body,
+                        lines=[_loop(nose, _color("#ffffff"), 0.04, LINE_STRIP, 0.31)],
+                        metadata={"radius": f"{r:g}", "robot": robot.name, **carried})]}
 
 
 def start_nanoseconds(start_time: datetime | float | None) -> int:

@@ -275,3 +275,31 @@ def test_events_at_one_instant_are_in_causal_order() -> None:
         for ev in action.replans:
             own = [i for i, e in enumerate(events) if e.kind == "replan" and abs(e.time - ev.time) < 1e-9]
             assert own and all(start < i < end for i in own)
+
+
+@pytest.mark.slow
+def test_a_teams_viewer_moves_every_robot(browser: object, tmp_path: Path) -> None:
+    """The relay team (two robots): the page draws the second robot too, and at the last frame its disk is
+    where that robot's own trace ends (each robot's world record, not the first robot's)."""
+    from selenium.webdriver.common.keys import Keys
+
+    team = rip_opt.run_mission("relay", seed=0)
+    assert len(team.members) == 2
+    path = tmp_path / "relay.html"
+    mission_html(team, path=path)
+    data = _payload(path.read_text(encoding="utf-8"))
+    assert [m["name"] for m in data["teammates"]] == ["r2"]
+    assert len(data["teammates"][0]["x"]) == len(data["frames"]["t"])
+    driver = browser
+    driver.get(path.as_uri())  # type: ignore[attr-defined]
+    errors = [entry for entry in driver.get_log("browser") if entry["level"] in ("SEVERE", "ERROR")]  # type: ignore[attr-defined]
+    assert errors == [], errors
+    mates = driver.find_elements("css selector", "circle.teammate")  # type: ignore[attr-defined]
+    assert len(mates) == 1
+    slider = driver.find_element("id", "slider")  # type: ignore[attr-defined]
+    slider.click()
+    slider.send_keys(Keys.END)
+    own = team.members[1].trace
+    last = own.poses[np.searchsorted(own.times, team.trace.times[-1], side="right") - 1, :2]
+    drawn = np.array([float(mates[0].get_attribute("cx")), float(mates[0].get_attribute("cy"))])
+    np.testing.assert_allclose(drawn, last, atol=1e-3)

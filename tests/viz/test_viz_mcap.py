@@ -66,7 +66,7 @@ def _ns(t: float) -> int:
 
 
 def test_topics_and_schemas(log: dict) -> None:
-    assert set(log["messages"]) == set(TOPICS)
+    assert set(log["messages"]) == set(TOPICS) - {"/teammates"}  # one robot: no teammates
     assert log["encodings"] == {"json"}
     for topic, (name, encoding, schema) in log["schemas"].items():
         assert name == TOPICS[topic] and encoding == "jsonschema"
@@ -88,7 +88,7 @@ def test_counts_match_the_trace(log: dict) -> None:
     n_plans = sum(len(a.plans) for a in result.actions)
     assert counts["/events"] == 2 * len(result.actions) + n_plans + len(result.replans) + len(result.fixes)
     # Summary statistics agree with what was read.
-    by_topic = {log["channels"][cid]: c for cid, c in log["channel_count"].items()}
+    by_topic = {log["channels"][cid]: c for cid, c in log["channel_count"].items() if c}
     assert by_topic == counts
 
 
@@ -244,3 +244,22 @@ def test_run_takes_a_start_time(tmp_path: Path) -> None:
         first = next(iter(reader.iter_messages(log_time_order=True)))[2].log_time
     assert first == START_NS
     assert main(["run", "front", "--out", str(tmp_path), "--mcap", str(out), "--mcap-start", "yesterday"]) == 2
+
+
+@pytest.mark.slow
+def test_a_teams_log_has_every_robot_at_every_sample_of_its_own_trace(tmp_path: Path) -> None:
+    """The relay team: ``/teammates`` holds r2 at each sample of r2's own trace, at its pose (read back)."""
+    team = rip_opt.run_mission("relay", seed=0)
+    path = mission_mcap(team, tmp_path / "relay.mcap", start_time=START)
+    got = []
+    with Path(path).open("rb") as stream:
+        for _, _channel, message in reader_module.make_reader(stream).iter_messages(topics=["/teammates"]):
+            got.append((message.log_time, json.loads(message.data)))
+    own = team.members[1].trace
+    assert len(got) == own.times.shape[0]
+    for (log_time, msg), t, pose in zip(got, own.times, own.poses, strict=True):
+        assert log_time == _ns(float(t))
+        entity = msg["entities"][0]
+        assert entity["id"] == "robot/r2"
+        centre = entity["cylinders"][0]["pose"]["position"]
+        assert math.isclose(centre["x"], pose[0], abs_tol=1e-9) and math.isclose(centre["y"], pose[1], abs_tol=1e-9)
