@@ -65,7 +65,9 @@ def report(rows: Sequence[dict[str, str]]) -> str:
         for (family, cause), count in sorted(causes.items()):
             example = next(r for r in rows if r["family"] == family and r["failure_cause"] == cause
                            and r["failed_feasible"] == "True")
-            lines.append(f"| {family} | {cause} | {count} | {example['seed']}: {example['reason'][:160]} |")
+            reason = example["reason"]
+            reason = reason[reason.find("(failed: ") + 9:] if "(failed: " in reason else reason  # the cause's part
+            lines.append(f"| {family} | {cause} | {count} | {example['seed']}: {reason[:200]} |")
     return "\n".join(lines) + "\n"
 
 
