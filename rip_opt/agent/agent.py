@@ -40,6 +40,7 @@ import enum
 import logging
 import math
 import time
+from collections import deque
 from collections.abc import Generator
 from dataclasses import dataclass
 from typing import TypeVar
@@ -98,6 +99,10 @@ logger = logging.getLogger(__name__)
 T = TypeVar("T")
 Act = Generator[Command, Observation, T]
 """A behaviour of the agent: yields commands, receives observations, returns its value."""
+#: Most control periods :attr:`Agent.travelled` keeps (at ``dt = 0.05`` s, the last 100 s of driving).
+TRAVELLED_PERIODS = 2000
+#: How far (m, rad) a retraced period may end from the pose it retraces before :meth:`Agent.retrace` stops.
+RETRACE_TOLERANCE = 1e-6
 
 
 class MissionTimeout(RipOptError):
@@ -211,6 +216,9 @@ class Agent:
         self.pauses: list[Pause] = []
         self._period_times: list[float] = []
         self._planned = 0.0
+        # The periods driven since the held object was grasped, newest last: (pose before, v, ω); what
+        # :meth:`retrace` drives back along.
+        self.travelled: deque[tuple[np.ndarray, float, float]] = deque(maxlen=TRAVELLED_PERIODS)
         self._snapshot_belief()
 
     # ------------------------------------------------------------------ the control period
@@ -254,7 +262,10 @@ class Agent:
             self.path_length += math.hypot(float(pose[0] - self.pose[0]), float(pose[1] - self.pose[1]))
         self.pose = pose
         self.time = float(observation.time)
-        self.holding = None if observation.holding is None else self.names.index(observation.holding)
+        holding = None if observation.holding is None else self.names.index(observation.holding)
+        if holding != self.holding:
+            self.travelled.clear()
+        self.holding = holding
 
     def report(self) -> AgentReport:
         """The agent's part of the mission's result (:class:`AgentReport`)."""
@@ -292,9 +303,30 @@ class Agent:
         """One control period of ``(v, ω)``; the time limit is checked after it.  ``scan`` False: this
         period's range scan will not be used (the world may leave it out)."""
         self._action_index.append(self.log.current)
+        before = self.pose.copy()
         yield Command(v, omega, self.params.dt, scan=scan)
+        if self.holding is not None and (v != 0.0 or omega != 0.0):
+            self.travelled.append((before, float(v), float(omega)))
         if self.time > self.params.time_limit:
             raise MissionTimeout(f"the simulated-time limit of {self.params.time_limit:.0f} s was reached")
+
+    def retrace(self, distance: float) -> Act[float]:
+        """Drive back along the periods driven since the grasp (:attr:`travelled`), each one reversed
+        (``(−v, −ω)`` for the same period: the unicycle's exact arc retraced), until the robot's centre has
+        come back ``distance`` m or the record ends; returns the distance come back.  Every pose on the way
+        is one the robot and the held object have already occupied without collision.  Stops early when the
+        world does not put the robot where it stood before."""
+        back = 0.0
+        while back < distance and self.travelled:
+            before, v, omega = self.travelled.pop()
+            yield from self.apply(-v, -omega)
+            self.travelled.pop()  # the reversed period itself
+            turn = math.remainder(float(self.pose[2] - before[2]), 2.0 * math.pi)
+            if float(np.abs(self.pose[:2] - before[:2]).max()) > RETRACE_TOLERANCE or abs(turn) > RETRACE_TOLERANCE:
+                self.travelled.clear()
+                break
+            back += abs(v) * self.params.dt
+        return back
 
     def _refresh(self) -> Act[None]:
         """A fresh observation (with its scan) without moving, after periods that did without the scan."""
@@ -720,9 +752,16 @@ class Agent:
             raise MissionAborted(f"the gripper did not open on {self.names[obj]} ({answer.gripper})")
         self.belief = self.belief.with_known_position(obj, position, self.params.released_floor)
         self._snapshot_belief()
-        # Back off so the released object is not in contact with the robot.
+        # Back off so the released object is not in contact with the robot, as far as the robot's disk does
+        # not get closer to the known and sensed map than it stands (a release beside a wall).
+        v = -0.5 * self.robot.v_max
+        free = self.grasp_free_space()
         for _ in range(int(self.params.backoff_distance / (0.5 * self.robot.v_max * self.params.dt)) + 1):
-            yield from self.apply(-0.5 * self.robot.v_max, 0.0, scan=False)
+            step = v * self.params.dt * np.array([math.cos(self.pose[2]), math.sin(self.pose[2])])
+            here, there = free.clearance(np.array([self.pose[:2], self.pose[:2] + step]))
+            if there < min(0.0, float(here)):
+                break
+            yield from self.apply(v, 0.0, scan=False)
         yield from self._refresh()
 
     def known_position(self, obj: int) -> np.ndarray:

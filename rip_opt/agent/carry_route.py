@@ -40,6 +40,26 @@ up to the lattice: a passage the pair fits through only off the lattice's headin
 (cell ``h ≤ 0.1`` m; a door of width ``w`` needs ``w ≥ 2(max(r, ρ) + m) + h`` to be found surely).
 What was never sensed is not guaranteed: the mission runner recomputes the clearance of robot and
 object against the true geometry at every step and ends a run with a collision as such.
+
+Other objects.  The route is executed without the safety filter, so each other object ``j`` is kept out
+of the disk of radius ``ρ_j + k √λ_max(Σ_j)`` around its estimate, ``k`` standard deviations (``SPREADS``,
+3 first).  The executor checks the rest of the route again whenever one of those disks has changed by
+more than ``DISK_CHANGE`` since it was planned (an object seen on the way), as it does for a changed
+sensed map, and replans from where it stands.
+
+Fallbacks, in this order, when there is no route from where the pair stands (``carry_to``):
+
+1. *Back along its own path.*  A stalled drive leaves the pair wedged against what stopped it, where
+   no first turn is free or the start itself is within the margin of an obstacle.  The runner drives
+   back along the periods it drove since the grasp, each one reversed (``(−v, −ω)`` for the same period
+   retraces the unicycle's exact arc), ``RETRACE_STEP`` at a time and at most ``RETRACE_DISTANCE``, and
+   plans again from each pose it comes back to.  Every pose on the way back is one robot and object have
+   occupied before without collision.
+2. *Margin given up at a blocked start.*  With no way back and the start within the margin, the route
+   is planned with clearance ≥ 0 instead of ≥ ``m`` (and the replans keep that).
+3. *Fewer standard deviations.*  An object the robot has not localised yet (its prior's 3 σ is
+   ``3 · prior_std``, 0.6 m for 0.2 m) can close a whole hallway or cover the goal; the route is then
+   planned with the others kept 1 σ off, and the checks during execution use the same disks.
 """
 
 from __future__ import annotations
@@ -381,52 +401,98 @@ class CarryRunner(Protocol):
 
     def apply(self, v: float, omega: float) -> Generator[Command, Observation, None]: ...
 
+    def retrace(self, distance: float) -> Generator[Command, Observation, float]: ...
 
-def _spaces(runner: CarryRunner, footprint: Footprint) -> tuple[FreeSpace, FreeSpace, int]:
-    memory = runner.memory
+
+def _others(runner: CarryRunner, spread: float) -> np.ndarray:
+    """``(n, 3)``: centre and radius ``ρ_j + spread · √λ_max(Σ_j)`` of every object but the held one."""
     belief = runner.belief
-    # The route is executed without the safety filter watching the other objects, so each one is kept
-    # out of its whole 3-σ disk: radius ρ_j + 3 √λ_max(Σ_j) around the estimate (an object the robot
-    # has not localised blocks more room; a route that does not exist then sends the release to Fix mode).
-    others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(belief.mean[j]),
-                             float(runner.radii[j]) + 3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
-                                 belief.marginal_cov(j))[-1]), 0.0)))
-              for j in range(len(runner.names)) if j != runner.holding]
-    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *others)]
+    rows = [(*belief.mean[j], float(runner.radii[j]) + spread * math.sqrt(max(float(np.linalg.eigvalsh(
+                belief.marginal_cov(j))[-1]), 0.0)))
+            for j in range(len(runner.names)) if j != runner.holding]
+    return np.asarray(rows, dtype=float).reshape(-1, 3)
+
+
+def _spaces(runner: CarryRunner, footprint: Footprint, others: np.ndarray) -> tuple[FreeSpace, FreeSpace, int]:
+    memory = runner.memory
+    names = [n for j, n in enumerate(runner.names) if j != runner.holding]
+    disks = [CircleObstacle(f"estimate of {name}", (float(x), float(y)), float(radius))
+             for name, (x, y, radius) in zip(names, others, strict=True)]
+    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *disks)]
     robot_free, object_free = footprint_spaces(runner.knowledge.workspace.boundary_geometry, obstacles, footprint)
     return robot_free, object_free, int(memory.map_version)
+
+
+#: How many standard deviations of each other object's estimate the footprint route keeps out of, in the
+#: order tried (module docstring, "Fallbacks").
+SPREADS = (3.0, 1.0)
+#: A change of an other object's disk (centre or radius, m) that makes the executor check the rest again.
+DISK_CHANGE = 0.01
+#: How far the pair drives back along its own path before each new try, and at most in all (m).
+RETRACE_STEP = 0.25
+RETRACE_DISTANCE = 1.0
+
+
+def _plan(runner: CarryRunner, footprint: Footprint, spread: float, goal: np.ndarray, tolerance: float,
+          resolution: float) -> tuple[CarryRoute, np.ndarray, int]:
+    """One route from where the robot stands, the others kept ``spread`` σ off."""
+    robot = runner.knowledge.robot
+    others = _others(runner, spread)
+    robot_free, object_free, version = _spaces(runner, footprint, others)
+    route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
+                             robot.v_max, robot.omega_max, resolution)
+    return route, others, version
 
 
 def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
              max_replans: int = 5) -> Generator[Command, Observation, Outcome]:
     """Carry the held object along a footprint route (module docstring) until ``x + ρ e(ψ)`` is within
-    ``tolerance`` of ``goal``; replans when a newly sensed obstacle blocks the rest of the route."""
+    ``tolerance`` of ``goal``; replans when a newly sensed obstacle or a changed estimate blocks the rest of
+    the route.  Without a route from where it stands, the pair first drives back along its own path
+    (:meth:`CarryRunner.retrace`) and tries again, then keeps the other objects fewer σ off (``SPREADS``)."""
     assert runner.holding is not None
     robot = runner.knowledge.robot
     margin = runner.knowledge.controller.margin
-    footprint = Footprint(robot.radius, float(runner.radii[runner.holding]), margin)
-    resolution = min(0.1, max(0.04, min(footprint.robot_radius, footprint.object_radius) / 2.0))
+    base = Footprint(robot.radius, float(runner.radii[runner.holding]), margin)
+    resolution = min(0.1, max(0.04, min(base.robot_radius, base.object_radius) / 2.0))
     dt = runner.params.dt
     tolerance = max(tolerance, resolution)
     for attempt in range(max_replans + 1):
-        robot_free, object_free, version = _spaces(runner, footprint)
-        route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
-                                 robot.v_max, robot.omega_max, resolution)
-        if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
-            # The pair stands within the margin of an obstacle (a stalled drive ends close to one): plan
-            # with clearance ≥ 0 instead of ≥ m for this route.
-            footprint = dataclasses.replace(footprint, margin=0.0)
-            continue
+        spread, footprint = SPREADS[0], base
+        route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+        back = 0.0
+        while not route.found and back < RETRACE_DISTANCE:
+            came = yield from runner.retrace(min(RETRACE_STEP, RETRACE_DISTANCE - back))
+            if came <= 0.0:
+                break
+            back += came
+            route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+        if back > 0.0:
+            runner.notes.append(f"drove {back:.2f} m back along the path for a footprint route "
+                                f"({'found' if route.found else 'none there'})")
+        for spread in SPREADS:
+            if spread != SPREADS[0]:
+                route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+            if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
+                # The pair stands within the margin of an obstacle with no way back (a stalled drive ends
+                # close to one): plan with clearance ≥ 0 instead of ≥ m, and keep that for the replans.
+                footprint = base = dataclasses.replace(footprint, margin=0.0)
+                route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+            if route.found:
+                break
         if not route.found:
             return Outcome.failure(FailureKind.NO_ROUTE,
                                    f"no route for robot and object with their heading ({route.status.value})")
         runner.notes.append(f"carrying along a {len(route.steps)}-step footprint route "
-                            f"({route.duration:.1f} s, attempt {attempt + 1})")
+                            f"({route.duration:.1f} s, attempt {attempt + 1}, the others kept {spread:g} σ off)")
         blocked = False
         for index, step in enumerate(route.steps):
             runner.sense()
-            if runner.memory.map_version != version:
-                robot_free, object_free, version = _spaces(runner, footprint)
+            now = _others(runner, spread)
+            moved = now.shape != others.shape or bool(np.any(np.abs(now - others) > DISK_CHANGE))
+            if runner.memory.map_version != version or moved:
+                others = now
+                robot_free, object_free, version = _spaces(runner, footprint, others)
                 if not route_still_free(robot_free, object_free, footprint, runner.pose, route.steps[index:]):
                     blocked = True
                     break
