@@ -50,11 +50,13 @@ from rip_opt.agent.messages import Command, Observation
 from rip_opt.agent.outcome import FailureKind, Outcome
 from rip_opt.agent.placement import choose_out_of_way_spot, choose_release_spot, choose_spot_in_region
 from rip_opt.agent.records import ActionKind, ActionRecord, FixEvent
+from rip_opt.agent.sensed_map import SensedMap
 from rip_opt.belief import Belief
 from rip_opt.errors import RipOptError
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import WordStep
 from rip_opt.world.scenario import RobotSpec
+from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
 Act = Generator[Command, Observation, Outcome]
@@ -81,6 +83,8 @@ class FixRunner(Protocol):
     log: ActionLog
     fixes: list[FixEvent]
     symbolic: SymbolicController | None
+
+    memory: SensedMap
 
     def grasp_free_space(self) -> FreeSpace: ...
 
@@ -172,7 +176,14 @@ class FixMode:
         keep = [r.centroid for r in regions]
         args = (run.grasp_free_space(), run.pose[:2], path_start, path_goal, [run.belief.mean[j] for j in others],
                 [float(run.radii[j]) for j in others], keep, disk_radius)
-        spot = choose_out_of_way_spot(*args, run.rng)
+        # The put-down must not close a hallway: the free space of the planning disk among the map and the
+        # other objects' estimates keeps its pieces with the put-down object anywhere it may end.
+        disks = [CircleObstacle(f"estimate of {run.names[j]}", tuple(run.belief.mean[j]), float(run.radii[j]))
+                 for j in others]
+        passage = run.knowledge.workspace.free_space(run.knowledge.planning_radius,
+                                                     [*run.memory.planning_obstacles(), *disks])
+        extent = self._spread + disk_radius - run.robot.radius  # the object's disk, wherever it ends
+        spot = choose_out_of_way_spot(*args, run.rng, passage=passage, extent=extent)
         if spot is None or not regions:
             return spot
         # The put-down must read as the empty letter: if the object could end in a region, draw again
@@ -180,7 +191,7 @@ class FixMode:
         avoid = shapely.union_all([r.geometry for r in regions]).buffer(self._spread)
         if not avoid.intersects(Point(float(spot[0]), float(spot[1]))):
             return spot
-        return choose_out_of_way_spot(*args, run.rng, avoid=avoid)
+        return choose_out_of_way_spot(*args, run.rng, avoid=avoid, passage=passage, extent=extent)
 
     def delivered(self, obj: int) -> str | None:
         """The region ``obj`` was delivered to — its last letter is a release into that region by the task's own

@@ -8,12 +8,16 @@ Candidates are a seeded sample of the workspace; a candidate ``c`` for a carried
 release may need and from the segment ``start → goal`` of the blocked release, and (``avoid``) lies
 outside the given geometry (the regions grown by the distance the put-down object may end from the spot,
 so the put-down reads as the empty letter ``∅``).  Among admissible candidates the one nearest to the
-robot is chosen.  :func:`choose_spot_in_region` picks a spot *inside* a region instead (a put-down that
-reads as ``release(o, r)``).
+robot is chosen, and with ``passage`` (the free space of the disk the robot drives, :func:`keeps_connected`)
+the nearest one whose put-down object leaves that free space in as many pieces as before: an object put
+aside in a hallway or a doorway closes it for every later drive (the nearest admissible one when none
+of the ``PASSAGE_CHECKS`` nearest does).  :func:`choose_spot_in_region` picks a spot *inside* a region
+instead (a put-down that reads as ``release(o, r)``).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -38,6 +42,24 @@ def _nearest_admissible(candidates: np.ndarray, admissible: np.ndarray,
         return None
     good = candidates[admissible]
     return np.asarray(good[np.argmin(np.linalg.norm(good - np.asarray(robot_position), axis=1))])
+
+
+#: Most admissible candidates :func:`choose_out_of_way_spot` tests with :func:`keeps_connected`.
+PASSAGE_CHECKS = 60
+
+
+def _pieces(geometry: BaseGeometry, min_area: float) -> int:
+    return sum(1 for g in getattr(geometry, "geoms", [geometry]) if g.area >= min_area)
+
+
+def keeps_connected(passage: FreeSpace, spot: np.ndarray, extent: float) -> bool:
+    """Whether an object anywhere in ``B(spot, extent)`` leaves ``passage`` (the free space of a disk of
+    radius ``s``) in as many pieces as before: ``passage ∖ B(spot, extent + s)`` has no more parts of area at
+    least ``π s²`` (where the disk fits at all) than ``passage``."""
+    s = passage.radius
+    min_area = math.pi * s * s
+    cut = passage.region.difference(shapely.Point(float(spot[0]), float(spot[1])).buffer(extent + s))
+    return _pieces(cut, min_area) <= _pieces(passage.region, min_area)
 
 
 def _disk_free(free_space: FreeSpace, candidates: np.ndarray, disk_radius: float) -> np.ndarray:
@@ -72,8 +94,11 @@ def choose_out_of_way_spot(
     clearance: float = 0.25,
     samples: int = 4000,
     avoid: BaseGeometry | None = None,
+    passage: FreeSpace | None = None,
+    extent: float = 0.0,
 ) -> np.ndarray | None:
-    """A free spot for the centre of a carried disk of radius ``disk_radius`` (module docstring)."""
+    """A free spot for the centre of a carried disk of radius ``disk_radius`` (module docstring); with
+    ``passage``, the put-down object lies somewhere in ``B(spot, extent)``."""
     xmin, ymin, xmax, ymax = free_space.region.bounds if not free_space.is_empty else (0, 0, 0, 0)
     if free_space.is_empty:
         return None
@@ -86,6 +111,12 @@ def choose_out_of_way_spot(
     ok &= path_gap >= keep_out + disk_radius
     if avoid is not None and not avoid.is_empty:
         ok &= ~shapely.intersects(avoid, shapely.points(cand))
+    if passage is not None and not passage.is_empty and np.any(ok):
+        good = cand[ok]
+        order = np.argsort(np.linalg.norm(good - np.asarray(robot_position), axis=1), kind="stable")
+        for k in order[:PASSAGE_CHECKS]:
+            if keeps_connected(passage, good[k], extent):
+                return np.asarray(good[k])
     return _nearest_admissible(cand, ok, robot_position)
 
 

@@ -359,27 +359,8 @@ MISSIONS = (
 )
 
 
-#: Runs that end "infeasible" today, not for the import: the reactive field stalls while carrying (or in
-#: Fix mode) and the footprint route planned from the stall pose finds no way ("no progress toward … ; no
-#: route for robot and object with their heading (no_route | start_blocked)"); the runner's side
-#: (rip_opt/sim), see issue 26.  Which runs stall moves with any change of the placement.
-CARRY_STALLS = {
-    (MISSIONS[3], 1), (MISSIONS[4], 0), (MISSIONS[6], 1), (MISSIONS[9], 1), (MISSIONS[10], 0), (MISSIONS[10], 1),
-}
-
-
-def _missions() -> list[object]:
-    cases: list[object] = []
-    for case in MISSIONS:
-        for seed in (0, 1):
-            marks = [pytest.mark.xfail(reason="the carry stalls and no footprint route is found (rip_opt/sim)",
-                                       strict=False)] if (case, seed) in CARRY_STALLS else []
-            cases.append(pytest.param(*case, seed, marks=marks))
-    return cases
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "task", "seed"), _missions())
+@pytest.mark.parametrize(("name", "task", "seed"), [(*case, seed) for case in MISSIONS for seed in (0, 1)])
 def test_cross_room_tasks_succeed_and_the_word_is_accepted(name: str, task: str, seed: int) -> None:
     imported = _imported(name, seed, task)
     scenario = imported.scenario
