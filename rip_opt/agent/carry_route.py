@@ -42,10 +42,10 @@ What was never sensed is not guaranteed: the mission runner recomputes the clear
 object against the true geometry at every step and ends a run with a collision as such.
 
 Other objects.  The route is executed without the safety filter, so each other object ``j`` is kept out
-of the disk of radius ``ρ_j + k √λ_max(Σ_j)`` around its estimate, ``k`` standard deviations (``SPREADS``,
-3 first).  The executor checks the rest of the route again whenever one of those disks has changed by
-more than ``DISK_CHANGE`` since it was planned (an object seen on the way), as it does for a changed
-sensed map, and replans from where it stands.
+of the disk of radius ``ρ_j + min(3 √λ_max(Σ_j), c)`` around its estimate: 3 standard deviations, at most
+``c`` (``CAPS``: no bound first).  The executor checks the rest of the route again whenever one of those
+disks has changed by more than ``DISK_CHANGE`` since it was planned (an object seen on the way), as it
+does for a changed sensed map, and replans from where it stands.
 
 Fallbacks, in this order, when there is no route from where the pair stands (``carry_to``):
 
@@ -57,9 +57,12 @@ Fallbacks, in this order, when there is no route from where the pair stands (``c
    occupied before without collision.
 2. *Margin given up at a blocked start.*  With no way back and the start within the margin, the route
    is planned with clearance ≥ 0 instead of ≥ ``m`` (and the replans keep that).
-3. *Fewer standard deviations.*  An object the robot has not localised yet (its prior's 3 σ is
-   ``3 · prior_std``, 0.6 m for 0.2 m) can close a whole hallway or cover the goal; the route is then
-   planned with the others kept 1 σ off, and the checks during execution use the same disks.
+3. *The spread of an unlocalised object bounded.*  An object the robot has not localised yet (its
+   prior's 3 σ is ``3 · prior_std``, 0.6 m for 0.2 m) can close a whole hallway or cover the goal; the
+   route is then planned with every other object's 3 σ bounded by ``CAPS[1]`` = 0.1 m, which leaves the
+   disks of localised objects (3 σ below 0.1 m) as they are.  The checks during execution use the same
+   disks: an unlocalised object seen on the way moves its estimate and shrinks its spread, and a route it
+   then blocks is planned again.
 """
 
 from __future__ import annotations
@@ -404,11 +407,11 @@ class CarryRunner(Protocol):
     def retrace(self, distance: float) -> Generator[Command, Observation, float]: ...
 
 
-def _others(runner: CarryRunner, spread: float) -> np.ndarray:
-    """``(n, 3)``: centre and radius ``ρ_j + spread · √λ_max(Σ_j)`` of every object but the held one."""
+def _others(runner: CarryRunner, cap: float) -> np.ndarray:
+    """``(n, 3)``: centre and radius ``ρ_j + min(3 √λ_max(Σ_j), cap)`` of every object but the held one."""
     belief = runner.belief
-    rows = [(*belief.mean[j], float(runner.radii[j]) + spread * math.sqrt(max(float(np.linalg.eigvalsh(
-                belief.marginal_cov(j))[-1]), 0.0)))
+    rows = [(*belief.mean[j], float(runner.radii[j]) + min(3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
+                belief.marginal_cov(j))[-1]), 0.0)), cap))
             for j in range(len(runner.names)) if j != runner.holding]
     return np.asarray(rows, dtype=float).reshape(-1, 3)
 
@@ -423,9 +426,9 @@ def _spaces(runner: CarryRunner, footprint: Footprint, others: np.ndarray) -> tu
     return robot_free, object_free, int(memory.map_version)
 
 
-#: How many standard deviations of each other object's estimate the footprint route keeps out of, in the
-#: order tried (module docstring, "Fallbacks").
-SPREADS = (3.0, 1.0)
+#: The bound (m) on the 3 σ each other object's estimated disk is grown by, in the order tried (module
+#: docstring, "Fallbacks").
+CAPS = (math.inf, 0.1)
 #: A change of an other object's disk (centre or radius, m) that makes the executor check the rest again.
 DISK_CHANGE = 0.01
 #: How far the pair drives back along its own path before each new try, and at most in all (m).
@@ -433,11 +436,11 @@ RETRACE_STEP = 0.25
 RETRACE_DISTANCE = 1.0
 
 
-def _plan(runner: CarryRunner, footprint: Footprint, spread: float, goal: np.ndarray, tolerance: float,
+def _plan(runner: CarryRunner, footprint: Footprint, cap: float, goal: np.ndarray, tolerance: float,
           resolution: float) -> tuple[CarryRoute, np.ndarray, int]:
-    """One route from where the robot stands, the others kept ``spread`` σ off."""
+    """One route from where the robot stands, the others kept 3 σ off, at most ``cap``."""
     robot = runner.knowledge.robot
-    others = _others(runner, spread)
+    others = _others(runner, cap)
     robot_free, object_free, version = _spaces(runner, footprint, others)
     route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
                              robot.v_max, robot.omega_max, resolution)
@@ -449,7 +452,8 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
     """Carry the held object along a footprint route (module docstring) until ``x + ρ e(ψ)`` is within
     ``tolerance`` of ``goal``; replans when a newly sensed obstacle or a changed estimate blocks the rest of
     the route.  Without a route from where it stands, the pair first drives back along its own path
-    (:meth:`CarryRunner.retrace`) and tries again, then keeps the other objects fewer σ off (``SPREADS``)."""
+    (:meth:`CarryRunner.retrace`) and tries again, then keeps the other objects at most ``CAPS[1]`` farther off
+    than their estimated disks."""
     assert runner.holding is not None
     robot = runner.knowledge.robot
     margin = runner.knowledge.controller.margin
@@ -458,37 +462,38 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
     dt = runner.params.dt
     tolerance = max(tolerance, resolution)
     for attempt in range(max_replans + 1):
-        spread, footprint = SPREADS[0], base
-        route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+        cap, footprint = CAPS[0], base
+        route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
         back = 0.0
         while not route.found and back < RETRACE_DISTANCE:
             came = yield from runner.retrace(min(RETRACE_STEP, RETRACE_DISTANCE - back))
             if came <= 0.0:
                 break
             back += came
-            route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+            route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
         if back > 0.0:
             runner.notes.append(f"drove {back:.2f} m back along the path for a footprint route "
                                 f"({'found' if route.found else 'none there'})")
-        for spread in SPREADS:
-            if spread != SPREADS[0]:
-                route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+        for cap in CAPS:
+            if cap != CAPS[0]:
+                route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
             if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
                 # The pair stands within the margin of an obstacle with no way back (a stalled drive ends
                 # close to one): plan with clearance ≥ 0 instead of ≥ m, and keep that for the replans.
                 footprint = base = dataclasses.replace(footprint, margin=0.0)
-                route, others, version = _plan(runner, footprint, spread, goal, tolerance, resolution)
+                route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
             if route.found:
                 break
         if not route.found:
             return Outcome.failure(FailureKind.NO_ROUTE,
                                    f"no route for robot and object with their heading ({route.status.value})")
         runner.notes.append(f"carrying along a {len(route.steps)}-step footprint route "
-                            f"({route.duration:.1f} s, attempt {attempt + 1}, the others kept {spread:g} σ off)")
+                            f"({route.duration:.1f} s, attempt {attempt + 1}, the others kept 3 σ off"
+                            f"{'' if math.isinf(cap) else f', at most {cap:g} m'})")
         blocked = False
         for index, step in enumerate(route.steps):
             runner.sense()
-            now = _others(runner, spread)
+            now = _others(runner, cap)
             moved = now.shape != others.shape or bool(np.any(np.abs(now - others) > DISK_CHANGE))
             if runner.memory.map_version != version or moved:
                 others = now

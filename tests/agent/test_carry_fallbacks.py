@@ -4,7 +4,7 @@ References: the unicycle's exact arc (:func:`rip_opt.reactive.integrate_unicycle
 with every input negated in the reverse order must come back to each pose it passed (what
 :meth:`rip_opt.agent.Agent.retrace` relies on); two rooms joined by a hallway, built here, where a disk
 in the hallway visibly cuts the free space in two; the footprint lattice on a hallway closed by the
-3-σ disk of an unlocalised object and open at 1 σ, each route checked again with shapely on its own.
+3-σ disk of an unlocalised object and open with that spread bounded, each route checked again with shapely on its own.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, Point, Polygon, box
 
-from rip_opt.agent.carry_route import Footprint, StepKind, footprint_spaces, plan_carry_route
+from rip_opt.agent.carry_route import CAPS, Footprint, StepKind, footprint_spaces, plan_carry_route
 from rip_opt.agent.placement import choose_out_of_way_spot, keeps_connected
 from rip_opt.reactive import integrate_unicycle
 from rip_opt.world.workspace import FreeSpace
@@ -94,18 +94,18 @@ def _route_is_free(route: object, start: np.ndarray, fp: Footprint, obstacles: l
 
 
 @pytest.mark.slow  # two footprint lattices over the whole map
-def test_an_unlocalised_objects_three_sigma_disk_closes_the_hallway_and_one_sigma_does_not() -> None:
+def test_an_unlocalised_objects_three_sigma_disk_closes_the_hallway_and_the_bounded_one_does_not() -> None:
     fp = Footprint(0.1, 0.05, 0.02)
     start = np.array([1.5, 1.5, 0.0])
     goal = np.array([5.5, 1.5])
     centre, radius, sigma = (4.5, 1.5), 0.05, 0.2  # in front of the hallway's mouth in the right room
     routes = {}
-    for spread in (3.0, 1.0):
-        disk = Point(*centre).buffer(radius + spread * sigma)
+    for cap in CAPS:
+        disk = Point(*centre).buffer(radius + min(3.0 * sigma, cap))
         robot_free, object_free = footprint_spaces(ROOMS, [disk], fp)
-        routes[spread] = (plan_carry_route(robot_free, object_free, fp, start, goal, 0.1, 0.5, 1.5, 0.1), disk)
-    assert not routes[3.0][0].found
-    route, disk = routes[1.0]
+        routes[cap] = (plan_carry_route(robot_free, object_free, fp, start, goal, 0.1, 0.5, 1.5, 0.1), disk)
+    assert CAPS[0] == math.inf and not routes[CAPS[0]][0].found
+    route, disk = routes[CAPS[1]]
     assert route.found and _route_is_free(route, start, fp, [disk])
     end = np.asarray(route.steps[-1].end)
     assert np.linalg.norm(end[:2] + fp.object_radius * np.array([math.cos(end[2]), math.sin(end[2])]) - goal) <= 0.1

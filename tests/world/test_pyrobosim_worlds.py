@@ -13,6 +13,7 @@ run as a subprocess under a timeout; pyrobosim's loader reading back the final s
 from __future__ import annotations
 
 import csv
+import dataclasses
 import functools
 import logging
 import math
@@ -339,6 +340,23 @@ def test_the_show_process_exits_on_a_world_with_sensor_threads(tmp_path: Path) -
                      str(tmp_path / "w.png")], tmp_path, timeout=120)
     assert done.returncode == 0, done.stderr
 
+
+
+@pytest.mark.slow  # one mission per object of the world
+@pytest.mark.parametrize("name", PACKAGED)
+def test_a_grasp_and_the_following_carry_of_every_object_collide_with_nothing(name: str) -> None:
+    """Each object grasped where the import put it and carried to the region nearest to it (its own
+    location's, as a rule): the run succeeds and the trace's clearance, recomputed against the true
+    geometry for robot and carried object alike, is non-negative."""
+    scenario = _imported(name).scenario
+    for obj in scenario.objects:
+        start = Point(obj.true_position)
+        region = min(scenario.workspace.regions, key=lambda r: r.geometry.distance(start)).name
+        task = f"F(grasp({obj.name}) & F release({obj.name}, {region}))"
+        result = run_mission(dataclasses.replace(scenario, task=task), seed=0)
+        assert result.success and result.collision is None, (obj.name, region, result.summary())
+        robot, carried = trace_clearances(scenario, result)
+        assert robot >= 0.0 and carried >= 0.0, (obj.name, robot, carried)
 
 #: Cross-room tasks per world: single moves, two objects, ``G !grasp``, until orderings, and pyrobosim's
 #: vocabulary (rooms, categories).
