@@ -414,10 +414,9 @@ def test_bench_pyrobosim_quick(tmp_path: Path) -> None:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 4 and len({r["world"] for r in rows}) == 4
     assert not any(r["collision"] == "True" for r in rows)
-    accepted = sum(r["accepted"] == "True" for r in rows)
-    assert accepted >= 3 and all(r["status"] == "success" for r in rows if r["accepted"] == "True")
+    assert all(r["accepted"] == "True" and r["status"] == "success" for r in rows), rows
     md = (tmp_path / "pyrobosim_quick.md").read_text(encoding="utf-8")
-    assert f"| all | {accepted}/4 | 0 |" in md
+    assert "| all | 4/4 | 0 |" in md
 
 
 logging.getLogger("rip_opt.world.pyrobosim_world").setLevel(logging.ERROR)
