@@ -60,9 +60,10 @@ Fallbacks, in this order, when there is no route from where the pair stands (``c
 3. *The spread of an unlocalised object bounded.*  An object the robot has not localised yet (its
    prior's 3 σ is ``3 · prior_std``, 0.6 m for 0.2 m) can close a whole hallway or cover the goal; the
    route is then planned with every other object's 3 σ bounded by ``CAPS[1]`` = 0.1 m, which leaves the
-   disks of localised objects (3 σ below 0.1 m) as they are.  The checks during execution use the same
-   disks: an unlocalised object seen on the way moves its estimate and shrinks its spread, and a route it
-   then blocks is planned again.
+   disks of localised objects (3 σ below 0.1 m) as they are.  The camera is read first (what it sees
+   from the stall is no longer a prior) and before every step of such a route, and the checks during
+   execution use the same disks: an unlocalised object seen on the way moves its estimate and shrinks its
+   spread, and a route it then blocks is planned again.
 """
 
 from __future__ import annotations
@@ -406,6 +407,8 @@ class CarryRunner(Protocol):
 
     def retrace(self, distance: float) -> Generator[Command, Observation, float]: ...
 
+    def measure(self) -> Generator[Command, Observation, set[int]]: ...
+
 
 def _others(runner: CarryRunner, cap: float) -> np.ndarray:
     """``(n, 3)``: centre and radius ``ρ_j + min(3 √λ_max(Σ_j), cap)`` of every object but the held one."""
@@ -476,6 +479,7 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
                                 f"({'found' if route.found else 'none there'})")
         for cap in CAPS:
             if cap != CAPS[0]:
+                yield from runner.measure()  # what the camera sees from here is no longer a prior
                 route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
             if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
                 # The pair stands within the margin of an obstacle with no way back (a stalled drive ends
@@ -493,6 +497,8 @@ def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
         blocked = False
         for index, step in enumerate(route.steps):
             runner.sense()
+            if math.isfinite(cap):  # a bounded spread holds only with the camera read on the way
+                yield from runner.measure()
             now = _others(runner, cap)
             moved = now.shape != others.shape or bool(np.any(np.abs(now - others) > DISK_CHANGE))
             if runner.memory.map_version != version or moved:
