@@ -47,7 +47,7 @@ from typing import TypeVar
 
 import numpy as np
 from shapely.geometry import LineString, Point
-from shapely.ops import polylabel
+from shapely.ops import nearest_points, polylabel
 
 from rip_opt.agent.action_log import ActionLog
 from rip_opt.agent.carry_route import carry_to
@@ -684,6 +684,15 @@ class Agent:
         body = self.robot.radius + 2.0 * float(self.radii[obj]) + self.knowledge.controller.margin
         return self.knowledge.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
 
+    def _on_the_floor(self, obj: int, mean: np.ndarray) -> np.ndarray | None:
+        """The point nearest to ``mean`` where the disk of ``obj`` is clear of the known map (the object cannot
+        be inside a wall or a piece of furniture), or None when ``mean`` is such a point already."""
+        free = self.knowledge.workspace.free_space(float(self.radii[obj]))
+        if free.is_empty or bool(free.contains(mean)[0]):
+            return None
+        spot = nearest_points(free.region, Point(float(mean[0]), float(mean[1])))[0]
+        return np.array([spot.x, spot.y], dtype=float)
+
     def _approach_and_grasp(self, obj: int) -> Act[Outcome]:
         """Drive to ``x*`` around the estimate, face it, read the camera at close range and re-aim.
 
@@ -703,6 +712,14 @@ class Agent:
             target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
             if target is None:  # no stance with room to turn: the robot's disk alone, as before
                 target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
+            fitted = self._on_the_floor(obj, mean) if target is None else None
+            if fitted is not None:  # a noisy reading put the estimate into a wall: aim where the object fits
+                self.notes.append(f"t={self.time:.1f} s: the estimate of {name} ({mean[0]:.2f}, {mean[1]:.2f}) "
+                                  f"overlaps the known map; aiming at ({fitted[0]:.2f}, {fitted[1]:.2f})")
+                mean = fitted
+                target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
+                if target is None:
+                    target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
             if target is None:
                 return Outcome.failure(FailureKind.NO_GRASP_POINT,
                                        f"no collision-free grasp point around the estimate of {name}")
