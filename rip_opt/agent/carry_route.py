@@ -32,15 +32,39 @@ heading before a narrow passage because only straight drives fit through it.
 
 Guarantee.  Every pose of the returned route and every pose swept between two of them keeps both
 disks at least ``m`` away from every obstacle of the map the route was planned in.  The executor
-(:func:`carry_to`) senses before every lattice step and, when the sensed map changed or the
-scan recognises a movable disk (another object, another robot) not yet kept clear of, checks the rest
-of the route again and replans from where it stands; so every step it executes is collision-free with
-margin ``m`` against everything sensed before the step starts (margin 0 when the
+(:func:`carry_to`) senses before every lattice step and, when the sensed map changed or the scan
+recognises another object where the route was not checked against it,
+checks the rest of the route again and replans from where it stands; so every step it executes is
+collision-free with margin ``m`` against everything sensed before the step starts (margin 0 when the
 pair already stands within ``m`` of an obstacle at the start, e.g. after a stalled drive).  It is complete
 up to the lattice: a passage the pair fits through only off the lattice's headings or cells is missed
 (cell ``h ≤ 0.1`` m; a door of width ``w`` needs ``w ≥ 2(max(r, ρ) + m) + h`` to be found surely).
 What was never sensed is not guaranteed: the mission runner recomputes the clearance of robot and
 object against the true geometry at every step and ends a run with a collision as such.
+
+Other objects.  The route is executed without the safety filter, so each other object ``j`` is kept out
+of the disk of radius ``ρ_j + min(3 √λ_max(Σ_j), c)`` around its estimate: 3 standard deviations, at most
+``c`` (``CAPS``: no bound first).  The executor checks the rest of the route again whenever one of those
+disks has changed by more than ``DISK_CHANGE`` since it was planned (an object seen on the way), as it
+does for a changed sensed map, and replans from where it stands.
+
+Fallbacks, in this order, when there is no route from where the pair stands (``carry_to``):
+
+1. *Back along its own path.*  A stalled drive leaves the pair wedged against what stopped it, where
+   no first turn is free or the start itself is within the margin of an obstacle.  The runner drives
+   back along the periods it drove since the grasp, each one reversed (``(−v, −ω)`` for the same period
+   retraces the unicycle's exact arc), ``RETRACE_STEP`` at a time and at most ``RETRACE_DISTANCE``, and
+   plans again from each pose it comes back to.  Every pose on the way back is one robot and object have
+   occupied before without collision.
+2. *Margin given up at a blocked start.*  With no way back and the start within the margin, the route
+   is planned with clearance ≥ 0 instead of ≥ ``m`` (and the replans keep that).
+3. *The spread of an unlocalised object bounded.*  An object the robot has not localised yet (its
+   prior's 3 σ is ``3 · prior_std``, 0.6 m for 0.2 m) can close a whole hallway or cover the goal; the
+   route is then planned with every other object's 3 σ bounded by ``CAPS[1]`` = 0.1 m, which leaves the
+   disks of localised objects (3 σ below 0.1 m) as they are.  The camera is read first (what it sees
+   from the stall is no longer a prior) and before every step of such a route, and the checks during
+   execution use the same disks: an unlocalised object seen on the way moves its estimate and shrinks its
+   spread, and a route it then blocks is planned again.
 """
 
 from __future__ import annotations
@@ -392,68 +416,109 @@ class CarryRunner(Protocol):
 
     def apply(self, v: float, omega: float) -> Generator[Command, Observation, None]: ...
 
+    def retrace(self, distance: float) -> Generator[Command, Observation, float]: ...
 
-def _scanned_disks(sensed: object) -> tuple[tuple[float, float, float], ...]:
-    """The movable disks (other objects, other robots) the current scan recognises, rounded to 1 mm:
-    ``(x, y, radius)`` each, sorted — what the route must keep clear of besides the map."""
-    centers = np.asarray(getattr(sensed, "movable_centers", np.empty((0, 2))), dtype=float).reshape(-1, 2)
-    radii = np.asarray(getattr(sensed, "movable_radii", np.empty(0)), dtype=float).reshape(-1)
-    return tuple(sorted((round(float(c[0]), 3), round(float(c[1]), 3), round(float(r), 3))
-                        for c, r in zip(centers, radii, strict=True)))
+    def measure(self) -> Generator[Command, Observation, set[int]]: ...
 
 
-def _spaces(runner: CarryRunner, footprint: Footprint,
-            scanned: tuple[tuple[float, float, float], ...]) -> tuple[FreeSpace, FreeSpace, int]:
-    memory = runner.memory
+def _others(runner: CarryRunner, cap: float) -> np.ndarray:
+    """``(n, 3)``: centre and radius ``ρ_j + min(3 √λ_max(Σ_j), cap)`` of every object but the held one, then
+    the disk of each object the last range scan recognised, where the scan saw it (an object found away from
+    its estimate, beyond the 3-σ disk, is where the scan says)."""
     belief = runner.belief
-    # The route is executed without the safety filter watching the other objects, so each one is kept
-    # out of its whole 3-σ disk: radius ρ_j + 3 √λ_max(Σ_j) around the estimate (an object the robot
-    # has not localised blocks more room; a route that does not exist then sends the release to Fix mode),
-    # and out of the disk the range scan recognises now, wherever the estimate puts it (an object found
-    # away from its estimate, beyond the 3-σ disk, is where the scan says).
-    others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(belief.mean[j]),
-                             float(runner.radii[j]) + 3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
-                                 belief.marginal_cov(j))[-1]), 0.0)))
-              for j in range(len(runner.names)) if j != runner.holding]
-    seen = [CircleObstacle(f"scanned disk {k}", (x, y), r + 0.001) for k, (x, y, r) in enumerate(scanned)]
-    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *others,
-                                      *seen)]
+    rows = [(*belief.mean[j], float(runner.radii[j]) + min(3.0 * math.sqrt(max(float(np.linalg.eigvalsh(
+                belief.marginal_cov(j))[-1]), 0.0)), cap))
+            for j in range(len(runner.names)) if j != runner.holding]
+    held = None if runner.holding is None else runner.names[runner.holding]
+    rows += [(*seen.center, seen.radius + 0.001) for name, seen in sorted(runner.memory.scanned_objects().items())
+             if name != held]
+    return np.asarray(rows, dtype=float).reshape(-1, 3)
+
+
+def _spaces(runner: CarryRunner, footprint: Footprint, others: np.ndarray) -> tuple[FreeSpace, FreeSpace, int]:
+    memory = runner.memory
+    disks = [CircleObstacle(f"disk {k} of another object", (float(x), float(y)), float(radius))
+             for k, (x, y, radius) in enumerate(others)]
+    obstacles = [o.geometry for o in (*runner.knowledge.workspace.obstacles, *memory.planning_obstacles(), *disks)]
     robot_free, object_free = footprint_spaces(runner.knowledge.workspace.boundary_geometry, obstacles, footprint)
     return robot_free, object_free, int(memory.map_version)
+
+
+#: The bound (m) on the 3 σ each other object's estimated disk is grown by, in the order tried (module
+#: docstring, "Fallbacks").
+CAPS = (math.inf, 0.1)
+#: A change of an other object's disk (centre or radius, m) that makes the executor check the rest again.
+DISK_CHANGE = 0.01
+#: How far the pair drives back along its own path before each new try, and at most in all (m).
+RETRACE_STEP = 0.25
+RETRACE_DISTANCE = 1.0
+
+
+def _plan(runner: CarryRunner, footprint: Footprint, cap: float, goal: np.ndarray, tolerance: float,
+          resolution: float) -> tuple[CarryRoute, np.ndarray, int]:
+    """One route from where the robot stands, the others kept 3 σ off, at most ``cap``."""
+    robot = runner.knowledge.robot
+    others = _others(runner, cap)
+    robot_free, object_free, version = _spaces(runner, footprint, others)
+    route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
+                             robot.v_max, robot.omega_max, resolution)
+    return route, others, version
 
 
 def carry_to(runner: CarryRunner, goal: np.ndarray, tolerance: float,
              max_replans: int = 5) -> Generator[Command, Observation, Outcome]:
     """Carry the held object along a footprint route (module docstring) until ``x + ρ e(ψ)`` is within
-    ``tolerance`` of ``goal``; replans when a newly sensed obstacle blocks the rest of the route."""
+    ``tolerance`` of ``goal``; replans when a newly sensed obstacle or a changed estimate blocks the rest of
+    the route.  Without a route from where it stands, the pair first drives back along its own path
+    (:meth:`CarryRunner.retrace`) and tries again, then keeps the other objects at most ``CAPS[1]`` farther off
+    than their estimated disks."""
     assert runner.holding is not None
     robot = runner.knowledge.robot
     margin = runner.knowledge.controller.margin
-    footprint = Footprint(robot.radius, float(runner.radii[runner.holding]), margin)
-    resolution = min(0.1, max(0.04, min(footprint.robot_radius, footprint.object_radius) / 2.0))
+    base = Footprint(robot.radius, float(runner.radii[runner.holding]), margin)
+    resolution = min(0.1, max(0.04, min(base.robot_radius, base.object_radius) / 2.0))
     dt = runner.params.dt
     tolerance = max(tolerance, resolution)
-    scanned = _scanned_disks(runner.sense())
     for attempt in range(max_replans + 1):
-        robot_free, object_free, version = _spaces(runner, footprint, scanned)
-        route = plan_carry_route(robot_free, object_free, footprint, runner.pose, goal, tolerance,
-                                 robot.v_max, robot.omega_max, resolution)
-        if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
-            # The pair stands within the margin of an obstacle (a stalled drive ends close to one): plan
-            # with clearance ≥ 0 instead of ≥ m for this route.
-            footprint = dataclasses.replace(footprint, margin=0.0)
-            continue
+        cap, footprint = CAPS[0], base
+        route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
+        back = 0.0
+        while not route.found and back < RETRACE_DISTANCE:
+            came = yield from runner.retrace(min(RETRACE_STEP, RETRACE_DISTANCE - back))
+            if came <= 0.0:
+                break
+            back += came
+            route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
+        if back > 0.0:
+            runner.notes.append(f"drove {back:.2f} m back along the path for a footprint route "
+                                f"({'found' if route.found else 'none there'})")
+        for cap in CAPS:
+            if cap != CAPS[0]:
+                yield from runner.measure()  # what the camera sees from here is no longer a prior
+                route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
+            if route.status is CarryRouteStatus.START_BLOCKED and footprint.margin > 0:
+                # The pair stands within the margin of an obstacle with no way back (a stalled drive ends
+                # close to one): plan with clearance ≥ 0 instead of ≥ m, and keep that for the replans.
+                footprint = base = dataclasses.replace(footprint, margin=0.0)
+                route, others, version = _plan(runner, footprint, cap, goal, tolerance, resolution)
+            if route.found:
+                break
         if not route.found:
             return Outcome.failure(FailureKind.NO_ROUTE,
                                    f"no route for robot and object with their heading ({route.status.value})")
         runner.notes.append(f"carrying along a {len(route.steps)}-step footprint route "
-                            f"({route.duration:.1f} s, attempt {attempt + 1})")
+                            f"({route.duration:.1f} s, attempt {attempt + 1}, the others kept 3 σ off"
+                            f"{'' if math.isinf(cap) else f', at most {cap:g} m'})")
         blocked = False
         for index, step in enumerate(route.steps):
-            now = _scanned_disks(runner.sense())
-            if runner.memory.map_version != version or not set(now) <= set(scanned):
-                scanned = now
-                robot_free, object_free, version = _spaces(runner, footprint, scanned)
+            runner.sense()
+            if math.isfinite(cap):  # a bounded spread holds only with the camera read on the way
+                yield from runner.measure()
+            now = _others(runner, cap)
+            moved = now.shape != others.shape or bool(np.any(np.abs(now - others) > DISK_CHANGE))
+            if runner.memory.map_version != version or moved:
+                others = now
+                robot_free, object_free, version = _spaces(runner, footprint, others)
                 if not route_still_free(robot_free, object_free, footprint, runner.pose, route.steps[index:]):
                     blocked = True
                     break

@@ -218,7 +218,14 @@ class FixMode:
         keep = [r.centroid for r in regions]
         args = (run.grasp_free_space(), run.pose[:2], path_start, path_goal, [run.belief.mean[j] for j in others],
                 [float(run.radii[j]) for j in others], keep, disk_radius)
-        spot = choose_out_of_way_spot(*args, run.rng)
+        # The put-down must not close a hallway: the free space of the planning disk among the map and the
+        # other objects' estimates keeps its pieces with the put-down object anywhere it may end.
+        disks = [CircleObstacle(f"estimate of {run.names[j]}", tuple(run.belief.mean[j]), float(run.radii[j]))
+                 for j in others]
+        passage = run.knowledge.workspace.free_space(run.knowledge.planning_radius,
+                                                     [*run.memory.planning_obstacles(), *disks])
+        extent = self._spread + disk_radius - run.robot.radius  # the object's disk, wherever it ends
+        spot = choose_out_of_way_spot(*args, run.rng, passage=passage, extent=extent)
         if spot is None or not regions:
             return spot
         # The put-down must read as the empty letter: if the object could end in a region, draw again
@@ -226,7 +233,7 @@ class FixMode:
         avoid = shapely.union_all([r.geometry for r in regions]).buffer(self._spread)
         if not avoid.intersects(Point(float(spot[0]), float(spot[1]))):
             return spot
-        return choose_out_of_way_spot(*args, run.rng, avoid=avoid)
+        return choose_out_of_way_spot(*args, run.rng, avoid=avoid, passage=passage, extent=extent)
 
     def delivered(self, obj: int) -> str | None:
         """The region ``obj`` was delivered to — its last letter is a release into that region by the task's own

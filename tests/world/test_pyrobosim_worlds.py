@@ -13,6 +13,7 @@ run as a subprocess under a timeout; pyrobosim's loader reading back the final s
 from __future__ import annotations
 
 import csv
+import dataclasses
 import functools
 import logging
 import math
@@ -340,6 +341,23 @@ def test_the_show_process_exits_on_a_world_with_sensor_threads(tmp_path: Path) -
     assert done.returncode == 0, done.stderr
 
 
+
+@pytest.mark.slow  # one mission per object of the world
+@pytest.mark.parametrize("name", PACKAGED)
+def test_a_grasp_and_the_following_carry_of_every_object_collide_with_nothing(name: str) -> None:
+    """Each object grasped where the import put it and carried to the region nearest to it (its own
+    location's, as a rule): the run succeeds and the trace's clearance, recomputed against the true
+    geometry for robot and carried object alike, is non-negative."""
+    scenario = _imported(name).scenario
+    for obj in scenario.objects:
+        start = Point(obj.true_position)
+        region = min(scenario.workspace.regions, key=lambda r: r.geometry.distance(start)).name
+        task = f"F(grasp({obj.name}) & F release({obj.name}, {region}))"
+        result = run_mission(dataclasses.replace(scenario, task=task), seed=0)
+        assert result.success and result.collision is None, (obj.name, region, result.summary())
+        robot, carried = trace_clearances(scenario, result)
+        assert robot >= 0.0 and carried >= 0.0, (obj.name, robot, carried)
+
 #: Cross-room tasks per world: single moves, two objects, ``G !grasp``, until orderings, and pyrobosim's
 #: vocabulary (rooms, categories).
 MISSIONS = (
@@ -359,27 +377,8 @@ MISSIONS = (
 )
 
 
-#: Runs that end "infeasible" today, not for the import: the reactive field stalls while carrying (or in
-#: Fix mode) and the footprint route planned from the stall pose finds no way ("no progress toward … ; no
-#: route for robot and object with their heading (no_route | start_blocked)"); the runner's side
-#: (rip_opt/sim), see issue 26.  Which runs stall moves with any change of the placement.
-CARRY_STALLS = {
-    (MISSIONS[3], 1), (MISSIONS[4], 0), (MISSIONS[6], 1), (MISSIONS[9], 1), (MISSIONS[10], 0), (MISSIONS[10], 1),
-}
-
-
-def _missions() -> list[object]:
-    cases: list[object] = []
-    for case in MISSIONS:
-        for seed in (0, 1):
-            marks = [pytest.mark.xfail(reason="the carry stalls and no footprint route is found (rip_opt/sim)",
-                                       strict=False)] if (case, seed) in CARRY_STALLS else []
-            cases.append(pytest.param(*case, seed, marks=marks))
-    return cases
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "task", "seed"), _missions())
+@pytest.mark.parametrize(("name", "task", "seed"), [(*case, seed) for case in MISSIONS for seed in (0, 1)])
 def test_cross_room_tasks_succeed_and_the_word_is_accepted(name: str, task: str, seed: int) -> None:
     imported = _imported(name, seed, task)
     scenario = imported.scenario
@@ -415,10 +414,9 @@ def test_bench_pyrobosim_quick(tmp_path: Path) -> None:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 4 and len({r["world"] for r in rows}) == 4
     assert not any(r["collision"] == "True" for r in rows)
-    accepted = sum(r["accepted"] == "True" for r in rows)
-    assert accepted >= 3 and all(r["status"] == "success" for r in rows if r["accepted"] == "True")
+    assert all(r["accepted"] == "True" and r["status"] == "success" for r in rows), rows
     md = (tmp_path / "pyrobosim_quick.md").read_text(encoding="utf-8")
-    assert f"| all | {accepted}/4 | 0 |" in md
+    assert "| all | 4/4 | 0 |" in md
 
 
 logging.getLogger("rip_opt.world.pyrobosim_world").setLevel(logging.ERROR)
