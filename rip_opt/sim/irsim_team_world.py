@@ -101,19 +101,11 @@ class _IrView(IrSimWorld):
                                                      CircleObstacle(self.team.names[other.index],
                                                                     (float(p[0]), float(p[1])),
                                                                     float(other.robot.radius))))
-            elif k == 1:
-                recognised.append(RecognisedObstacle(ident, "boundary", ObstacleKind.KNOWN, None))
-            elif k < 2 + len(self._static):
-                shape = self._shapes[ident]
-                recognised.append(RecognisedObstacle(ident, shape.name, self._static[k - 2][1], shape))
             else:
-                obj = k - 2 - len(self._static)
-                if obj == self.holding:
+                seen = self._recognise(ident, k, positions)
+                if seen is None:
                     continue
-                c = positions[obj]
-                recognised.append(RecognisedObstacle(ident, self.names[obj], ObstacleKind.MOVABLE,
-                                                     CircleObstacle(self.names[obj], (float(c[0]), float(c[1])),
-                                                                    float(self.radii[obj]))))
+                recognised.append(seen)
             slot[ident] = len(recognised) - 1
         hit = np.array([slot.get(int(i), -1) for i in ids], dtype=int)
         ranges = np.where(hit >= 0, ranges, float(self.robot.sensing_range))

@@ -375,6 +375,22 @@ class IrSimWorld:
         ids = np.array([o.id for o in candidates])[np.argmin(distance, axis=1)]
         return np.where(np.asarray(lidar.valid, dtype=bool), ids, -1)
 
+    def _recognise(self, ident: int, k: int, positions: np.ndarray) -> RecognisedObstacle | None:
+        """What perception names for IR-SIM object ``ident`` (entry ``k`` of the id map): the boundary, a known
+        or unknown obstacle with its shape, or a movable object's disk at its true centre; None for the object
+        in the gripper (out of the lidar's sight)."""
+        if k == 1:
+            return RecognisedObstacle(ident, "boundary", ObstacleKind.KNOWN, None)
+        if k < 2 + len(self._static):
+            shape = self._shapes[ident]
+            return RecognisedObstacle(ident, shape.name, self._static[k - 2][1], shape)
+        obj = k - 2 - len(self._static)
+        if obj == self.holding:
+            return None
+        c = positions[obj]
+        return RecognisedObstacle(ident, self.names[obj], ObstacleKind.MOVABLE,
+                                  CircleObstacle(self.names[obj], (float(c[0]), float(c[1])), float(self.radii[obj])))
+
     def _observe(self, readings: tuple[CameraReading, ...]) -> Observation:
         lidar = self._robot.lidar
         ranges = np.array(lidar.range_data, dtype=float)
@@ -388,19 +404,10 @@ class IrSimWorld:
             k = self._by_id.get(ident)
             if k is None:
                 continue
-            if k == 1:
-                recognised.append(RecognisedObstacle(ident, "boundary", ObstacleKind.KNOWN, None))
-            elif k < 2 + len(self._static):
-                shape = self._shapes[ident]
-                recognised.append(RecognisedObstacle(ident, shape.name, self._static[k - 2][1], shape))
-            else:
-                obj = k - 2 - len(self._static)
-                if obj == self.holding:
-                    continue
-                c = positions[obj]
-                recognised.append(RecognisedObstacle(ident, self.names[obj], ObstacleKind.MOVABLE,
-                                                     CircleObstacle(self.names[obj], (float(c[0]), float(c[1])),
-                                                                    float(self.radii[obj]))))
+            seen = self._recognise(ident, k, positions)
+            if seen is None:
+                continue
+            recognised.append(seen)
             slot[ident] = len(recognised) - 1
         hit = np.array([slot.get(int(i), -1) for i in ids], dtype=int)
         ranges = np.where(hit >= 0, ranges, float(self.robot.sensing_range))
