@@ -130,7 +130,7 @@ SLOW_TESTS = frozenset({
     "tests/informative/test_refine_plan.py::test_refine_is_exported_lazily_and_the_tree_planner_stays_light",
     "tests/bench/test_mission_benchmarks.py::test_bench_missions_quick",
     "tests/bench/test_mission_benchmarks.py::test_bench_soundness_quick",
-    "tests/sim/test_sim_regression.py::test_action_log_matches_the_recorded_run",
+    "tests/sim/test_paper_missions.py::test_action_log_matches_the_recorded_run",
     "tests/sim/test_sim_safety.py::test_braking_is_recorded",
     "tests/sim/test_sim_safety.py::test_monte_carlo_clearance_matches_the_trace",
     "tests/sim/test_sim_word.py::test_fix_mode_never_breaks_a_negated_grasp",

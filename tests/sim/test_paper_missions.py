@@ -1,9 +1,10 @@
 """End-to-end missions on the paper's scenarios (issue 7): outcomes, replanning, Fix mode, safety, honesty.
 
-Each scenario runs on two seeds; results are computed once per module.  The checks are properties of
-the simulated truth, not of the code's own earlier output: clearance measured exactly against the true
-geometry, the true object inside the online 3-σ ellipse at grasp time, the named replanning condition
-firing, the task's actions all done.
+Each scenario runs on two seeds; results are computed once per module (with the recording's overrides, so
+the same 14 runs are also checked against the recorded action logs of tests/sim/recorded_runs.py).  The
+checks are properties of the simulated truth, not of the code's own earlier output: clearance measured
+exactly against the true geometry, the true object inside the online 3-σ ellipse at grasp time, the named
+replanning condition firing, the task's actions all done.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from recorded_runs import RECORDED, check_recorded
 from test_symbolic_oracle import holds
 
 from rip_opt.informative.plan import PlanStatus
@@ -31,8 +33,18 @@ def missions() -> dict[tuple[str, int], MissionResult]:
     from joblib import Parallel, delayed
 
     keys = [(name, seed) for name in (*SUCCESSFUL, "failure_small_range") for seed in SEEDS]
-    results = Parallel(n_jobs=2)(delayed(run_mission)(name, seed=seed) for name, seed in keys)
+    # with the recording's overrides (wall-clock limits lifted), so the same runs are the regression guard too
+    results = Parallel(n_jobs=2)(delayed(run_mission)(name, seed=seed, **RECORDED["overrides"])
+                                 for name, seed in keys)
     return dict(zip(keys, results, strict=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", sorted(RECORDED["runs"]))
+def test_action_log_matches_the_recorded_run(key: str, missions: dict[tuple[str, int], MissionResult]) -> None:
+    """The refactoring guard (tests/sim/recorded_runs.py): each of the 14 runs gives its recorded action log."""
+    name, seed = key.rsplit("/", 1)
+    check_recorded(key, missions[(name, int(seed))])
 
 
 @pytest.mark.slow

@@ -1,5 +1,7 @@
 """Refactoring guard for the mission runner (issue 15): the built-in scenarios, seeds 0 and 1, give the
-action logs recorded by ``tests/data/mission_action_logs.json``.
+action logs recorded by ``tests/data/mission_action_logs.json``.  This module reads the file and compares a
+run with it; the test (``test_action_log_matches_the_recorded_run``) lives in
+``tests/sim/test_paper_missions.py``, whose module runs these 14 missions once for all its checks.
 
 The file was made by running the runner as it stood before ``sim/`` was split into its rooms (trace
 recorder, action log, waypoint following, Fix mode), with the planner's and refinement's wall-clock
@@ -36,7 +38,7 @@ from pathlib import Path
 
 import pytest
 
-from rip_opt.sim import run_mission
+from rip_opt.sim import MissionResult
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "mission_action_logs.json"
 RECORDED = json.loads(DATA.read_text(encoding="utf-8"))
@@ -50,8 +52,8 @@ def _drift() -> list[str]:
             if (here.get(name) or version(name)) != want]
 
 
-def action_log(name: str, seed: int) -> dict:
-    result = run_mission(name, seed=seed, **RECORDED["overrides"])
+def action_log(result: MissionResult) -> dict:
+    """What the recording keeps of a run: status, actions (atom, ok, Fix, start, end), replans, time."""
     return {
         "status": str(getattr(result.status, "value", result.status)),
         "actions": [{"atom": a.atom, "ok": a.success, "fix": a.fix, "start": round(a.start_time, 2),
@@ -60,14 +62,13 @@ def action_log(name: str, seed: int) -> dict:
     }
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("key", sorted(RECORDED["runs"]))
-def test_action_log_matches_the_recorded_run(key: str) -> None:
+def check_recorded(key: str, result: MissionResult) -> None:
+    """Assert that ``result`` (the run ``key`` = "scenario/seed" with :data:`RECORDED`'s overrides) gives the
+    recorded action log; skip, saying why, under other package versions than the recording's."""
     drift = _drift()
     if drift:
         pytest.skip("the action logs were recorded under " + ", ".join(drift) + "; install .ci/test.lock to check them")
-    name, seed = key.rsplit("/", 1)
-    got = action_log(name, int(seed))
+    got = action_log(result)
     expected = RECORDED["runs"][key]
     assert got["status"] == expected["status"]
     assert [(a["atom"], a["ok"], a["fix"]) for a in got["actions"]] == \
