@@ -319,11 +319,16 @@ def _mission_body(missions: Sequence[dict], per_count: int) -> list[str]:
     at = [row for row in table if row[0] == TARGET_POLYGONS]
     if at:
         row = at[0]
-        lines.append(f"Targets at {TARGET_POLYGONS} polygons, moving: max ≤ {TARGET_MAX_S * 1e3:.0f} ms — CPU "
-                     f"{row[9]:.2f} ms ({'met' if row[9] <= TARGET_MAX_S * 1e3 else 'NOT met'}), wall {row[5]:.2f} "
-                     f"ms ({'met' if row[5] <= TARGET_MAX_S * 1e3 else 'NOT met'}); p99 ≤ {TARGET_P99_S * 1e3:.0f} ms "
-                     f"— CPU {row[8]:.2f} ms ({'met' if row[8] <= TARGET_P99_S * 1e3 else 'NOT met'}), wall "
-                     f"{row[4]:.2f} ms ({'met' if row[4] <= TARGET_P99_S * 1e3 else 'NOT met'}).")
+        cpu_max, wall_max, cpu_p99, wall_p99 = (float(row[k]) for k in (9, 5, 8, 4))
+        cap, p99 = TARGET_MAX_S * 1e3, TARGET_P99_S * 1e3
+
+        def verdict(value: float, bound: float) -> str:
+            return "met" if value <= bound else "NOT met"
+
+        lines.append(f"Targets at {TARGET_POLYGONS} polygons, moving: max ≤ {cap:.0f} ms — CPU {cpu_max:.2f} ms "
+                     f"({verdict(cpu_max, cap)}), wall {wall_max:.2f} ms ({verdict(wall_max, cap)}); p99 ≤ {p99:.0f} "
+                     f"ms — CPU {cpu_p99:.2f} ms ({verdict(cpu_p99, p99)}), wall {wall_p99:.2f} ms "
+                     f"({verdict(wall_p99, p99)}).")
     lines.append("**Parts** of a period, timed alone:")
     return lines
 

@@ -75,7 +75,7 @@ def recomputed_clearance(scenario: Scenario, result: MissionResult) -> float:
 
 
 def one_random(seed: int, world: str = "sim") -> dict:
-    from test_symbolic_oracle import holds
+    from test_symbolic_oracle import holds  # type: ignore[import-not-found]  # tests/symbolic, on the path
 
     scenario = random_team_scenario(seed)
     wall = time.perf_counter()
