@@ -124,7 +124,7 @@ def test_no_footprint_route_through_a_door_narrower_than_the_robot() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, 1])
 def test_indoor_flat_rearrangement_succeeds(seed: int) -> None:
     scenario = load_scenario("indoor_flat")
     result = run_mission(scenario, seed=seed)

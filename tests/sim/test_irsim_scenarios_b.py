@@ -16,7 +16,7 @@ SCENARIOS = ("replan_invalid_waypoint", "failure_small_range", "success_large_ra
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", SCENARIOS)
-@pytest.mark.parametrize("seed", [0, 1])
+# indoor_flat on seed 0 only (about a minute a seed in IR-SIM; bench_worlds.py runs more missions in both worlds)
+@pytest.mark.parametrize(("name", "seed"), [(n, s) for s in (0, 1) for n in SCENARIOS if (n, s) != ("indoor_flat", 1)])
 def test_scenarios_end_in_irsim_as_in_the_builtin_world(name: str, seed: int) -> None:
     check_scenario_in_irsim(name, seed)

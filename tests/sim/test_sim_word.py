@@ -114,7 +114,7 @@ def test_random_missions_with_random_tasks_are_sound(family: str, seed: int) -> 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", range(10))
+@pytest.mark.parametrize("seed", range(6))  # more seeds: benchmarks/bench_soundness.py (40 per family)
 @pytest.mark.parametrize("family", SOUNDNESS_FAMILIES)
 def test_random_missions_with_random_tasks_are_sound_many(family: str, seed: int) -> None:
     _check_sound(family, seed)
