@@ -4,6 +4,8 @@ size is what the page says."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from rip_opt.sim import run_mission
@@ -23,7 +25,8 @@ def test_warehouse_large_is_big() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0])  # seed 1 succeeds too (docs/scenarios/warehouse_large.md); not run here: ~1 min
+@pytest.mark.skipif(not os.environ.get("RIP_OPT_LONG_TESTS"), reason="about a minute a seed: set RIP_OPT_LONG_TESTS=1")
+@pytest.mark.parametrize("seed", [0, 1])  # both succeed (docs/scenarios/warehouse_large.md)
 def test_warehouse_large_succeeds(seed: int) -> None:
     result = run_mission("warehouse_large", seed=seed)
     assert result.success, result.reason
