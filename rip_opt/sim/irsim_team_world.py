@@ -22,7 +22,6 @@ import tempfile
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Point
 
 from rip_opt.agent.messages import (
     CameraReading,
@@ -39,7 +38,8 @@ from rip_opt.errors import RipOptError
 from rip_opt.reactive.gripping import held_object_center
 from rip_opt.sim.irsim_world import IrSimWorld, _import_irsim, _safe
 from rip_opt.sim.result import Collision
-from rip_opt.sim.trace import COLLISION_TOLERANCE, TraceRecorder
+from rip_opt.sim.team_world import check_robot_pairs, first_collision
+from rip_opt.sim.trace import TraceRecorder
 from rip_opt.sim.world import WorldAudit
 from rip_opt.world.geometry import SightChecker
 from rip_opt.world.scenario import Scenario
@@ -248,20 +248,12 @@ class IrSimTeamWorld:
         return [view._observe(readings[k]) for k, view in enumerate(self.views)]
 
     def _check_pairs(self) -> None:
-        for i, a in enumerate(self.views):
-            pa = a._pose()
-            for b in self.views[i + 1:]:
-                pb = b._pose()
-                gap = float(Point(pa[0], pa[1]).distance(Point(pb[0], pb[1]))) - a.robot.radius - b.robot.radius
-                key = (self.names[a.index], self.names[b.index])
-                self.pair_clearance[key] = min(self.pair_clearance.get(key, math.inf), gap)
-                if gap < -COLLISION_TOLERANCE and self.collision is None:
-                    self.collision = Collision(a.time, f"robot {key[0]}", f"robot {key[1]}", gap,
-                                               (float(pa[0]), float(pa[1])))
+        self.collision = check_robot_pairs(self.names, [v._pose() for v in self.views],
+                                           [v.robot.radius for v in self.views], self.views[0].time,
+                                           self.pair_clearance, self.collision)
 
     def first_collision(self) -> Collision | None:
-        found = [c for c in (self.collision, *(v.collision() for v in self.views)) if c is not None]
-        return min(found, key=lambda c: c.time) if found else None
+        return first_collision(self.collision, [v.collision() for v in self.views])
 
     def audits(self) -> list[WorldAudit]:
         return [view.audit() for view in self.views]

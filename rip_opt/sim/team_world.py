@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from shapely.geometry import Point
@@ -117,6 +118,28 @@ class _View(BuiltinWorld):
         return Observation(self.time, self.pose.copy(), sweep, tuple(recognised), readings, holding, self.gripper)
 
 
+def check_robot_pairs(names: Sequence[str], poses: Sequence[np.ndarray], radii: Sequence[float], time: float,
+                      clearance: dict[tuple[str, str], float], collision: Collision | None) -> Collision | None:
+    """Every pair of robot disks of a team world, with shapely (exact distance of the centres, minus the radii):
+    ``clearance`` keeps the smallest gap of each pair; returns ``collision`` if there was one already, else the
+    first pair overlapping by more than the touching tolerance now, else None."""
+    for i in range(len(poses)):
+        for j in range(i + 1, len(poses)):
+            a, b = poses[i], poses[j]
+            gap = float(Point(float(a[0]), float(a[1])).distance(Point(float(b[0]), float(b[1])))) - radii[i] - radii[j]
+            key = (names[i], names[j])
+            clearance[key] = min(clearance.get(key, math.inf), gap)
+            if gap < -COLLISION_TOLERANCE and collision is None:
+                collision = Collision(time, f"robot {key[0]}", f"robot {key[1]}", gap, (float(a[0]), float(a[1])))
+    return collision
+
+
+def first_collision(pairs: Collision | None, views: Sequence[Collision | None]) -> Collision | None:
+    """The first collision of a team world: between robots (``pairs``) or of one robot's view against the world."""
+    found = [c for c in (pairs, *views) if c is not None]
+    return min(found, key=lambda c: c.time) if found else None
+
+
 class TeamWorld:
     """The team's built-in world (module docstring).
 
@@ -162,20 +185,13 @@ class TeamWorld:
                 for k, view in enumerate(self.views)]
 
     def _check_pairs(self) -> None:
-        """Every pair of robot disks, with shapely (exact distance of the centres, minus the radii)."""
-        for i, a in enumerate(self.views):
-            for b in self.views[i + 1:]:
-                gap = float(Point(*a.pose[:2]).distance(Point(*b.pose[:2]))) - a.robot.radius - b.robot.radius
-                key = (self.names[a.index], self.names[b.index])
-                self.pair_clearance[key] = min(self.pair_clearance.get(key, math.inf), gap)
-                if gap < -COLLISION_TOLERANCE and self.collision is None:
-                    self.collision = Collision(a.time, f"robot {key[0]}", f"robot {key[1]}", gap,
-                                               (float(a.pose[0]), float(a.pose[1])))
+        self.collision = check_robot_pairs(self.names, [v.pose for v in self.views],
+                                           [v.robot.radius for v in self.views], self.views[0].time,
+                                           self.pair_clearance, self.collision)
 
     def first_collision(self) -> Collision | None:
         """The first collision anywhere: a robot pair, or a robot or carried object against the world."""
-        found = [c for c in (self.collision, *(v.collision() for v in self.views)) if c is not None]
-        return min(found, key=lambda c: c.time) if found else None
+        return first_collision(self.collision, [v.collision() for v in self.views])
 
     def audits(self) -> list[WorldAudit]:
         return [view.audit() for view in self.views]
