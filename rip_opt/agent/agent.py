@@ -51,6 +51,7 @@ from shapely.ops import nearest_points, polylabel
 
 from rip_opt.agent.action_log import ActionLog
 from rip_opt.agent.carry_route import carry_to
+from rip_opt.agent.estimates import estimated_disks
 from rip_opt.agent.fix_mode import FixMode, MissionAborted
 from rip_opt.agent.following import follow_plan
 from rip_opt.agent.guided_approach import ROUTE_RESOLUTION, route_to_view
@@ -89,7 +90,6 @@ from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import Action
 from rip_opt.world.fitting import release_room
-from rip_opt.world.shapes import CircleObstacle
 from rip_opt.world.workspace import FreeSpace
 
 __all__ = ["STOPPED_COMPUTE", "Act", "Agent", "AgentReport", "AgentState", "MissionAborted", "MissionTimeout"]
@@ -438,8 +438,7 @@ class Agent:
             body = self.robot.radius + max(cp.margin, cp.lookahead) + self.params.route_slack
         else:
             body = self.robot.radius + float(self.radii[self.holding]) + cp.margin + self.params.route_slack
-        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
-                  for j in range(len(self.names)) if j != self.holding]
+        others = estimated_disks(self.names, self.belief, self.radii, exclude=(self.holding,))
         free = self.knowledge.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
         route = grid_route(free, self.controlled_point(), np.asarray(goal, dtype=float))
         if route is None:  # a door only a little wider than the disk needs a finer grid
@@ -674,7 +673,7 @@ class Agent:
                 rereads += 1
                 if obj in (yield from self.measure()):
                     continue
-                rereads = MAX_REREADS
+                rereads = MAX_REREADS  # not in view from here: more readings in place cannot help
             if not plan.succeeded and plan.status != PlanStatus.NO_GRASP_POINT and not guided:
                 guided = True  # once per grasp: a map route to where the object is in view, then a new tree
                 if (yield from route_to_view(self, obj)).ok:
@@ -763,10 +762,17 @@ class Agent:
         (everything the held object sweeps in a full turn, with the filter's margin ``m``) clear of the known
         and sensed map and of the other objects' estimated disks.  A grasp point there makes the grasp and
         the first turn after it collision-free."""
-        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
-                  for j in range(len(self.names)) if j not in (obj, self.holding)]
+        others = estimated_disks(self.names, self.belief, self.radii, exclude=(obj, self.holding))
         body = self.robot.radius + 2.0 * float(self.radii[obj]) + self.knowledge.controller.margin
         return self.knowledge.workspace.free_space(body, [*self.memory.planning_obstacles(), *others])
+
+    def _grasp_stance(self, obj: int, mean: np.ndarray, contact: float) -> np.ndarray | None:
+        """The grasp point on the circle ``contact`` around ``mean``: where the robot can turn with ``obj``
+        (:meth:`_turn_free_space`), else where its disk alone is free; None when neither has one."""
+        target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
+        if target is None:  # no stance with room to turn: the robot's disk alone
+            target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
+        return target
 
     def _on_the_floor(self, obj: int, mean: np.ndarray) -> np.ndarray | None:
         """The point nearest to ``mean`` where the disk of ``obj`` is clear of the known map (the object cannot
@@ -793,17 +799,13 @@ class Agent:
         aims = 0
         while aims <= self.params.max_reaims:  # the approach and its re-aims (clearing the way is not one)
             mean = self.belief.marginal_mean(obj)
-            target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
-            if target is None:  # no stance with room to turn: the robot's disk alone, as before
-                target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
+            target = self._grasp_stance(obj, mean, contact)
             fitted = self._on_the_floor(obj, mean) if target is None else None
             if fitted is not None:  # a noisy reading put the estimate into a wall: aim where the object fits
                 self.notes.append(f"t={self.time:.1f} s: the estimate of {name} ({mean[0]:.2f}, {mean[1]:.2f}) "
                                   f"overlaps the known map; aiming at ({fitted[0]:.2f}, {fitted[1]:.2f})")
                 mean = fitted
-                target = grasp_point(mean, contact, self.pose[:2], self._turn_free_space(obj))
-                if target is None:
-                    target = grasp_point(mean, contact, self.pose[:2], self.grasp_free_space())
+                target = self._grasp_stance(obj, mean, contact)
             if target is None:
                 return Outcome.failure(FailureKind.NO_GRASP_POINT,
                                        f"no collision-free grasp point around the estimate of {name}")
@@ -951,8 +953,7 @@ class Agent:
         leaves the object's centre outside."""
         rho = float(self.radii[obj])
         reach = self.robot.radius + rho
-        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
-                  for j in range(len(self.names)) if j != obj]
+        others = estimated_disks(self.names, self.belief, self.radii, exclude=(obj,))
         yield from self.pause("release spot")
         geometry = self.knowledge.workspace.region(region).geometry
         room = release_room(self.knowledge.workspace, geometry, self.robot.radius, rho,
@@ -1002,8 +1003,7 @@ class Agent:
         geometry = self.knowledge.workspace.region(region).geometry
         rho = float(self.radii[obj])
         reach = self.robot.radius + rho
-        others = [CircleObstacle(f"estimate of {self.names[j]}", tuple(self.belief.mean[j]), float(self.radii[j]))
-                  for j in range(len(self.names)) if j != obj]
+        others = estimated_disks(self.names, self.belief, self.radii, exclude=(obj,))
         free = self.knowledge.workspace.free_space(rho, [*self.memory.planning_obstacles(), *others])
         x, psi = self.pose[:2].copy(), float(self.pose[2])
         centre = x + reach * np.array([math.cos(psi), math.sin(psi)])

@@ -45,6 +45,7 @@ import shapely
 from shapely.geometry import Point
 
 from rip_opt.agent.action_log import ActionLog
+from rip_opt.agent.estimates import estimated_disks
 from rip_opt.agent.knowledge import Knowledge
 from rip_opt.agent.messages import Command, Observation
 from rip_opt.agent.outcome import FailureKind, Outcome
@@ -57,7 +58,6 @@ from rip_opt.errors import RipOptError
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import WordStep
 from rip_opt.world.scenario import RobotSpec
-from rip_opt.world.shapes import CircleObstacle, Obstacle
 from rip_opt.world.workspace import FreeSpace
 
 Act = Generator[Command, Observation, Outcome]
@@ -191,19 +191,13 @@ class FixMode:
         scanned = run.memory.scanned_objects()
         held = 0.0 if run.holding is None else float(run.radii[run.holding])
         body = max(run.robot.radius, held) + run.knowledge.controller.margin
-        movable: dict[int, list[Obstacle]] = {}
-        for j in range(len(run.names)):
-            if j in (obj, run.holding):
-                continue
-            disks: list[Obstacle] = [CircleObstacle(f"estimate of {run.names[j]}", tuple(run.belief.mean[j]),
-                                                    float(run.radii[j]))]
-            if run.names[j] in scanned:
-                disks.append(scanned[run.names[j]])
-            movable[j] = disks
+        candidates = [j for j in range(len(run.names)) if j not in (obj, run.holding)]
+        estimates = estimated_disks(run.names, run.belief, run.radii, exclude=(obj, run.holding))
+        movable = {j: [disk, *([scanned[run.names[j]]] if run.names[j] in scanned else [])]
+                   for j, disk in zip(candidates, estimates, strict=True)}
 
         def distance(j: int) -> float:
-            return min(float(np.linalg.norm(np.asarray(d.center) - run.pose[:2])) for d in movable[j]
-                       if isinstance(d, CircleObstacle))
+            return min(float(np.linalg.norm(np.asarray(d.center) - run.pose[:2])) for d in movable[j])
 
         ordered = {j: movable[j] for j in sorted(movable, key=distance)}
         return blocking_object(run.knowledge.workspace, run.memory.planning_obstacles(), ordered, body,
@@ -220,8 +214,7 @@ class FixMode:
                 [float(run.radii[j]) for j in others], keep, disk_radius)
         # The put-down must not close a hallway: the free space of the planning disk among the map and the
         # other objects' estimates keeps its pieces with the put-down object anywhere it may end.
-        disks = [CircleObstacle(f"estimate of {run.names[j]}", tuple(run.belief.mean[j]), float(run.radii[j]))
-                 for j in others]
+        disks = estimated_disks(run.names, run.belief, run.radii, exclude=(exclude, run.holding))
         passage = run.knowledge.workspace.free_space(run.knowledge.planning_radius,
                                                      [*run.memory.planning_obstacles(), *disks])
         extent = self._spread + disk_radius - run.robot.radius  # the object's disk, wherever it ends

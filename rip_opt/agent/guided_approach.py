@@ -28,6 +28,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString
 
+from rip_opt.agent.estimates import estimated_disks
 from rip_opt.agent.knowledge import Knowledge
 from rip_opt.agent.messages import Command, Observation
 from rip_opt.agent.outcome import FailureKind, Outcome
@@ -36,7 +37,6 @@ from rip_opt.agent.sensed_map import SensedMap
 from rip_opt.belief import Belief
 from rip_opt.params.mission import MissionParams
 from rip_opt.world.scenario import RobotSpec
-from rip_opt.world.shapes import CircleObstacle
 
 #: Grid cell of the route (m): fine enough for a door 0.1 m wider than the grown robot disk.
 ROUTE_RESOLUTION = 0.05
@@ -67,8 +67,7 @@ def route_to_view(runner: Guide, obj: int) -> Generator[Command, Observation, Ou
     cp = runner.knowledge.controller
     body = runner.robot.radius + max(cp.margin, cp.lookahead) + runner.params.route_slack
     mean = np.asarray(runner.belief.mean[obj], dtype=float)
-    others = [CircleObstacle(f"estimate of {runner.names[j]}", tuple(runner.belief.mean[j]), float(runner.radii[j]))
-              for j in range(len(runner.names)) if j != obj]
+    others = estimated_disks(runner.names, runner.belief, runner.radii, exclude=(obj,))
     sensed = list(runner.memory.planning_obstacles())
     free = runner.knowledge.workspace.free_space(body, [*sensed, *others])
     reach = runner.robot.radius + float(runner.radii[obj])
