@@ -6,6 +6,8 @@ tests/sim/test_irsim_world.py for what differs between the worlds and how every 
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 pytest.importorskip("irsim")
@@ -15,8 +17,13 @@ from irsim_scenario_check import check_scenario_in_irsim
 SCENARIOS = ("replan_invalid_waypoint", "failure_small_range", "success_large_range", "indoor_flat")
 
 
+#: indoor_flat takes about a minute a seed in IR-SIM: with RIP_OPT_LONG_TESTS=1 only (CI time).
+LONG = pytest.mark.skipif(not os.environ.get("RIP_OPT_LONG_TESTS"),
+                          reason="about a minute a seed: set RIP_OPT_LONG_TESTS=1")
+
+
 @pytest.mark.slow
-# indoor_flat on seed 0 only (about a minute a seed in IR-SIM; bench_worlds.py runs more missions in both worlds)
-@pytest.mark.parametrize(("name", "seed"), [(n, s) for s in (0, 1) for n in SCENARIOS if (n, s) != ("indoor_flat", 1)])
+@pytest.mark.parametrize(("name", "seed"), [pytest.param(n, s, marks=LONG) if n == "indoor_flat" else (n, s)
+                                            for s in (0, 1) for n in SCENARIOS])
 def test_scenarios_end_in_irsim_as_in_the_builtin_world(name: str, seed: int) -> None:
     check_scenario_in_irsim(name, seed)
