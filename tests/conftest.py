@@ -119,7 +119,7 @@ SLOW_TESTS = frozenset({
     "tests/docs/test_notebooks_user.py::test_notebook_executes_in_quick_mode",
     "tests/world/test_pyrobosim_worlds.py::test_a_seed_gives_one_scenario",
     "tests/world/test_pyrobosim_worlds.py::test_every_example_world_loads_onto_its_floor",
-    "tests/world/test_pyrobosim_worlds.py::test_test_world_moves_an_object_between_rooms",
+    "tests/world/test_pyrobosim_missions.py::test_test_world_moves_an_object_between_rooms",
     "tests/reactive/test_reactive_convergence.py::test_unicycle_reaches_the_goal_safely_in_random_worlds",
     "tests/reactive/test_reactive_diffeomorphism.py::test_boundaries_map_onto_disks_and_images_lie_in_model_free_space",
     "tests/reactive/test_reactive_diffeomorphism.py::test_jacobian_and_its_derivative_match_central_differences",

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from long_tests import first_seed_always
 from shapely.geometry import Polygon
 
 from rip_opt.agent.carry_route import Footprint, StepKind, footprint_spaces, plan_carry_route
@@ -124,7 +125,7 @@ def test_no_footprint_route_through_a_door_narrower_than_the_robot() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", first_seed_always((0, 1)))  # about 30 s a seed
 def test_indoor_flat_rearrangement_succeeds(seed: int) -> None:
     scenario = load_scenario("indoor_flat")
     result = run_mission(scenario, seed=seed)

@@ -11,12 +11,14 @@ import pytest
 pytest.importorskip("irsim")
 
 from irsim_scenario_check import check_scenario_in_irsim
+from long_tests import long_test
 
 SCENARIOS = ("front", "rearrangement", "replan_occluded", "replan_mean_shift")
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", SCENARIOS)
-@pytest.mark.parametrize("seed", [0, 1])
+#: rearrangement (about 20 s a seed in IR-SIM) runs its seed 1 with RIP_OPT_LONG_TESTS=1 only (suite time).
+@pytest.mark.parametrize(("name", "seed"), [pytest.param(n, s, marks=long_test) if (n, s) == ("rearrangement", 1)
+                                            else (n, s) for s in (0, 1) for n in SCENARIOS])
 def test_scenarios_end_in_irsim_as_in_the_builtin_world(name: str, seed: int) -> None:
     check_scenario_in_irsim(name, seed)

@@ -6,24 +6,21 @@ tests/sim/test_irsim_world.py for what differs between the worlds and how every 
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
 pytest.importorskip("irsim")
 
 from irsim_scenario_check import check_scenario_in_irsim
+from long_tests import long_test
 
 SCENARIOS = ("replan_invalid_waypoint", "failure_small_range", "success_large_range", "indoor_flat")
 
 
-#: indoor_flat takes about a minute a seed in IR-SIM: with RIP_OPT_LONG_TESTS=1 only (CI time).
-LONG = pytest.mark.skipif(not os.environ.get("RIP_OPT_LONG_TESTS"),
-                          reason="about a minute a seed: set RIP_OPT_LONG_TESTS=1")
+#: indoor_flat takes about a minute a seed in IR-SIM: with RIP_OPT_LONG_TESTS=1 only (suite time).
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "seed"), [pytest.param(n, s, marks=LONG) if n == "indoor_flat" else (n, s)
+@pytest.mark.parametrize(("name", "seed"), [pytest.param(n, s, marks=long_test) if n == "indoor_flat" else (n, s)
                                             for s in (0, 1) for n in SCENARIOS])
 def test_scenarios_end_in_irsim_as_in_the_builtin_world(name: str, seed: int) -> None:
     check_scenario_in_irsim(name, seed)

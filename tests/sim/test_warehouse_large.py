@@ -4,9 +4,8 @@ size is what the page says."""
 
 from __future__ import annotations
 
-import os
-
 import pytest
+from long_tests import long_test
 
 from rip_opt.sim import run_mission
 from rip_opt.world import load_scenario
@@ -25,7 +24,7 @@ def test_warehouse_large_is_big() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("RIP_OPT_LONG_TESTS"), reason="about a minute a seed: set RIP_OPT_LONG_TESTS=1")
+@long_test
 @pytest.mark.parametrize("seed", [0, 1])  # both succeed (docs/scenarios/warehouse_large.md)
 def test_warehouse_large_succeeds(seed: int) -> None:
     result = run_mission("warehouse_large", seed=seed)

@@ -12,11 +12,8 @@ run as a subprocess under a timeout; pyrobosim's loader reading back the final s
 
 from __future__ import annotations
 
-import csv
-import dataclasses
 import functools
 import logging
-import math
 import os
 import subprocess
 import sys
@@ -29,15 +26,12 @@ from shapely.geometry import Point, Polygon
 
 pyrobosim = pytest.importorskip("pyrobosim")
 
-from test_carry_through_doors import trace_clearances  # noqa: E402
 
 from rip_opt.belief import Belief  # noqa: E402
 from rip_opt.cli import main  # noqa: E402
 from rip_opt.errors import ScenarioError  # noqa: E402
 from rip_opt.informative.grasp import GraspCircle  # noqa: E402
 from rip_opt.informative.model import build_world  # noqa: E402
-from rip_opt.sim import run_mission  # noqa: E402
-from rip_opt.sim.audit import task_accepts, trace_clearance  # noqa: E402
 from rip_opt.world.pyrobosim_world import (  # noqa: E402
     PyrobosimImport,
     PyrobosimOptions,
@@ -339,84 +333,6 @@ def test_the_show_process_exits_on_a_world_with_sensor_threads(tmp_path: Path) -
     done = _run_cli(["show", "--pyrobosim", str(DATA / "test_world_multirobot.yaml"), "-o",
                      str(tmp_path / "w.png")], tmp_path, timeout=120)
     assert done.returncode == 0, done.stderr
-
-
-
-@pytest.mark.slow  # one mission per object of the world
-@pytest.mark.parametrize("name", PACKAGED)
-def test_a_grasp_and_the_following_carry_of_every_object_collide_with_nothing(name: str) -> None:
-    """Each object grasped where the import put it and carried to the region nearest to it (its own
-    location's, as a rule): the run succeeds and the trace's clearance, recomputed against the true
-    geometry for robot and carried object alike, is non-negative."""
-    scenario = _imported(name).scenario
-    for obj in scenario.objects:
-        start = Point(obj.true_position)
-        region = min(scenario.workspace.regions, key=lambda r: r.geometry.distance(start)).name
-        task = f"F(grasp({obj.name}) & F release({obj.name}, {region}))"
-        result = run_mission(dataclasses.replace(scenario, task=task), seed=0)
-        assert result.success and result.collision is None, (obj.name, region, result.summary())
-        robot, carried = trace_clearances(scenario, result)
-        assert robot >= 0.0 and carried >= 0.0, (obj.name, robot, carried)
-
-#: Cross-room tasks per world: single moves, two objects, ``G !grasp``, until orderings, and pyrobosim's
-#: vocabulary (rooms, categories).
-MISSIONS = (
-    ("test_world", "F(grasp(apple0) & F release(apple0, table0))"),
-    ("test_world", "F(grasp(water0) & F release(water0, kitchen))"),
-    ("test_world", "G !grasp(gala) & F(grasp(banana0) & F release(banana0, counter0))"),
-    ("test_world", "(!grasp(water1) U release(soda, bathroom)) & F(grasp(water1) & F release(water1, table0))"),
-    ("test_world_multirobot", "F(grasp(soda) & F release(soda, my_desk))"),
-    ("test_world_multirobot", "G !grasp(water1) & F(grasp(apple0) & F release(apple0, kitchen))"),
-    ("pddlstream_simple_world", "F(grasp(apple1) & F release(apple1, desk0))"),
-    ("pddlstream_simple_world",
-     "F(grasp(water1) & F release(water1, counter0)) & F(grasp(banana1) & F release(banana1, table0))"),
-    ("roscon_2024_workshop_world", "F(grasp(waste) & F release(waste, trash))"),
-    ("roscon_2024_workshop_world",
-     "F(grasp(bread0) & F release(bread0, table)) & F(grasp(soda0) & F release(soda0, desk))"),
-    ("roscon_2024_workshop_world", "(!grasp(waste1) U release(snacks0, charger)) & F grasp(waste1)"),
-)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize(("name", "task", "seed"), [(*case, seed) for case in MISSIONS for seed in (0, 1)])
-def test_cross_room_tasks_succeed_and_the_word_is_accepted(name: str, task: str, seed: int) -> None:
-    imported = _imported(name, seed, task)
-    scenario = imported.scenario
-    result = run_mission(scenario, seed=seed)
-    assert result.success, result.summary()
-    assert result.collision is None
-    assert task_accepts(scenario.task, result.letters)  # the independent semantics, not the automaton
-    assert trace_clearance(scenario, result) >= 0.0
-
-
-@pytest.mark.slow
-def test_test_world_moves_an_object_between_rooms() -> None:
-    scenario = load_pyrobosim_world(DATA / "test_world.yaml", PyrobosimOptions(task=TASK))
-    world = _pyrobosim_world("test_world.yaml")
-    # apple0 starts at my_desk in the bedroom; table0 stands in the kitchen.
-    assert world.get_object_by_name("apple0").parent.parent.parent.name == "bedroom"
-    assert world.get_location_by_name("table0").parent.name == "kitchen"
-    result = run_mission(scenario, seed=0)
-    assert result.success, result.summary()
-    assert [sorted(w.letter) for w in result.word] == [["grasp(apple0)"], ["release(apple0, table0)"]]
-    robot, carried = trace_clearances(scenario, result)
-    assert robot >= 0.0 and carried >= 0.0 and math.isfinite(carried)
-    final = result.trace.object_positions[-1, scenario.object_names.index("apple0")]
-    assert scenario.workspace.region("table0").geometry.covers(Point(final))
-
-
-@pytest.mark.slow
-def test_bench_pyrobosim_quick(tmp_path: Path) -> None:
-    from test_mission_benchmarks import _main
-
-    assert _main("bench_pyrobosim")(["--quick", "--out-dir", str(tmp_path)]) == 0
-    with (tmp_path / "pyrobosim_quick.csv").open(newline="", encoding="utf-8") as handle:
-        rows = list(csv.DictReader(handle))
-    assert len(rows) == 4 and len({r["world"] for r in rows}) == 4
-    assert not any(r["collision"] == "True" for r in rows)
-    assert all(r["accepted"] == "True" and r["status"] == "success" for r in rows), rows
-    md = (tmp_path / "pyrobosim_quick.md").read_text(encoding="utf-8")
-    assert "| all | 4/4 | 0 |" in md
 
 
 logging.getLogger("rip_opt.world.pyrobosim_world").setLevel(logging.ERROR)
