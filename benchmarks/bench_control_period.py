@@ -64,10 +64,13 @@ TARGET_POLYGONS = 100
 TARGET_MAX_S = 25e-3
 TARGET_P99_S = 5e-3
 METHODS = ("full_unculled", "full", "incremental", "step")
+#: What a planning pause is for (the agent's declared pauses of planning work).
+PLANNING_PAUSES = frozenset({"informative planning", "route around the obstacles", "footprint route", "release spot"})
 CSV_COLUMNS = ["n_polygons", "method", "round", "time_s", "cpu_s", "world_seed", "max_abs_diff"]
 MISSION_COLUMNS = ["n_polygons", "world_seed", "success", "status", "sim_time_s", "wall_time_s", "real_time_factor",
                    "periods", "period_p50_ms", "period_p99_ms", "period_max_ms", "over_budget", "cpu_p50_ms",
-                   "cpu_p99_ms", "cpu_max_ms", "cpu_over_budget", "pauses", "pause_s", "pause_max_s", "pauses_by_kind"]
+                   "cpu_p99_ms", "cpu_max_ms", "cpu_over_budget", "pauses", "pause_s", "pause_max_s", "pauses_by_kind",
+                   "spread_updates", "lagging_periods"]
 
 
 class _TimedAgent(Agent):
@@ -147,7 +150,9 @@ def run_missions(counts: Sequence[int], missions: int, seed: int) -> list[dict]:
                 "pauses": len(result.pauses),
                 "pause_s": sum(p.duration for p in result.pauses),
                 "pause_max_s": max((p.duration for p in result.pauses), default=0.0),
-                "pauses_by_kind": "; ".join(f"{w}: {c}" for w, c in kinds.most_common())})
+                "pauses_by_kind": "; ".join(f"{w}: {c}" for w, c in kinds.most_common()),
+                "spread_updates": agent.map_staging.spread_updates,
+                "lagging_periods": agent.map_staging.lagging_periods})
     return rows
 
 
@@ -304,17 +309,21 @@ def _mission_body(missions: Sequence[dict], per_count: int) -> list[str]:
                       sum(r["pauses"] for r in mine), sum(r["pause_s"] for r in mine),
                       max(r["pause_max_s"] for r in mine),
                       ", ".join(f"{w} {c}" for w, c in kinds.most_common()),
+                      sum(int(r["spread_updates"]) for r in mine), sum(int(r["lagging_periods"]) for r in mine),
                       float(np.median([r["real_time_factor"] for r in mine]))])
     lines = [
         f"**Missions** ({per_count} seed(s) per count; same worlds, half the polygons known, half recognised on "
         "the way; grasp one object at the goal, release it at the start): the agent's compute per control "
         "period while the robot moves, wall clock (as `MissionResult.latency`) and this thread's CPU time (the "
         "wall clock also counts the time other processes held the core on a shared machine); the budget is "
-        "dt/2 = 25 ms. Pauses: the declared ones (the robot stopped), by what they were for. p99 and max are "
+        "dt/2 = 25 ms. Pauses: the declared ones (the robot stopped), by what they were for. Map work beyond "
+        "the period's budget is spread over the next periods (the robot moving on a field whose map lags, "
+        "the safety filter on every sensed polygon): how many such updates and periods. p99 and max are "
         "the worst over the seeds.",
         markdown_table(["polygons", "success", "periods", "wall p50 (ms)", "wall p99 (ms)", "wall max (ms)",
                         "wall > budget", "CPU p50 (ms)", "CPU p99 (ms)", "CPU max (ms)", "CPU > budget", "pauses",
-                        "pause total (s)", "longest pause (s)", "pauses by kind", "real-time factor"], table),
+                        "pause total (s)", "longest pause (s)", "pauses by kind", "spread map updates",
+                        "periods on a lagging map", "real-time factor"], table),
     ]
     at = [row for row in table if row[0] == TARGET_POLYGONS]
     if at:
@@ -329,6 +338,9 @@ def _mission_body(missions: Sequence[dict], per_count: int) -> list[str]:
                      f"({verdict(cpu_max, cap)}), wall {wall_max:.2f} ms ({verdict(wall_max, cap)}); p99 ≤ {p99:.0f} "
                      f"ms — CPU {cpu_p99:.2f} ms ({verdict(cpu_p99, p99)}), wall {wall_p99:.2f} ms "
                      f"({verdict(wall_p99, p99)}).")
+        other = [part for part in str(row[14]).split(", ") if part and part.rsplit(" ", 1)[0] not in PLANNING_PAUSES]
+        lines.append(f"Pauses at {TARGET_POLYGONS} polygons only for planning (the informative planner, routes, "
+                     f"release spots): {'yes' if not other else 'no — also ' + ', '.join(other)}.")
     lines.append("**Parts** of a period, timed alone:")
     return lines
 

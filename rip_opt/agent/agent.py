@@ -86,6 +86,7 @@ from rip_opt.params.mission import MissionParams, check_step_bound
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.reactive import ReactiveController
 from rip_opt.reactive.gripping import gripped_disk, held_object_center
+from rip_opt.reactive.map_staging import MapStaging
 from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.symbolic import SymbolicController
 from rip_opt.symbolic.controller import Action
@@ -196,6 +197,7 @@ class Agent:
         self.time = 0.0
         self.holding: int | None = None
         self.controller = ReactiveController.from_robot(knowledge.workspace, robot, knowledge.controller)
+        self.map_staging = MapStaging(self.controller)
         self.memory = SensedMap(knowledge.workspace)
         self.refine_cache: InfoRefineSolverCache | None = None
         self.range_limit: dict[int, float] = {}
@@ -406,11 +408,15 @@ class Agent:
                 return Outcome.failure(FailureKind.DRIVE_TIME_LIMIT,
                                        f"did not reach ({goal[0]:.2f}, {goal[1]:.2f}) within {max_time:.0f} s")
             sensed = self.sense()
-            if law == "field":  # map work beyond the period's budget goes to a pause
-                work = self.controller.map_work(sensed, holding)
-                if work > self.params.map_work_budget and (yield from self.pause(f"map update ({work} polygons)")):
-                    sensed = self.sense()
-            step = self.controller.step(self.pose, sensed, targets, holding, law=law)
+            field_map = None
+            if law == "field":  # while the robot moves, the field's map catches up a budget per period
+                budget = self.params.map_work_budget if self._moving else None
+                spread = self.map_staging.spread_updates
+                field_map = self.map_staging.polygons(sensed, holding, budget, point)
+                if self.map_staging.spread_updates != spread:
+                    self.notes.append(f"t={self.time:.1f} s: {self.map_staging.outstanding} polygons of map work "
+                                      f"spread over the next periods, the robot moving on")
+            step = self.controller.step(self.pose, sensed, targets, holding, law=law, field_map=field_map)
             index = step.waypoint_index
             if step.filter_active:
                 self.filter_interventions += 1

@@ -15,8 +15,8 @@ to another simulator or to a robot is a thin adapter (docs/concepts/agent-and-wo
   of duration 0 only asks for the gripper or the camera and the world answers it without advancing time
   (grasping, releasing and reading the camera are instantaneous in the paper's model); a moving command
   lasts one control period.  A *pausing* command (``pausing`` True: no motion, duration 0) declares a pause:
-  the robot stands still while the agent does work that does not fit in a control period (a replan, a big
-  map update, a route); the world answers it at once, and the next command may come later than a period.
+  the robot stands still while the agent does work that does not fit in a control period (a replan, a
+  route); the world answers it at once, and the next command may come later than a period.
 """
 
 from __future__ import annotations

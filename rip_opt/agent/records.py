@@ -169,8 +169,8 @@ class ActionRecord:
 @dataclass(frozen=True)
 class Pause:
     """A pause: at ``time`` the robot stood still for ``duration`` s of compute while the agent did ``what``
-    (the informative planner and its refinement, which the paper runs with the robot stopped; a map update
-    beyond a period's budget; a route; several joined by ``"; "``)."""
+    (the informative planner and its refinement, which the paper runs with the robot stopped; a route; the
+    search for a release spot; several joined by ``"; "``)."""
 
     time: float
     duration: float

@@ -34,9 +34,10 @@ class MissionParams:
     the robot backs off ``backoff_distance`` m; a stalled release blames the nearest object within
     ``blocker_distance`` m of the robot (Fix mode), at most ``max_fixes`` times per release.  While the
     robot moves, a control period (re)builds the reactive field's map for at most ``map_work_budget``
-    mapped polygons (the unit of :meth:`~rip_opt.reactive.ReactiveController.map_work`); more map work,
-    like a replan or a route, is done in a declared pause with the robot stopped
-    (docs/concepts/agent-and-worlds.md#latency-and-pauses).
+    mapped polygons (the unit of :meth:`~rip_opt.reactive.ReactiveController.map_work`; at least one); more
+    map work is spread over the next periods, the field's map catching up while the safety filter keeps
+    every sensed polygon clear (:mod:`rip_opt.reactive.map_staging`); a replan or a route is done in a
+    declared pause with the robot stopped (docs/concepts/agent-and-worlds.md#latency-and-pauses).
     """
 
     dt: float = 0.05

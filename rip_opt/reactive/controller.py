@@ -242,6 +242,7 @@ class ReactiveController:
         self.cache = DiffeomorphismCache()
         self._ids: dict[tuple[str, tuple[int, ...]], tuple[tuple[object, ...], object]] = {}
         self._goal: tuple[Diffeomorphism, bytes, np.ndarray] | None = None
+        self._last_diffeo: Diffeomorphism | None = None
         self._boundary_vertices = exterior_vertices(ws)
         self._route: bytes | None = None
         self._index = 0
@@ -266,12 +267,20 @@ class ReactiveController:
         self._ids[key] = (key_objs, value)
         return value
 
-    def diffeomorphism(self, sensed: SensedWorld, body_radius: float) -> Diffeomorphism:
-        """h for the mapped polygons of ``sensed`` and a body of ``body_radius``."""
-        return self._memo(
-            sensed.mapped_polygons, f"diffeo:{body_radius!r}",
-            lambda: self.cache.get(self.workspace, sensed.mapped_polygons, body_radius, self.params.diffeo),
+    def diffeomorphism(self, sensed: SensedWorld, body_radius: float,
+                       field_map: tuple[BaseGeometry, ...] | None = None) -> Diffeomorphism:
+        """h for the mapped polygons of ``sensed`` (or the polygons ``field_map``) and a body of ``body_radius``."""
+        polygons = sensed.mapped_polygons if field_map is None else field_map
+        diffeo: Diffeomorphism = self._memo(
+            polygons, f"diffeo:{body_radius!r}",
+            lambda: self.cache.get(self.workspace, polygons, body_radius, self.params.diffeo),
         )
+        if self._last_diffeo is not diffeo:  # the cache updates from the map used last
+            if not self.cache.touch(diffeo):  # kept here but no longer stored there: stored again
+                diffeo = self.cache.get(self.workspace, polygons, body_radius, self.params.diffeo)
+                self._ids[(f"diffeo:{body_radius!r}", tuple(map(id, polygons)))] = (polygons, diffeo)
+            self._last_diffeo = diffeo
+        return diffeo
 
     def field_radius(self, holding: object = None) -> float:
         """The radius of the body the field steers: the robot's, or while holding the gripped disk's
@@ -285,13 +294,16 @@ class ReactiveController:
                 body = max(self.robot_radius, rho)
         return body + self.params.field_margin
 
-    def map_work(self, sensed: SensedWorld, holding: object = None) -> int:
-        """The map work the next field step with ``sensed`` and ``holding`` would do, in mapped polygons
-        (re)built (:meth:`DiffeomorphismCache.work`): 0 when its map is ready."""
+    def map_work(self, sensed: SensedWorld, holding: object = None,
+                 field_map: tuple[BaseGeometry, ...] | None = None) -> int:
+        """The map work the next field step with ``sensed`` (its field on ``field_map`` if given) and
+        ``holding`` would do, in mapped polygons (re)built (:meth:`DiffeomorphismCache.work`): 0 when its
+        map is ready."""
         body = self.field_radius(holding)
-        key_objs = sensed.mapped_polygons
+        key_objs = sensed.mapped_polygons if field_map is None else field_map
         hit = self._ids.get((f"diffeo:{body!r}", tuple(map(id, key_objs))))
-        if hit is not None and all(map(operator.is_, hit[0], key_objs)):
+        if (hit is not None and all(map(operator.is_, hit[0], key_objs))
+                and (hit[1] is self._last_diffeo or self.cache.stores(cast(Diffeomorphism, hit[1])))):
             return 0
         return self.cache.work(self.workspace, key_objs, body, self.params.diffeo)
 
@@ -448,8 +460,13 @@ class ReactiveController:
         return u.copy(), status, bool(result.active)
 
     def step(self, pose: object, sensed: SensedWorld, target_or_waypoints: object,
-             holding: object = None, law: str = "field") -> ControlStep:
+             holding: object = None, law: str = "field",
+             field_map: tuple[BaseGeometry, ...] | None = None) -> ControlStep:
         """One control step from ``pose = (x, y, ψ)`` (see the module docstring).
+
+        ``field_map``: the mapped polygons the field's diffeomorphism is built on, when it lags the
+        sensed map (:mod:`rip_opt.reactive.map_staging`); the safety filter's barriers always come from
+        every polygon of ``sensed``.
 
         ``law = "field"`` is the diffeomorphism-based field of docs/concepts/reactive-control.md#diffeomorphism; ``law =
         "direct"`` a plain
@@ -479,7 +496,7 @@ class ReactiveController:
             y, lf = controlled, np.zeros((0, 2))
             nominal = np.zeros(2) if done else self._direct_nominal(controlled, psi, target, rho, v_lim, w_lim)
         else:
-            diffeo = self.diffeomorphism(sensed, body)
+            diffeo = self.diffeomorphism(sensed, body, field_map)
             jet = diffeo.evaluate(controlled)
             y = jet.h
             y_goal = self._model_goal(diffeo, target)

@@ -697,7 +697,7 @@ def _assemble(frame: _Frame, dilated: dict[bytes, BaseGeometry], clusters: list[
     pieces = _Pieces(parts)
     polys = []
     recut: dict[int, list[int]] = {}  # part index -> positions of its maps whose collar box meets a change
-    if previous and len(changed):
+    if previous and len(changed) and parts:  # (no parts left: every polygon was removed)
         raw = np.vstack([p.raw_boxes for p in parts])  # every collar box against every changed box
         apart = ((raw[:, None, 0] > changed[None, :, 2]) | (raw[:, None, 2] < changed[None, :, 0])
                  | (raw[:, None, 1] > changed[None, :, 3]) | (raw[:, None, 3] < changed[None, :, 1]))
@@ -854,6 +854,7 @@ class DiffeomorphismCache:
             raise GeometryError("cache capacity must be at least 1")
         self._capacity = capacity
         self._store: OrderedDict[tuple, Diffeomorphism] = OrderedDict()
+        self._key_of: dict[int, tuple] = {}  # id of a stored map -> its key (for touch)
         self.builds = 0
         self.updates = 0
         self.work_done = 0
@@ -900,6 +901,32 @@ class DiffeomorphismCache:
             diffeo = build_diffeomorphism(workspace, obstacles, robot_radius, params)
             self.builds += 1
         self._store[key] = diffeo
+        self._key_of[id(diffeo)] = key
         if len(self._store) > self._capacity:
-            self._store.popitem(last=False)
+            _, evicted = self._store.popitem(last=False)
+            self._key_of.pop(id(evicted), None)
         return diffeo
+
+    def touch(self, diffeo: Diffeomorphism) -> bool:
+        """Mark the stored map ``diffeo`` as the most recently used (its user kept it and used it again
+        without :meth:`get`): the next update of its frame, radius and parameters starts from it.  False
+        when ``diffeo`` is no longer stored."""
+        key = self._key_of.get(id(diffeo))
+        if key is None or self._store.get(key) is not diffeo:
+            return False
+        self._store.move_to_end(key)
+        return True
+
+    def stores(self, diffeo: Diffeomorphism) -> bool:
+        """Whether ``diffeo`` is one of the stored maps."""
+        key = self._key_of.get(id(diffeo))
+        return key is not None and self._store.get(key) is diffeo
+
+    def base_keys(self, workspace: object, robot_radius: float, params: DiffeoParams) -> frozenset[bytes] | None:
+        """The mapped polygons (WKB) of the map the next :meth:`get` of this frame, radius and parameters
+        updates from, or None when it would build from nothing."""
+        key, _ = self._key(workspace, (), robot_radius, params)
+        base = self._base(key)
+        if base is None or base._record is None:
+            return None
+        return frozenset(k for k in base._record.dilated if not k.startswith(b"pocket:"))

@@ -87,7 +87,7 @@ class MissionResult:
     failures met); ``task`` (the LTL task that ran, overrides included; empty when the run never
     started); ``world`` (the world it ran in: ``"sim"``, the built-in one, or ``"irsim"``); ``latency`` (the
     agent's compute per control period while moving: median, p99, max, periods above the budget) and
-    ``pauses`` (work done with the robot stopped: planning, map updates beyond the budget, routes).  A team's
+    ``pauses`` (work done with the robot stopped: planning, routes, release spots).  A team's
     result (docs/concepts/teams.md#running-a-team) also
     names its ``robots`` and holds each robot's own result in ``members``; its ``word`` is the team's word
     (letters ``{a, a@robot}``), its ``actions`` every robot's records (atoms ``a@robot``) by end time, its

@@ -89,7 +89,7 @@ class BurstWorld:
 
 
 @pytest.mark.slow
-def test_obstacles_recognised_at_once_go_to_a_pause_and_no_moving_period_exceeds_the_budget() -> None:
+def test_obstacles_recognised_at_once_are_mapped_over_periods_and_no_moving_period_exceeds_the_budget() -> None:
     scenario = loads_scenario(_room(14))
     agent = Agent(Knowledge.from_scenario(scenario), seed=0)
     world = BurstWorld(BuiltinWorld(scenario), at=3.0)
@@ -106,14 +106,18 @@ def test_obstacles_recognised_at_once_go_to_a_pause_and_no_moving_period_exceeds
             moving_calls += 1
             assert work - previous[2] <= budget, f"a moving period did {work - previous[2]} polygons of map work"
     assert moving_calls > 100
-    burst = [p for p in result.pauses if p.time >= 3.0 and "map update (14 polygons)" in p.what]
-    assert burst, [p.what for p in result.pauses]
-    # the robot was driving when the map came: it was stopped first by a pausing command, which asked for nothing
+    # no pause for the map: the 14 polygons came while the robot drove, and it drove on, the field's map
+    # catching up two polygons a period (nearest first) while the safety filter kept every sensed polygon clear
+    assert not [p for p in result.pauses if "map" in p.what], [p.what for p in result.pauses]
     reveal = next(k for k, entry in enumerate(log) if entry[1] >= 3.0)
-    stops = [c for c, t, _, _ in log[reveal:reveal + 3] if c.mode == "pausing"]
-    assert stops and all(c.v == c.omega == c.duration == 0 and c.gripper is None for c in stops)
+    assert all(c.mode != "pausing" for c, _, _, _ in log[reveal:reveal + 3])
+    staging = agent.map_staging
+    assert staging.spread_updates >= 1 and staging.lagging_periods >= 14 // budget - 1
+    assert any("14 polygons of map work spread" in note for note in result.notes), result.notes
+    assert result.collision is None and min(result.min_clearance.values()) >= 0.0
+    # caught up: the field's last map is the sensed map itself
+    assert agent.controller.map_work(agent.sense(), None) == 0
     assert result.latency is not None and result.latency.periods > 100
-    assert "map update: " in result.summary()
 
 
 def test_map_work_counts_the_polygons_a_step_would_rebuild() -> None:
