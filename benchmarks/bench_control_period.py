@@ -65,7 +65,8 @@ TARGET_MAX_S = 25e-3
 TARGET_P99_S = 5e-3
 METHODS = ("full_unculled", "full", "incremental", "step")
 #: What a planning pause is for (the agent's declared pauses of planning work).
-PLANNING_PAUSES = frozenset({"informative planning", "route around the obstacles", "footprint route", "release spot"})
+PLANNING_PAUSES = frozenset({"informative planning", "route around the obstacles", "footprint route", "release spot",
+                             "put-aside spot"})
 CSV_COLUMNS = ["n_polygons", "method", "round", "time_s", "cpu_s", "world_seed", "max_abs_diff"]
 MISSION_COLUMNS = ["n_polygons", "world_seed", "success", "status", "sim_time_s", "wall_time_s", "real_time_factor",
                    "periods", "period_p50_ms", "period_p99_ms", "period_max_ms", "over_budget", "cpu_p50_ms",

@@ -410,7 +410,7 @@ class Agent:
             sensed = self.sense()
             field_map = None
             if law == "field":  # while the robot moves, the field's map catches up a budget per period
-                budget = self.params.map_work_budget if self._moving else None
+                budget = self.params.map_work_budget
                 spread = self.map_staging.spread_updates
                 field_map = self.map_staging.polygons(sensed, holding, budget, point)
                 if self.map_staging.spread_updates != spread:

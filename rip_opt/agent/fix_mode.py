@@ -96,6 +96,8 @@ class FixRunner(Protocol):
 
     def put_down(self) -> Generator[Command, Observation, None]: ...
 
+    def pause(self, what: str) -> Generator[Command, Observation, bool]: ...
+
 
 @dataclass(frozen=True)
 class FixPlan:
@@ -335,6 +337,7 @@ class FixMode:
     def _run_plan(self, obj: int, blocker: int, goal: np.ndarray, reason: str, plan: FixPlan) -> Act:
         run = self.runner
         atom = f"release({run.names[obj]}, ...)"
+        yield from run.pause("put-aside spot")  # planning, with the robot stopped
         drop = self._place(obj, plan.drop_region, run.pose[:2], goal, exclude=obj)
         if drop is None:
             return Outcome.failure(FailureKind.FIX_NO_SPOT, "no free spot to put the held object down")
@@ -344,6 +347,7 @@ class FixMode:
         grasped = yield from self._grasp(blocker)
         if not grasped.ok:
             return (yield from self._recover(obj, grasped))
+        yield from run.pause("put-aside spot")
         away = self._place(blocker, plan.away_region, run.known_position(obj), goal, exclude=blocker)
         if away is None:
             return (yield from self._recover(obj, Outcome.failure(FailureKind.FIX_NO_SPOT,
@@ -373,6 +377,7 @@ class FixMode:
         if not grasped.ok:
             assert grasped.cause is not None
             return Outcome.failure(grasped.cause, f"could not grasp {j} to clear the way to {i}: {grasped.reason}")
+        yield from run.pause("put-aside spot")
         spot = self._spot(run.robot.radius + float(run.radii[blocker]), run.pose[:2], run.known_position(target),
                           exclude=blocker)
         if spot is None:

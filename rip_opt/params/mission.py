@@ -33,11 +33,12 @@ class MissionParams:
     ``stall_time`` s without 5 cm of progress and gives up after ``max_drive_time`` s; after a release
     the robot backs off ``backoff_distance`` m; a stalled release blames the nearest object within
     ``blocker_distance`` m of the robot (Fix mode), at most ``max_fixes`` times per release.  While the
-    robot moves, a control period (re)builds the reactive field's map for at most ``map_work_budget``
+    robot drives, a control period (re)builds the reactive field's map for at most ``map_work_budget``
     mapped polygons (the unit of :meth:`~rip_opt.reactive.ReactiveController.map_work`; at least one); more
-    map work is spread over the next periods, the field's map catching up while the safety filter keeps
-    every sensed polygon clear (:mod:`rip_opt.reactive.map_staging`); a replan or a route is done in a
-    declared pause with the robot stopped (docs/concepts/agent-and-worlds.md#latency-and-pauses).
+    map work (the first period of a drive's too) is spread over the next periods, the field's map catching
+    up while the safety filter keeps every sensed polygon clear (:mod:`rip_opt.reactive.map_staging`); a
+    replan or a route is done in a declared pause with the robot stopped
+    (docs/concepts/agent-and-worlds.md#latency-and-pauses).
     """
 
     dt: float = 0.05

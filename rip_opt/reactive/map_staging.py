@@ -52,6 +52,11 @@ class MapStaging:
         self.spread_updates = 0
         self.outstanding = 0
 
+    @property
+    def lagging(self) -> bool:
+        """Whether the field's map of the last period lagged the sensed map."""
+        return self._lagging
+
     def polygons(self, sensed: SensedWorld, holding: object, budget: int | None,
                  point: np.ndarray) -> tuple[BaseGeometry, ...]:
         """``M_t`` for this period (``point``: the controlled point): ``sensed.mapped_polygons`` when the map

@@ -99,12 +99,12 @@ def test_obstacles_recognised_at_once_are_mapped_over_periods_and_no_moving_peri
     budget = agent.params.map_work_budget
     log = world.log
     moving_calls = 0
-    # the call that produced command k ran between log entries k - 1 and k
+    # the call that produced command k ran between log entries k - 1 and k; no call, moving or not, paused or
+    # not, does more map work than the budget (the full build for a new body radius after the grasp included)
     for k in range(1, len(log)):
         previous, (_, _, work, pauses) = log[k - 1], log[k]
-        if previous[0].moves and pauses == previous[3]:  # the robot moved meanwhile and no pause was declared
-            moving_calls += 1
-            assert work - previous[2] <= budget, f"a moving period did {work - previous[2]} polygons of map work"
+        assert work - previous[2] <= budget, f"a call did {work - previous[2]} polygons of map work"
+        moving_calls += previous[0].moves and pauses == previous[3]
     assert moving_calls > 100
     # no pause for the map: the 14 polygons came while the robot drove, and it drove on, the field's map
     # catching up two polygons a period (nearest first) while the safety filter kept every sensed polygon clear
@@ -115,8 +115,8 @@ def test_obstacles_recognised_at_once_are_mapped_over_periods_and_no_moving_peri
     assert staging.spread_updates >= 1 and staging.lagging_periods >= 14 // budget - 1
     assert any("14 polygons of map work spread" in note for note in result.notes), result.notes
     assert result.collision is None and min(result.min_clearance.values()) >= 0.0
-    # caught up: the field's last map is the sensed map itself
-    assert agent.controller.map_work(agent.sense(), None) == 0
+    # caught up: the field's last map was the sensed map itself
+    assert not staging.lagging
     assert result.latency is not None and result.latency.periods > 100
 
 
