@@ -44,18 +44,17 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-import shapely
-from shapely.geometry import Point, Polygon
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _density import mission_scenario, now, since, step_times
 from _report import RESULTS_DIR, markdown_table, run_header, write_csv, write_markdown
 
 from rip_opt.agent import Agent, Command, Knowledge, Observation
 from rip_opt.params.controller import DiffeoParams
-from rip_opt.reactive import ReactiveController, SensedWorld
+from rip_opt.reactive import SensedWorld
 from rip_opt.reactive import diffeomorphism as dm
-from rip_opt.reactive.random_worlds import RandomWorld, world_at_density
+from rip_opt.reactive.random_worlds import world_at_density
 from rip_opt.sim.builtin_world import BuiltinWorld
 from rip_opt.sim.loop import run_agent
 from rip_opt.world.scenario import loads_scenario
@@ -89,36 +88,6 @@ class _TimedAgent(Agent):
             self.cpu.append(spent)
         self._last_moved = command is not None and command.moves
         return command
-
-
-def mission_scenario(world: RandomWorld, name: str) -> str:
-    """The TOML text of a mission in ``world`` (module docstring): polygons 0, 2, 4, … (the wall first) known,
-    the others unknown familiar ones (at most 100 of each)."""
-    if len(world.familiar) > 200:
-        raise ValueError(f"a scenario holds at most 200 polygons, the world has {len(world.familiar)}")
-    def ring(g: Polygon) -> str:
-        return "[" + ", ".join(f"[{x!r}, {y!r}]" for x, y in list(g.exterior.coords)[:-1]) + "]"
-
-    size = float(world.workspace.bounds[2])
-    lines = [f'name = "{name}"', "[workspace]", f"boundary = [[0.0, 0.0], [{size!r}, 0.0], [{size!r}, {size!r}], "
-             f"[0.0, {size!r}]]"]
-    for k, g in enumerate(world.familiar):
-        if k % 2 == 0:
-            lines += ["[[workspace.obstacles]]", f'name = "known{k}"', f"vertices = {ring(g)}"]
-    for k, g in enumerate(world.familiar):
-        if k % 2 == 1:
-            lines += ["[[unknown_obstacles]]", f'name = "unknown{k}"', 'type = "polygon"', f"vertices = {ring(g)}"]
-    (sx, sy), (gx, gy) = world.start.tolist(), world.goal.tolist()
-    lines += ["[[regions]]", 'name = "home"',
-              f"vertices = [[{sx - 0.5!r}, {sy - 0.5!r}], [{sx + 0.5!r}, {sy - 0.5!r}], [{sx + 0.5!r}, {sy + 0.5!r}], "
-              f"[{sx - 0.5!r}, {sy + 0.5!r}]]",
-              "[[objects]]", 'name = "m1"', "radius = 0.2", f"position = [{gx!r}, {gy!r}]",
-              f"prior_mean = [{gx + 0.2!r}, {gy - 0.15!r}]", "prior_cov = [[0.1, 0.0], [0.0, 0.1]]",
-              "[robot]", f"start = [{sx!r}, {sy!r}, 0.0]", f"radius = {world.robot_radius!r}", "v_max = 0.5",
-              "omega_max = 1.5", "sensing_range = 3.0",
-              "[mission]", "time_limit = 3000.0",
-              "[task]", 'ltl = "F(grasp(m1) & F release(m1, home))"']
-    return "\n".join(lines) + "\n"
 
 
 def run_missions(counts: Sequence[int], missions: int, seed: int) -> list[dict]:
@@ -163,28 +132,6 @@ def _max_diff(a: dm.Diffeomorphism, b: dm.Diffeomorphism, pts: np.ndarray) -> fl
     return worst
 
 
-def _free_poses(world: RandomWorld, body: float, count: int, rng: np.random.Generator) -> list[np.ndarray]:
-    blocked = shapely.unary_union(world.obstacles)
-    size = float(world.workspace.bounds[2])
-    out: list[np.ndarray] = []
-    while len(out) < count:
-        q = rng.uniform(body + 0.1, size - body - 0.1, 2)
-        if blocked.distance(Point(q)) > body + 0.05:
-            out.append(np.array([q[0], q[1], rng.uniform(-np.pi, np.pi)]))
-    return out
-
-
-def _now() -> tuple[float, float]:
-    """The wall clock and this thread's CPU time (s)."""
-    return time.perf_counter(), time.thread_time()
-
-
-def _since(t0: tuple[float, float]) -> dict[str, float]:
-    """``time_s`` (wall clock) and ``cpu_s`` (this thread's CPU time) since ``t0``."""
-    wall, cpu = _now()
-    return {"time_s": wall - t0[0], "cpu_s": cpu - t0[1]}
-
-
 def run(counts: Sequence[int], rounds: int, unculled_rounds: int, poses: int, seed: int) -> list[dict]:
     rows: list[dict] = []
     prm = DiffeoParams()
@@ -200,14 +147,14 @@ def run(counts: Sequence[int], rounds: int, unculled_rounds: int, poses: int, se
         picks = rng.permutation(len(mapped))[:rounds]
         for k, pick in enumerate(picks.tolist()):
             others = mapped[:pick] + mapped[pick + 1:]
-            t0 = _now()
+            t0 = now()
             rebuilt = dm.build_diffeomorphism(ws, mapped, r, prm)
-            rows.append({"n_polygons": n, "method": "full", "round": k, **_since(t0),
+            rows.append({"n_polygons": n, "method": "full", "round": k, **since(t0),
                          "world_seed": wseed, "max_abs_diff": ""})
             cache.get(ws, others, r, prm)  # the map before the polygon is recognised (not timed)
-            t0 = _now()
+            t0 = now()
             updated = cache.get(ws, mapped, r, prm)
-            elapsed = _since(t0)
+            elapsed = since(t0)
             diff = _max_diff(rebuilt, updated, rng.uniform(0.0, size, (60, 2)))
             rows.append({"n_polygons": n, "method": "incremental", "round": k, **elapsed,
                          "world_seed": wseed, "max_abs_diff": diff})
@@ -215,23 +162,16 @@ def run(counts: Sequence[int], rounds: int, unculled_rounds: int, poses: int, se
         dm._overlapping = _unculled
         try:
             for k in range(unculled_rounds):
-                t0 = _now()
+                t0 = now()
                 dm.build_diffeomorphism(ws, mapped, r, prm)
-                rows.append({"n_polygons": n, "method": "full_unculled", "round": k, **_since(t0),
+                rows.append({"n_polygons": n, "method": "full_unculled", "round": k, **since(t0),
                              "world_seed": wseed, "max_abs_diff": ""})
         finally:
             dm._overlapping = original
-        controller = ReactiveController(ws, r, 0.5, 1.5, 3.0)
         sensed = SensedWorld(mapped_polygons=tuple(mapped), convex_obstacles=world.convex)
-        body = r + controller.params.field_margin
-        free = _free_poses(world, body, poses + 1, rng)
-        controller.step(free[0], sensed, free[0][:2])  # builds the map once: the steps below reuse it
-        for k, pose in enumerate(free[1:]):
-            goal = pose[:2] + rng.uniform(-3.0, 3.0, 2)
-            t0 = _now()
-            controller.step(pose, sensed, goal)
-            rows.append({"n_polygons": n, "method": "step", "round": k, **_since(t0),
-                         "world_seed": wseed, "max_abs_diff": ""})
+        for k, timed in enumerate(step_times(world, sensed, poses, rng)):
+            rows.append({"n_polygons": n, "method": "step", "round": k, **timed, "world_seed": wseed,
+                         "max_abs_diff": ""})
     return rows
 
 
