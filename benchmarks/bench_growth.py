@@ -75,8 +75,8 @@ TARGET_STEP_S = 1e-3
 SERIES = {"polygons": "sensed polygons", "objects": "objects", "planner": "obstacles"}
 RUN_COLUMNS = ["series", "n", "kind", "world_seed", "round", "index", "status", "time_s", "cpu_s", "sim_s", "pause_s",
                "plan_s"]
-COLUMNS = ["series", "n", "step_median_ms", "step_p99_ms", "step_cpu_median_ms", "missions", "missions_ok",
-           "wall_per_sim_ms", "cpu_per_sim_ms", "moving_wall_per_sim_ms", "plans", "plans_ok",
+COLUMNS = ["series", "n", "step_median_ms", "step_p99_ms", "step_cpu_median_ms", "step_cpu_p99_ms", "missions",
+           "missions_ok", "wall_per_sim_ms", "cpu_per_sim_ms", "moving_wall_per_sim_ms", "plans", "plans_ok",
            "first_plan_median_ms", "first_plan_max_ms", "plan_clock_median_ms"]
 SLOPES = {"step_median_ms": "step median", "step_p99_ms": "step p99",
           "wall_per_sim_ms": "mission wall per simulated s", "cpu_per_sim_ms": "mission CPU per simulated s",
@@ -225,11 +225,12 @@ def summary(runs: Sequence[dict], series: str, counts: Sequence[int]) -> list[di
         missions, ok = of("mission")
         plans, planned = of("plan")
         step = np.array([r["time_s"] for r in steps]) * 1e3
+        cpu = [1e3 * r["cpu_s"] for r in steps]
         first = [1e3 * r["time_s"] for r in planned]
         out.append({
             "series": series, "n": n,
             "step_median_ms": _median(step), "step_p99_ms": float(np.percentile(step, 99)) if len(step) else np.nan,
-            "step_cpu_median_ms": _median([1e3 * r["cpu_s"] for r in steps]),
+            "step_cpu_median_ms": _median(cpu), "step_cpu_p99_ms": float(np.percentile(cpu, 99)) if cpu else np.nan,
             "missions": len(missions), "missions_ok": len(ok),
             "wall_per_sim_ms": _median([1e3 * r["time_s"] / r["sim_s"] for r in ok]),
             "cpu_per_sim_ms": _median([1e3 * r["cpu_s"] / r["sim_s"] for r in ok]),
@@ -282,9 +283,11 @@ def _body(table: Sequence[dict], fitted: dict[tuple[str, str], float], args: arg
     def cells(series: str, columns: Sequence[str]) -> list[list[object]]:
         return [[r[c] for c in columns] for r in table if r["series"] == series]
 
-    mission_cols = ["n", "step_median_ms", "step_p99_ms", "step_cpu_median_ms", "missions_ok", "missions",
+    mission_cols = ["n", "step_median_ms", "step_p99_ms", "step_cpu_median_ms", "step_cpu_p99_ms", "missions_ok",
+                    "missions",
                     "wall_per_sim_ms", "cpu_per_sim_ms", "moving_wall_per_sim_ms"]
-    mission_head = ["step median (ms)", "step p99 (ms)", "step CPU median (ms)", "missions ok", "missions",
+    mission_head = ["step median (ms)", "step p99 (ms)", "step CPU median (ms)", "step CPU p99 (ms)", "missions ok",
+                    "missions",
                     "wall per sim s (ms)", "CPU per sim s (ms)", "wall outside pauses per sim s (ms)"]
     body = [
         f"Seed {args.seed}; {args.poses} controller steps per count at random free poses (map fixed), "
@@ -306,11 +309,13 @@ def _body(table: Sequence[dict], fitted: dict[tuple[str, str], float], args: arg
     ]
     at = [r for r in table if r["series"] == "polygons" and r["n"] == TARGET_POLYGONS]
     if at:
-        med, p99 = at[0]["step_median_ms"], at[0]["step_p99_ms"]
         limit = TARGET_STEP_S * 1e3
-        body.append(f"Target at {TARGET_POLYGONS} sensed polygons: controller step ≤ {limit:.0f} ms — median "
-                    f"{med:.3f} ms ({'met' if med <= limit else 'NOT met'}), p99 {p99:.3f} ms "
-                    f"({'met' if p99 <= limit else 'NOT met'}).")
+        parts = [f"{label} {at[0][column]:.3f} ms ({'met' if at[0][column] <= limit else 'NOT met'})"
+                 for label, column in (("median", "step_median_ms"), ("p99", "step_p99_ms"),
+                                       ("CPU median", "step_cpu_median_ms"), ("CPU p99", "step_cpu_p99_ms"))]
+        body.append(f"Target at {TARGET_POLYGONS} sensed polygons: controller step ≤ {limit:.0f} ms — "
+                    + ", ".join(parts) + " (the wall clock also counts the time other processes held the core; "
+                    "this thread's CPU time does not).")
     failed = [f"{SERIES[r['series']]} {r['n']}" for r in table
               if r["missions_ok"] < r["missions"] or r["plans_ok"] < r["plans"]]
     if failed:

@@ -29,8 +29,8 @@ def test_quick_growth_benchmark(tmp_path: Path) -> None:
     assert [(r["series"], int(r["n"])) for r in rows] == [
         ("planner", 10), ("planner", 50), ("polygons", 10), ("polygons", 50), ("objects", 1), ("objects", 5)]
     timed = {"planner": ["first_plan_median_ms"],
-             "polygons": ["step_median_ms", "step_p99_ms", "wall_per_sim_ms"],
-             "objects": ["step_median_ms", "step_p99_ms", "wall_per_sim_ms"]}
+             "polygons": ["step_median_ms", "step_p99_ms", "step_cpu_p99_ms", "wall_per_sim_ms"],
+             "objects": ["step_median_ms", "step_p99_ms", "step_cpu_p99_ms", "wall_per_sim_ms"]}
     for r in rows:
         for column in timed[r["series"]]:
             value = float(r[column])
