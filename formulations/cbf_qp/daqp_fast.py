@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping
+import struct
+from collections.abc import Callable, Mapping
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Final, cast
 
 import daqp
 import numpy as np
@@ -37,17 +38,51 @@ from rip_opt.formulations.cbf_qp.spec import (
     _new_object,
 )
 
+_NDARRAY: Final = np.ndarray
+_FLOAT64: Final = np.dtype(np.float64)  # numpy's one native float64 descriptor (compared by identity)
+_pack_2d: Final = struct.Struct("=2d").pack_into  # doubles into a float64 array's memory, no numpy call
+_pack_4d: Final = struct.Struct("=4d").pack_into
+_subtract: Final = np.subtract
+# ndarray.setflags with ``write`` positional (numpy's stubs declare it keyword-only; the keyword call costs twice
+# as much): _set_writeable(array, False) makes ``array`` read-only.
+_set_writeable: Final = cast("Callable[[np.ndarray, bool], None]", np.ndarray.setflags)
+_RESULT_TEMPLATE: Final[dict[str, object]] = {
+    "status": STATUS_OPTIMAL, "u": None, "slack": 0.0, "active": True, "solve_time": 0.0,
+    "solver": FAST_PATH_SOLVER_NAME, "barrier_values": None, "cbf_margins": None, "reason": "", "n_dropped": 0,
+    "iterations": 0, "command_checked": True,
+}
+"""Every field of a fast-path :class:`CbfQpResult` in declaration order, with the values of an answer checked
+against every row (none dropped); :meth:`CbfQpFastPath.solve` copies it into a new result's ``__dict__`` and
+sets the fields of its answer (see :data:`~rip_opt.formulations.cbf_qp.spec._new_object`)."""
+
+
+def _float_inputs(u_nom: Any, psi: Any, h: Any, grad_h: Any) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """``(u_nom, ψ, h, ∇h)`` as float arrays of shapes (2,), (k,), (k, 2) and a float ``ψ`` (finiteness
+    is tested later); :func:`_checked_inputs` (which names a bad argument) when they are not that."""
+    try:
+        u_arr = np.asarray(u_nom, dtype=float)
+        h_arr = np.asarray(h, dtype=float)
+        g_arr = np.asarray(grad_h, dtype=float)
+    except (TypeError, ValueError):
+        return _checked_inputs(u_nom, psi, h, grad_h)
+    if (u_arr.shape != (2,) or h_arr.ndim != 1 or g_arr.shape != (h_arr.shape[0], 2)
+            or not (type(psi) is float or isinstance(psi, _REAL_TYPES))):
+        return _checked_inputs(u_nom, psi, h, grad_h)
+    return u_arr, float(psi), h_arr, g_arr
+
 
 class _Workspace:
     """Preallocated arrays of the fast path for ``k`` barrier rows (built once per row count).
 
     ``A`` (k × 2, row-major), DAQP's bounds ``bl2 = (−v_max, −ω_max, b)`` (``b`` a view of it) and
-    ``bu2``, ``J(ψ)`` (``J_flat`` row-major), the box projection ``u_box``, DAQP's linear cost ``f2`` and
-    the arrays of phase 2.  They are overwritten by every solve of the owning filter (a filter is not
-    shared between threads).
+    ``bu2``, ``J(ψ)`` (``J_flat`` row-major, ``J_buffer`` its memory), the box projection ``u_box``,
+    DAQP's linear cost ``f2`` (``f2_buffer`` its memory) and the arrays of phase 2.  The buffers are
+    written by :func:`struct.pack_into`, one C call for the entries instead of a numpy call each.  All
+    are overwritten by every solve of the owning filter (a filter is not shared between threads).
     """
 
-    __slots__ = ("A", "J", "J_flat", "b", "bl2", "bl3", "bu2", "bu3", "f2", "sense2", "sense3", "u_box")
+    __slots__ = ("A", "J", "J_buffer", "J_flat", "b", "bl2", "bl3", "bu2", "bu3", "f2", "f2_buffer", "sense2", "sense3",
+                 "u_box")
 
     def __init__(self, spec: CbfQpSpec, k: int) -> None:
         self.A = np.zeros((k, 2))
@@ -61,8 +96,10 @@ class _Workspace:
         self.sense3 = np.zeros(k + 3, dtype=np.int32)
         self.J_flat = np.empty(4)
         self.J = self.J_flat.reshape(2, 2)
+        self.J_buffer = self.J_flat.data
         self.u_box = np.empty(2)
         self.f2 = np.empty(2)
+        self.f2_buffer = self.f2.data
 
 
 class CbfQpFastPath:
@@ -92,8 +129,10 @@ class CbfQpFastPath:
         self._H2 = np.diag(2.0 * w)
         self._H3 = np.diag([2.0 * w[0], 2.0 * w[1], 0.0])
         self._fv, self._fw = -2.0 * spec.weight_v, -2.0 * spec.weight_omega  # f = −2 W u_nom
-        self._neg_alpha = np.array(-spec.alpha)  # b = −α h (a 0-d array multiplies faster than a float)
+        self._neg_alpha = np.array(-spec.alpha)  # b = −α h by ndarray.dot, which needs an array
         self._workspaces: dict[int, _Workspace] = {}
+        self._v_limit = spec.v_max + spec.residual_tolerance
+        self._w_limit = spec.omega_max + spec.residual_tolerance
         self._box_first = True  # whether the previous call was idle (its box projection met every row)
 
     def fallback(self) -> CbfQpClarabel:
@@ -111,26 +150,23 @@ class CbfQpFastPath:
     def solve(self, u_nom: Any, psi: Any, h: Any, grad_h: Any, offsets: Any = None) -> CbfQpResult:
         """Filter ``u_nom`` (see :meth:`CbfQpFilter.solve`; ``offsets``: per-row look-ahead distances).
 
-        Input checks: shapes as in :func:`assemble_rows`; finiteness of ``ψ`` and ``u_nom`` directly, of
-        ``∇h`` and ``h`` through the rows (``A = ∇h J(ψ)`` with ``J`` invertible has a non-finite entry
-        whenever ``∇h`` has one, ``b = −α h`` likewise) and the sum of the margins ``A u − b`` at the
-        box projection or at DAQP's answer (row ``j``'s margin is finite only if ``A_j`` and ``b_j`` are:
-        ``±inf · 0`` is nan), or of the rows themselves before any other use of them; only when that
-        test fails are the inputs checked one by one, to name the bad one.
+        Input checks: shapes as in :func:`assemble_rows` (float64 arrays and a float ``ψ`` are used as
+        they are, anything else goes through :func:`_float_inputs`); finiteness of ``ψ`` and ``u_nom``
+        directly, of ``∇h`` and ``h`` through the rows (``A = ∇h J(ψ)`` with ``J`` invertible has a
+        non-finite entry whenever ``∇h`` has one, ``b = −α h`` likewise) and the sum of the margins
+        ``A u − b`` at the box projection or at DAQP's answer (row ``j``'s margin is finite only if
+        ``A_j`` and ``b_j`` are: ``±inf · 0`` is nan), or of the rows themselves before any other use of
+        them; only when that test fails are the inputs checked one by one, to name the bad one.
         """
         started = _perf_counter()
         spec = self.spec
-        try:
-            u_arr = np.asarray(u_nom, dtype=float)
-            h_arr = np.asarray(h, dtype=float)
-            g_arr = np.asarray(grad_h, dtype=float)
-        except (TypeError, ValueError):
-            u_arr = None
-        if (u_arr is None or u_arr.shape != (2,) or h_arr.ndim != 1 or g_arr.shape != (h_arr.shape[0], 2)
-                or not (type(psi) is float or isinstance(psi, _REAL_TYPES))):
-            u_arr, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)
+        if (type(u_nom) is _NDARRAY and type(h) is _NDARRAY and type(grad_h) is _NDARRAY and type(psi) is float
+                and u_nom.dtype is _FLOAT64 and h.dtype is _FLOAT64 and grad_h.dtype is _FLOAT64):
+            u_arr, psi_val, h_arr, g_arr = u_nom, psi, h, grad_h
+            if u_arr.shape != (2,) or h_arr.ndim != 1 or g_arr.shape != (h_arr.shape[0], 2):
+                u_arr, psi_val, h_arr, g_arr = _checked_inputs(u_nom, psi, h, grad_h)  # raises, naming it
         else:
-            psi_val = float(psi)
+            u_arr, psi_val, h_arr, g_arr = _float_inputs(u_nom, psi, h, grad_h)
         v0, w0 = u_arr.tolist()
         if not math.isfinite(psi_val + v0 + w0):
             _checked_inputs(u_nom, psi, h, grad_h)  # raises, naming the argument
@@ -149,12 +185,13 @@ class CbfQpFastPath:
         if off is None:
             c, s = math.cos(psi_val), math.sin(psi_val)
             d = spec.lookahead
-            Jf = ws.J_flat  # J(ψ) row-major
-            Jf[0], Jf[1], Jf[2], Jf[3] = c, -d * s, s, d * c
+            _pack_4d(ws.J_buffer, 0, c, -d * s, s, d * c)  # J(ψ) row-major, written as raw doubles
             g_arr.dot(ws.J, A)  # the ndarray method skips np.dot's dispatch (a third of its cost here)
         else:
             A[:] = barrier_rows(g_arr, psi_val, spec.lookahead, off)
-        np.multiply(h_arr, self._neg_alpha, b)
+        # b = −α h: a product with a 0-d array through ndarray.dot, the ufunc np.multiply costs more; the
+        # values are the same products (only an exact zero keeps the sign +0.0)
+        h_arr.dot(self._neg_alpha, b)
         # The box projection of u_nom is the optimum whenever it meets every barrier row (all row
         # multipliers zero, s = 0): exact, and the common case of an idle filter, so it is tried first
         # while the previous call was idle; after a call whose rows bound, DAQP is called directly
@@ -167,7 +204,7 @@ class CbfQpFastPath:
             ub = ws.u_box
             ub[0], ub[1] = ub0, ub1
             margins = A.dot(ub)
-            margins -= b
+            _subtract(margins, b, margins)
             listed = margins.tolist()
             worst = min(listed) if k else math.inf
             total = sum(listed)
@@ -179,16 +216,15 @@ class CbfQpFastPath:
                     worst = math.nan
         if margins is not None and worst >= 0.0:
             v, w, slack, status, iterations = ub0, ub1, 0.0, STATUS_OPTIMAL, 0
-            u = np.array((v, w))
+            u = ub.copy()
         else:
             # Phase 1: the hard QP in u (module docstring).
-            f2 = ws.f2
-            f2[0], f2[1] = self._fv * v0, self._fw * w0
+            _pack_2d(ws.f2_buffer, 0, self._fv * v0, self._fw * w0)  # f = −2 W u_nom
             try:
                 if self._other_settings:
-                    x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2, **self.settings)
+                    x, _, flag, info = daqp.solve(self._H2, ws.f2, A, ws.bu2, ws.bl2, ws.sense2, **self.settings)
                 else:
-                    x, _, flag, info = daqp.solve(self._H2, f2, A, ws.bu2, ws.bl2, ws.sense2,
+                    x, _, flag, info = daqp.solve(self._H2, ws.f2, A, ws.bu2, ws.bl2, ws.sense2,
                                                   primal_tol=self._primal_tol)
             # any solver error falls back, never propagates (docs/concepts/reactive-control.md#safety-filter)
             except Exception as exc:
@@ -198,17 +234,15 @@ class CbfQpFastPath:
             # Σ_j λ_j of the barrier rows (DAQP's lower-bound multipliers are ≤ 0), in plain floats.
             lam = info["lam"].tolist()
             if flag == 1 and lam[0] + lam[1] - sum(lam) <= spec.slack_penalty:
-                u, slack, status = np.asarray(x, dtype=float), 0.0, STATUS_OPTIMAL
+                u = x if type(x) is _NDARRAY and x.dtype is _FLOAT64 else np.asarray(x, dtype=float)
+                slack, status = 0.0, STATUS_OPTIMAL
             else:
                 _require_finite(A, b, (u_nom, psi, h, grad_h))
                 u, slack, status, iterations, note = self._phase2(ws, iterations)
                 if note:
                     return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started, f"DAQP {note}")
-            if margins is None:
-                margins = A.dot(u)  # the answer is checked on its own margins A u − b
-            else:
-                A.dot(u, margins)
-            margins -= b
+            margins = A.dot(u)  # the answer is checked on its own margins A u − b
+            _subtract(margins, b, margins)
             listed = margins.tolist()
             worst = min(listed)  # k >= 1 here
             total = sum(listed)
@@ -220,17 +254,31 @@ class CbfQpFastPath:
             # No row within the activity tolerance of binding: the answer is (to that tolerance) the
             # box projection, so the next call tries it first.
             self._box_first = worst > tol
-        violation, worst = _violation(spec, v, w, slack, worst, b, v0, w0)
-        if violation:
-            return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started, f"DAQP answer rejected ({violation})")
-        active = abs(v - v0) > tol or abs(w - w0) > tol or worst <= tol
-        u.setflags(write=False)
-        margins.setflags(write=False)
-        h_arr = np.frombuffer(h_arr.tobytes())  # a read-only copy in one step
+        # The command check: checks._violation, whose every test passes when this zero-slack form does
+        # (|v| ≤ v_max + τ and |ω| ≤ ω_max + τ, false for nan and ±inf; min_j (A u − b)_j ≥ −τ;
+        # J(u, 0) ≤ J(0, 0) + τ (1 + J(0, 0))); else (or with s ≠ 0) _violation decides and names the fault.
+        wv, ww, rtol = spec.weight_v, spec.weight_omega, spec.residual_tolerance
+        dv, dw = v - v0, w - w0
+        brake = wv * v0 * v0 + ww * w0 * w0
+        if not (slack == 0.0 and abs(v) <= self._v_limit and abs(w) <= self._w_limit and worst >= -rtol
+                and wv * dv * dv + ww * dw * dw <= brake + rtol * (1.0 + brake)):
+            violation, worst = _violation(spec, v, w, slack, worst, b, v0, w0)
+            if violation:
+                return self._from_clarabel(A, b, u_arr, h_arr, n_dropped, started,
+                                           f"DAQP answer rejected ({violation})")
+        _set_writeable(u, False)
+        _set_writeable(margins, False)
+        h_copy = h_arr.copy()
+        _set_writeable(h_copy, False)
         result: CbfQpResult = _new_object(CbfQpResult)
-        result.__dict__.update(status=status, u=u, slack=slack, active=active, solve_time=_perf_counter() - started,
-                               solver=FAST_PATH_SOLVER_NAME, barrier_values=h_arr, cbf_margins=margins, reason="",
-                               n_dropped=n_dropped, iterations=iterations, command_checked=not n_dropped)
+        fields = result.__dict__
+        fields.update(_RESULT_TEMPLATE)  # then the fields of this answer
+        fields["status"], fields["u"], fields["slack"], fields["barrier_values"] = status, u, slack, h_copy
+        fields["active"] = abs(dv) > tol or abs(dw) > tol or worst <= tol
+        fields["cbf_margins"], fields["iterations"] = margins, iterations
+        if n_dropped:
+            fields["n_dropped"], fields["command_checked"] = n_dropped, False
+        fields["solve_time"] = _perf_counter() - started
         return result
 
     def _from_clarabel(self, A: np.ndarray, b: np.ndarray, u0: np.ndarray, h_arr: np.ndarray, n_dropped: int,
