@@ -692,6 +692,141 @@ def test_fast_path_results_are_frozen_and_not_overwritten_by_later_solves():
     np.testing.assert_array_equal(h, [0.01, -0.02])
 
 
+def test_fast_path_result_equals_one_built_by_the_dataclass():
+    """The result filled from a field template is the frozen dataclass with its fields in declaration order."""
+    for args in ((np.array([0.4, 0.3]), 0.2, np.array([0.01, -0.02]), np.array([[-1.0, 0.0], [-0.6, -0.8]])),
+                 _IDLE, _BINDING, ([0.4, 0.3], 0.0, [0.5] * 5, [[-1.0, 0.0]] * 5)):  # idle, binding, rows dropped
+        result = CbfQpFastPath(SPEC).solve(*args)
+        assert type(result) is CbfQpResult and dataclasses.replace(result) == result
+        assert list(vars(result)) == [f.name for f in dataclasses.fields(CbfQpResult)]
+        assert result.command_checked == (result.n_dropped == 0)
+
+
+_SHAPE_INSTANCE = (np.array([0.4, 0.3]), 0.2, np.array([0.01, -0.02]), np.array([[-1.0, 0.0], [-0.6, -0.8]]))
+
+
+@pytest.mark.parametrize("binding_first", [False, True])
+def test_fast_path_gives_the_same_answer_for_any_input_types(binding_first):
+    """float64 arrays and a float heading are used as they are, anything else is converted: same answer."""
+    u_nom, psi, h, grad = _SHAPE_INSTANCE
+    variants = [(u_nom, psi, h, grad), (u_nom.tolist(), psi, h.tolist(), grad.tolist()),
+                (tuple(np.float64(x) for x in u_nom), np.float64(psi), h, grad),
+                (u_nom, np.array(psi), h, grad), (u_nom, psi, h.reshape(2, 1)[:, 0], np.asfortranarray(grad))]
+    results = []
+    for args in variants:
+        fast = CbfQpFastPath(SPEC)
+        fast.solve(*(_BINDING if binding_first else _IDLE))
+        results.append(fast.solve(*args))
+    for result in results[1:]:
+        assert result.solver == results[0].solver == "DAQP" and result.command_checked
+        np.testing.assert_array_equal(result.u, results[0].u)
+        np.testing.assert_array_equal(result.cbf_margins, results[0].cbf_margins)
+        np.testing.assert_array_equal(result.barrier_values, results[0].barrier_values)
+
+
+@pytest.mark.parametrize(
+    ("index", "value", "what"),
+    [(0, np.zeros(3), "u_nom"), (0, np.zeros((2, 1)), "u_nom"), (0, np.zeros((1, 2)), "u_nom"),
+     (2, np.zeros((2, 1)), "h"), (2, np.zeros(()), "h"), (3, np.zeros((2, 3)), "grad_h"),
+     (3, np.zeros((3, 2)), "grad_h"), (3, np.zeros(4), "grad_h"), (3, np.zeros(()), "grad_h"),
+     (0, np.array([0.1, math.inf]), "u_nom"), (1, math.nan, "psi"), (2, np.array([0.1, math.nan]), "h"),
+     (3, np.array([[-1.0, 0.0], [math.inf, 0.0]]), "grad_h")],
+)
+def test_float64_array_inputs_of_a_wrong_shape_or_not_finite_raise(index, value, what):
+    """The float64-array inputs skip np.asarray, not the shape and finiteness checks."""
+    args = list(_SHAPE_INSTANCE)
+    args[index] = value
+    for first in (_IDLE, _BINDING):
+        fast = CbfQpFastPath(SPEC)
+        fast.solve(*first)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # inf · 0 in the rows: the input is what is bad
+            with pytest.raises(CbfQpInputError, match=what):
+                fast.solve(*args)
+
+
+def _lying_daqp_answers(commands):
+    """A stand-in for ``daqp.solve`` that claims an optimum (exit flag 1, zero multipliers) for each command
+    in turn."""
+    answers = iter(commands)
+
+    def solve(H, f, A, bupper, blower, sense, **settings):
+        return np.array(next(answers), dtype=float), 0.0, 1, {"iterations": 1, "nodes": 1, "lam": np.zeros(len(bupper))}
+
+    return solve
+
+
+def _command_on_an_edge(kind: str, e: float, t: float, extra_row: bool):
+    """``(u_nom, psi, h, grad, command)``: a command ``e`` (in units of τ = residual_tolerance) past one edge of
+    the command check (``kind``: an input bound, a barrier row, braking's objective) and well inside the others;
+    ``t`` in [-1, 1] moves it along the edge; ``extra_row`` adds a row with ``b > 0`` that the command meets
+    (braking's objective then includes ρ s₀, which the zero-slack form of the check does not see)."""
+    tau = SPEC.residual_tolerance
+    psi, h, grad = 0.0, [1.0], [[1.0, 0.0]]  # J(0) = diag(1, d): the row v >= -alpha h = -2, slack here
+    if extra_row:
+        h, grad = [1.0, -0.02], [[1.0, 0.0], [1.0, 0.0]]  # v >= 0.04: b > 0, met by every command below
+    if kind == "v_bound":
+        u_nom, command = [3.0, 0.5 * t], [SPEC.v_max + e * tau, 0.5 * t]
+    elif kind == "omega_bound":
+        u_nom, command = [0.5, 4.0 * math.copysign(1.0, t)], [0.5, math.copysign(SPEC.omega_max + e * tau, t)]
+    elif kind == "row":  # v >= 0.3 (alpha h = -0.3)
+        h, grad = [*h, -0.15], [*grad, [1.0, 0.0]]
+        u_nom, command = [0.9, t], [0.3 - e * tau, t]
+    else:  # braking's objective: J(u) = (u - u_nom)^T W (u - u_nom) on the ellipse J = J(0)(1 + e tau (1 + 1/J(0)))
+        u_nom = [0.6, 0.5]
+        w = SPEC.weights
+        brake = float(np.dot(w, np.square(u_nom)))
+        scale = math.sqrt(1.0 + e * tau * (1.0 + 1.0 / brake))
+        theta = math.pi * (1.0 + 0.25 * t)  # towards the origin: v stays within the bounds and above 0.04
+        command = (np.array(u_nom) + math.sqrt(brake) * scale * np.array([math.cos(theta), math.sin(theta)])
+                   / np.sqrt(w)).tolist()
+    return np.array(u_nom), psi, np.array(h), np.array(grad), command
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(["v_bound", "omega_bound", "row", "brake"]), st.floats(-3.0, 3.0), st.floats(-1.0, 1.0),
+       st.booleans())
+def test_fast_path_applies_a_daqp_answer_exactly_when_the_command_check_passes_it(kind, e, t, extra_row):
+    """Whatever DAQP claims, its answer is applied (solver DAQP, ``command_checked``) if and only if
+    :func:`command_violation` passes it on the same rows; else the fast path falls back to Clarabel.
+
+    The commands lie within a few τ of one edge of the check, where the fast path's zero-slack form of the
+    check and the full check must agree."""
+    u_nom, psi, h, grad, command = _command_on_an_edge(kind, e, t, extra_row)
+    rows = assemble_rows(SPEC, u_nom, psi, h, grad)
+    n = rows.n_used
+    violation = cbf_qp.command_violation(SPEC, rows.A[:n], rows.b[:n], u_nom, np.array(command), 0.0)
+    hypothesis.event(f"{kind}: {'rejected' if violation else 'applied'}")
+    fast = CbfQpFastPath(SPEC)
+    fast.solve(*_BINDING)  # DAQP answers first now
+    original = cbf_qp.daqp.solve
+    cbf_qp.daqp.solve = _lying_daqp_answers([command])
+    try:
+        result = fast.solve(u_nom, psi, h, grad)
+    finally:
+        cbf_qp.daqp.solve = original
+    if violation:
+        assert result.solver != "DAQP" and "rejected" in result.reason, (violation, result.reason)
+    else:
+        assert result.solver == "DAQP" and result.command_checked and result.ok, result.reason
+        np.testing.assert_array_equal(result.u, command)
+
+
+@pytest.mark.parametrize("command", [[math.nan, 0.0], [0.1, math.inf], [-math.inf, 0.0], [1e308, 1e308]])
+def test_fast_path_never_applies_a_non_finite_or_huge_daqp_answer(command):
+    fast = CbfQpFastPath(SPEC)
+    fast.solve(*_BINDING)
+    original = cbf_qp.daqp.solve
+    cbf_qp.daqp.solve = _lying_daqp_answers([command])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow in the lying answer's margins
+            result = fast.solve(*_BINDING)
+    finally:
+        cbf_qp.daqp.solve = original
+    assert result.solver != "DAQP" and "rejected" in result.reason
+
+
 # --------------------------------------------------------------------------- closed-loop safety
 
 
