@@ -196,6 +196,7 @@ class CbfQpResult:
 
 
 _new_object: Final = object.__new__
-"""The fast path builds its :class:`CbfQpResult` by ``object.__new__`` and one ``__dict__.update``: the
-frozen dataclass's ``__init__`` sets each field through ``object.__setattr__`` (about 2 µs for twelve
-fields).  The object is the same frozen dataclass (equal to one built normally)."""
+"""The fast path builds its :class:`CbfQpResult` by ``object.__new__`` and filling its ``__dict__`` (a
+template of every field, then the fields of its answer): the frozen dataclass's ``__init__`` sets each
+field through ``object.__setattr__`` (about 2 µs for twelve fields).  The object is the same frozen
+dataclass (equal to one built normally)."""

@@ -25,7 +25,12 @@ Per method and barrier count the report gives the success rate (status optimal o
 optimal_inaccurate), the median time, the shifted geometric mean of time (shift 1e-4 s, failures
 charged ``fail_time``) with its ratio to the best method of the same barrier count (qpbenchmark's
 summary), and the largest deviation ``max |u − u_clarabel|`` from the cvxpy-Clarabel input.
-Targets at 12 barriers: fast path median ≤ 15 µs and ≤ 2× the median of ``daqp-raw``.
+Targets at 12 barriers: fast path median ≤ 15 µs and ≤ 2× the median of ``daqp-raw``.  Every trial
+records ``box_feasible``: whether the box projection ``clip(u_nom)`` meets every barrier row.  Such an
+idle problem the fast path answers without DAQP; every other one by DAQP's call plus its own input
+checks, command check and result.  At 12 barriers nearly every problem binds, so the target is in
+effect the DAQP-calling path's; the report also gives each path's median and its ratio to ``daqp-raw``
+on the same problems (``daqp-raw`` calls DAQP on both).
 """
 
 from __future__ import annotations
@@ -155,6 +160,8 @@ def cbf_qp_trial(params: Mapping[str, Any], seed: int) -> Measured:
                                        int(p.get("repeats", 3)))
     rows = cq.assemble_rows(spec, inst.u_nom, inst.psi, inst.h, inst.grad_h)
     shortfall = rows.b[: rows.n_used] - rows.A[: rows.n_used] @ result.u
+    box = np.clip(rows.u_nom, -spec.input_bounds, spec.input_bounds)
+    box_feasible = bool(np.all(rows.A[: rows.n_used] @ box >= rows.b[: rows.n_used]))
     implied = float(max(0.0, shortfall.max())) if rows.n_used else 0.0
     deviation = result.u - rows.u_nom
     objective = float(deviation @ (spec.weights * deviation) + spec.slack_penalty * implied)
@@ -164,7 +171,7 @@ def cbf_qp_trial(params: Mapping[str, Any], seed: int) -> Measured:
                             "objective": objective if result.ok else math.nan,
                             "cbf_violation": max(0.0, implied - float(result.slack)),
                             "bound_violation": float(max(0.0, np.max(np.abs(result.u) - spec.input_bounds))),
-                            "iterations": int(result.iterations)},
+                            "iterations": int(result.iterations), "box_feasible": box_feasible},
                     timings={"solve_median_s": med, "solve_min_s": fastest})
 
 
@@ -220,9 +227,10 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
               markdown_table(["group", "method", "n", "success", "median (µs)", "sgm (µs)", "sgm ratio",
                               "max |u − u_clarabel|"], table)]
 
-    def median_of(method: str, k: int | None = None) -> float:
+    def median_of(method: str, k: int | None = None, box_feasible: bool | None = None) -> float:
         return median(as_float(r["wall_solve_median_s"]) for r in ok if r["method"] == method
-                      and (k is None or int(r["n_barriers"]) == k) and as_bool(r["success"]))
+                      and (k is None or int(r["n_barriers"]) == k) and as_bool(r["success"])
+                      and (box_feasible is None or as_bool(r.get("box_feasible", "")) == box_feasible))
 
     fast, raw = median_of(FAST_METHOD, TARGET_BARRIERS), median_of(DAQP_RAW_METHOD, TARGET_BARRIERS)
     ref_median = median_of(REFERENCE_METHOD)
@@ -235,7 +243,23 @@ def report(rows: Sequence[Row], settings: StudySettings) -> StudyReport:
                       f"{median_of(QUADPROG_RAW_METHOD, TARGET_BARRIERS) * 1e6:.1f} µs, direct Clarabel "
                       f"{median_of(CLARABEL_METHOD, TARGET_BARRIERS) * 1e6:.1f} µs, cvxpy-Clarabel median "
                       f"{ref_median * 1e6:.1f} µs over all problems.")
+        blocks.append(_paths_line(ok, median_of))
     return StudyReport(tuple(blocks), met)
+
+
+def _paths_line(ok: Sequence[Row], median_of: Callable[..., float]) -> str:
+    """The fast path's median and its ratio to ``daqp-raw`` at the target barrier count, on the problems it
+    answers by DAQP's call (box projection infeasible) and on the idle ones (box projection feasible)."""
+    parts = []
+    for label, feasible in (("DAQP-calling path (box projection infeasible)", False),
+                            ("idle path (box projection feasible)", True)):
+        n = sum(1 for r in ok if r["method"] == FAST_METHOD and int(r["n_barriers"]) == TARGET_BARRIERS
+                and as_bool(r.get("box_feasible", "")) == feasible)
+        fast = median_of(FAST_METHOD, TARGET_BARRIERS, feasible)
+        raw = median_of(DAQP_RAW_METHOD, TARGET_BARRIERS, feasible)
+        parts.append(f"{label}, {n} of the problems: fast path {fast * 1e6:.1f} µs, daqp-raw {raw * 1e6:.1f} µs, "
+                     f"{fast / raw if raw > 0 else math.nan:.2f}×")
+    return f"By path at {TARGET_BARRIERS} barriers: " + "; ".join(parts) + "."
 
 
 STUDY = Study(
