@@ -65,7 +65,7 @@ TARGET_P99_S = 5e-3
 METHODS = ("full_unculled", "full", "incremental", "step")
 #: What a planning pause is for (the agent's declared pauses of planning work).
 PLANNING_PAUSES = frozenset({"informative planning", "route around the obstacles", "footprint route", "release spot",
-                             "put-aside spot"})
+                             "put-aside spot", "grasp stance"})
 CSV_COLUMNS = ["n_polygons", "method", "round", "time_s", "cpu_s", "world_seed", "max_abs_diff"]
 MISSION_COLUMNS = ["n_polygons", "world_seed", "success", "status", "sim_time_s", "wall_time_s", "real_time_factor",
                    "periods", "period_p50_ms", "period_p99_ms", "period_max_ms", "over_budget", "cpu_p50_ms",
@@ -281,7 +281,7 @@ def _mission_body(missions: Sequence[dict], per_count: int) -> list[str]:
                      f"({verdict(wall_p99, p99)}).")
         other = [part for part in str(row[14]).split(", ") if part and part.rsplit(" ", 1)[0] not in PLANNING_PAUSES]
         lines.append(f"Pauses at {TARGET_POLYGONS} polygons only for planning (the informative planner, routes, "
-                     f"release spots): {'yes' if not other else 'no — also ' + ', '.join(other)}.")
+                     f"release, put-aside and grasp spots): {'yes' if not other else 'no — also ' + ', '.join(other)}.")
     lines.append("**Parts** of a period, timed alone:")
     return lines
 

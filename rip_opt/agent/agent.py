@@ -805,6 +805,7 @@ class Agent:
         aims = 0
         while aims <= self.params.max_reaims:  # the approach and its re-aims (clearing the way is not one)
             mean = self.belief.marginal_mean(obj)
+            yield from self.pause("grasp stance")  # planning, with the robot stopped
             target = self._grasp_stance(obj, mean, contact)
             fitted = self._on_the_floor(obj, mean) if target is None else None
             if fitted is not None:  # a noisy reading put the estimate into a wall: aim where the object fits
@@ -893,6 +894,7 @@ class Agent:
         if self.holding != obj:
             return Outcome.failure(FailureKind.NOT_HELD, f"{self.names[obj]} is not held")
         name = self.names[obj]
+        yield from self.pause("release spot")
         goal = self._release_goal(obj, region)
         if goal is None:
             return Outcome.failure(FailureKind.RELEASE_BLOCKED,
@@ -917,7 +919,10 @@ class Agent:
                     break
                 blocker = self.fix.route_blocker(obj, goal, within=self.params.blocker_distance)
                 if blocker is None:
-                    again = self._release_goal(obj, region, prefer_centroid=False) if respots < 1 else None
+                    again = None
+                    if respots < 1:
+                        yield from self.pause("release spot")
+                        again = self._release_goal(obj, region, prefer_centroid=False)
                     if again is not None and np.linalg.norm(again - goal) > 0.05:
                         respots += 1
                         self.notes.append(f"t={self.time:.1f} s: release of {name} in {region} blocked "

@@ -349,7 +349,7 @@ def test_the_result_reports_the_compute_of_each_control_period_and_the_pauses_to
     assert planning and len(planning) <= sum(len(a.plans) for a in result.actions)
     # the other pauses are declared work with the robot stopped (docs/concepts/agent-and-worlds.md#latency-and-pauses)
     kinds = {"informative planning", "release spot", "route around the obstacles", "footprint route", "put-aside spot",
-             "computing with the robot stopped"}
+             "grasp stance", "computing with the robot stopped"}
     assert all(w.split(" (")[0] in kinds for p in result.pauses for w in p.what.split("; "))
     assert "compute per control period" in result.summary()
     exact = Latency.of([0.001 * k for k in range(1, 101)], 0.05)
