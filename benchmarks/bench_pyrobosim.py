@@ -8,7 +8,7 @@ clearance recomputed from the trace is non-negative; ``collisions`` counts runs 
 collision (the goal is 0).  The tasks cover single moves between rooms, two-object tasks, ``G !grasp``
 and until orderings, written in pyrobosim's vocabulary (locations, rooms, categories) where it says so.
 
-    python benchmarks/bench_pyrobosim.py [--quick] [--seeds N] [--out-dir D]
+    python benchmarks/bench_pyrobosim.py [--quick] [--seeds N] [--worlds A,B] [--out-dir D]
 
 Needs the ``pyrobosim`` extra.
 """
@@ -93,6 +93,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="one task per world, one seed")
     parser.add_argument("--seeds", type=int, default=None, help="seeds per task (default 2, 1 with --quick)")
+    parser.add_argument("--worlds", type=str, default=None,
+                        help="comma-separated world names to keep (default: every packaged world)")
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
     args = parser.parse_args(argv)
     seeds = args.seeds or (1 if args.quick else 2)
@@ -100,6 +102,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--seeds must be at least 1")
     logging.disable(logging.WARNING)
     cases = [TASKS[k] for k in QUICK] if args.quick else list(TASKS)
+    if args.worlds is not None:
+        keep = [w.strip() for w in args.worlds.split(",") if w.strip()]
+        unknown = sorted(set(keep) - {w for w, _ in TASKS})
+        if unknown or not keep:
+            parser.error(f"--worlds: unknown world(s) {', '.join(unknown) or '(none given)'}; the packaged worlds are "
+                         f"{', '.join(dict.fromkeys(w for w, _ in TASKS))}")
+        cases = [(w, t) for w, t in cases if w in keep]
     rows = []
     for world, task in cases:
         for seed in range(seeds):

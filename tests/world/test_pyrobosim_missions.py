@@ -48,8 +48,9 @@ def _pyrobosim_world(name: str, seed: int = 0) -> object:
     return read_pyrobosim(DATA / name, seed)
 
 
-@pytest.mark.slow  # one mission per object of the world
-@pytest.mark.parametrize("name", PACKAGED)
+@pytest.mark.slow  # one mission per object of the world; test_world and pddlstream's (40 s) with RIP_OPT_LONG_TESTS=1
+@pytest.mark.parametrize("name", [pytest.param(n, marks=long_test) if n in ("test_world", "pddlstream_simple_world")
+                                  else n for n in PACKAGED])
 def test_a_grasp_and_the_following_carry_of_every_object_collide_with_nothing(name: str) -> None:
     """Each object grasped where the import put it and carried to the region nearest to it (its own
     location's, as a rule): the run succeeds and the trace's clearance, recomputed against the true
@@ -116,14 +117,18 @@ def test_test_world_moves_an_object_between_rooms() -> None:
 def test_bench_pyrobosim_quick(tmp_path: Path) -> None:
     from test_mission_benchmarks import _main
 
-    assert _main("bench_pyrobosim")(["--quick", "--out-dir", str(tmp_path)]) == 0
+    # one world here (its missions are this file's other tests' kind); the four with RIP_OPT_LONG_TESTS=1
+    worlds = PACKAGED if os.environ.get("RIP_OPT_LONG_TESTS") else ("roscon_2024_workshop_world",)
+    assert _main("bench_pyrobosim")(["--quick", "--worlds", ",".join(worlds), "--out-dir", str(tmp_path)]) == 0
     with (tmp_path / "pyrobosim_quick.csv").open(newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
-    assert len(rows) == 4 and len({r["world"] for r in rows}) == 4
+    assert len(rows) == len(worlds) and {r["world"] for r in rows} == set(worlds)
     assert not any(r["collision"] == "True" for r in rows)
     assert all(r["accepted"] == "True" and r["status"] == "success" for r in rows), rows
     md = (tmp_path / "pyrobosim_quick.md").read_text(encoding="utf-8")
-    assert "| all | 4/4 | 0 |" in md
+    assert f"| all | {len(worlds)}/{len(worlds)} | 0 |" in md
+    with pytest.raises(SystemExit):
+        _main("bench_pyrobosim")(["--quick", "--worlds", "no_such_world", "--out-dir", str(tmp_path)])
 
 
 logging.getLogger("rip_opt.world.pyrobosim_world").setLevel(logging.ERROR)
