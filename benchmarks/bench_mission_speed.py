@@ -1,4 +1,4 @@
-"""Real-time factor of whole missions (issue 13: ``rearrangement`` ≥ 60× real time, median of seeds 0–2).
+"""Real-time factor of whole missions (issue 30: ``rearrangement`` ≥ 100× real time, median of seeds 0–2).
 
 Each round runs ``run_mission`` on the built-in scenario for every seed in a fresh interpreter and
 records the simulated time, the wall time and the process CPU time of each mission (the first mission
@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _report import RESULTS_DIR, markdown_table, run_header, write_csv, write_markdown
 
-TARGET_FACTOR = 60.0
+TARGET_FACTOR = 100.0
 CSV_COLUMNS = ["round", "source", "scenario", "seed", "status", "sim_s", "wall_s", "cpu_s"]
 PROBE = """
 import json, logging, sys, time
