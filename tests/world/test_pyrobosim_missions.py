@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import functools
 import logging
 import math
 import os
@@ -22,30 +21,15 @@ from shapely.geometry import Point
 pyrobosim = pytest.importorskip("pyrobosim")
 
 from long_tests import long_test  # noqa: E402
+from pyrobosim_cases import DATA, PACKAGED, TASK, imported_world, pyrobosim_world  # noqa: E402
 from test_carry_through_doors import trace_clearances  # noqa: E402
 
 from rip_opt.sim import run_mission  # noqa: E402
 from rip_opt.sim.audit import task_accepts, trace_clearance  # noqa: E402
 from rip_opt.world.pyrobosim_world import (  # noqa: E402
-    PyrobosimImport,
     PyrobosimOptions,
-    import_pyrobosim_world,
     load_pyrobosim_world,
-    read_pyrobosim,
 )
-
-DATA = Path(os.path.dirname(pyrobosim.__file__)) / "data"
-PACKAGED = ("test_world", "test_world_multirobot", "pddlstream_simple_world", "roscon_2024_workshop_world")
-TASK = "F(grasp(apple0) & F release(apple0, table0))"
-
-
-@functools.lru_cache(maxsize=16)
-def _imported(name: str, seed: int = 0, task: str = "true") -> PyrobosimImport:
-    return import_pyrobosim_world(DATA / f"{name}.yaml", PyrobosimOptions(task=task, seed=seed))
-
-
-def _pyrobosim_world(name: str, seed: int = 0) -> object:
-    return read_pyrobosim(DATA / name, seed)
 
 
 @pytest.mark.slow  # one mission per object of the world; test_world and pddlstream's (40 s) with RIP_OPT_LONG_TESTS=1
@@ -55,7 +39,7 @@ def test_a_grasp_and_the_following_carry_of_every_object_collide_with_nothing(na
     """Each object grasped where the import put it and carried to the region nearest to it (its own
     location's, as a rule): the run succeeds and the trace's clearance, recomputed against the true
     geometry for robot and carried object alike, is non-negative."""
-    scenario = _imported(name).scenario
+    scenario = imported_world(name).scenario
     for obj in scenario.objects:
         start = Point(obj.true_position)
         region = min(scenario.workspace.regions, key=lambda r: r.geometry.distance(start)).name
@@ -88,7 +72,7 @@ MISSIONS = (
 @pytest.mark.parametrize(("name", "task", "seed"), [pytest.param(*case, 1, marks=long_test) if seed else (*case, 0)
                                                      for case in MISSIONS for seed in (0, 1)])
 def test_cross_room_tasks_succeed_and_the_word_is_accepted(name: str, task: str, seed: int) -> None:
-    imported = _imported(name, seed, task)
+    imported = imported_world(name, seed, task)
     scenario = imported.scenario
     result = run_mission(scenario, seed=seed)
     assert result.success, result.summary()
@@ -100,7 +84,7 @@ def test_cross_room_tasks_succeed_and_the_word_is_accepted(name: str, task: str,
 @pytest.mark.slow
 def test_test_world_moves_an_object_between_rooms() -> None:
     scenario = load_pyrobosim_world(DATA / "test_world.yaml", PyrobosimOptions(task=TASK))
-    world = _pyrobosim_world("test_world.yaml")
+    world = pyrobosim_world("test_world.yaml")
     # apple0 starts at my_desk in the bedroom; table0 stands in the kitchen.
     assert world.get_object_by_name("apple0").parent.parent.parent.name == "bedroom"
     assert world.get_location_by_name("table0").parent.name == "kitchen"

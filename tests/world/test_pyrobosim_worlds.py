@@ -12,7 +12,6 @@ run as a subprocess under a timeout; pyrobosim's loader reading back the final s
 
 from __future__ import annotations
 
-import functools
 import logging
 import os
 import subprocess
@@ -26,6 +25,7 @@ from shapely.geometry import Point, Polygon
 
 pyrobosim = pytest.importorskip("pyrobosim")
 
+from pyrobosim_cases import DATA, PACKAGED, TASK, imported_world, pyrobosim_world  # noqa: E402
 
 from rip_opt.belief import Belief  # noqa: E402
 from rip_opt.cli import main  # noqa: E402
@@ -33,7 +33,6 @@ from rip_opt.errors import ScenarioError  # noqa: E402
 from rip_opt.informative.grasp import GraspCircle  # noqa: E402
 from rip_opt.informative.model import build_world  # noqa: E402
 from rip_opt.world.pyrobosim_world import (  # noqa: E402
-    PyrobosimImport,
     PyrobosimOptions,
     free_floor,
     import_pyrobosim_world,
@@ -43,19 +42,7 @@ from rip_opt.world.pyrobosim_world import (  # noqa: E402
     write_pyrobosim_world,
 )
 
-DATA = Path(os.path.dirname(pyrobosim.__file__)) / "data"
 WORLDS = sorted(p.name for p in DATA.glob("*.yaml") if "\nrooms:" in p.read_text(encoding="utf-8"))
-PACKAGED = ("test_world", "test_world_multirobot", "pddlstream_simple_world", "roscon_2024_workshop_world")
-TASK = "F(grasp(apple0) & F release(apple0, table0))"
-
-
-@functools.lru_cache(maxsize=16)
-def _imported(name: str, seed: int = 0, task: str = "true") -> PyrobosimImport:
-    return import_pyrobosim_world(DATA / f"{name}.yaml", PyrobosimOptions(task=task, seed=seed))
-
-
-def _pyrobosim_world(name: str, seed: int = 0) -> object:
-    return read_pyrobosim(DATA / name, seed)
 
 
 def test_the_package_ships_example_worlds() -> None:
@@ -65,7 +52,7 @@ def test_the_package_ships_example_worlds() -> None:
 @pytest.mark.parametrize("name", WORLDS)
 def test_every_example_world_loads_onto_its_floor(name: str) -> None:
     scenario = load_pyrobosim_world(DATA / name)
-    world = _pyrobosim_world(name)
+    world = pyrobosim_world(name)
     floors = free_floor(world)
     robot = world.robots[0].get_pose()
     assert scenario.robot.start_pose[:2] == pytest.approx((robot.x, robot.y))
@@ -90,9 +77,9 @@ def test_every_example_world_loads_onto_its_floor(name: str) -> None:
 @pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 @pytest.mark.parametrize("name", PACKAGED)
 def test_every_location_is_a_usable_region_or_named_in_a_warning(name: str) -> None:
-    imported = _imported(name)
+    imported = imported_world(name)
     scenario = imported.scenario
-    world = _pyrobosim_world(f"{name}.yaml")
+    world = pyrobosim_world(f"{name}.yaml")
     regions = {r.name: r.geometry for r in scenario.workspace.regions}
     smallest = min(o.radius for o in scenario.objects)
     free = scenario.workspace.free_space(smallest).region
@@ -117,7 +104,7 @@ def test_every_location_is_a_usable_region_or_named_in_a_warning(name: str) -> N
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("name", PACKAGED)
 def test_every_object_is_graspable_at_the_start(name: str, seed: int) -> None:
-    scenario = _imported(name, seed).scenario
+    scenario = imported_world(name, seed).scenario
     belief = Belief.from_scenario(scenario)
     radii = {o.name: o.radius for o in scenario.objects}
     radius = scenario.planning_radius
@@ -138,7 +125,7 @@ def test_every_object_is_graspable_at_the_start(name: str, seed: int) -> None:
 
 @pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_closed_locations_leave_their_objects_out_and_tasks_say_why() -> None:
-    imported = _imported("test_world")
+    imported = imported_world("test_world")
     assert "fuji" not in imported.scenario.object_names
     assert any("fuji" in w and "closed" in w for w in imported.warnings)
     assert "trash" not in imported.scenario.region_names
@@ -200,7 +187,7 @@ def test_a_hallway_too_narrow_for_the_planning_disk_is_named_with_the_shortfall(
 
 
 def test_margins_scale_with_a_small_robot() -> None:
-    scenario = _imported("test_world").scenario
+    scenario = imported_world("test_world").scenario
     assert scenario.robot.radius == pytest.approx(0.1)
     assert scenario.controller.field_margin == pytest.approx(0.05)
     c = scenario.controller
@@ -209,13 +196,13 @@ def test_margins_scale_with_a_small_robot() -> None:
     assert not load_pyrobosim_world(DATA / "test_world.yaml", tables={"controller": {"carry_barriers": False}}
                                     ).controller.carry_barriers  # the table has the last word
     # the 0.5 m hallway fits the planning disk: no warning about it
-    assert not any("hallway" in w for w in _imported("test_world").warnings)
+    assert not any("hallway" in w for w in imported_world("test_world").warnings)
 
 
 @pytest.mark.slow  # a few seconds: pyrobosim loads and imports of whole worlds
 def test_other_robots_are_known_obstacles() -> None:
-    scenario = _imported("test_world_multirobot").scenario
-    world = _pyrobosim_world("test_world_multirobot.yaml")
+    scenario = imported_world("test_world_multirobot").scenario
+    world = pyrobosim_world("test_world_multirobot.yaml")
     obstacles = {o.name: o for o in scenario.workspace.obstacles}
     for other in world.robots[1:]:
         pose = other.get_pose()
@@ -228,7 +215,7 @@ def test_other_robots_are_known_obstacles() -> None:
 
 def test_pyrobosim_vocabulary_is_rewritten_and_shown() -> None:
     task = "F(grasp(apple) & F release(apple, kitchen)) & F(grasp(water0) & F release(water0, counter0_left))"
-    imported = _imported("test_world", 0, task)
+    imported = imported_world("test_world", 0, task)
     rewritten = imported.scenario.task
     assert "grasp(apple)" not in rewritten and "(grasp(apple0) | grasp(gala))" in rewritten
     assert "release(apple0, table0)" in rewritten and "release(gala, kitchen)" in rewritten
@@ -271,7 +258,7 @@ def test_bad_files_are_scenario_errors(tmp_path: Path) -> None:
 
 
 def test_the_final_state_loads_back_in_pyrobosim(tmp_path: Path) -> None:
-    imported = _imported("test_world")
+    imported = imported_world("test_world")
     out = write_pyrobosim_world(imported, tmp_path / "final.yaml", (0.5, 0.2, 1.0),
                                 {"apple0": ("table0", (0.6, 0.3)), "water0": ("kitchen", (0.3, 0.5))})
     world = read_pyrobosim(out)  # pyrobosim's own loader
