@@ -165,6 +165,26 @@ SLOW_TESTS = frozenset({
 })
 
 
+#: The longest test files (seconds of one core, the whole suite measured with ``--durations=0`` on two quiet
+#: cores), longest first.  ``--dist loadfile`` hands files to the two workers in collection order, so these
+#: go first (longest processing time first): a long file handed out last would leave the other worker idle
+#: while it runs (tests/world/ comes last alphabetically).  The order changes no test's outcome.
+LONGEST_FILES = (
+    "tests/sim/test_sim_word.py",  # 108 s
+    "tests/world/test_pyrobosim_missions.py",  # 100 s
+    "tests/world/test_pyrobosim_worlds.py",  # 68 s
+    "tests/sim/test_carry_through_doors.py",  # 59 s
+    "tests/docs/test_notebooks_user.py",  # 58 s
+    "tests/sim/test_team_runtime.py",  # 47 s
+    "tests/bench/test_mission_benchmarks.py",  # 43 s
+    "tests/agent/test_fix_on_every_way.py",  # 39 s
+    "tests/sim/test_paper_missions.py",  # 35 s
+    "tests/sim/test_irsim_scenarios_a.py",  # 30 s
+    "tests/informative/test_chord_reach.py",  # 28 s
+    "tests/cli/test_bench_command.py",  # 26 s
+)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         path = item.nodeid.split("::", 1)[0]
@@ -173,6 +193,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if item.nodeid.split("[", 1)[0] in SLOW_TESTS or any(
                 name in getattr(item, "fixturenames", ()) for name in slow_fixtures):
             item.add_marker(pytest.mark.slow)
+    rank = {path: k for k, path in enumerate(LONGEST_FILES)}
+    # a stable sort: the longest files first, each file's tests and every other file in their own order
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))
 
 
 @pytest.fixture
