@@ -255,16 +255,22 @@ class ReactiveController:
                    robot.sensing_range, params, filter_factory)
 
     # ------------------------------------------------------------------------------------ caches
-    def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:
-        """``build()`` once per identity of ``key_objs`` (the sensed map's objects) and ``tag``."""
-        key = (tag, tuple(map(id, key_objs)))
-        hit = self._ids.get(key)
-        if hit is not None and all(map(operator.is_, hit[0], key_objs)):
-            return hit[1]
-        value = build()
+    def _memo_hit(self, key_objs: tuple[object, ...], tag: str) -> Any:
+        """The value kept for the identity of ``key_objs`` and ``tag``, or None."""
+        hit = self._ids.get((tag, tuple(map(id, key_objs))))
+        return hit[1] if hit is not None and all(map(operator.is_, hit[0], key_objs)) else None
+
+    def _memo_keep(self, key_objs: tuple[object, ...], tag: str, value: Any) -> None:
         if len(self._ids) > 16:
             self._ids.clear()
-        self._ids[key] = (key_objs, value)
+        self._ids[(tag, tuple(map(id, key_objs)))] = (key_objs, value)
+
+    def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:
+        """``build()`` once per identity of ``key_objs`` (the sensed map's objects) and ``tag``."""
+        value = self._memo_hit(key_objs, tag)
+        if value is None:
+            value = build()
+            self._memo_keep(key_objs, tag, value)
         return value
 
     def diffeomorphism(self, sensed: SensedWorld, body_radius: float,
@@ -278,7 +284,7 @@ class ReactiveController:
         if self._last_diffeo is not diffeo:  # the cache updates from the map used last
             if not self.cache.touch(diffeo):  # kept here but no longer stored there: stored again
                 diffeo = self.cache.get(self.workspace, polygons, body_radius, self.params.diffeo)
-                self._ids[(f"diffeo:{body_radius!r}", tuple(map(id, polygons)))] = (polygons, diffeo)
+                self._memo_keep(polygons, f"diffeo:{body_radius!r}", diffeo)
             self._last_diffeo = diffeo
         return diffeo
 
@@ -301,9 +307,8 @@ class ReactiveController:
         map is ready."""
         body = self.field_radius(holding)
         key_objs = sensed.mapped_polygons if field_map is None else field_map
-        hit = self._ids.get((f"diffeo:{body!r}", tuple(map(id, key_objs))))
-        if (hit is not None and all(map(operator.is_, hit[0], key_objs))
-                and (hit[1] is self._last_diffeo or self.cache.stores(cast(Diffeomorphism, hit[1])))):
+        kept = self._memo_hit(key_objs, f"diffeo:{body!r}")
+        if kept is not None and (kept is self._last_diffeo or self.cache.stores(kept)):
             return 0
         return self.cache.work(self.workspace, key_objs, body, self.params.diffeo)
 

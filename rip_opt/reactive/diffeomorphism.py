@@ -532,6 +532,11 @@ def _wkb_keys(obstacles: Sequence[object]) -> tuple[list[bytes], list[BaseGeomet
     return keys, geoms
 
 
+def map_keys(polygons: Sequence[BaseGeometry]) -> list[bytes]:
+    """The keys (WKB) the cache knows mapped polygons by, in order (:meth:`DiffeomorphismCache.base_keys`)."""
+    return _wkb_keys(polygons)[0]
+
+
 def _obstacle_keys(obstacles: Sequence[object], known: Container[bytes] = (),
                    keyed: tuple[list[bytes], list[BaseGeometry]] | None = None) -> dict[bytes, BaseGeometry]:
     """The mapped obstacles by key, each validated unless its key is ``known`` (validated when it was
@@ -911,10 +916,9 @@ class DiffeomorphismCache:
         """Mark the stored map ``diffeo`` as the most recently used (its user kept it and used it again
         without :meth:`get`): the next update of its frame, radius and parameters starts from it.  False
         when ``diffeo`` is no longer stored."""
-        key = self._key_of.get(id(diffeo))
-        if key is None or self._store.get(key) is not diffeo:
+        if not self.stores(diffeo):
             return False
-        self._store.move_to_end(key)
+        self._store.move_to_end(self._key_of[id(diffeo)])
         return True
 
     def stores(self, diffeo: Diffeomorphism) -> bool:

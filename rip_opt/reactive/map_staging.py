@@ -20,18 +20,13 @@ robot back); nearest-first staging maps the polygons that matter for the next mo
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.reactive.controller import ReactiveController
+from rip_opt.reactive.diffeomorphism import map_keys
 from rip_opt.reactive.sensed import SensedWorld
-
-
-def _keys(polygons: Sequence[BaseGeometry]) -> list[bytes]:
-    return shapely.to_wkb(np.array(list(polygons), dtype=object)).tolist() if polygons else []
 
 
 class MapStaging:
@@ -60,23 +55,24 @@ class MapStaging:
     def polygons(self, sensed: SensedWorld, holding: object, budget: int | None,
                  point: np.ndarray) -> tuple[BaseGeometry, ...]:
         """``M_t`` for this period (``point``: the controlled point): ``sensed.mapped_polygons`` when the map
-        work fits ``budget`` (``None``: no limit, e.g. while the robot stands), else the map the cache holds
-        moved toward it by ``max(budget, 1)`` units — at least one, so the field always catches up."""
+        work fits ``budget`` (``None``: no limit), else the map the cache holds moved toward it by
+        ``max(budget, 1)`` units — at least one, so the field always catches up."""
         controller = self.controller
         target = sensed.mapped_polygons
-        if budget is None or controller.map_work(sensed, holding) <= budget:
+        work = 0 if budget is None else controller.map_work(sensed, holding)
+        if budget is None or work <= budget:
             self._lagging = False
             self._stale.clear()
             return target
         units = max(int(budget), 1)
         if not self._lagging:
-            self.outstanding = controller.map_work(sensed, holding)
+            self.outstanding = work
             self.spread_updates += 1
         self._lagging = True
         self.lagging_periods += 1
         base = controller.cache.base_keys(controller.workspace, controller.field_radius(holding),
                                           controller.params.diffeo)
-        keys = _keys(target)
+        keys = map_keys(target)
         new = [k for k, key in enumerate(keys) if base is None or key not in base]
         if new:
             gaps = np.asarray(shapely.distance(np.array([target[k] for k in new], dtype=object),
@@ -87,7 +83,7 @@ class MapStaging:
         wanted = set(keys)
         gone = sorted(key for key in base if key not in wanted)
         kept_stale = gone[units:]  # the polygons no longer sensed leave first, ``units`` a period
-        added = new[: max(0, units - (len(gone) - len(kept_stale)))]
+        added = new[: units - min(len(gone), units)]
         chosen = set(added)
         staged = [g for k, (g, key) in enumerate(zip(target, keys, strict=True)) if key in base or k in chosen]
         for key in kept_stale:
