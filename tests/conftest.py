@@ -165,24 +165,50 @@ SLOW_TESTS = frozenset({
 })
 
 
-#: The longest test files (seconds of one core, the whole suite measured with ``--durations=0`` on two quiet
-#: cores), longest first.  ``--dist loadfile`` hands files to the two workers in collection order, so these
-#: go first (longest processing time first): a long file handed out last would leave the other worker idle
-#: while it runs (tests/world/ comes last alphabetically).  The order changes no test's outcome.
+#: The longest test files (seconds of one core, summed over their tests from ``--junitxml`` of the whole suite on
+#: two quiet cores), longest first.  ``--dist loadfile`` hands whole files to the two workers in queue order, so
+#: these go first (longest processing time first): a long file handed out last would leave the other worker
+#: idle while it runs.  Every other file follows in collection order.  The order changes no test's outcome.
 LONGEST_FILES = (
-    "tests/sim/test_sim_word.py",  # 108 s
+    "tests/sim/test_sim_word.py",  # 112 s
     "tests/world/test_pyrobosim_missions.py",  # 100 s
-    "tests/world/test_pyrobosim_worlds.py",  # 68 s
-    "tests/sim/test_carry_through_doors.py",  # 59 s
-    "tests/docs/test_notebooks_user.py",  # 58 s
-    "tests/sim/test_team_runtime.py",  # 47 s
-    "tests/bench/test_mission_benchmarks.py",  # 43 s
-    "tests/agent/test_fix_on_every_way.py",  # 39 s
-    "tests/sim/test_paper_missions.py",  # 35 s
-    "tests/sim/test_irsim_scenarios_a.py",  # 30 s
-    "tests/informative/test_chord_reach.py",  # 28 s
-    "tests/cli/test_bench_command.py",  # 26 s
+    "tests/world/test_pyrobosim_worlds.py",  # 71 s
+    "tests/sim/test_carry_through_doors.py",  # 58 s
+    "tests/sim/test_team_runtime.py",  # 56 s
+    "tests/docs/test_notebooks_user.py",  # 50 s
+    "tests/agent/test_fix_on_every_way.py",  # 40 s
+    "tests/bench/test_mission_benchmarks.py",  # 39 s
+    "tests/sim/test_paper_missions.py",  # 33 s
+    "tests/informative/test_chord_reach.py",  # 30 s
+    "tests/sim/test_irsim_scenarios_a.py",  # 29 s
+    "tests/cli/test_bench_command.py",  # 24 s
+    "tests/sim/test_irsim_scenarios_b.py",  # 21 s
+    "tests/informative/test_informative_maze.py",  # 21 s
+    "tests/reactive/test_reactive_convergence.py",  # 21 s
+    "tests/bench/test_growth_benchmark.py",  # 14 s
+    "tests/viz/test_viz_mcap.py",  # 20 s
+    "tests/sim/test_sim_safety.py",  # 18 s
+    "tests/formulations/test_cbf_qp.py",  # 18 s
+    "tests/viz/test_viz_html.py",  # 17 s
+    "tests/sim/test_irsim_world.py",  # 16 s
+    "tests/agent/test_agent_world.py",  # 15 s
+    "tests/informative/test_informative_lower_bound.py",  # 14 s
+    "tests/symbolic/test_symbolic_parser.py",  # 14 s
+    "tests/informative/test_informative_geodesic.py",  # 13 s
+    "tests/bench/test_refine_benchmark.py",  # 12 s
+    "tests/docs/test_docs_site.py",  # 12 s
 )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Keep the queue order of :func:`pytest_collection_modifyitems` under ``--dist loadfile``.
+
+    pytest-xdist reorders whole files by their *number* of tests by default (``--loadscope-reorder``), which
+    puts a file of one minute-long test behind hundreds of quick parametrised ones and so last; the suite's
+    own order (longest files first) is kept instead.
+    """
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -23,11 +23,13 @@ def _bench() -> ModuleType:
 
 @pytest.mark.slow
 def test_quick_growth_benchmark(tmp_path: Path) -> None:
-    assert _bench().main(["--quick", "--out-dir", str(tmp_path)]) == 0
+    # the quick mode with the smallest counts that still give two points per log-log slope
+    counts = ["--polygons", "5,10", "--objects", "1,2", "--obstacles", "5,10"]
+    assert _bench().main(["--quick", *counts, "--out-dir", str(tmp_path)]) == 0
     with open(tmp_path / "growth_quick.csv", newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     assert [(r["series"], int(r["n"])) for r in rows] == [
-        ("planner", 10), ("planner", 50), ("polygons", 10), ("polygons", 50), ("objects", 1), ("objects", 5)]
+        ("planner", 5), ("planner", 10), ("polygons", 5), ("polygons", 10), ("objects", 1), ("objects", 2)]
     timed = {"planner": ["first_plan_median_ms"],
              "polygons": ["step_median_ms", "step_p99_ms", "step_cpu_p99_ms", "wall_per_sim_ms"],
              "objects": ["step_median_ms", "step_p99_ms", "step_cpu_p99_ms", "wall_per_sim_ms"]}
