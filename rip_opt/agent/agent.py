@@ -47,6 +47,7 @@ from typing import TypeVar
 
 import numpy as np
 from shapely.geometry import LineString, Point
+from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points, polylabel
 
 from rip_opt.agent.action_log import ActionLog
@@ -376,6 +377,18 @@ class Agent:
             return self.pose[:2].copy()
         return gripped_disk(self.pose, self.robot.radius, float(self.radii[self.holding]))[0]
 
+    def staged_field_map(self, sensed: SensedWorld, holding: float | None,
+                         point: np.ndarray) -> tuple[BaseGeometry, ...]:
+        """The polygons the field is built on this period: the map catches up with ``sensed`` by at most
+        ``map_work_budget`` units per period while the robot moves (:mod:`rip_opt.reactive.map_staging`);
+        work left over is noted once, when it is spread."""
+        spread = self.map_staging.spread_updates
+        field_map = self.map_staging.polygons(sensed, holding, self.params.map_work_budget, point)
+        if self.map_staging.spread_updates != spread:
+            self.notes.append(f"t={self.time:.1f} s: {self.map_staging.outstanding} polygons of map work "
+                              f"spread over the next periods, the robot moving on")
+        return field_map
+
     def drive(self, targets: np.ndarray, tolerance: float | None = None, stall_time: float | None = None,
               max_time: float | None = None, law: str = "field") -> Act[Outcome]:
         """Follow ``targets`` (one point or a list) with the reactive controller until arrived or stuck."""
@@ -408,14 +421,7 @@ class Agent:
                 return Outcome.failure(FailureKind.DRIVE_TIME_LIMIT,
                                        f"did not reach ({goal[0]:.2f}, {goal[1]:.2f}) within {max_time:.0f} s")
             sensed = self.sense()
-            field_map = None
-            if law == "field":  # while the robot moves, the field's map catches up a budget per period
-                budget = self.params.map_work_budget
-                spread = self.map_staging.spread_updates
-                field_map = self.map_staging.polygons(sensed, holding, budget, point)
-                if self.map_staging.spread_updates != spread:
-                    self.notes.append(f"t={self.time:.1f} s: {self.map_staging.outstanding} polygons of map work "
-                                      f"spread over the next periods, the robot moving on")
+            field_map = self.staged_field_map(sensed, holding, point) if law == "field" else None
             step = self.controller.step(self.pose, sensed, targets, holding, law=law, field_map=field_map)
             index = step.waypoint_index
             if step.filter_active:

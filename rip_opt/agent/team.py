@@ -197,7 +197,8 @@ class TeamMember(Agent):
         goal = me + 0.5 * away / norm
         sensed = self.sense()
         holding = None if self.holding is None else float(self.radii[self.holding])
-        step = self.controller.step(self.pose, sensed, goal[None, :], holding)
+        field_map = self.staged_field_map(sensed, holding, self.controlled_point())  # the budget, as in a drive
+        step = self.controller.step(self.pose, sensed, goal[None, :], holding, field_map=field_map)
         yield from self.apply(float(step.command[0]), float(step.command[1]))
 
     def estimate(self, action: Action) -> float:

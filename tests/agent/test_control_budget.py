@@ -151,3 +151,46 @@ def test_a_pausing_command_asks_for_nothing_else() -> None:
         except MessageError:
             continue
         raise AssertionError(f"a pausing command with {bad} was accepted")
+
+
+def _team_room(n_shelves: int) -> str:
+    """Two robots side by side (closer than a teammate may stay) and ``n_shelves`` familiar squares in a row to the
+    south, all in the first scan of ``r1``."""
+    lines = ['name = "team_burst"', "[workspace]", "boundary = [[0.0, 0.0], [7.0, 0.0], [7.0, 4.0], [0.0, 4.0]]"]
+    for k in range(n_shelves):
+        x = 0.4 + 0.5 * k
+        lines += ["[[unknown_obstacles]]", f'name = "shelf{k}"', 'type = "polygon"',
+                  f"vertices = [[{x}, 0.4], [{x + SHELF}, 0.4], [{x + SHELF}, {0.4 + SHELF}], [{x}, {0.4 + SHELF}]]"]
+    lines += ["[[regions]]", 'name = "A"', "vertices = [[5.5, 2.5], [6.5, 2.5], [6.5, 3.5], [5.5, 3.5]]",
+              "[[objects]]", 'name = "m1"', "radius = 0.1", "position = [5.0, 2.0]", "prior_mean = [5.1, 2.1]",
+              "prior_cov = [[0.01, 0.0], [0.0, 0.01]]"]
+    for name, y in (("r1", 2.0), ("r2", 2.6)):
+        lines += ["[[robots]]", f'name = "{name}"', f"start = [3.0, {y}, 0.0]", "radius = 0.2", "v_max = 0.5",
+                  "omega_max = 1.0", "sensing_range = 6.0"]
+    lines += ["[task]", 'ltl = "F(grasp(m1) & F release(m1, A))"', "[mission]", "time_limit = 120.0"]
+    return "\n".join(lines) + "\n"
+
+
+def test_a_team_member_backing_away_from_a_teammate_keeps_to_the_budget() -> None:
+    from rip_opt.agent.team import TeamCoordinator, TeamMember
+    from rip_opt.sim.team_loop import team_controller
+    from rip_opt.sim.team_world import TeamWorld
+
+    shelves = 12
+    scenario = loads_scenario(_team_room(shelves))
+    knowledge = Knowledge.from_scenario(scenario)
+    coordinator = TeamCoordinator(team_controller(scenario), knowledge.prior_belief())
+    rng = np.random.default_rng(0)
+    r1 = TeamMember("r1", knowledge, coordinator, rng)
+    coordinator.join(r1)
+    coordinator.join(TeamMember("r2", knowledge, coordinator, rng))
+    first = TeamWorld(scenario).reset(0)[0]
+    r1._take(first)  # the first scan: every shelf recognised at once, the teammate 0.2 m away
+    assert len(r1.sense().mapped_polygons) == shelves and r1.teammate_disks
+    budget = r1.params.map_work_budget
+    assert budget < shelves
+    before = r1.controller.cache.work_done
+    command = next(r1._wait())  # the period it backs away in
+    assert command.moves and command.mode == "moving" and (command.v, command.omega) != (0.0, 0.0)
+    assert r1.controller.cache.work_done - before <= budget
+    assert r1.map_staging.lagging  # the rest of the map comes over the next periods
