@@ -170,12 +170,12 @@ SLOW_TESTS = frozenset({
 #: these go first (longest processing time first): a long file handed out last would leave the other worker
 #: idle while it runs.  Every other file follows in collection order.  The order changes no test's outcome.
 LONGEST_FILES = (
-    "tests/sim/test_sim_word.py",  # 112 s
     "tests/world/test_pyrobosim_missions.py",  # 100 s
+    "tests/sim/test_sim_word.py",  # 83 s
     "tests/world/test_pyrobosim_worlds.py",  # 71 s
     "tests/sim/test_carry_through_doors.py",  # 58 s
     "tests/sim/test_team_runtime.py",  # 56 s
-    "tests/docs/test_notebooks_user.py",  # 50 s
+    "tests/docs/test_notebooks_user.py",  # 41 s
     "tests/agent/test_fix_on_every_way.py",  # 40 s
     "tests/bench/test_mission_benchmarks.py",  # 39 s
     "tests/sim/test_paper_missions.py",  # 33 s
