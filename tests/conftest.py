@@ -185,7 +185,6 @@ LONGEST_FILES = (
     "tests/sim/test_irsim_scenarios_b.py",  # 21 s
     "tests/informative/test_informative_maze.py",  # 21 s
     "tests/reactive/test_reactive_convergence.py",  # 21 s
-    "tests/bench/test_growth_benchmark.py",  # 14 s
     "tests/viz/test_viz_mcap.py",  # 20 s
     "tests/sim/test_sim_safety.py",  # 18 s
     "tests/formulations/test_cbf_qp.py",  # 18 s
@@ -193,6 +192,7 @@ LONGEST_FILES = (
     "tests/sim/test_irsim_world.py",  # 16 s
     "tests/agent/test_agent_world.py",  # 15 s
     "tests/informative/test_informative_lower_bound.py",  # 14 s
+    "tests/bench/test_growth_benchmark.py",  # 14 s
     "tests/symbolic/test_symbolic_parser.py",  # 14 s
     "tests/informative/test_informative_geodesic.py",  # 13 s
     "tests/bench/test_refine_benchmark.py",  # 12 s

@@ -15,6 +15,6 @@ long_test = pytest.mark.skipif(not os.environ.get("RIP_OPT_LONG_TESTS"),
                                reason="a repetition of a long mission: set RIP_OPT_LONG_TESTS=1")
 
 
-def first_seed_always(seeds: tuple[int, ...]) -> list[object]:
-    """``seeds`` as pytest parameters: the first always, the others marked :data:`long_test`."""
-    return [seed if k == 0 else pytest.param(seed, marks=long_test) for k, seed in enumerate(seeds)]
+def first_seed_always(seeds: tuple[int, ...], always: int = 1) -> list[object]:
+    """``seeds`` as pytest parameters: the first ``always`` always, the others marked :data:`long_test`."""
+    return [seed if k < always else pytest.param(seed, marks=long_test) for k, seed in enumerate(seeds)]

@@ -25,14 +25,21 @@ from rip_opt.world.shapes import PolygonObstacle
 SHELF = 0.3  # side of the small familiar polygons (m)
 
 
+def _shelves(n: int, x0: float, pitch: float, y: float) -> list[str]:
+    """TOML lines of ``n`` unknown familiar ``SHELF`` squares in a row from ``(x0, y)``, ``pitch`` apart."""
+    lines = []
+    for k in range(n):
+        x = x0 + pitch * k
+        lines += ["[[unknown_obstacles]]", f'name = "shelf{k}"', 'type = "polygon"',
+                  f"vertices = [[{x}, {y}], [{x + SHELF}, {y}], [{x + SHELF}, {y + SHELF}], [{x}, {y + SHELF}]]"]
+    return lines
+
+
 def _room(n_polygons: int) -> str:
     """A 12 × 8 m room; ``n_polygons`` small familiar squares in a row along the north wall, away from the way
     from the start to the object and to the region."""
-    lines = ['name = "burst"', "[workspace]", "boundary = [[0.0, 0.0], [12.0, 0.0], [12.0, 8.0], [0.0, 8.0]]"]
-    for k in range(n_polygons):
-        x = 0.8 + 0.75 * k
-        lines += ["[[unknown_obstacles]]", f'name = "shelf{k}"', 'type = "polygon"',
-                  f"vertices = [[{x}, 6.6], [{x + SHELF}, 6.6], [{x + SHELF}, {6.6 + SHELF}], [{x}, {6.6 + SHELF}]]"]
+    lines = ['name = "burst"', "[workspace]", "boundary = [[0.0, 0.0], [12.0, 0.0], [12.0, 8.0], [0.0, 8.0]]",
+             *_shelves(n_polygons, 0.8, 0.75, 6.6)]
     lines += ["[[regions]]", 'name = "l1"', "vertices = [[10.4, 0.4], [11.6, 0.4], [11.6, 1.6], [10.4, 1.6]]",
               "[[objects]]", 'name = "m1"', "radius = 0.2", "position = [6.0, 3.0]", "prior_mean = [6.2, 2.8]",
               "prior_cov = [[0.1, 0.0], [0.0, 0.1]]",
@@ -156,11 +163,8 @@ def test_a_pausing_command_asks_for_nothing_else() -> None:
 def _team_room(n_shelves: int) -> str:
     """Two robots side by side (closer than a teammate may stay) and ``n_shelves`` familiar squares in a row to the
     south, all in the first scan of ``r1``."""
-    lines = ['name = "team_burst"', "[workspace]", "boundary = [[0.0, 0.0], [7.0, 0.0], [7.0, 4.0], [0.0, 4.0]]"]
-    for k in range(n_shelves):
-        x = 0.4 + 0.5 * k
-        lines += ["[[unknown_obstacles]]", f'name = "shelf{k}"', 'type = "polygon"',
-                  f"vertices = [[{x}, 0.4], [{x + SHELF}, 0.4], [{x + SHELF}, {0.4 + SHELF}], [{x}, {0.4 + SHELF}]]"]
+    lines = ['name = "team_burst"', "[workspace]", "boundary = [[0.0, 0.0], [7.0, 0.0], [7.0, 4.0], [0.0, 4.0]]",
+             *_shelves(n_shelves, 0.4, 0.5, 0.4)]
     lines += ["[[regions]]", 'name = "A"', "vertices = [[5.5, 2.5], [6.5, 2.5], [6.5, 3.5], [5.5, 3.5]]",
               "[[objects]]", 'name = "m1"', "radius = 0.1", "position = [5.0, 2.0]", "prior_mean = [5.1, 2.1]",
               "prior_cov = [[0.01, 0.0], [0.0, 0.01]]"]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from long_tests import long_test
+from long_tests import first_seed_always
 from test_symbolic_oracle import holds
 
 from rip_opt.sim import FailureKind, MissionStatus, run_mission
@@ -116,7 +116,7 @@ def test_random_missions_with_random_tasks_are_sound(family: str, seed: int) -> 
 
 @pytest.mark.slow
 # seeds 0-3 always, 4-5 with RIP_OPT_LONG_TESTS=1; more seeds: benchmarks/bench_soundness.py (40 per family)
-@pytest.mark.parametrize("seed", [*range(4), *(pytest.param(seed, marks=long_test) for seed in (4, 5))])
+@pytest.mark.parametrize("seed", first_seed_always(tuple(range(6)), always=4))
 @pytest.mark.parametrize("family", SOUNDNESS_FAMILIES)
 def test_random_missions_with_random_tasks_are_sound_many(family: str, seed: int) -> None:
     _check_sound(family, seed)
