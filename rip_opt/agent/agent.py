@@ -86,6 +86,7 @@ from rip_opt.informative.plan import PlanStatus
 from rip_opt.params.mission import MissionParams, check_step_bound
 from rip_opt.params.planner import TreePlannerParams
 from rip_opt.reactive import ReactiveController
+from rip_opt.reactive.convex import vector_norm
 from rip_opt.reactive.gripping import gripped_disk, held_object_center
 from rip_opt.reactive.map_staging import MapStaging
 from rip_opt.reactive.sensed import SensedWorld
@@ -407,10 +408,10 @@ class Agent:
         index = 0
         while True:
             point = self.controlled_point()
-            dist = float(np.linalg.norm(point - goal))
+            dist = vector_norm(point - goal)  # np.linalg.norm's float, without its argument handling
             if dist <= tol:
                 return Outcome.success()
-            to_go = float(np.linalg.norm(point - targets[index])) + float(legs[index])
+            to_go = vector_norm(point - targets[index]) + float(legs[index])
             if to_go < best - 0.05:
                 best, best_time = to_go, self.time
             if self.time - best_time > stall_time:

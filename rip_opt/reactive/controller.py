@@ -364,13 +364,13 @@ class ReactiveController:
                                body: float) -> np.ndarray:
         """Nearest points of every free-space obstacle to the model position ``y``."""
         pts = []
-        centers, radii = self._memo((diffeo,), "model_disks", lambda: diffeo.model_disks)
+        centers, radii, ws, wn = self._memo((diffeo,), "model_geometry",
+                                            lambda: (*diffeo.model_disks, diffeo.free_workspace,
+                                                     inward_normals(diffeo.free_workspace)))
         if len(radii):
             gap = y - centers
             dist = row_norms(gap)
             pts.append(centers + radii[:, None] * gap / np.where(dist > 0, dist, 1.0)[:, None])
-        ws = diffeo.free_workspace
-        wn = self._memo((diffeo,), "normals", lambda: inward_normals(ws))
         s = np.einsum("ij,ij->i", y - ws, wn)
         pts.append(y - s[:, None] * wn)
         if sensed.convex_obstacles:
@@ -382,7 +382,7 @@ class ReactiveController:
             dist = row_norms(gap)
             unit = gap / np.where(dist > 0, dist, 1.0)[:, None]
             pts.append(sensed.movable_centers + (sensed.movable_radii + body)[:, None] * unit)
-        return np.vstack(pts)
+        return np.concatenate(pts)
 
     def barriers(self, point: np.ndarray, sensed: SensedWorld, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """``h_j = sd_j(point) − radius`` and ``∇h_j`` for every sensed obstacle, movable disk and the

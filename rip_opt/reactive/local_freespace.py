@@ -40,9 +40,9 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     q = np.asarray(nearest, dtype=float).reshape(-1, 2)
     gap = y - q
     dist = row_norms(gap)
-    if np.any(dist <= 1e-12):
-        return np.empty((0, 2))
     dl = dist.tolist()
+    if not dl or min(dl) <= 1e-12:
+        return np.empty((0, 2)) if dl else cell
     for k in np.argsort(dist).tolist():
         if dl[k] >= sensing_range:
             break  # sorted: every later obstacle is beyond the range too
@@ -102,17 +102,26 @@ class ConvexCell:
     :func:`~rip_opt.reactive.convex.project_point` with the same arithmetic: numpy's products where
     those use a matrix or vector product (its rounding may differ from plain floats), the per-edge
     sums and the selections in plain floats (LF has a few dozen vertices: numpy's per-call cost would
-    dominate).  The normals are :func:`~rip_opt.reactive.convex.inward_normals`, computed once.
+    dominate).  The normals are :func:`~rip_opt.reactive.convex.inward_normals`' floats, computed once.
     """
 
     __slots__ = ("normals", "nx", "ny", "xs", "ys")
 
     def __init__(self, vertices: np.ndarray) -> None:
-        self.normals = inward_normals(vertices)
-        self.xs: list[float] = vertices[:, 0].tolist()
-        self.ys: list[float] = vertices[:, 1].tolist()
-        self.nx: list[float] = self.normals[:, 0].tolist()
-        self.ny: list[float] = self.normals[:, 1].tolist()
+        xs: list[float] = vertices[:, 0].tolist()
+        ys: list[float] = vertices[:, 1].tolist()
+        nx: list[float] = []
+        ny: list[float] = []
+        m = len(xs)
+        for k in range(m):  # inward_normals' arithmetic on plain floats: n = (−t_y, t_x) / ‖t‖
+            j = k + 1 if k + 1 < m else 0
+            tx, ty = xs[j] - xs[k], ys[j] - ys[k]
+            length = math.sqrt(ty * ty + tx * tx)
+            length = length if length > 0 else 1.0
+            nx.append(-ty / length)
+            ny.append(tx / length)
+        self.xs, self.ys, self.nx, self.ny = xs, ys, nx, ny
+        self.normals = np.ascontiguousarray(np.array([nx, ny]).T)  # C order: the matrix products round as before
 
     def line_interval(self, origin: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
         """``[t−, t+]`` with ``o + t d`` inside (``o`` inside): ``s_k = (o − v_k)·n_k ≥ 0``, each edge with

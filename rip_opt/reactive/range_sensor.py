@@ -7,6 +7,13 @@ to the first crossing with any obstacle edge or circle, or ``max_range`` when no
   ``a + s (b − a)``, ``0 ≤ s ≤ 1``, ``t ≥ 0``).  Static polygons are stacked into an
   :class:`~rip_opt.reactive.distance.EdgeSet` once (:class:`RangeSensor`), not at every scan, with each
   edge's bounding box: edges whose box lies beyond ``max_range`` are not intersected.
+* Back faces: outside a polygon, a ray's first crossing of its boundary enters it, through an edge
+  whose line has the sensor on its outer side.  With the ring's orientation ``σ`` (+1 counter-clockwise,
+  −1 clockwise: the inside lies to the left of ``σ (b − a)``), an edge with ``σ (b − a) × (x − a) > 0``
+  (the sensor strictly on its inner side) is met only after the ray has entered, so it is left out; the
+  least distance is the same, ties between an edge and the one before it at a shared vertex aside.  The
+  test is used only for rings whose bounding box does not contain the sensor (a sensor inside a polygon
+  leaves through an inner side: there every edge is kept).
 * Disks (movable objects) analytically: with ``w = x − c``, ``|x + t u − c| = r`` reads
   ``t² + 2 (u·w) t + |w|² − r² = 0``; the ray hits at the smaller root ``t = −u·w − √Δ`` when it is
   ``≥ 0``, at the larger one when the sensor is inside the disk, and misses when ``Δ < 0``.
@@ -61,7 +68,8 @@ def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
 class _EdgeColumns:
     """Per-edge data that do not depend on the sensor's pose, as contiguous columns: the start ``a``,
     the negated edge vector ``−(b − a)`` (the terms of the ray–segment equations below), the bounding
-    box and the index of the polygon each edge belongs to."""
+    box, the index of the polygon each edge belongs to, its ring's orientation ``σ`` (+1 counter-clockwise
+    by the shoelace area, −1 otherwise) and each ring's bounding box ``(k, 4)``."""
 
     a_x: np.ndarray
     a_y: np.ndarray
@@ -69,14 +77,37 @@ class _EdgeColumns:
     minus_ey: np.ndarray
     boxes: np.ndarray
     owner: np.ndarray
+    orientation: np.ndarray
+    ring_boxes: np.ndarray
 
     @classmethod
     def of(cls, edges: EdgeSet) -> _EdgeColumns:
         a, b = edges.a, edges.b
         e = b - a
         owner = np.searchsorted(edges.starts, np.arange(len(a)), side="right") - 1
+        boxes = np.column_stack([np.minimum(a, b), np.maximum(a, b)])
+        if len(a):
+            twice_area = np.add.reduceat(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1], edges.starts)
+            ring_boxes = np.column_stack([np.minimum.reduceat(boxes[:, 0], edges.starts),
+                                          np.minimum.reduceat(boxes[:, 1], edges.starts),
+                                          np.maximum.reduceat(boxes[:, 2], edges.starts),
+                                          np.maximum.reduceat(boxes[:, 3], edges.starts)])
+        else:
+            twice_area, ring_boxes = np.empty(0), np.empty((0, 4))
+        orientation = np.where(twice_area > 0, 1.0, -1.0)[owner]
         return cls(np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(-e[:, 0]),
-                   np.ascontiguousarray(-e[:, 1]), np.column_stack([np.minimum(a, b), np.maximum(a, b)]), owner)
+                   np.ascontiguousarray(-e[:, 1]), boxes, owner, orientation, ring_boxes)
+
+    def facing(self, ox: float, oy: float, index: np.ndarray) -> np.ndarray:
+        """Which of the edges ``index`` a first crossing from ``(ox, oy)`` can be on (module docstring,
+        back faces): the sensor not strictly on the inner side, or inside its ring's bounding box."""
+        w_x = self.a_x[index] - ox
+        w_y = self.a_y[index] - oy
+        # (b − a) × (x − a) = (−e_x) w_y − (−e_y) w_x with w = a − x
+        inner = self.orientation[index] * (self.minus_ex[index] * w_y - self.minus_ey[index] * w_x) > 0.0
+        rb = self.ring_boxes
+        around = (rb[:, 0] <= ox) & (ox <= rb[:, 2]) & (rb[:, 1] <= oy) & (oy <= rb[:, 3])
+        return ~inner | around[self.owner[index]]
 
 
 def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float,
@@ -104,13 +135,14 @@ def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: flo
     gy = np.maximum(np.maximum(boxes[:, 1] - oy, oy - boxes[:, 3]), 0.0)
     near = gx * gx + gy * gy <= max_range * max_range * (1.0 + 1e-9)
     index = np.flatnonzero(near)
+    if index.shape[0]:
+        index = index[columns.facing(ox, oy, index)]
     if index.shape[0] == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-    all_near = index.shape[0] == near.shape[0]
-    me_x = columns.minus_ex if all_near else columns.minus_ex[index]
-    me_y = columns.minus_ey if all_near else columns.minus_ey[index]
-    w_x = (columns.a_x if all_near else columns.a_x[index]) - ox
-    w_y = (columns.a_y if all_near else columns.a_y[index]) - oy
+    me_x = columns.minus_ex[index]
+    me_y = columns.minus_ey[index]
+    w_x = columns.a_x[index] - ox
+    w_y = columns.a_y[index] - oy
     u_x, u_y = u[:, 0:1], u[:, 1:2]  # (n, 1) columns against (m,) rows
     den = u_x * me_y - u_y * me_x  # (n, m)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -131,7 +163,7 @@ def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
     w = origin - centers  # (k, 2)
     uw = u @ w.T  # (n, k)
-    c = np.einsum("ij,ij->i", w, w) - radii * radii  # (k,), < 0 when the sensor is inside
+    c = (w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]) - radii * radii  # (k,), < 0 when the sensor is inside
     disc = uw * uw - c[None, :]
     root = np.sqrt(np.maximum(disc, 0.0))
     t = np.where(c[None, :] < 0.0, -uw + root, -uw - root)
@@ -175,7 +207,9 @@ class RangeSensor:
         if offsets is None:
             offsets = self._ray_angles[int(n_rays)] = 2.0 * np.pi * np.arange(n_rays) / n_rays
         angles = q[2] + offsets
-        u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        u = np.empty((angles.shape[0], 2))
+        np.cos(angles, out=u[:, 0])
+        np.sin(angles, out=u[:, 1])
         origin = q[:2]
         t_edge, owner = _edge_hits(self.edges, origin, u, max_range, columns=self._columns)
         got = np.isfinite(t_edge)

@@ -57,7 +57,7 @@ class TraceRecorder:
         shapely.prepare(boundary)
         self._names = ("boundary", *self._obstacle_names)
         # per body: for the boundary and each obstacle, the centre and exact clearance last computed
-        self._anchors: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._anchors: dict[str, tuple[list[float], list[float], list[float]]] = {}
         self.min_clearance: dict[str, float] = {}
         self.collision: Collision | None = None
         self._t: list[float] = []
@@ -78,52 +78,56 @@ class TraceRecorder:
     # ------------------------------------------------------------------ clearance
     def _check(self, time: float, pose: np.ndarray, holding: int | None,
                positions: np.ndarray) -> Collision | None:
-        bodies: list[tuple[str, np.ndarray, float]] = [("robot", np.asarray(pose[:2], dtype=float), self.robot_radius)]
+        px, py = float(pose[0]), float(pose[1])
+        bodies = [("robot", px, py, self.robot_radius)]
+        xy = positions.tolist()
         if holding is not None:
-            bodies.append((self.object_names[holding], positions[holding], float(self.radii[holding])))
+            bodies.append((self.object_names[holding], xy[holding][0], xy[holding][1], float(self.radii[holding])))
+        radii = self.radii.tolist()
         first: Collision | None = None
-        for body, center, radius in bodies:
-            values = self._static_clearances(body, center, radius)
+        minimum = self.min_clearance
+        for body, cx, cy, radius in bodies:
+            values = self._static_clearances(body, cx, cy, radius)
             for j, name in enumerate(self.object_names):
-                if j == holding:
-                    continue
-                values.append((name, float(np.linalg.norm(positions[j] - center)) - float(self.radii[j]) - radius))
+                if j != holding:
+                    values.append((name, math.hypot(xy[j][0] - cx, xy[j][1] - cy) - radii[j] - radius))
             for name, value in values:
-                if value < self.min_clearance.get(name, math.inf):
-                    self.min_clearance[name] = float(value)
+                if value < minimum.get(name, math.inf):
+                    minimum[name] = value
                 if value < -COLLISION_TOLERANCE and self.collision is None and first is None:
-                    first = Collision(float(time), body, name, float(value),
-                                      (float(center[0]), float(center[1])))
+                    first = Collision(float(time), body, name, value, (cx, cy))
         if first is not None:
             self.collision = first
         return first
 
-    def _static_clearances(self, body: str, center: np.ndarray, radius: float) -> list[tuple[str, float]]:
-        """Exact clearances of ``B(center, radius)`` to the boundary and the obstacles (in that order) for
+    def _static_clearances(self, body: str, cx: float, cy: float, radius: float) -> list[tuple[str, float]]:
+        """Exact clearances of ``B((cx, cy), radius)`` to the boundary and the obstacles (in that order) for
         those whose Lipschitz bound (module docstring) does not rule out a new minimum; the others are
-        left out, as they change nothing."""
-        c = np.asarray(center, dtype=float)
+        left out, as they change nothing.  The anchors are plain floats (a few dozen names at most:
+        numpy's per-call cost would dominate)."""
         anchors = self._anchors.get(body)
+        names = self._names
         if anchors is None:  # first sample of this body: everything exactly
-            need = np.ones(len(self._names), dtype=bool)
-            anchors = self._anchors[body] = (np.zeros((len(self._names), 2)), np.zeros(len(self._names)))
+            need = list(range(len(names)))
+            anchors = self._anchors[body] = ([0.0] * len(names), [0.0] * len(names), [0.0] * len(names))
         else:
-            moved = np.hypot(c[0] - anchors[0][:, 0], c[1] - anchors[0][:, 1])
-            kept = np.array([self.min_clearance.get(name, math.inf) for name in self._names])
-            need = anchors[1] - moved < kept + BOUND_SLACK
-            if not need.any():
+            ax, ay, av = anchors
+            minimum = self.min_clearance
+            need = [k for k, name in enumerate(names)
+                    if av[k] - math.hypot(cx - ax[k], cy - ay[k]) < minimum.get(name, math.inf) + BOUND_SLACK]
+            if not need:
                 return []
-        point = shapely.points(c)
+        point = shapely.points(cx, cy)
         out: list[tuple[str, float]] = []
-        if need[0]:
+        if need[0] == 0:
             out.append(("boundary", boundary_clearance(point, radius, self._boundary, self._exterior)))
-        index = np.flatnonzero(need[1:])
-        if index.size:
-            values = obstacle_clearances(point, radius, self._geoms[index])
-            out.extend(zip((self._obstacle_names[k] for k in index), (float(v) for v in values), strict=True))
-        rows = np.flatnonzero(need)
-        anchors[0][rows] = c
-        anchors[1][rows] = [value for _name, value in out]
+        index = [k - 1 for k in need if k > 0]
+        if index:
+            values = obstacle_clearances(point, radius, self._geoms[index]).tolist()
+            out.extend(zip((self._obstacle_names[k] for k in index), values, strict=True))
+        ax, ay, av = anchors
+        for k, (_name, value) in zip(need, out, strict=True):
+            ax[k], ay[k], av[k] = cx, cy, value
         return out
 
     # ------------------------------------------------------------------ the samples

@@ -43,7 +43,7 @@ def _exhaustive(scenario, samples):
                 values.append((name, d - radius))
             for j, name in enumerate(object_names):
                 if j != holding:
-                    values.append((name, float(np.linalg.norm(positions[j] - center)) - radii[j] - radius))
+                    values.append((name, math.hypot(*(positions[j] - center)) - radii[j] - radius))
             for name, value in values:
                 minima[name] = min(minima.get(name, math.inf), value)
                 if value < -COLLISION_TOLERANCE and first is None:
