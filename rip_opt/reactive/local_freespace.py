@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from rip_opt.reactive.convex import inward_normals, line_interval, project_point, row_norms
+from rip_opt.reactive.convex import line_interval, project_point, row_norms
 
 
 @functools.cache
