@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 from rip_opt.reactive.convex import clip_halfplane
@@ -198,6 +200,43 @@ def test_scans_with_exact_disks_agree_with_the_old_polygon_disks_on_300_poses():
             count += 1
     assert count >= 300
     assert grazing < 0.05 * count * N_RAYS
+
+
+def _ring(kind: int, centre: np.ndarray, size: float, turn: float, clockwise: bool) -> shapely.Polygon:
+    """A convex hexagon-ish ring, an L (non-convex) or a U (a pocket the sensor can stand in), turned
+    by ``turn`` and listed clockwise or counter-clockwise."""
+    shapes = {
+        0: [(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * np.pi, 7)[:-1]],
+        1: [(-1, -1), (1, -1), (1, -0.4), (-0.4, -0.4), (-0.4, 1), (-1, 1)],
+        2: [(-1, -1), (1, -1), (1, 1), (0.5, 1), (0.5, -0.5), (-0.5, -0.5), (-0.5, 1), (-1, 1)],
+    }
+    pts = np.asarray(shapes[kind], dtype=float)
+    rot = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+    pts = centre + size * pts @ rot.T
+    return shapely.Polygon(pts[::-1] if clockwise else pts)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_back_faces_left_out_change_no_scan_of_either_orientation(seed: int) -> None:
+    """Convex and non-convex rings in both orientations, sensors around, between and in the pockets of
+    the rings (outside them, and inside one): the scan equals the one over every edge, bit for bit."""
+    rng = np.random.default_rng(seed)
+    rings = [_ring(int(rng.integers(3)), rng.uniform(2.0, 8.0, 2), float(rng.uniform(0.4, 1.5)),
+                   float(rng.uniform(0, 2 * np.pi)), bool(rng.integers(2))) for _ in range(4)]
+    sensor = RangeSensor(rings)
+    blocked = shapely.unary_union(rings)
+    for k in range(12):
+        q = rng.uniform(0.0, 10.0, 2)
+        if k == 0:  # inside a ring: the ray leaves through an inner side
+            q = np.asarray(shapely.get_coordinates(rings[0].representative_point())[0])
+        elif blocked.covers(Point(q)):
+            continue
+        pose = np.array([q[0], q[1], rng.uniform(-math.pi, math.pi)])
+        new = sensor.scan(pose, N_RAYS, MAX_RANGE)
+        ranges, hit_index = old_scan(pose, rings, N_RAYS, MAX_RANGE)
+        np.testing.assert_array_equal(new.ranges, ranges)
+        np.testing.assert_array_equal(new.hit_index, hit_index)
 
 
 def test_disk_ranges_are_exact_against_shapely_rays():
