@@ -11,6 +11,8 @@ No truth is read here: everything comes from observations (docs/concepts/agent-a
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import shapely
 from shapely.geometry import MultiPoint
@@ -85,7 +87,8 @@ class SensedMap:
         share = None
         if robots:  # teammates filter too: each of a pair takes half the barrier (docs/concepts/teams.md)
             share = np.array([0.5 if ident in robots else 1.0 for ident, _ in movable])
-        if not (np.all(np.isfinite(centers)) and np.all(radii > 0)):  # CircleObstacle checked each already
+        # CircleObstacle checked each already; on plain floats (a few disks: numpy's per-call cost would dominate)
+        if not all(math.isfinite(m.center[0]) and math.isfinite(m.center[1]) and m.radius > 0 for _, m in movable):
             raise MessageError("a recognised disk has a non-finite centre or a non-positive radius")
         self._scanned_objects = scanned_objects
         self._last_seen_objects.update(scanned_objects)

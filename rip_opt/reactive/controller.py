@@ -361,8 +361,9 @@ class ReactiveController:
 
     # ------------------------------------------------------------------------------------- step
     def _model_obstacle_points(self, diffeo: Diffeomorphism, sensed: SensedWorld, y: np.ndarray,
-                               body: float) -> np.ndarray:
-        """Nearest points of every free-space obstacle to the model position ``y``."""
+                               body: float, convex_query: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Nearest points of every free-space obstacle to the model position ``y``; ``convex_query``: the
+        convex obstacles' signed distances and gradients at ``y`` when the caller has them."""
         pts = []
         centers, radii, ws, wn = self._memo((diffeo,), "model_geometry",
                                             lambda: (*diffeo.model_disks, diffeo.free_workspace,
@@ -374,7 +375,8 @@ class ReactiveController:
         s = np.einsum("ij,ij->i", y - ws, wn)
         pts.append(y - s[:, None] * wn)
         if sensed.convex_obstacles:
-            sd, grad = self._edges(sensed.convex_obstacles, "convex").distance_and_gradient(y)
+            sd, grad = (self._edges(sensed.convex_obstacles, "convex").distance_and_gradient(y)
+                        if convex_query is None else convex_query)
             near = y - sd[:, None] * grad + body * grad
             pts.append(near)
         if len(sensed.movable_radii):
@@ -384,14 +386,20 @@ class ReactiveController:
             pts.append(sensed.movable_centers + (sensed.movable_radii + body)[:, None] * unit)
         return np.concatenate(pts)
 
-    def barriers(self, point: np.ndarray, sensed: SensedWorld, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        """``h_j = sd_j(point) − radius`` and ``∇h_j`` for every sensed obstacle, movable disk and the
-        workspace boundary."""
+    def _barrier_edges(self, sensed: SensedWorld) -> EdgeSet:
+        """The workspace boundary (first polygon; its barrier is −sd), the mapped polygons, then the
+        convex obstacles, stacked for one query."""
         geoms = (*sensed.mapped_polygons, *sensed.convex_obstacles)
-        # The workspace boundary (first polygon; its barrier is −sd) and every obstacle in one query.
-        edges = self._memo(geoms, "barriers", lambda: EdgeSet.from_vertices(
+        edges: EdgeSet = self._memo(geoms, "barriers", lambda: EdgeSet.from_vertices(
             [self._boundary_vertices, *(exterior_vertices(g) for g in geoms)]))
-        sd, grad = edges.distance_and_gradient(point)
+        return edges
+
+    def barriers(self, point: np.ndarray, sensed: SensedWorld, radius: float,
+                 query: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``h_j = sd_j(point) − radius`` and ``∇h_j`` for every sensed obstacle, movable disk and the
+        workspace boundary; ``query``: the signed distances and gradients of :meth:`_barrier_edges` at
+        ``point`` when the caller has them (arrays this call may change)."""
+        sd, grad = self._barrier_edges(sensed).distance_and_gradient(point) if query is None else query
         sd[0], grad[0] = -sd[0], -grad[0]
         if not len(sensed.movable_radii):
             return sd - radius, grad  # both fresh arrays of this query
@@ -497,6 +505,15 @@ class ReactiveController:
         v_lim = self.params.nominal_saturation * self.v_max
         w_lim = self.params.nominal_saturation * self.omega_max
         target, index, done = self._current_target(controlled, targets)
+        ahead = np.array([math.cos(psi), math.sin(psi)])
+        if rho is None or self.params.carry_barriers:
+            lookahead = self.params.lookahead
+            radius = self.robot_radius + max(self.params.margin, lookahead)
+        else:
+            lookahead = rho
+            radius = self.robot_radius + rho + self.params.margin
+        point = q[:2] + lookahead * ahead
+        barrier_query: tuple[np.ndarray, np.ndarray] | None = None
         if law == "direct":
             y, lf = controlled, np.zeros((0, 2))
             nominal = np.zeros(2) if done else self._direct_nominal(controlled, psi, target, rho, v_lim, w_lim)
@@ -505,8 +522,14 @@ class ReactiveController:
             jet = diffeo.evaluate(controlled)
             y = jet.h
             y_goal = self._model_goal(diffeo, target)
-            lf = local_free_space(y, self._model_obstacle_points(diffeo, sensed, y, body), self.sensing_range,
-                                  self.params.lf_disk_sides)
+            convex_query = None
+            if sensed.convex_obstacles:  # the barriers at the look-ahead point and the convex obstacles at y: one pass
+                sd2, grad2 = self._barrier_edges(sensed).distances_and_gradients(np.array([point, y]))
+                barrier_query = (sd2[0], grad2[0])
+                n_convex = len(sensed.convex_obstacles)
+                convex_query = (sd2[1, -n_convex:], grad2[1, -n_convex:])
+            lf = local_free_space(y, self._model_obstacle_points(diffeo, sensed, y, body, convex_query),
+                                  self.sensing_range, self.params.lf_disk_sides)
             if done:
                 nominal = np.zeros(2)
             elif rho is None:
@@ -534,15 +557,7 @@ class ReactiveController:
                 nominal = np.array(saturate_jointly(float(vg[0]), float(vg[1]), v_lim, w_lim))
         t1 = time.perf_counter()
         offsets = None
-        ahead = np.array([math.cos(psi), math.sin(psi)])
-        if rho is None or self.params.carry_barriers:
-            lookahead = self.params.lookahead
-            radius = self.robot_radius + max(self.params.margin, lookahead)
-        else:
-            lookahead = rho
-            radius = self.robot_radius + rho + self.params.margin
-        point = q[:2] + lookahead * ahead
-        h, grad = self.barriers(point, sensed, radius)
+        h, grad = self.barriers(point, sensed, radius, barrier_query)
         if rho is not None and self.params.carry_barriers:
             # The carried object's own barriers, at its centre x + (r + ρ) e (a second look-ahead point).
             reach = self.robot_radius + rho

@@ -46,6 +46,7 @@ class EdgeSet:
     _position: np.ndarray = field(init=False, repr=False, compare=False)
     _negated_position: np.ndarray = field(init=False, repr=False, compare=False)
     _columns: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
+    _tiles: dict[int, EdgeSet] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ab = self.b - self.a
@@ -61,6 +62,7 @@ class EdgeSet:
         object.__setattr__(self, "_negated_position", -self._position)
         # contiguous coordinate columns (a_x, a_y, (b − a)_x, (b − a)_y, b_y): one-dimensional
         # arithmetic in the query instead of einsum over (n, 2) rows
+        object.__setattr__(self, "_tiles", {})
         object.__setattr__(self, "_columns", tuple(np.ascontiguousarray(c) for c in
                                                    (self.a[:, 0], self.a[:, 1], ab[:, 0], ab[:, 1], self.b[:, 1])))
 
@@ -101,12 +103,36 @@ class EdgeSet:
         sd, grad, _, _ = self._query(point)
         return sd, grad
 
+    def distances_and_gradients(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`distance_and_gradient` at each row of ``points`` ``(P, 2)`` in one pass: signed distances
+        ``(P, k)`` and gradients ``(P, k, 2)``, row ``i`` the same floats as a query at ``points[i]``.
+
+        The edges are tiled ``P`` times (once per count, kept) and each copy is queried with its own point
+        by the same elementwise arithmetic, so a few points cost about one query over more edges."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        n_points, k, m = pts.shape[0], self.count, len(self.a)
+        if k == 0:
+            return np.empty((n_points, 0)), np.empty((n_points, 0, 2))
+        tiled = self._tiles.get(n_points)
+        if tiled is None:
+            tiled = self._tiles[n_points] = EdgeSet(np.tile(self.a, (n_points, 1)), np.tile(self.b, (n_points, 1)),
+                                                    (self.starts[None, :] + m * np.arange(n_points)[:, None]).ravel())
+        sd, grad, _, _ = tiled._query_xy(np.repeat(pts[:, 0], m), np.repeat(pts[:, 1], m),
+                                         np.repeat(pts[:, 0], k), np.repeat(pts[:, 1], k))
+        return sd.reshape(n_points, k), grad.reshape(n_points, k, 2)
+
     def _query(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(sd, grad, nearest x, nearest y)`` of :meth:`signed_distance`."""
         if self.count == 0:
             return np.empty(0), np.empty((0, 2)), np.empty(0), np.empty(0)
         p = np.asarray(point, dtype=float)
         px, py = float(p[0]), float(p[1])
+        return self._query_xy(px, py, px, py)
+
+    def _query_xy(self, px: float | np.ndarray, py: float | np.ndarray, ppx: float | np.ndarray,
+                  ppy: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_query` with the point's coordinates per edge (``px``, ``py``) and per polygon (``ppx``,
+        ``ppy``): scalars for one point, arrays when each tile of a tiled set has its own."""
         ax, ay, abx, aby, by = self._columns
         t = (px - ax) * abx
         t += (py - ay) * aby
@@ -135,8 +161,8 @@ class EdgeSet:
         crossings = np.add.reduceat((straddle & (px < xcross)).astype(int), self.starts)
         sign = np.where(crossings % 2 == 1, -1.0, 1.0)  # −1 inside
         safe = np.where(dist > 0, dist, 1.0)
-        gx = (px - nx) / safe
-        gy = (py - ny) / safe
+        gx = (ppx - nx) / safe
+        gy = (ppy - ny) / safe
         if not dist.all():  # a zero distance: the point is on that boundary, no direction
             touching = dist == 0
             gx[touching] = 0.0

@@ -43,10 +43,12 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     dl = dist.tolist()
     if not dl or min(dl) <= 1e-12:
         return np.empty((0, 2)) if dl else cell
+    mids = 0.5 * (y + q)  # per row the same floats as 0.5 * (y + q[k]) and gap[k] / dist[k]
+    units = gap / dist[:, None]
     for k in np.argsort(dist).tolist():
         if dl[k] >= sensing_range:
             break  # sorted: every later obstacle is beyond the range too
-        cell = _clip(cell, ((cell - 0.5 * (y + q[k])) @ (gap[k] / dist[k])).tolist())
+        cell = _clip(cell, ((cell - mids[k]) @ units[k]).tolist())
         if len(cell) == 0:
             break
     return cell

@@ -13,7 +13,9 @@ to the first crossing with any obstacle edge or circle, or ``max_range`` when no
   (the sensor strictly on its inner side) is met only after the ray has entered, so it is left out; the
   least distance is the same, ties between an edge and the one before it at a shared vertex aside.  The
   test is used only for rings whose bounding box does not contain the sensor (a sensor inside a polygon
-  leaves through an inner side: there every edge is kept).
+  leaves through an inner side: there every edge is kept).  :class:`RangeSensor` chooses these candidate
+  edges with a margin of :data:`CANDIDATE_SLACK` (a superset that holds for every position that near)
+  and keeps them until the sensor has moved farther: the same ranges, without the choice at every scan.
 * Disks (movable objects) analytically: with ``w = x − c``, ``|x + t u − c| = r`` reads
   ``t² + 2 (u·w) t + |w|² − r² = 0``; the ray hits at the smaller root ``t = −u·w − √Δ`` when it is
   ``≥ 0``, at the larger one when the sensor is inside the disk, and misses when ``Δ < 0``.
@@ -33,6 +35,10 @@ from shapely.geometry.base import BaseGeometry
 from rip_opt.errors import GeometryError
 from rip_opt.reactive.distance import EdgeSet
 
+CANDIDATE_SLACK = 0.1
+"""How far (m) the sensor may move before :class:`RangeSensor` chooses its candidate edges again (they are
+chosen to hold anywhere that near: a few more edges per scan, chosen every few periods instead of each)."""
+
 
 @dataclass(frozen=True)
 class RangeScan:
@@ -49,8 +55,9 @@ class RangeScan:
     @property
     def hit_geometries(self) -> tuple[int, ...]:
         """Indices of the geometries at least one ray hit (increasing)."""
-        hits = self.hit_index[self.hit_index >= 0]
-        return tuple(np.flatnonzero(np.bincount(hits)).tolist()) if hits.size else ()
+        hits = set(self.hit_index.tolist())  # a few hundred beams at most: a set beats bincount's calls
+        hits.discard(-1)
+        return tuple(sorted(hits))
 
 
 def _check_scan_args(pose: object, n_rays: int, max_range: float) -> np.ndarray:
@@ -69,7 +76,7 @@ class _EdgeColumns:
     """Per-edge data that do not depend on the sensor's pose, as contiguous columns: the start ``a``,
     the negated edge vector ``−(b − a)`` (the terms of the ray–segment equations below), the bounding
     box, the index of the polygon each edge belongs to, its ring's orientation ``σ`` (+1 counter-clockwise
-    by the shoelace area, −1 otherwise) and each ring's bounding box ``(k, 4)``."""
+    by the shoelace area, −1 otherwise), its length and each ring's bounding box ``(k, 4)``."""
 
     a_x: np.ndarray
     a_y: np.ndarray
@@ -78,6 +85,7 @@ class _EdgeColumns:
     boxes: np.ndarray
     owner: np.ndarray
     orientation: np.ndarray
+    length: np.ndarray
     ring_boxes: np.ndarray
 
     @classmethod
@@ -96,53 +104,81 @@ class _EdgeColumns:
             twice_area, ring_boxes = np.empty(0), np.empty((0, 4))
         orientation = np.where(twice_area > 0, 1.0, -1.0)[owner]
         return cls(np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), np.ascontiguousarray(-e[:, 0]),
-                   np.ascontiguousarray(-e[:, 1]), boxes, owner, orientation, ring_boxes)
+                   np.ascontiguousarray(-e[:, 1]), boxes, owner, orientation, np.hypot(e[:, 0], e[:, 1]), ring_boxes)
 
-    def facing(self, ox: float, oy: float, index: np.ndarray) -> np.ndarray:
-        """Which of the edges ``index`` a first crossing from ``(ox, oy)`` can be on (module docstring,
-        back faces): the sensor not strictly on the inner side, or inside its ring's bounding box."""
-        w_x = self.a_x[index] - ox
-        w_y = self.a_y[index] - oy
-        # (b − a) × (x − a) = (−e_x) w_y − (−e_y) w_x with w = a − x
-        inner = self.orientation[index] * (self.minus_ex[index] * w_y - self.minus_ey[index] * w_x) > 0.0
-        rb = self.ring_boxes
-        around = (rb[:, 0] <= ox) & (ox <= rb[:, 2]) & (rb[:, 1] <= oy) & (oy <= rb[:, 3])
-        return ~inner | around[self.owner[index]]
+    def candidates(self, ox: float, oy: float, max_range: float, slack: float = 0.0) -> _Candidates:
+        """The edges a first crossing within ``max_range`` can be on, from every sensor position within
+        ``slack`` of ``(ox, oy)`` (module docstring): the edge's box within ``max_range + slack``, and the
+        sensor at most ``slack`` on the edge's inner side or within ``slack`` of its ring's box.  Each test
+        is 1-Lipschitz in the position (a box distance, a signed distance to the edge's line), so what it
+        keeps from ``(ox, oy)`` holds every edge the exact tests keep from any position that near."""
+        boxes = self.boxes
+        gx = np.maximum(np.maximum(boxes[:, 0] - ox, ox - boxes[:, 2]), 0.0)
+        gy = np.maximum(np.maximum(boxes[:, 1] - oy, oy - boxes[:, 3]), 0.0)
+        reach = max_range * (1.0 + 1e-9) + slack
+        index = np.flatnonzero(gx * gx + gy * gy <= reach * reach)
+        if index.shape[0]:
+            w_x = self.a_x[index] - ox
+            w_y = self.a_y[index] - oy
+            # (b − a) × (x − a) = (−e_x) w_y − (−e_y) w_x with w = a − x; over ‖b − a‖, the signed distance
+            inner = (self.orientation[index] * (self.minus_ex[index] * w_y - self.minus_ey[index] * w_x)
+                     > slack * self.length[index])
+            rb = self.ring_boxes
+            around = ((rb[:, 0] - slack <= ox) & (ox <= rb[:, 2] + slack)
+                      & (rb[:, 1] - slack <= oy) & (oy <= rb[:, 3] + slack))
+            index = index[~inner | around[self.owner[index]]]
+        return _Candidates(ox, oy, max_range, slack, index, self.minus_ex[index], self.minus_ey[index],
+                           self.a_x[index], self.a_y[index])
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidates:
+    """The edges :meth:`_EdgeColumns.candidates` kept around ``(ox, oy)`` and their columns."""
+
+    ox: float
+    oy: float
+    max_range: float
+    slack: float
+    index: np.ndarray
+    minus_ex: np.ndarray
+    minus_ey: np.ndarray
+    a_x: np.ndarray
+    a_y: np.ndarray
+
+    def serves(self, ox: float, oy: float, max_range: float) -> bool:
+        """Whether these candidates hold for a sensor at ``(ox, oy)`` with ``max_range``."""
+        return max_range == self.max_range and math.hypot(ox - self.ox, oy - self.oy) <= self.slack
 
 
 def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float,
-               boxes: np.ndarray | None = None, columns: _EdgeColumns | None = None) -> tuple[np.ndarray, np.ndarray]:
+               columns: _EdgeColumns | None = None,
+               candidates: _Candidates | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per ray the least hit distance over ``edges`` (``inf`` for none) and the polygon it belongs to.
 
     With ``w = a − x`` and ``e = b − a``, the ray ``x + t u`` meets the segment ``a + s e`` where
     ``den = u_x (−e_y) − u_y (−e_x)``, ``t = (w_x (−e_y) − w_y (−e_x)) / den`` and
     ``s = (u_x w_y − u_y w_x) / den``; a hit needs ``|den| > 1e-15``, ``0 ≤ s ≤ 1`` and ``0 ≤ t ≤ max_range``.
 
-    ``boxes`` ``(m, 4)``: each edge's bounding box ``(x_min, y_min, x_max, y_max)``; edges whose box is
-    farther than ``max_range`` from the sensor cannot be hit within range and are left out (the
-    remaining edges keep their order, so ties resolve as over all edges).  ``columns``: the same data
-    precomputed (:class:`RangeSensor`); the arithmetic is the same either way.
+    Only the edges of ``candidates`` (:meth:`_EdgeColumns.candidates`, made here when not given) are
+    intersected: those farther than ``max_range`` cannot be hit in range, back faces are met only after a
+    front one (module docstring); the remaining edges keep their order, so ties resolve as over all edges.
+    ``columns``: the per-edge data precomputed (:class:`RangeSensor`); the arithmetic is the same either way.
     """
     n_rays = u.shape[0]
     if edges.count == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
     if columns is None:
         columns = _EdgeColumns.of(edges)
-    if boxes is None:
-        boxes = columns.boxes
     ox, oy = float(origin[0]), float(origin[1])
-    gx = np.maximum(np.maximum(boxes[:, 0] - ox, ox - boxes[:, 2]), 0.0)
-    gy = np.maximum(np.maximum(boxes[:, 1] - oy, oy - boxes[:, 3]), 0.0)
-    near = gx * gx + gy * gy <= max_range * max_range * (1.0 + 1e-9)
-    index = np.flatnonzero(near)
-    if index.shape[0]:
-        index = index[columns.facing(ox, oy, index)]
+    if candidates is None:
+        candidates = columns.candidates(ox, oy, max_range)
+    index = candidates.index
     if index.shape[0] == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-    me_x = columns.minus_ex[index]
-    me_y = columns.minus_ey[index]
-    w_x = columns.a_x[index] - ox
-    w_y = columns.a_y[index] - oy
+    me_x = candidates.minus_ex
+    me_y = candidates.minus_ey
+    w_x = candidates.a_x - ox
+    w_y = candidates.a_y - oy
     u_x, u_y = u[:, 0:1], u[:, 1:2]  # (n, 1) columns against (m,) rows
     den = u_x * me_y - u_y * me_x  # (n, m)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -157,13 +193,21 @@ def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: flo
 
 def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,
                max_range: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per ray the least hit distance over the disks (``inf`` for none) and the disk's index."""
+    """Per ray the least hit distance over the disks (``inf`` for none) and the disk's index.
+
+    When every centre is farther than ``max_range + r`` no disk can be hit in range (``t ≥ |w| − r``) and
+    the ``(n, k)`` arithmetic is skipped (else it runs over all disks: the matrix product's rounding
+    depends on its shape)."""
     n_rays = u.shape[0]
     if radii.shape[0] == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
     w = origin - centers  # (k, 2)
+    w2 = w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]
+    reach = max_range + radii
+    if not (w2 <= reach * reach * (1.0 + 1e-9)).any():
+        return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
     uw = u @ w.T  # (n, k)
-    c = (w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]) - radii * radii  # (k,), < 0 when the sensor is inside
+    c = w2 - radii * radii  # (k,), < 0 when the sensor is inside
     disc = uw * uw - c[None, :]
     root = np.sqrt(np.maximum(disc, 0.0))
     t = np.where(c[None, :] < 0.0, -uw + root, -uw - root)
@@ -188,7 +232,7 @@ class RangeSensor:
             self.geometries = tuple(polygons)
             self.edges = EdgeSet.from_geometries(list(polygons))
         self._columns = _EdgeColumns.of(self.edges)
-        self._boxes = self._columns.boxes  # per edge: x_min, y_min, x_max, y_max
+        self._candidates: _Candidates | None = None  # kept while the sensor stays within their slack
         self._ray_angles: dict[int, np.ndarray] = {}  # per ray count: 2πk/N, k = 0..N−1
 
     @property
@@ -211,7 +255,11 @@ class RangeSensor:
         np.cos(angles, out=u[:, 0])
         np.sin(angles, out=u[:, 1])
         origin = q[:2]
-        t_edge, owner = _edge_hits(self.edges, origin, u, max_range, columns=self._columns)
+        ox, oy = float(origin[0]), float(origin[1])
+        candidates = self._candidates
+        if candidates is None or not candidates.serves(ox, oy, max_range):
+            candidates = self._candidates = self._columns.candidates(ox, oy, max_range, CANDIDATE_SLACK)
+        t_edge, owner = _edge_hits(self.edges, origin, u, max_range, self._columns, candidates)
         got = np.isfinite(t_edge)
         if radii.shape[0]:
             t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)

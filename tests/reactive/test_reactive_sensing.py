@@ -239,6 +239,41 @@ def test_back_faces_left_out_change_no_scan_of_either_orientation(seed: int) -> 
         np.testing.assert_array_equal(new.hit_index, hit_index)
 
 
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_candidate_edges_kept_between_scans_change_no_scan_on_a_walk(seed: int) -> None:
+    """A sensor walking in steps of 1–6 cm past and between rings of both orientations (so the candidate
+    edges chosen with their slack serve several scans, and are chosen again once it has moved farther):
+    every scan equals the one over every edge, bit for bit."""
+    from rip_opt.reactive.range_sensor import CANDIDATE_SLACK
+
+    rng = np.random.default_rng(seed)
+    rings = [_ring(int(rng.integers(3)), rng.uniform(3.0, 7.0, 2), float(rng.uniform(0.3, 1.0)),
+                   float(rng.uniform(0, 2 * np.pi)), bool(rng.integers(2))) for _ in range(3)]
+    sensor = RangeSensor(rings)
+    blocked = shapely.unary_union(rings)
+    q = rng.uniform(2.0, 8.0, 2)
+    psi = float(rng.uniform(-math.pi, math.pi))
+    reused = scans = 0
+    for _ in range(60):
+        step = rng.uniform(0.01, 0.06)
+        psi += float(rng.normal(0.0, 0.4))
+        nxt = q + step * np.array([math.cos(psi), math.sin(psi)])
+        if blocked.covers(Point(nxt)) or not (0.0 < nxt[0] < 10.0 and 0.0 < nxt[1] < 10.0):
+            psi += math.pi
+            continue
+        q = nxt
+        before = sensor._candidates
+        pose = np.array([q[0], q[1], psi])
+        new = sensor.scan(pose, N_RAYS, MAX_RANGE)
+        reused += sensor._candidates is before
+        scans += 1
+        ranges, hit_index = old_scan(pose, rings, N_RAYS, MAX_RANGE)
+        np.testing.assert_array_equal(new.ranges, ranges)
+        np.testing.assert_array_equal(new.hit_index, hit_index)
+    assert scans == 0 or reused > 0 or CANDIDATE_SLACK == 0
+
+
 def test_disk_ranges_are_exact_against_shapely_rays():
     centers = np.array([[3.0, 3.0], [2.0, 6.0], [3.4, 4.6]])
     radii = np.array([0.7, 0.5, 0.3])
@@ -276,6 +311,28 @@ def test_signed_distance_is_bit_identical_to_the_per_polygon_loop():
             p = rng.uniform(-1.0, 11.0, 2)
             for new, old in zip(edges.signed_distance(p), old_signed_distance(edges, p), strict=True):
                 np.testing.assert_array_equal(new, old)
+
+
+def test_queries_at_several_points_in_one_pass_equal_one_query_at_each():
+    """``distances_and_gradients`` (the edges tiled once per point) against one query per point, bit for
+    bit, also on a vertex (zero distance) and for a single polygon."""
+    rng = np.random.default_rng(8)
+    count = 0
+    for w in range(4):
+        world = random_world(300 + w, n_polygons=5, n_convex=2, max_tries=20000)
+        for geoms in (list(world.obstacles), list(world.obstacles)[:1]):
+            edges = EdgeSet.from_geometries(geoms)
+            for _ in range(100):
+                points = rng.uniform(-1.0, 11.0, (int(rng.integers(1, 4)), 2))
+                if rng.random() < 0.2:
+                    points[-1] = edges.a[rng.integers(len(edges.a))]
+                sd, grad = edges.distances_and_gradients(points)
+                for i, p in enumerate(points):
+                    one_sd, one_grad = edges.distance_and_gradient(p)
+                    np.testing.assert_array_equal(sd[i], one_sd)
+                    np.testing.assert_array_equal(grad[i], one_grad)
+                    count += 1
+    assert count >= 800
 
 
 def test_halfplane_clip_is_bit_identical_to_the_edge_loop():
