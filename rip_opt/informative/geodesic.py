@@ -48,7 +48,13 @@ from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.informative.visibility import shadow_region
-from rip_opt.informative.visibility_graph import dijkstra, ring_neighbours, ring_vertices, visibility_weights
+from rip_opt.informative.visibility_graph import (
+    dijkstra,
+    ring_neighbours,
+    ring_vertices,
+    supports_at,
+    visibility_weights,
+)
 from rip_opt.world.workspace import FreeSpace
 
 logger = logging.getLogger(__name__)
@@ -116,26 +122,41 @@ class VisibilityGraph:
         self.vertices = np.vstack(rings) if rings else np.zeros((0, 2))
         n = self.vertices.shape[0]
         self.usable = 0 < n <= MAX_VERTICES
-        self._seen: dict[bytes, np.ndarray] = {}
+        self._seen: dict[tuple[bytes, bool], np.ndarray] = {}
         self._trees: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._neighbours = ring_neighbours(rings)
         # the reduced visibility graph: the same shortest paths as the full one (visibility_graph module)
-        self.weight = (visibility_weights(domain, self.vertices, self.vertices, ring_neighbours(rings))
+        self.weight = (visibility_weights(domain, self.vertices, self.vertices, self._neighbours)
                        if self.usable else np.full((n, n), math.inf))
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         return np.asarray(shapely.intersects_xy(self.domain, p[:, 0], p[:, 1]), dtype=bool)
 
-    def _sees(self, points: np.ndarray) -> np.ndarray:
-        """``(n_vertices, len(points))``: the segment from each vertex to each point lies in ``P`` (memoised)."""
-        key = np.ascontiguousarray(points, dtype=float).tobytes()
+    def _sees(self, points: np.ndarray, supporting: bool = False) -> np.ndarray:
+        """``(n_vertices, len(points))``: the segment from each vertex to each point lies in ``P`` (memoised).
+
+        ``supporting``: only segments whose line supports ``P``'s boundary at the vertex (both ring
+        neighbours on one side, :func:`~rip_opt.informative.visibility_graph.visibility_weights`' test) are
+        tested, the others count as unseen.  The last vertex of a shortest path to a point is such a
+        vertex (a taut path wraps round it; a segment entering the corner could be cut short), so the
+        shortest routes of :meth:`routes` are the same with far fewer segments tested."""
+        key = (np.ascontiguousarray(points, dtype=float).tobytes(), supporting)
         hit = self._seen.get(key)
         if hit is not None:
             return hit
         n, m = self.vertices.shape[0], points.shape[0]
         a = np.repeat(self.vertices, m, axis=0)
         b = np.tile(points, (n, 1))
-        out = np.asarray(shapely.covers(self.domain, _lines(a, b)), dtype=bool).reshape(n, m)
+        if supporting:
+            prev, nxt = self._neighbours
+            test = supports_at(a, b, np.repeat(prev, m, axis=0), np.repeat(nxt, m, axis=0))
+            flat = np.zeros(n * m, dtype=bool)
+            if np.any(test):
+                flat[test] = np.asarray(shapely.covers(self.domain, _lines(a[test], b[test])), dtype=bool)
+            out = flat.reshape(n, m)
+        else:
+            out = np.asarray(shapely.covers(self.domain, _lines(a, b)), dtype=bool).reshape(n, m)
         self._seen[key] = out
         return out
 
@@ -153,7 +174,7 @@ class VisibilityGraph:
     def routes(self, source: np.ndarray, goals: np.ndarray) -> tuple[list[np.ndarray | None], np.ndarray]:
         """The shortest polyline in ``P`` from ``source`` to each goal (None when none) and its length."""
         dist, pred = self.tree_from(source)
-        seen = self._sees(goals)
+        seen = self._sees(goals, supporting=True)
         direct = np.asarray(shapely.covers(self.domain, _lines(np.broadcast_to(source, goals.shape), goals)),
                             dtype=bool)
         out: list[np.ndarray | None] = []

@@ -41,7 +41,7 @@ def ring_neighbours(rings: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
             np.vstack([np.roll(v, -1, axis=0) for v in rings]))
 
 
-def _supporting(at: np.ndarray, toward: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
+def supports_at(at: np.ndarray, toward: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     """Whether the line from ``at`` to ``toward`` leaves both ring neighbours of ``at`` on one side (or on it)."""
     d = toward - at
     c1 = d[:, 0] * (prev[:, 1] - at[:, 1]) - d[:, 1] * (prev[:, 0] - at[:, 0])
@@ -67,8 +67,8 @@ def visibility_weights(domain: BaseGeometry, a_nodes: np.ndarray, b_nodes: np.nd
     forward = backward = np.ones(i.size, dtype=bool)
     if rings is not None and same_set:
         prev, nxt = rings
-        forward = _supporting(a, b, prev[i], nxt[i])
-        backward = _supporting(b, a, prev[j], nxt[j])
+        forward = supports_at(a, b, prev[i], nxt[i])
+        backward = supports_at(b, a, prev[j], nxt[j])
     same = np.all(np.abs(a - b) <= 1e-12, axis=1)
     ok = same.copy()
     test = ~same & (forward | backward)
