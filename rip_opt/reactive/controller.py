@@ -372,7 +372,8 @@ class ReactiveController:
             gap = y - centers
             dist = row_norms(gap)
             pts.append(centers + radii[:, None] * gap / np.where(dist > 0, dist, 1.0)[:, None])
-        s = np.einsum("ij,ij->i", y - ws, wn)
+        d = y - ws
+        s = d[:, 0] * wn[:, 0] + d[:, 1] * wn[:, 1]  # einsum("ij,ij->i")'s floats without its argument parsing
         pts.append(y - s[:, None] * wn)
         if sensed.convex_obstacles:
             sd, grad = (self._edges(sensed.convex_obstacles, "convex").distance_and_gradient(y)

@@ -149,9 +149,11 @@ class Diffeomorphism:
     def evaluate(self, point: object) -> DiffeoJet:
         """``h``, ``Dh`` and ``D²h`` at one point."""
         q = np.asarray(point, dtype=float).reshape(-1)
-        if q.shape != (2,) or not np.all(np.isfinite(q)):
+        if q.shape != (2,):
             raise GeometryError(f"the diffeomorphism needs one finite 2-D point, got {point!r}")
         x, y = float(q[0]), float(q[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise GeometryError(f"the diffeomorphism needs one finite 2-D point, got {point!r}")
         J = np.eye(2)
         H = np.zeros((2, 2, 2))
         prm = self.params

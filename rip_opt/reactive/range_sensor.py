@@ -186,7 +186,7 @@ def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: flo
         s = (u_x * w_y - u_y * w_x) / den
     valid = (np.abs(den) > 1e-15) & (t >= 0) & (s >= 0) & (s <= 1) & (t <= max_range)
     t = np.where(valid, t, np.inf)
-    best = np.argmin(t, axis=1)
+    best = t.argmin(axis=1)
     tb = t[np.arange(n_rays), best]
     return tb, columns.owner[index[best]]
 
@@ -213,7 +213,7 @@ def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np
     t = np.where(c[None, :] < 0.0, -uw + root, -uw - root)
     valid = (disc >= 0.0) & (t >= 0.0) & (t <= max_range)
     t = np.where(valid, t, np.inf)
-    best = np.argmin(t, axis=1)
+    best = t.argmin(axis=1)
     return t[np.arange(n_rays), best], best
 
 

@@ -91,6 +91,8 @@ class BuiltinWorld:
         self.gripper = GripperResult.NONE
         self.events: list[GripperEvent] = []
         self._disks: dict[int, CircleObstacle] = {}
+        # the last scan's recognised obstacles and beam-to-entry table, kept while the same geometries are hit
+        self._recognised: tuple[tuple[object, ...], tuple[RecognisedObstacle, ...], np.ndarray] | None = None
         scenario = self.scenario
         self.recorder = TraceRecorder(self.names, self.radii, self.robot.radius,
                                       scenario.workspace.boundary_geometry, [o.name for o in scenario.all_obstacles],
@@ -172,18 +174,30 @@ class BuiltinWorld:
         scan = self._sensor.scan(self.pose, self.n_rays, self.robot.sensing_range, centers, radii)
         n_static = len(self._static)
         hit_ids = scan.hit_geometries
-        recognised: list[RecognisedObstacle] = []
-        for ident in hit_ids:
-            if ident < n_static:
-                shape, kind = self._static[ident]
-                recognised.append(RecognisedObstacle(ident, shape.name, kind, shape))
-            else:
-                obj = keep[ident - n_static]
-                recognised.append(RecognisedObstacle(n_static + obj, self.names[obj], ObstacleKind.MOVABLE,
-                                                     self._disk(obj)))
-        slot = np.full(n_static + len(keep) + 1, -1, dtype=int)  # the last entry answers hit_index −1 (no hit)
-        slot[list(hit_ids)] = np.arange(len(hit_ids))
+        # what was hit: static ids, and per movable hit its id, object and disk (a new disk once it moved)
+        key = (len(keep), *(ident if ident < n_static else (ident, keep[ident - n_static],
+                                                            self._disk(keep[ident - n_static]))
+                            for ident in hit_ids))
+        last = self._recognised
+        if last is not None and len(last[0]) == len(key) and all(
+                a == b if isinstance(a, int) else a[:2] == b[:2] and a[2] is b[2]  # type: ignore[index]
+                for a, b in zip(last[0], key, strict=True)):
+            recognised, slot = last[1], last[2]
+        else:
+            entries: list[RecognisedObstacle] = []
+            for ident in hit_ids:
+                if ident < n_static:
+                    shape, kind = self._static[ident]
+                    entries.append(RecognisedObstacle(ident, shape.name, kind, shape))
+                else:
+                    obj = keep[ident - n_static]
+                    entries.append(RecognisedObstacle(n_static + obj, self.names[obj], ObstacleKind.MOVABLE,
+                                                      self._disk(obj)))
+            recognised = tuple(entries)
+            slot = np.full(n_static + len(keep) + 1, -1, dtype=int)  # the last entry answers hit_index −1 (no hit)
+            slot[list(hit_ids)] = np.arange(len(hit_ids))
+            self._recognised = (key, recognised, slot)
         hit = slot[scan.hit_index]
         holding = None if self.holding is None else self.names[self.holding]
         sweep = Scan(scan.angles, scan.ranges, hit, scan.max_range, scan.points)
-        return Observation(self.time, self.pose.copy(), sweep, tuple(recognised), readings, holding, self.gripper)
+        return Observation(self.time, self.pose.copy(), sweep, recognised, readings, holding, self.gripper)
