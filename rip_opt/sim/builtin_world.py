@@ -174,14 +174,12 @@ class BuiltinWorld:
         scan = self._sensor.scan(self.pose, self.n_rays, self.robot.sensing_range, centers, radii)
         n_static = len(self._static)
         hit_ids = scan.hit_geometries
-        # what was hit: static ids, and per movable hit its id, object and disk (a new disk once it moved)
+        # what was hit: static ids, and per movable hit its id, object and disk (equal values: the same entry)
         key = (len(keep), *(ident if ident < n_static else (ident, keep[ident - n_static],
                                                             self._disk(keep[ident - n_static]))
                             for ident in hit_ids))
         last = self._recognised
-        if last is not None and len(last[0]) == len(key) and all(
-                a == b if isinstance(a, int) else a[:2] == b[:2] and a[2] is b[2]  # type: ignore[index]
-                for a, b in zip(last[0], key, strict=True)):
+        if last is not None and last[0] == key:
             recognised, slot = last[1], last[2]
         else:
             entries: list[RecognisedObstacle] = []
