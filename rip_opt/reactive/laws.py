@@ -90,7 +90,8 @@ def pull_back_unicycle(
         return 0.0, 0.0
     e, _, eh, n2, det = frame
     v = v_hat / math.sqrt(n2)
-    de = np.einsum("ijk,j->ik", jet.hessian, e)  # ∂ê_i/∂x_k
+    hessian = jet.hessian
+    de = hessian[:, 0, :] * e[0] + hessian[:, 1, :] * e[1]  # ∂ê_i/∂x_k: einsum("ijk,j->ik")'s floats
     grad_xi = (eh[0] * de[1] - eh[1] * de[0]) / n2
     dxi_dpsi = det / n2
     omega = (omega_hat - float(grad_xi @ e) * v) / dxi_dpsi

@@ -107,7 +107,7 @@ class ConvexCell:
     dominate).  The normals are :func:`~rip_opt.reactive.convex.inward_normals`' floats, computed once.
     """
 
-    __slots__ = ("normals", "nx", "ny", "xs", "ys")
+    __slots__ = ("_origin", "_sides", "normals", "nx", "ny", "xs", "ys")
 
     def __init__(self, vertices: np.ndarray) -> None:
         xs: list[float] = vertices[:, 0].tolist()
@@ -123,19 +123,25 @@ class ConvexCell:
             nx.append(-ty / length)
             ny.append(tx / length)
         self.xs, self.ys, self.nx, self.ny = xs, ys, nx, ny
+        self._origin: tuple[float, float] | None = None
+        self._sides: list[float] = []
         self.normals = np.ascontiguousarray(np.array([nx, ny]).T)  # C order: the matrix products round as before
 
     def line_interval(self, origin: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
         """``[t−, t+]`` with ``o + t d`` inside (``o`` inside): ``s_k = (o − v_k)·n_k ≥ 0``, each edge with
         ``r_k = n_k·d < 0`` bounds ``t ≤ s_k/−r_k``, each with ``r_k > 0`` bounds ``t ≥ −s_k/r_k``."""
         ox, oy = origin.tolist()
+        if self._origin != (ox, oy):  # the s_k of an origin are kept for the next chord from it
+            self._origin = (ox, oy)
+            self._sides = [(ox - x) * nx + (oy - y) * ny for x, y, nx, ny in zip(self.xs, self.ys, self.nx, self.ny,
+                                                                                 strict=True)]
         lo, hi = -math.inf, math.inf
         rates = (self.normals @ direction).tolist()
-        for x, y, nx, ny, rate in zip(self.xs, self.ys, self.nx, self.ny, rates, strict=True):
+        for side, rate in zip(self._sides, rates, strict=True):
             if rate < -1e-15:
-                hi = min(hi, ((ox - x) * nx + (oy - y) * ny) / -rate)
+                hi = min(hi, side / -rate)
             elif rate > 1e-15:
-                lo = max(lo, -((ox - x) * nx + (oy - y) * ny) / rate)
+                lo = max(lo, -side / rate)
         return min(lo, 0.0), max(hi, 0.0)
 
     def along(self, origin: np.ndarray, direction: np.ndarray, goal: np.ndarray) -> np.ndarray:
