@@ -60,9 +60,9 @@ class EdgeSet:
         object.__setattr__(self, "_owner", np.cumsum(owner))
         object.__setattr__(self, "_position", np.arange(len(self.a)))
         object.__setattr__(self, "_negated_position", -self._position)
+        object.__setattr__(self, "_tiles", {})  # the tiled copies of distances_and_gradients, by count
         # contiguous coordinate columns (a_x, a_y, (b − a)_x, (b − a)_y, b_y): one-dimensional
         # arithmetic in the query instead of einsum over (n, 2) rows
-        object.__setattr__(self, "_tiles", {})
         object.__setattr__(self, "_columns", tuple(np.ascontiguousarray(c) for c in
                                                    (self.a[:, 0], self.a[:, 1], ab[:, 0], ab[:, 1], self.b[:, 1])))
 
