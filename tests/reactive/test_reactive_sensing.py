@@ -271,7 +271,7 @@ def test_candidate_edges_kept_between_scans_change_no_scan_on_a_walk(seed: int) 
         ranges, hit_index = old_scan(pose, rings, N_RAYS, MAX_RANGE)
         np.testing.assert_array_equal(new.ranges, ranges)
         np.testing.assert_array_equal(new.hit_index, hit_index)
-    assert scans == 0 or reused > 0 or CANDIDATE_SLACK == 0
+    assert scans < 2 or reused > 0 or CANDIDATE_SLACK < 0.06  # steps of at most 6 cm: the second scan reuses
 
 
 def test_disk_ranges_are_exact_against_shapely_rays():
