@@ -210,7 +210,8 @@ def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np
     c = w2 - radii * radii  # (k,), < 0 when the sensor is inside
     disc = uw * uw - c[None, :]
     root = np.sqrt(np.maximum(disc, 0.0))
-    t = np.where(c[None, :] < 0.0, -uw + root, -uw - root)
+    inside = c < 0.0
+    t = np.where(inside[None, :], -uw + root, -uw - root) if inside.any() else -uw - root
     valid = (disc >= 0.0) & (t >= 0.0) & (t <= max_range)
     t = np.where(valid, t, np.inf)
     best = t.argmin(axis=1)
@@ -260,15 +261,14 @@ class RangeSensor:
         if candidates is None or not candidates.serves(ox, oy, max_range):
             candidates = self._candidates = self._columns.candidates(ox, oy, max_range, CANDIDATE_SLACK)
         t_edge, owner = _edge_hits(self.edges, origin, u, max_range, self._columns, candidates)
-        got = np.isfinite(t_edge)
         if radii.shape[0]:
             t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
             use_disk = t_disk < t_edge  # on a tie the polygon (listed first) wins
             tb = np.where(use_disk, t_disk, t_edge)
-            got = np.isfinite(tb)
             hit_index = np.where(use_disk, self.edges.count + disk, owner)
         else:
             tb, hit_index = t_edge, owner
+        got = np.isfinite(tb)
         ranges = np.where(got, tb, float(max_range))
         hit_index = np.where(got, hit_index, -1)
         points = origin + ranges[:, None] * u
