@@ -319,9 +319,6 @@ class ReactiveController:
             self._goal = (diffeo, key, diffeo.evaluate(target).h)
         return self._goal[2]
 
-    def _edges(self, geoms: tuple[BaseGeometry, ...], tag: str) -> EdgeSet:
-        return self._memo(geoms, tag, lambda: EdgeSet.from_geometries(list(geoms)))
-
     def safety_filter(self, lookahead: float) -> SafetyFilter:
         """The filter for a look-ahead distance (built once per distance)."""
         f = self._filters.get(lookahead)
@@ -361,9 +358,10 @@ class ReactiveController:
 
     # ------------------------------------------------------------------------------------- step
     def _model_obstacle_points(self, diffeo: Diffeomorphism, sensed: SensedWorld, y: np.ndarray,
-                               body: float, convex_query: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                               body: float, convex_query: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
         """Nearest points of every free-space obstacle to the model position ``y``; ``convex_query``: the
-        convex obstacles' signed distances and gradients at ``y`` when the caller has them."""
+        convex obstacles' signed distances and gradients at ``y`` (the tail of the barrier query of
+        :meth:`step`), None when there are none."""
         pts = []
         centers, radii, ws, wn = self._memo((diffeo,), "model_geometry",
                                             lambda: (*diffeo.model_disks, diffeo.free_workspace,
@@ -375,9 +373,8 @@ class ReactiveController:
         d = y - ws
         s = d[:, 0] * wn[:, 0] + d[:, 1] * wn[:, 1]  # einsum("ij,ij->i")'s floats without its argument parsing
         pts.append(y - s[:, None] * wn)
-        if sensed.convex_obstacles:
-            sd, grad = (self._edges(sensed.convex_obstacles, "convex").distance_and_gradient(y)
-                        if convex_query is None else convex_query)
+        if convex_query is not None:
+            sd, grad = convex_query
             near = y - sd[:, None] * grad + body * grad
             pts.append(near)
         if len(sensed.movable_radii):

@@ -149,11 +149,9 @@ class Diffeomorphism:
     def evaluate(self, point: object) -> DiffeoJet:
         """``h``, ``Dh`` and ``D²h`` at one point."""
         q = np.asarray(point, dtype=float).reshape(-1)
-        if q.shape != (2,):
+        if q.shape != (2,) or not (math.isfinite(q[0]) and math.isfinite(q[1])):
             raise GeometryError(f"the diffeomorphism needs one finite 2-D point, got {point!r}")
         x, y = float(q[0]), float(q[1])
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise GeometryError(f"the diffeomorphism needs one finite 2-D point, got {point!r}")
         J = np.eye(2)
         H = np.zeros((2, 2, 2))
         prm = self.params

@@ -183,14 +183,13 @@ class BuiltinWorld:
             recognised, slot = last[1], last[2]
         else:
             entries: list[RecognisedObstacle] = []
-            for ident in hit_ids:
-                if ident < n_static:
-                    shape, kind = self._static[ident]
-                    entries.append(RecognisedObstacle(ident, shape.name, kind, shape))
+            for hit_entry in key[1:]:
+                if isinstance(hit_entry, int):
+                    shape, kind = self._static[hit_entry]
+                    entries.append(RecognisedObstacle(hit_entry, shape.name, kind, shape))
                 else:
-                    obj = keep[ident - n_static]
-                    entries.append(RecognisedObstacle(n_static + obj, self.names[obj], ObstacleKind.MOVABLE,
-                                                      self._disk(obj)))
+                    _ident, obj, disk = hit_entry
+                    entries.append(RecognisedObstacle(n_static + obj, self.names[obj], ObstacleKind.MOVABLE, disk))
             recognised = tuple(entries)
             slot = np.full(n_static + len(keep) + 1, -1, dtype=int)  # the last entry answers hit_index −1 (no hit)
             slot[list(hit_ids)] = np.arange(len(hit_ids))
