@@ -53,6 +53,8 @@ import shapely
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from rip_opt.informative.convex_intersection import intersect_convex_groups
+
 #: Quarter-circle segments of the chord disks; their radius is divided by ``cos(π/64)`` to enclose them.
 _QUAD_SEGS = 16
 #: Default side of the near cells (m).
@@ -156,11 +158,12 @@ def _convex_gaps(points: np.ndarray, ring: np.ndarray) -> np.ndarray:
 def _shadows(points: np.ndarray, ring: np.ndarray, depth: float) -> np.ndarray:
     """A subset of ``shadow(q, O)`` (``{q + t (o − q) : o ∈ O, t ≥ 1}``) for every row ``q`` of ``points``
     outside the convex ``O`` (vertices ``ring``) that holds every point of it within ``depth`` of ``q`` and
-    outside ``O``: the pentagon ``t₁, q + 2 depth u₁, q + 2 depth u, q + 2 depth u₂, t₂`` with ``t₁, t₂`` the
+    outside ``O``, as the vertices ``(n, 5, 2)`` of the pentagon
+    ``t₁, q + 2 depth u₁, q + 2 depth u, q + 2 depth u₂, t₂`` with ``t₁, t₂`` the
     vertices where the tangent rays from ``q`` touch ``O``, ``u₁, u₂`` their unit directions and ``u``
     their bisector.  Each corner lies in the (convex) shadow — a ray from ``q`` in a direction of the cone
     meets ``O`` within ``depth`` and stays in the shadow beyond — and the far side is ``≥ 2 depth cos(π/4)``
-    from ``q`` because the cone is narrower than ``π``."""
+    from ``q`` because the cone is narrower than ``π``; the pentagon is convex."""
     centre = ring.mean(axis=0)
     rel = ring[None, :, :] - points[:, None, :]
     axis = centre[None, :] - points
@@ -173,19 +176,15 @@ def _shadows(points: np.ndarray, ring: np.ndarray, depth: float) -> np.ndarray:
     mid = u1 + u2
     mid /= np.maximum(np.hypot(*mid.T), 1e-300)[:, None]
     reach = 2.0 * depth
-    pent = np.stack([t1, points + reach * u1, points + reach * mid, points + reach * u2, t2], axis=1)
-    return np.asarray(shapely.polygons(pent), dtype=object)
+    return np.stack([t1, points + reach * u1, points + reach * mid, points + reach * u2, t2], axis=1)
 
 
 def _intersect_groups(shadows: np.ndarray, owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The intersection of the ``shadows`` that share an ``owner`` (owners sorted): ``(owners, intersections)``."""
+    """The intersection of the pentagons ``shadows (n, 5, 2)`` (convex) that share an ``owner`` (owners sorted):
+    ``(owners, intersections)``, ``None`` for an empty one (:mod:`rip_opt.informative.convex_intersection`)."""
     starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
     lengths = np.diff(np.r_[starts, owner.size])
-    acc = shadows[starts].copy()
-    for t in range(1, int(lengths.max()) if lengths.size else 0):
-        more = lengths > t
-        acc[more] = shapely.intersection(acc[more], shadows[starts[more] + t])
-    return owner[starts], acc
+    return owner[starts], intersect_convex_groups(shadows, starts, lengths)
 
 
 def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.ndarray, depth: float,
@@ -204,10 +203,18 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
     for m, blocker in enumerate(blockers):
         if not convex[m]:
             continue
-        ring = np.asarray(blocker.exterior.coords)[:-1]
-        near = np.asarray(shapely.distance(blocker, cells), dtype=float) <= reach
+        # the distance of the boxes is a lower bound of the distance: only cells whose box is near are asked
+        bx0, by0, bx1, by1 = blocker.bounds
+        gx = np.maximum(np.maximum(bounds[:, 0] - bx1, bx0 - bounds[:, 2]), 0.0)
+        gy = np.maximum(np.maximum(bounds[:, 1] - by1, by0 - bounds[:, 3]), 0.0)
+        candidates = np.flatnonzero(gx * gx + gy * gy <= reach * reach)
+        if candidates.size == 0:
+            continue
+        near = np.zeros(cells.shape[0], dtype=bool)
+        near[candidates] = np.asarray(shapely.distance(blocker, cells[candidates]), dtype=float) <= reach
         if not np.any(near):
             continue
+        ring = np.asarray(blocker.exterior.coords)[:-1]
         gap = _convex_gaps(flat, ring)
         bad = np.zeros(cells.shape[0], dtype=bool)
         np.logical_or.at(bad, owner_box, gap <= 1e-9)
@@ -231,6 +238,17 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
                     continue
                 out[c] = g if out[c] is None else out[c].union(g)
     return out
+
+
+def _clip_boxes(boxes: np.ndarray, region: BaseGeometry) -> np.ndarray:
+    """The non-empty ``box ∩ region``: a box inside ``region`` is kept as it is, one outside is dropped, and
+    only those on its boundary are intersected (GEOS's overlay of every box costs most of a tube's cells)."""
+    shapely.prepare(region)
+    inside = np.asarray(shapely.covers(region, boxes), dtype=bool)
+    touching = np.asarray(shapely.intersects(region, boxes), dtype=bool) & ~inside
+    cut = shapely.intersection(boxes[touching], region)
+    cut = cut[~np.asarray(shapely.is_empty(cut), dtype=bool)]
+    return np.concatenate([boxes[inside], cut])
 
 
 def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int, *, free: BaseGeometry,
@@ -279,8 +297,7 @@ def chord_tube(start: np.ndarray, step: float, target: BaseGeometry, moves: int,
                     return ChordTube((), False, used)
                 gx, gy = np.meshgrid(xs, ys, indexing="ij")
                 boxes = shapely.box(gx.ravel(), gy.ravel(), gx.ravel() + cell, gy.ravel() + cell)
-                cells = shapely.intersection(boxes, near)
-                cells = cells[~np.asarray(shapely.is_empty(cells), dtype=bool)]
+                cells = _clip_boxes(boxes, near)
                 used += cells.size
                 if used > max_cells:
                     return ChordTube((), False, used)

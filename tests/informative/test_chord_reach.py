@@ -175,3 +175,23 @@ def test_bad_tube_and_bound_inputs_raise_planning_errors() -> None:
     with pytest.raises(PlanningError, match="finite start"):
         BoundModel(world, inst.workspace.boundary_geometry, np.array([math.nan, 1.0]), inst.belief, 0, inst.camera,
                    inst.params.step)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_clipped_cells_are_the_boxes_cut_by_the_region(seed: int) -> None:
+    """The near cells: every non-empty ``box ∩ region`` (GEOS's overlay of each box as the reference), the
+    covered boxes kept whole; the same union and the same count."""
+    from rip_opt.informative.chord_reach import _clip_boxes
+
+    rng = np.random.default_rng(seed)
+    region = shapely.union_all([shapely.Point(*rng.uniform(0, 2, 2)).buffer(rng.uniform(0.1, 0.6))
+                                for _ in range(4)])
+    xs, ys = np.meshgrid(np.arange(-0.5, 2.5, 0.1), np.arange(-0.5, 2.5, 0.1), indexing="ij")
+    boxes = shapely.box(xs.ravel(), ys.ravel(), xs.ravel() + 0.1, ys.ravel() + 0.1)
+    reference = shapely.intersection(boxes, region)
+    reference = reference[~shapely.is_empty(reference)]
+    cells = _clip_boxes(boxes, region)
+    assert cells.size == reference.size
+    assert shapely.union_all(cells).symmetric_difference(shapely.union_all(reference)).area < 1e-12
+    assert abs(float(np.sum(shapely.area(cells))) - float(np.sum(shapely.area(reference)))) < 1e-12
