@@ -95,7 +95,7 @@ from rip_opt.informative.bound_geometry import (
     visible_pieces,
 )
 from rip_opt.informative.bound_geometry import build_domain as build_domain
-from rip_opt.informative.chord_reach import CELL, MAX_CELLS, ChordTube, chord_tube, enclosing_buffer
+from rip_opt.informative.chord_reach import CELL, MAX_CELLS, ChordTube, chord_tube, enclosing_buffer, enclosing_reach
 from rip_opt.informative.model import PlanningWorld, build_world
 from rip_opt.world.shapes import Obstacle
 from rip_opt.world.workspace import Workspace
@@ -285,6 +285,15 @@ class BoundModel:
         radius = moves * self.step - self.node_dist
         ok = np.flatnonzero(np.isfinite(radius) & (radius >= 0))
         if ok.size == 0 or window.is_empty:
+            return Polygon()
+        # a node whose disk cannot reach the window's box adds an empty piece: it is left out before the overlays
+        x0, y0, x1, y1 = window.bounds
+        nodes = self.nodes[ok]
+        gx = np.maximum(np.maximum(x0 - nodes[:, 0], nodes[:, 0] - x1), 0.0)
+        gy = np.maximum(np.maximum(y0 - nodes[:, 1], nodes[:, 1] - y1), 0.0)
+        reach = enclosing_reach(np.maximum(radius[ok], 1e-9)) * (1 + 1e-9) + 1e-12
+        ok = ok[gx * gx + gy * gy <= reach * reach]
+        if ok.size == 0:
             return Polygon()
         disks = enclosing_buffer(shapely.points(self.nodes[ok]), np.maximum(radius[ok], 1e-9))
         cut = shapely.intersection(disks, window)
