@@ -1,4 +1,5 @@
-"""The batched intersection of convex polygons against GEOS's overlay (shapely), pair by pair."""
+"""The batched intersection of convex polygons against GEOS's overlay (shapely), pair by pair: the same
+area and vertices within 10⁻⁹ m (Hausdorff distance)."""
 
 from __future__ import annotations
 
@@ -34,7 +35,10 @@ def _check(polygons: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> Non
             assert ref.area <= 1e-12, (g, ref.area)
             continue
         assert got.is_valid
-        assert got.symmetric_difference(ref).area <= 1e-9 * max(ref.area, 1e-3), (g, got.wkt, ref.wkt)
+        # areas and the Hausdorff distance, not an overlay: GEOS's own overlay of two copies of a triangle a few
+        # ulps apart can be wrong (intersection 0, union twice the area: seen with GEOS 3.14)
+        assert abs(got.area - ref.area) <= 1e-9 * max(ref.area, 1e-3), (g, got.wkt, ref.wkt)
+        assert got.hausdorff_distance(ref) <= 1e-9, (g, got.wkt, ref.wkt)
 
 
 @settings(max_examples=60, deadline=None)
