@@ -180,11 +180,17 @@ def _shadows(points: np.ndarray, ring: np.ndarray, depth: float) -> np.ndarray:
 
 
 def _intersect_groups(shadows: np.ndarray, owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The intersection of the pentagons ``shadows (n, 5, 2)`` (convex) that share an ``owner`` (owners sorted):
-    ``(owners, intersections)``, ``None`` for an empty one (:mod:`rip_opt.informative.convex_intersection`)."""
+    """Per ``owner`` (owners sorted) a subset of the intersection of its points' true shadows, from their
+    pentagons ``shadows (n, 5, 2)`` (:func:`_shadows`): ``(owners, intersections)``, ``None`` for an empty one.
+
+    The first pentagon is clipped by the two tangent rays and the chord ``t₂ t₁`` of each other one (its
+    edges 0, 3 and 4; :mod:`rip_opt.informative.convex_intersection`).  Beyond the chord and between the
+    tangent rays every point is in the true shadow of that ``q`` (the segment from ``q`` crosses the chord,
+    which lies in the convex ``O``), so the result lies in every true shadow; the others' far sides, which
+    would only cut it more than ``depth`` away from the cell (outside the workspace), are not applied."""
     starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
     lengths = np.diff(np.r_[starts, owner.size])
-    return owner[starts], intersect_convex_groups(shadows, starts, lengths)
+    return owner[starts], intersect_convex_groups(shadows, starts, lengths, edges=(0, 3, 4))
 
 
 def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.ndarray, depth: float,

@@ -29,26 +29,30 @@ def orientation(polygons: np.ndarray) -> np.ndarray:
     return np.where(twice_area > 0, 1.0, -1.0)
 
 
-def intersect_convex_groups(polygons: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+def intersect_convex_groups(polygons: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                            edges: tuple[int, ...] | None = None) -> np.ndarray:
     """Per group the intersection of its convex polygons as a shapely polygon, ``None`` where it is empty.
 
     ``polygons (n, v, 2)`` are convex polygons of ``v`` vertices each (not closed), grouped by consecutive
     rows: group ``g`` is rows ``starts[g] .. starts[g] + lengths[g] − 1`` (``lengths ≥ 1``).  An intersection
-    of fewer than three vertices or of no area is empty.
+    of fewer than three vertices or of no area is empty.  ``edges``: clip by those edges of the group's other
+    polygons only (edge ``k`` runs from vertex ``k`` to ``k + 1``), i.e. intersect the first polygon with the
+    intersection of those edges' half-planes of the others (a superset of the full intersection); default all.
     """
-    vertices, count = intersect_convex_vertices(polygons, starts, lengths)
+    vertices, count = intersect_convex_vertices(polygons, starts, lengths, edges)
     out, unresolved = polygons_of(vertices, count)
-    for g in np.flatnonzero(unresolved).tolist():  # rare: GEOS's overlay of the group, pair by pair
-        shapes = shapely.polygons(polygons[starts[g]:starts[g] + lengths[g]])
-        acc = shapes[0]
-        for shape in shapes[1:]:
-            acc = shapely.intersection(acc, shape)
-        out[g] = None if acc.is_empty or acc.area <= 0 else acc
+    if np.any(unresolved):  # rare: GEOS's overlay of the group, pair by pair (the full polygons)
+        for g in np.flatnonzero(unresolved).tolist():
+            shapes = shapely.polygons(polygons[starts[g]:starts[g] + lengths[g]])
+            acc = shapes[0]
+            for shape in shapes[1:]:
+                acc = shapely.intersection(acc, shape)
+            out[g] = None if acc.is_empty or acc.area <= 0 else acc
     return out
 
 
-def intersect_convex_vertices(polygons: np.ndarray, starts: np.ndarray,
-                              lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def intersect_convex_vertices(polygons: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                              edges: tuple[int, ...] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`intersect_convex_groups` as vertices: ``(groups, w, 2)`` padded and the count of each (0: empty)."""
     n_groups = starts.shape[0]
     v = polygons.shape[1]
@@ -64,13 +68,13 @@ def intersect_convex_vertices(polygons: np.ndarray, starts: np.ndarray,
         clipper = polygons[starts[active] + member]
         side = sigma[starts[active] + member]
         part, part_count = current[active], count[active]
-        for edge in range(v):
+        for edge in range(v) if edges is None else edges:
             a = clipper[:, edge]
             part, part_count = _clip(part, part_count, a, clipper[:, (edge + 1) % v] - a, side)
-            part_count[part_count < 3] = 0  # empty (or a sliver): nothing is clipped back from it
         if part.shape[1] > current.shape[1]:
             current = np.concatenate([current, np.zeros((n_groups, part.shape[1] - current.shape[1], 2))], axis=1)
         current[active, :part.shape[1]] = part
+        current[active, part.shape[1]:] = 0.0
         count[active] = part_count
     return current, count
 
@@ -78,30 +82,40 @@ def intersect_convex_vertices(polygons: np.ndarray, starts: np.ndarray,
 def _clip(points: np.ndarray, count: np.ndarray, a: np.ndarray, e: np.ndarray,
           side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One Sutherland–Hodgman pass of every polygon ``points (g, w, 2)`` (``count`` vertices each) by its own
-    half-plane ``σ e × (p − a) ≥ 0`` (module docstring); returns the clipped polygons and their counts."""
-    slots = np.arange(points.shape[1])[None, :]
-    valid = slots < count[:, None]
-    nxt = np.where(slots + 1 < count[:, None], slots + 1, 0)
-    rel = points - a[:, None, :]
-    s = side[:, None] * (e[:, None, 0] * rel[..., 1] - e[:, None, 1] * rel[..., 0])
-    s_next = np.take_along_axis(s, nxt, axis=1)
+    half-plane ``σ e × (p − a) ≥ 0`` (module docstring); returns the clipped polygons and their counts (0 for
+    fewer than three vertices: an empty polygon or a sliver, from which nothing is clipped back)."""
+    rows, width = points.shape[0], points.shape[1]
+    slots = np.arange(width)
+    valid = slots[None, :] < count[:, None]
+    x, y = points[..., 0], points[..., 1]
+    s = side[:, None] * (e[:, 0:1] * (y - a[:, 1:2]) - e[:, 1:2] * (x - a[:, 0:1]))
+    # the next vertex's value, cyclically within each polygon's own count
+    s_next = np.empty_like(s)
+    s_next[:, :-1] = s[:, 1:]
+    last = np.maximum(count - 1, 0)
+    s_next[np.arange(rows), last] = s[:, 0]
     keep = (s >= 0) & valid
     # a strict change of sign: a vertex on the line is kept as it is, not doubled by a crossing at t = 0 or 1
     cross = (((s > 0) & (s_next < 0)) | ((s < 0) & (s_next > 0))) & valid
     emitted = keep.astype(np.int64) + cross
     total = emitted.sum(axis=1)
+    out_width = max(width, int(total.max()))
     first = np.cumsum(emitted, axis=1) - emitted  # the output slot of each vertex's first emission
-    out = np.zeros((points.shape[0], max(points.shape[1], int(total.max()) if total.size else 0), 2))
-    r_keep, c_keep = np.nonzero(keep)
-    out[r_keep, first[r_keep, c_keep]] = points[r_keep, c_keep]
-    r_cross, c_cross = np.nonzero(cross)
-    if r_cross.size:
-        s_k, s_j = s[r_cross, c_cross], s_next[r_cross, c_cross]
-        p_k = points[r_cross, c_cross]
-        p_j = points[r_cross, nxt[r_cross, c_cross]]
+    first += (np.arange(rows) * out_width)[:, None]  # as flat indices into the output rows
+    out = np.zeros((rows * out_width, 2))
+    flat_points = points.reshape(-1, 2)
+    keep_flat = keep.ravel()
+    out[first.ravel()[keep_flat]] = flat_points[keep_flat]
+    cross_flat = np.flatnonzero(cross.ravel())
+    if cross_flat.size:
+        r, c = np.divmod(cross_flat, width)
+        nxt = np.where(c + 1 < count[r], cross_flat + 1, r * width)
+        s_k, s_j = s.ravel()[cross_flat], s.ravel()[nxt]
+        p_k, p_j = flat_points[cross_flat], flat_points[nxt]
         t = s_k / (s_k - s_j)  # the signs differ strictly, so s_k − s_j ≠ 0
-        out[r_cross, first[r_cross, c_cross] + keep[r_cross, c_cross]] = p_k + t[:, None] * (p_j - p_k)
-    return out, total
+        out[first.ravel()[cross_flat] + keep_flat[cross_flat]] = p_k + t[:, None] * (p_j - p_k)
+    total[total < 3] = 0
+    return out.reshape(rows, out_width, 2), total
 
 
 def polygons_of(vertices: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -195,3 +195,39 @@ def test_clipped_cells_are_the_boxes_cut_by_the_region(seed: int) -> None:
     assert cells.size == reference.size
     assert shapely.union_all(cells).symmetric_difference(shapely.union_all(reference)).area < 1e-12
     assert abs(float(np.sum(shapely.area(cells))) - float(np.sum(shapely.area(reference)))) < 1e-12
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_umbra_groups_lie_in_every_true_shadow(seed: int) -> None:
+    """The cells' umbrae (the first shadow pentagon clipped by the tangent rays and chords of the others): every
+    sampled point of one is hidden from each of the group's points by the blocker (the segment meets it), and
+    the full intersection of the pentagons lies inside it."""
+    from rip_opt.informative.chord_reach import _intersect_groups, _shadows
+
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0.0, 2.0 * np.pi, int(rng.integers(3, 8))))
+    ring = rng.uniform(0.2, 0.8) * np.c_[np.cos(angles), np.sin(angles)]
+    blocker = shapely.Polygon(ring)
+    corners = rng.uniform(-2.5, 2.5, (6, 2))
+    points = np.repeat(corners, 4, axis=0) + np.tile(np.array([[0, 0], [0.04, 0], [0.04, 0.04], [0, 0.04]]), (6, 1))
+    owner = np.repeat(np.arange(6), 4)
+    outside = np.asarray(shapely.distance(blocker, shapely.points(points)), dtype=float) > 1e-6
+    points, owner = points[outside], owner[outside]
+    if points.shape[0] == 0:
+        return
+    pentagons = _shadows(points, ring, 12.0)
+    who, umbrae = _intersect_groups(pentagons, owner)
+    for g, umbra in zip(who.tolist(), umbrae.tolist(), strict=True):
+        group = points[owner == g]
+        full = shapely.intersection_all(shapely.polygons(pentagons[owner == g]))
+        if umbra is None:
+            assert full.area <= 1e-12
+            continue
+        assert full.difference(umbra.buffer(1e-9)).area <= 1e-12
+        x0, y0, x1, y1 = umbra.bounds
+        samples = rng.uniform((x0, y0), (x1, y1), (200, 2))
+        inside = samples[shapely.contains_xy(umbra.buffer(-1e-6), samples[:, 0], samples[:, 1])]
+        for z in inside[:40]:
+            for q in group:
+                assert shapely.LineString([q, z]).intersects(blocker), (g, q.tolist(), z.tolist())
