@@ -221,9 +221,9 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
         if not np.any(near):
             continue
         ring = np.asarray(blocker.exterior.coords)[:-1]
-        gap = _convex_gaps(flat, ring)
+        corner_rows = np.flatnonzero(near[owner_box])  # the corners of the near cells only
         bad = np.zeros(cells.shape[0], dtype=bool)
-        np.logical_or.at(bad, owner_box, gap <= 1e-9)
+        np.logical_or.at(bad, owner_box[corner_rows], _convex_gaps(flat[corner_rows], ring) <= 1e-9)
         rows = (near & ~bad)[owner_box]
         groups = [(flat[rows], owner_box[rows])]
         hull_cells = np.flatnonzero(near & bad)
