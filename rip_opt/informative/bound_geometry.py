@@ -16,7 +16,7 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import PlanningError
-from rip_opt.informative.chord_reach import is_convex
+from rip_opt.informative.chord_reach import convex_pieces, is_convex
 from rip_opt.informative.visibility import shadow_region
 from rip_opt.informative.visibility_graph import dijkstra, ring_neighbours, ring_vertices, visibility_weights
 
@@ -101,33 +101,45 @@ class BoundDomain:
     usable: bool
     convex: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     radius: float = 0.0
+    #: per blocker, convex polygons inside it whose union it is (empty for a convex one): each casts its shadow
+    pieces: tuple[tuple[BaseGeometry, ...], ...] = ()
 
     def hidden_at(self, indices: np.ndarray) -> np.ndarray:
         """``hidden`` of the vertices ``indices``, computed on first use and kept (the memo is this object's)."""
         for k in np.asarray(indices, dtype=int):
             if self.hidden[k] is None:
-                self.hidden[k] = _hidden_from(self.vertices[k], self.blockers, self.convex, self.depth, self.radius)
+                self.hidden[k] = _hidden_from(self.vertices[k], self.blockers, self.convex, self.depth, self.radius,
+                                              self.pieces)
         return self.hidden[np.asarray(indices, dtype=int)]
 
 
 def _hidden_from(point: np.ndarray, blockers: Sequence[BaseGeometry], convex: np.ndarray, depth: float,
-                 radius: float) -> BaseGeometry:
+                 radius: float, pieces: Sequence[Sequence[BaseGeometry]] = ()) -> BaseGeometry:
     """A subset of the points whose segment to ``point`` leaves ``D`` (module docstring, ``Vis(v)``): the
     shadows of the blockers ``point`` does not touch, and the open wedges of the convex ones it lies on.
 
     The shadow of a convex blocker ``O`` at distance ``ρ > 0`` from ``v`` is the convex set
     ``{v + t (o − v) : o ∈ O, t ≥ 1}``; the convex hull of ``O`` and ``v + T (O − v)``, ``T = depth / ρ``,
-    lies inside it and holds every point of it within ``depth`` of ``v``.  Other blockers (not convex, or
-    nearer than 10⁻⁶) go through :func:`rip_opt.informative.visibility.shadow_region`."""
+    lies inside it and holds every point of it within ``depth`` of ``v``.  A non-convex blocker with convex
+    ``pieces`` (their union) casts the union of the pieces' shadows, which is its own shadow: a segment meets
+    the blocker exactly when it meets one of them.  Other blockers (not convex and not split, or nearer than
+    10⁻⁶) go through :func:`rip_opt.informative.visibility.shadow_region`."""
     if not blockers:
         return Polygon()
     gap = np.asarray(shapely.distance(np.asarray(blockers, dtype=object), Point(*point)), dtype=float)
     touching = gap <= 1e-9 * (1 + radius)
-    fast = convex & ~touching & (gap > 1e-6)
+    split = np.array([k < len(pieces) and len(pieces[k]) > 0 for k in range(len(blockers))], dtype=bool)
+    fast = (convex | split) & ~touching & (gap > 1e-6)
+    rings: list[tuple[np.ndarray, float]] = []
+    for m in np.flatnonzero(fast & convex).tolist():
+        rings.append((np.asarray(blockers[m].exterior.coords)[:-1], float(gap[m])))
+    for m in np.flatnonzero(fast & ~convex).tolist():
+        parts_m = np.asarray(pieces[m], dtype=object)
+        gaps = np.asarray(shapely.distance(parts_m, Point(*point)), dtype=float)  # ≥ gap[m] > 10⁻⁶
+        rings.extend((np.asarray(q.exterior.coords)[:-1], float(d)) for q, d in zip(parts_m, gaps, strict=True))
     parts: list[BaseGeometry] = []
-    for m in np.flatnonzero(fast).tolist():
-        ring = np.asarray(blockers[m].exterior.coords)[:-1]
-        scale = depth / gap[m]
+    for ring, rho in rings:
+        scale = depth / rho
         parts.append(shapely.convex_hull(shapely.multipoints(np.vstack([ring, point + scale * (ring - point)]))))
     slow = [blockers[m] for m in np.flatnonzero(~fast & ~touching).tolist()]
     if slow:
@@ -174,8 +186,9 @@ def build_domain(boundary: BaseGeometry, obstacles: Sequence[BaseGeometry], radi
     # boundary there (both neighbours on one side), so the other edges out of it are never needed
     weight = visibility_weights(domain, nodes, nodes, ring_neighbours(verts))
     convex = np.array([is_convex(g) for g in blockers], dtype=bool)
+    pieces = tuple(() if c else tuple(convex_pieces(g)) for g, c in zip(blockers, convex, strict=True))
     return BoundDomain(domain, blockers, nodes, weight, np.full(count, None, dtype=object), tuple(parts), depth,
-                       True, convex, float(radius))
+                       True, convex, float(radius), pieces)
 
 
 class BoundCache:
@@ -261,7 +274,7 @@ def geodesic_nodes(dom: BoundDomain, start: np.ndarray, radius: float) -> Geodes
     initial = np.full(nodes.shape[0], math.inf)
     initial[0] = 0.0
     node_dist = dijkstra(weight, initial)[0]
-    hidden[0] = _hidden_from(start, dom.blockers, dom.convex, dom.depth, radius)
+    hidden[0] = _hidden_from(start, dom.blockers, dom.convex, dom.depth, radius, dom.pieces)
     finite = np.flatnonzero(np.isfinite(node_dist[1:]))
     hidden[1 + finite] = dom.hidden_at(lo + finite)
     return GeodesicNodes(True, nodes, node_dist, hidden)

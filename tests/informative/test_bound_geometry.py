@@ -186,3 +186,59 @@ def test_a_shared_cache_reuses_the_domain_and_stays_below_brute_force() -> None:
 def test_cache_rejects_a_non_positive_size() -> None:
     with pytest.raises(PlanningError, match="max_entries"):
         BoundCache(0)
+
+
+def _l_world(seed: int):
+    """A room with 1–2 random L-shaped walls (non-convex blockers of D), a free start on the left."""
+    rng = np.random.default_rng([18, 91, seed])
+    while True:
+        walls = []
+        for k in range(int(rng.integers(1, 3))):
+            c = np.array([rng.uniform(1.6, 3.4), rng.uniform(1.0, 3.0)])
+            a, b, t = rng.uniform(0.6, 1.2), rng.uniform(0.6, 1.2), rng.uniform(0.1, 0.2)
+            ring = np.array([[0, 0], [a, 0], [a, t], [t, t], [t, b], [0, b]]) - np.array([a, b]) / 3
+            angle = rng.uniform(0, 2 * math.pi)
+            rot = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+            walls.append(PolygonObstacle(f"l{k}", tuple(map(tuple, (ring @ rot.T + c).tolist()))))
+        ws = Workspace(ROOM, tuple(walls))
+        belief = Belief(("m0",), np.array([[rng.uniform(3.8, 4.6), rng.uniform(0.5, 3.5)]]), 0.1 * np.eye(2))
+        camera = Camera(1.8, 0.05, 0.1)
+        world = build_world(ws, (), RADIUS, belief, {"m0": 0.1}, 0, False)
+        start = np.array([rng.uniform(0.4, 1.0), rng.uniform(0.4, 3.6)])
+        if world.tree_space.contains(start[None])[0]:
+            return ws, start, world, rng
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_non_convex_blockers_cast_their_pieces_shadows(seed: int) -> None:
+    """L-shaped walls: every node's hidden region holds only points no segment in D joins to the node, and it
+    covers the edge-by-edge shadow polygons of the walls (``shadow_region``) inside the room, so splitting a
+    blocker into convex pieces loses nothing of what the node cannot see."""
+    from rip_opt.informative.bound_geometry import _hidden_from
+    from rip_opt.informative.visibility import shadow_region
+
+    ws, start, world, rng = _l_world(seed % 50)
+    dom = build_domain(ws.boundary_geometry, list(world.obstacle_geometries), RADIUS)
+    assert dom.usable and not all(dom.convex) and any(dom.pieces)
+    room = shapely.Polygon(ROOM)
+    for k in rng.choice(dom.vertices.shape[0], size=min(4, dom.vertices.shape[0]), replace=False).tolist():
+        node = dom.vertices[k]
+        hidden = dom.hidden_at(np.array([k]))[0]
+        gap = np.asarray(shapely.distance(np.asarray(dom.blockers, dtype=object), shapely.Point(*node)))
+        far = [b for b, c, g in zip(dom.blockers, dom.convex, gap, strict=True) if not c and g > 1e-6]
+        if far:
+            edgewise = shadow_region(node, far, dom.depth)
+            assert edgewise is not None
+            assert edgewise.intersection(room).difference(hidden.buffer(1e-7)).area < 1e-9, (seed, k)
+        old = _hidden_from(node, dom.blockers, dom.convex, dom.depth, RADIUS)  # without the pieces
+        assert old.intersection(room).difference(hidden.buffer(1e-7)).area < 1e-9, (seed, k)
+        if hidden.intersection(room).is_empty:
+            continue
+        x0, y0, x1, y1 = hidden.intersection(room).bounds
+        pts = np.column_stack([rng.uniform(x0, x1, 300), rng.uniform(y0, y1, 300)])
+        pts = pts[np.asarray(shapely.contains_xy(hidden, pts[:, 0], pts[:, 1]))]
+        pts = pts[np.asarray(shapely.contains_xy(dom.domain, pts[:, 0], pts[:, 1]))]
+        if pts.size:
+            lines = shapely.linestrings(np.stack([np.broadcast_to(node, pts.shape), pts], axis=1))
+            assert not np.any(shapely.covers(dom.domain, lines)), (seed, k)
