@@ -365,7 +365,9 @@ class BoundModel:
         """The target's tube at ``moves`` with cells of ``4 cell``, then ``2 cell``, then ``cell``: the first that
         is certified empty, else the finest that completed (coarse cells are cheaper, and just as valid).
         A finer level is tried only while ``T_m`` is smaller than four cells: a larger end set does not
-        vanish when the cells shrink (the slack of a cell is at most its diameter of chord length)."""
+        vanish when the cells shrink (the slack of a cell is at most its diameter of chord length); and only
+        while four times this level's cells fit in ``max_cells`` (halving the side quadruples the cells of
+        the same near zone: a finer tube that would run out of cells is given up, and its work is lost)."""
         best = ChordTube((), False, 0)
         for size in (4 * cell, 2 * cell, cell):
             started = time.perf_counter()
@@ -376,8 +378,10 @@ class BoundModel:
                 break
             best = tube
             # halving the cell quadruples the cells: skip the next level when that would run past the deadline
+            # or past the cell budget (the finer tube would be given up, its work lost)
             now = time.perf_counter()
-            if tube.sets[-1].area >= 4 * size * size or now + 4 * (now - started) > deadline:
+            if (tube.sets[-1].area >= 4 * size * size or now + 4 * (now - started) > deadline
+                    or 4 * tube.cells > max_cells):
                 break
         return best
 
