@@ -248,7 +248,7 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
 
 def _clip_boxes(boxes: np.ndarray, region: BaseGeometry) -> np.ndarray:
     """The non-empty ``box ∩ region``: a box inside ``region`` is kept as it is, one outside is dropped, and
-    only those on its boundary are intersected (GEOS's overlay of every box costs most of a tube's cells)."""
+    only those on its boundary are intersected (one GEOS overlay per box was most of the near cells' cost)."""
     shapely.prepare(region)
     inside = np.asarray(shapely.covers(region, boxes), dtype=bool)
     touching = np.asarray(shapely.intersects(region, boxes), dtype=bool) & ~inside

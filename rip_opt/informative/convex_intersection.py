@@ -6,8 +6,8 @@ edge of the others (Sutherland–Hodgman).  For a clipping edge ``a → b`` of a
 
     s(p) = σ (b − a) × (p − a) ≥ 0,
 
-and the edge ``p_k → p_{k+1}`` of the polygon being clipped keeps ``p_k`` when ``s(p_k) ≥ 0`` and adds the
-crossing ``p_k + t (p_{k+1} − p_k)``, ``t = s(p_k) / (s(p_k) − s(p_{k+1}))``, when the signs differ.  The
+and the edge ``pₖ → pₖ₊₁`` of the polygon being clipped keeps ``pₖ`` when ``s(pₖ) ≥ 0`` and adds the
+crossing ``pₖ + t (pₖ₊₁ − pₖ)``, ``t = s(pₖ) / (s(pₖ) − s(pₖ₊₁))``, when the signs differ strictly.  The
 intersection of convex sets is convex, so one pass per clipping edge is exact up to rounding; every group is
 clipped in the same vectorised pass (the polygons padded to a common length), which replaces one GEOS
 overlay per pair of polygons by a few dozen array operations for all of them.

@@ -189,7 +189,7 @@ def test_cache_rejects_a_non_positive_size() -> None:
 
 
 def _l_world(seed: int):
-    """A room with 1–2 random L-shaped walls (non-convex blockers of D), a free start on the left."""
+    """A room with 1–2 random L-shaped walls (non-convex blockers of D) leaving a free point on the left."""
     rng = np.random.default_rng([18, 91, seed])
     while True:
         walls = []
@@ -202,11 +202,10 @@ def _l_world(seed: int):
             walls.append(PolygonObstacle(f"l{k}", tuple(map(tuple, (ring @ rot.T + c).tolist()))))
         ws = Workspace(ROOM, tuple(walls))
         belief = Belief(("m0",), np.array([[rng.uniform(3.8, 4.6), rng.uniform(0.5, 3.5)]]), 0.1 * np.eye(2))
-        camera = Camera(1.8, 0.05, 0.1)
         world = build_world(ws, (), RADIUS, belief, {"m0": 0.1}, 0, False)
         start = np.array([rng.uniform(0.4, 1.0), rng.uniform(0.4, 3.6)])
         if world.tree_space.contains(start[None])[0]:
-            return ws, start, world, rng
+            return ws, world, rng
 
 
 @settings(max_examples=25, deadline=None)
@@ -218,7 +217,7 @@ def test_non_convex_blockers_cast_their_pieces_shadows(seed: int) -> None:
     from rip_opt.informative.bound_geometry import _hidden_from
     from rip_opt.informative.visibility import shadow_region
 
-    ws, start, world, rng = _l_world(seed % 50)
+    ws, world, rng = _l_world(seed % 50)
     dom = build_domain(ws.boundary_geometry, list(world.obstacle_geometries), RADIUS)
     assert dom.usable and not all(dom.convex) and any(dom.pieces)
     room = shapely.Polygon(ROOM)
