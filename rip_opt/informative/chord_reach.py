@@ -54,6 +54,7 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.informative.convex_intersection import intersect_convex_groups
+from rip_opt.world.geometry import box_gaps_squared
 
 #: Quarter-circle segments of the chord disks; their radius is divided by ``cos(π/64)`` to enclose them.
 _QUAD_SEGS = 16
@@ -210,10 +211,8 @@ def _umbrae(cells: np.ndarray, blockers: tuple[BaseGeometry, ...], convex: np.nd
         if not convex[m]:
             continue
         # the distance of the boxes is a lower bound of the distance: only cells whose box is near are asked
-        bx0, by0, bx1, by1 = blocker.bounds
-        gx = np.maximum(np.maximum(bounds[:, 0] - bx1, bx0 - bounds[:, 2]), 0.0)
-        gy = np.maximum(np.maximum(bounds[:, 1] - by1, by0 - bounds[:, 3]), 0.0)
-        candidates = np.flatnonzero(gx * gx + gy * gy <= reach * reach)
+        gaps = box_gaps_squared(bounds[:, 0], bounds[:, 1], bounds[:, 2], bounds[:, 3], *blocker.bounds)
+        candidates = np.flatnonzero(gaps <= reach * reach)
         if candidates.size == 0:
             continue
         near = np.zeros(cells.shape[0], dtype=bool)

@@ -73,8 +73,7 @@ def intersect_convex_vertices(polygons: np.ndarray, starts: np.ndarray, lengths:
             part, part_count = _clip(part, part_count, a, clipper[:, (edge + 1) % v] - a, side)
         if part.shape[1] > current.shape[1]:
             current = np.concatenate([current, np.zeros((n_groups, part.shape[1] - current.shape[1], 2))], axis=1)
-        current[active, :part.shape[1]] = part
-        current[active, part.shape[1]:] = 0.0
+        current[active] = part  # as wide as current: a clip never narrows the padded rows
         count[active] = part_count
     return current, count
 

@@ -97,6 +97,7 @@ from rip_opt.informative.bound_geometry import (
 from rip_opt.informative.bound_geometry import build_domain as build_domain
 from rip_opt.informative.chord_reach import CELL, MAX_CELLS, ChordTube, chord_tube, enclosing_buffer, enclosing_reach
 from rip_opt.informative.model import PlanningWorld, build_world
+from rip_opt.world.geometry import box_gaps_squared
 from rip_opt.world.shapes import Obstacle
 from rip_opt.world.workspace import Workspace
 
@@ -287,15 +288,14 @@ class BoundModel:
         if ok.size == 0 or window.is_empty:
             return Polygon()
         # a node whose disk cannot reach the window's box adds an empty piece: it is left out before the overlays
-        x0, y0, x1, y1 = window.bounds
+        radii = np.maximum(radius[ok], 1e-9)
         nodes = self.nodes[ok]
-        gx = np.maximum(np.maximum(x0 - nodes[:, 0], nodes[:, 0] - x1), 0.0)
-        gy = np.maximum(np.maximum(y0 - nodes[:, 1], nodes[:, 1] - y1), 0.0)
-        reach = enclosing_reach(np.maximum(radius[ok], 1e-9)) * (1 + 1e-9) + 1e-12
-        ok = ok[gx * gx + gy * gy <= reach * reach]
+        reach = enclosing_reach(radii) * (1 + 1e-9) + 1e-12
+        near = box_gaps_squared(nodes[:, 0], nodes[:, 1], nodes[:, 0], nodes[:, 1], *window.bounds) <= reach * reach
+        ok, radii = ok[near], radii[near]
         if ok.size == 0:
             return Polygon()
-        disks = enclosing_buffer(shapely.points(self.nodes[ok]), np.maximum(radius[ok], 1e-9))
+        disks = enclosing_buffer(shapely.points(self.nodes[ok]), radii)
         cut = shapely.intersection(disks, window)
         hidden = self.hidden[ok]
         has = np.array([h is not None and not h.is_empty for h in hidden], dtype=bool)

@@ -34,6 +34,7 @@ from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
 from rip_opt.reactive.distance import EdgeSet
+from rip_opt.world.geometry import box_gaps_squared
 
 CANDIDATE_SLACK = 0.1
 """How far (m) the sensor may move before :class:`RangeSensor` chooses its candidate edges again (they are
@@ -113,10 +114,9 @@ class _EdgeColumns:
         is 1-Lipschitz in the position (a box distance, a signed distance to the edge's line), so what it
         keeps from ``(ox, oy)`` holds every edge the exact tests keep from any position that near."""
         boxes = self.boxes
-        gx = np.maximum(np.maximum(boxes[:, 0] - ox, ox - boxes[:, 2]), 0.0)
-        gy = np.maximum(np.maximum(boxes[:, 1] - oy, oy - boxes[:, 3]), 0.0)
         reach = max_range * (1.0 + 1e-9) + slack
-        index = np.flatnonzero(gx * gx + gy * gy <= reach * reach)
+        index = np.flatnonzero(box_gaps_squared(boxes[:, 0], boxes[:, 1], boxes[:, 2], boxes[:, 3], ox, oy, ox, oy)
+                               <= reach * reach)
         if index.shape[0]:
             w_x = self.a_x[index] - ox
             w_y = self.a_y[index] - oy
@@ -150,31 +150,25 @@ class _Candidates:
         return max_range == self.max_range and math.hypot(ox - self.ox, oy - self.oy) <= self.slack
 
 
-def _edge_hits(edges: EdgeSet, origin: np.ndarray, u: np.ndarray, max_range: float,
-               columns: _EdgeColumns | None = None,
-               candidates: _Candidates | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Per ray the least hit distance over ``edges`` (``inf`` for none) and the polygon it belongs to.
+def _edge_hits(columns: _EdgeColumns, candidates: _Candidates, origin: np.ndarray, u: np.ndarray,
+               max_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per ray the least hit distance over the edges of ``columns`` (``inf`` for none) and the polygon it
+    belongs to.
 
     With ``w = a − x`` and ``e = b − a``, the ray ``x + t u`` meets the segment ``a + s e`` where
     ``den = u_x (−e_y) − u_y (−e_x)``, ``t = (w_x (−e_y) − w_y (−e_x)) / den`` and
     ``s = (u_x w_y − u_y w_x) / den``; a hit needs ``|den| > 1e-15``, ``0 ≤ s ≤ 1`` and ``0 ≤ t ≤ max_range``.
 
-    Only the edges of ``candidates`` (:meth:`_EdgeColumns.candidates`, made here when not given) are
-    intersected: those farther than ``max_range`` cannot be hit in range, back faces are met only after a
-    front one (module docstring); the remaining edges keep their order, so ties resolve as over all edges.
-    ``columns``: the per-edge data precomputed (:class:`RangeSensor`); the arithmetic is the same either way.
+    Only the edges of ``candidates`` (:meth:`_EdgeColumns.candidates`, chosen for a position within their
+    slack of ``origin``) are intersected: those farther than ``max_range`` cannot be hit in range, back faces
+    are met only after a front one (module docstring); the remaining edges keep their order, so ties resolve
+    as over all edges.  No edges at all leave no candidate.
     """
     n_rays = u.shape[0]
-    if edges.count == 0:
-        return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-    if columns is None:
-        columns = _EdgeColumns.of(edges)
-    ox, oy = float(origin[0]), float(origin[1])
-    if candidates is None:
-        candidates = columns.candidates(ox, oy, max_range)
     index = candidates.index
     if index.shape[0] == 0:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
+    ox, oy = float(origin[0]), float(origin[1])
     me_x = candidates.minus_ex
     me_y = candidates.minus_ey
     w_x = candidates.a_x - ox
@@ -260,7 +254,7 @@ class RangeSensor:
         candidates = self._candidates
         if candidates is None or not candidates.serves(ox, oy, max_range):
             candidates = self._candidates = self._columns.candidates(ox, oy, max_range, CANDIDATE_SLACK)
-        t_edge, owner = _edge_hits(self.edges, origin, u, max_range, self._columns, candidates)
+        t_edge, owner = _edge_hits(self._columns, candidates, origin, u, max_range)
         if radii.shape[0]:
             t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
             use_disk = t_disk < t_edge  # on a tie the polygon (listed first) wins

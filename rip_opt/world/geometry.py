@@ -40,6 +40,17 @@ def union_of(geometries: Iterable[BaseGeometry]) -> BaseGeometry:
     return shapely.union_all(geoms)
 
 
+def box_gaps_squared(lo_x: np.ndarray, lo_y: np.ndarray, hi_x: np.ndarray, hi_y: np.ndarray,
+                     x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    """Squared distances ``g_x² + g_y²`` between the boxes ``[lo_x, hi_x] × [lo_y, hi_y]`` (arrays; a point is a
+    box with ``lo = hi``) and the box ``[x0, x1] × [y0, y1]``, with ``g_x = max(lo_x − x1, x0 − hi_x, 0)`` and
+    ``g_y`` alike (0 where they overlap): a lower bound of the squared distance of anything inside them, the
+    cheap test before an exact one."""
+    gx = np.maximum(np.maximum(lo_x - x1, x0 - hi_x), 0.0)
+    gy = np.maximum(np.maximum(lo_y - y1, y0 - hi_y), 0.0)
+    return gx * gx + gy * gy
+
+
 def segments(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """An array of shapely LineStrings ``starts[k] → ends[k]`` (degenerate ones become points)."""
     coords = np.stack([starts, ends], axis=1)

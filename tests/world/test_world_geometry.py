@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 
@@ -19,6 +19,7 @@ from rip_opt.world import (
     signed_distance,
     signed_distances,
 )
+from rip_opt.world.geometry import box_gaps_squared
 
 BOUNDARY = [(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]
 
@@ -155,3 +156,25 @@ def test_vectorised_queries_use_shapely_arrays() -> None:
     pts = np.random.default_rng(0).uniform(0, 10, (1000, 2))
     expected = shapely.intersects_xy(free.region, pts[:, 0], pts[:, 1])
     assert np.array_equal(free.contains(pts), expected)
+
+
+
+_COORD = st.floats(-5, 5, allow_nan=False).map(lambda v: round(v, 6))  # no subnormals (GEOS warns on them)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.tuples(_COORD, _COORD, _COORD, _COORD), st.tuples(_COORD, _COORD, _COORD, _COORD),
+       st.floats(0.01, 3), st.floats(0.01, 3))
+def test_box_gaps_are_the_squared_distances_between_boxes(box: tuple[float, ...], other: tuple[float, ...],
+                                                          w: float, h: float) -> None:
+    """The squared gap of a box, and of a point, to a box equals shapely's squared distance between them."""
+    x0, y0 = box[0], box[1]
+    x1, y1 = x0 + w, y0 + h
+    lo_x, hi_x = sorted(other[0:2])
+    lo_y, hi_y = sorted(other[2:4])
+    got = box_gaps_squared(np.array([lo_x, lo_x]), np.array([lo_y, lo_y]), np.array([hi_x, lo_x]),
+                           np.array([hi_y, lo_y]), x0, y0, x1, y1)
+    target = shapely.box(x0, y0, x1, y1)
+    near = shapely.envelope(shapely.multipoints([(lo_x, lo_y), (hi_x, hi_y)]))  # a box, segment or point
+    assert abs(got[0] - shapely.distance(near, target) ** 2) <= 1e-9
+    assert abs(got[1] - shapely.distance(Point(lo_x, lo_y), target) ** 2) <= 1e-9
