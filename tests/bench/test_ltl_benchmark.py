@@ -13,7 +13,9 @@ def test_bench_ltl_quick(tmp_path: Path) -> None:
     sys.path.insert(0, str(BENCH))
     import bench_ltl
 
-    status = bench_ltl.main(["--quick", "--repeats", "1", "--out", str(tmp_path)])
+    # the median of three repeats: one translation timed once can meet a pause of the machine (0.21 s seen
+    # for pick-and-place-3 against its 0.2 s target while another test process ran, 0.03 s for pick-and-place-4)
+    status = bench_ltl.main(["--quick", "--repeats", "3", "--out", str(tmp_path)])
     with open(tmp_path / "sweep_ltl_quick.csv", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     translate_rows = {r["config_id"]: r for r in rows if r["method"] == "translate"}
