@@ -9,12 +9,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from types import ModuleType
 
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
+from rip_opt.reactive.kernels import KERNELS
+
+_NO_NEAREST = np.empty((0, 2))
+_NO_NEAREST.setflags(write=False)
 
 
 def exterior_vertices(geometry: BaseGeometry) -> np.ndarray:
@@ -47,6 +52,7 @@ class EdgeSet:
     _negated_position: np.ndarray = field(init=False, repr=False, compare=False)
     _columns: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
     _tiles: dict[int, EdgeSet] = field(init=False, repr=False, compare=False)
+    _starts64: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ab = self.b - self.a
@@ -61,6 +67,7 @@ class EdgeSet:
         object.__setattr__(self, "_position", np.arange(len(self.a)))
         object.__setattr__(self, "_negated_position", -self._position)
         object.__setattr__(self, "_tiles", {})  # the tiled copies of distances_and_gradients, by count
+        object.__setattr__(self, "_starts64", np.ascontiguousarray(self.starts, dtype=np.int64))  # compiled loop's
         # contiguous coordinate columns (a_x, a_y, (b − a)_x, (b − a)_y, b_y): one-dimensional
         # arithmetic in the query instead of einsum over (n, 2) rows
         object.__setattr__(self, "_columns", tuple(np.ascontiguousarray(c) for c in
@@ -113,6 +120,9 @@ class EdgeSet:
         n_points, k, m = pts.shape[0], self.count, len(self.a)
         if k == 0:
             return np.empty((n_points, 0)), np.empty((n_points, 0, 2))
+        if KERNELS is not None:
+            sd, grad, _ = self._compiled_query(KERNELS, pts, nearest=False)
+            return sd.reshape(n_points, k), grad.reshape(n_points, k, 2)
         tiled = self._tiles.get(n_points)
         if tiled is None:
             tiled = self._tiles[n_points] = EdgeSet(np.tile(self.a, (n_points, 1)), np.tile(self.b, (n_points, 1)),
@@ -126,8 +136,25 @@ class EdgeSet:
         if self.count == 0:
             return np.empty(0), np.empty((0, 2)), np.empty(0), np.empty(0)
         p = np.asarray(point, dtype=float)
+        if KERNELS is not None:
+            sd, grad, near = self._compiled_query(KERNELS, p[:2], nearest=True)
+            return sd, grad, near[:, 0], near[:, 1]
         px, py = float(p[0]), float(p[1])
         return self._query_xy(px, py, px, py)
+
+    def _compiled_query(self, kernels: ModuleType, points: np.ndarray,
+                        nearest: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_query_xy`'s signed distances ``(P·k,)``, gradients ``(P·k, 2)`` and nearest points (or an
+        empty array) at the rows of ``points`` by the compiled loop (:mod:`rip_opt.reactive.kernels`): the
+        same floats, without the per-edge temporaries or the tiled copies."""
+        cells = (points.size // 2) * self.count
+        sd = np.empty(cells)
+        grad = np.empty((cells, 2))
+        near = np.empty((cells, 2)) if nearest else _NO_NEAREST
+        ax, ay, abx, aby, by = self._columns
+        kernels.polygon_distances(np.ascontiguousarray(points, dtype=float), ax, ay, abx, aby, by, self._denom,
+                                  self._dy, self._starts64, sd, grad, near if nearest else None)
+        return sd, grad, near
 
     def _query_xy(self, px: float | np.ndarray, py: float | np.ndarray, ppx: float | np.ndarray,
                   ppy: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from rip_opt.reactive.convex import line_interval, project_point, row_norms
+from rip_opt.reactive.kernels import KERNELS
 
 
 @functools.cache
@@ -45,10 +46,15 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
         return np.empty((0, 2)) if dl else cell
     mids = 0.5 * (y + q)  # per row the same floats as 0.5 * (y + q[k]) and gap[k] / dist[k]
     units = gap / dist[:, None]
+    kernels = KERNELS
     for k in np.argsort(dist).tolist():
         if dl[k] >= sensing_range:
             break  # sorted: every later obstacle is beyond the range too
-        cell = _clip(cell, ((cell - mids[k]) @ units[k]).tolist())
+        if kernels is None:
+            cell = _clip(cell, ((cell - mids[k]) @ units[k]).tolist())
+        else:  # the same clip by the compiled loop (rip_opt.reactive.kernels)
+            clipped = np.empty((2 * len(cell), 2))
+            cell = clipped[:kernels.clip_convex(cell, (cell - mids[k]) @ units[k], clipped)]
         if len(cell) == 0:
             break
     return cell

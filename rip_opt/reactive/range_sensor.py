@@ -28,13 +28,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.errors import GeometryError
 from rip_opt.reactive.distance import EdgeSet
+from rip_opt.reactive.kernels import KERNELS
 from rip_opt.world.geometry import box_gaps_squared
+
+_NO_DISK_TERMS = np.empty(0)
+_NO_DISK_TERMS.setflags(write=False)
 
 CANDIDATE_SLACK = 0.1
 """How far (m) the sensor may move before :class:`RangeSensor` chooses its candidate edges again (they are
@@ -128,7 +133,7 @@ class _EdgeColumns:
                       & (rb[:, 1] - slack <= oy) & (oy <= rb[:, 3] + slack))
             index = index[~inner | around[self.owner[index]]]
         return _Candidates(ox, oy, max_range, slack, index, self.minus_ex[index], self.minus_ey[index],
-                           self.a_x[index], self.a_y[index])
+                           self.a_x[index], self.a_y[index], np.ascontiguousarray(self.owner[index], dtype=np.int64))
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,6 +149,7 @@ class _Candidates:
     minus_ey: np.ndarray
     a_x: np.ndarray
     a_y: np.ndarray
+    owner: np.ndarray
 
     def serves(self, ox: float, oy: float, max_range: float) -> bool:
         """Whether these candidates hold for a sensor at ``(ox, oy)`` with ``max_range``."""
@@ -185,23 +191,30 @@ def _edge_hits(columns: _EdgeColumns, candidates: _Candidates, origin: np.ndarra
     return tb, columns.owner[index[best]]
 
 
-def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,
-               max_range: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per ray the least hit distance over the disks (``inf`` for none) and the disk's index.
-
-    When every centre is farther than ``max_range + r`` no disk can be hit in range (``t ≥ |w| − r``) and
-    the ``(n, k)`` arithmetic is skipped (else it runs over all disks: the matrix product's rounding
-    depends on its shape)."""
-    n_rays = u.shape[0]
+def _disk_terms(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,
+                max_range: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(u·w, c)`` of the disk equation with ``w = x − c_q``: the products ``(n, k)`` and ``c = |w|² − r²``
+    ``(k,)``, or ``None`` when every centre is farther than ``max_range + r`` (no disk can be hit in range,
+    ``t ≥ |w| − r``: the ``(n, k)`` arithmetic is skipped; else it runs over all disks, the matrix product's
+    rounding depends on its shape)."""
     if radii.shape[0] == 0:
-        return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
+        return None
     w = origin - centers  # (k, 2)
     w2 = w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]
     reach = max_range + radii
     if not (w2 <= reach * reach * (1.0 + 1e-9)).any():
+        return None
+    return u @ w.T, w2 - radii * radii
+
+
+def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,
+               max_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per ray the least hit distance over the disks (``inf`` for none) and the disk's index."""
+    n_rays = u.shape[0]
+    terms = _disk_terms(centers, radii, origin, u, max_range)
+    if terms is None:
         return np.full(n_rays, np.inf), np.full(n_rays, -1, dtype=int)
-    uw = u @ w.T  # (n, k)
-    c = w2 - radii * radii  # (k,), < 0 when the sensor is inside
+    uw, c = terms  # c < 0 when the sensor is inside
     disc = uw * uw - c[None, :]
     root = np.sqrt(np.maximum(disc, 0.0))
     inside = c < 0.0
@@ -254,6 +267,8 @@ class RangeSensor:
         candidates = self._candidates
         if candidates is None or not candidates.serves(ox, oy, max_range):
             candidates = self._candidates = self._columns.candidates(ox, oy, max_range, CANDIDATE_SLACK)
+        if KERNELS is not None:
+            return self._compiled_scan(KERNELS, angles, u, origin, candidates, centers, radii, float(max_range))
         t_edge, owner = _edge_hits(self._columns, candidates, origin, u, max_range)
         if radii.shape[0]:
             t_disk, disk = _disk_hits(centers, radii, origin, u, max_range)
@@ -267,6 +282,22 @@ class RangeSensor:
         hit_index = np.where(got, hit_index, -1)
         points = origin + ranges[:, None] * u
         return RangeScan(angles, ranges, points, got, hit_index, float(max_range))
+
+    def _compiled_scan(self, kernels: ModuleType, angles: np.ndarray, u: np.ndarray, origin: np.ndarray,
+                       candidates: _Candidates, centers: np.ndarray, radii: np.ndarray,
+                       max_range: float) -> RangeScan:
+        """:meth:`scan`'s readings by the compiled loop (:mod:`rip_opt.reactive.kernels`): the same floats
+        as :func:`_edge_hits` and :func:`_disk_hits` and their combination, in one pass over the rays."""
+        n_rays = u.shape[0]
+        terms = _disk_terms(centers, radii, origin, u, max_range)
+        uw, c = terms if terms is not None else (_NO_DISK_TERMS, _NO_DISK_TERMS)
+        ranges = np.empty(n_rays)
+        hit_index = np.empty(n_rays, dtype=np.int64)
+        points = np.empty((n_rays, 2))
+        kernels.ray_hits(u, candidates.a_x, candidates.a_y, candidates.minus_ex, candidates.minus_ey,
+                         candidates.owner, np.ascontiguousarray(uw), c, max_range, self.edges.count,
+                         float(origin[0]), float(origin[1]), ranges, hit_index, points)
+        return RangeScan(angles, ranges, points, hit_index >= 0, hit_index, max_range)
 
 
 def simulate_range_scan(

@@ -44,15 +44,33 @@ def test_every_listed_package_exists() -> None:
 
 
 def test_every_data_file_is_covered_by_package_data() -> None:
-    """Non-Python files inside packages (scenarios, py.typed) must match a package-data pattern."""
+    """Non-Python files inside packages (scenarios, py.typed, stubs) must match a package-data pattern;
+    an extension module's C sources and the library built from them are the build's own."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
     patterns = config["tool"]["setuptools"].get("package-data", {})
+    extension_sources = {ROOT / source for ext in config["tool"]["setuptools"].get("ext-modules", [])
+                         for source in ext["sources"]}
     uncovered = []
     for path in (ROOT / "rip_opt").rglob("*"):
-        if not path.is_file() or path.suffix in {".py", ".pyc"} or "__pycache__" in path.parts:
+        if not path.is_file() or path.suffix in {".py", ".pyc", ".so", ".pyd"} or "__pycache__" in path.parts:
+            continue
+        if path in extension_sources:
             continue
         package = ".".join(path.parent.relative_to(ROOT).parts)
         globs = patterns.get(package, [])
         if not any(path.match(g) for g in globs):
             uncovered.append(str(path.relative_to(ROOT)))
     assert not uncovered, f"add package-data patterns for: {uncovered}"
+
+
+def test_every_extension_source_exists_and_has_its_stub() -> None:
+    """An optional extension needs its sources in the tree and a stub beside them (mypy checks the callers
+    on a machine that did not build it), and the stub must ship with the package."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    patterns = config["tool"]["setuptools"].get("package-data", {})
+    for ext in config["tool"]["setuptools"].get("ext-modules", []):
+        package, _, leaf = ext["name"].rpartition(".")
+        assert all((ROOT / source).is_file() for source in ext["sources"]), ext
+        stub = ROOT / Path(*package.split(".")) / f"{leaf}.pyi"
+        assert stub.is_file(), f"add the stub {stub.relative_to(ROOT)}"
+        assert any(stub.match(g) for g in patterns.get(package, [])), f"add {stub.name} to package-data of {package}"

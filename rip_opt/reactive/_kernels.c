@@ -1,0 +1,330 @@
+/* Compiled loops of the control period (docs/concepts/reactive-control.md#compiled-loops).
+ *
+ * Each function is the plain-float loop of a numpy expression in rip_opt.reactive (range_sensor,
+ * distance, local_freespace) with the same IEEE operations in the same order: elementwise products,
+ * sums, quotients and square roots round the same in C as in numpy, so the results are the same floats
+ * (the module is built with -ffp-contract=off: no fused multiply-adds).  Matrix products stay in numpy,
+ * whose BLAS kernels round differently from plain floats; the callers pass their results in.
+ *
+ * Arrays come through the buffer protocol (C-contiguous float64 or int64) and results are written into
+ * arrays the caller allocated, so the module needs neither numpy's headers nor its C API.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define MAX_BUFFERS 24
+
+typedef struct {
+    Py_buffer views[MAX_BUFFERS];
+    int count;
+} Buffers;
+
+static void release_all(Buffers *held) {
+    for (int k = 0; k < held->count; k++) {
+        PyBuffer_Release(&held->views[k]);
+    }
+    held->count = 0;
+}
+
+/* A C-contiguous buffer of `length` items of `kind` ('d' float64 or 'q' int64); length < 0: any. */
+static void *take(Buffers *held, PyObject *obj, char kind, Py_ssize_t length, int writable, const char *name,
+                  Py_ssize_t *out_length) {
+    if (held->count >= MAX_BUFFERS) {
+        PyErr_SetString(PyExc_RuntimeError, "too many buffers");
+        return NULL;
+    }
+    Py_buffer *view = &held->views[held->count];
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s array", name, writable ? " writable" : "");
+        return NULL;
+    }
+    held->count++;
+    const char *format = view->format ? view->format : "B";
+    if (format[0] == '<' || format[0] == '=' || format[0] == '@') {
+        format++;
+    }
+    int ok = view->itemsize == 8 && format[1] == '\0'
+             && (kind == 'd' ? format[0] == 'd' : (format[0] == 'q' || format[0] == 'l'));
+    if (!ok) {
+        PyErr_Format(PyExc_TypeError, "%s: expected %s items, got format %s", name,
+                     kind == 'd' ? "float64" : "int64", view->format ? view->format : "?");
+        return NULL;
+    }
+    Py_ssize_t n = view->len / 8;
+    if (length >= 0 && n != length) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, length, n);
+        return NULL;
+    }
+    if (out_length) {
+        *out_length = n;
+    }
+    return view->buf;
+}
+
+/* ray_hits(u, a_x, a_y, minus_ex, minus_ey, owner, uw, c, max_range, n_polygons, origin_x, origin_y,
+ *          out_ranges, out_hit_index, out_points)
+ *
+ * Per ray i (direction u (n, 2)) the least hit distance over the candidate edges j (range_sensor._edge_hits):
+ * with w = a − origin, den = u_x (−e_y) − u_y (−e_x), t = (w_x (−e_y) − w_y (−e_x)) / den,
+ * s = (u_x w_y − u_y w_x) / den, a hit when |den| > 1e-15, t ≥ 0, 0 ≤ s ≤ 1 and t ≤ max_range; the first
+ * least t wins (numpy's argmin).  Over the disks q (range_sensor._disk_hits; uw (n, k) = u·w the caller's
+ * matrix product, c = |w|² − r²): Δ = uw² − c, t = −uw − √max(Δ, 0) (−uw + √… when c < 0), a hit when
+ * Δ ≥ 0 and 0 ≤ t ≤ max_range.  A disk wins only when strictly nearer (RangeSensor.scan); a ray with no
+ * hit reads max_range and index −1; its end point is origin + range · u.
+ */
+static PyObject *ray_hits(PyObject *self, PyObject *args) {
+    PyObject *o_u, *o_ax, *o_ay, *o_mex, *o_mey, *o_owner, *o_uw, *o_c, *o_ranges, *o_index, *o_points;
+    double max_range, ox, oy;
+    Py_ssize_t n_polygons;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOdnddOOO", &o_u, &o_ax, &o_ay, &o_mex, &o_mey, &o_owner, &o_uw, &o_c,
+                          &max_range, &n_polygons, &ox, &oy, &o_ranges, &o_index, &o_points)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t n2, m, k;
+    const double *u = take(&held, o_u, 'd', -1, 0, "u", &n2);
+    const double *ax = u ? take(&held, o_ax, 'd', -1, 0, "a_x", &m) : NULL;
+    const double *ay = ax ? take(&held, o_ay, 'd', m, 0, "a_y", NULL) : NULL;
+    const double *mex = ay ? take(&held, o_mex, 'd', m, 0, "minus_ex", NULL) : NULL;
+    const double *mey = mex ? take(&held, o_mey, 'd', m, 0, "minus_ey", NULL) : NULL;
+    const int64_t *owner = mey ? take(&held, o_owner, 'q', m, 0, "owner", NULL) : NULL;
+    const double *c = owner ? take(&held, o_c, 'd', -1, 0, "c", &k) : NULL;
+    const Py_ssize_t n = n2 / 2;
+    const double *uw = c ? take(&held, o_uw, 'd', n * k, 0, "uw", NULL) : NULL;
+    double *ranges = uw ? take(&held, o_ranges, 'd', n, 1, "out_ranges", NULL) : NULL;
+    int64_t *hit_index = ranges ? take(&held, o_index, 'q', n, 1, "out_hit_index", NULL) : NULL;
+    double *points = hit_index ? take(&held, o_points, 'd', 2 * n, 1, "out_points", NULL) : NULL;
+    if (!points || n2 % 2) {
+        if (points) {
+            PyErr_SetString(PyExc_ValueError, "u: expected (n, 2) directions");
+        }
+        release_all(&held);
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double rx = u[2 * i], ry = u[2 * i + 1];
+        double t_best = INFINITY;
+        Py_ssize_t best = 0;
+        for (Py_ssize_t j = 0; j < m; j++) {
+            const double wx = ax[j] - ox, wy = ay[j] - oy;
+            const double den = rx * mey[j] - ry * mex[j];
+            const double t = (wx * mey[j] - wy * mex[j]) / den;
+            const double s = (rx * wy - ry * wx) / den;
+            if (fabs(den) > 1e-15 && t >= 0 && s >= 0 && s <= 1 && t <= max_range && t < t_best) {
+                t_best = t;
+                best = j;
+            }
+        }
+        int64_t index = m ? owner[best] : -1;
+        if (k) {
+            double t_disk = INFINITY;
+            Py_ssize_t disk = 0;
+            const double *row = uw + i * k;
+            for (Py_ssize_t q = 0; q < k; q++) {
+                const double b = row[q];
+                const double disc = b * b - c[q];
+                const double root = sqrt(disc > 0.0 ? disc : 0.0);
+                const double t = c[q] < 0.0 ? -b + root : -b - root;
+                if (disc >= 0.0 && t >= 0.0 && t <= max_range && t < t_disk) {
+                    t_disk = t;
+                    disk = q;
+                }
+            }
+            if (t_disk < t_best) {
+                t_best = t_disk;
+                index = (int64_t)(n_polygons + disk);
+            }
+        }
+        const int got = isfinite(t_best);
+        const double range = got ? t_best : max_range;
+        ranges[i] = range;
+        hit_index[i] = got ? index : -1;
+        points[2 * i] = ox + range * rx;
+        points[2 * i + 1] = oy + range * ry;
+    }
+    release_all(&held);
+    Py_RETURN_NONE;
+}
+
+/* polygon_distances(points, a_x, a_y, ab_x, ab_y, b_y, denom, dy, starts, out_sd, out_grad, out_near)
+ *
+ * For each point p and polygon (edges starts[k] … starts[k+1] − 1; distance.EdgeSet._query_xy):
+ *   t = clip(((p_x − a_x)(b − a)_x + (p_y − a_y)(b − a)_y) / ‖b − a‖², 0, 1), nearest a + t (b − a),
+ *   the first edge of least d² = (p_x − n_x)² + (p_y − n_y)², inside (sign −1) when the ray p + (s, 0)
+ *   crosses an odd number of edges ((a_y > p_y) ≠ (b_y > p_y) and p_x < (p_y − a_y)(b − a)_x / dy + a_x),
+ *   sd = sign √d², gradient sign (p − nearest) / √d² (zero on the boundary).
+ * out_sd (P, k), out_grad (P, k, 2), out_near (P, k, 2) or None.
+ */
+static PyObject *polygon_distances(PyObject *self, PyObject *args) {
+    PyObject *o_p, *o_ax, *o_ay, *o_abx, *o_aby, *o_by, *o_den, *o_dy, *o_starts, *o_sd, *o_grad, *o_near;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOO", &o_p, &o_ax, &o_ay, &o_abx, &o_aby, &o_by, &o_den, &o_dy,
+                          &o_starts, &o_sd, &o_grad, &o_near)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t n2, m, k;
+    const double *p = take(&held, o_p, 'd', -1, 0, "points", &n2);
+    const double *ax = p ? take(&held, o_ax, 'd', -1, 0, "a_x", &m) : NULL;
+    const double *ay = ax ? take(&held, o_ay, 'd', m, 0, "a_y", NULL) : NULL;
+    const double *abx = ay ? take(&held, o_abx, 'd', m, 0, "ab_x", NULL) : NULL;
+    const double *aby = abx ? take(&held, o_aby, 'd', m, 0, "ab_y", NULL) : NULL;
+    const double *by = aby ? take(&held, o_by, 'd', m, 0, "b_y", NULL) : NULL;
+    const double *den = by ? take(&held, o_den, 'd', m, 0, "denom", NULL) : NULL;
+    const double *dyv = den ? take(&held, o_dy, 'd', m, 0, "dy", NULL) : NULL;
+    const int64_t *starts = dyv ? take(&held, o_starts, 'q', -1, 0, "starts", &k) : NULL;
+    const Py_ssize_t n_points = n2 / 2;
+    double *sd = starts ? take(&held, o_sd, 'd', n_points * k, 1, "out_sd", NULL) : NULL;
+    double *grad = sd ? take(&held, o_grad, 'd', 2 * n_points * k, 1, "out_grad", NULL) : NULL;
+    double *near = NULL;
+    if (grad && o_near != Py_None) {
+        near = take(&held, o_near, 'd', 2 * n_points * k, 1, "out_near", NULL);
+        if (!near) {
+            grad = NULL;
+        }
+    }
+    if (!grad || n2 % 2) {
+        if (grad) {
+            PyErr_SetString(PyExc_ValueError, "points: expected (P, 2) coordinates");
+        }
+        release_all(&held);
+        return NULL;
+    }
+    for (Py_ssize_t k0 = 0; k0 < k; k0++) {
+        if (starts[k0] < 0 || starts[k0] >= m || (k0 && starts[k0] <= starts[k0 - 1])) {
+            PyErr_SetString(PyExc_ValueError, "starts: expected increasing edge indices");
+            release_all(&held);
+            return NULL;
+        }
+    }
+    for (Py_ssize_t i = 0; i < n_points; i++) {
+        const double px = p[2 * i], py = p[2 * i + 1];
+        for (Py_ssize_t q = 0; q < k; q++) {
+            const Py_ssize_t lo = (Py_ssize_t)starts[q], hi = q + 1 < k ? (Py_ssize_t)starts[q + 1] : m;
+            double best = INFINITY, best_x = 0.0, best_y = 0.0;
+            int crossings = 0;
+            for (Py_ssize_t j = lo; j < hi; j++) {
+                double t = (px - ax[j]) * abx[j];
+                t += (py - ay[j]) * aby[j];
+                t /= den[j];
+                t = t > 0.0 ? t : 0.0;
+                t = t < 1.0 ? t : 1.0;
+                const double nx = t * abx[j] + ax[j];
+                const double ny = t * aby[j] + ay[j];
+                const double dx = px - nx, dy = py - ny;
+                double d2 = dx * dx;
+                d2 += dy * dy;
+                if (d2 < best || j == lo) {
+                    best = d2;
+                    best_x = nx;
+                    best_y = ny;
+                }
+                if ((ay[j] > py) != (by[j] > py) && px < (py - ay[j]) * abx[j] / dyv[j] + ax[j]) {
+                    crossings++;
+                }
+            }
+            const double sign = crossings % 2 == 1 ? -1.0 : 1.0;
+            const double dist = sqrt(best);
+            const double safe = dist > 0 ? dist : 1.0;
+            double gx = (px - best_x) / safe, gy = (py - best_y) / safe;
+            if (dist == 0) {
+                gx = 0.0;
+                gy = 0.0;
+            }
+            const Py_ssize_t cell = i * k + q;
+            sd[cell] = dist * sign;
+            grad[2 * cell] = gx * sign;
+            grad[2 * cell + 1] = gy * sign;
+            if (near) {
+                near[2 * cell] = best_x;
+                near[2 * cell + 1] = best_y;
+            }
+        }
+    }
+    release_all(&held);
+    Py_RETURN_NONE;
+}
+
+/* clip_convex(vertices, s, out) -> count
+ *
+ * Sutherland–Hodgman clip of the convex polygon `vertices` (m, 2) by s ≥ 0 given its side values s (m,)
+ * (local_freespace._clip): edge k → k+1 emits v_k when s_k ≥ 0 and then v_k + t (v_{k+1} − v_k),
+ * t = s_k / (s_k − s_{k+1}), when the signs differ.  out holds at least 2m rows.  The count is m (the
+ * vertices themselves) when no s_k is negative, else 0 when none is positive or fewer than three remain.
+ */
+static PyObject *clip_convex(PyObject *self, PyObject *args) {
+    PyObject *o_v, *o_s, *o_out;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOO", &o_v, &o_s, &o_out)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t m, room;
+    const double *s = take(&held, o_s, 'd', -1, 0, "s", &m);
+    const double *v = s ? take(&held, o_v, 'd', 2 * m, 0, "vertices", NULL) : NULL;
+    double *out = v ? take(&held, o_out, 'd', -1, 1, "out", &room) : NULL;
+    if (!out) {
+        release_all(&held);
+        return NULL;
+    }
+    if (room < 4 * m) {
+        PyErr_Format(PyExc_ValueError, "out: expected room for %zd rows", 2 * m);
+        release_all(&held);
+        return NULL;
+    }
+    double lowest = INFINITY, highest = -INFINITY;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        lowest = s[k] < lowest ? s[k] : lowest;
+        highest = s[k] > highest ? s[k] : highest;
+    }
+    if (lowest >= 0) {  /* nothing outside: the polygon itself, as local_freespace._clip */
+        memcpy(out, v, (size_t)(2 * m) * sizeof(double));
+        release_all(&held);
+        return PyLong_FromSsize_t(m);
+    }
+    if (highest <= 0) {  /* nothing strictly inside: empty */
+        release_all(&held);
+        return PyLong_FromSsize_t(0);
+    }
+    Py_ssize_t count = 0;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const Py_ssize_t j = k + 1 < m ? k + 1 : 0;
+        const double sk = s[k], sj = s[j];
+        const int keep = sk >= 0;
+        if (keep) {
+            out[2 * count] = v[2 * k];
+            out[2 * count + 1] = v[2 * k + 1];
+            count++;
+        }
+        if (keep != (sj >= 0)) {
+            const double t = sk / (sk - sj);
+            const double xk = v[2 * k], yk = v[2 * k + 1], xj = v[2 * j], yj = v[2 * j + 1];
+            out[2 * count] = xk + t * (xj - xk);
+            out[2 * count + 1] = yk + t * (yj - yk);
+            count++;
+        }
+    }
+    release_all(&held);
+    return PyLong_FromSsize_t(count < 3 ? 0 : count);
+}
+
+static PyMethodDef methods[] = {
+    {"ray_hits", ray_hits, METH_VARARGS, "Range readings of a scan against candidate edges and disks."},
+    {"polygon_distances", polygon_distances, METH_VARARGS, "Signed distances and gradients to stacked polygons."},
+    {"clip_convex", clip_convex, METH_VARARGS, "Sutherland–Hodgman clip of a convex polygon by s >= 0."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_kernels", "Compiled loops of the control period.", -1, methods,
+    NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC PyInit__kernels(void) {
+    return PyModule_Create(&module);
+}

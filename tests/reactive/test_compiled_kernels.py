@@ -1,0 +1,152 @@
+"""The compiled loops of the control period (``rip_opt/reactive/_kernels.c``) give the numpy code's floats.
+
+The reference is the numpy code each loop replaces (range_sensor's edge and disk hits, distance's per-edge
+query, local_freespace's clip), run on the same inputs with the loops switched off: every output must be the
+same array, bit for bit, on random polygons (convex hulls, non-convex and multi-part shapes, walls), random
+poses, disks the sensor may stand in, and query points on vertices.  Where the loops were not built the
+tests are skipped, except under CI, whose install must build them.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import box
+
+import rip_opt.reactive.distance as distance
+import rip_opt.reactive.local_freespace as local_freespace
+import rip_opt.reactive.range_sensor as range_sensor
+from rip_opt.reactive.kernels import KERNELS, PURE_PYTHON_VARIABLE
+
+compiled = pytest.mark.skipif(KERNELS is None and not os.environ.get("CI"),
+                              reason="the compiled loops were not built (no C compiler at install)")
+
+
+def test_ci_builds_the_compiled_loops() -> None:
+    if not os.environ.get("CI"):
+        pytest.skip("only CI promises a C compiler")
+    assert KERNELS is not None, "the install did not build rip_opt.reactive._kernels"
+
+
+def test_the_environment_variable_selects_the_numpy_code() -> None:
+    probe = "from rip_opt.reactive.kernels import KERNELS; print(KERNELS is None)"
+    env = {**os.environ, PURE_PYTHON_VARIABLE: "1"}
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
+
+
+def _polygons(rng: np.random.Generator) -> list[shapely.Geometry]:
+    shapes: list[shapely.Geometry] = []
+    for _ in range(int(rng.integers(1, 8))):
+        centre, size = rng.uniform(-5, 5, 2), rng.uniform(0.2, 1.5)
+        g = shapely.MultiPoint(centre + rng.normal(size=(7, 2)) * size).convex_hull
+        if rng.random() < 0.3:  # non-convex, sometimes in parts
+            g = g.buffer(0.3).difference(box(*centre, *(centre + rng.uniform(0.2, 1.2, 2))))
+        if g.geom_type in ("Polygon", "MultiPolygon") and not g.is_empty:
+            shapes.append(g)
+    if rng.random() < 0.5:  # the room's walls: a thin ring around everything
+        shapes.append(box(-6, -6, 6, 6).exterior.buffer(0.05))
+    return shapes or [box(0, 0, 1, 1)]
+
+
+def _both(module: object, call: object) -> tuple[object, object]:
+    """``call()`` with the loops, then with the numpy code (the module's KERNELS switched off)."""
+    assert callable(call)
+    with_loops = call()
+    saved = module.KERNELS  # type: ignore[attr-defined]
+    module.KERNELS = None  # type: ignore[attr-defined]
+    try:
+        reference = call()
+    finally:
+        module.KERNELS = saved  # type: ignore[attr-defined]
+    return with_loops, reference
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and np.array_equal(a, b)
+
+
+@compiled
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([8, 90, 360]), st.floats(0.5, 6.0))
+def test_scans_are_the_numpy_floats(seed: int, n_rays: int, max_range: float) -> None:
+    rng = np.random.default_rng(seed)
+    sensor = range_sensor.RangeSensor(_polygons(rng))
+    for _ in range(4):
+        pose = np.array([*rng.uniform(-5, 5, 2), rng.uniform(-4, 4)])
+        k = int(rng.integers(0, 4))
+        centres = rng.uniform(-5, 5, (k, 2))
+        if k and rng.random() < 0.3:
+            centres[0] = pose[:2] + rng.normal(size=2) * 0.05  # the sensor inside a disk
+        radii = rng.uniform(0.1, 0.5, k)
+        got, want = _both(range_sensor, lambda pose=pose, centres=centres, radii=radii: sensor.scan(
+            pose, n_rays, max_range, centres, radii))
+        for name in ("angles", "ranges", "points", "hit", "hit_index"):
+            assert _same(getattr(got, name), getattr(want, name)), name
+        assert got.hit_geometries == want.hit_geometries
+
+
+@compiled
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 4))
+def test_signed_distances_are_the_numpy_floats(seed: int, n_points: int) -> None:
+    rng = np.random.default_rng(seed)
+    edges = distance.EdgeSet.from_geometries(_polygons(rng))
+    points = rng.uniform(-6, 6, (n_points, 2))
+    if rng.random() < 0.3:
+        points[0] = edges.a[int(rng.integers(len(edges.a)))]  # on a vertex: distance 0, no direction
+    got, want = _both(distance, lambda: (*edges.distances_and_gradients(points), *edges.signed_distance(points[0])))
+    for a, b in zip(got, want, strict=True):  # type: ignore[call-overload]
+        assert _same(a, b)
+
+
+@compiled
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 12), st.sampled_from([8, 32, 64]))
+def test_local_free_spaces_are_the_numpy_floats(seed: int, n_obstacles: int, sides: int) -> None:
+    rng = np.random.default_rng(seed)
+    y = rng.uniform(-1, 1, 2)
+    nearest = y + rng.normal(size=(n_obstacles, 2)) * rng.uniform(0.05, 3.0)
+    if n_obstacles and rng.random() < 0.1:
+        nearest[0] = y  # touching: empty
+    got, want = _both(local_freespace, lambda: local_freespace.local_free_space(y, nearest, 3.0, sides))
+    assert _same(got, want)  # type: ignore[arg-type]
+
+
+@compiled
+def test_the_loops_refuse_arrays_of_the_wrong_kind() -> None:
+    assert KERNELS is not None
+    vertices = np.zeros((4, 2))
+    with pytest.raises(TypeError, match="float64"):
+        KERNELS.clip_convex(vertices, np.zeros(4, dtype=np.float32), np.empty((8, 2)))
+    with pytest.raises(ValueError, match="expected 8 items"):
+        KERNELS.clip_convex(vertices[:, 0].copy(), np.zeros(4), np.empty((8, 2)))
+    with pytest.raises(TypeError, match="C-contiguous"):
+        KERNELS.clip_convex(vertices, np.zeros(8)[::2], np.empty((8, 2)))
+
+
+@compiled
+def test_ties_resolve_as_in_numpy() -> None:
+    """Exact ties, which random inputs almost never make: a ray through the vertex two polygons share (both
+    at t = 2: the polygon listed first wins) and a query point at the same distance from four edges (the
+    first edge's nearest point)."""
+    upper = shapely.Polygon([(2.0, 0.0), (3.0, 1.0), (3.0, 0.2)])
+    lower = shapely.Polygon([(2.0, 0.0), (3.0, -0.2), (3.0, -1.0)])
+    wall = box(-3.0, -0.5, -2.0, 0.5)
+    sensor = range_sensor.RangeSensor([upper, lower, wall])
+    got, want = _both(range_sensor, lambda: sensor.scan([0.0, 0.0, 0.0], 4, 5.0, [[0.0, -2.5]], [0.5]))
+    assert want.hit_index.tolist() == [0, -1, 2, 3]  # the shared vertex: polygon 0, not 1
+    for name in ("ranges", "points", "hit_index"):
+        assert _same(getattr(got, name), getattr(want, name)), name
+    square = box(1.0, -1.0, 3.0, 1.0)
+    edges = distance.EdgeSet.from_geometries([square, lower])
+    got_d, want_d = _both(distance, lambda: edges.signed_distance(np.array([2.0, 0.0])))
+    for a, b in zip(got_d, want_d, strict=True):  # type: ignore[call-overload]
+        assert _same(a, b)
