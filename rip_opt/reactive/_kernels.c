@@ -313,9 +313,77 @@ static PyObject *clip_convex(PyObject *self, PyObject *args) {
     return PyLong_FromSsize_t(count < 3 ? 0 : count);
 }
 
+/* model_obstacle_points(y_x, y_y, centers, radii, vertices, normals, sd, grad, body, movable_centers,
+ *                       movable_radii, out)
+ *
+ * The nearest point of every free-space obstacle to the model position y (controller
+ * ReactiveController._model_obstacle_points), in this order:
+ *   model disks      c + (r (y − c)) / ‖y − c‖            (‖·‖ 1 when 0);
+ *   workspace edges  y − ((y − v)·n) n                    (vertex v, inward unit normal n);
+ *   convex obstacles (y − sd ∇) + body ∇                  (signed distance sd, gradient ∇ at y);
+ *   movable disks    c + (r + body) ((y − c) / ‖y − c‖).
+ * out holds one row per centre, vertex, distance and movable centre.
+ */
+static PyObject *model_obstacle_points(PyObject *self, PyObject *args) {
+    PyObject *o_c, *o_r, *o_v, *o_n, *o_sd, *o_g, *o_mc, *o_mr, *o_out;
+    double yx, yy, body;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "ddOOOOOOdOOO", &yx, &yy, &o_c, &o_r, &o_v, &o_n, &o_sd, &o_g, &body, &o_mc,
+                          &o_mr, &o_out)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t n_disks, n_edges, n_convex, n_movable;
+    const double *r = take(&held, o_r, 'd', -1, 0, "radii", &n_disks);
+    const double *c = r ? take(&held, o_c, 'd', 2 * n_disks, 0, "centers", NULL) : NULL;
+    const double *v = c ? take(&held, o_v, 'd', -1, 0, "vertices", &n_edges) : NULL;
+    n_edges /= 2;
+    const double *nrm = v ? take(&held, o_n, 'd', 2 * n_edges, 0, "normals", NULL) : NULL;
+    const double *sd = nrm ? take(&held, o_sd, 'd', -1, 0, "sd", &n_convex) : NULL;
+    const double *g = sd ? take(&held, o_g, 'd', 2 * n_convex, 0, "grad", NULL) : NULL;
+    const double *mr = g ? take(&held, o_mr, 'd', -1, 0, "movable_radii", &n_movable) : NULL;
+    const double *mc = mr ? take(&held, o_mc, 'd', 2 * n_movable, 0, "movable_centers", NULL) : NULL;
+    double *out = mc ? take(&held, o_out, 'd', 2 * (n_disks + n_edges + n_convex + n_movable), 1, "out", NULL)
+                     : NULL;
+    if (!out) {
+        release_all(&held);
+        return NULL;
+    }
+    double *row = out;
+    for (Py_ssize_t i = 0; i < n_disks; i++, row += 2) {
+        const double gx = yx - c[2 * i], gy = yy - c[2 * i + 1];
+        const double dist = sqrt(gx * gx + gy * gy);
+        const double d = dist > 0 ? dist : 1.0;
+        row[0] = c[2 * i] + r[i] * gx / d;
+        row[1] = c[2 * i + 1] + r[i] * gy / d;
+    }
+    for (Py_ssize_t i = 0; i < n_edges; i++, row += 2) {
+        const double nx = nrm[2 * i], ny = nrm[2 * i + 1];
+        const double s = (yx - v[2 * i]) * nx + (yy - v[2 * i + 1]) * ny;
+        row[0] = yx - s * nx;
+        row[1] = yy - s * ny;
+    }
+    for (Py_ssize_t i = 0; i < n_convex; i++, row += 2) {
+        const double gx = g[2 * i], gy = g[2 * i + 1];
+        row[0] = (yx - sd[i] * gx) + body * gx;
+        row[1] = (yy - sd[i] * gy) + body * gy;
+    }
+    for (Py_ssize_t i = 0; i < n_movable; i++, row += 2) {
+        const double gx = yx - mc[2 * i], gy = yy - mc[2 * i + 1];
+        const double dist = sqrt(gx * gx + gy * gy);
+        const double d = dist > 0 ? dist : 1.0;
+        const double reach = mr[i] + body;
+        row[0] = mc[2 * i] + reach * (gx / d);
+        row[1] = mc[2 * i + 1] + reach * (gy / d);
+    }
+    release_all(&held);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"ray_hits", ray_hits, METH_VARARGS, "Range readings of a scan against candidate edges and disks."},
     {"polygon_distances", polygon_distances, METH_VARARGS, "Signed distances and gradients to stacked polygons."},
+    {"model_obstacle_points", model_obstacle_points, METH_VARARGS, "Nearest points of the model obstacles."},
     {"clip_convex", clip_convex, METH_VARARGS, "Sutherland–Hodgman clip of a convex polygon by s >= 0."},
     {NULL, NULL, 0, NULL},
 };

@@ -68,6 +68,7 @@ from rip_opt.reactive.convex import inward_normals, row_norms, vector_norm
 from rip_opt.reactive.diffeomorphism import Diffeomorphism, DiffeomorphismCache
 from rip_opt.reactive.distance import EdgeSet, exterior_vertices
 from rip_opt.reactive.gripping import gripped_disk, gripping_inputs
+from rip_opt.reactive.kernels import KERNELS
 from rip_opt.reactive.laws import (
     fully_actuated_model_input,
     pull_back_fully_actuated,
@@ -80,6 +81,11 @@ from rip_opt.reactive.local_freespace import local_free_space
 from rip_opt.reactive.sensed import SensedWorld
 
 logger = logging.getLogger(__name__)
+
+_NO_VALUES = np.empty(0)
+_NO_POINTS = np.empty((0, 2))
+for _empty in (_NO_VALUES, _NO_POINTS):
+    _empty.setflags(write=False)
 
 
 class SafetyFilter(Protocol):
@@ -362,10 +368,20 @@ class ReactiveController:
         """Nearest points of every free-space obstacle to the model position ``y``; ``convex_query``: the
         convex obstacles' signed distances and gradients at ``y`` (the tail of the barrier query of
         :meth:`step`), None when there are none."""
-        pts = []
         centers, radii, ws, wn = self._memo((diffeo,), "model_geometry",
-                                            lambda: (*diffeo.model_disks, diffeo.free_workspace,
-                                                     inward_normals(diffeo.free_workspace)))
+                                            lambda: tuple(np.ascontiguousarray(a, dtype=float) for a in (
+                                                *diffeo.model_disks, diffeo.free_workspace,
+                                                inward_normals(diffeo.free_workspace))))
+        if KERNELS is not None:  # the same floats by the compiled loop (rip_opt.reactive.kernels)
+            sd, grad = convex_query if convex_query is not None else (_NO_VALUES, _NO_POINTS)
+            movable_centers = np.ascontiguousarray(sensed.movable_centers, dtype=float)
+            movable_radii = np.ascontiguousarray(sensed.movable_radii, dtype=float)
+            out = np.empty((len(radii) + len(ws) + len(sd) + len(movable_radii), 2))
+            KERNELS.model_obstacle_points(float(y[0]), float(y[1]), centers, radii, ws, wn, np.ascontiguousarray(sd),
+                                          np.ascontiguousarray(grad), float(body), movable_centers, movable_radii,
+                                          out)
+            return out
+        pts = []
         if len(radii):
             gap = y - centers
             dist = row_norms(gap)

@@ -150,3 +150,26 @@ def test_ties_resolve_as_in_numpy() -> None:
     got_d, want_d = _both(distance, lambda: edges.signed_distance(np.array([2.0, 0.0])))
     for a, b in zip(got_d, want_d, strict=True):  # type: ignore[call-overload]
         assert _same(a, b)
+
+
+@compiled
+def test_model_obstacle_points_are_the_numpy_floats_along_a_mission(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The field's nearest obstacle points (model disks, workspace edges, convex obstacles, movable disks) at
+    every control period of a mission, with the loop and with the numpy code."""
+    import rip_opt.reactive.controller as controller
+    from rip_opt.sim import run_mission
+    from rip_opt.world import load_scenario
+
+    method = controller.ReactiveController._model_obstacle_points
+    calls: list[tuple[int, bool]] = []
+
+    def both(self: controller.ReactiveController, *args: object) -> np.ndarray:
+        got, want = _both(controller, lambda: method(self, *args))  # type: ignore[arg-type]
+        calls.append((len(got), _same(got, want)))  # type: ignore[arg-type]
+        return got  # type: ignore[return-value]
+
+    monkeypatch.setattr(controller.ReactiveController, "_model_obstacle_points", both)
+    result = run_mission(load_scenario("front"), seed=0)
+    assert result.status.value == "success"
+    assert len(calls) > 1000 and all(same for _, same in calls)
+    assert min(n for n, _ in calls) >= 4  # the workspace's edges at least
