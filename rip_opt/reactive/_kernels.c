@@ -380,10 +380,145 @@ static PyObject *model_obstacle_points(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* disk_terms(origin_x, origin_y, centers, radii, max_range, out_w, out_c) -> bool
+ *
+ * range_sensor._disk_terms' elementwise part: w = origin − c (k, 2), c = |w|² − r², and whether some disk
+ * is within reach, |w|² ≤ (max_range + r)² (1 + 1e-9).  The products u·w stay with the caller (numpy).
+ */
+static PyObject *disk_terms(PyObject *self, PyObject *args) {
+    PyObject *o_c, *o_r, *o_w, *o_cc;
+    double ox, oy, max_range;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "ddOOdOO", &ox, &oy, &o_c, &o_r, &max_range, &o_w, &o_cc)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t k;
+    const double *r = take(&held, o_r, 'd', -1, 0, "radii", &k);
+    const double *c = r ? take(&held, o_c, 'd', 2 * k, 0, "centers", NULL) : NULL;
+    double *w = c ? take(&held, o_w, 'd', 2 * k, 1, "out_w", NULL) : NULL;
+    double *cc = w ? take(&held, o_cc, 'd', k, 1, "out_c", NULL) : NULL;
+    if (!cc) {
+        release_all(&held);
+        return NULL;
+    }
+    int within = 0;
+    for (Py_ssize_t q = 0; q < k; q++) {
+        const double wx = ox - c[2 * q], wy = oy - c[2 * q + 1];
+        const double w2 = wx * wx + wy * wy;
+        const double reach = max_range + r[q];
+        within |= w2 <= reach * reach * (1.0 + 1e-9);
+        w[2 * q] = wx;
+        w[2 * q + 1] = wy;
+        cc[q] = w2 - r[q] * r[q];
+    }
+    release_all(&held);
+    return PyBool_FromLong(within);
+}
+
+/* barrier_rows(sd, grad, radius, point_x, point_y, movable_centers, movable_radii, share, out_h, out_grad)
+ *
+ * controller.ReactiveController.barriers: h_j = sd_j − radius and ∇h_j = ∇sd_j for every polygon (the
+ * workspace boundary, row 0, with both negated: its inside is the free side), then per movable disk
+ * h = (‖p − c‖ − r − radius) · share (share None: 1) and ∇h = (p − c)/‖p − c‖ (‖·‖ 1 when 0).
+ */
+static PyObject *barrier_rows(PyObject *self, PyObject *args) {
+    PyObject *o_sd, *o_g, *o_mc, *o_mr, *o_share, *o_h, *o_out;
+    double radius, px, py;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdddOOOOO", &o_sd, &o_g, &radius, &px, &py, &o_mc, &o_mr, &o_share, &o_h,
+                          &o_out)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t k, n_movable;
+    const double *sd = take(&held, o_sd, 'd', -1, 0, "sd", &k);
+    const double *g = sd ? take(&held, o_g, 'd', 2 * k, 0, "grad", NULL) : NULL;
+    const double *mr = g ? take(&held, o_mr, 'd', -1, 0, "movable_radii", &n_movable) : NULL;
+    const double *mc = mr ? take(&held, o_mc, 'd', 2 * n_movable, 0, "movable_centers", NULL) : NULL;
+    const double *share = NULL;
+    int ok = mc != NULL;
+    if (ok && o_share != Py_None) {
+        share = take(&held, o_share, 'd', n_movable, 0, "share", NULL);
+        ok = share != NULL;
+    }
+    double *h = ok ? take(&held, o_h, 'd', k + n_movable, 1, "out_h", NULL) : NULL;
+    double *out = h ? take(&held, o_out, 'd', 2 * (k + n_movable), 1, "out_grad", NULL) : NULL;
+    if (!out) {
+        release_all(&held);
+        return NULL;
+    }
+    for (Py_ssize_t j = 0; j < k; j++) {
+        h[j] = (j == 0 ? -sd[j] : sd[j]) - radius;
+        out[2 * j] = j == 0 ? -g[0] : g[2 * j];
+        out[2 * j + 1] = j == 0 ? -g[1] : g[2 * j + 1];
+    }
+    for (Py_ssize_t q = 0; q < n_movable; q++) {
+        const double gx = px - mc[2 * q], gy = py - mc[2 * q + 1];
+        const double dist = sqrt(gx * gx + gy * gy);
+        const double d = dist > 0 ? dist : 1.0;
+        double value = dist - mr[q] - radius;
+        if (share) {
+            value = value * share[q];
+        }
+        h[k + q] = value;
+        out[2 * (k + q)] = gx / d;
+        out[2 * (k + q) + 1] = gy / d;
+    }
+    release_all(&held);
+    Py_RETURN_NONE;
+}
+
+/* cell_and_cuts(y_x, y_y, half_range, unit, nearest, out_cell, out_dist, out_mids, out_units)
+ *
+ * local_freespace.local_free_space's set-up: the disk polygon y + (R/2) u_k, and per obstacle point q the
+ * distance ‖y − q‖, the cut's midpoint (y + q)/2 and its unit normal (y − q)/‖y − q‖.
+ */
+static PyObject *cell_and_cuts(PyObject *self, PyObject *args) {
+    PyObject *o_unit, *o_q, *o_cell, *o_dist, *o_mids, *o_units;
+    double yx, yy, half;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "dddOOOOOO", &yx, &yy, &half, &o_unit, &o_q, &o_cell, &o_dist, &o_mids, &o_units)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t n_sides, n;
+    const double *unit = take(&held, o_unit, 'd', -1, 0, "unit", &n_sides);
+    const double *q = unit ? take(&held, o_q, 'd', -1, 0, "nearest", &n) : NULL;
+    n_sides /= 2;
+    n /= 2;
+    double *cell = q ? take(&held, o_cell, 'd', 2 * n_sides, 1, "out_cell", NULL) : NULL;
+    double *dist = cell ? take(&held, o_dist, 'd', n, 1, "out_dist", NULL) : NULL;
+    double *mids = dist ? take(&held, o_mids, 'd', 2 * n, 1, "out_mids", NULL) : NULL;
+    double *units = mids ? take(&held, o_units, 'd', 2 * n, 1, "out_units", NULL) : NULL;
+    if (!units) {
+        release_all(&held);
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < n_sides; k++) {
+        cell[2 * k] = yx + half * unit[2 * k];
+        cell[2 * k + 1] = yy + half * unit[2 * k + 1];
+    }
+    for (Py_ssize_t k = 0; k < n; k++) {
+        const double gx = yx - q[2 * k], gy = yy - q[2 * k + 1];
+        const double d = sqrt(gx * gx + gy * gy);
+        dist[k] = d;
+        mids[2 * k] = 0.5 * (yx + q[2 * k]);
+        mids[2 * k + 1] = 0.5 * (yy + q[2 * k + 1]);
+        units[2 * k] = gx / d;
+        units[2 * k + 1] = gy / d;
+    }
+    release_all(&held);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"ray_hits", ray_hits, METH_VARARGS, "Range readings of a scan against candidate edges and disks."},
     {"polygon_distances", polygon_distances, METH_VARARGS, "Signed distances and gradients to stacked polygons."},
     {"model_obstacle_points", model_obstacle_points, METH_VARARGS, "Nearest points of the model obstacles."},
+    {"disk_terms", disk_terms, METH_VARARGS, "The disks' elementwise scan terms."},
+    {"barrier_rows", barrier_rows, METH_VARARGS, "The safety filter's barrier values and gradients."},
+    {"cell_and_cuts", cell_and_cuts, METH_VARARGS, "The local free space's disk polygon and cuts."},
     {"clip_convex", clip_convex, METH_VARARGS, "Sutherland–Hodgman clip of a convex polygon by s >= 0."},
     {NULL, NULL, 0, NULL},
 };

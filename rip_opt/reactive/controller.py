@@ -414,6 +414,15 @@ class ReactiveController:
         workspace boundary; ``query``: the signed distances and gradients of :meth:`_barrier_edges` at
         ``point`` when the caller has them (arrays this call may change)."""
         sd, grad = self._barrier_edges(sensed).distance_and_gradient(point) if query is None else query
+        if KERNELS is not None:  # the same floats by the compiled loop (rip_opt.reactive.kernels)
+            rows = len(sd) + len(sensed.movable_radii)
+            h, grad_h = np.empty(rows), np.empty((rows, 2))
+            share = sensed.movable_share
+            KERNELS.barrier_rows(np.ascontiguousarray(sd), np.ascontiguousarray(grad), float(radius), float(point[0]),
+                                 float(point[1]), np.ascontiguousarray(sensed.movable_centers, dtype=float),
+                                 np.ascontiguousarray(sensed.movable_radii, dtype=float),
+                                 None if share is None else np.ascontiguousarray(share, dtype=float), h, grad_h)
+            return h, grad_h
         sd[0], grad[0] = -sd[0], -grad[0]
         if not len(sensed.movable_radii):
             return sd - radius, grad  # both fresh arrays of this query

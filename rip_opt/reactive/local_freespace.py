@@ -37,16 +37,24 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     ``s_k = (v_k − p)·n`` by the same matrix product), the vertex sequence built on plain float
     lists (the cell has a few dozen vertices: numpy's per-call cost would dominate).
     """
-    cell = y + 0.5 * sensing_range * _unit_polygon(int(sides))
+    kernels = KERNELS
     q = np.asarray(nearest, dtype=float).reshape(-1, 2)
-    gap = y - q
-    dist = row_norms(gap)
+    if kernels is not None:  # the same floats by the compiled loop (rip_opt.reactive.kernels)
+        unit = _unit_polygon(int(sides))
+        cell, dist = np.empty(unit.shape), np.empty(q.shape[0])
+        mids, units = np.empty(q.shape), np.empty(q.shape)
+        kernels.cell_and_cuts(float(y[0]), float(y[1]), 0.5 * sensing_range, unit, np.ascontiguousarray(q), cell,
+                              dist, mids, units)
+    else:
+        cell = y + 0.5 * sensing_range * _unit_polygon(int(sides))
+        gap = y - q
+        dist = row_norms(gap)
     dl = dist.tolist()
     if not dl or min(dl) <= 1e-12:
         return np.empty((0, 2)) if dl else cell
-    mids = 0.5 * (y + q)  # per row the same floats as 0.5 * (y + q[k]) and gap[k] / dist[k]
-    units = gap / dist[:, None]
-    kernels = KERNELS
+    if kernels is None:
+        mids = 0.5 * (y + q)  # per row the same floats as 0.5 * (y + q[k]) and gap[k] / dist[k]
+        units = gap / dist[:, None]
     for k in np.argsort(dist).tolist():
         if dl[k] >= sensing_range:
             break  # sorted: every later obstacle is beyond the range too

@@ -199,6 +199,11 @@ def _disk_terms(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: n
     rounding depends on its shape)."""
     if radii.shape[0] == 0:
         return None
+    if KERNELS is not None:  # the elementwise part by the compiled loop (rip_opt.reactive.kernels): the same floats
+        w, c = np.empty((radii.shape[0], 2)), np.empty(radii.shape[0])
+        within = KERNELS.disk_terms(float(origin[0]), float(origin[1]), np.ascontiguousarray(centers),
+                                    np.ascontiguousarray(radii), float(max_range), w, c)
+        return (u @ w.T, c) if within else None
     w = origin - centers  # (k, 2)
     w2 = w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]
     reach = max_range + radii

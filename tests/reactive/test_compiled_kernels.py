@@ -153,23 +153,36 @@ def test_ties_resolve_as_in_numpy() -> None:
 
 
 @compiled
-def test_model_obstacle_points_are_the_numpy_floats_along_a_mission(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The field's nearest obstacle points (model disks, workspace edges, convex obstacles, movable disks) at
-    every control period of a mission, with the loop and with the numpy code."""
+@pytest.mark.parametrize("scenario", ["front", "relay"])
+def test_field_points_and_barriers_are_the_numpy_floats_along_a_mission(scenario: str,
+                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """The field's nearest obstacle points (model disks, workspace edges, convex obstacles, movable disks) and
+    the safety filter's barrier rows (teammates' shared disks in ``relay``) at every control period of a
+    mission, with the loops and with the numpy code."""
     import rip_opt.reactive.controller as controller
     from rip_opt.sim import run_mission
     from rip_opt.world import load_scenario
 
-    method = controller.ReactiveController._model_obstacle_points
-    calls: list[tuple[int, bool]] = []
+    points_method = controller.ReactiveController._model_obstacle_points
+    barriers_method = controller.ReactiveController.barriers
+    calls: list[tuple[str, int, bool]] = []
 
-    def both(self: controller.ReactiveController, *args: object) -> np.ndarray:
-        got, want = _both(controller, lambda: method(self, *args))  # type: ignore[arg-type]
-        calls.append((len(got), _same(got, want)))  # type: ignore[arg-type]
+    def points(self: controller.ReactiveController, *args: object) -> np.ndarray:
+        got, want = _both(controller, lambda: points_method(self, *args))  # type: ignore[arg-type]
+        calls.append(("points", len(got), _same(got, want)))  # type: ignore[arg-type]
         return got  # type: ignore[return-value]
 
-    monkeypatch.setattr(controller.ReactiveController, "_model_obstacle_points", both)
-    result = run_mission(load_scenario("front"), seed=0)
+    def barriers(self: controller.ReactiveController, *args: object) -> tuple[np.ndarray, np.ndarray]:
+        got, want = _both(controller, lambda: barriers_method(self, *args))  # type: ignore[arg-type]
+        same = all(_same(a, b) for a, b in zip(got, want, strict=True))  # type: ignore[call-overload]
+        calls.append(("barriers", len(got[0]), same))  # type: ignore[index]
+        return got  # type: ignore[return-value]
+
+    monkeypatch.setattr(controller.ReactiveController, "_model_obstacle_points", points)
+    monkeypatch.setattr(controller.ReactiveController, "barriers", barriers)
+    result = run_mission(load_scenario(scenario), seed=0)
     assert result.status.value == "success"
-    assert len(calls) > 1000 and all(same for _, same in calls)
-    assert min(n for n, _ in calls) >= 4  # the workspace's edges at least
+    for kind in ("points", "barriers"):
+        rows = [(n, same) for name, n, same in calls if name == kind]
+        assert len(rows) > 500 and all(same for _, same in rows), kind
+        assert min(n for n, _ in rows) >= (4 if kind == "points" else 1)
