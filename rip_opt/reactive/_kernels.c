@@ -512,6 +512,125 @@ static PyObject *cell_and_cuts(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* cell_normals(vertices, out_normals)
+ *
+ * local_freespace.ConvexCell's inward unit normals of a CCW polygon's edges k → k+1: with t = v_{k+1} − v_k,
+ * n = (−t_y, t_x) / √(t_y² + t_x²) (the length 1 when 0).
+ */
+static PyObject *cell_normals(PyObject *self, PyObject *args) {
+    PyObject *o_v, *o_n;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO", &o_v, &o_n)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t m;
+    const double *v = take(&held, o_v, 'd', -1, 0, "vertices", &m);
+    m /= 2;
+    double *n = v ? take(&held, o_n, 'd', 2 * m, 1, "out_normals", NULL) : NULL;
+    if (!n) {
+        release_all(&held);
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const Py_ssize_t j = k + 1 < m ? k + 1 : 0;
+        const double tx = v[2 * j] - v[2 * k], ty = v[2 * j + 1] - v[2 * k + 1];
+        double length = sqrt(ty * ty + tx * tx);
+        length = length > 0 ? length : 1.0;
+        n[2 * k] = -ty / length;
+        n[2 * k + 1] = tx / length;
+    }
+    release_all(&held);
+    Py_RETURN_NONE;
+}
+
+/* cell_interval(vertices, normals, origin_x, origin_y, rates) -> (t_lo, t_hi)
+ *
+ * ConvexCell.line_interval: with s_k = (o − v_k)·n_k and the rates r_k = n_k·d (the caller's matrix product),
+ * each edge with r_k < −1e-15 bounds t ≤ s_k/−r_k and each with r_k > 1e-15 bounds t ≥ −s_k/r_k; the
+ * interval is widened to hold 0 (Python's min and max: the first of equal values).
+ */
+static PyObject *cell_interval(PyObject *self, PyObject *args) {
+    PyObject *o_v, *o_n, *o_r;
+    double ox, oy;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOddO", &o_v, &o_n, &ox, &oy, &o_r)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t m;
+    const double *rate = take(&held, o_r, 'd', -1, 0, "rates", &m);
+    const double *v = rate ? take(&held, o_v, 'd', 2 * m, 0, "vertices", NULL) : NULL;
+    const double *n = v ? take(&held, o_n, 'd', 2 * m, 0, "normals", NULL) : NULL;
+    if (!n) {
+        release_all(&held);
+        return NULL;
+    }
+    double lo = -INFINITY, hi = INFINITY;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const double side = (ox - v[2 * k]) * n[2 * k] + (oy - v[2 * k + 1]) * n[2 * k + 1];
+        if (rate[k] < -1e-15) {
+            const double bound = side / -rate[k];
+            hi = bound < hi ? bound : hi;
+        } else if (rate[k] > 1e-15) {
+            const double bound = -side / rate[k];
+            lo = bound > lo ? bound : lo;
+        }
+    }
+    release_all(&held);
+    return Py_BuildValue("(dd)", 0.0 < lo ? 0.0 : lo, 0.0 > hi ? 0.0 : hi);
+}
+
+/* cell_project(vertices, normals, q_x, q_y) -> (x, y) or None
+ *
+ * ConvexCell.project: None when q is inside ((q − v_k)·n_k ≥ 0 for every edge), else the nearest of the
+ * per-edge nearest points v_k + clip((q − v_k)·e / ‖e‖², 0, 1) e, e = v_{k+1} − v_k (the first on ties).
+ */
+static PyObject *cell_project(PyObject *self, PyObject *args) {
+    PyObject *o_v, *o_n;
+    double qx, qy;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdd", &o_v, &o_n, &qx, &qy)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t m;
+    const double *v = take(&held, o_v, 'd', -1, 0, "vertices", &m);
+    m /= 2;
+    const double *n = v ? take(&held, o_n, 'd', 2 * m, 0, "normals", NULL) : NULL;
+    if (!n) {
+        release_all(&held);
+        return NULL;
+    }
+    int inside = 1;
+    for (Py_ssize_t k = 0; k < m && inside; k++) {
+        inside = (qx - v[2 * k]) * n[2 * k] + (qy - v[2 * k + 1]) * n[2 * k + 1] >= 0;
+    }
+    if (inside) {
+        release_all(&held);
+        Py_RETURN_NONE;
+    }
+    double best = INFINITY, bx = qx, by = qy;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const Py_ssize_t j = k + 1 < m ? k + 1 : 0;
+        const double xk = v[2 * k], yk = v[2 * k + 1];
+        const double ex = v[2 * j] - xk, ey = v[2 * j + 1] - yk;
+        const double denom = ex * ex + ey * ey;
+        double t = ((qx - xk) * ex + (qy - yk) * ey) / (denom > 0 ? denom : 1.0);
+        t = 0.0 > t ? 0.0 : t;
+        t = 1.0 < t ? 1.0 : t;
+        const double cx = xk + t * ex, cy = yk + t * ey;
+        const double d2 = (cx - qx) * (cx - qx) + (cy - qy) * (cy - qy);
+        if (d2 < best) {
+            best = d2;
+            bx = cx;
+            by = cy;
+        }
+    }
+    release_all(&held);
+    return Py_BuildValue("(dd)", bx, by);
+}
+
 static PyMethodDef methods[] = {
     {"ray_hits", ray_hits, METH_VARARGS, "Range readings of a scan against candidate edges and disks."},
     {"polygon_distances", polygon_distances, METH_VARARGS, "Signed distances and gradients to stacked polygons."},
@@ -519,6 +638,9 @@ static PyMethodDef methods[] = {
     {"disk_terms", disk_terms, METH_VARARGS, "The disks' elementwise scan terms."},
     {"barrier_rows", barrier_rows, METH_VARARGS, "The safety filter's barrier values and gradients."},
     {"cell_and_cuts", cell_and_cuts, METH_VARARGS, "The local free space's disk polygon and cuts."},
+    {"cell_normals", cell_normals, METH_VARARGS, "A convex cell's inward unit edge normals."},
+    {"cell_interval", cell_interval, METH_VARARGS, "A convex cell's chord interval along a line."},
+    {"cell_project", cell_project, METH_VARARGS, "Euclidean projection on a convex cell (None inside)."},
     {"clip_convex", clip_convex, METH_VARARGS, "Sutherland–Hodgman clip of a convex polygon by s >= 0."},
     {NULL, NULL, 0, NULL},
 };

@@ -119,11 +119,19 @@ class ConvexCell:
     those use a matrix or vector product (its rounding may differ from plain floats), the per-edge
     sums and the selections in plain floats (LF has a few dozen vertices: numpy's per-call cost would
     dominate).  The normals are :func:`~rip_opt.reactive.convex.inward_normals`' floats, computed once.
+    Where the compiled loops are built (:mod:`rip_opt.reactive.kernels`) the normals, the chord's bounds and
+    the projection run there, with the same floats; the matrix products stay in numpy.
     """
 
-    __slots__ = ("_origin", "_sides", "normals", "nx", "ny", "xs", "ys")
+    __slots__ = ("_kernels", "_origin", "_sides", "_vertices", "normals", "nx", "ny", "xs", "ys")
 
     def __init__(self, vertices: np.ndarray) -> None:
+        self._kernels = KERNELS
+        if self._kernels is not None:  # the same floats by the compiled loops (rip_opt.reactive.kernels)
+            self._vertices = np.ascontiguousarray(vertices, dtype=float)
+            self.normals = np.empty(self._vertices.shape)
+            self._kernels.cell_normals(self._vertices, self.normals)
+            return
         xs: list[float] = vertices[:, 0].tolist()
         ys: list[float] = vertices[:, 1].tolist()
         nx: list[float] = []
@@ -145,6 +153,8 @@ class ConvexCell:
         """``[t−, t+]`` with ``o + t d`` inside (``o`` inside): ``s_k = (o − v_k)·n_k ≥ 0``, each edge with
         ``r_k = n_k·d < 0`` bounds ``t ≤ s_k/−r_k``, each with ``r_k > 0`` bounds ``t ≥ −s_k/r_k``."""
         ox, oy = origin.tolist()
+        if self._kernels is not None:
+            return self._kernels.cell_interval(self._vertices, self.normals, ox, oy, self.normals @ direction)
         if self._origin != (ox, oy):  # the s_k of an origin are kept for the next chord from it
             self._origin = (ox, oy)
             self._sides = [(ox - x) * nx + (oy - y) * ny for x, y, nx, ny in zip(self.xs, self.ys, self.nx, self.ny,
@@ -168,6 +178,9 @@ class ConvexCell:
         """Euclidean projection of ``q`` on the cell (``q`` itself when inside): the nearest of the
         per-edge nearest points ``a + clip((q − a)·(b − a)/‖b − a‖², 0, 1) (b − a)`` (first on ties)."""
         qx, qy = q.tolist()
+        if self._kernels is not None:
+            nearest = self._kernels.cell_project(self._vertices, self.normals, qx, qy)
+            return q.copy() if nearest is None else np.array(nearest)
         xs, ys = self.xs, self.ys
         if all((qx - x) * nx + (qy - y) * ny >= 0 for x, y, nx, ny in zip(xs, ys, self.nx, self.ny, strict=True)):
             return q.copy()

@@ -121,6 +121,34 @@ def test_local_free_spaces_are_the_numpy_floats(seed: int, n_obstacles: int, sid
 
 
 @compiled
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 12))
+def test_unicycle_law_on_cells_is_the_numpy_floats(seed: int, n_obstacles: int) -> None:
+    """The unicycle law's three projections on a local free space (the chord along the heading, the chord
+    towards the goal, the projection of the goal, which may lie inside) with the loops and without."""
+    import rip_opt.reactive.laws as laws
+
+    rng = np.random.default_rng(seed)
+    y = rng.uniform(-1, 1, 2)
+    nearest = y + rng.normal(size=(n_obstacles, 2)) * rng.uniform(0.3, 3.0)
+    lf = local_freespace.local_free_space(y, nearest, 3.0, 32)
+    angle = rng.uniform(-np.pi, np.pi)
+    heading = np.array([np.cos(angle), np.sin(angle)])
+    goal = y + rng.normal(size=2) * rng.choice([0.05, 1.0, 5.0])
+    if len(lf) and rng.random() < 0.3:  # on the cell's boundary: an edge's point, inside by the test's ≥ 0
+        k = int(rng.integers(len(lf)))
+        goal = lf[k] + rng.uniform(0, 1) * (lf[(k + 1) % len(lf)] - lf[k])
+
+    def command() -> tuple[np.ndarray, ...]:
+        cmd = laws.unicycle_model_command(lf, y, heading, goal, 1.0, 2.0)
+        return np.array([cmd.v_hat, cmd.omega_hat]), cmd.linear_goal, cmd.angular_goal
+
+    got, want = _both(local_freespace, command)
+    for a, b in zip(got, want, strict=True):  # type: ignore[call-overload]
+        assert _same(a, b)
+
+
+@compiled
 def test_the_loops_refuse_arrays_of_the_wrong_kind() -> None:
     assert KERNELS is not None
     vertices = np.zeros((4, 2))
