@@ -631,6 +631,71 @@ static PyObject *cell_project(PyObject *self, PyObject *args) {
     return Py_BuildValue("(dd)", bx, by);
 }
 
+/* r_conjunction_polygon(x, y, points, normals, p) -> (f, fx, fy, fxx, fxy, fyy)
+ *
+ * switches.r_conjunction_polygon: the fold of Rvachev's a ∧ b = a + b − (|a|ᵖ + |b|ᵖ)^(1/p) over the
+ * half-planes n_k·(x − a_k) with its gradient and Hessian, the Python floats' operations in their order
+ * (pow is the C library's, as Python's float power is).
+ */
+static PyObject *r_conjunction_polygon(PyObject *self, PyObject *args) {
+    PyObject *o_pts, *o_n;
+    double x, y, p;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "ddOOd", &x, &y, &o_pts, &o_n, &p)) {
+        return NULL;
+    }
+    Buffers held = {.count = 0};
+    Py_ssize_t m;
+    const double *pts = take(&held, o_pts, 'd', -1, 0, "points", &m);
+    m /= 2;
+    const double *nrm = pts ? take(&held, o_n, 'd', 2 * m, 0, "normals", NULL) : NULL;
+    if (!nrm || m == 0) {
+        if (nrm) {
+            PyErr_SetString(PyExc_ValueError, "points: expected at least one half-plane");
+        }
+        release_all(&held);
+        return NULL;
+    }
+    double f = (x - pts[0]) * nrm[0] + (y - pts[1]) * nrm[1];
+    double fx = nrm[0], fy = nrm[1];
+    double fxx = 0.0, fxy = 0.0, fyy = 0.0;
+    const double pm1 = p - 1.0;
+    for (Py_ssize_t k = 1; k < m; k++) {
+        const double bx = nrm[2 * k], by = nrm[2 * k + 1];
+        const double b = (x - pts[2 * k]) * bx + (y - pts[2 * k + 1]) * by;
+        const double a = f;
+        const double aa = fabs(a), ab = fabs(b);
+        const double big = aa > ab ? aa : ab;
+        if (big == 0.0) {
+            f = 0.0;
+            fx = 0.5 * (fx + bx);
+            fy = 0.5 * (fy + by);
+            continue;
+        }
+        const double ra = aa / big, rb = ab / big;
+        const double norm = big * pow(pow(ra, p) + pow(rb, p), 1.0 / p);
+        const double ta = aa / norm, tb = ab / norm;
+        const double sa = a >= 0 ? 1.0 : -1.0, sb = b >= 0 ? 1.0 : -1.0;
+        const double ta1 = pow(ta, pm1), tb1 = pow(tb, pm1);
+        const double wa = 1.0 - sa * ta1, wb = 1.0 - sb * tb1;
+        const double caa = ta > 0 ? -pm1 / norm * (ta1 / ta - ta1 * ta1) : 0.0;
+        const double cbb = tb > 0 ? -pm1 / norm * (tb1 / tb - tb1 * tb1) : 0.0;
+        const double cab = pm1 / norm * sa * sb * ta1 * tb1;
+        const double gxx = wa * fxx + caa * fx * fx + cab * 2.0 * fx * bx + cbb * bx * bx;
+        const double gxy = wa * fxy + caa * fx * fy + cab * (fx * by + fy * bx) + cbb * bx * by;
+        const double gyy = wa * fyy + caa * fy * fy + cab * 2.0 * fy * by + cbb * by * by;
+        f = a + b - norm;
+        const double nfx = wa * fx + wb * bx, nfy = wa * fy + wb * by;
+        fx = nfx;
+        fy = nfy;
+        fxx = gxx;
+        fxy = gxy;
+        fyy = gyy;
+    }
+    release_all(&held);
+    return Py_BuildValue("(dddddd)", f, fx, fy, fxx, fxy, fyy);
+}
+
 static PyMethodDef methods[] = {
     {"ray_hits", ray_hits, METH_VARARGS, "Range readings of a scan against candidate edges and disks."},
     {"polygon_distances", polygon_distances, METH_VARARGS, "Signed distances and gradients to stacked polygons."},
@@ -641,6 +706,7 @@ static PyMethodDef methods[] = {
     {"cell_normals", cell_normals, METH_VARARGS, "A convex cell's inward unit edge normals."},
     {"cell_interval", cell_interval, METH_VARARGS, "A convex cell's chord interval along a line."},
     {"cell_project", cell_project, METH_VARARGS, "Euclidean projection on a convex cell (None inside)."},
+    {"r_conjunction_polygon", r_conjunction_polygon, METH_VARARGS, "Rvachev's conjunction over a polygon's sides."},
     {"clip_convex", clip_convex, METH_VARARGS, "Sutherland–Hodgman clip of a convex polygon by s >= 0."},
     {NULL, NULL, 0, NULL},
 };

@@ -22,6 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rip_opt.reactive.kernels import KERNELS
+
 
 class Jet(NamedTuple):
     """Value, gradient and Hessian entries of a scalar function of the plane."""
@@ -38,7 +40,10 @@ ZERO = Jet(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def r_conjunction_polygon(x: float, y: float, points: np.ndarray, normals: np.ndarray, p: float) -> Jet:
-    """Fold of ``a ∧ b`` over the half-planes ``nᵢ·(x − aᵢ)``; ``normals`` point inward."""
+    """Fold of ``a ∧ b`` over the half-planes ``nᵢ·(x − aᵢ)``; ``normals`` point inward.  Where the compiled
+    loops are built (:mod:`rip_opt.reactive.kernels`) the fold runs there, with the same floats."""
+    if KERNELS is not None and points.flags.c_contiguous and normals.flags.c_contiguous and len(points):
+        return Jet(*KERNELS.r_conjunction_polygon(float(x), float(y), points, normals, float(p)))
     vals = ((x - points[:, 0]) * normals[:, 0] + (y - points[:, 1]) * normals[:, 1]).tolist()
     nx = normals[:, 0].tolist()
     ny = normals[:, 1].tolist()

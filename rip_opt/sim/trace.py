@@ -117,7 +117,7 @@ class TraceRecorder:
                     if av[k] - math.hypot(cx - ax[k], cy - ay[k]) < minimum.get(name, math.inf) + BOUND_SLACK]
             if not need:
                 return []
-        point = shapely.points(cx, cy)
+        point = shapely.points(np.array([cx, cy]))  # one array: a quarter of the two scalars' argument handling
         out: list[tuple[str, float]] = []
         if need[0] == 0:
             out.append(("boundary", boundary_clearance(point, radius, self._boundary, self._exterior)))

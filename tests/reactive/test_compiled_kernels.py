@@ -149,6 +149,27 @@ def test_unicycle_law_on_cells_is_the_numpy_floats(seed: int, n_obstacles: int) 
 
 
 @compiled
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([1.0, 1.5, 2.0, 3.0, 8.0]), st.integers(3, 12))
+def test_r_conjunctions_are_the_numpy_floats(seed: int, p: float, sides: int) -> None:
+    """Rvachev's conjunction over a convex polygon's half-planes (value, gradient, Hessian) inside, outside,
+    on an edge and on a vertex (where two half-planes vanish at once)."""
+    import rip_opt.reactive.switches as switches
+    from rip_opt.reactive.convex import inward_normals
+
+    rng = np.random.default_rng(seed)
+    hull = shapely.MultiPoint(rng.normal(size=(sides, 2))).convex_hull
+    if hull.geom_type != "Polygon":
+        return
+    vertices = np.ascontiguousarray(np.asarray(shapely.orient_polygons(hull).exterior.coords)[:-1])
+    normals = np.ascontiguousarray(inward_normals(vertices))
+    k = int(rng.integers(len(vertices)))
+    for x, y in (rng.normal(size=2) * 2.0, vertices[k], 0.5 * (vertices[k] + vertices[(k + 1) % len(vertices)])):
+        got, want = _both(switches, lambda x=x, y=y: switches.r_conjunction_polygon(x, y, vertices, normals, p))
+        assert got == want
+
+
+@compiled
 def test_the_loops_refuse_arrays_of_the_wrong_kind() -> None:
     assert KERNELS is not None
     vertices = np.zeros((4, 2))
