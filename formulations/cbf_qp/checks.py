@@ -84,7 +84,7 @@ def _result_from_solution(
     violation = command_violation(spec, rows.A[:n], rows.b[:n], rows.u_nom, u, slack)
     if violation:
         return _brake_result(rows, solver, violation, started, FilterStatus.REJECTED)
-    margins = rows.A[:n] @ u - rows.b[:n]
+    margins = rows.A[:n].dot(u) - rows.b[:n]
     tol = spec.active_tolerance
     changed = bool(np.max(np.abs(u - rows.u_nom)) > tol)
     binding = bool(n > 0 and np.min(margins + slack) <= tol)

@@ -88,7 +88,7 @@ def barrier_rows(grad: np.ndarray, psi: float, lookahead: float, offsets: np.nda
     in one QP: ``A_j = (∇h_j·e, d_j ∇h_j·e⊥)`` with ``e = (cosψ, sinψ)``, ``e⊥ = (−sinψ, cosψ)``.
     """
     if offsets is None:
-        return grad @ lookahead_jacobian(psi, lookahead)
+        return np.asarray(grad).dot(lookahead_jacobian(psi, lookahead))  # matmul's BLAS call, less dispatch
     c, s = math.cos(psi), math.sin(psi)
     A = np.empty((grad.shape[0], 2))
     A[:, 0] = grad[:, 0] * c + grad[:, 1] * s

@@ -66,7 +66,9 @@ def _disk_free(free_space: FreeSpace, candidates: np.ndarray, disk_radius: float
     """``(n,)`` bool: the robot is free at ``c`` and, the carried disk being larger, ``B(c, disk_radius)``
     keeps 5 cm more than the robot's radius from every obstacle."""
     ok = np.asarray(free_space.contains(candidates), dtype=bool)
-    return ok & (free_space.clearance(candidates) >= max(disk_radius - free_space.radius, 0.0) + 0.05)
+    if ok.any():  # the clearance only where the robot is free (each point's own distance: the same values)
+        ok[ok] = free_space.clearance(candidates[ok]) >= max(disk_radius - free_space.radius, 0.0) + 0.05
+    return ok
 
 
 def _clear_of_objects(candidates: np.ndarray, other_centers: Sequence[np.ndarray], other_radii: Sequence[float],

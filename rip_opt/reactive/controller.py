@@ -557,7 +557,7 @@ class ReactiveController:
                 nominal = np.zeros(2)
             elif rho is None:
                 e = np.array([math.cos(psi), math.sin(psi)])
-                eh = jet.jacobian @ e
+                eh = jet.jacobian.dot(e)
                 norm = vector_norm(eh)
                 if norm > 0 and len(lf):
                     cmd = unicycle_model_command(lf, y, eh / norm, y_goal, self.params.k_linear, self.params.k_angular)

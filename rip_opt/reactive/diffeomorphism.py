@@ -165,7 +165,7 @@ class Diffeomorphism:
                     continue
                 hx, hy, Jg, Hg = res
                 H = np.einsum("iab,aj,bk->ijk", Hg, J, J) + np.einsum("ia,ajk->ijk", Jg, H)
-                J = Jg @ J
+                J = Jg.dot(J)
                 x, y = hx, hy
         return DiffeoJet(np.array([x, y]), J, H)
 

@@ -57,7 +57,7 @@ def unicycle_model_command(
         return ModelCommand(0.0, 0.0, y.copy(), y.copy())
     cell = ConvexCell(lf)  # edge normals shared by the three projections below
     lin = cell.along(y, heading, goal)
-    v_hat = k_linear * float(heading @ (lin - y))
+    v_hat = k_linear * float(heading.dot(lin - y))
     to_goal = goal - y
     dist = vector_norm(to_goal)
     g_lf = cell.project(goal)
@@ -65,7 +65,7 @@ def unicycle_model_command(
     g = 0.5 * (g_line + g_lf)
     d = g - y
     perp = np.array([-heading[1], heading[0]])
-    omega_hat = k_angular * _atan_ratio(float(perp @ d), float(heading @ d))
+    omega_hat = k_angular * _atan_ratio(float(perp.dot(d)), float(heading.dot(d)))
     return ModelCommand(v_hat, omega_hat, lin, g)
 
 
@@ -73,8 +73,8 @@ def _heading_frame(jet: DiffeoJet, psi: float) -> tuple[np.ndarray, np.ndarray, 
     """``e = [cos ψ, sin ψ]``, ``Dh``, ``ê = Dh e``, ``‖ê‖²`` and ``det Dh``; None where Dh is degenerate."""
     e = np.array([math.cos(psi), math.sin(psi)])
     J = jet.jacobian
-    eh = J @ e
-    n2 = float(eh @ eh)
+    eh = J.dot(e)
+    n2 = float(eh.dot(eh))
     det = float(np.linalg.det(J))
     if not (n2 > 1e-18 and det > 1e-12 and math.isfinite(n2) and math.isfinite(det)):
         return None
@@ -94,7 +94,7 @@ def pull_back_unicycle(
     de = hessian[:, 0, :] * e[0] + hessian[:, 1, :] * e[1]  # ∂ê_i/∂x_k: einsum("ijk,j->ik")'s floats
     grad_xi = (eh[0] * de[1] - eh[1] * de[0]) / n2
     dxi_dpsi = det / n2
-    omega = (omega_hat - float(grad_xi @ e) * v) / dxi_dpsi
+    omega = (omega_hat - float(grad_xi.dot(e)) * v) / dxi_dpsi
     if not (math.isfinite(v) and math.isfinite(omega)):
         return 0.0, 0.0
     return saturate_jointly(v, omega, v_max, omega_max)
@@ -134,7 +134,7 @@ def pull_back_unicycle_heading(
     e, J, _, n2, _ = frame
     v = v_hat / math.sqrt(n2)
     d = np.linalg.solve(J, np.asarray(angular_goal, dtype=float) - jet.h)
-    omega = k_angular * _atan_ratio(float(-e[1] * d[0] + e[0] * d[1]), float(e @ d))
+    omega = k_angular * _atan_ratio(float(-e[1] * d[0] + e[0] * d[1]), float(e.dot(d)))
     if not (math.isfinite(v) and math.isfinite(omega)):
         return 0.0, 0.0
     return saturate_jointly(v, omega, v_max, omega_max)

@@ -59,10 +59,10 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
         if dl[k] >= sensing_range:
             break  # sorted: every later obstacle is beyond the range too
         if kernels is None:
-            cell = _clip(cell, ((cell - mids[k]) @ units[k]).tolist())
+            cell = _clip(cell, (cell - mids[k]).dot(units[k]).tolist())
         else:  # the same clip by the compiled loop (rip_opt.reactive.kernels)
             clipped = np.empty((2 * len(cell), 2))
-            cell = clipped[:kernels.clip_convex(cell, (cell - mids[k]) @ units[k], clipped)]
+            cell = clipped[:kernels.clip_convex(cell, (cell - mids[k]).dot(units[k]), clipped)]
         if len(cell) == 0:
             break
     return cell
@@ -101,7 +101,7 @@ def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarra
     """Projection of ``goal`` on ``LF ∩ {y + t·direction}`` (``direction`` a unit vector); ``normals``:
     LF's inward normals when the caller already has them."""
     lo, hi = line_interval(lf, y, direction, normals)
-    t = float(np.clip(direction @ (goal - y), lo, hi))
+    t = float(np.clip(direction.dot(goal - y), lo, hi))
     return y + t * direction
 
 
@@ -154,13 +154,13 @@ class ConvexCell:
         ``r_k = n_k·d < 0`` bounds ``t ≤ s_k/−r_k``, each with ``r_k > 0`` bounds ``t ≥ −s_k/r_k``."""
         ox, oy = origin.tolist()
         if self._kernels is not None:
-            return self._kernels.cell_interval(self._vertices, self.normals, ox, oy, self.normals @ direction)
+            return self._kernels.cell_interval(self._vertices, self.normals, ox, oy, self.normals.dot(direction))
         if self._origin != (ox, oy):  # the s_k of an origin are kept for the next chord from it
             self._origin = (ox, oy)
             self._sides = [(ox - x) * nx + (oy - y) * ny for x, y, nx, ny in zip(self.xs, self.ys, self.nx, self.ny,
                                                                                  strict=True)]
         lo, hi = -math.inf, math.inf
-        rates = (self.normals @ direction).tolist()
+        rates = self.normals.dot(direction).tolist()
         for side, rate in zip(self._sides, rates, strict=True):
             if rate < -1e-15:
                 hi = min(hi, side / -rate)
@@ -171,7 +171,7 @@ class ConvexCell:
     def along(self, origin: np.ndarray, direction: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """Projection of ``goal`` on the cell's chord ``{o + t d}`` (``d`` a unit vector)."""
         lo, hi = self.line_interval(origin, direction)
-        t = min(max(float(direction @ (goal - origin)), lo), hi)
+        t = min(max(float(direction.dot(goal - origin)), lo), hi)
         return origin + t * direction
 
     def project(self, q: np.ndarray) -> np.ndarray:

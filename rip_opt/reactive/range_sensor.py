@@ -203,13 +203,13 @@ def _disk_terms(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: n
         w, c = np.empty((radii.shape[0], 2)), np.empty(radii.shape[0])
         within = KERNELS.disk_terms(float(origin[0]), float(origin[1]), np.ascontiguousarray(centers),
                                     np.ascontiguousarray(radii), float(max_range), w, c)
-        return (u @ w.T, c) if within else None
+        return (u.dot(w.T), c) if within else None
     w = origin - centers  # (k, 2)
     w2 = w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]
     reach = max_range + radii
     if not (w2 <= reach * reach * (1.0 + 1e-9)).any():
         return None
-    return u @ w.T, w2 - radii * radii
+    return u.dot(w.T), w2 - radii * radii
 
 
 def _disk_hits(centers: np.ndarray, radii: np.ndarray, origin: np.ndarray, u: np.ndarray,

@@ -235,3 +235,18 @@ def test_field_points_and_barriers_are_the_numpy_floats_along_a_mission(scenario
         rows = [(n, same) for name, n, same in calls if name == kind]
         assert len(rows) > 500 and all(same for _, same in rows), kind
         assert min(n for n, _ in rows) >= (4 if kind == "points" else 1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 70), st.integers(1, 4))
+def test_ndarray_dot_gives_the_matrix_products_floats(seed: int, rows: int, disks: int) -> None:
+    """The control period calls ``a.dot(b)`` where it called ``a @ b`` (the same BLAS routine without the
+    ufunc dispatch): for the period's shapes — ``(m, 2)·(2,)`` side values and rates, 2-vector dots, ``2×2``
+    products, ``(n, 2)·(2, k)`` with a transposed right factor — both give the same floats."""
+    rng = np.random.default_rng(seed)
+    scale = rng.choice([1e-3, 1.0, 1e3])
+    pairs = [(rng.normal(size=(rows, 2)) * scale, rng.normal(size=2)), (rng.normal(size=2), rng.normal(size=2)),
+             (rng.normal(size=(2, 2)), rng.normal(size=2)), (rng.normal(size=(2, 2)), rng.normal(size=(2, 2))),
+             (rng.normal(size=(rows, 2)), rng.normal(size=(disks, 2)).T)]
+    for a, b in pairs:
+        assert _same(a.dot(b), a @ b)
