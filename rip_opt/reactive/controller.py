@@ -342,8 +342,10 @@ class ReactiveController:
         return f
 
     # ---------------------------------------------------------------------------------- targets
-    def _current_target(self, controlled: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, int, bool]:
-        key = targets.tobytes()
+    def _current_target(self, controlled: np.ndarray, targets: np.ndarray,
+                        key: bytes) -> tuple[np.ndarray, int, bool]:
+        """The waypoint to steer to, its index and whether the last one is reached; ``key``: the route's
+        bytes (a new route starts again from its first waypoint)."""
         if key != self._route:
             self._route = key
             self._index = 0
@@ -519,7 +521,9 @@ class ReactiveController:
             raise GeometryError("sensed must be a SensedWorld")
         targets = np.asarray(target_or_waypoints, dtype=float)
         targets = targets.reshape(1, 2) if targets.shape == (2,) else targets
-        if targets.ndim != 2 or targets.shape[1] != 2 or len(targets) == 0 or not np.isfinite(targets).all():
+        route = targets.tobytes()  # the same bytes as the route of the last step: the same, checked values
+        if targets.ndim != 2 or targets.shape[1] != 2 or len(targets) == 0 or (
+                route != self._route and not np.isfinite(targets).all()):
             raise GeometryError("target_or_waypoints must be a finite point (2,) or waypoints (n, 2)")
         psi = float(q[2])
         rho = _held_radius(holding)
@@ -527,7 +531,7 @@ class ReactiveController:
         body = self.field_radius(rho)  # with carry_barriers the field keeps only the pair's half-width clear
         v_lim = self.params.nominal_saturation * self.v_max
         w_lim = self.params.nominal_saturation * self.omega_max
-        target, index, done = self._current_target(controlled, targets)
+        target, index, done = self._current_target(controlled, targets, route)
         ahead = np.array([math.cos(psi), math.sin(psi)])
         if rho is None or self.params.carry_barriers:
             lookahead = self.params.lookahead
