@@ -15,11 +15,11 @@ import math
 
 import numpy as np
 import shapely
-from shapely.geometry import MultiPoint
 from shapely.geometry.base import BaseGeometry
 
 from rip_opt.agent.messages import MessageError, Observation, ObstacleKind
 from rip_opt.reactive.sensed import SensedWorld
+from rip_opt.world.geometry import unique_rows
 from rip_opt.world.shapes import CircleObstacle, Obstacle, PolygonObstacle
 from rip_opt.world.workspace import Workspace
 
@@ -157,14 +157,14 @@ class SensedMap:
         if cached is not None and seen == len(chunks):
             return cached
         fresh = np.round(np.vstack(chunks[seen:]), 4)
-        pts = np.unique(np.vstack([self._hull_core.get(k, np.empty((0, 2))), fresh]), axis=0)
-        hull = MultiPoint(pts).convex_hull
+        pts = unique_rows(np.vstack([self._hull_core.get(k, np.empty((0, 2))), fresh]))
+        hull = shapely.convex_hull(shapely.multipoints(pts))
         ring = shapely.get_coordinates(hull)
         self._hull_chunks[k] = len(chunks)
         if cached is not None and np.array_equal(ring, self._hull_ring[k]):
             return cached  # the same hull, vertex for vertex: the same buffer
         self._hull_ring[k] = ring
-        self._hull_core[k] = np.unique(ring, axis=0)
+        self._hull_core[k] = unique_rows(ring)
         shape = shapely.simplify(hull.buffer(self.hull_margin, quad_segs=4), 0.005)
         coords = np.asarray(shape.exterior.coords)[:-1]
         obstacle = PolygonObstacle(self._convex_names[k], tuple(map(tuple, coords)), familiar=False)

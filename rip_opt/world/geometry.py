@@ -51,6 +51,21 @@ def box_gaps_squared(lo_x: np.ndarray, lo_y: np.ndarray, hi_x: np.ndarray, hi_y:
     return gx * gx + gy * gy
 
 
+def unique_rows(points: np.ndarray) -> np.ndarray:
+    """The distinct rows of an ``(n, 2)`` float array in lexicographic order (``x``, then ``y``): the values of
+    ``np.unique(points, axis=0)`` by one stable ``lexsort`` and a comparison with the previous row (``unique``
+    with an axis sorts a structured view, 5–10× slower on the few hundred scan hits of a hull update).  Of
+    equal rows one is kept; ``−0.0`` and ``0.0`` are equal, and ``0.0`` is what remains."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2) + 0.0  # + 0.0: −0.0 becomes 0.0
+    if pts.shape[0] < 2:
+        return pts
+    ordered = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    fresh = np.empty(ordered.shape[0], dtype=bool)
+    fresh[0] = True
+    np.any(ordered[1:] != ordered[:-1], axis=1, out=fresh[1:])
+    return ordered[fresh]
+
+
 def segments(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """An array of shapely LineStrings ``starts[k] → ends[k]`` (degenerate ones become points)."""
     coords = np.stack([starts, ends], axis=1)

@@ -19,7 +19,7 @@ from rip_opt.world import (
     signed_distance,
     signed_distances,
 )
-from rip_opt.world.geometry import box_gaps_squared
+from rip_opt.world.geometry import box_gaps_squared, unique_rows
 
 BOUNDARY = [(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]
 
@@ -178,3 +178,20 @@ def test_box_gaps_are_the_squared_distances_between_boxes(box: tuple[float, ...]
     near = shapely.envelope(shapely.multipoints([(lo_x, lo_y), (hi_x, hi_y)]))  # a box, segment or point
     assert abs(got[0] - shapely.distance(near, target) ** 2) <= 1e-9
     assert abs(got[1] - shapely.distance(Point(lo_x, lo_y), target) ** 2) <= 1e-9
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 300), st.integers(1, 20))
+def test_unique_rows_are_numpys_unique_rows(seed: int, n: int, distinct: int) -> None:
+    """``unique_rows`` against ``np.unique(axis=0)``: the same rows in the same order, on rounded scan hits
+    with many repeats, equal ``x`` with different ``y``, and signed zeros (equal to 0.0, kept as 0.0)."""
+    rng = np.random.default_rng(seed)
+    pool = np.round(rng.normal(size=(distinct, 2)), 4)
+    pool[: distinct // 3, 0] = pool[0, 0]  # equal x, different y
+    if distinct > 2:
+        pool[1] = [-0.0, 0.0]
+        pool[2] = [0.0, -0.0]
+    pts = pool[rng.integers(0, distinct, n)]
+    got, want = unique_rows(pts), np.unique(pts, axis=0).reshape(-1, 2)
+    assert got.shape == want.shape and np.array_equal(got, want)
+    assert not np.any(np.signbit(got) & (got == 0))
