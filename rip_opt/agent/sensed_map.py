@@ -12,6 +12,7 @@ No truth is read here: everything comes from observations (docs/concepts/agent-a
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import shapely
@@ -44,6 +45,10 @@ class SensedMap:
         self._hull_obstacle: dict[int, PolygonObstacle] = {}
         self._scanned_objects: dict[str, CircleObstacle] = {}
         self._last_seen_objects: dict[str, CircleObstacle] = {}
+        # the last recognition taken in, its holding, and what observe made of it (reused while a world sends the
+        # same recognition object again): convex hits (id, name, index), convex geometries, disk arrays, share,
+        # scanned objects
+        self._parsed: tuple[Any, ...] | None = None
 
     @property
     def map_version(self) -> int:
@@ -58,6 +63,19 @@ class SensedMap:
         """
         scan = observation.scan
         recognised = observation.recognised
+        parsed = self._parsed
+        if parsed is not None and parsed[0] is recognised and parsed[1] == observation.holding:
+            # the world sent the very recognition of the last period (a world keeps it while the same obstacles
+            # are hit): the same lists, arrays and checks; only the convex obstacles' new hits are taken in
+            _, _, kept_hits, kept_geoms, kept_centers, kept_radii, kept_share, kept_objects = parsed
+            if scan is not None:
+                for ident, name, k in kept_hits:
+                    self._add_hits(ident, name, observation, k)
+            self._scanned_objects = kept_objects
+            self._last_seen_objects.update(kept_objects)
+            return SensedWorld.from_checked_parts(self.mapped_polygons(), kept_geoms, kept_centers, kept_radii, None,
+                                                  kept_share)
+        convex_hits: list[tuple[int, str, int]] = []
         convex: list[tuple[int, BaseGeometry]] = []
         movable: list[tuple[int, CircleObstacle]] = []
         scanned_objects: dict[str, CircleObstacle] = {}
@@ -72,6 +90,7 @@ class SensedMap:
                     self._map_version += 1
             elif kind is ObstacleKind.CONVEX:
                 convex.append((seen.id, seen.shape.geometry))
+                convex_hits.append((seen.id, seen.name, k))
                 if scan is not None:
                     self._add_hits(seen.id, seen.name, observation, k)
             elif kind in (ObstacleKind.MOVABLE, ObstacleKind.ROBOT) and isinstance(seen.shape, CircleObstacle):
@@ -92,9 +111,14 @@ class SensedMap:
             raise MessageError("a recognised disk has a non-finite centre or a non-positive radius")
         self._scanned_objects = scanned_objects
         self._last_seen_objects.update(scanned_objects)
+        for array in (centers, radii, share):
+            if array is not None:
+                array.setflags(write=False)  # kept for the next periods' worlds: nobody may change them
+        convex_geoms = tuple(g for _, g in convex)
+        self._parsed = (recognised, observation.holding, tuple(convex_hits), convex_geoms, centers, radii, share,
+                        scanned_objects)
         # the shapes are the world's obstacle types (polygonal, non-empty) and the disks are checked above
-        return SensedWorld.from_checked_parts(self.mapped_polygons(), tuple(g for _, g in convex), centers, radii,
-                                              None, share)
+        return SensedWorld.from_checked_parts(self.mapped_polygons(), convex_geoms, centers, radii, None, share)
 
     def _add_hits(self, ident: int, name: str, observation: Observation, index: int) -> None:
         scan = observation.scan

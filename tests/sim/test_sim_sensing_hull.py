@@ -86,3 +86,53 @@ def test_hull_of_hull_vertices_and_new_points_is_the_hull_of_all(seed: int) -> N
         assert hull.geom_type == reference.geom_type
         np.testing.assert_array_equal(shapely.get_coordinates(hull), shapely.get_coordinates(reference))
         core = np.unique(shapely.get_coordinates(hull), axis=0)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_repeated_recognition_gives_what_a_full_parse_gives(seed: int) -> None:
+    """``SensedMap.observe`` reuses its parse of the recognition when the world sends the same recognition
+    object again; the reference parses every observation from scratch (the memo cleared before each).  Both
+    must give the same sensed worlds, hit points, planning obstacles and scanned objects at every period,
+    while holding nothing and while holding an object (whose disk is left out)."""
+    scenario = load_scenario("rearrangement")
+    world = BuiltinWorld(scenario)
+    world.reset(0)
+    kept, fresh = SensedMap(scenario.workspace), SensedMap(scenario.workspace)
+    rng = np.random.default_rng(seed)
+    repeats = 0
+    last = None
+    for period in range(300):
+        if period == 150:
+            world.holding = 0  # the gripper holds m1 from here on: its disk is not an obstacle
+        v, w = rng.uniform(0.0, 0.3), rng.uniform(-0.8, 0.8)
+        observation = world.step(Command(v=v, omega=w, duration=0.05), 0.05)
+        if world.collision() is not None:
+            break
+        repeats += observation.recognised is last
+        last = observation.recognised
+        fresh._parsed = None
+        a, b = kept.observe(observation), fresh.observe(observation)
+        assert a.mapped_polygons == b.mapped_polygons and a.convex_obstacles == b.convex_obstacles
+        for x, y in ((a.movable_centers, b.movable_centers), (a.movable_radii, b.movable_radii)):
+            assert x.shape == y.shape and np.array_equal(x, y)
+        assert (a.movable_share is None) == (b.movable_share is None)
+        assert kept.scanned_objects() == fresh.scanned_objects()
+        assert kept.planning_obstacles() == fresh.planning_obstacles()
+        assert {k: len(v) for k, v in kept.convex_points.items()} == {k: len(v) for k, v in fresh.convex_points.items()}
+    assert repeats > 50  # the memo was used
+
+
+def test_the_same_recognition_with_an_object_now_held_leaves_its_disk_out() -> None:
+    """A world may send the same recognition object with another holding: the object now held is not an
+    obstacle any more, whatever was parsed before."""
+    scenario = load_scenario("rearrangement")
+    world = BuiltinWorld(scenario)
+    world.reset(0)
+    world.pose = np.array([*(world.true_positions[0] + [0.0, -0.8]), math.pi / 2])  # below m1, facing it
+    observation = world.step(Command(), 0.0)
+    movable = [seen.name for seen in observation.recognised if seen.kind.value == "movable"]
+    assert movable, "the scan sees an object"
+    memory = SensedMap(scenario.workspace)
+    before = memory.observe(observation)
+    after = memory.observe(dataclasses.replace(observation, holding=movable[0]))
+    assert len(after.movable_radii) == len(before.movable_radii) - 1
