@@ -35,6 +35,7 @@ class SensedMap:
         self._convex_names: dict[int, str] = {}
         self.convex_points: dict[int, list[np.ndarray]] = {}
         self._map_version = 0
+        self._mapped_version = 0  # of the mapped polygons alone (convex hits change the map, not them)
         self._planning_cache: tuple[int, tuple[Obstacle, ...]] | None = None
         self._mapped_cache: tuple[int, tuple[BaseGeometry, ...]] | None = None
         # per convex obstacle: the vertices of the hull of its rounded hit points so far (as a set and in
@@ -88,6 +89,7 @@ class SensedMap:
                 if seen.id not in self._familiar:
                     self._familiar[seen.id] = seen.shape
                     self._map_version += 1
+                    self._mapped_version += 1
             elif kind is ObstacleKind.CONVEX:
                 convex.append((seen.id, seen.shape.geometry))
                 convex_hits.append((seen.id, seen.name, k))
@@ -146,9 +148,9 @@ class SensedMap:
 
     def mapped_polygons(self) -> tuple[BaseGeometry, ...]:
         """The known polygons, then the identified familiar ones (by id): what the diffeomorphism maps."""
-        if self._mapped_cache is None or self._mapped_cache[0] != self._map_version:
+        if self._mapped_cache is None or self._mapped_cache[0] != self._mapped_version:
             geoms = (*self._known_geoms, *(self._familiar[k].geometry for k in sorted(self._familiar)))
-            self._mapped_cache = (self._map_version, geoms)
+            self._mapped_cache = (self._mapped_version, geoms)
         return self._mapped_cache[1]
 
     def identified_names(self) -> tuple[str, ...]:
