@@ -47,6 +47,10 @@ def _nearest_admissible(candidates: np.ndarray, admissible: np.ndarray,
 #: Most admissible candidates :func:`choose_out_of_way_spot` tests with :func:`keeps_connected`.
 PASSAGE_CHECKS = 60
 
+#: Distance (m) from the clearance threshold within which :func:`_disk_free` asks the exact clearance instead of
+#: deciding by GEOS's point–boundary distance (the two agree to rounding, ~1e-15 m).
+DECISION_SLACK = 1e-9
+
 
 def _pieces(geometry: BaseGeometry, min_area: float) -> int:
     return sum(1 for g in getattr(geometry, "geoms", [geometry]) if g.area >= min_area)
@@ -66,8 +70,19 @@ def _disk_free(free_space: FreeSpace, candidates: np.ndarray, disk_radius: float
     """``(n,)`` bool: the robot is free at ``c`` and, the carried disk being larger, ``B(c, disk_radius)``
     keeps 5 cm more than the robot's radius from every obstacle."""
     ok = np.asarray(free_space.contains(candidates), dtype=bool)
-    if ok.any():  # the clearance only where the robot is free (each point's own distance: the same values)
-        ok[ok] = free_space.clearance(candidates[ok]) >= max(disk_radius - free_space.radius, 0.0) + 0.05
+    index = np.flatnonzero(ok)
+    if not index.size:
+        return ok
+    # Where the robot is free its clearance is the distance to the free space's boundary.  GEOS's distance
+    # decides the points clear of the threshold by more than DECISION_SLACK (far above the two distances'
+    # rounding); the exact clearance decides the others: the same answers, a fraction of the nearest points.
+    need = max(disk_radius - free_space.radius, 0.0) + 0.05
+    rough = np.asarray(shapely.distance(free_space.region.boundary, shapely.points(candidates[index])), dtype=float)
+    unsure = np.abs(rough - need) <= DECISION_SLACK
+    decided = rough >= need
+    if unsure.any():
+        decided[unsure] = free_space.clearance(candidates[index[unsure]]) >= need
+    ok[index] = decided
     return ok
 
 
