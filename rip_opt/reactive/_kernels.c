@@ -74,7 +74,7 @@ static void *take(Buffers *held, PyObject *obj, char kind, Py_ssize_t length, in
  * least t wins (numpy's argmin).  Over the disks q (range_sensor._disk_hits; uw (n, k) = u·w the caller's
  * matrix product, c = |w|² − r²): Δ = uw² − c, t = −uw − √max(Δ, 0) (−uw + √… when c < 0), a hit when
  * Δ ≥ 0 and 0 ≤ t ≤ max_range.  A disk wins only when strictly nearer (RangeSensor.scan); a ray with no
- * hit reads max_range and index −1; its end point is origin + range · u.
+ * hit reads max_range and index −1; its end point is origin + range · u.  Returns the indices hit, increasing.
  */
 static PyObject *ray_hits(PyObject *self, PyObject *args) {
     PyObject *o_u, *o_ax, *o_ay, *o_mex, *o_mey, *o_owner, *o_uw, *o_c, *o_ranges, *o_index, *o_points;
@@ -147,8 +147,35 @@ static PyObject *ray_hits(PyObject *self, PyObject *args) {
         points[2 * i] = ox + range * rx;
         points[2 * i + 1] = oy + range * ry;
     }
+    /* the indices some ray hit, increasing (RangeScan.hit_geometries) */
+    const Py_ssize_t n_ids = n_polygons + k;
+    unsigned char *seen = PyMem_Calloc((size_t)(n_ids > 0 ? n_ids : 1), 1);
+    if (!seen) {
+        release_all(&held);
+        return PyErr_NoMemory();
+    }
+    Py_ssize_t n_seen = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const int64_t index = hit_index[i];
+        if (index >= 0 && index < n_ids && !seen[index]) {
+            seen[index] = 1;
+            n_seen++;
+        }
+    }
+    PyObject *hits = PyTuple_New(n_seen);
+    for (Py_ssize_t q = 0, slot = 0; hits && q < n_ids; q++) {
+        if (seen[q]) {
+            PyObject *value = PyLong_FromSsize_t(q);
+            if (!value) {
+                Py_CLEAR(hits);
+                break;
+            }
+            PyTuple_SET_ITEM(hits, slot++, value);
+        }
+    }
+    PyMem_Free(seen);
     release_all(&held);
-    Py_RETURN_NONE;
+    return hits;
 }
 
 /* polygon_distances(points, a_x, a_y, ab_x, ab_y, b_y, denom, dy, starts, out_sd, out_grad, out_near)

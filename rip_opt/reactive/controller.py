@@ -613,10 +613,16 @@ def integrate_unicycle(pose: object, command: object, dt: float) -> np.ndarray:
     ``ψ⁺ = ψ + ω dt``; ``x⁺ = x + (v/ω)(sin ψ⁺ − sin ψ)``, ``y⁺ = y − (v/ω)(cos ψ⁺ − cos ψ)``; the straight
     line ``x⁺ = x + v dt cos ψ`` in the limit ``ω → 0``.
     """
-    q = np.asarray(pose, dtype=float).reshape(-1)
-    u = np.asarray(command, dtype=float).reshape(-1)
-    values = q.tolist() + u.tolist()
-    if q.shape != (3,) or u.shape != (2,) or not all(map(math.isfinite, values)):
+    if type(pose) is np.ndarray and pose.shape == (3,) and pose.dtype == float and type(command) is tuple \
+            and len(command) == 2 and type(command[0]) is float and type(command[1]) is float:
+        values = [*pose.tolist(), *command]  # a world's own pose and command: the same floats, no conversions
+        shapes_ok = True
+    else:
+        q = np.asarray(pose, dtype=float).reshape(-1)
+        u = np.asarray(command, dtype=float).reshape(-1)
+        values = q.tolist() + u.tolist()
+        shapes_ok = q.shape == (3,) and u.shape == (2,)
+    if not shapes_ok or not all(map(math.isfinite, values)):
         raise GeometryError(f"integrate_unicycle needs a finite pose (x, y, psi) and command (v, omega), got "
                             f"{pose!r} and {command!r}")
     if not math.isfinite(dt):

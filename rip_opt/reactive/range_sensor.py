@@ -49,7 +49,8 @@ chosen to hold anywhere that near: a few more edges per scan, chosen every few p
 @dataclass(frozen=True)
 class RangeScan:
     """``angles`` (world frame, rad), ``ranges`` (m), end ``points`` ``(N, 2)``, ``hit`` (bool) and
-    ``hit_index`` (index of the geometry each ray hit, −1 for none)."""
+    ``hit_index`` (index of the geometry each ray hit, −1 for none); ``hits`` (optional): the distinct indices
+    of ``hit_index`` that are not −1, increasing, when the scan computed them."""
 
     angles: np.ndarray
     ranges: np.ndarray
@@ -57,10 +58,13 @@ class RangeScan:
     hit: np.ndarray
     hit_index: np.ndarray
     max_range: float
+    hits: tuple[int, ...] | None = None
 
     @property
     def hit_geometries(self) -> tuple[int, ...]:
-        """Indices of the geometries at least one ray hit (increasing)."""
+        """Indices of the geometries at least one ray hit (increasing): ``hits`` when the scan has them."""
+        if self.hits is not None:
+            return self.hits
         hits = set(self.hit_index.tolist())  # a few hundred beams at most: a set beats bincount's calls
         hits.discard(-1)
         return tuple(sorted(hits))
@@ -299,10 +303,10 @@ class RangeSensor:
         ranges = np.empty(n_rays)
         hit_index = np.empty(n_rays, dtype=np.int64)
         points = np.empty((n_rays, 2))
-        kernels.ray_hits(u, candidates.a_x, candidates.a_y, candidates.minus_ex, candidates.minus_ey,
-                         candidates.owner, np.ascontiguousarray(uw), c, max_range, self.edges.count,
-                         float(origin[0]), float(origin[1]), ranges, hit_index, points)
-        return RangeScan(angles, ranges, points, hit_index >= 0, hit_index, max_range)
+        hits = kernels.ray_hits(u, candidates.a_x, candidates.a_y, candidates.minus_ex, candidates.minus_ey,
+                                candidates.owner, np.ascontiguousarray(uw), c, max_range, self.edges.count,
+                                float(origin[0]), float(origin[1]), ranges, hit_index, points)
+        return RangeScan(angles, ranges, points, hit_index >= 0, hit_index, max_range, hits)
 
 
 def simulate_range_scan(
