@@ -247,6 +247,7 @@ class ReactiveController:
         self._own_check: dict[float, bool] = {}
         self.cache = DiffeomorphismCache()
         self._ids: dict[tuple[str, tuple[int, ...]], tuple[tuple[object, ...], object]] = {}
+        self._last_tuple: dict[str, tuple[tuple[object, ...], object]] = {}  # per tag: the last key tuple, its value
         self._goal: tuple[Diffeomorphism, bytes, np.ndarray] | None = None
         self._last_diffeo: Diffeomorphism | None = None
         self._boundary_vertices = exterior_vertices(ws)
@@ -262,14 +263,23 @@ class ReactiveController:
 
     # ------------------------------------------------------------------------------------ caches
     def _memo_hit(self, key_objs: tuple[object, ...], tag: str) -> Any:
-        """The value kept for the identity of ``key_objs`` and ``tag``, or None."""
+        """The value kept for the identity of ``key_objs``' elements and ``tag``, or None.  The same tuple
+        object as the last one seen with ``tag`` holds the same elements: its value without the lookup."""
+        last = self._last_tuple.get(tag)
+        if last is not None and last[0] is key_objs:
+            return last[1]
         hit = self._ids.get((tag, tuple(map(id, key_objs))))
-        return hit[1] if hit is not None and all(map(operator.is_, hit[0], key_objs)) else None
+        if hit is not None and all(map(operator.is_, hit[0], key_objs)):
+            self._last_tuple[tag] = (key_objs, hit[1])
+            return hit[1]
+        return None
 
     def _memo_keep(self, key_objs: tuple[object, ...], tag: str, value: Any) -> None:
         if len(self._ids) > 16:
             self._ids.clear()
+            self._last_tuple.clear()
         self._ids[(tag, tuple(map(id, key_objs)))] = (key_objs, value)
+        self._last_tuple[tag] = (key_objs, value)
 
     def _memo(self, key_objs: tuple[object, ...], tag: str, build: Callable[[], Any]) -> Any:
         """``build()`` once per identity of ``key_objs`` (the sensed map's objects) and ``tag``."""
