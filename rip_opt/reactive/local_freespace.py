@@ -106,8 +106,11 @@ def project_on_segment_along(lf: np.ndarray, y: np.ndarray, direction: np.ndarra
 
 
 def project_on_lf(lf: np.ndarray, goal: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
-    """``Π_LF(goal)``."""
-    return project_point(lf, goal, normals)
+    """``Π_LF(goal)``: :func:`~rip_opt.reactive.convex.project_point`'s floats, by :class:`ConvexCell` (its plain-
+    float loops, or the compiled ones) unless the caller brings its own ``normals``."""
+    if normals is not None:
+        return project_point(lf, goal, normals)
+    return ConvexCell(lf).project(np.asarray(goal, dtype=float))
 
 
 class ConvexCell:

@@ -250,3 +250,24 @@ def test_ndarray_dot_gives_the_matrix_products_floats(seed: int, rows: int, disk
              (rng.normal(size=(rows, 2)), rng.normal(size=(disks, 2)).T)]
     for a, b in pairs:
         assert _same(a.dot(b), a @ b)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 10))
+def test_projections_on_cells_are_project_points_floats(seed: int, n_obstacles: int) -> None:
+    """``project_on_lf`` goes through :class:`ConvexCell` (plain-float or compiled loops); the reference is
+    ``convex.project_point``'s numpy arithmetic, for goals inside, outside and on the cell's boundary."""
+    from rip_opt.reactive.convex import project_point
+
+    rng = np.random.default_rng(seed)
+    y = rng.uniform(-1, 1, 2)
+    lf = local_freespace.local_free_space(y, y + rng.normal(size=(n_obstacles, 2)) * rng.uniform(0.3, 3.0), 3.0, 32)
+    if not len(lf):
+        return
+    goal = y + rng.normal(size=2) * rng.choice([0.1, 1.0, 5.0])
+    if rng.random() < 0.3:
+        k = int(rng.integers(len(lf)))
+        goal = lf[k] + rng.uniform(0, 1) * (lf[(k + 1) % len(lf)] - lf[k])
+    want = project_point(lf, goal)
+    got, numpy_loops = _both(local_freespace, lambda: local_freespace.project_on_lf(lf, goal))
+    assert _same(got, want) and _same(numpy_loops, want)  # type: ignore[arg-type]
