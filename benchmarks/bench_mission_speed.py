@@ -1,8 +1,11 @@
 """Real-time factor of whole missions (issue 30: ``rearrangement`` ≥ 100× real time, median of seeds 0–2).
 
 Each round runs ``run_mission`` on the built-in scenario for every seed in a fresh interpreter and
-records the simulated time, the wall time and the process CPU time of each mission (the first mission
-of a process pays the imports; they are done before the clock starts).  Per seed the report keeps the
+records the simulated time, the wall time and the process CPU time of each mission.  The imports are done
+before the clock starts: ``rip_opt.sim`` and the runner, and the two libraries a mission loads on first use
+(networkx for the task's automaton, CasADi for the refinement: about 0.19 s and 0.12 s here, a tenth of a
+rearrangement mission); ``--imports-in-clock`` leaves those two to the first mission, as a single
+``rip-opt run`` pays them.  Per seed the report keeps the
 fastest round (the one least disturbed by other load on the machine) and gives sim / wall and
 sim / CPU; the headline is the median over the seeds.  ``--compare DIR`` runs another source tree (e.g.
 a git worktree of an older commit, put first on ``PYTHONPATH``) in the same rounds, alternating which
@@ -35,8 +38,10 @@ logging.disable(logging.WARNING)
 from rip_opt.sim import run_mission
 from rip_opt.sim.runner import MissionRunner  # imports before the clock
 from rip_opt.world import load_scenario
-scenario = load_scenario(sys.argv[1])
-for seed in map(int, sys.argv[2:]):
+if sys.argv[1] == "warm":  # the libraries a mission imports on first use, before the clock too
+    import casadi, networkx
+scenario = load_scenario(sys.argv[2])
+for seed in map(int, sys.argv[3:]):
     wall, cpu = time.perf_counter(), time.process_time()
     result = run_mission(scenario, seed=seed)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
@@ -45,11 +50,12 @@ for seed in map(int, sys.argv[2:]):
 """
 
 
-def _run(source: str | None, scenario: str, seeds: Sequence[int]) -> list[dict]:
+def _run(source: str | None, scenario: str, seeds: Sequence[int], warm: bool = True) -> list[dict]:
     env = dict(os.environ)
     if source is not None:
         env["PYTHONPATH"] = os.pathsep.join([source, *filter(None, [env.get("PYTHONPATH")])])
-    out = subprocess.run([sys.executable, "-c", PROBE, scenario, *map(str, seeds)], env=env, capture_output=True,
+    out = subprocess.run([sys.executable, "-c", PROBE, "warm" if warm else "cold", scenario, *map(str, seeds)],
+                         env=env, capture_output=True,
                          text=True, check=True, cwd=tempfile.gettempdir(), timeout=3600)
     return [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
 
@@ -62,6 +68,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=None, help="rounds (default 3)")
     parser.add_argument("--compare", default=None, help="another source tree timed in the same rounds")
     parser.add_argument("--out-dir", type=Path, default=RESULTS_DIR)
+    parser.add_argument("--imports-in-clock", action="store_true",
+                        help="leave networkx's and CasADi's imports to the first mission (a single run's cost)")
     args = parser.parse_args(argv)
     scenario = args.scenario or ("front" if args.quick else "rearrangement")
     seeds = list(range(args.seeds or (1 if args.quick else 3)))
@@ -74,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = []
     for k in range(rounds):
         for source in sources if k % 2 == 0 else sources[::-1]:
-            for r in _run(source, scenario, seeds):
+            for r in _run(source, scenario, seeds, warm=not args.imports_in_clock):
                 rows.append({"round": k, "source": source or "sys.path", "scenario": scenario, **r})
     table, factors = [], {}
     for source in sources:
@@ -90,7 +98,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         factors[name] = (statistics.median(b[0] for b in best.values()), statistics.median(b[1] for b in best.values()))
     body = [
         f"Scenario `{scenario}`, seeds {seeds}, {rounds} round(s); per seed the fastest round. "
-        "Factor = simulated time / wall time (or / process CPU time).",
+        "Factor = simulated time / wall time (or / process CPU time). "
+        + ("networkx and CasADi imported by the first mission (in the clock)." if args.imports_in_clock
+           else "Every import before the clock (networkx and CasADi too)."),
         markdown_table(["source", "seed", "status", "sim (s)", "wall (s)", "cpu (s)", "× wall", "× cpu"], table),
     ]
     for name, (wall, cpu) in factors.items():
