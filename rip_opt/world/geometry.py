@@ -196,9 +196,9 @@ def obstacle_clearances(point: shapely.Point, radius: float, geometries: Sequenc
     if len(geometries) == 0:
         return np.zeros(0)
     geoms = geometries if isinstance(geometries, np.ndarray) else np.asarray(list(geometries), dtype=object)
-    dist = shapely.distance(geoms, point)
+    dist = shapely.distance(geoms, point)  # a fresh float64 array (the trace's hot path: method calls only)
     inside = dist == 0
-    if np.any(inside):
-        dist = dist.astype(float)
+    if inside.any():
         dist[inside] = -shapely.distance(shapely.boundary(geoms[inside]), point)
-    return np.asarray(dist, dtype=float) - radius
+    dist -= radius
+    return dist
