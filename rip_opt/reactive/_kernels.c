@@ -86,7 +86,7 @@ static PyObject *ray_hits(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t n2, m, k;
+    Py_ssize_t n2 = 0, m = 0, k = 0;
     const double *u = take(&held, o_u, 'd', -1, 0, "u", &n2);
     const double *ax = u ? take(&held, o_ax, 'd', -1, 0, "a_x", &m) : NULL;
     const double *ay = ax ? take(&held, o_ay, 'd', m, 0, "a_y", NULL) : NULL;
@@ -106,16 +106,34 @@ static PyObject *ray_hits(PyObject *self, PyObject *args) {
         release_all(&held);
         return NULL;
     }
+    /* per edge, once: w = a − origin and t's numerator (the same floats as in every ray's pair) */
+    double *edge_terms = PyMem_Malloc((size_t)(3 * (m > 0 ? m : 1)) * sizeof(double));
+    if (!edge_terms) {
+        release_all(&held);
+        return PyErr_NoMemory();
+    }
+    double *wxs = edge_terms, *wys = edge_terms + m, *num_t = edge_terms + 2 * m;
+    for (Py_ssize_t j = 0; j < m; j++) {
+        wxs[j] = ax[j] - ox;
+        wys[j] = ay[j] - oy;
+        num_t[j] = wxs[j] * mey[j] - wys[j] * mex[j];
+    }
     for (Py_ssize_t i = 0; i < n; i++) {
         const double rx = u[2 * i], ry = u[2 * i + 1];
         double t_best = INFINITY;
         Py_ssize_t best = 0;
         for (Py_ssize_t j = 0; j < m; j++) {
-            const double wx = ax[j] - ox, wy = ay[j] - oy;
+            /* the conditions of a hit in turn, each quotient only when the earlier ones hold */
             const double den = rx * mey[j] - ry * mex[j];
-            const double t = (wx * mey[j] - wy * mex[j]) / den;
-            const double s = (rx * wy - ry * wx) / den;
-            if (fabs(den) > 1e-15 && t >= 0 && s >= 0 && s <= 1 && t <= max_range && t < t_best) {
+            if (!(fabs(den) > 1e-15)) {
+                continue;
+            }
+            const double t = num_t[j] / den;
+            if (!(t >= 0 && t <= max_range && t < t_best)) {
+                continue;
+            }
+            const double s = (rx * wys[j] - ry * wxs[j]) / den;
+            if (s >= 0 && s <= 1) {
                 t_best = t;
                 best = j;
             }
@@ -151,6 +169,7 @@ static PyObject *ray_hits(PyObject *self, PyObject *args) {
     const Py_ssize_t n_ids = n_polygons + k;
     unsigned char *seen = PyMem_Calloc((size_t)(n_ids > 0 ? n_ids : 1), 1);
     if (!seen) {
+        PyMem_Free(edge_terms);
         release_all(&held);
         return PyErr_NoMemory();
     }
@@ -174,6 +193,7 @@ static PyObject *ray_hits(PyObject *self, PyObject *args) {
         }
     }
     PyMem_Free(seen);
+    PyMem_Free(edge_terms);
     release_all(&held);
     return hits;
 }
@@ -195,7 +215,7 @@ static PyObject *polygon_distances(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t n2, m, k;
+    Py_ssize_t n2 = 0, m = 0, k = 0;
     const double *p = take(&held, o_p, 'd', -1, 0, "points", &n2);
     const double *ax = p ? take(&held, o_ax, 'd', -1, 0, "a_x", &m) : NULL;
     const double *ay = ax ? take(&held, o_ay, 'd', m, 0, "a_y", NULL) : NULL;
@@ -291,7 +311,7 @@ static PyObject *clip_convex(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t m, room;
+    Py_ssize_t m = 0, room = 0;
     const double *s = take(&held, o_s, 'd', -1, 0, "s", &m);
     const double *v = s ? take(&held, o_v, 'd', 2 * m, 0, "vertices", NULL) : NULL;
     double *out = v ? take(&held, o_out, 'd', -1, 1, "out", &room) : NULL;
@@ -360,7 +380,7 @@ static PyObject *model_obstacle_points(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t n_disks, n_edges, n_convex, n_movable;
+    Py_ssize_t n_disks = 0, n_edges = 0, n_convex = 0, n_movable = 0;
     const double *r = take(&held, o_r, 'd', -1, 0, "radii", &n_disks);
     const double *c = r ? take(&held, o_c, 'd', 2 * n_disks, 0, "centers", NULL) : NULL;
     const double *v = c ? take(&held, o_v, 'd', -1, 0, "vertices", &n_edges) : NULL;
@@ -420,7 +440,7 @@ static PyObject *disk_terms(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t k;
+    Py_ssize_t k = 0;
     const double *r = take(&held, o_r, 'd', -1, 0, "radii", &k);
     const double *c = r ? take(&held, o_c, 'd', 2 * k, 0, "centers", NULL) : NULL;
     double *w = c ? take(&held, o_w, 'd', 2 * k, 1, "out_w", NULL) : NULL;
@@ -458,7 +478,7 @@ static PyObject *barrier_rows(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t k, n_movable;
+    Py_ssize_t k = 0, n_movable = 0;
     const double *sd = take(&held, o_sd, 'd', -1, 0, "sd", &k);
     const double *g = sd ? take(&held, o_g, 'd', 2 * k, 0, "grad", NULL) : NULL;
     const double *mr = g ? take(&held, o_mr, 'd', -1, 0, "movable_radii", &n_movable) : NULL;
@@ -509,7 +529,7 @@ static PyObject *cell_and_cuts(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t n_sides, n;
+    Py_ssize_t n_sides = 0, n = 0;
     const double *unit = take(&held, o_unit, 'd', -1, 0, "unit", &n_sides);
     const double *q = unit ? take(&held, o_q, 'd', -1, 0, "nearest", &n) : NULL;
     n_sides /= 2;
@@ -551,7 +571,7 @@ static PyObject *cell_normals(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t m;
+    Py_ssize_t m = 0;
     const double *v = take(&held, o_v, 'd', -1, 0, "vertices", &m);
     m /= 2;
     double *n = v ? take(&held, o_n, 'd', 2 * m, 1, "out_normals", NULL) : NULL;
@@ -585,7 +605,7 @@ static PyObject *cell_interval(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t m;
+    Py_ssize_t m = 0;
     const double *rate = take(&held, o_r, 'd', -1, 0, "rates", &m);
     const double *v = rate ? take(&held, o_v, 'd', 2 * m, 0, "vertices", NULL) : NULL;
     const double *n = v ? take(&held, o_n, 'd', 2 * m, 0, "normals", NULL) : NULL;
@@ -621,7 +641,7 @@ static PyObject *cell_project(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t m;
+    Py_ssize_t m = 0;
     const double *v = take(&held, o_v, 'd', -1, 0, "vertices", &m);
     m /= 2;
     const double *n = v ? take(&held, o_n, 'd', 2 * m, 0, "normals", NULL) : NULL;
@@ -672,7 +692,7 @@ static PyObject *r_conjunction_polygon(PyObject *self, PyObject *args) {
         return NULL;
     }
     Buffers held = {.count = 0};
-    Py_ssize_t m;
+    Py_ssize_t m = 0;
     const double *pts = take(&held, o_pts, 'd', -1, 0, "points", &m);
     m /= 2;
     const double *nrm = pts ? take(&held, o_n, 'd', 2 * m, 0, "normals", NULL) : NULL;
