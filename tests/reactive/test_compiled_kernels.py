@@ -271,3 +271,31 @@ def test_projections_on_cells_are_project_points_floats(seed: int, n_obstacles: 
     want = project_point(lf, goal)
     got, numpy_loops = _both(local_freespace, lambda: local_freespace.project_on_lf(lf, goal))
     assert _same(got, want) and _same(numpy_loops, want)  # type: ignore[arg-type]
+
+
+_MISSION_PROBE = """
+import hashlib, json, logging, sys
+logging.disable(logging.WARNING)
+from rip_opt.sim import run_mission
+from rip_opt.world import load_scenario
+r = run_mission(load_scenario(sys.argv[1]), seed=int(sys.argv[2]))
+t = r.trace
+digest = hashlib.sha256(t.poses.tobytes() + t.object_positions.tobytes() + t.belief_means.tobytes()).hexdigest()
+print(json.dumps({"status": str(r.status), "sim_time": r.sim_time, "trace": digest,
+                  "clearance": sorted(r.min_clearance.items())}))
+"""
+
+
+@compiled
+@pytest.mark.parametrize(("scenario", "seed"), [("front", 0), ("rearrangement", 1)])
+def test_a_whole_mission_runs_the_same_with_and_without_the_loops(scenario: str, seed: int) -> None:
+    """End to end: the mission with the compiled loops and with the numpy code (``RIP_OPT_PURE_PYTHON=1``, a
+    fresh interpreter each) has the same status, simulated time, clearances and, bit for bit, the same sampled
+    poses, object positions and belief means."""
+    runs = []
+    for pure in ("0", "1"):
+        env = {**os.environ, PURE_PYTHON_VARIABLE: pure}
+        out = subprocess.run([sys.executable, "-c", _MISSION_PROBE, scenario, str(seed)], env=env,
+                             capture_output=True, text=True, check=True, timeout=600)
+        runs.append(out.stdout.strip().splitlines()[-1])
+    assert runs[0] == runs[1]
