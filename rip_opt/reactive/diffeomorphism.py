@@ -84,6 +84,8 @@ logger = logging.getLogger(__name__)
 
 _DISK = 0
 _EDGE = 1
+_IDENTITY = np.eye(2)
+_IDENTITY.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -152,7 +154,7 @@ class Diffeomorphism:
         if q.shape != (2,) or not (math.isfinite(q[0]) and math.isfinite(q[1])):
             raise GeometryError(f"the diffeomorphism needs one finite 2-D point, got {point!r}")
         x, y = float(q[0]), float(q[1])
-        J = np.eye(2)
+        J = _IDENTITY.copy()  # np.eye(2)'s values without its argument handling
         H = np.zeros((2, 2, 2))
         prm = self.params
         for poly in self.polygons:

@@ -55,7 +55,7 @@ def local_free_space(y: np.ndarray, nearest: np.ndarray, sensing_range: float, s
     if kernels is None:
         mids = 0.5 * (y + q)  # per row the same floats as 0.5 * (y + q[k]) and gap[k] / dist[k]
         units = gap / dist[:, None]
-    for k in np.argsort(dist).tolist():
+    for k in dist.argsort().tolist():  # np.argsort's order (the same default sort) without its wrapper
         if dl[k] >= sensing_range:
             break  # sorted: every later obstacle is beyond the range too
         if kernels is None:
