@@ -1,10 +1,11 @@
 /* Compiled loops of the control period (docs/concepts/reactive-control.md#compiled-loops).
  *
- * Each function is the plain-float loop of a numpy expression in rip_opt.reactive (range_sensor,
- * distance, local_freespace) with the same IEEE operations in the same order: elementwise products,
- * sums, quotients and square roots round the same in C as in numpy, so the results are the same floats
- * (the module is built with -ffp-contract=off: no fused multiply-adds).  Matrix products stay in numpy,
- * whose BLAS kernels round differently from plain floats; the callers pass their results in.
+ * Each function is the plain-float loop of a numpy (or plain Python) computation in rip_opt.reactive
+ * (range_sensor, distance, local_freespace, controller, switches) with the same IEEE operations in the
+ * same order: elementwise products, sums, quotients, square roots and libm's pow round the same in C as
+ * there, so the results are the same floats (the module is built with -ffp-contract=off: no fused
+ * multiply-adds).  Matrix products stay in numpy, whose BLAS kernels round differently from plain floats;
+ * the callers pass their results in.
  *
  * Arrays come through the buffer protocol (C-contiguous float64 or int64) and results are written into
  * arrays the caller allocated, so the module needs neither numpy's headers nor its C API.

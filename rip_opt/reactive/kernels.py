@@ -1,11 +1,13 @@
 """The control period's compiled loops, when the install built them (docs/concepts/reactive-control.md#compiled-loops).
 
-``rip_opt/reactive/_kernels.c`` holds plain-float loops of three numpy computations of the period: the range
-sensor's ray hits (:mod:`rip_opt.reactive.range_sensor`), the signed distances to stacked polygons
-(:mod:`rip_opt.reactive.distance`) and the local free space's half-plane clips
-(:mod:`rip_opt.reactive.local_freespace`).  Each loop performs the same IEEE operations in the same order
-as the numpy code beside it (built without fused multiply-adds; matrix products stay in numpy), so both give
-the same floats and the numpy code is the reference the tests compare the loops with.
+``rip_opt/reactive/_kernels.c`` holds plain-float loops of the period's computations: the range sensor's ray
+hits and disk terms (:mod:`rip_opt.reactive.range_sensor`), the signed distances to stacked polygons
+(:mod:`rip_opt.reactive.distance`), the local free space's set-up and half-plane clips and the unicycle law's
+convex cell (:mod:`rip_opt.reactive.local_freespace`), the field's obstacle points and the barrier rows
+(:mod:`rip_opt.reactive.controller`) and Rvachev's conjunction (:mod:`rip_opt.reactive.switches`).  Each loop
+performs the same IEEE operations in the same order as the numpy or plain-Python code beside it (built without
+fused multiply-adds; matrix products stay in numpy), so both give the same floats and that code is the
+reference the tests compare the loops with.
 
 :data:`KERNELS` is the extension module, or ``None`` when it was not built (no C compiler at install: the
 extension is optional) or when the environment variable ``RIP_OPT_PURE_PYTHON`` is set to a non-empty value
