@@ -12,17 +12,33 @@ No truth is read here: everything comes from observations (docs/concepts/agent-a
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from rip_opt.agent.messages import MessageError, Observation, ObstacleKind
+from rip_opt.agent.messages import MessageError, Observation, ObstacleKind, RecognisedObstacle
 from rip_opt.reactive.sensed import SensedWorld
 from rip_opt.world.geometry import unique_rows
 from rip_opt.world.shapes import CircleObstacle, Obstacle, PolygonObstacle
 from rip_opt.world.workspace import Workspace
+
+
+@dataclass(frozen=True, eq=False)
+class _Parse:
+    """What :meth:`SensedMap.observe` made of a recognition (the very object ``recognised``, with ``holding``),
+    reused while a world sends the same recognition again: the convex obstacles' hits ``(id, name, index)``
+    and geometries, the disks' arrays and shares, the scanned objects by name."""
+
+    recognised: tuple[RecognisedObstacle, ...]
+    holding: str | None
+    convex_hits: tuple[tuple[int, str, int], ...]
+    convex_geoms: tuple[BaseGeometry, ...]
+    centers: np.ndarray
+    radii: np.ndarray
+    share: np.ndarray | None
+    scanned_objects: dict[str, CircleObstacle]
 
 
 class SensedMap:
@@ -46,10 +62,7 @@ class SensedMap:
         self._hull_obstacle: dict[int, PolygonObstacle] = {}
         self._scanned_objects: dict[str, CircleObstacle] = {}
         self._last_seen_objects: dict[str, CircleObstacle] = {}
-        # the last recognition taken in, its holding, and what observe made of it (reused while a world sends the
-        # same recognition object again): convex hits (id, name, index), convex geometries, disk arrays, share,
-        # scanned objects
-        self._parsed: tuple[Any, ...] | None = None
+        self._parsed: _Parse | None = None  # the last recognition taken in and what observe made of it
 
     @property
     def map_version(self) -> int:
@@ -65,17 +78,16 @@ class SensedMap:
         scan = observation.scan
         recognised = observation.recognised
         parsed = self._parsed
-        if parsed is not None and parsed[0] is recognised and parsed[1] == observation.holding:
+        if parsed is not None and parsed.recognised is recognised and parsed.holding == observation.holding:
             # the world sent the very recognition of the last period (a world keeps it while the same obstacles
             # are hit): the same lists, arrays and checks; only the convex obstacles' new hits are taken in
-            _, _, kept_hits, kept_geoms, kept_centers, kept_radii, kept_share, kept_objects = parsed
             if scan is not None:
-                for ident, name, k in kept_hits:
+                for ident, name, k in parsed.convex_hits:
                     self._add_hits(ident, name, observation, k)
-            self._scanned_objects = kept_objects
-            self._last_seen_objects.update(kept_objects)
-            return SensedWorld.from_checked_parts(self.mapped_polygons(), kept_geoms, kept_centers, kept_radii, None,
-                                                  kept_share)
+            self._scanned_objects = parsed.scanned_objects
+            self._last_seen_objects.update(parsed.scanned_objects)
+            return SensedWorld.from_checked_parts(self.mapped_polygons(), parsed.convex_geoms, parsed.centers,
+                                                  parsed.radii, None, parsed.share)
         convex_hits: list[tuple[int, str, int]] = []
         convex: list[tuple[int, BaseGeometry]] = []
         movable: list[tuple[int, CircleObstacle]] = []
@@ -117,8 +129,8 @@ class SensedMap:
             if array is not None:
                 array.setflags(write=False)  # kept for the next periods' worlds: nobody may change them
         convex_geoms = tuple(g for _, g in convex)
-        self._parsed = (recognised, observation.holding, tuple(convex_hits), convex_geoms, centers, radii, share,
-                        scanned_objects)
+        self._parsed = _Parse(recognised, observation.holding, tuple(convex_hits), convex_geoms, centers, radii, share,
+                              scanned_objects)
         # the shapes are the world's obstacle types (polygonal, non-empty) and the disks are checked above
         return SensedWorld.from_checked_parts(self.mapped_polygons(), convex_geoms, centers, radii, None, share)
 
